@@ -1,0 +1,102 @@
+"""``motion.csv`` + ``motion.json`` (DESIGN.md, Files)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import atomic_paths
+from .csvtable import format_rows, read_table
+from .errors import BadInput
+from .motion import Motion
+from .skeleton import SEGMENTS, Skeleton
+
+MOTION_COLUMNS = ("time_s", "hip_x_m", "hip_y_m", *(f"{s}_rad" for s in SEGMENTS),
+                  "contact_l", "contact_r", "phase")
+_KNOWN_KEYS = {"fps", "units", "segment_lengths_m", "ankle_in_foot_m", "ground", "events",
+               "source", "stairs"}
+
+
+def sidecar_path(csv_path: str | os.PathLike) -> Path:
+    """``X.csv`` -> ``X.json``."""
+    return Path(csv_path).with_suffix(".json")
+
+
+def motion_sidecar(motion: Motion) -> dict:
+    """The ``motion.json`` content of a motion."""
+    doc = {
+        "fps": round(motion.fps, 6),
+        "units": {"length": "m", "angle": "rad", "time": "s"},
+        "segment_lengths_m": dict(motion.skeleton.segment_lengths_m),
+        "ankle_in_foot_m": list(motion.skeleton.ankle_in_foot_m),
+        "ground": {"height_m": motion.ground_height_m},
+        "events": {k: list(v) for k, v in motion.events.items()},
+        "source": dict(motion.source),
+    }
+    if motion.stairs:
+        doc["stairs"] = [dict(s) for s in motion.stairs]
+    doc.update({k: v for k, v in motion.extra.items() if k not in doc})
+    return doc
+
+
+def write_motion(path: str | os.PathLike, motion: Motion) -> None:
+    """Write ``path`` (CSV) and its sidecar JSON together, atomically."""
+    columns = [motion.time_s, motion.hip_xy_m[:, 0], motion.hip_xy_m[:, 1],
+               *motion.angles_rad.T, motion.contact[:, 0].astype(float),
+               motion.contact[:, 1].astype(float), motion.phase]
+    fmt = [".6f", ".6f", ".6f", *[".9f"] * len(SEGMENTS), ".0f", ".0f", ""]
+    text = format_rows(list(MOTION_COLUMNS), columns, fmt)
+    with atomic_paths(path, sidecar_path(path)) as (tmp_csv, tmp_json):
+        tmp_csv.write_text(text, encoding="utf-8")
+        tmp_json.write_text(json.dumps(motion_sidecar(motion), indent=2) + "\n", encoding="utf-8")
+
+
+def read_sidecar(path: str | os.PathLike) -> dict:
+    """The JSON sidecar of a motion CSV (or a JSON path given directly)."""
+    json_path = sidecar_path(path)
+    try:
+        doc = json.loads(json_path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise BadInput(f"{json_path}: sidecar of {path} not found") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise BadInput(f"{json_path}: malformed JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise BadInput(f"{json_path}: expected a JSON object")
+    return doc
+
+
+def read_motion(path: str | os.PathLike) -> Motion:
+    """Read ``motion.csv`` and its sidecar into a ``Motion``; ``BadInput`` if malformed."""
+    table = read_table(path, required=MOTION_COLUMNS, text_columns=("phase",))
+    doc = read_sidecar(path)
+    json_path = sidecar_path(path)
+    try:
+        skeleton = Skeleton(doc["segment_lengths_m"], tuple(doc.get("ankle_in_foot_m",
+                                                                    (0.065, 0.07))))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise BadInput(f"{json_path}: bad segment_lengths_m / ankle_in_foot_m ({exc})") from None
+    numeric = ["time_s", "hip_x_m", "hip_y_m", *(f"{s}_rad" for s in SEGMENTS)]
+    for name in numeric:
+        bad = np.flatnonzero(~np.isfinite(table[name]))
+        if bad.size:
+            raise BadInput(f"{path}:{bad[0] + 2}: column {name} is empty, NaN or infinite")
+    contact = np.stack([table["contact_l"], table["contact_r"]], axis=-1)
+    contact = np.nan_to_num(contact, nan=0.0)
+    if not np.all(np.isin(contact, (0, 1))):
+        raise BadInput(f"{path}: contact_l / contact_r must be 0 or 1")
+    try:
+        ground = float(doc.get("ground", {}).get("height_m", 0.0))
+        return Motion(
+            time_s=table["time_s"],
+            hip_xy_m=np.stack([table["hip_x_m"], table["hip_y_m"]], axis=-1),
+            angles_rad=np.stack([table[f"{s}_rad"] for s in SEGMENTS], axis=-1),
+            skeleton=skeleton, contact=contact.astype(np.int8), phase=table["phase"],
+            ground_height_m=ground,
+            events={k: [float(x) for x in v] for k, v in dict(doc.get("events", {})).items()},
+            source=dict(doc.get("source", {})), stairs=tuple(doc.get("stairs", ())),
+            extra={k: v for k, v in doc.items() if k not in _KNOWN_KEYS})
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise BadInput(f"{path}: {exc}") from None

@@ -1,0 +1,109 @@
+"""Foot contacts, gait events and the phases DS / TO / SS / L of DESIGN.md."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from .skeleton import SIDES
+
+
+def point_contact(height_m: np.ndarray, *, threshold_m: float, min_frames: int = 3,
+                  slip_mps: np.ndarray | None = None, max_slip_mps: float = 0.8) -> np.ndarray:
+    """1 where a sole point rests on the ground, ``(n_frames,)`` int8.
+
+    A point is in contact while it is lower than ``threshold_m`` above the
+    ground and, where ``slip_mps`` (its horizontal speed relative to the ground
+    or belt) is given, slower than ``max_slip_mps``; runs (of contact or of
+    flight) shorter than ``min_frames`` are merged into their neighbours, so a
+    noisy crossing yields one event.
+    """
+    down = np.asarray(height_m) < threshold_m
+    if slip_mps is not None:
+        down &= np.abs(slip_mps) < max_slip_mps
+    structure = np.ones(min_frames, dtype=bool)
+    down = ndimage.binary_closing(down, structure=structure, border_value=0) | down
+    down = ndimage.binary_opening(down, structure=structure)
+    return down.astype(np.int8)
+
+
+def belt_speed_mps(points: dict[str, np.ndarray], time_s: np.ndarray, *, ground_m: float = 0.0,
+                   threshold_m: float = 0.02) -> float:
+    """Horizontal speed of the ground under the stance foot: ~0 overground, -belt on a treadmill.
+
+    The median horizontal velocity of every sole point while it is low.
+    """
+    speeds = []
+    for name in (f"{p}_{s}" for p in ("heel", "toe") for s in SIDES):
+        vx = np.gradient(points[name][:, 0], time_s)
+        speeds.append(vx[points[name][:, 1] - ground_m < threshold_m])
+    low = np.concatenate(speeds)
+    return float(np.median(low)) if low.size else 0.0
+
+
+def gait_phases(points: dict[str, np.ndarray], time_s: np.ndarray, *, ground_m: float = 0.0,
+                threshold_m: float = 0.02, max_slip_mps: float = 0.8,
+                min_frames: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Per-foot contact and the gait phase of each frame.
+
+    Parameters
+    ----------
+    points : dict name -> (n_frames, 2) float, m
+        Needs ``heel_l, toe_l, heel_r, toe_r`` (sole points, world frame).
+    time_s : (n_frames,) float, s
+    ground_m : float
+        Ground height.
+    threshold_m : float
+        A sole point lower than this above the ground is in contact; the toe must
+        also slide slower than ``max_slip_mps`` over the ground (or treadmill belt).
+
+    Returns
+    -------
+    contact : (n_frames, 2) int8
+        Left / right foot touches the ground (heel or toe).
+    phase : (n_frames,) str
+        ``SS`` while one foot is off the ground; with both down, ``L`` while the
+        front foot touches with its heel only, ``TO`` while the rear foot touches
+        with its toe only (landing first), else ``DS``. TO / SS / L name the
+        phase of the leg in swing.
+    """
+    belt = belt_speed_mps(points, time_s, ground_m=ground_m, threshold_m=threshold_m)
+
+    def contact_of(name: str, *, gated: bool) -> np.ndarray:
+        slip = np.gradient(points[name][:, 0], time_s) - belt if gated else None
+        return point_contact(points[name][:, 1] - ground_m, threshold_m=threshold_m,
+                             min_frames=min_frames, slip_mps=slip, max_slip_mps=max_slip_mps)
+
+    # The heel lands fast (it is still sliding at strike): height alone; the toe
+    # skims the floor in mid-swing: height and slip.
+    heel = {s: contact_of(f"heel_{s}", gated=False) for s in SIDES}
+    toe = {s: contact_of(f"toe_{s}", gated=True) for s in SIDES}
+    contact = np.stack([heel[s] | toe[s] for s in SIDES], axis=-1).astype(np.int8)
+    n = contact.shape[0]
+    phase = np.full(n, "DS", dtype="<U2")
+    one_down = contact.sum(axis=1) == 1
+    phase[one_down | (contact.sum(axis=1) == 0)] = "SS"
+    mid_x = {s: 0.5 * (points[f"heel_{s}"][:, 0] + points[f"toe_{s}"][:, 0]) for s in SIDES}
+    front_is_l = mid_x["l"] >= mid_x["r"]
+    both = contact.sum(axis=1) == 2
+    for front, rear, mask in (("l", "r", front_is_l), ("r", "l", ~front_is_l)):
+        sel = both & mask
+        landing = sel & (heel[front] == 1) & (toe[front] == 0)
+        take_off = sel & ~landing & (toe[rear] == 1) & (heel[rear] == 0)
+        phase[landing] = "L"
+        phase[take_off] = "TO"
+    return contact, phase
+
+
+def gait_events(time_s: np.ndarray, contact: np.ndarray) -> dict[str, list[float]]:
+    """Heel-strike (contact onset) and toe-off (contact end) times per side, s.
+
+    Onsets at the clip's first frame and ends at its last are not events.
+    """
+    t = np.asarray(time_s)
+    events: dict[str, list[float]] = {}
+    for i, side in enumerate(SIDES):
+        d = np.diff(np.asarray(contact)[:, i].astype(int))
+        events[f"heel_strike_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == 1)]
+        events[f"toe_off_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == -1)]
+    return events

@@ -1,0 +1,212 @@
+"""A real reference gait from an OpenSim gait-lab TRC file (the six-link biped + trunk).
+
+Steps: project the 3-D markers onto the sagittal plane (vertical and walking
+direction), fill gaps, locate hip, knee and ankle as functional joint centres of
+the marker clusters, drop heel and toe to the sole, and derive segment angles.
+
+Joint centres (documented estimate): in the sagittal plane each joint is the point
+that moves rigidly with both clusters it links (least squares over the trial,
+after a 2-D rigid fit of each cluster per frame): hip = pelvis (ASIS, sacral) with
+thigh cluster, knee = thigh with shank cluster, ankle = shank cluster with the foot
+(heel, midfoot, toe). The biped's single hip is the mean of the two hips.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from .errors import BadInput
+from .motion import Motion, estimate_skeleton, forward_kinematics, segment_angles
+from .phases import gait_events, gait_phases
+from .skeleton import SEGMENTS, SIDES, Skeleton
+from .trc import TrcData
+
+PELVIS = ("R.ASIS", "L.ASIS", "V.Sacral")
+CLUSTERS = {
+    "thigh": ("Thigh.Upper", "Thigh.Front", "Thigh.Rear"),
+    "shank": ("Shank.Upper", "Shank.Front", "Shank.Rear"),
+    "foot": ("Heel", "Midfoot.Sup", "Midfoot.Lat", "Toe.Tip"),
+}
+_SIDE_PREFIX = {"l": "L.", "r": "R."}
+
+
+def fill_gaps(values: np.ndarray, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fill NaN runs of each column by shape-preserving cubic (PCHIP) interpolation.
+
+    Parameters
+    ----------
+    values : (n_frames, ...) float
+    time_s : (n_frames,) float
+
+    Returns
+    -------
+    filled : same shape as ``values``
+    was_gap : (n_frames, ...) bool
+    """
+    flat = np.asarray(values, dtype=float).reshape(len(time_s), -1).copy()
+    gap = ~np.isfinite(flat)
+    for j in range(flat.shape[1]):
+        ok = ~gap[:, j]
+        if ok.sum() < 2:
+            raise BadInput(f"column {j} has fewer than two samples; cannot fill gaps")
+        if gap[:, j].any():
+            flat[gap[:, j], j] = PchipInterpolator(time_s[ok], flat[ok, j],
+                                                   extrapolate=True)(time_s[gap[:, j]])
+    return flat.reshape(np.shape(values)), gap.reshape(np.shape(values))
+
+
+def sagittal_axes(trc_xyz_m: np.ndarray, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Unit forward and up vectors of the sagittal plane, each ``(3,)``.
+
+    Up is the lab's vertical (OpenSim: +Y). Forward is the horizontal direction
+    from the sacral marker to the ASIS midpoint (the way the pelvis faces), which
+    holds on a treadmill as overground.
+    """
+    up = np.array([0.0, 1.0, 0.0])
+    pick = {n: trc_xyz_m[:, names.index(n)] for n in PELVIS}
+    facing = np.nanmean(0.5 * (pick["R.ASIS"] + pick["L.ASIS"]) - pick["V.Sacral"], axis=0)
+    facing -= up * facing @ up
+    return facing / np.linalg.norm(facing), up
+
+
+def _rigid(ref: np.ndarray, cur: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rotation (3, 3) and translation (3,) taking ``ref`` (k, 3) onto ``cur`` (k, 3) (Kabsch)."""
+    rc, cc = ref.mean(0), cur.mean(0)
+    u, _, vt = np.linalg.svd((ref - rc).T @ (cur - cc))
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    rot = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return rot, cc - rot @ rc
+
+
+def _cluster_frames(cluster: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame rigid transforms of a cluster ``(n_frames, k, 3)`` from its median shape."""
+    ref = np.median(cluster - cluster.mean(axis=1, keepdims=True), axis=0)
+    rots, trans = zip(*(_rigid(ref, c) for c in cluster), strict=True)
+    return np.asarray(rots), np.asarray(trans)
+
+
+def functional_joint_centre(cluster_a: np.ndarray, cluster_b: np.ndarray, *,
+                            carried_by: str = "mean") -> np.ndarray:
+    """The point fixed in both clusters, in the world frame per frame, ``(n_frames, 3)``.
+
+    Solves ``R_a p_a + t_a = R_b p_b + t_b`` for the local points ``p_a, p_b`` in
+    least squares over all frames (minimum norm along a hinge's axis, i.e. nearest
+    the clusters' centres) and returns the world point as carried by cluster
+    ``"a"``, ``"b"`` or the ``"mean"`` of both.
+    """
+    ra, ta = _cluster_frames(cluster_a)
+    rb, tb = _cluster_frames(cluster_b)
+    ca, cb = cluster_a.mean(axis=(0, 1)), cluster_b.mean(axis=(0, 1))
+    # unknowns relative to a common guess (midpoint of the clusters) keep min-norm sensible
+    guess = 0.5 * (ca + cb)
+    ga = np.einsum("nji,nj->ni", ra, guess - ta).mean(0)
+    gb = np.einsum("nji,nj->ni", rb, guess - tb).mean(0)
+    lhs = np.concatenate([ra, -rb], axis=2).reshape(-1, 6)
+    rhs = (tb - ta + rb @ gb - ra @ ga).reshape(-1)
+    sol, *_ = np.linalg.lstsq(lhs, rhs, rcond=1e-3)
+    in_a, in_b = ra @ (ga + sol[:3]) + ta, rb @ (gb + sol[3:]) + tb
+    return {"a": in_a, "b": in_b, "mean": 0.5 * (in_a + in_b)}[carried_by]
+
+
+def _foot_sole_points(foot: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Heel and toe sole points of a foot cluster ``(n_frames, 4, 3)`` (heel first, toe last).
+
+    The heel marker is dropped to the floor by its height in the flattest, lowest
+    frames (mid-stance), rigidly with the fitted cluster; the toe marker likewise by
+    its own mid-stance height. The rigid foot of the biped runs from the heel sole
+    point towards the toe sole point with the median heel-to-toe length, so the
+    toe neither dips into the floor at push-off nor does the foot change length.
+    """
+    rots, trans = _cluster_frames(foot)
+    heel, toe = foot[:, 0], foot[:, -1]
+    low = np.maximum(heel @ up, toe @ up)
+    flat = np.flatnonzero(low <= np.quantile(low, 0.15))
+    world = heel[flat] - np.outer(heel[flat] @ up, up)
+    local = np.median(np.einsum("nji,nj->ni", rots[flat], world - trans[flat]), axis=0)
+    heel_sole = rots @ local + trans
+    toe_sole = toe - up * np.median(toe[flat] @ up)
+    direction = toe_sole - heel_sole
+    length = np.linalg.norm(direction, axis=-1, keepdims=True)
+    return heel_sole, heel_sole + direction / length * np.median(length)
+
+
+def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], dict]:
+    """Sagittal biped points from an OpenSim gait marker set.
+
+    Returns
+    -------
+    time_s : (n_frames,) float, s
+    points : dict name -> (n_frames, 2) float, m
+        Sagittal ``hip, shoulder`` and per side ``hip, knee, ankle, heel, toe``
+        (heel, toe on the sole); ``hip`` is the mid-hip.
+    points3 : dict name -> (n_frames, 3) float, m
+        The same points in the lab's 3-D frame.
+    info : dict
+        ``filled`` cells per marker, the projection axes.
+    """
+    needed = [*PELVIS, "R.Acromium", "L.Acromium"] + [
+        _SIDE_PREFIX[s] + m for s in SIDES for c in CLUSTERS.values() for m in c]
+    missing = [m for m in needed if m not in trc.names]
+    if missing:
+        raise BadInput(f"TRC lacks the OpenSim gait markers {', '.join(missing[:4])}")
+    xyz, gap = fill_gaps(trc.in_metres(), trc.time_s)
+    forward, up = sagittal_axes(xyz, trc.names)
+    get = {n: xyz[:, i] for i, n in enumerate(trc.names)}
+    pelvis = np.stack([get[m] for m in PELVIS], axis=1)
+    points3: dict[str, np.ndarray] = {
+        "shoulder": 0.5 * (get["R.Acromium"] + get["L.Acromium"])}
+    for side in SIDES:
+        cl = {k: np.stack([get[_SIDE_PREFIX[side] + m] for m in v], axis=1)
+              for k, v in CLUSTERS.items()}
+        # The hip rides on the thigh cluster (so hip->knee keeps its length); knee
+        # and ankle are the mean of what their two clusters carry.
+        points3[f"hip_{side}"] = functional_joint_centre(pelvis, cl["thigh"], carried_by="b")
+        points3[f"knee_{side}"] = functional_joint_centre(cl["thigh"], cl["shank"])
+        points3[f"ankle_{side}"] = functional_joint_centre(cl["shank"], cl["foot"])
+        points3[f"heel_{side}"], points3[f"toe_{side}"] = _foot_sole_points(cl["foot"], up)
+    points3["hip"] = 0.5 * (points3["hip_l"] + points3["hip_r"])
+    points = {k: np.stack([v @ forward, v @ up], axis=-1) for k, v in points3.items()}
+    info = {"filled": {n: int(gap[:, i, 0].sum()) for i, n in enumerate(trc.names)},
+            "forward": forward.tolist(), "up": up.tolist()}
+    return trc.time_s.copy(), points, points3, info
+
+
+def segment_lengths_3d(points3: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per-frame 3-D length of each segment, ``name -> (n_frames,)`` m (legs from their own hip)."""
+    out = {"trunk": np.linalg.norm(points3["shoulder"] - points3["hip"], axis=-1)}
+    for side in SIDES:
+        for seg, (a, b) in {"thigh": ("hip", "knee"), "shank": ("knee", "ankle"),
+                            "foot": ("heel", "toe")}.items():
+            out[f"{seg}_{side}"] = np.linalg.norm(points3[f"{b}_{side}"] - points3[f"{a}_{side}"],
+                                                  axis=-1)
+    return out
+
+
+def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
+    """The reference gait as a ``Motion`` (treadmill: the hip stays in place).
+
+    Segment angles are the directions of the sagittal projections of the segments
+    (thighs from their own hip); segment lengths the medians of the projections.
+    The figure is then lifted so that the stance soles rest on y = 0.
+    """
+    time_s, points, _, info = reference_points(trc)
+    angles = segment_angles(points)
+    for side in SIDES:  # thighs point from their own hip
+        d = points[f"knee_{side}"] - points[f"hip_{side}"]
+        angles[:, SEGMENTS.index(f"thigh_{side}")] = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    # one hip carries both legs: a symmetric figure (mean of the sides) keeps both feet down
+    measured = estimate_skeleton(points)
+    lengths = {s: 0.5 * (measured.length(s.replace("_r", "_l")) +
+                         measured.length(s.replace("_l", "_r"))) for s in SEGMENTS}
+    skeleton = Skeleton(lengths, measured.ankle_in_foot_m)
+    hip = points["hip"].copy()
+    points = forward_kinematics(angles, hip, skeleton)
+    soles = np.concatenate([points[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in SIDES])
+    hip[:, 1] -= np.quantile(soles, 0.1)
+    points = forward_kinematics(angles, hip, skeleton)
+    contact, phase = gait_phases(points, time_s, threshold_m=0.02)
+    return Motion(time_s=time_s, hip_xy_m=hip, angles_rad=angles, skeleton=skeleton,
+                  contact=contact, phase=phase, events=gait_events(time_s, contact),
+                  source={"kind": "trc", "path": source_path, "mirrored": False,
+                          "treadmill": True}, extra={"reference": info})
