@@ -1,0 +1,213 @@
+"""Offscreen moderngl renderer: backdrop, ground, stairs and instanced capsules, MSAA."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .context import gl_context
+from .shaders import BACKDROP_FS, BACKDROP_VS, CAPSULE_FS, CAPSULE_VS
+from .view import View
+
+# One capsule instance: p0 (2), p1 (2), radius, depth, rgba (4), mode -> 11 float32.
+INSTANCE_FLOATS = 11
+MODE_SHADED, MODE_SOFT, MODE_FLAT = 0.0, 1.0, 2.0
+_ARC_SEGMENTS = 24
+
+
+def capsule_row(p0, p1, radius_m: float, depth: float, rgba, mode: float = MODE_SHADED):
+    """One instance row (see ``INSTANCE_FLOATS``); ``depth`` in (0, 1), smaller is nearer."""
+    return [p0[0], p0[1], p1[0], p1[1], radius_m, depth, *rgba, mode]
+
+
+def _capsule_template() -> tuple[np.ndarray, np.ndarray]:
+    """Triangle-fan template: a midpoint and two half circles, as vertices and indices."""
+    half = np.linspace(-np.pi / 2, np.pi / 2, _ARC_SEGMENTS + 1)
+    rim = [(1.0, a) for a in half] + [(0.0, a + np.pi) for a in half]
+    verts = np.array([(-1.0, 0.0), *rim], dtype="f4")
+    k = len(rim)
+    idx = np.array([(0, 1 + i, 1 + (i + 1) % k) for i in range(k)], dtype="i4")
+    return verts, idx
+
+
+@dataclass(frozen=True)
+class Backdrop:
+    """Colours of the wall and floor; optional wall / floor textures (uint8 RGB arrays)."""
+
+    sky_top: tuple[float, float, float] = (0.80, 0.85, 0.92)
+    sky_bottom: tuple[float, float, float] = (0.96, 0.96, 0.95)
+    floor_near: tuple[float, float, float] = (0.55, 0.56, 0.58)
+    floor_far: tuple[float, float, float] = (0.72, 0.73, 0.74)
+    stair_colour: tuple[float, float, float] = (0.62, 0.60, 0.57)
+    grid_m: float = 0.5
+    wall_texture: np.ndarray | None = None
+    floor_texture: np.ndarray | None = None
+    texture_tile_m: float = 2.0
+
+
+class Renderer:
+    """Draws frames of ``width`` x ``height`` px and reads them back as arrays.
+
+    Parameters
+    ----------
+    width, height : int
+        Frame size in pixels.
+    samples : int
+        MSAA samples (clamped to what the driver offers).
+    """
+
+    def __init__(self, width: int, height: int, *, samples: int = 4,
+                 backdrop: Backdrop | None = None) -> None:
+        if width < 16 or height < 16:
+            raise ValueError(f"frame size {width}x{height} is too small")
+        self.width, self.height = int(width), int(height)
+        self.backdrop = backdrop or Backdrop()
+        ctx = self.ctx = gl_context()
+        self.samples = int(min(samples, ctx.max_samples)) if samples > 1 else 0
+        self._msaa = ctx.framebuffer(
+            color_attachments=[ctx.renderbuffer((width, height), 4, samples=self.samples)],
+            depth_attachment=ctx.depth_renderbuffer((width, height), samples=self.samples))
+        self._resolved = ctx.framebuffer(
+            color_attachments=[ctx.renderbuffer((width, height), 4)])
+        self._caps = ctx.program(vertex_shader=CAPSULE_VS, fragment_shader=CAPSULE_FS)
+        self._back = ctx.program(vertex_shader=BACKDROP_VS, fragment_shader=BACKDROP_FS)
+        verts, idx = _capsule_template()
+        self._tmpl = ctx.buffer(verts.tobytes())
+        self._idx = ctx.buffer(idx.tobytes())
+        self._inst = ctx.buffer(reserve=INSTANCE_FLOATS * 4 * 256, dynamic=True)
+        self._inst_capacity = 256
+        self._caps_vao = self._make_capsule_vao()
+        self._quad = ctx.buffer(reserve=7 * 4 * 6 * 512, dynamic=True)
+        self._back_vao = ctx.vertex_array(self._back,
+                                          [(self._quad, "2f 4f 1f", "pos", "colour", "tex")])
+        self._textures = []
+        b = self.backdrop
+        if b.wall_texture is not None and b.floor_texture is not None:
+            for unit, img in ((0, b.wall_texture), (1, b.floor_texture)):
+                tex = ctx.texture((img.shape[1], img.shape[0]), 3,
+                                  np.ascontiguousarray(img[::-1], dtype=np.uint8).tobytes())
+                tex.repeat_x = tex.repeat_y = True
+                tex.build_mipmaps()
+                self._textures.append((unit, tex))
+        self._set_backdrop_uniforms()
+
+    def _make_capsule_vao(self):
+        return self.ctx.vertex_array(
+            self._caps,
+            [(self._tmpl, "2f", "tmpl"),
+             (self._inst, "2f 2f 1f 1f 4f 1f/i", "p0", "p1", "radius", "depth", "colour", "mode")],
+            index_buffer=self._idx)
+
+    def _set_backdrop_uniforms(self) -> None:
+        if self._textures:
+            self._back["wall_tex"].value, self._back["floor_tex"].value = 0, 1
+            self._back["tex_m"].value = float(self.backdrop.texture_tile_m)
+        light = np.array([-0.45, 0.65, 0.62])
+        self._caps["light_dir"].value = tuple(light / np.linalg.norm(light))
+
+    def _backdrop_vertices(self, view: View, ground_y_m: float,
+                           treads: list[tuple[float, float, float]]) -> np.ndarray:
+        """Triangles of wall, floor, grid, ground line and stairs: ``(k, 7)`` pos, rgba, tex."""
+        b = self.backdrop
+        px = 1.0 / view.px_per_m
+        cx, cy = view.centre_xy_m
+        x0, x1 = cx - (self.width / 2 + 2) * px, cx + (self.width / 2 + 2) * px
+        y0, y1 = cy - (self.height / 2 + 2) * px, cy + (self.height / 2 + 2) * px
+        tex_wall, tex_floor = (1.0, 2.0) if self._textures else (0.0, 0.0)
+        tris: list[list[float]] = []
+
+        def quad(xa, xb, ya, yb, c_bottom, c_top, tex=0.0):
+            lo = [*c_bottom, tex]
+            hi = [*c_top, tex]
+            tris.extend([[xa, ya, *lo], [xb, ya, *lo], [xa, yb, *hi],
+                         [xb, ya, *lo], [xb, yb, *hi], [xa, yb, *hi]])
+
+        g = min(max(ground_y_m, y0), y1)
+        quad(x0, x1, g, y1, (*b.sky_bottom, 1.0), (*b.sky_top, 1.0), tex_wall)
+        quad(x0, x1, y0, g, (*b.floor_near, 1.0), (*b.floor_far, 1.0), tex_floor)
+        if b.grid_m > 0:
+            for k in range(int(np.floor(x0 / b.grid_m)), int(np.ceil(x1 / b.grid_m)) + 1):
+                x = k * b.grid_m
+                quad(x - 0.5 * px, x + 0.5 * px, y0, g, (0, 0, 0, 0.15), (0, 0, 0, 0.15))
+        line = (0.0, 0.0, 0.0, 0.45)
+        quad(x0, x1, ground_y_m - 0.75 * px, ground_y_m + 0.75 * px, line, line)
+        for xa, xb, h in treads:
+            quad(xa, xb, ground_y_m, h, (*b.stair_colour, 1.0), (*b.stair_colour, 1.0))
+            quad(xa, xb, h - 0.75 * px, h + 0.75 * px, line, line)
+            quad(xa - 0.75 * px, xa + 0.75 * px, ground_y_m, h, line, line)
+        return np.asarray(tris, dtype="f4")
+
+    def _upload(self, rows: np.ndarray) -> int:
+        rows = np.ascontiguousarray(rows, dtype="f4").reshape(-1, INSTANCE_FLOATS)
+        if rows.shape[0] > self._inst_capacity:
+            self._inst_capacity = int(2 ** np.ceil(np.log2(rows.shape[0])))
+            self._inst.orphan(self._inst_capacity * INSTANCE_FLOATS * 4)
+        self._inst.write(rows.tobytes())
+        return rows.shape[0]
+
+    def _draw_instances(self, rows: np.ndarray | None) -> None:
+        if rows is None or len(rows) == 0:
+            return
+        n = self._upload(rows)
+        self._caps_vao.render(instances=n)
+
+    def draw(self, view: View, opaque: np.ndarray, *, translucent: np.ndarray | None = None,
+             ground_y_m: float = 0.0, treads: list[tuple[float, float, float]] = ()) -> None:
+        """Draw one frame into the MSAA buffer (read it with :meth:`read`).
+
+        Parameters
+        ----------
+        view : View
+        opaque : (n, 11) float
+            Capsule rows drawn with depth test and write (:func:`capsule_row`).
+        translucent : (m, 11) float, optional
+            Rows blended on top (ghost figure, shadows), depth-tested, not written.
+        treads : list of (x0_m, x1_m, height_m)
+            Stair treads drawn as solid blocks down to the ground.
+        """
+        import moderngl
+
+        ctx = self.ctx
+        self._msaa.use()
+        ctx.viewport = (0, 0, self.width, self.height)
+        ctx.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
+        scale, offset = view.ndc_scale_offset()
+        for prog in (self._caps, self._back):
+            prog["scale"].value = tuple(scale)
+            prog["offset"].value = tuple(offset)
+        for unit, tex in self._textures:
+            tex.use(location=unit)
+        verts = self._backdrop_vertices(view, ground_y_m, list(treads)[:64])
+        self._quad.orphan(max(verts.nbytes, 7 * 4 * 6 * 512))
+        self._quad.write(verts.tobytes())
+        ctx.disable(moderngl.DEPTH_TEST)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        self._back_vao.render(moderngl.TRIANGLES, vertices=len(verts))
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        ctx.depth_func = "<="
+        self._draw_instances(opaque)
+        if translucent is not None and len(translucent):
+            ctx.depth_mask = False
+            self._draw_instances(translucent)
+            ctx.depth_mask = True
+
+    def read(self) -> np.ndarray:
+        """The last drawn frame, ``(height, width, 3)`` uint8, row 0 at the top."""
+        self.ctx.copy_framebuffer(self._resolved, self._msaa)
+        data = self._resolved.read(components=3, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)[::-1]
+
+    def render(self, view: View, opaque: np.ndarray, **kwargs) -> np.ndarray:
+        """:meth:`draw` then :meth:`read`."""
+        self.draw(view, opaque, **kwargs)
+        return self.read()
+
+    def release(self) -> None:
+        for obj in (self._msaa, self._resolved, self._tmpl, self._idx, self._inst, self._quad,
+                    self._caps_vao, self._back_vao, self._caps, self._back):
+            obj.release()
+        for _, tex in self._textures:
+            tex.release()

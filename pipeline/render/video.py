@@ -1,0 +1,140 @@
+"""H.264 MP4 in and out with PyAV; encoding runs in a thread, overlapped with rendering."""
+
+from __future__ import annotations
+
+import os
+import queue
+import threading
+from collections.abc import Iterator
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import atomic_paths
+from ..errors import BadInput
+
+
+class VideoWriter:
+    """Encode RGB frames to an H.264 MP4 (yuv420p) in a background thread.
+
+    The file appears at ``path`` only when the writer is closed without error.
+
+    Parameters
+    ----------
+    path : output ``.mp4``
+    width, height : int, even
+    fps : float
+    crf : int
+        x264 constant rate factor (lower = better quality, larger file).
+    """
+
+    def __init__(self, path: str | os.PathLike, *, width: int, height: int, fps: float,
+                 crf: int = 20, preset: str = "veryfast", queue_size: int = 16) -> None:
+        if width % 2 or height % 2:
+            raise BadInput(f"H.264 needs an even frame size, got {width}x{height}")
+        self.path = Path(path)
+        self._atomic = atomic_paths(self.path)
+        (self._tmp,) = self._atomic.__enter__()
+        import av
+
+        self._container = av.open(str(self._tmp), mode="w", format="mp4")
+        rate = Fraction(fps).limit_denominator(1001)
+        stream = self._container.add_stream("libx264", rate=rate)
+        stream.width, stream.height, stream.pix_fmt = width, height, "yuv420p"
+        stream.options = {"crf": str(crf), "preset": preset}
+        stream.codec_context.thread_count = 0
+        self._stream = stream
+        self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._encode_loop, daemon=True)
+        self._thread.start()
+        self.frames_written = 0
+
+    def _encode_loop(self) -> None:
+        import av
+
+        try:
+            while (frame := self._queue.get()) is not None:
+                vf = av.VideoFrame.from_ndarray(frame, format="rgb24")
+                for packet in self._stream.encode(vf):
+                    self._container.mux(packet)
+            for packet in self._stream.encode():
+                self._container.mux(packet)
+        except BaseException as exc:  # re-raised in the caller's thread
+            self._error = exc
+            while self._queue.get() is not None:
+                pass
+
+    def write(self, frame_rgb: np.ndarray) -> None:
+        """Queue one ``(height, width, 3)`` uint8 frame."""
+        if self._error is not None:
+            raise self._error
+        self._queue.put(np.ascontiguousarray(frame_rgb, dtype=np.uint8))
+        self.frames_written += 1
+
+    def close(self, *, discard: bool = False) -> None:
+        """Flush and finish the file (``discard``: drop it, leaving nothing behind)."""
+        self._queue.put(None)
+        self._thread.join()
+        self._container.close()
+        err = self._error or (RuntimeError("discarded") if discard else None)
+        if err is None:
+            self._atomic.__exit__(None, None, None)
+        else:
+            self._atomic.__exit__(type(err), err, None)
+            if not discard:
+                raise err
+
+    def __enter__(self) -> VideoWriter:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(discard=exc_type is not None)
+
+
+def probe_video(path: str | os.PathLike) -> dict:
+    """Width, height, frame rate, frame count (estimate) and duration of a video file."""
+    import av
+
+    p = Path(path)
+    if not p.is_file():
+        raise BadInput(f"{path}: no such file")
+    try:
+        with av.open(str(p)) as container:
+            if not container.streams.video:
+                raise BadInput(f"{path}: holds no video stream")
+            s = container.streams.video[0]
+            rate = float(s.average_rate or s.guessed_rate or 0) or None
+            duration = float(s.duration * s.time_base) if s.duration else None
+            return {"width": s.codec_context.width, "height": s.codec_context.height,
+                    "fps": rate, "frames": int(s.frames) or None, "duration_s": duration,
+                    "codec": s.codec_context.name}
+    except BadInput:
+        raise
+    except Exception as exc:
+        raise BadInput(f"{path}: not a readable video ({str(exc).splitlines()[0][:100]})") from None
+
+
+def iter_frames(path: str | os.PathLike) -> Iterator[tuple[float, np.ndarray]]:
+    """Decode a video: ``(time_s, (height, width, 3) uint8 RGB)`` per frame, as decoded.
+
+    Times come from the stream's timestamps, relative to the first frame.
+    """
+    import av
+
+    probe_video(path)
+    t0 = None
+    try:
+        with av.open(str(path)) as container:
+            stream = container.streams.video[0]
+            stream.thread_type = "AUTO"
+            for index, frame in enumerate(container.decode(stream)):
+                t = float(frame.time) if frame.time is not None else index / float(
+                    stream.average_rate or 30)
+                t0 = t if t0 is None else t0
+                yield t - t0, frame.to_ndarray(format="rgb24")
+    except av.FFmpegError as exc:
+        raise BadInput(f"{path}: corrupt video ({str(exc).splitlines()[0][:100]})") from None
+    if t0 is None:
+        raise BadInput(f"{path}: the video has no frames")
