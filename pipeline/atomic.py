@@ -8,6 +8,9 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
 
 @contextlib.contextmanager
 def atomic_paths(*targets: str | os.PathLike) -> Iterator[list[Path]]:
@@ -24,6 +27,7 @@ def atomic_paths(*targets: str | os.PathLike) -> Iterator[list[Path]]:
             fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=final.suffix or ".tmp",
                                         dir=final.parent)
             os.close(fd)
+            os.chmod(name, 0o666 & ~_UMASK)
             temps.append(Path(name))
         yield temps
         for tmp, final in zip(temps, finals, strict=True):

@@ -1,0 +1,181 @@
+"""The ``rotosynth`` command line: parse and validate at the edge, then call the stages."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from .errors import BadInput
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error in one line with exit status 2."""
+
+    def error(self, message: str):  # noqa: D102
+        sys.stderr.write(f"rotosynth: error: {message} (see `rotosynth {self._sub} --help`)\n"
+                         if getattr(self, "_sub", "") else f"rotosynth: error: {message}\n")
+        sys.exit(2)
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
+    if w < 64 or h < 64 or w > 7680 or h > 4320 or w % 2 or h % 2:
+        raise argparse.ArgumentTypeError(f"size must be even, 64x64 to 7680x4320, got {text!r}")
+    return w, h
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0 and value < 1e6):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _mp4(text: str) -> Path:
+    if not text.lower().endswith(".mp4"):
+        raise argparse.ArgumentTypeError(f"output must be an .mp4 file, got {text!r}")
+    return Path(text)
+
+
+def _progress(total: int, desc: str):
+    """A tqdm progress bar on a terminal, nothing otherwise; returns (update, close)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit="frame", disable=not sys.stderr.isatty(),
+               leave=False)
+    return bar.update, bar.close
+
+
+def cmd_render(args) -> int:
+    from .motion_io import read_motion
+    from .render.clip import RenderOptions, output_times, render_motion
+
+    motion = read_motion(args.motion)
+    ghost = read_motion(args.ghost) if args.ghost else None
+    w, h = args.size
+    options = RenderOptions(width=w, height=h, fps=args.fps, follow=not args.static,
+                            near_side="l" if motion.source.get("mirrored") else "r")
+    update, close = _progress(len(output_times(motion, args.fps)), "render")
+    try:
+        info = render_motion(motion, args.output, options=options, ghost=ghost, progress=update)
+    finally:
+        close()
+    print(f"{args.output}: {info['frames']} frames {w}x{h} in {info['seconds']:.1f} s "
+          f"({info['fps']:.0f} fps)")
+    return 0
+
+
+def cmd_film(args) -> int:
+    from .film import FilmOptions, film_motion
+    from .motion_io import read_motion
+
+    motion = read_motion(args.motion)
+    w, h = args.size
+    try:
+        options = FilmOptions(width=w, height=h, fps=args.fps, direction=args.direction,
+                              walk=args.walk, noise_dn=args.noise, blur_subframes=args.blur,
+                              seed=args.seed, marker_diameter_frac=args.marker_size)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    n = int((motion.time_s[-1] - motion.time_s[0]) * (args.fps or motion.fps)) + 1
+    update, close = _progress(n, "film")
+    try:
+        info = film_motion(motion, args.output, options=options, progress=update)
+    finally:
+        close()
+    stem = Path(args.output).with_suffix("")
+    print(f"{args.output}: {info['frames']} frames, {info['px_per_m']:.1f} px/m; truth in "
+          f"{stem}_truth.csv, {stem}_motion.csv, {stem}_film.json")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .motion_io import read_motion
+    from .render.clip import RenderOptions, render_motion
+
+    samples = REPO_ROOT / "sample_videos"
+    if not samples.is_dir():
+        samples = Path.cwd() / "sample_videos"
+    scuff = samples / "walk_scuff_motion.csv"
+    if not scuff.is_file():
+        raise BadInput(f"{scuff}: sample motion not found (run from the repository)")
+    out = Path(args.output)
+    motion = read_motion(scuff)
+    update, close = _progress(motion.n_frames, "demo")
+    try:
+        info = render_motion(motion, out / "clip.mp4", options=RenderOptions(), progress=update)
+    finally:
+        close()
+    print(f"demo: rendered the sample motion {scuff.name} -> {out / 'clip.mp4'} "
+          f"({info['frames']} frames, {info['fps']:.0f} fps)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="rotosynth", description="Marker video to editable planar biped "
+                     "animation (track, identify, edit, synthesise, render).")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    p = sub.add_parser("render", help="render a motion to an H.264 clip")
+    p.add_argument("motion", help="motion.csv (with its .json sidecar)")
+    p.add_argument("-o", "--output", required=True, type=_mp4, help="clip .mp4")
+    p.add_argument("--size", type=_size, default=(1280, 720), help="WxH (default 1280x720)")
+    p.add_argument("--fps", type=_positive, default=None, help="frame rate (default: motion's)")
+    p.add_argument("--ghost", default=None, help="second motion drawn translucent")
+    p.add_argument("--static", action="store_true", help="fixed camera framing the whole motion")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("film", help="virtual camera: synthetic capture + ground truth")
+    p.add_argument("motion", help="motion.csv (with its .json sidecar)")
+    p.add_argument("-o", "--output", required=True, type=_mp4, help="video .mp4")
+    p.add_argument("--size", type=_size, default=(960, 540), help="WxH (default 960x540)")
+    p.add_argument("--fps", type=_positive, default=None, help="frame rate (default: motion's)")
+    p.add_argument("--direction", choices=("ltr", "rtl"), default="ltr",
+                   help="walks left-to-right or right-to-left")
+    p.add_argument("--walk", choices=("as-is", "overground", "treadmill"), default="as-is")
+    p.add_argument("--noise", type=float, default=2.5, help="sensor noise, 8-bit levels (std)")
+    p.add_argument("--blur", type=int, default=3, help="sub-frames per frame (motion blur)")
+    p.add_argument("--marker-size", type=_positive, default=0.028,
+                   help="marker diameter / subject height")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_film)
+
+    p = sub.add_parser("demo", help="run the pipeline on the committed sample video")
+    p.add_argument("-o", "--output", default="demo_out", help="folder (default ./demo_out)")
+    p.set_defaults(func=cmd_demo)
+    for name, sp in sub.choices.items():
+        sp._sub = name
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except BadInput as exc:
+        sys.stderr.write(f"rotosynth {args.command}: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("rotosynth: interrupted\n")
+        return 130
+    except Exception as exc:  # an internal error: one line unless debugging
+        if os.environ.get("ROTOSYNTH_DEBUG"):
+            raise
+        sys.stderr.write(f"rotosynth {args.command}: internal error: "
+                         f"{type(exc).__name__}: {exc}\n")
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

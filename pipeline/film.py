@@ -1,0 +1,240 @@
+"""``rotosynth film``: a virtual side-view camera that films a motion as a real capture would.
+
+The figure gets limb volume and the coloured disc markers of DESIGN.md; the far leg
+is drawn behind the trunk and the near leg (so its markers hide when the legs
+cross); the wall and floor are textured, the lighting uneven; each frame
+integrates several sub-frame renders over the shutter time (motion blur), gets
+sensor noise, and the clip is H.264-compressed. The truth beside the video:
+
+* ``<stem>_truth.csv``: markers.csv layout; ``u_px, v_px`` the true disc centre
+  (mean over the exposure) in the video's pixels, ``x_m, y_m`` the world point,
+  ``ok`` 1 where at least half the disc is visible, 0 where it is hidden;
+* ``<stem>_motion.csv`` + ``.json``: the motion filmed (world frame, x forward);
+* ``<stem>_film.json``: the camera (scale, centre, direction) and the options.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage
+
+from .atomic import write_text_atomic
+from .markers_io import FILLED, MEASURED, MarkerTable, write_markers
+from .motion import Motion, forward_kinematics
+from .motion_io import write_motion
+from .phases import belt_speed_mps
+from .render.clip import resample_motion_arrays, treads_of
+from .render.renderer import Backdrop, Renderer
+from .render.scene import FigureStyle, figure_rows, head_top, marker_layer
+from .render.video import VideoWriter
+from .render.view import View, framing_views
+from .skeleton import MARKERS, SEGMENT_POINTS
+
+
+@dataclass(frozen=True)
+class FilmOptions:
+    """The virtual camera's settings (validated at the CLI edge)."""
+
+    width: int = 960
+    height: int = 540
+    fps: float | None = None            # None: the motion's own rate
+    direction: str = "ltr"              # "ltr": walks left to right; "rtl": right to left
+    walk: str = "as-is"                 # "as-is", "overground" or "treadmill"
+    noise_dn: float = 2.5               # sensor noise, std of 8-bit levels
+    blur_subframes: int = 3             # renders averaged per frame
+    shutter: float = 0.5                # exposure as a fraction of the frame interval
+    marker_diameter_frac: float = 0.028  # disc diameter / subject height
+    lighting: float = 0.35              # depth of the uneven lighting (0: flat)
+    crf: int = 22
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.direction not in ("ltr", "rtl"):
+            raise ValueError("direction must be 'ltr' or 'rtl'")
+        if self.walk not in ("as-is", "overground", "treadmill"):
+            raise ValueError("walk must be 'as-is', 'overground' or 'treadmill'")
+        if self.width % 2 or self.height % 2 or self.width < 64 or self.height < 64:
+            raise ValueError(f"size must be even and at least 64x64, got {self.width}x{self.height}")
+        if self.blur_subframes < 1 or not 0 <= self.shutter <= 1 or self.noise_dn < 0:
+            raise ValueError("blur_subframes >= 1, 0 <= shutter <= 1, noise >= 0")
+
+
+FILM_STYLE = FigureStyle(near_rgb=(0.20, 0.23, 0.32), far_rgb=(0.14, 0.16, 0.22),
+                         trunk_rgb=(0.42, 0.42, 0.46), joint_rgb=(0.20, 0.23, 0.32),
+                         head_rgb=(0.72, 0.56, 0.45), joints=False)
+
+
+def _smooth_noise(rng: np.random.Generator, size: int, scales: tuple[float, ...]) -> np.ndarray:
+    """Tileable multi-octave noise in [0, 1], ``(size, size)``."""
+    out = np.zeros((size, size))
+    for k, sigma in enumerate(scales):
+        layer = ndimage.gaussian_filter(rng.normal(size=(size, size)), sigma, mode="wrap")
+        out += layer / (layer.std() + 1e-9) / (k + 1)
+    out -= out.min()
+    return out / max(out.max(), 1e-9)
+
+
+def textures(seed: int, size: int = 256) -> tuple[np.ndarray, np.ndarray]:
+    """A plaster-and-panel wall and a wooden floor, uint8 RGB ``(size, size, 3)`` each."""
+    rng = np.random.default_rng(seed)
+    n = _smooth_noise(rng, size, (24.0, 6.0, 1.5))
+    wall = 0.55 + 0.35 * n
+    wall[:: size // 4, :] *= 0.8  # panel seams
+    wall_rgb = np.stack([wall * 0.95, wall * 0.90, wall * 0.82], -1)
+    grain = _smooth_noise(rng, size, (1.0, 3.0))
+    planks = (np.arange(size)[None, :] // (size // 8)) % 2
+    wood = 0.45 + 0.25 * grain + 0.08 * planks
+    floor_rgb = np.stack([wood * 0.85, wood * 0.62, wood * 0.42], -1)
+    to8 = lambda a: np.clip(a * 255, 0, 255).astype(np.uint8)  # noqa: E731
+    return to8(wall_rgb), to8(floor_rgb)
+
+
+def lighting_field(width: int, height: int, *, depth: float, seed: int) -> np.ndarray:
+    """Multiplicative illumination ``(height, width, 1)``: a soft off-centre light and falloff."""
+    rng = np.random.default_rng(seed + 7919)
+    v, u = np.mgrid[0:height, 0:width].astype(float)
+    cu, cv = rng.uniform(0.2, 0.8) * width, rng.uniform(0.0, 0.4) * height
+    spot = np.exp(-(((u - cu) / (0.6 * width)) ** 2 + ((v - cv) / (0.9 * height)) ** 2))
+    field = (1 - depth) + depth * 1.35 * spot
+    return field[..., None].astype(np.float32)
+
+
+def prepare_motion(motion: Motion, walk: str) -> Motion:
+    """Convert between treadmill and overground walking for filming."""
+    if walk == "as-is":
+        return motion
+    pts = motion.points()
+    belt = belt_speed_mps(pts, motion.time_s)
+    t = motion.time_s - motion.time_s[0]
+    hip = motion.hip_xy_m.copy()
+    if walk == "overground":
+        hip[:, 0] += -belt * t
+    else:
+        hip[:, 0] -= (hip[-1, 0] - hip[0, 0]) / max(t[-1], 1e-9) * t
+    source = {**motion.source, "treadmill": walk == "treadmill"}
+    return motion.with_(hip_xy_m=hip, source=source)
+
+
+def mirror_points(points: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {k: v * np.array([-1.0, 1.0]) for k, v in points.items()}
+
+
+def disc_visibility(centre: np.ndarray, radius_m: float, depth: float,
+                    capsules: np.ndarray, *, n_samples: int = 61) -> float:
+    """Fraction of a marker disc not covered by any capsule nearer the camera.
+
+    ``capsules`` are renderer rows ``(k, 11)``; shaded ones with a smaller depth hide.
+    """
+    golden = np.pi * (3 - np.sqrt(5))
+    k = np.arange(n_samples)
+    r = radius_m * np.sqrt((k + 0.5) / n_samples)
+    pts = centre + np.stack([r * np.cos(k * golden), r * np.sin(k * golden)], -1)
+    nearer = capsules[(capsules[:, 5] < depth - 1e-6) & (capsules[:, 10] == 0)]
+    covered = np.zeros(n_samples, dtype=bool)
+    for row in nearer:
+        p0, p1, rad = row[0:2], row[2:4], row[4]
+        ba = p1 - p0
+        h = np.clip(((pts - p0) @ ba) / max(ba @ ba, 1e-12), 0, 1)
+        covered |= np.linalg.norm(pts - p0 - h[:, None] * ba, axis=-1) < rad
+    return float(1 - covered.mean())
+
+
+def film_motion(motion: Motion, video_path: str | os.PathLike, *,
+                options: FilmOptions = FilmOptions(), progress=None) -> dict:
+    """Film ``motion`` to ``video_path`` and write its truth files beside it."""
+    motion = prepare_motion(motion, options.walk)
+    fps = options.fps or motion.fps
+    n = int(np.floor((motion.time_s[-1] - motion.time_s[0]) * fps + 1e-9)) + 1
+    times = motion.time_s[0] + np.arange(n) / fps
+    mirrored = options.direction == "rtl"
+    near_side = "l" if mirrored else "r"
+    sk = motion.skeleton
+    hip, ang = resample_motion_arrays(motion, times)
+    world = forward_kinematics(ang, hip, sk)
+    shown = mirror_points(world) if mirrored else world
+    framed = {**shown, "head_top": head_top(shown, sk)}
+    view = framing_views(framed, width=options.width, height=options.height, follow=False,
+                         margin=0.06)[0]
+    treads = treads_of(motion)
+    if mirrored:
+        treads = [(-x1, -x0, h) for x0, x1, h in treads]
+    wall, floor = textures(options.seed)
+    renderer = Renderer(options.width, options.height, samples=4,
+                        backdrop=Backdrop(grid_m=0.0, wall_texture=wall, floor_texture=floor,
+                                          texture_tile_m=1.6))
+    light = lighting_field(options.width, options.height, depth=options.lighting,
+                           seed=options.seed)
+    rng = np.random.default_rng(options.seed)
+    style = FigureStyle(**{**asdict(FILM_STYLE),
+                           "marker_diameter_frac": options.marker_diameter_frac})
+    offsets = (np.linspace(-0.5, 0.5, options.blur_subframes) if options.blur_subframes > 1
+               else np.zeros(1)) * options.shutter / fps
+    uv = np.zeros((n, len(MARKERS), 2))
+    visible = np.zeros((n, len(MARKERS)))
+    marker_r = 0.5 * options.marker_diameter_frac * sk.height_m
+    try:
+        with VideoWriter(video_path, width=options.width, height=options.height, fps=fps,
+                         crf=options.crf) as writer:
+            for i, t in enumerate(times):
+                acc = np.zeros((options.height, options.width, 3), np.float32)
+                sub_h, sub_a = resample_motion_arrays(motion, t + offsets)
+                sub_pts = forward_kinematics(sub_a, sub_h, sk)
+                if mirrored:
+                    sub_pts = mirror_points(sub_pts)
+                for j in range(len(offsets)):
+                    frame = {k: v[j] for k, v in sub_pts.items()}
+                    rows = np.asarray(figure_rows(frame, sk, near_side=near_side, style=style),
+                                      "f4")
+                    acc += renderer.render(view, rows, ground_y_m=motion.ground_height_m,
+                                           treads=treads)
+                    if j == len(offsets) // 2:
+                        mid_rows = rows
+                        mid = frame
+                uv[i] = view.to_px(np.stack([sub_pts[m] for m in MARKERS], 1)).mean(0)
+                for k, m in enumerate(MARKERS):
+                    visible[i, k] = disc_visibility(mid[m], marker_r, marker_layer(m, near_side),
+                                                    mid_rows)
+                img = acc / len(offsets) * light
+                img += rng.normal(0.0, options.noise_dn, img.shape).astype(np.float32)
+                writer.write(np.clip(img + 0.5, 0, 255).astype(np.uint8))
+                if progress is not None:
+                    progress(1)
+    finally:
+        renderer.release()
+    return _write_truth(video_path, motion, times, hip, ang, uv, visible, view, options)
+
+
+def _write_truth(video_path, motion: Motion, times, hip, ang, uv, visible, view: View,
+                 options: FilmOptions) -> dict:
+    stem = Path(video_path).with_suffix("")
+    world = forward_kinematics(ang, hip, motion.skeleton)
+    xy = np.stack([world[m] for m in MARKERS], 1)
+    status = np.where(visible >= 0.5, MEASURED, FILLED).astype(np.int8)
+    write_markers(f"{stem}_truth.csv", MarkerTable(
+        names=MARKERS, frame=np.arange(len(times)), time_s=times - times[0], uv_px=uv, xy_m=xy,
+        status=status))
+    filmed = motion.with_(time_s=times - times[0], hip_xy_m=hip, angles_rad=ang,
+                          contact=_resample_nearest(motion.contact, motion.time_s, times),
+                          phase=_resample_nearest(motion.phase, motion.time_s, times),
+                          source={**motion.source, "filmed_as": Path(video_path).name})
+    write_motion(f"{stem}_motion.csv", filmed)
+    meta = {"video": Path(video_path).name, "px_per_m": view.px_per_m,
+            "centre_xy_m": list(view.centre_xy_m), "mirrored": options.direction == "rtl",
+            "width": view.width, "height": view.height, "options": asdict(options),
+            "segment_points": {k: list(v) for k, v in SEGMENT_POINTS.items()},
+            "marker_radius_px": 0.5 * options.marker_diameter_frac * motion.skeleton.height_m
+            * view.px_per_m,
+            "pixel_convention": "integer (u, v) are pixel centres; u right, v down",
+            "mirror_note": "u_px = px_per_m * (-x_m if mirrored else x_m) + const"}
+    write_text_atomic(f"{stem}_film.json", json.dumps(meta, indent=2) + "\n")
+    return {"frames": len(times), "visible_fraction": float((visible >= 0.5).mean()), **meta}
+
+
+def _resample_nearest(values: np.ndarray, t_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
+    idx = np.clip(np.searchsorted(t_src, t_dst - 1e-9), 0, len(t_src) - 1)
+    return np.asarray(values)[idx]

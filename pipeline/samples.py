@@ -1,0 +1,261 @@
+"""Make the committed sample videos and their truth (``python -m pipeline.samples``).
+
+* ``walk_scuff.mp4``: the OpenSim trial's gait, looped over whole strides to
+  ``WALK_SECONDS``, walked overground, with the swing knee's flexion reduced
+  (a smooth bump over each swing) until the swing toe dips >= 1.5 cm below the
+  ground in mid-swing on every step (the paper's Fig. 2a defect).
+* ``walk_clean.mp4``: the same gait without the defect, walking right to left.
+* ``swing_known.mp4``: one leg swinging from a fixed hip, simulated from the known
+  reduced model ``SWING_MODEL`` driven by bang-bang / bang-pause-bang controls;
+  ``swing_known_model.json`` (true terms, model.json layout) and
+  ``swing_known_control.csv`` beside it.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import write_text_atomic
+from .csvtable import format_rows
+from .film import FilmOptions, film_motion
+from .motion import Motion, forward_kinematics
+from .phases import gait_events, gait_phases
+from .reference import reference_motion
+from .skeleton import SEGMENTS, Skeleton
+from .trc import read_trc
+
+SHARED_TRC = Path(__file__).resolve().parents[1].parent / "shared/data/opensim_subject01_walk1.trc"
+WALK_SECONDS = 4.5
+SCUFF_DEPTH_M = 0.015
+SWING_BLOCK_M = 0.15
+
+
+def _seg(name: str) -> int:
+    return SEGMENTS.index(name)
+
+
+def looped_gait(motion: Motion, *, seconds: float) -> Motion:
+    """Repeat whole strides of a treadmill gait to ``seconds``, seamless at the joins.
+
+    One stride runs between two right heel strikes; the residual mismatch of its
+    end against its start is spread linearly over the stride, so angles and hip
+    height are periodic.
+    """
+    strikes = motion.events.get("heel_strike_r", [])
+    if len(strikes) < 2:
+        raise ValueError("the gait needs two right heel strikes to loop a stride")
+    i0, i1 = (int(np.searchsorted(motion.time_s, s)) for s in strikes[:2])
+    ang = motion.angles_rad[i0:i1 + 1].copy()
+    hip = motion.hip_xy_m[i0:i1 + 1].copy()
+    ramp = np.linspace(0, 1, len(ang))[:, None]
+    ang -= ramp * (ang[-1] - ang[0])
+    hip[:, 1:] -= ramp * (hip[-1, 1:] - hip[0, 1:])
+    ang, hip = ang[:-1], hip[:-1]
+    dt = 1.0 / motion.fps
+    n = int(round(seconds / dt)) + 1
+    reps = int(np.ceil(n / len(ang)))
+    angles = np.concatenate([ang] * reps)[:n]
+    hip_xy = np.concatenate([hip] * reps)[:n]
+    time_s = np.arange(n) * dt
+    pts = forward_kinematics(angles, hip_xy, motion.skeleton)
+    contact, phase = gait_phases(pts, time_s)
+    return Motion(time_s=time_s, hip_xy_m=hip_xy, angles_rad=angles, skeleton=motion.skeleton,
+                  contact=contact, phase=phase, events=gait_events(time_s, contact),
+                  source={**motion.source, "looped_strides": reps}, extra=dict(motion.extra))
+
+
+def with_overground(motion: Motion) -> Motion:
+    """The treadmill gait walked overground: the hip advances at the belt speed."""
+    from .phases import belt_speed_mps
+
+    belt = belt_speed_mps(motion.points(), motion.time_s)
+    hip = motion.hip_xy_m.copy()
+    hip[:, 0] += -belt * (motion.time_s - motion.time_s[0])
+    pts = forward_kinematics(motion.angles_rad, hip, motion.skeleton)
+    contact, phase = gait_phases(pts, motion.time_s)
+    return motion.with_(hip_xy_m=hip, contact=contact, phase=phase,
+                        events=gait_events(motion.time_s, contact),
+                        source={**motion.source, "treadmill": False,
+                                "overground_speed_mps": -belt})
+
+
+def swing_intervals(motion: Motion, side: str) -> list[tuple[int, int]]:
+    """Frame ranges ``[i0, i1)`` where the foot of ``side`` is off the ground."""
+    c = motion.contact[:, "lr".index(side)]
+    d = np.diff(np.r_[1, c, 1])
+    return list(zip(np.flatnonzero(d == -1), np.flatnonzero(d == 1), strict=True))
+
+
+def scuffing_gait(motion: Motion, *, depth_m: float = SCUFF_DEPTH_M) -> tuple[Motion, dict]:
+    """Reduce swing-knee flexion until every swing toe dips ``depth_m`` below the ground.
+
+    Knee flexion over a swing ``[t0, t1]`` is scaled by ``1 - a * sin^2(pi s)``
+    (s the swing's normalised time); the foot keeps its angle to the shank; ``a``
+    is found per swing by bisection. Contacts and phases are those of the original.
+    """
+    angles = motion.angles_rad.copy()
+    report = []
+    for side in "lr":
+        th, sh, ft = _seg(f"thigh_{side}"), _seg(f"shank_{side}"), _seg(f"foot_{side}")
+        for i0, i1 in swing_intervals(motion, side):
+            if i0 == 0 or i1 >= motion.n_frames:
+                continue  # swings cut by the clip's ends
+            s = np.linspace(0, 1, i1 - i0 + 2)[1:-1]
+            bump = np.sin(np.pi * s) ** 2
+            flex = angles[i0:i1, th] - angles[i0:i1, sh]
+
+            def toe_low(a: float) -> float:
+                trial = angles[i0:i1].copy()
+                new_shank = trial[:, th] - flex * (1 - a * bump)
+                trial[:, ft] += new_shank - trial[:, sh]
+                trial[:, sh] = new_shank
+                pts = forward_kinematics(trial, motion.hip_xy_m[i0:i1], motion.skeleton)
+                return float(pts[f"toe_{side}"][:, 1].min()), trial
+
+            lo, hi = 0.0, 1.0
+            for _ in range(40):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if toe_low(mid)[0] > -depth_m else (lo, mid)
+            low, trial = toe_low(hi)
+            angles[i0:i1] = trial
+            report.append({"side": side, "t0_s": float(motion.time_s[i0]),
+                           "t1_s": float(motion.time_s[i1 - 1]), "knee_reduction": hi,
+                           "min_toe_y_m": low})
+    return motion.with_(angles_rad=angles,
+                        source={**motion.source, "defect": "reduced swing-knee flexion"}), \
+        {"swings": report}
+
+
+# The known reduced model of swing_known: rhs of q_ddot in the term language (DESIGN.md).
+SWING_MODEL = {
+    "thigh_r": [["cos(thigh_r)", -9.0], ["thigh_r_dot", -1.2],
+                ["sin(thigh_r - shank_r)*shank_r_dot**2", -0.35], ["u_thigh_r", 1.0]],
+    "shank_r": [["cos(shank_r)", -16.0], ["shank_r_dot", -0.9], ["u_shank_r", 1.0]],
+}
+# Controls: (t0_s, t1_s, level) pieces: bang-bang pulses on the thigh; piecewise-constant
+# levels on the shank that keep the knee between 0 and ~45 degrees of flexion.
+SWING_CONTROLS = {
+    "thigh_r": [(0.0, 0.35, 7.0), (0.35, 0.7, -7.0), (0.7, 1.2, 0.0), (1.2, 1.5, -6.0),
+                (1.5, 1.8, 6.0), (1.8, 2.4, 0.0), (2.4, 2.8, 8.0), (2.8, 3.2, -8.0),
+                (3.2, 4.0, 0.0)],
+    "shank_r": [(0.0, 0.25, -5.0), (0.25, 0.55, 1.0), (0.55, 0.8, -10.0), (0.8, 1.4, -13.0),
+                (1.4, 1.65, -4.0), (1.65, 1.9, -11.0), (1.9, 2.15, -13.0), (2.15, 2.6, 0.0),
+                (2.6, 2.9, 1.0), (2.9, 3.1, -7.0), (3.1, 3.4, -9.0), (3.4, 4.0, -9.0)],
+}
+
+
+def control_at(pieces, t: np.ndarray) -> np.ndarray:
+    u = np.zeros_like(t, dtype=float)
+    for t0, t1, level in pieces:
+        u[(t >= t0) & (t < t1)] = level
+    return u
+
+
+def simulate_swing(*, seconds: float = 4.0, fps: float = 60.0,
+                   substeps: int = 40) -> tuple[np.ndarray, np.ndarray, dict]:
+    """RK4 simulation of ``SWING_MODEL`` from rest hanging down.
+
+    Returns times ``(n,)`` s, states ``(n, 2, 2)`` (dof, [q, q_dot]) and controls.
+    """
+    dt = 1.0 / fps / substeps
+    q = np.array([-np.pi / 2, -np.pi / 2])
+    v = np.zeros(2)
+
+    def acc(q, v, t):
+        th, sh = q
+        thd, shd = v
+        u = [control_at(SWING_CONTROLS[k], np.array([t]))[0] for k in ("thigh_r", "shank_r")]
+        a_th = -9.0 * np.cos(th) - 1.2 * thd - 0.35 * np.sin(th - sh) * shd ** 2 + u[0]
+        a_sh = -16.0 * np.cos(sh) - 0.9 * shd + u[1]
+        return np.array([a_th, a_sh])
+
+    n = int(round(seconds * fps)) + 1
+    states = np.zeros((n, 2, 2))
+    t = 0.0
+    for i in range(n):
+        states[i, :, 0], states[i, :, 1] = q, v
+        for _ in range(substeps):
+            k1v, k1q = acc(q, v, t), v
+            k2v, k2q = acc(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v, t + 0.5 * dt), v + 0.5 * dt * k1v
+            k3v, k3q = acc(q + 0.5 * dt * k2q, v + 0.5 * dt * k2v, t + 0.5 * dt), v + 0.5 * dt * k2v
+            k4v, k4q = acc(q + dt * k3q, v + dt * k3v, t + dt), v + dt * k3v
+            q = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+            v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            t += dt
+    times = np.arange(n) / fps
+    controls = {k: control_at(SWING_CONTROLS[k], times) for k in SWING_MODEL}
+    return times, states, controls
+
+
+def swing_motion(skeleton: Skeleton) -> tuple[Motion, dict]:
+    """The simulated swing as a ``Motion``: trunk upright, left leg standing, right swinging."""
+    times, states, controls = simulate_swing()
+    n = len(times)
+    angles = np.zeros((n, len(SEGMENTS)))
+    angles[:, _seg("trunk")] = np.pi / 2
+    angles[:, _seg("thigh_l")] = angles[:, _seg("shank_l")] = -np.pi / 2
+    angles[:, _seg("thigh_r")] = states[:, 0, 0]
+    angles[:, _seg("shank_r")] = states[:, 1, 0]
+    angles[:, _seg("foot_r")] = states[:, 1, 0] + np.pi / 2
+    # the standing foot is on a block so the swinging foot hangs free
+    stand = skeleton.length("thigh_l") + skeleton.length("shank_l") + skeleton.ankle_in_foot_m[1]
+    hip = np.tile([0.0, stand + SWING_BLOCK_M], (n, 1))
+    contact = np.tile([1, 0], (n, 1))
+    heel_x = -skeleton.ankle_in_foot_m[0]
+    block = {"x0_m": heel_x - 0.08, "x1_m": heel_x + skeleton.length("foot_l") + 0.04,
+             "height_m": SWING_BLOCK_M}
+    motion = Motion(time_s=times, hip_xy_m=hip, angles_rad=angles, skeleton=skeleton,
+                    contact=contact, phase=np.full(n, "SS"), stairs=(block,),
+                    source={"kind": "simulated", "model": "swing_known_model.json"})
+    return motion, controls
+
+
+def swing_model_doc() -> dict:
+    """The true model in ``model.json`` layout (one phase spanning the clip)."""
+    return {"dofs": {dof: {"phases": [{"phase": "SS", "t0_s": 0.0, "t1_s": 4.0, "rhs": rhs,
+                                       "coef_std": [0.0] * len(rhs),
+                                       "control": {"kind": "piecewise_constant",
+                                                   "levels": [list(p) for p in
+                                                              SWING_CONTROLS[dof]]}}]}
+                     for dof, rhs in SWING_MODEL.items()},
+            "derivative": {"method": "exact (simulation)", "params": {}},
+            "source": "pipeline.samples.SWING_MODEL"}
+
+
+def make_samples(out_dir: Path, trc_path: Path = SHARED_TRC, *, quiet: bool = False) -> dict:
+    """Write every sample video with its truth into ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    reference = reference_motion(read_trc(trc_path), source_path="opensim_subject01_walk1.trc")
+    clean = with_overground(looped_gait(reference, seconds=WALK_SECONDS))
+    scuff, scuff_report = scuffing_gait(clean)
+    films = {}
+    films["walk_scuff"] = film_motion(scuff, out_dir / "walk_scuff.mp4",
+                                      options=FilmOptions(direction="ltr", seed=1))
+    films["walk_clean"] = film_motion(clean, out_dir / "walk_clean.mp4",
+                                      options=FilmOptions(direction="rtl", seed=2))
+    swing, controls = swing_motion(clean.skeleton)
+    films["swing_known"] = film_motion(swing, out_dir / "swing_known.mp4",
+                                       options=FilmOptions(seed=3))
+    write_text_atomic(out_dir / "swing_known_model.json",
+                      json.dumps(swing_model_doc(), indent=2) + "\n")
+    header = ["time_s", *(f"u_{k}" for k in controls)]
+    write_text_atomic(out_dir / "swing_known_control.csv",
+                      format_rows(header, [swing.time_s, *controls.values()],
+                                  [".6f"] + [".6f"] * len(controls)))
+    write_text_atomic(out_dir / "walk_scuff_defect.json",
+                      json.dumps(scuff_report, indent=2) + "\n")
+    if not quiet:
+        for name, info in films.items():
+            print(f"{name}: {info['frames']} frames, {info['px_per_m']:.1f} px/m, "
+                  f"{100 * info['visible_fraction']:.1f}% of markers visible")
+    return films
+
+
+if __name__ == "__main__":
+    target = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[1] / \
+        "sample_videos"
+    make_samples(target)
