@@ -8,7 +8,8 @@ sensor noise, and the clip is H.264-compressed. The truth beside the video:
 
 * ``<stem>_truth.csv``: markers.csv layout; ``u_px, v_px`` the true disc centre
   (mean over the exposure) in the video's pixels, ``x_m, y_m`` the world point,
-  ``ok`` 1 where at least half the disc is visible, 0 where it is hidden;
+  ``ok`` 1 where the disc's centre and at least half the disc are visible, 0 where
+  it is hidden;
 * ``<stem>_motion.csv`` + ``.json``: the motion filmed (world frame, x forward);
 * ``<stem>_film.json``: the camera (scale, centre, direction) and the options.
 """
@@ -29,7 +30,7 @@ from .motion import Motion, forward_kinematics
 from .motion_io import write_motion
 from .phases import belt_speed_mps
 from .render.clip import resample_motion_arrays, treads_of
-from .render.renderer import Backdrop, Renderer
+from .render.renderer import MODE_SOFT, Backdrop, Renderer
 from .render.scene import FigureStyle, figure_rows, head_top, marker_layer
 from .render.video import VideoWriter
 from .render.view import View, framing_views
@@ -126,22 +127,27 @@ def mirror_points(points: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 def disc_visibility(centre: np.ndarray, radius_m: float, depth: float,
                     capsules: np.ndarray, *, n_samples: int = 61) -> float:
-    """Fraction of a marker disc not covered by any capsule nearer the camera.
+    """Fraction of a marker disc not covered by anything nearer the camera.
 
-    ``capsules`` are renderer rows ``(k, 11)``; shaded ones with a smaller depth hide.
+    Returns 0 when the disc's centre itself is covered: a disc counts as seen
+    only with its centre in view.
+
+    ``capsules`` are renderer rows ``(k, 11)``; limbs and other marker discs with a
+    smaller depth hide (shadow blobs do not).
     """
     golden = np.pi * (3 - np.sqrt(5))
     k = np.arange(n_samples)
     r = radius_m * np.sqrt((k + 0.5) / n_samples)
     pts = centre + np.stack([r * np.cos(k * golden), r * np.sin(k * golden)], -1)
-    nearer = capsules[(capsules[:, 5] < depth - 1e-6) & (capsules[:, 10] == 0)]
-    covered = np.zeros(n_samples, dtype=bool)
+    pts = np.vstack([centre[None], pts])
+    nearer = capsules[(capsules[:, 5] < depth - 1e-6) & (capsules[:, 10] != MODE_SOFT)]
+    covered = np.zeros(n_samples + 1, dtype=bool)
     for row in nearer:
         p0, p1, rad = row[0:2], row[2:4], row[4]
         ba = p1 - p0
         h = np.clip(((pts - p0) @ ba) / max(ba @ ba, 1e-12), 0, 1)
         covered |= np.linalg.norm(pts - p0 - h[:, None] * ba, axis=-1) < rad
-    return float(1 - covered.mean())
+    return 0.0 if covered[0] else float(1 - covered[1:].mean())
 
 
 def film_motion(motion: Motion, video_path: str | os.PathLike, *,

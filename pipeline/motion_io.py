@@ -47,7 +47,7 @@ def write_motion(path: str | os.PathLike, motion: Motion) -> None:
     columns = [motion.time_s, motion.hip_xy_m[:, 0], motion.hip_xy_m[:, 1],
                *motion.angles_rad.T, motion.contact[:, 0].astype(float),
                motion.contact[:, 1].astype(float), motion.phase]
-    fmt = [".6f", ".6f", ".6f", *[".9f"] * len(SEGMENTS), ".0f", ".0f", ""]
+    fmt = [".9f", ".6f", ".6f", *[".9f"] * len(SEGMENTS), ".0f", ".0f", ""]
     text = format_rows(list(MOTION_COLUMNS), columns, fmt)
     with atomic_paths(path, sidecar_path(path)) as (tmp_csv, tmp_json):
         tmp_csv.write_text(text, encoding="utf-8")

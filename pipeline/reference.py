@@ -14,7 +14,7 @@ thigh cluster, knee = thigh with shank cluster, ankle = shank cluster with the f
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+from scipy.interpolate import CubicSpline
 
 from .errors import BadInput
 from .motion import Motion, estimate_skeleton, forward_kinematics, segment_angles
@@ -32,7 +32,9 @@ _SIDE_PREFIX = {"l": "L.", "r": "R."}
 
 
 def fill_gaps(values: np.ndarray, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Fill NaN runs of each column by shape-preserving cubic (PCHIP) interpolation.
+    """Fill NaN runs of each column with a cubic spline through the valid samples.
+
+    Runs at the start or end of a column hold the nearest valid value.
 
     Parameters
     ----------
@@ -51,8 +53,9 @@ def fill_gaps(values: np.ndarray, time_s: np.ndarray) -> tuple[np.ndarray, np.nd
         if ok.sum() < 2:
             raise BadInput(f"column {j} has fewer than two samples; cannot fill gaps")
         if gap[:, j].any():
-            flat[gap[:, j], j] = PchipInterpolator(time_s[ok], flat[ok, j],
-                                                   extrapolate=True)(time_s[gap[:, j]])
+            t_ok = time_s[ok]
+            t_gap = np.clip(time_s[gap[:, j]], t_ok[0], t_ok[-1])
+            flat[gap[:, j], j] = CubicSpline(t_ok, flat[ok, j])(t_gap)
     return flat.reshape(np.shape(values)), gap.reshape(np.shape(values))
 
 
@@ -169,7 +172,14 @@ def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], d
     points = {k: np.stack([v @ forward, v @ up], axis=-1) for k, v in points3.items()}
     info = {"filled": {n: int(gap[:, i, 0].sum()) for i, n in enumerate(trc.names)},
             "forward": forward.tolist(), "up": up.tolist()}
-    return trc.time_s.copy(), points, points3, info
+    return regular_times(trc.time_s, trc.rate_hz), points, points3, info
+
+
+def regular_times(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
+    """The file's times, or the exact grid ``k / rate`` when they are that grid rounded
+    (TRC files often print times to 3 decimals)."""
+    grid = time_s[0] + np.arange(len(time_s)) / rate_hz
+    return grid if np.max(np.abs(grid - time_s)) < 1e-3 else time_s.copy()
 
 
 def segment_lengths_3d(points3: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

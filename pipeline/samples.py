@@ -2,7 +2,7 @@
 
 * ``walk_scuff.mp4``: the OpenSim trial's gait, looped over whole strides to
   ``WALK_SECONDS``, walked overground, with the swing knee's flexion reduced
-  (a smooth bump over each swing) until the swing toe dips >= 1.5 cm below the
+  (a smooth bump over each swing) until the swing toe dips 1.6 cm (>= 1.5 cm) below the
   ground in mid-swing on every step (the paper's Fig. 2a defect).
 * ``walk_clean.mp4``: the same gait without the defect, walking right to left.
 * ``swing_known.mp4``: one leg swinging from a fixed hip, simulated from the known
@@ -30,7 +30,7 @@ from .trc import read_trc
 
 SHARED_TRC = Path(__file__).resolve().parents[1].parent / "shared/data/opensim_subject01_walk1.trc"
 WALK_SECONDS = 4.5
-SCUFF_DEPTH_M = 0.015
+SCUFF_DEPTH_M = 0.016  # "at least 1.5 cm" with margin for rounding
 SWING_BLOCK_M = 0.15
 
 

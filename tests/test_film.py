@@ -1,0 +1,97 @@
+"""The virtual camera: its truth matches what the decoded video shows."""
+
+import numpy as np
+import pytest
+
+from pipeline.film import FilmOptions, disc_visibility, film_motion
+from pipeline.markers_io import read_markers
+from pipeline.motion_io import read_motion
+from pipeline.render.video import iter_frames
+from pipeline.skeleton import MARKER_COLOURS_RGB
+
+from .conftest import standing_motion, stride_motion
+
+
+def _nearest_marker_colour(rgb):
+    rgb = np.asarray(rgb, float)
+    best = min(MARKER_COLOURS_RGB.items(),
+               key=lambda kv: np.linalg.norm(_unit(rgb) - _unit(kv[1])))
+    return best[1]
+
+
+def _unit(v):
+    v = np.asarray(v, float) - np.mean(v)
+    return v / (np.linalg.norm(v) + 1e-9)
+
+
+@pytest.mark.parametrize("direction", ["ltr", "rtl"])
+def test_visible_truth_markers_show_their_colour(tmp_path, direction):
+    m = stride_motion(8)
+    video = tmp_path / "f.mp4"
+    film_motion(m, video, options=FilmOptions(width=480, height=360, direction=direction,
+                                              seed=4))
+    truth = read_markers(tmp_path / "f_truth.csv")
+    assert truth.uv_px.shape == (8, 10, 2)
+    checked = 0
+    for i, (_, img) in enumerate(iter_frames(video)):
+        for k, name in enumerate(truth.names):
+            if truth.status[i, k] != 1:
+                continue
+            u, v = np.round(truth.uv_px[i, k]).astype(int)
+            px = img[v, u]
+            assert np.ptp(px.astype(int)) > 60, (name, px)  # saturated, not the body or wall
+            assert _nearest_marker_colour(px) == MARKER_COLOURS_RGB[name], (name, px)
+            checked += 1
+    assert checked >= 8 * 9
+    # mirrored footage: markers ahead (larger x) appear further left
+    toe, heel = truth.names.index("toe_l"), truth.names.index("heel_l")
+    ahead = truth.uv_px[0, toe, 0] - truth.uv_px[0, heel, 0]
+    assert (ahead < 0) == (direction == "rtl")
+    filmed = read_motion(tmp_path / "f_motion.csv")
+    assert np.allclose(filmed.angles_rad, m.angles_rad, atol=1e-8)
+
+
+def test_film_is_deterministic_for_a_seed(tmp_path):
+    m = standing_motion(3)
+    frames = []
+    for run in range(2):
+        film_motion(m, tmp_path / f"{run}.mp4", options=FilmOptions(width=160, height=120,
+                                                                    seed=9))
+        frames.append(np.stack([f for _, f in iter_frames(tmp_path / f"{run}.mp4")]))
+    assert np.array_equal(frames[0], frames[1])
+
+
+def test_disc_visibility_geometry():
+    # a disc centred on a nearer capsule's axis, radius larger than the disc: hidden
+    caps = np.array([[0, 0, 1, 0, 0.1, 0.2, 0, 0, 0, 1, 0]], float)
+    assert disc_visibility(np.array([0.5, 0.0]), 0.02, 0.5, caps) == 0.0
+    assert disc_visibility(np.array([0.5, 0.5]), 0.02, 0.5, caps) == 1.0
+    # half covered: centre on the capsule's edge
+    assert disc_visibility(np.array([0.5, 0.1]), 0.02, 0.5, caps) == pytest.approx(0.5, abs=0.08)
+    # a capsule behind the marker hides nothing
+    assert disc_visibility(np.array([0.5, 0.0]), 0.02, 0.1, caps) == 1.0
+
+
+def test_truth_centres_are_subpixel_exact(tmp_path):
+    """Colour-weighted centroids of clean, unblurred discs sit on the truth (no half-pixel slip)."""
+    m = stride_motion(4)
+    film_motion(m, tmp_path / "c.mp4", options=FilmOptions(width=640, height=480, noise_dn=0,
+                                                           blur_subframes=1, lighting=0.0,
+                                                           marker_diameter_frac=0.04, crf=12))
+    truth = read_markers(tmp_path / "c_truth.csv")
+    errors = []
+    for i, (_, img) in enumerate(iter_frames(tmp_path / "c.mp4")):
+        for k, name in enumerate(truth.names):
+            if truth.status[i, k] != 1 or name in ("hip", "knee_r"):
+                continue  # hip/knee_r discs touch other discs of similar hue
+            u0, v0 = np.round(truth.uv_px[i, k]).astype(int)
+            win = img[v0 - 9:v0 + 10, u0 - 9:u0 + 10].astype(float)
+            target = np.asarray(MARKER_COLOURS_RGB[name], float)
+            w = np.clip(1 - np.linalg.norm(win - target, axis=-1) / 160, 0, 1) ** 2
+            vv, uu = np.mgrid[v0 - 9:v0 + 10, u0 - 9:u0 + 10]
+            est = np.array([(w * uu).sum(), (w * vv).sum()]) / w.sum()
+            errors.append(est - truth.uv_px[i, k])
+    errors = np.asarray(errors)
+    assert len(errors) >= 20
+    assert np.abs(errors.mean(axis=0)).max() < 0.1  # no systematic slip
+    assert np.sqrt((errors ** 2).sum(axis=1).mean()) < 0.3

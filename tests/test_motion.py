@@ -1,0 +1,77 @@
+"""Biped model: forward/inverse kinematics and anthropometry."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from pipeline.motion import (Motion, clinical_angles_deg, estimate_skeleton, forward_kinematics,
+                             inverse_kinematics)
+from pipeline.skeleton import ANTHROPOMETRY, MARKERS, SEGMENTS, Skeleton, segment_masses_kg
+
+from .conftest import standing_motion
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(float, (5, 7), elements=st.floats(-3.0, 3.0)),
+       arrays(float, (5, 2), elements=st.floats(-5.0, 5.0)),
+       st.floats(1.2, 2.1))
+def test_fk_inverse_round_trip(angles, hip, height):
+    # keep consecutive frames within pi so unwrapping is unambiguous
+    angles = np.cumsum(np.clip(np.diff(angles, axis=0, prepend=0), -1.5, 1.5), axis=0)
+    sk = Skeleton.from_height(height)
+    pts = forward_kinematics(angles, hip, sk)
+    hip2, ang2, sk2 = inverse_kinematics(pts)
+    wrapped = (ang2 - angles + np.pi) % (2 * np.pi) - np.pi
+    assert np.max(np.abs(wrapped)) < 1e-9
+    assert np.allclose(hip2, hip, atol=1e-12)
+    for s in SEGMENTS:
+        assert sk2.length(s) == pytest.approx(sk.length(s), abs=1e-9)
+    assert np.allclose(sk2.ankle_in_foot_m, sk.ankle_in_foot_m, atol=1e-9)
+
+
+def test_fk_conventions():
+    sk = Skeleton.from_height(1.75)
+    m = standing_motion(1 + 1)
+    pts = forward_kinematics(m.angles_rad, m.hip_xy_m, sk)
+    assert set(MARKERS) <= set(pts)
+    # standing: shoulder straight above the hip, heel and toe on the ground
+    assert pts["shoulder"][0, 1] - pts["hip"][0, 1] == pytest.approx(sk.length("trunk"))
+    assert pts["heel_l"][0, 1] == pytest.approx(0.0, abs=1e-12)
+    assert pts["toe_l"][0, 1] == pytest.approx(0.0, abs=1e-12)
+    assert pts["toe_l"][0, 0] - pts["heel_l"][0, 0] == pytest.approx(sk.length("foot_l"))
+    assert pts["ankle_l"][0, 0] - pts["heel_l"][0, 0] == pytest.approx(sk.ankle_in_foot_m[0])
+    clinical = clinical_angles_deg(m)
+    assert clinical["knee_flexion_l"][0] == pytest.approx(0.0, abs=1e-9)
+    assert clinical["hip_flexion_l"][0] == pytest.approx(0.0, abs=1e-9)
+    assert clinical["ankle_dorsiflexion_l"][0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_anthropometry_is_winter():
+    assert ANTHROPOMETRY["thigh"]["mass_fraction"] == 0.100
+    masses = segment_masses_kg(70.0)
+    # HAT + 2 x (thigh + shank + foot) is the whole body
+    assert sum(masses.values()) == pytest.approx(70.0, rel=1e-3)
+    assert Skeleton.from_height(1.8).height_m == pytest.approx(1.8, rel=1e-9)
+
+
+def test_motion_rejects_nan_and_bad_shapes():
+    m = standing_motion()
+    bad = m.angles_rad.copy()
+    bad[3, 2] = np.nan
+    with pytest.raises(ValueError, match="frame 3"):
+        Motion(time_s=m.time_s, hip_xy_m=m.hip_xy_m, angles_rad=bad, skeleton=m.skeleton)
+    with pytest.raises(ValueError):
+        Motion(time_s=m.time_s[::-1], hip_xy_m=m.hip_xy_m, angles_rad=m.angles_rad,
+               skeleton=m.skeleton)
+    with pytest.raises(ValueError):
+        Motion(time_s=m.time_s, hip_xy_m=m.hip_xy_m[:, :1], angles_rad=m.angles_rad,
+               skeleton=m.skeleton)
+
+
+def test_estimate_skeleton_from_points():
+    m = standing_motion(20)
+    sk = estimate_skeleton(m.points())
+    for s in SEGMENTS:
+        assert sk.length(s) == pytest.approx(m.skeleton.length(s), rel=1e-12)

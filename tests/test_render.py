@@ -1,0 +1,68 @@
+"""Offscreen rendering: pixels land where the geometry projects; clips are real H.264."""
+
+import numpy as np
+import pytest
+
+from pipeline.motion import forward_kinematics
+from pipeline.render.clip import RenderOptions, render_motion
+from pipeline.render.renderer import Backdrop, Renderer
+from pipeline.render.scene import FigureStyle, figure_rows
+from pipeline.render.video import iter_frames, probe_video
+from pipeline.render.view import View, framing_views
+from pipeline.skeleton import SEGMENT_POINTS
+
+from .conftest import standing_motion
+
+
+def _chroma(rgb):
+    v = np.asarray(rgb, float)
+    v = v - v.mean()
+    return v / (np.linalg.norm(v) + 1e-9)
+
+
+def test_view_round_trip_and_pixel_centres():
+    view = View((1.0, 0.9), 200.0, 640, 480)
+    xy = np.array([[1.0, 0.9], [0.2, -0.1]])
+    assert np.allclose(view.to_world(view.to_px(xy)), xy)
+    # the world point at the image centre sits between the two middle pixel centres
+    assert np.allclose(view.to_px(xy[:1]), [[319.5, 239.5]])
+
+
+def test_segment_midpoints_have_the_body_colour():
+    m = standing_motion(2)
+    pts = forward_kinematics(m.angles_rad, m.hip_xy_m, m.skeleton)
+    frame = {k: v[0] for k, v in pts.items()}
+    view = framing_views(pts, width=320, height=240, follow=False)[0]
+    style = FigureStyle(joints=False, head=False)
+    renderer = Renderer(320, 240, samples=4, backdrop=Backdrop(grid_m=0))
+    img = renderer.render(view, np.asarray(figure_rows(frame, m.skeleton, style=style), "f4"))
+    renderer.release()
+    assert img.shape == (240, 320, 3) and img.dtype == np.uint8
+    colours = {"trunk": style.trunk_rgb, "thigh_r": style.near_rgb, "shank_r": style.near_rgb}
+    for seg, rgb in colours.items():
+        a, b = SEGMENT_POINTS[seg]
+        u, v = np.round(view.to_px(0.5 * (frame[a] + frame[b]))).astype(int)
+        assert _chroma(img[v, u]) @ _chroma(rgb) > 0.95, seg
+    # a far background pixel is the wall, not the body
+    corner = img[2, 2].astype(float)
+    assert np.abs(corner - 255 * np.array(Backdrop().sky_top)).max() < 12
+    assert _chroma(corner) @ _chroma(style.near_rgb) < 0.5
+
+
+def test_render_clip_is_h264_with_the_motion_timing(tmp_path):
+    m = standing_motion(15)
+    out = tmp_path / "clip.mp4"
+    info = render_motion(m, out, options=RenderOptions(width=256, height=144), ghost=m)
+    assert info["frames"] == 15
+    meta = probe_video(out)
+    assert (meta["width"], meta["height"], meta["codec"]) == (256, 144, "h264")
+    assert meta["fps"] == pytest.approx(60.0, rel=1e-3)
+    times = [t for t, _ in iter_frames(out)]
+    assert len(times) == 15
+    assert np.allclose(np.diff(times), 1 / 60, atol=1e-3)
+
+
+def test_render_at_another_rate(tmp_path):
+    m = standing_motion(31)  # 0.5 s
+    info = render_motion(m, tmp_path / "c.mp4", options=RenderOptions(width=128, height=96, fps=30))
+    assert info["frames"] == 16
