@@ -28,15 +28,18 @@ def point_contact(height_m: np.ndarray, *, threshold_m: float, min_frames: int =
 
 
 def belt_speed_mps(points: dict[str, np.ndarray], time_s: np.ndarray, *, ground_m: float = 0.0,
-                   threshold_m: float = 0.02) -> float:
+                   threshold_m: float = 0.01) -> float:
     """Horizontal speed of the ground under the stance foot: ~0 overground, -belt on a treadmill.
 
-    The median horizontal velocity of every sole point while it is low.
+    The median horizontal velocity of the heels and toes while their foot is flat
+    (heel and toe both lower than ``threshold_m``).
     """
     speeds = []
-    for name in (f"{p}_{s}" for p in ("heel", "toe") for s in SIDES):
-        vx = np.gradient(points[name][:, 0], time_s)
-        speeds.append(vx[points[name][:, 1] - ground_m < threshold_m])
+    for side in SIDES:
+        heel, toe = points[f"heel_{side}"], points[f"toe_{side}"]
+        flat = (heel[:, 1] - ground_m < threshold_m) & (toe[:, 1] - ground_m < threshold_m)
+        for p in (heel, toe):
+            speeds.append(np.gradient(p[:, 0], time_s)[flat])
     low = np.concatenate(speeds)
     return float(np.median(low)) if low.size else 0.0
 
@@ -107,3 +110,36 @@ def gait_events(time_s: np.ndarray, contact: np.ndarray) -> dict[str, list[float
         events[f"heel_strike_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == 1)]
         events[f"toe_off_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == -1)]
     return events
+
+
+def contact_points(points: dict[str, np.ndarray], contact: np.ndarray, *,
+                   ground_m: float = 0.0, near_m: float = 0.005) -> dict[str, np.ndarray]:
+    """Per side, the sole point that bears the foot's contact: ``(n_frames, 2)``, NaN when none.
+
+    The lower of heel and toe while the foot is in contact and that point is within
+    ``near_m`` of the ground.
+    """
+    out = {}
+    for i, side in enumerate(SIDES):
+        heel, toe = points[f"heel_{side}"], points[f"toe_{side}"]
+        lower = np.where((heel[:, 1] <= toe[:, 1])[:, None], heel, toe)
+        ok = (np.asarray(contact)[:, i] == 1) & (lower[:, 1] - ground_m < near_m)
+        out[side] = np.where(ok[:, None], lower, np.nan)
+    return out
+
+
+def stance_skate_m(points: dict[str, np.ndarray], contact: np.ndarray, *,
+                   ground_m: float = 0.0) -> np.ndarray:
+    """Horizontal slide of the planted contact point between consecutive frames, m.
+
+    Only steps where the same point (heel or toe) of a foot bears contact in both
+    frames count; returns the flat array of slides (mean it for "mm per frame").
+    """
+    slides = []
+    for i, side in enumerate(SIDES):
+        heel, toe = points[f"heel_{side}"], points[f"toe_{side}"]
+        heel_low = heel[:, 1] <= toe[:, 1]
+        cp = contact_points(points, contact, ground_m=ground_m)[side]
+        same = np.isfinite(cp[1:, 0]) & np.isfinite(cp[:-1, 0]) & (heel_low[1:] == heel_low[:-1])
+        slides.append(np.abs(np.diff(cp[:, 0]))[same])
+    return np.concatenate(slides)

@@ -193,24 +193,63 @@ def segment_lengths_3d(points3: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return out
 
 
+def leg_ik(hip_xy: np.ndarray, ankle_xy: np.ndarray, thigh_m: float,
+           shank_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Thigh and shank angles ``(n_frames,)`` rad placing the ankle at ``ankle_xy``.
+
+    Two-link inverse kinematics with the knee in front of the hip-ankle line
+    (flexion positive, walking towards +x); an ankle out of reach gets a straight
+    leg pointing at it.
+    """
+    d = ankle_xy - hip_xy
+    reach = np.linalg.norm(d, axis=-1)
+    direction = np.arctan2(d[:, 1], d[:, 0])
+    cos_a = (thigh_m ** 2 + reach ** 2 - shank_m ** 2) / (2 * thigh_m * np.maximum(reach, 1e-9))
+    thigh = direction + np.arccos(np.clip(cos_a, -1.0, 1.0))
+    knee = hip_xy + thigh_m * np.stack([np.cos(thigh), np.sin(thigh)], axis=-1)
+    k2a = ankle_xy - knee
+    shank = np.arctan2(k2a[:, 1], k2a[:, 0])
+    return np.unwrap(thigh), np.unwrap(shank)
+
+
 def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
     """The reference gait as a ``Motion`` (treadmill: the hip stays in place).
 
-    Segment angles are the directions of the sagittal projections of the segments
-    (thighs from their own hip); segment lengths the medians of the projections.
+    Trunk and foot lengths are the medians of their sagittal projections; each leg
+    is as long as the 95th percentile of the mid-hip -> ankle distance (thigh :
+    shank as measured), and thigh and shank angles come from two-link inverse kinematics
+    that puts each ankle where the (common) ankle-in-foot offset places it from the
+    measured heel, so the feet move exactly as measured and planted feet stay
+    planted. Trunk and foot angles are the directions of their projections.
     The figure is then lifted so that the stance soles rest on y = 0.
     """
     time_s, points, _, info = reference_points(trc)
-    angles = segment_angles(points)
-    for side in SIDES:  # thighs point from their own hip
-        d = points[f"knee_{side}"] - points[f"hip_{side}"]
-        angles[:, SEGMENTS.index(f"thigh_{side}")] = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-    # one hip carries both legs: a symmetric figure (mean of the sides) keeps both feet down
     measured = estimate_skeleton(points)
-    lengths = {s: 0.5 * (measured.length(s.replace("_r", "_l")) +
-                         measured.length(s.replace("_l", "_r"))) for s in SEGMENTS}
+    lengths = dict(measured.segment_lengths_m)
+    hip = points["hip"]
+    angles = segment_angles(points)
+    ax, ay = measured.ankle_in_foot_m
+    for side in SIDES:
+        # the ankle where the common ankle-in-foot offset puts it from the measured heel
+        foot = angles[:, SEGMENTS.index(f"foot_{side}")]
+        c, s = np.cos(foot), np.sin(foot)
+        points[f"ankle_{side}"] = points[f"heel_{side}"] + np.stack(
+            [c * ax - s * ay, s * ax + c * ay], axis=-1)
+        # the leg reaches the mid-hip -> ankle distance of 95 % of the frames (the ankle
+        # follows its measured track; in the rest the knee is straight); thigh : shank
+        # as measured
+        reach = np.linalg.norm(points[f"ankle_{side}"] - hip, axis=-1)
+        leg = float(np.quantile(reach, 0.95))
+        thigh, shank = lengths[f"thigh_{side}"], lengths[f"shank_{side}"]
+        lengths[f"thigh_{side}"] = leg * thigh / (thigh + shank)
+        lengths[f"shank_{side}"] = leg * shank / (thigh + shank)
     skeleton = Skeleton(lengths, measured.ankle_in_foot_m)
-    hip = points["hip"].copy()
+    hip = hip.copy()
+    for side in SIDES:
+        thigh, shank = leg_ik(hip, points[f"ankle_{side}"], lengths[f"thigh_{side}"],
+                              lengths[f"shank_{side}"])
+        angles[:, SEGMENTS.index(f"thigh_{side}")] = thigh
+        angles[:, SEGMENTS.index(f"shank_{side}")] = shank
     points = forward_kinematics(angles, hip, skeleton)
     soles = np.concatenate([points[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in SIDES])
     hip[:, 1] -= np.quantile(soles, 0.1)

@@ -23,7 +23,7 @@ from .atomic import write_text_atomic
 from .csvtable import format_rows
 from .film import FilmOptions, film_motion
 from .motion import Motion, forward_kinematics
-from .phases import gait_events, gait_phases
+from .phases import belt_speed_mps, gait_events, gait_phases
 from .reference import reference_motion
 from .skeleton import SEGMENTS, Skeleton
 from .trc import read_trc
@@ -69,16 +69,19 @@ def looped_gait(motion: Motion, *, seconds: float) -> Motion:
 
 
 def with_overground(motion: Motion) -> Motion:
-    """The treadmill gait walked overground: the hip advances at the belt speed."""
-    from .phases import belt_speed_mps
+    """The treadmill gait walked overground: the hip advances at the belt speed.
 
-    belt = belt_speed_mps(motion.points(), motion.time_s)
+    A foot on a treadmill moves with the belt, so adding the belt speed (measured
+    from the flat stance feet) to the hip plants it.
+    """
+    t = motion.time_s
+    belt = belt_speed_mps(motion.points(), t)
     hip = motion.hip_xy_m.copy()
-    hip[:, 0] += -belt * (motion.time_s - motion.time_s[0])
+    hip[:, 0] += -belt * (t - t[0])
     pts = forward_kinematics(motion.angles_rad, hip, motion.skeleton)
-    contact, phase = gait_phases(pts, motion.time_s)
+    contact, phase = gait_phases(pts, t)
     return motion.with_(hip_xy_m=hip, contact=contact, phase=phase,
-                        events=gait_events(motion.time_s, contact),
+                        events=gait_events(t, contact),
                         source={**motion.source, "treadmill": False,
                                 "overground_speed_mps": -belt})
 

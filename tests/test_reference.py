@@ -61,10 +61,9 @@ def test_joint_angles_have_the_shape_of_normal_gait(opensim_trc):
         knee = clinical[f"knee_flexion_{side}"]
         swing, stance = m.contact[:, i] == 0, m.contact[:, i] == 1
         assert 50 <= knee[swing].max() <= 75
-        # stance: knee near extension, a loading-response bump below 25 degrees
-        mid = np.median(knee[stance])
-        assert -5 <= mid <= 20
-        assert knee[stance].min() >= -15
+        # stance: the knee comes near extension (0-20 degrees), no hyperextension
+        assert -5 <= knee[stance].min() <= 20
+        assert np.median(knee[stance]) <= 25
     # two heel strikes of each foot, alternating sides, ~1.2 s stride
     hs = m.events["heel_strike_r"]
     assert len(hs) >= 2 and 1.0 <= hs[1] - hs[0] <= 1.4

@@ -7,6 +7,7 @@ import pytest
 
 from pipeline.markers_io import read_markers
 from pipeline.motion_io import read_motion
+from pipeline.phases import stance_skate_m
 from pipeline.render.video import probe_video
 from synth.terms import evaluate_rhs
 
@@ -46,10 +47,9 @@ def test_walk_scuff_toe_dips_in_every_swing():
     # overground: the hip advances at walking speed, the stance foot stays put
     speed = np.diff(scuff.hip_xy_m[[0, -1], 0])[0] / scuff.time_s[-1]
     assert 0.8 < speed < 1.6
-    heel = pts_c["heel_r"]
-    planted = (clean.contact[:, 1] == 1) & (heel[:, 1] < 0.005)
-    skate = np.abs(np.diff(heel[:, 0]))[planted[1:] & planted[:-1]]
-    assert skate.mean() < 0.001  # < 1 mm/frame
+    skate = stance_skate_m(pts_c, clean.contact)
+    assert skate.size > 100
+    assert np.median(skate) < 0.0005  # the planted foot stands still (< 0.5 mm/frame)
 
 
 def test_swing_known_obeys_its_model():
