@@ -90,9 +90,10 @@ def render_motion(motion: Motion, path: str | os.PathLike, *, options: RenderOpt
                     g = {k: v[i] for k, v in ghost_pts.items()}
                     translucent += figure_rows(g, ghost.skeleton, near_side=options.near_side,
                                                style=GHOST_STYLE, depth_bias=-0.05)
-                writer.write(renderer.render(views[i], np.asarray(rows, "f4"),
-                                             translucent=np.asarray(translucent, "f4"),
-                                             ground_y_m=motion.ground_height_m, treads=treads))
+                renderer.draw(views[i], np.asarray(rows, "f4"),
+                              translucent=np.asarray(translucent, "f4"),
+                              ground_y_m=motion.ground_height_m, treads=treads)
+                writer.write(renderer.read())
                 if progress is not None:
                     progress(1)
     finally:

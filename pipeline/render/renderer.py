@@ -13,7 +13,7 @@ from .view import View
 # One capsule instance: p0 (2), p1 (2), radius, depth, rgba (4), mode -> 11 float32.
 INSTANCE_FLOATS = 11
 MODE_SHADED, MODE_SOFT, MODE_FLAT = 0.0, 1.0, 2.0
-_ARC_SEGMENTS = 24
+_ARC_SEGMENTS = 16
 
 
 def capsule_row(p0, p1, radius_m: float, depth: float, rgba, mode: float = MODE_SHADED):
@@ -35,8 +35,8 @@ def _capsule_template() -> tuple[np.ndarray, np.ndarray]:
 class Backdrop:
     """Colours of the wall and floor; optional wall / floor textures (uint8 RGB arrays)."""
 
-    sky_top: tuple[float, float, float] = (0.80, 0.85, 0.92)
-    sky_bottom: tuple[float, float, float] = (0.96, 0.96, 0.95)
+    sky_top: tuple[float, float, float] = (0.88, 0.90, 0.93)
+    sky_bottom: tuple[float, float, float] = (0.88, 0.90, 0.93)
     floor_near: tuple[float, float, float] = (0.55, 0.56, 0.58)
     floor_far: tuple[float, float, float] = (0.72, 0.73, 0.74)
     stair_colour: tuple[float, float, float] = (0.62, 0.60, 0.57)
@@ -66,8 +66,7 @@ class Renderer:
         ctx = self.ctx = gl_context()
         self.samples = int(min(samples, ctx.max_samples)) if samples > 1 else 0
         self._msaa = ctx.framebuffer(
-            color_attachments=[ctx.renderbuffer((width, height), 4, samples=self.samples)],
-            depth_attachment=ctx.depth_renderbuffer((width, height), samples=self.samples))
+            color_attachments=[ctx.renderbuffer((width, height), 4, samples=self.samples)])
         self._resolved = ctx.framebuffer(
             color_attachments=[ctx.renderbuffer((width, height), 4)])
         self._caps = ctx.program(vertex_shader=CAPSULE_VS, fragment_shader=CAPSULE_FS)
@@ -96,7 +95,7 @@ class Renderer:
         return self.ctx.vertex_array(
             self._caps,
             [(self._tmpl, "2f", "tmpl"),
-             (self._inst, "2f 2f 1f 1f 4f 1f/i", "p0", "p1", "radius", "depth", "colour", "mode")],
+             (self._inst, "2f 2f 1f 4x 4f 1f/i", "p0", "p1", "radius", "colour", "mode")],
             index_buffer=self._idx)
 
     def _set_backdrop_uniforms(self) -> None:
@@ -124,7 +123,9 @@ class Renderer:
                          [xb, ya, *lo], [xb, yb, *hi], [xa, yb, *hi]])
 
         g = min(max(ground_y_m, y0), y1)
-        quad(x0, x1, g, y1, (*b.sky_bottom, 1.0), (*b.sky_top, 1.0), tex_wall)
+        if self._textures or b.sky_top != b.sky_bottom:
+            quad(x0, x1, g, y1, (*b.sky_bottom, 1.0), (*b.sky_top, 1.0), tex_wall)
+        # (a plain wall is the clear colour: a full-screen MSAA fill costs ~6 ms on llvmpipe)
         quad(x0, x1, y0, g, (*b.floor_near, 1.0), (*b.floor_far, 1.0), tex_floor)
         if b.grid_m > 0:
             for k in range(int(np.floor(x0 / b.grid_m)), int(np.ceil(x1 / b.grid_m)) + 1):
@@ -160,9 +161,10 @@ class Renderer:
         ----------
         view : View
         opaque : (n, 11) float
-            Capsule rows drawn with depth test and write (:func:`capsule_row`).
+            Capsule rows (:func:`capsule_row`).
         translucent : (m, 11) float, optional
-            Rows blended on top (ghost figure, shadows), depth-tested, not written.
+            Rows with alpha < 1 (ghost figure, shadows). All rows are drawn back to
+            front by their depth (painter's algorithm) and alpha-blended.
         treads : list of (x0_m, x1_m, height_m)
             Stair treads drawn as solid blocks down to the ground.
         """
@@ -171,34 +173,35 @@ class Renderer:
         ctx = self.ctx
         self._msaa.use()
         ctx.viewport = (0, 0, self.width, self.height)
-        ctx.clear(1.0, 1.0, 1.0, 1.0, depth=1.0)
+        ctx.clear(*self.backdrop.sky_top, 1.0)
         scale, offset = view.ndc_scale_offset()
+        # drawn upside down, so that read-back rows come top first with no flip copy
+        scale, offset = scale * (1.0, -1.0), offset * (1.0, -1.0)
         for prog in (self._caps, self._back):
             prog["scale"].value = tuple(scale)
             prog["offset"].value = tuple(offset)
         for unit, tex in self._textures:
             tex.use(location=unit)
         verts = self._backdrop_vertices(view, ground_y_m, list(treads)[:64])
-        self._quad.orphan(max(verts.nbytes, 7 * 4 * 6 * 512))
+        if verts.nbytes > self._quad.size:
+            self._quad.orphan(2 * verts.nbytes)
         self._quad.write(verts.tobytes())
-        ctx.disable(moderngl.DEPTH_TEST)
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         self._back_vao.render(moderngl.TRIANGLES, vertices=len(verts))
-        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND)
-        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-        ctx.depth_func = "<="
-        self._draw_instances(opaque)
+        # painter's algorithm: every row back to front (no depth buffer: on llvmpipe
+        # its MSAA clear and per-sample tests cost more than sorting ~50 rows)
+        rows = [np.asarray(opaque, "f4").reshape(-1, INSTANCE_FLOATS)]
         if translucent is not None and len(translucent):
-            ctx.depth_mask = False
-            self._draw_instances(translucent)
-            ctx.depth_mask = True
+            rows.append(np.asarray(translucent, "f4").reshape(-1, INSTANCE_FLOATS))
+        rows = np.concatenate(rows)
+        self._draw_instances(rows[np.argsort(-rows[:, 5], kind="stable")])
 
     def read(self) -> np.ndarray:
         """The last drawn frame, ``(height, width, 3)`` uint8, row 0 at the top."""
         self.ctx.copy_framebuffer(self._resolved, self._msaa)
         data = self._resolved.read(components=3, alignment=1)
-        return np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)[::-1]
+        return np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
 
     def render(self, view: View, opaque: np.ndarray, **kwargs) -> np.ndarray:
         """:meth:`draw` then :meth:`read`."""

@@ -6,7 +6,6 @@ in vec2 tmpl;            // x: -1 midpoint, 0 around p0, 1 around p1; y: angle f
 in vec2 p0;
 in vec2 p1;
 in float radius;
-in float depth;
 in vec4 colour;
 in float mode;           // 0 shaded capsule, 1 soft blob (shadow), 2 flat disc (marker)
 uniform vec2 scale;
@@ -15,7 +14,6 @@ out vec2 v_world;
 flat out vec2 v_p0;
 flat out vec2 v_p1;
 flat out float v_r;
-flat out float v_depth;
 flat out vec4 v_colour;
 flat out float v_mode;
 void main() {
@@ -30,7 +28,7 @@ void main() {
         float a = atan(dir.y, dir.x) + tmpl.y;
         pos = c + radius * vec2(cos(a), sin(a));
     }
-    v_world = pos; v_p0 = p0; v_p1 = p1; v_r = radius; v_depth = depth;
+    v_world = pos; v_p0 = p0; v_p1 = p1; v_r = radius;
     v_colour = colour; v_mode = mode;
     gl_Position = vec4(pos * scale + offset, 0.0, 1.0);
 }
@@ -42,7 +40,6 @@ in vec2 v_world;
 flat in vec2 v_p0;
 flat in vec2 v_p1;
 flat in float v_r;
-flat in float v_depth;
 flat in vec4 v_colour;
 flat in float v_mode;
 uniform vec3 light_dir;
@@ -55,24 +52,21 @@ void main() {
     float rr = min(length(off) / max(v_r, 1e-9), 1.0);
     if (v_mode > 1.5) {
         f_colour = v_colour;
-        gl_FragDepth = v_depth;
         return;
     }
     if (v_mode > 0.5) {
         float a = 1.0 - smoothstep(0.0, 1.0, rr);
         f_colour = vec4(v_colour.rgb, v_colour.a * a * a);
-        gl_FragDepth = v_depth;
         return;
     }
     vec3 n = vec3(off / max(v_r, 1e-9), sqrt(max(1.0 - rr * rr, 0.0)));
-    n = normalize(n + vec3(0.0, 0.0, 1e-4));
     float diffuse = max(dot(n, light_dir), 0.0);
     vec3 halfway = normalize(light_dir + vec3(0.0, 0.0, 1.0));
-    float spec = pow(max(dot(n, halfway), 0.0), 40.0);
-    float rim = 0.15 * pow(1.0 - n.z, 2.0);
-    vec3 c = v_colour.rgb * (0.32 + 0.68 * diffuse) + 0.22 * spec - rim * v_colour.rgb;
+    float s = max(dot(n, halfway), 0.0);
+    s *= s; s *= s; s *= s; s *= s; s *= s;  // ^32
+    float edge = 1.0 - n.z;
+    vec3 c = v_colour.rgb * (0.32 + 0.68 * diffuse - 0.15 * edge * edge) + 0.22 * s;
     f_colour = vec4(c, v_colour.a);
-    gl_FragDepth = v_depth - 0.002 * n.z;
 }
 """
 

@@ -27,10 +27,12 @@ class VideoWriter:
     fps : float
     crf : int
         x264 constant rate factor (lower = better quality, larger file).
+    preset : str
+        x264 speed preset; ``superfast`` keeps encoding under the render time.
     """
 
     def __init__(self, path: str | os.PathLike, *, width: int, height: int, fps: float,
-                 crf: int = 20, preset: str = "veryfast", queue_size: int = 16) -> None:
+                 crf: int = 20, preset: str = "superfast", queue_size: int = 16) -> None:
         if width % 2 or height % 2:
             raise BadInput(f"H.264 needs an even frame size, got {width}x{height}")
         self.path = Path(path)
@@ -56,7 +58,9 @@ class VideoWriter:
 
         try:
             while (frame := self._queue.get()) is not None:
-                vf = av.VideoFrame.from_ndarray(frame, format="rgb24")
+                # (h, w, 3) RGB is converted by swscale; (h * 3 / 2, w) is I420 already
+                fmt = "rgb24" if frame.ndim == 3 else "yuv420p"
+                vf = av.VideoFrame.from_ndarray(frame, format=fmt)
                 for packet in self._stream.encode(vf):
                     self._container.mux(packet)
             for packet in self._stream.encode():
@@ -67,7 +71,7 @@ class VideoWriter:
                 pass
 
     def write(self, frame_rgb: np.ndarray) -> None:
-        """Queue one ``(height, width, 3)`` uint8 frame."""
+        """Queue one ``(height, width, 3)`` uint8 RGB or ``(height * 3 // 2, width)`` I420 frame."""
         if self._error is not None:
             raise self._error
         self._queue.put(np.ascontiguousarray(frame_rgb, dtype=np.uint8))
