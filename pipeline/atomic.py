@@ -24,8 +24,9 @@ def atomic_paths(*targets: str | os.PathLike) -> Iterator[list[Path]]:
     try:
         for final in finals:
             final.parent.mkdir(parents=True, exist_ok=True)
-            fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=final.suffix or ".tmp",
-                                        dir=final.parent)
+            fd, name = tempfile.mkstemp(
+                prefix=f".{final.name}.", suffix=final.suffix or ".tmp", dir=final.parent
+            )
             os.close(fd)
             os.chmod(name, 0o666 & ~_UMASK)
             temps.append(Path(name))

@@ -15,9 +15,12 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error in one line with exit status 2."""
 
-    def error(self, message: str):  # noqa: D102
-        sys.stderr.write(f"rotosynth: error: {message} (see `rotosynth {self._sub} --help`)\n"
-                         if getattr(self, "_sub", "") else f"rotosynth: error: {message}\n")
+    def error(self, message: str):
+        sys.stderr.write(
+            f"rotosynth: error: {message} (see `rotosynth {self._sub} --help`)\n"
+            if getattr(self, "_sub", "")
+            else f"rotosynth: error: {message}\n"
+        )
         sys.exit(2)
 
 
@@ -51,8 +54,7 @@ def _progress(total: int, desc: str):
     """A tqdm progress bar on a terminal, nothing otherwise; returns (update, close)."""
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=desc, unit="frame", disable=not sys.stderr.isatty(),
-               leave=False)
+    bar = tqdm(total=total, desc=desc, unit="frame", disable=not sys.stderr.isatty(), leave=False)
     return bar.update, bar.close
 
 
@@ -63,15 +65,22 @@ def cmd_render(args) -> int:
     motion = read_motion(args.motion)
     ghost = read_motion(args.ghost) if args.ghost else None
     w, h = args.size
-    options = RenderOptions(width=w, height=h, fps=args.fps, follow=not args.static,
-                            near_side="l" if motion.source.get("mirrored") else "r")
+    options = RenderOptions(
+        width=w,
+        height=h,
+        fps=args.fps,
+        follow=not args.static,
+        near_side="l" if motion.source.get("mirrored") else "r",
+    )
     update, close = _progress(len(output_times(motion, args.fps)), "render")
     try:
         info = render_motion(motion, args.output, options=options, ghost=ghost, progress=update)
     finally:
         close()
-    print(f"{args.output}: {info['frames']} frames {w}x{h} in {info['seconds']:.1f} s "
-          f"({info['fps']:.0f} fps)")
+    print(
+        f"{args.output}: {info['frames']} frames {w}x{h} in {info['seconds']:.1f} s "
+        f"({info['fps']:.0f} fps)"
+    )
     return 0
 
 
@@ -82,9 +91,17 @@ def cmd_film(args) -> int:
     motion = read_motion(args.motion)
     w, h = args.size
     try:
-        options = FilmOptions(width=w, height=h, fps=args.fps, direction=args.direction,
-                              walk=args.walk, noise_dn=args.noise, blur_subframes=args.blur,
-                              seed=args.seed, marker_diameter_frac=args.marker_size)
+        options = FilmOptions(
+            width=w,
+            height=h,
+            fps=args.fps,
+            direction=args.direction,
+            walk=args.walk,
+            noise_dn=args.noise,
+            blur_subframes=args.blur,
+            seed=args.seed,
+            marker_diameter_frac=args.marker_size,
+        )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     n = int((motion.time_s[-1] - motion.time_s[0]) * (args.fps or motion.fps)) + 1
@@ -94,8 +111,10 @@ def cmd_film(args) -> int:
     finally:
         close()
     stem = Path(args.output).with_suffix("")
-    print(f"{args.output}: {info['frames']} frames, {info['px_per_m']:.1f} px/m; truth in "
-          f"{stem}_truth.csv, {stem}_motion.csv, {stem}_film.json")
+    print(
+        f"{args.output}: {info['frames']} frames, {info['px_per_m']:.1f} px/m; truth in "
+        f"{stem}_truth.csv, {stem}_motion.csv, {stem}_film.json"
+    )
     return 0
 
 
@@ -107,23 +126,32 @@ def cmd_demo(args) -> int:
     if not samples.is_dir():
         samples = Path.cwd() / "sample_videos"
     scuff = samples / "walk_scuff_motion.csv"
+    clean = samples / "walk_clean_motion.csv"
     if not scuff.is_file():
         raise BadInput(f"{scuff}: sample motion not found (run from the repository)")
     out = Path(args.output)
     motion = read_motion(scuff)
+    ghost = read_motion(clean) if clean.is_file() else None
     update, close = _progress(motion.n_frames, "demo")
     try:
-        info = render_motion(motion, out / "clip.mp4", options=RenderOptions(), progress=update)
+        info = render_motion(
+            motion, out / "clip.mp4", options=RenderOptions(), ghost=ghost, progress=update
+        )
     finally:
         close()
-    print(f"demo: rendered the sample motion {scuff.name} -> {out / 'clip.mp4'} "
-          f"({info['frames']} frames, {info['fps']:.0f} fps)")
+    print(
+        f"demo: rendered the scuffing sample gait ({scuff.name}) with the clean gait as a "
+        f"ghost -> {out / 'clip.mp4'} ({info['frames']} frames, {info['fps']:.0f} fps)"
+    )
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="rotosynth", description="Marker video to editable planar biped "
-                     "animation (track, identify, edit, synthesise, render).")
+    parser = _Parser(
+        prog="rotosynth",
+        description="Marker video to editable planar biped "
+        "animation (track, identify, edit, synthesise, render).",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -141,13 +169,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, type=_mp4, help="video .mp4")
     p.add_argument("--size", type=_size, default=(960, 540), help="WxH (default 960x540)")
     p.add_argument("--fps", type=_positive, default=None, help="frame rate (default: motion's)")
-    p.add_argument("--direction", choices=("ltr", "rtl"), default="ltr",
-                   help="walks left-to-right or right-to-left")
+    p.add_argument(
+        "--direction",
+        choices=("ltr", "rtl"),
+        default="ltr",
+        help="walks left-to-right or right-to-left",
+    )
     p.add_argument("--walk", choices=("as-is", "overground", "treadmill"), default="as-is")
     p.add_argument("--noise", type=float, default=2.5, help="sensor noise, 8-bit levels (std)")
     p.add_argument("--blur", type=int, default=3, help="sub-frames per frame (motion blur)")
-    p.add_argument("--marker-size", type=_positive, default=0.028,
-                   help="marker diameter / subject height")
+    p.add_argument(
+        "--marker-size", type=_positive, default=0.028, help="marker diameter / subject height"
+    )
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_film)
 
@@ -172,8 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # an internal error: one line unless debugging
         if os.environ.get("ROTOSYNTH_DEBUG"):
             raise
-        sys.stderr.write(f"rotosynth {args.command}: internal error: "
-                         f"{type(exc).__name__}: {exc}\n")
+        sys.stderr.write(f"rotosynth {args.command}: internal error: {type(exc).__name__}: {exc}\n")
         return 1
 
 

@@ -10,8 +10,12 @@ import numpy as np
 from .errors import BadInput
 
 
-def read_table(path: str | os.PathLike, *, required: list[str] | tuple[str, ...],
-               text_columns: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+def read_table(
+    path: str | os.PathLike,
+    *,
+    required: list[str] | tuple[str, ...],
+    text_columns: tuple[str, ...] = (),
+) -> dict[str, np.ndarray]:
     """Columns of a CSV file by header name.
 
     Numeric columns become float arrays (an empty cell is NaN); ``text_columns``
@@ -46,9 +50,13 @@ def read_table(path: str | os.PathLike, *, required: list[str] | tuple[str, ...]
             try:
                 columns[name].append(float(cell) if cell else np.nan)
             except ValueError:
-                raise BadInput(f"{path}:{lineno}: column {name}: {cell!r} is not a number") from None
-    return {k: (np.asarray(v, dtype=str) if k in text_columns else np.asarray(v, dtype=float))
-            for k, v in columns.items()}
+                raise BadInput(
+                    f"{path}:{lineno}: column {name}: {cell!r} is not a number"
+                ) from None
+    return {
+        k: (np.asarray(v, dtype=str) if k in text_columns else np.asarray(v, dtype=float))
+        for k, v in columns.items()
+    }
 
 
 def format_rows(header: list[str], columns: list, fmt: list[str]) -> str:

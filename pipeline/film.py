@@ -43,14 +43,14 @@ class FilmOptions:
 
     width: int = 960
     height: int = 540
-    fps: float | None = None            # None: the motion's own rate
-    direction: str = "ltr"              # "ltr": walks left to right; "rtl": right to left
-    walk: str = "as-is"                 # "as-is", "overground" or "treadmill"
-    noise_dn: float = 2.5               # sensor noise, std of 8-bit levels
-    blur_subframes: int = 3             # renders averaged per frame
-    shutter: float = 0.5                # exposure as a fraction of the frame interval
+    fps: float | None = None  # None: the motion's own rate
+    direction: str = "ltr"  # "ltr": walks left to right; "rtl": right to left
+    walk: str = "as-is"  # "as-is", "overground" or "treadmill"
+    noise_dn: float = 2.5  # sensor noise, std of 8-bit levels
+    blur_subframes: int = 3  # renders averaged per frame
+    shutter: float = 0.5  # exposure as a fraction of the frame interval
     marker_diameter_frac: float = 0.028  # disc diameter / subject height
-    lighting: float = 0.35              # depth of the uneven lighting (0: flat)
+    lighting: float = 0.35  # depth of the uneven lighting (0: flat)
     crf: int = 22
     seed: int = 0
 
@@ -60,14 +60,21 @@ class FilmOptions:
         if self.walk not in ("as-is", "overground", "treadmill"):
             raise ValueError("walk must be 'as-is', 'overground' or 'treadmill'")
         if self.width % 2 or self.height % 2 or self.width < 64 or self.height < 64:
-            raise ValueError(f"size must be even and at least 64x64, got {self.width}x{self.height}")
+            raise ValueError(
+                f"size must be even and at least 64x64, got {self.width}x{self.height}"
+            )
         if self.blur_subframes < 1 or not 0 <= self.shutter <= 1 or self.noise_dn < 0:
             raise ValueError("blur_subframes >= 1, 0 <= shutter <= 1, noise >= 0")
 
 
-FILM_STYLE = FigureStyle(near_rgb=(0.20, 0.23, 0.32), far_rgb=(0.14, 0.16, 0.22),
-                         trunk_rgb=(0.42, 0.42, 0.46), joint_rgb=(0.20, 0.23, 0.32),
-                         head_rgb=(0.72, 0.56, 0.45), joints=False)
+FILM_STYLE = FigureStyle(
+    near_rgb=(0.20, 0.23, 0.32),
+    far_rgb=(0.14, 0.16, 0.22),
+    trunk_rgb=(0.42, 0.42, 0.46),
+    joint_rgb=(0.20, 0.23, 0.32),
+    head_rgb=(0.72, 0.56, 0.45),
+    joints=False,
+)
 
 
 def _smooth_noise(rng: np.random.Generator, size: int, scales: tuple[float, ...]) -> np.ndarray:
@@ -125,8 +132,9 @@ def mirror_points(points: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: v * np.array([-1.0, 1.0]) for k, v in points.items()}
 
 
-def disc_visibility(centre: np.ndarray, radius_m: float, depth: float,
-                    capsules: np.ndarray, *, n_samples: int = 61) -> float:
+def disc_visibility(
+    centre: np.ndarray, radius_m: float, depth: float, capsules: np.ndarray, *, n_samples: int = 61
+) -> float:
     """Fraction of a marker disc not covered by anything nearer the camera.
 
     Returns 0 when the disc's centre itself is covered: a disc counts as seen
@@ -150,8 +158,13 @@ def disc_visibility(centre: np.ndarray, radius_m: float, depth: float,
     return 0.0 if covered[0] else float(1 - covered[1:].mean())
 
 
-def film_motion(motion: Motion, video_path: str | os.PathLike, *,
-                options: FilmOptions = FilmOptions(), progress=None) -> dict:
+def film_motion(
+    motion: Motion,
+    video_path: str | os.PathLike,
+    *,
+    options: FilmOptions = FilmOptions(),
+    progress=None,
+) -> dict:
     """Film ``motion`` to ``video_path`` and write its truth files beside it."""
     motion = prepare_motion(motion, options.walk)
     fps = options.fps or motion.fps
@@ -164,28 +177,40 @@ def film_motion(motion: Motion, video_path: str | os.PathLike, *,
     world = forward_kinematics(ang, hip, sk)
     shown = mirror_points(world) if mirrored else world
     framed = {**shown, "head_top": head_top(shown, sk)}
-    view = framing_views(framed, width=options.width, height=options.height, follow=False,
-                         margin=0.06)[0]
+    view = framing_views(
+        framed, width=options.width, height=options.height, follow=False, margin=0.06
+    )[0]
     treads = treads_of(motion)
     if mirrored:
         treads = [(-x1, -x0, h) for x0, x1, h in treads]
     wall, floor = textures(options.seed)
-    renderer = Renderer(options.width, options.height, samples=4,
-                        backdrop=Backdrop(grid_m=0.0, wall_texture=wall, floor_texture=floor,
-                                          texture_tile_m=1.6))
-    light = lighting_field(options.width, options.height, depth=options.lighting,
-                           seed=options.seed)
+    renderer = Renderer(
+        options.width,
+        options.height,
+        samples=4,
+        backdrop=Backdrop(grid_m=0.0, wall_texture=wall, floor_texture=floor, texture_tile_m=1.6),
+    )
+    light = lighting_field(options.width, options.height, depth=options.lighting, seed=options.seed)
     rng = np.random.default_rng(options.seed)
-    style = FigureStyle(**{**asdict(FILM_STYLE),
-                           "marker_diameter_frac": options.marker_diameter_frac})
-    offsets = (np.linspace(-0.5, 0.5, options.blur_subframes) if options.blur_subframes > 1
-               else np.zeros(1)) * options.shutter / fps
+    style = FigureStyle(
+        **{**asdict(FILM_STYLE), "marker_diameter_frac": options.marker_diameter_frac}
+    )
+    offsets = (
+        (
+            np.linspace(-0.5, 0.5, options.blur_subframes)
+            if options.blur_subframes > 1
+            else np.zeros(1)
+        )
+        * options.shutter
+        / fps
+    )
     uv = np.zeros((n, len(MARKERS), 2))
     visible = np.zeros((n, len(MARKERS)))
     marker_r = 0.5 * options.marker_diameter_frac * sk.height_m
     try:
-        with VideoWriter(video_path, width=options.width, height=options.height, fps=fps,
-                         crf=options.crf) as writer:
+        with VideoWriter(
+            video_path, width=options.width, height=options.height, fps=fps, crf=options.crf
+        ) as writer:
             for i, t in enumerate(times):
                 acc = np.zeros((options.height, options.width, 3), np.float32)
                 sub_h, sub_a = resample_motion_arrays(motion, t + offsets)
@@ -194,17 +219,20 @@ def film_motion(motion: Motion, video_path: str | os.PathLike, *,
                     sub_pts = mirror_points(sub_pts)
                 for j in range(len(offsets)):
                     frame = {k: v[j] for k, v in sub_pts.items()}
-                    rows = np.asarray(figure_rows(frame, sk, near_side=near_side, style=style),
-                                      "f4")
-                    acc += renderer.render(view, rows, ground_y_m=motion.ground_height_m,
-                                           treads=treads)
+                    rows = np.asarray(
+                        figure_rows(frame, sk, near_side=near_side, style=style), "f4"
+                    )
+                    acc += renderer.render(
+                        view, rows, ground_y_m=motion.ground_height_m, treads=treads
+                    )
                     if j == len(offsets) // 2:
                         mid_rows = rows
                         mid = frame
                 uv[i] = view.to_px(np.stack([sub_pts[m] for m in MARKERS], 1)).mean(0)
                 for k, m in enumerate(MARKERS):
-                    visible[i, k] = disc_visibility(mid[m], marker_r, marker_layer(m, near_side),
-                                                    mid_rows)
+                    visible[i, k] = disc_visibility(
+                        mid[m], marker_r, marker_layer(m, near_side), mid_rows
+                    )
                 img = acc / len(offsets) * light
                 img += rng.normal(0.0, options.noise_dn, img.shape).astype(np.float32)
                 writer.write(np.clip(img + 0.5, 0, 255).astype(np.uint8))
@@ -215,28 +243,49 @@ def film_motion(motion: Motion, video_path: str | os.PathLike, *,
     return _write_truth(video_path, motion, times, hip, ang, uv, visible, view, options)
 
 
-def _write_truth(video_path, motion: Motion, times, hip, ang, uv, visible, view: View,
-                 options: FilmOptions) -> dict:
+def _write_truth(
+    video_path, motion: Motion, times, hip, ang, uv, visible, view: View, options: FilmOptions
+) -> dict:
     stem = Path(video_path).with_suffix("")
     world = forward_kinematics(ang, hip, motion.skeleton)
     xy = np.stack([world[m] for m in MARKERS], 1)
     status = np.where(visible >= 0.5, MEASURED, FILLED).astype(np.int8)
-    write_markers(f"{stem}_truth.csv", MarkerTable(
-        names=MARKERS, frame=np.arange(len(times)), time_s=times - times[0], uv_px=uv, xy_m=xy,
-        status=status))
-    filmed = motion.with_(time_s=times - times[0], hip_xy_m=hip, angles_rad=ang,
-                          contact=_resample_nearest(motion.contact, motion.time_s, times),
-                          phase=_resample_nearest(motion.phase, motion.time_s, times),
-                          source={**motion.source, "filmed_as": Path(video_path).name})
+    write_markers(
+        f"{stem}_truth.csv",
+        MarkerTable(
+            names=MARKERS,
+            frame=np.arange(len(times)),
+            time_s=times - times[0],
+            uv_px=uv,
+            xy_m=xy,
+            status=status,
+        ),
+    )
+    filmed = motion.with_(
+        time_s=times - times[0],
+        hip_xy_m=hip,
+        angles_rad=ang,
+        contact=_resample_nearest(motion.contact, motion.time_s, times),
+        phase=_resample_nearest(motion.phase, motion.time_s, times),
+        source={**motion.source, "filmed_as": Path(video_path).name},
+    )
     write_motion(f"{stem}_motion.csv", filmed)
-    meta = {"video": Path(video_path).name, "px_per_m": view.px_per_m,
-            "centre_xy_m": list(view.centre_xy_m), "mirrored": options.direction == "rtl",
-            "width": view.width, "height": view.height, "options": asdict(options),
-            "segment_points": {k: list(v) for k, v in SEGMENT_POINTS.items()},
-            "marker_radius_px": 0.5 * options.marker_diameter_frac * motion.skeleton.height_m
-            * view.px_per_m,
-            "pixel_convention": "integer (u, v) are pixel centres; u right, v down",
-            "mirror_note": "u_px = px_per_m * (-x_m if mirrored else x_m) + const"}
+    meta = {
+        "video": Path(video_path).name,
+        "px_per_m": view.px_per_m,
+        "centre_xy_m": list(view.centre_xy_m),
+        "mirrored": options.direction == "rtl",
+        "width": view.width,
+        "height": view.height,
+        "options": asdict(options),
+        "segment_points": {k: list(v) for k, v in SEGMENT_POINTS.items()},
+        "marker_radius_px": 0.5
+        * options.marker_diameter_frac
+        * motion.skeleton.height_m
+        * view.px_per_m,
+        "pixel_convention": "integer (u, v) are pixel centres; u right, v down",
+        "mirror_note": "u_px = px_per_m * (-x_m if mirrored else x_m) + const",
+    }
     write_text_atomic(f"{stem}_film.json", json.dumps(meta, indent=2) + "\n")
     return {"frames": len(times), "visible_fraction": float((visible >= 0.5).mean()), **meta}
 

@@ -45,13 +45,21 @@ class MarkerTable:
 
 def write_markers(path: str | os.PathLike, table: MarkerTable) -> None:
     """Write ``markers.csv`` atomically."""
-    header, columns, fmt = ["frame", "time_s"], [table.frame.astype(float), table.time_s], \
-        [".0f", ".6f"]
+    header, columns, fmt = (
+        ["frame", "time_s"],
+        [table.frame.astype(float), table.time_s],
+        [".0f", ".6f"],
+    )
     for i, name in enumerate(table.names):
         ok = np.where(table.status[:, i] == MISSING, np.nan, table.status[:, i].astype(float))
         header += [f"{name}_u_px", f"{name}_v_px", f"{name}_x_m", f"{name}_y_m", f"{name}_ok"]
-        columns += [table.uv_px[:, i, 0], table.uv_px[:, i, 1], table.xy_m[:, i, 0],
-                    table.xy_m[:, i, 1], ok]
+        columns += [
+            table.uv_px[:, i, 0],
+            table.uv_px[:, i, 1],
+            table.xy_m[:, i, 0],
+            table.xy_m[:, i, 1],
+            ok,
+        ]
         fmt += [".3f", ".3f", ".6f", ".6f", ".0f"]
     with atomic_paths(path) as (tmp,):
         tmp.write_text(format_rows(header, columns, fmt), encoding="utf-8")
@@ -75,5 +83,11 @@ def read_markers(path: str | os.PathLike) -> MarkerTable:
     status = np.where(np.isnan(ok), MISSING, ok).astype(np.int8)
     if np.any(~np.isfinite(table["time_s"])):
         raise BadInput(f"{path}: time_s has an empty cell")
-    return MarkerTable(names=names, frame=table["frame"].astype(int), time_s=table["time_s"],
-                       uv_px=uv, xy_m=xy, status=status)
+    return MarkerTable(
+        names=names,
+        frame=table["frame"].astype(int),
+        time_s=table["time_s"],
+        uv_px=uv,
+        xy_m=xy,
+        status=status,
+    )

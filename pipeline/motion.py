@@ -63,16 +63,27 @@ class Motion:
                 raise ValueError(f"{name} holds a NaN or infinity at frame {bad}")
         if np.any(np.diff(t) <= 0):
             raise ValueError("time_s must be strictly increasing")
-        contact = (np.zeros((n, 2), dtype=np.int8) if self.contact is None
-                   else np.asarray(self.contact).astype(np.int8))
+        contact = (
+            np.zeros((n, 2), dtype=np.int8)
+            if self.contact is None
+            else np.asarray(self.contact).astype(np.int8)
+        )
         if contact.shape != (n, 2):
             raise ValueError(f"contact must be ({n}, 2), got {contact.shape}")
-        phase = (np.full(n, "", dtype="<U2") if self.phase is None
-                 else np.asarray(self.phase, dtype="<U2"))
+        phase = (
+            np.full(n, "", dtype="<U2")
+            if self.phase is None
+            else np.asarray(self.phase, dtype="<U2")
+        )
         if phase.shape != (n,) or not set(np.unique(phase)) <= {*PHASES, ""}:
             raise ValueError(f"phase must be ({n},) of {', '.join(PHASES)} or empty")
-        for name, arr in (("time_s", t), ("hip_xy_m", hip), ("angles_rad", angles),
-                          ("contact", contact), ("phase", phase)):
+        for name, arr in (
+            ("time_s", t),
+            ("hip_xy_m", hip),
+            ("angles_rad", angles),
+            ("contact", contact),
+            ("phase", phase),
+        ):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         for name in ("events", "source", "extra"):
@@ -105,8 +116,9 @@ def _rot(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.cos(angle), np.sin(angle)
 
 
-def forward_kinematics(angles_rad: np.ndarray, hip_xy_m: np.ndarray,
-                       skeleton: Skeleton) -> dict[str, np.ndarray]:
+def forward_kinematics(
+    angles_rad: np.ndarray, hip_xy_m: np.ndarray, skeleton: Skeleton
+) -> dict[str, np.ndarray]:
     """Joint and marker points of the biped.
 
     Parameters
@@ -138,8 +150,9 @@ def forward_kinematics(angles_rad: np.ndarray, hip_xy_m: np.ndarray,
         # heel = ankle - R(foot) @ ankle_in_foot
         heel = ankle - np.stack([c * ax - s * ay, s * ax + c * ay], axis=-1)
         toe = along(heel, f"foot_{side}")
-        points.update({f"knee_{side}": knee, f"ankle_{side}": ankle,
-                       f"heel_{side}": heel, f"toe_{side}": toe})
+        points.update(
+            {f"knee_{side}": knee, f"ankle_{side}": ankle, f"heel_{side}": heel, f"toe_{side}": toe}
+        )
     return points
 
 
@@ -186,8 +199,9 @@ def estimate_skeleton(points: dict[str, np.ndarray]) -> Skeleton:
     return Skeleton(lengths, (float(ankle_in_foot[0]), float(ankle_in_foot[1])))
 
 
-def inverse_kinematics(points: dict[str, np.ndarray], *,
-                       skeleton: Skeleton | None = None) -> tuple[np.ndarray, np.ndarray, Skeleton]:
+def inverse_kinematics(
+    points: dict[str, np.ndarray], *, skeleton: Skeleton | None = None
+) -> tuple[np.ndarray, np.ndarray, Skeleton]:
     """Hip position, segment angles and skeleton from marker points.
 
     Returns

@@ -14,10 +14,25 @@ from .errors import BadInput
 from .motion import Motion
 from .skeleton import SEGMENTS, Skeleton
 
-MOTION_COLUMNS = ("time_s", "hip_x_m", "hip_y_m", *(f"{s}_rad" for s in SEGMENTS),
-                  "contact_l", "contact_r", "phase")
-_KNOWN_KEYS = {"fps", "units", "segment_lengths_m", "ankle_in_foot_m", "ground", "events",
-               "source", "stairs"}
+MOTION_COLUMNS = (
+    "time_s",
+    "hip_x_m",
+    "hip_y_m",
+    *(f"{s}_rad" for s in SEGMENTS),
+    "contact_l",
+    "contact_r",
+    "phase",
+)
+_KNOWN_KEYS = {
+    "fps",
+    "units",
+    "segment_lengths_m",
+    "ankle_in_foot_m",
+    "ground",
+    "events",
+    "source",
+    "stairs",
+}
 
 
 def sidecar_path(csv_path: str | os.PathLike) -> Path:
@@ -44,9 +59,15 @@ def motion_sidecar(motion: Motion) -> dict:
 
 def write_motion(path: str | os.PathLike, motion: Motion) -> None:
     """Write ``path`` (CSV) and its sidecar JSON together, atomically."""
-    columns = [motion.time_s, motion.hip_xy_m[:, 0], motion.hip_xy_m[:, 1],
-               *motion.angles_rad.T, motion.contact[:, 0].astype(float),
-               motion.contact[:, 1].astype(float), motion.phase]
+    columns = [
+        motion.time_s,
+        motion.hip_xy_m[:, 0],
+        motion.hip_xy_m[:, 1],
+        *motion.angles_rad.T,
+        motion.contact[:, 0].astype(float),
+        motion.contact[:, 1].astype(float),
+        motion.phase,
+    ]
     fmt = [".9f", ".6f", ".6f", *[".9f"] * len(SEGMENTS), ".0f", ".0f", ""]
     text = format_rows(list(MOTION_COLUMNS), columns, fmt)
     with atomic_paths(path, sidecar_path(path)) as (tmp_csv, tmp_json):
@@ -74,8 +95,9 @@ def read_motion(path: str | os.PathLike) -> Motion:
     doc = read_sidecar(path)
     json_path = sidecar_path(path)
     try:
-        skeleton = Skeleton(doc["segment_lengths_m"], tuple(doc.get("ankle_in_foot_m",
-                                                                    (0.065, 0.07))))
+        skeleton = Skeleton(
+            doc["segment_lengths_m"], tuple(doc.get("ankle_in_foot_m", (0.065, 0.07)))
+        )
     except (KeyError, TypeError, ValueError) as exc:
         raise BadInput(f"{json_path}: bad segment_lengths_m / ankle_in_foot_m ({exc})") from None
     numeric = ["time_s", "hip_x_m", "hip_y_m", *(f"{s}_rad" for s in SEGMENTS)]
@@ -93,10 +115,14 @@ def read_motion(path: str | os.PathLike) -> Motion:
             time_s=table["time_s"],
             hip_xy_m=np.stack([table["hip_x_m"], table["hip_y_m"]], axis=-1),
             angles_rad=np.stack([table[f"{s}_rad"] for s in SEGMENTS], axis=-1),
-            skeleton=skeleton, contact=contact.astype(np.int8), phase=table["phase"],
+            skeleton=skeleton,
+            contact=contact.astype(np.int8),
+            phase=table["phase"],
             ground_height_m=ground,
             events={k: [float(x) for x in v] for k, v in dict(doc.get("events", {})).items()},
-            source=dict(doc.get("source", {})), stairs=tuple(doc.get("stairs", ())),
-            extra={k: v for k, v in doc.items() if k not in _KNOWN_KEYS})
+            source=dict(doc.get("source", {})),
+            stairs=tuple(doc.get("stairs", ())),
+            extra={k: v for k, v in doc.items() if k not in _KNOWN_KEYS},
+        )
     except (TypeError, ValueError, AttributeError) as exc:
         raise BadInput(f"{path}: {exc}") from None

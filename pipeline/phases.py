@@ -8,8 +8,14 @@ from scipy import ndimage
 from .skeleton import SIDES
 
 
-def point_contact(height_m: np.ndarray, *, threshold_m: float, min_frames: int = 3,
-                  slip_mps: np.ndarray | None = None, max_slip_mps: float = 0.8) -> np.ndarray:
+def point_contact(
+    height_m: np.ndarray,
+    *,
+    threshold_m: float,
+    min_frames: int = 3,
+    slip_mps: np.ndarray | None = None,
+    max_slip_mps: float = 0.8,
+) -> np.ndarray:
     """1 where a sole point rests on the ground, ``(n_frames,)`` int8.
 
     A point is in contact while it is lower than ``threshold_m`` above the
@@ -27,8 +33,13 @@ def point_contact(height_m: np.ndarray, *, threshold_m: float, min_frames: int =
     return down.astype(np.int8)
 
 
-def belt_speed_mps(points: dict[str, np.ndarray], time_s: np.ndarray, *, ground_m: float = 0.0,
-                   threshold_m: float = 0.01) -> float:
+def belt_speed_mps(
+    points: dict[str, np.ndarray],
+    time_s: np.ndarray,
+    *,
+    ground_m: float = 0.0,
+    threshold_m: float = 0.01,
+) -> float:
     """Horizontal speed of the ground under the stance foot: ~0 overground, -belt on a treadmill.
 
     The median horizontal velocity of the heels and toes while their foot is flat
@@ -44,9 +55,15 @@ def belt_speed_mps(points: dict[str, np.ndarray], time_s: np.ndarray, *, ground_
     return float(np.median(low)) if low.size else 0.0
 
 
-def gait_phases(points: dict[str, np.ndarray], time_s: np.ndarray, *, ground_m: float = 0.0,
-                threshold_m: float = 0.02, max_slip_mps: float = 0.8,
-                min_frames: int = 3) -> tuple[np.ndarray, np.ndarray]:
+def gait_phases(
+    points: dict[str, np.ndarray],
+    time_s: np.ndarray,
+    *,
+    ground_m: float = 0.0,
+    threshold_m: float = 0.02,
+    max_slip_mps: float = 0.8,
+    min_frames: int = 3,
+) -> tuple[np.ndarray, np.ndarray]:
     """Per-foot contact and the gait phase of each frame.
 
     Parameters
@@ -74,8 +91,13 @@ def gait_phases(points: dict[str, np.ndarray], time_s: np.ndarray, *, ground_m: 
 
     def contact_of(name: str, *, gated: bool) -> np.ndarray:
         slip = np.gradient(points[name][:, 0], time_s) - belt if gated else None
-        return point_contact(points[name][:, 1] - ground_m, threshold_m=threshold_m,
-                             min_frames=min_frames, slip_mps=slip, max_slip_mps=max_slip_mps)
+        return point_contact(
+            points[name][:, 1] - ground_m,
+            threshold_m=threshold_m,
+            min_frames=min_frames,
+            slip_mps=slip,
+            max_slip_mps=max_slip_mps,
+        )
 
     # The heel lands fast (it is still sliding at strike): height alone; the toe
     # skims the floor in mid-swing: height and slip.
@@ -112,8 +134,13 @@ def gait_events(time_s: np.ndarray, contact: np.ndarray) -> dict[str, list[float
     return events
 
 
-def contact_points(points: dict[str, np.ndarray], contact: np.ndarray, *,
-                   ground_m: float = 0.0, near_m: float = 0.005) -> dict[str, np.ndarray]:
+def contact_points(
+    points: dict[str, np.ndarray],
+    contact: np.ndarray,
+    *,
+    ground_m: float = 0.0,
+    near_m: float = 0.005,
+) -> dict[str, np.ndarray]:
     """Per side, the sole point that bears the foot's contact: ``(n_frames, 2)``, NaN when none.
 
     The lower of heel and toe while the foot is in contact and that point is within
@@ -128,18 +155,20 @@ def contact_points(points: dict[str, np.ndarray], contact: np.ndarray, *,
     return out
 
 
-def stance_skate_m(points: dict[str, np.ndarray], contact: np.ndarray, *,
-                   ground_m: float = 0.0) -> np.ndarray:
+def stance_skate_m(
+    points: dict[str, np.ndarray], contact: np.ndarray, *, ground_m: float = 0.0
+) -> np.ndarray:
     """Horizontal slide of the planted contact point between consecutive frames, m.
 
     Only steps where the same point (heel or toe) of a foot bears contact in both
     frames count; returns the flat array of slides (mean it for "mm per frame").
     """
     slides = []
-    for i, side in enumerate(SIDES):
+    bearing = contact_points(points, contact, ground_m=ground_m)
+    for side in SIDES:
         heel, toe = points[f"heel_{side}"], points[f"toe_{side}"]
         heel_low = heel[:, 1] <= toe[:, 1]
-        cp = contact_points(points, contact, ground_m=ground_m)[side]
+        cp = bearing[side]
         same = np.isfinite(cp[1:, 0]) & np.isfinite(cp[:-1, 0]) & (heel_low[1:] == heel_low[:-1])
         slides.append(np.abs(np.diff(cp[:, 0]))[same])
     return np.concatenate(slides)

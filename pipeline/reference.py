@@ -89,8 +89,9 @@ def _cluster_frames(cluster: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(rots), np.asarray(trans)
 
 
-def functional_joint_centre(cluster_a: np.ndarray, cluster_b: np.ndarray, *,
-                            carried_by: str = "mean") -> np.ndarray:
+def functional_joint_centre(
+    cluster_a: np.ndarray, cluster_b: np.ndarray, *, carried_by: str = "mean"
+) -> np.ndarray:
     """The point fixed in both clusters, in the world frame per frame, ``(n_frames, 3)``.
 
     Solves ``R_a p_a + t_a = R_b p_b + t_b`` for the local points ``p_a, p_b`` in
@@ -149,7 +150,8 @@ def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], d
         ``filled`` cells per marker, the projection axes.
     """
     needed = [*PELVIS, "R.Acromium", "L.Acromium"] + [
-        _SIDE_PREFIX[s] + m for s in SIDES for c in CLUSTERS.values() for m in c]
+        _SIDE_PREFIX[s] + m for s in SIDES for c in CLUSTERS.values() for m in c
+    ]
     missing = [m for m in needed if m not in trc.names]
     if missing:
         raise BadInput(f"TRC lacks the OpenSim gait markers {', '.join(missing[:4])}")
@@ -157,11 +159,12 @@ def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], d
     forward, up = sagittal_axes(xyz, trc.names)
     get = {n: xyz[:, i] for i, n in enumerate(trc.names)}
     pelvis = np.stack([get[m] for m in PELVIS], axis=1)
-    points3: dict[str, np.ndarray] = {
-        "shoulder": 0.5 * (get["R.Acromium"] + get["L.Acromium"])}
+    points3: dict[str, np.ndarray] = {"shoulder": 0.5 * (get["R.Acromium"] + get["L.Acromium"])}
     for side in SIDES:
-        cl = {k: np.stack([get[_SIDE_PREFIX[side] + m] for m in v], axis=1)
-              for k, v in CLUSTERS.items()}
+        cl = {
+            k: np.stack([get[_SIDE_PREFIX[side] + m] for m in v], axis=1)
+            for k, v in CLUSTERS.items()
+        }
         # The hip rides on the thigh cluster (so hip->knee keeps its length); knee
         # and ankle are the mean of what their two clusters carry.
         points3[f"hip_{side}"] = functional_joint_centre(pelvis, cl["thigh"], carried_by="b")
@@ -170,8 +173,11 @@ def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], d
         points3[f"heel_{side}"], points3[f"toe_{side}"] = _foot_sole_points(cl["foot"], up)
     points3["hip"] = 0.5 * (points3["hip_l"] + points3["hip_r"])
     points = {k: np.stack([v @ forward, v @ up], axis=-1) for k, v in points3.items()}
-    info = {"filled": {n: int(gap[:, i, 0].sum()) for i, n in enumerate(trc.names)},
-            "forward": forward.tolist(), "up": up.tolist()}
+    info = {
+        "filled": {n: int(gap[:, i, 0].sum()) for i, n in enumerate(trc.names)},
+        "forward": forward.tolist(),
+        "up": up.tolist(),
+    }
     return regular_times(trc.time_s, trc.rate_hz), points, points3, info
 
 
@@ -186,15 +192,20 @@ def segment_lengths_3d(points3: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Per-frame 3-D length of each segment, ``name -> (n_frames,)`` m (legs from their own hip)."""
     out = {"trunk": np.linalg.norm(points3["shoulder"] - points3["hip"], axis=-1)}
     for side in SIDES:
-        for seg, (a, b) in {"thigh": ("hip", "knee"), "shank": ("knee", "ankle"),
-                            "foot": ("heel", "toe")}.items():
-            out[f"{seg}_{side}"] = np.linalg.norm(points3[f"{b}_{side}"] - points3[f"{a}_{side}"],
-                                                  axis=-1)
+        for seg, (a, b) in {
+            "thigh": ("hip", "knee"),
+            "shank": ("knee", "ankle"),
+            "foot": ("heel", "toe"),
+        }.items():
+            out[f"{seg}_{side}"] = np.linalg.norm(
+                points3[f"{b}_{side}"] - points3[f"{a}_{side}"], axis=-1
+            )
     return out
 
 
-def leg_ik(hip_xy: np.ndarray, ankle_xy: np.ndarray, thigh_m: float,
-           shank_m: float) -> tuple[np.ndarray, np.ndarray]:
+def leg_ik(
+    hip_xy: np.ndarray, ankle_xy: np.ndarray, thigh_m: float, shank_m: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Thigh and shank angles ``(n_frames,)`` rad placing the ankle at ``ankle_xy``.
 
     Two-link inverse kinematics with the knee in front of the hip-ankle line
@@ -204,7 +215,7 @@ def leg_ik(hip_xy: np.ndarray, ankle_xy: np.ndarray, thigh_m: float,
     d = ankle_xy - hip_xy
     reach = np.linalg.norm(d, axis=-1)
     direction = np.arctan2(d[:, 1], d[:, 0])
-    cos_a = (thigh_m ** 2 + reach ** 2 - shank_m ** 2) / (2 * thigh_m * np.maximum(reach, 1e-9))
+    cos_a = (thigh_m**2 + reach**2 - shank_m**2) / (2 * thigh_m * np.maximum(reach, 1e-9))
     thigh = direction + np.arccos(np.clip(cos_a, -1.0, 1.0))
     knee = hip_xy + thigh_m * np.stack([np.cos(thigh), np.sin(thigh)], axis=-1)
     k2a = ankle_xy - knee
@@ -234,7 +245,8 @@ def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
         foot = angles[:, SEGMENTS.index(f"foot_{side}")]
         c, s = np.cos(foot), np.sin(foot)
         points[f"ankle_{side}"] = points[f"heel_{side}"] + np.stack(
-            [c * ax - s * ay, s * ax + c * ay], axis=-1)
+            [c * ax - s * ay, s * ax + c * ay], axis=-1
+        )
         # the leg reaches the mid-hip -> ankle distance of 95 % of the frames (the ankle
         # follows its measured track; in the rest the knee is straight); thigh : shank
         # as measured
@@ -246,8 +258,9 @@ def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
     skeleton = Skeleton(lengths, measured.ankle_in_foot_m)
     hip = hip.copy()
     for side in SIDES:
-        thigh, shank = leg_ik(hip, points[f"ankle_{side}"], lengths[f"thigh_{side}"],
-                              lengths[f"shank_{side}"])
+        thigh, shank = leg_ik(
+            hip, points[f"ankle_{side}"], lengths[f"thigh_{side}"], lengths[f"shank_{side}"]
+        )
         angles[:, SEGMENTS.index(f"thigh_{side}")] = thigh
         angles[:, SEGMENTS.index(f"shank_{side}")] = shank
     points = forward_kinematics(angles, hip, skeleton)
@@ -255,7 +268,53 @@ def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
     hip[:, 1] -= np.quantile(soles, 0.1)
     points = forward_kinematics(angles, hip, skeleton)
     contact, phase = gait_phases(points, time_s, threshold_m=0.02)
-    return Motion(time_s=time_s, hip_xy_m=hip, angles_rad=angles, skeleton=skeleton,
-                  contact=contact, phase=phase, events=gait_events(time_s, contact),
-                  source={"kind": "trc", "path": source_path, "mirrored": False,
-                          "treadmill": True}, extra={"reference": info})
+    return Motion(
+        time_s=time_s,
+        hip_xy_m=hip,
+        angles_rad=angles,
+        skeleton=skeleton,
+        contact=contact,
+        phase=phase,
+        events=gait_events(time_s, contact),
+        source={"kind": "trc", "path": source_path, "mirrored": False, "treadmill": True},
+        extra={"reference": info},
+    )
+
+
+def reference_report(trc: TrcData) -> dict:
+    """What the derivation measures on a trial: length spread, knee flexion, events."""
+    from .motion import clinical_angles_deg
+
+    _, _, points3, info = reference_points(trc)
+    motion = reference_motion(trc)
+    clinical = clinical_angles_deg(motion)
+    spread = {
+        k: float(np.max(np.abs(v / np.median(v) - 1)))
+        for k, v in segment_lengths_3d(points3).items()
+    }
+    knee = {}
+    for i, side in enumerate(SIDES):
+        k = clinical[f"knee_flexion_{side}"]
+        stance = motion.contact[:, i] == 1
+        knee[side] = {
+            "swing_peak_deg": float(k[~stance].max()),
+            "stance_min_deg": float(k[stance].min()),
+            "stance_median_deg": float(np.median(k[stance])),
+        }
+    return {
+        "frames": motion.n_frames,
+        "segment_length_spread": spread,
+        "knee_flexion": knee,
+        "events_s": dict(motion.events),
+        "segment_lengths_m": dict(motion.skeleton.segment_lengths_m),
+        "filled_cells": sum(info["filled"].values()),
+    }
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+
+    from .trc import read_trc
+
+    print(json.dumps(reference_report(read_trc(sys.argv[1])), indent=2))

@@ -49,23 +49,31 @@ def looped_gait(motion: Motion, *, seconds: float) -> Motion:
     if len(strikes) < 2:
         raise ValueError("the gait needs two right heel strikes to loop a stride")
     i0, i1 = (int(np.searchsorted(motion.time_s, s)) for s in strikes[:2])
-    ang = motion.angles_rad[i0:i1 + 1].copy()
-    hip = motion.hip_xy_m[i0:i1 + 1].copy()
+    ang = motion.angles_rad[i0 : i1 + 1].copy()
+    hip = motion.hip_xy_m[i0 : i1 + 1].copy()
     ramp = np.linspace(0, 1, len(ang))[:, None]
     ang -= ramp * (ang[-1] - ang[0])
     hip[:, 1:] -= ramp * (hip[-1, 1:] - hip[0, 1:])
     ang, hip = ang[:-1], hip[:-1]
     dt = 1.0 / motion.fps
-    n = int(round(seconds / dt)) + 1
+    n = round(seconds / dt) + 1
     reps = int(np.ceil(n / len(ang)))
     angles = np.concatenate([ang] * reps)[:n]
     hip_xy = np.concatenate([hip] * reps)[:n]
     time_s = np.arange(n) * dt
     pts = forward_kinematics(angles, hip_xy, motion.skeleton)
     contact, phase = gait_phases(pts, time_s)
-    return Motion(time_s=time_s, hip_xy_m=hip_xy, angles_rad=angles, skeleton=motion.skeleton,
-                  contact=contact, phase=phase, events=gait_events(time_s, contact),
-                  source={**motion.source, "looped_strides": reps}, extra=dict(motion.extra))
+    return Motion(
+        time_s=time_s,
+        hip_xy_m=hip_xy,
+        angles_rad=angles,
+        skeleton=motion.skeleton,
+        contact=contact,
+        phase=phase,
+        events=gait_events(time_s, contact),
+        source={**motion.source, "looped_strides": reps},
+        extra=dict(motion.extra),
+    )
 
 
 def with_overground(motion: Motion) -> Motion:
@@ -80,10 +88,13 @@ def with_overground(motion: Motion) -> Motion:
     hip[:, 0] += -belt * (t - t[0])
     pts = forward_kinematics(motion.angles_rad, hip, motion.skeleton)
     contact, phase = gait_phases(pts, t)
-    return motion.with_(hip_xy_m=hip, contact=contact, phase=phase,
-                        events=gait_events(t, contact),
-                        source={**motion.source, "treadmill": False,
-                                "overground_speed_mps": -belt})
+    return motion.with_(
+        hip_xy_m=hip,
+        contact=contact,
+        phase=phase,
+        events=gait_events(t, contact),
+        source={**motion.source, "treadmill": False, "overground_speed_mps": -belt},
+    )
 
 
 def swing_intervals(motion: Motion, side: str) -> list[tuple[int, int]]:
@@ -91,6 +102,23 @@ def swing_intervals(motion: Motion, side: str) -> list[tuple[int, int]]:
     c = motion.contact[:, "lr".index(side)]
     d = np.diff(np.r_[1, c, 1])
     return list(zip(np.flatnonzero(d == -1), np.flatnonzero(d == 1), strict=True))
+
+
+def _reduced_knee_swing(
+    motion: Motion, side: str, i0: int, i1: int, reduction: float
+) -> tuple[float, np.ndarray]:
+    """Angles of frames ``[i0, i1)`` with the swing knee's flexion scaled by
+    ``1 - reduction * sin^2(pi s)`` (the foot keeps its angle to the shank), and the
+    lowest toe height they give."""
+    th, sh, ft = (_seg(f"{k}_{side}") for k in ("thigh", "shank", "foot"))
+    trial = motion.angles_rad[i0:i1].copy()
+    s = np.linspace(0, 1, i1 - i0 + 2)[1:-1]
+    flex = trial[:, th] - trial[:, sh]
+    new_shank = trial[:, th] - flex * (1 - reduction * np.sin(np.pi * s) ** 2)
+    trial[:, ft] += new_shank - trial[:, sh]
+    trial[:, sh] = new_shank
+    pts = forward_kinematics(trial, motion.hip_xy_m[i0:i1], motion.skeleton)
+    return float(pts[f"toe_{side}"][:, 1].min()), trial
 
 
 def scuffing_gait(motion: Motion, *, depth_m: float = SCUFF_DEPTH_M) -> tuple[Motion, dict]:
@@ -103,51 +131,66 @@ def scuffing_gait(motion: Motion, *, depth_m: float = SCUFF_DEPTH_M) -> tuple[Mo
     angles = motion.angles_rad.copy()
     report = []
     for side in "lr":
-        th, sh, ft = _seg(f"thigh_{side}"), _seg(f"shank_{side}"), _seg(f"foot_{side}")
         for i0, i1 in swing_intervals(motion, side):
             if i0 == 0 or i1 >= motion.n_frames:
                 continue  # swings cut by the clip's ends
-            s = np.linspace(0, 1, i1 - i0 + 2)[1:-1]
-            bump = np.sin(np.pi * s) ** 2
-            flex = angles[i0:i1, th] - angles[i0:i1, sh]
-
-            def toe_low(a: float) -> float:
-                trial = angles[i0:i1].copy()
-                new_shank = trial[:, th] - flex * (1 - a * bump)
-                trial[:, ft] += new_shank - trial[:, sh]
-                trial[:, sh] = new_shank
-                pts = forward_kinematics(trial, motion.hip_xy_m[i0:i1], motion.skeleton)
-                return float(pts[f"toe_{side}"][:, 1].min()), trial
-
             lo, hi = 0.0, 1.0
             for _ in range(40):
                 mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if toe_low(mid)[0] > -depth_m else (lo, mid)
-            low, trial = toe_low(hi)
-            angles[i0:i1] = trial
-            report.append({"side": side, "t0_s": float(motion.time_s[i0]),
-                           "t1_s": float(motion.time_s[i1 - 1]), "knee_reduction": hi,
-                           "min_toe_y_m": low})
-    return motion.with_(angles_rad=angles,
-                        source={**motion.source, "defect": "reduced swing-knee flexion"}), \
-        {"swings": report}
+                low, _ = _reduced_knee_swing(motion, side, i0, i1, mid)
+                lo, hi = (mid, hi) if low > -depth_m else (lo, mid)
+            low, angles[i0:i1] = _reduced_knee_swing(motion, side, i0, i1, hi)
+            report.append(
+                {
+                    "side": side,
+                    "t0_s": float(motion.time_s[i0]),
+                    "t1_s": float(motion.time_s[i1 - 1]),
+                    "knee_reduction": hi,
+                    "min_toe_y_m": low,
+                }
+            )
+    defect = {**motion.source, "defect": "reduced swing-knee flexion"}
+    return motion.with_(angles_rad=angles, source=defect), {"swings": report}
 
 
 # The known reduced model of swing_known: rhs of q_ddot in the term language (DESIGN.md).
 SWING_MODEL = {
-    "thigh_r": [["cos(thigh_r)", -9.0], ["thigh_r_dot", -1.2],
-                ["sin(thigh_r - shank_r)*shank_r_dot**2", -0.35], ["u_thigh_r", 1.0]],
+    "thigh_r": [
+        ["cos(thigh_r)", -9.0],
+        ["thigh_r_dot", -1.2],
+        ["sin(thigh_r - shank_r)*shank_r_dot**2", -0.35],
+        ["u_thigh_r", 1.0],
+    ],
     "shank_r": [["cos(shank_r)", -16.0], ["shank_r_dot", -0.9], ["u_shank_r", 1.0]],
 }
 # Controls: (t0_s, t1_s, level) pieces: bang-bang pulses on the thigh; piecewise-constant
 # levels on the shank that keep the knee between 0 and ~45 degrees of flexion.
 SWING_CONTROLS = {
-    "thigh_r": [(0.0, 0.35, 7.0), (0.35, 0.7, -7.0), (0.7, 1.2, 0.0), (1.2, 1.5, -6.0),
-                (1.5, 1.8, 6.0), (1.8, 2.4, 0.0), (2.4, 2.8, 8.0), (2.8, 3.2, -8.0),
-                (3.2, 4.0, 0.0)],
-    "shank_r": [(0.0, 0.25, -5.0), (0.25, 0.55, 1.0), (0.55, 0.8, -10.0), (0.8, 1.4, -13.0),
-                (1.4, 1.65, -4.0), (1.65, 1.9, -11.0), (1.9, 2.15, -13.0), (2.15, 2.6, 0.0),
-                (2.6, 2.9, 1.0), (2.9, 3.1, -7.0), (3.1, 3.4, -9.0), (3.4, 4.0, -9.0)],
+    "thigh_r": [
+        (0.0, 0.35, 7.0),
+        (0.35, 0.7, -7.0),
+        (0.7, 1.2, 0.0),
+        (1.2, 1.5, -6.0),
+        (1.5, 1.8, 6.0),
+        (1.8, 2.4, 0.0),
+        (2.4, 2.8, 8.0),
+        (2.8, 3.2, -8.0),
+        (3.2, 4.0, 0.0),
+    ],
+    "shank_r": [
+        (0.0, 0.25, -5.0),
+        (0.25, 0.55, 1.0),
+        (0.55, 0.8, -10.0),
+        (0.8, 1.4, -13.0),
+        (1.4, 1.65, -4.0),
+        (1.65, 1.9, -11.0),
+        (1.9, 2.15, -13.0),
+        (2.15, 2.6, 0.0),
+        (2.6, 2.9, 1.0),
+        (2.9, 3.1, -7.0),
+        (3.1, 3.4, -9.0),
+        (3.4, 4.0, -9.0),
+    ],
 }
 
 
@@ -158,8 +201,9 @@ def control_at(pieces, t: np.ndarray) -> np.ndarray:
     return u
 
 
-def simulate_swing(*, seconds: float = 4.0, fps: float = 60.0,
-                   substeps: int = 40) -> tuple[np.ndarray, np.ndarray, dict]:
+def simulate_swing(
+    *, seconds: float = 4.0, fps: float = 60.0, substeps: int = 40
+) -> tuple[np.ndarray, np.ndarray, dict]:
     """RK4 simulation of ``SWING_MODEL`` from rest hanging down.
 
     Returns times ``(n,)`` s, states ``(n, 2, 2)`` (dof, [q, q_dot]) and controls.
@@ -172,11 +216,11 @@ def simulate_swing(*, seconds: float = 4.0, fps: float = 60.0,
         th, sh = q
         thd, shd = v
         u = [control_at(SWING_CONTROLS[k], np.array([t]))[0] for k in ("thigh_r", "shank_r")]
-        a_th = -9.0 * np.cos(th) - 1.2 * thd - 0.35 * np.sin(th - sh) * shd ** 2 + u[0]
+        a_th = -9.0 * np.cos(th) - 1.2 * thd - 0.35 * np.sin(th - sh) * shd**2 + u[0]
         a_sh = -16.0 * np.cos(sh) - 0.9 * shd + u[1]
         return np.array([a_th, a_sh])
 
-    n = int(round(seconds * fps)) + 1
+    n = round(seconds * fps) + 1
     states = np.zeros((n, 2, 2))
     t = 0.0
     for i in range(n):
@@ -209,24 +253,48 @@ def swing_motion(skeleton: Skeleton) -> tuple[Motion, dict]:
     hip = np.tile([0.0, stand + SWING_BLOCK_M], (n, 1))
     contact = np.tile([1, 0], (n, 1))
     heel_x = -skeleton.ankle_in_foot_m[0]
-    block = {"x0_m": heel_x - 0.08, "x1_m": heel_x + skeleton.length("foot_l") + 0.04,
-             "height_m": SWING_BLOCK_M}
-    motion = Motion(time_s=times, hip_xy_m=hip, angles_rad=angles, skeleton=skeleton,
-                    contact=contact, phase=np.full(n, "SS"), stairs=(block,),
-                    source={"kind": "simulated", "model": "swing_known_model.json"})
+    block = {
+        "x0_m": heel_x - 0.08,
+        "x1_m": heel_x + skeleton.length("foot_l") + 0.04,
+        "height_m": SWING_BLOCK_M,
+    }
+    motion = Motion(
+        time_s=times,
+        hip_xy_m=hip,
+        angles_rad=angles,
+        skeleton=skeleton,
+        contact=contact,
+        phase=np.full(n, "SS"),
+        stairs=(block,),
+        source={"kind": "simulated", "model": "swing_known_model.json"},
+    )
     return motion, controls
 
 
 def swing_model_doc() -> dict:
     """The true model in ``model.json`` layout (one phase spanning the clip)."""
-    return {"dofs": {dof: {"phases": [{"phase": "SS", "t0_s": 0.0, "t1_s": 4.0, "rhs": rhs,
-                                       "coef_std": [0.0] * len(rhs),
-                                       "control": {"kind": "piecewise_constant",
-                                                   "levels": [list(p) for p in
-                                                              SWING_CONTROLS[dof]]}}]}
-                     for dof, rhs in SWING_MODEL.items()},
-            "derivative": {"method": "exact (simulation)", "params": {}},
-            "source": "pipeline.samples.SWING_MODEL"}
+    return {
+        "dofs": {
+            dof: {
+                "phases": [
+                    {
+                        "phase": "SS",
+                        "t0_s": 0.0,
+                        "t1_s": 4.0,
+                        "rhs": rhs,
+                        "coef_std": [0.0] * len(rhs),
+                        "control": {
+                            "kind": "piecewise_constant",
+                            "levels": [list(p) for p in SWING_CONTROLS[dof]],
+                        },
+                    }
+                ]
+            }
+            for dof, rhs in SWING_MODEL.items()
+        },
+        "derivative": {"method": "exact (simulation)", "params": {}},
+        "source": "pipeline.samples.SWING_MODEL",
+    }
 
 
 def make_samples(out_dir: Path, trc_path: Path = SHARED_TRC, *, quiet: bool = False) -> dict:
@@ -236,29 +304,38 @@ def make_samples(out_dir: Path, trc_path: Path = SHARED_TRC, *, quiet: bool = Fa
     clean = with_overground(looped_gait(reference, seconds=WALK_SECONDS))
     scuff, scuff_report = scuffing_gait(clean)
     films = {}
-    films["walk_scuff"] = film_motion(scuff, out_dir / "walk_scuff.mp4",
-                                      options=FilmOptions(direction="ltr", seed=1))
-    films["walk_clean"] = film_motion(clean, out_dir / "walk_clean.mp4",
-                                      options=FilmOptions(direction="rtl", seed=2))
+    films["walk_scuff"] = film_motion(
+        scuff, out_dir / "walk_scuff.mp4", options=FilmOptions(direction="ltr", seed=1)
+    )
+    films["walk_clean"] = film_motion(
+        clean, out_dir / "walk_clean.mp4", options=FilmOptions(direction="rtl", seed=2)
+    )
     swing, controls = swing_motion(clean.skeleton)
-    films["swing_known"] = film_motion(swing, out_dir / "swing_known.mp4",
-                                       options=FilmOptions(seed=3))
-    write_text_atomic(out_dir / "swing_known_model.json",
-                      json.dumps(swing_model_doc(), indent=2) + "\n")
+    films["swing_known"] = film_motion(
+        swing, out_dir / "swing_known.mp4", options=FilmOptions(seed=3)
+    )
+    write_text_atomic(
+        out_dir / "swing_known_model.json", json.dumps(swing_model_doc(), indent=2) + "\n"
+    )
     header = ["time_s", *(f"u_{k}" for k in controls)]
-    write_text_atomic(out_dir / "swing_known_control.csv",
-                      format_rows(header, [swing.time_s, *controls.values()],
-                                  [".6f"] + [".6f"] * len(controls)))
-    write_text_atomic(out_dir / "walk_scuff_defect.json",
-                      json.dumps(scuff_report, indent=2) + "\n")
+    write_text_atomic(
+        out_dir / "swing_known_control.csv",
+        format_rows(header, [swing.time_s, *controls.values()], [".6f"] + [".6f"] * len(controls)),
+    )
+    write_text_atomic(out_dir / "walk_scuff_defect.json", json.dumps(scuff_report, indent=2) + "\n")
     if not quiet:
         for name, info in films.items():
-            print(f"{name}: {info['frames']} frames, {info['px_per_m']:.1f} px/m, "
-                  f"{100 * info['visible_fraction']:.1f}% of markers visible")
+            print(
+                f"{name}: {info['frames']} frames, {info['px_per_m']:.1f} px/m, "
+                f"{100 * info['visible_fraction']:.1f}% of markers visible"
+            )
     return films
 
 
 if __name__ == "__main__":
-    target = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[1] / \
-        "sample_videos"
+    target = (
+        Path(sys.argv[1])
+        if len(sys.argv) > 1
+        else Path(__file__).resolve().parents[1] / "sample_videos"
+    )
     make_samples(target)

@@ -14,42 +14,61 @@ import numpy as np
 
 SIDES = ("l", "r")
 SEGMENTS = ("trunk", "thigh_l", "shank_l", "foot_l", "thigh_r", "shank_r", "foot_r")
-MARKERS = ("shoulder", "hip", "knee_l", "ankle_l", "heel_l", "toe_l",
-           "knee_r", "ankle_r", "heel_r", "toe_r")
+MARKERS = (
+    "shoulder",
+    "hip",
+    "knee_l",
+    "ankle_l",
+    "heel_l",
+    "toe_l",
+    "knee_r",
+    "ankle_r",
+    "heel_r",
+    "toe_r",
+)
 
 # (proximal point, distal point) of each segment; the foot runs heel -> toe.
-SEGMENT_POINTS = MappingProxyType({
-    "trunk": ("hip", "shoulder"),
-    **{f"thigh_{s}": ("hip", f"knee_{s}") for s in SIDES},
-    **{f"shank_{s}": (f"knee_{s}", f"ankle_{s}") for s in SIDES},
-    **{f"foot_{s}": (f"heel_{s}", f"toe_{s}") for s in SIDES},
-})
+SEGMENT_POINTS = MappingProxyType(
+    {
+        "trunk": ("hip", "shoulder"),
+        **{f"thigh_{s}": ("hip", f"knee_{s}") for s in SIDES},
+        **{f"shank_{s}": (f"knee_{s}", f"ankle_{s}") for s in SIDES},
+        **{f"foot_{s}": (f"heel_{s}", f"toe_{s}") for s in SIDES},
+    }
+)
 
 # Default colours of DESIGN.md, RGB 0..255.
-MARKER_COLOURS_RGB = MappingProxyType({
-    "shoulder": (255, 220, 0), "hip": (255, 220, 0),
-    **{f"{p}_l": (0, 200, 60) for p in ("knee", "ankle", "heel", "toe")},
-    **{f"{p}_r": (230, 0, 200) for p in ("knee", "ankle", "heel", "toe")},
-})
+MARKER_COLOURS_RGB = MappingProxyType(
+    {
+        "shoulder": (255, 220, 0),
+        "hip": (255, 220, 0),
+        **{f"{p}_l": (0, 200, 60) for p in ("knee", "ankle", "heel", "toe")},
+        **{f"{p}_r": (230, 0, 200) for p in ("knee", "ankle", "heel", "toe")},
+    }
+)
 
 # Winter (2009), "Biomechanics and Motor Control of Human Movement", table 4.1:
 # mass fraction of body mass, centre of mass from the proximal end as a fraction
 # of segment length, radius of gyration about the centre of mass / segment length.
 # "trunk" is Winter's HAT (head, arms, trunk; greater trochanter -> glenohumeral).
-ANTHROPOMETRY = MappingProxyType({
-    "trunk": {"mass_fraction": 0.678, "com_from_proximal": 0.626, "gyration_about_com": 0.496},
-    "thigh": {"mass_fraction": 0.100, "com_from_proximal": 0.433, "gyration_about_com": 0.323},
-    "shank": {"mass_fraction": 0.0465, "com_from_proximal": 0.433, "gyration_about_com": 0.302},
-    "foot": {"mass_fraction": 0.0145, "com_from_proximal": 0.50, "gyration_about_com": 0.475},
-})
+ANTHROPOMETRY = MappingProxyType(
+    {
+        "trunk": {"mass_fraction": 0.678, "com_from_proximal": 0.626, "gyration_about_com": 0.496},
+        "thigh": {"mass_fraction": 0.100, "com_from_proximal": 0.433, "gyration_about_com": 0.323},
+        "shank": {"mass_fraction": 0.0465, "com_from_proximal": 0.433, "gyration_about_com": 0.302},
+        "foot": {"mass_fraction": 0.0145, "com_from_proximal": 0.50, "gyration_about_com": 0.475},
+    }
+)
 
 # Segment lengths as fractions of standing height (Drillis & Contini, via Winter fig. 4.1).
-LENGTH_FRACTIONS = MappingProxyType({
-    "trunk": 0.288,  # hip (0.530 H) to shoulder (0.818 H)
-    "thigh": 0.245,
-    "shank": 0.246,
-    "foot": 0.152,
-})
+LENGTH_FRACTIONS = MappingProxyType(
+    {
+        "trunk": 0.288,  # hip (0.530 H) to shoulder (0.818 H)
+        "thigh": 0.245,
+        "shank": 0.246,
+        "foot": 0.152,
+    }
+)
 ANKLE_HEIGHT_FRACTION = 0.039
 ANKLE_ALONG_FOOT_FRACTION = 0.25  # ankle above a point a quarter of the way heel -> toe
 
@@ -85,8 +104,9 @@ class Skeleton:
                 raise ValueError(f"unknown segment {name!r}")
             if not np.isfinite(value) or value <= 0:
                 raise ValueError(f"segment length of {name} must be positive, got {value}")
-        object.__setattr__(self, "segment_lengths_m",
-                           MappingProxyType({s: float(lengths[s]) for s in SEGMENTS}))
+        object.__setattr__(
+            self, "segment_lengths_m", MappingProxyType({s: float(lengths[s]) for s in SEGMENTS})
+        )
         ax, ay = (float(v) for v in self.ankle_in_foot_m)
         if not (np.isfinite(ax) and np.isfinite(ay)):
             raise ValueError("ankle_in_foot_m must be finite")
@@ -117,8 +137,10 @@ class Skeleton:
 
     def scaled(self, factor: float) -> Skeleton:
         """The same proportions, every length times ``factor``."""
-        return Skeleton({s: v * factor for s, v in self.segment_lengths_m.items()},
-                        tuple(v * factor for v in self.ankle_in_foot_m))
+        return Skeleton(
+            {s: v * factor for s, v in self.segment_lengths_m.items()},
+            tuple(v * factor for v in self.ankle_in_foot_m),
+        )
 
 
 def segment_masses_kg(body_mass_kg: float) -> dict[str, float]:

@@ -85,13 +85,24 @@ def read_trc(path: str | os.PathLike) -> TrcData:
         raise BadInput(f"{path}: a frame number or time is missing")
     if np.any(np.diff(data[:, 1]) <= 0):
         raise BadInput(f"{path}: times are not strictly increasing")
-    return TrcData(names=names, frame=data[:, 0].astype(int), time_s=data[:, 1],
-                   xyz=data[:, 2:].reshape(len(rows), n_markers, 3), units=units,
-                   rate_hz=rate)
+    return TrcData(
+        names=names,
+        frame=data[:, 0].astype(int),
+        time_s=data[:, 1],
+        xyz=data[:, 2:].reshape(len(rows), n_markers, 3),
+        units=units,
+        rate_hz=rate,
+    )
 
 
-def write_trc(path: str | os.PathLike, *, names: list[str] | tuple[str, ...],
-              time_s: np.ndarray, xyz_m: np.ndarray, rate_hz: float | None = None) -> None:
+def write_trc(
+    path: str | os.PathLike,
+    *,
+    names: list[str] | tuple[str, ...],
+    time_s: np.ndarray,
+    xyz_m: np.ndarray,
+    rate_hz: float | None = None,
+) -> None:
     """Write marker trajectories in metres as an OpenSim TRC file (PathFileType 4).
 
     Parameters
@@ -103,17 +114,19 @@ def write_trc(path: str | os.PathLike, *, names: list[str] | tuple[str, ...],
     """
     xyz = np.asarray(xyz_m, dtype=float)
     if xyz.shape[-1] == 2:
-        xyz = np.concatenate([xyz, np.zeros(xyz.shape[:-1] + (1,))], axis=-1)
+        xyz = np.concatenate([xyz, np.zeros((*xyz.shape[:-1], 1))], axis=-1)
     n, m, _ = xyz.shape
     t = np.asarray(time_s, dtype=float)
     rate = float(rate_hz or 1.0 / np.median(np.diff(t)))
-    out = [f"PathFileType\t4\t(X/Y/Z)\t{os.path.basename(path)}",
-           "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate"
-           "\tOrigDataStartFrame\tOrigNumFrames",
-           f"{rate:g}\t{rate:g}\t{n}\t{m}\tm\t{rate:g}\t1\t{n}",
-           "Frame#\tTime\t" + "\t".join(f"{nm}\t\t" for nm in names),
-           "\t\t" + "\t".join(f"X{i}\tY{i}\tZ{i}" for i in range(1, m + 1)),
-           ""]
+    out = [
+        f"PathFileType\t4\t(X/Y/Z)\t{os.path.basename(path)}",
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate"
+        "\tOrigDataStartFrame\tOrigNumFrames",
+        f"{rate:g}\t{rate:g}\t{n}\t{m}\tm\t{rate:g}\t1\t{n}",
+        "Frame#\tTime\t" + "\t".join(f"{nm}\t\t" for nm in names),
+        "\t\t" + "\t".join(f"X{i}\tY{i}\tZ{i}" for i in range(1, m + 1)),
+        "",
+    ]
     for i in range(n):
         cells = ["" if not np.isfinite(v) else f"{v:.6f}" for v in xyz[i].ravel()]
         out.append(f"{i + 1}\t{t[i]:.6f}\t" + "\t".join(cells))

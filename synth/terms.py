@@ -17,9 +17,18 @@ from dataclasses import dataclass
 import numpy as np
 
 FUNCTIONS: Mapping[str, Callable[[np.ndarray], np.ndarray]] = {
-    "sin": np.sin, "cos": np.cos, "abs": np.abs, "sign": np.sign}
-_BINARY = {ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply,
-           ast.Div: np.divide, ast.Pow: np.power}
+    "sin": np.sin,
+    "cos": np.cos,
+    "abs": np.abs,
+    "sign": np.sign,
+}
+_BINARY = {
+    ast.Add: np.add,
+    ast.Sub: np.subtract,
+    ast.Mult: np.multiply,
+    ast.Div: np.divide,
+    ast.Pow: np.power,
+}
 _NAME = re.compile(r"^(u_)?([a-z][a-z0-9]*(?:_[lr])?)(_dot|_ddot)?$")
 
 
@@ -55,8 +64,7 @@ def _evaluate(node: ast.AST, values):
         operand = _evaluate(node.operand, values)
         return -operand if isinstance(node.op, ast.USub) else +operand
     if isinstance(node, ast.BinOp):
-        return _BINARY[type(node.op)](_evaluate(node.left, values),
-                                      _evaluate(node.right, values))
+        return _BINARY[type(node.op)](_evaluate(node.left, values), _evaluate(node.right, values))
     if isinstance(node, ast.Call):
         return FUNCTIONS[node.func.id](_evaluate(node.args[0], values))
     raise TermError(f"unsupported node {type(node).__name__}")  # unreachable after checking
@@ -80,8 +88,11 @@ def _check(node: ast.AST, text: str, names: set[str], allowed: set[str] | None) 
         _check(node.left, text, names, allowed)
         _check(node.right, text, names, allowed)
     elif isinstance(node, ast.Call):
-        if not (isinstance(node.func, ast.Name) and node.func.id in FUNCTIONS) \
-                or len(node.args) != 1 or node.keywords:
+        if (
+            not (isinstance(node.func, ast.Name) and node.func.id in FUNCTIONS)
+            or len(node.args) != 1
+            or node.keywords
+        ):
             raise TermError(f"term {text!r}: only sin, cos, abs, sign of one argument")
         _check(node.args[0], text, names, allowed)
     else:

@@ -35,9 +35,16 @@ def standing_motion(n: int = 10, *, height_m: float = 1.75, fps: float = 60.0) -
     ang[:, SEGMENTS.index("thigh_r")] += 0.3 * np.sin(2 * np.pi * t)
     stand = sk.length("thigh_l") + sk.length("shank_l") + sk.ankle_in_foot_m[1]
     hip = np.stack([0.5 * t, np.full(n, stand)], axis=-1)
-    return Motion(time_s=t, hip_xy_m=hip, angles_rad=ang, skeleton=sk,
-                  contact=np.tile([1, 1], (n, 1)), phase=np.full(n, "DS"),
-                  events={"heel_strike_l": [0.1]}, source={"kind": "test"})
+    return Motion(
+        time_s=t,
+        hip_xy_m=hip,
+        angles_rad=ang,
+        skeleton=sk,
+        contact=np.tile([1, 1], (n, 1)),
+        phase=np.full(n, "DS"),
+        events={"heel_strike_l": [0.1]},
+        source={"kind": "test"},
+    )
 
 
 def stride_motion(n: int = 8, *, fps: float = 60.0) -> Motion:

@@ -14,8 +14,9 @@ from .conftest import SAMPLES, standing_motion
 
 
 def run_cli(*args):
-    proc = subprocess.run([sys.executable, "-m", "pipeline.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", *args], capture_output=True, text=True, timeout=300
+    )
     return proc.returncode, proc.stdout, proc.stderr
 
 
@@ -35,12 +36,40 @@ def motion_csv(tmp_path):
 
 def test_render_and_film_commands(tmp_path, motion_csv):
     out = tmp_path / "out" / "clip.mp4"
-    assert main(["render", str(motion_csv), "-o", str(out), "--size", "320x180",
-                 "--ghost", str(motion_csv)]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(motion_csv),
+                "-o",
+                str(out),
+                "--size",
+                "320x180",
+                "--ghost",
+                str(motion_csv),
+            ]
+        )
+        == 0
+    )
     assert probe_video(out)["width"] == 320
     video = tmp_path / "film" / "v.mp4"
-    assert main(["film", str(motion_csv), "-o", str(video), "--size", "320x240",
-                 "--direction", "rtl", "--seed", "3"]) == 0
+    assert (
+        main(
+            [
+                "film",
+                str(motion_csv),
+                "-o",
+                str(video),
+                "--size",
+                "320x240",
+                "--direction",
+                "rtl",
+                "--seed",
+                "3",
+            ]
+        )
+        == 0
+    )
     for suffix in ("_truth.csv", "_motion.csv", "_motion.json", "_film.json"):
         assert (tmp_path / "film" / f"v{suffix}").is_file()
 
@@ -123,7 +152,7 @@ def test_no_command_and_help():
 
 def test_demo_renders_the_sample(tmp_path):
     assert (SAMPLES / "walk_scuff_motion.csv").is_file()
-    code, out, err = run_cli("demo", "-o", str(tmp_path / "demo"))
+    code, _, err = run_cli("demo", "-o", str(tmp_path / "demo"))
     assert code == 0, err
     meta = probe_video(tmp_path / "demo" / "clip.mp4")
     assert meta["codec"] == "h264" and np.isclose(meta["fps"], 60.0, rtol=1e-3)

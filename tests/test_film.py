@@ -14,8 +14,7 @@ from .conftest import standing_motion, stride_motion
 
 def _nearest_marker_colour(rgb):
     rgb = np.asarray(rgb, float)
-    best = min(MARKER_COLOURS_RGB.items(),
-               key=lambda kv: np.linalg.norm(_unit(rgb) - _unit(kv[1])))
+    best = min(MARKER_COLOURS_RGB.items(), key=lambda kv: np.linalg.norm(_unit(rgb) - _unit(kv[1])))
     return best[1]
 
 
@@ -28,8 +27,7 @@ def _unit(v):
 def test_visible_truth_markers_show_their_colour(tmp_path, direction):
     m = stride_motion(8)
     video = tmp_path / "f.mp4"
-    film_motion(m, video, options=FilmOptions(width=480, height=360, direction=direction,
-                                              seed=4))
+    film_motion(m, video, options=FilmOptions(width=480, height=360, direction=direction, seed=4))
     truth = read_markers(tmp_path / "f_truth.csv")
     assert truth.uv_px.shape == (8, 10, 2)
     checked = 0
@@ -55,8 +53,7 @@ def test_film_is_deterministic_for_a_seed(tmp_path):
     m = standing_motion(3)
     frames = []
     for run in range(2):
-        film_motion(m, tmp_path / f"{run}.mp4", options=FilmOptions(width=160, height=120,
-                                                                    seed=9))
+        film_motion(m, tmp_path / f"{run}.mp4", options=FilmOptions(width=160, height=120, seed=9))
         frames.append(np.stack([f for _, f in iter_frames(tmp_path / f"{run}.mp4")]))
     assert np.array_equal(frames[0], frames[1])
 
@@ -75,9 +72,19 @@ def test_disc_visibility_geometry():
 def test_truth_centres_are_subpixel_exact(tmp_path):
     """Colour-weighted centroids of clean, unblurred discs sit on the truth (no half-pixel slip)."""
     m = stride_motion(4)
-    film_motion(m, tmp_path / "c.mp4", options=FilmOptions(width=640, height=480, noise_dn=0,
-                                                           blur_subframes=1, lighting=0.0,
-                                                           marker_diameter_frac=0.04, crf=12))
+    film_motion(
+        m,
+        tmp_path / "c.mp4",
+        options=FilmOptions(
+            width=640,
+            height=480,
+            noise_dn=0,
+            blur_subframes=1,
+            lighting=0.0,
+            marker_diameter_frac=0.04,
+            crf=12,
+        ),
+    )
     truth = read_markers(tmp_path / "c_truth.csv")
     errors = []
     for i, (_, img) in enumerate(iter_frames(tmp_path / "c.mp4")):
@@ -85,13 +92,13 @@ def test_truth_centres_are_subpixel_exact(tmp_path):
             if truth.status[i, k] != 1 or name in ("hip", "knee_r"):
                 continue  # hip/knee_r discs touch other discs of similar hue
             u0, v0 = np.round(truth.uv_px[i, k]).astype(int)
-            win = img[v0 - 9:v0 + 10, u0 - 9:u0 + 10].astype(float)
+            win = img[v0 - 9 : v0 + 10, u0 - 9 : u0 + 10].astype(float)
             target = np.asarray(MARKER_COLOURS_RGB[name], float)
             w = np.clip(1 - np.linalg.norm(win - target, axis=-1) / 160, 0, 1) ** 2
-            vv, uu = np.mgrid[v0 - 9:v0 + 10, u0 - 9:u0 + 10]
+            vv, uu = np.mgrid[v0 - 9 : v0 + 10, u0 - 9 : u0 + 10]
             est = np.array([(w * uu).sum(), (w * vv).sum()]) / w.sum()
             errors.append(est - truth.uv_px[i, k])
     errors = np.asarray(errors)
     assert len(errors) >= 20
     assert np.abs(errors.mean(axis=0)).max() < 0.1  # no systematic slip
-    assert np.sqrt((errors ** 2).sum(axis=1).mean()) < 0.3
+    assert np.sqrt((errors**2).sum(axis=1).mean()) < 0.3

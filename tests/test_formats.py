@@ -13,8 +13,10 @@ from .conftest import standing_motion
 
 
 def test_motion_round_trip(tmp_path):
-    m = standing_motion(12).with_(stairs=({"x0_m": 1.0, "x1_m": 1.28, "height_m": 0.17},),
-                                  extra={"calibration": {"px_per_m": 200.0}})
+    m = standing_motion(12).with_(
+        stairs=({"x0_m": 1.0, "x1_m": 1.28, "height_m": 0.17},),
+        extra={"calibration": {"px_per_m": 200.0}},
+    )
     out = tmp_path / "deep" / "motion.csv"
     write_motion(out, m)
     assert (tmp_path / "deep" / "motion.json").is_file()
@@ -60,11 +62,14 @@ def test_trc_round_trip_with_gaps(tmp_path):
     assert np.isnan(back.xyz[4, 1]).all()
 
 
-@pytest.mark.parametrize("text, match", [
-    ("time_s,hip_x_m\n0,0\n", "missing column"),
-    (None, "not a number"),
-    (None, "NaN"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("time_s,hip_x_m\n0,0\n", "missing column"),
+        (None, "not a number"),
+        (None, "NaN"),
+    ],
+)
 def test_malformed_motion_csv(tmp_path, text, match):
     m = standing_motion(5)
     path = tmp_path / "motion.csv"

@@ -6,17 +6,24 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from pipeline.motion import (Motion, clinical_angles_deg, estimate_skeleton, forward_kinematics,
-                             inverse_kinematics)
+from pipeline.motion import (
+    Motion,
+    clinical_angles_deg,
+    estimate_skeleton,
+    forward_kinematics,
+    inverse_kinematics,
+)
 from pipeline.skeleton import ANTHROPOMETRY, MARKERS, SEGMENTS, Skeleton, segment_masses_kg
 
 from .conftest import standing_motion
 
 
 @settings(max_examples=60, deadline=None)
-@given(arrays(float, (5, 7), elements=st.floats(-3.0, 3.0)),
-       arrays(float, (5, 2), elements=st.floats(-5.0, 5.0)),
-       st.floats(1.2, 2.1))
+@given(
+    arrays(float, (5, 7), elements=st.floats(-3.0, 3.0)),
+    arrays(float, (5, 2), elements=st.floats(-5.0, 5.0)),
+    st.floats(1.2, 2.1),
+)
 def test_fk_inverse_round_trip(angles, hip, height):
     # keep consecutive frames within pi so unwrapping is unambiguous
     angles = np.cumsum(np.clip(np.diff(angles, axis=0, prepend=0), -1.5, 1.5), axis=0)
@@ -63,11 +70,16 @@ def test_motion_rejects_nan_and_bad_shapes():
     with pytest.raises(ValueError, match="frame 3"):
         Motion(time_s=m.time_s, hip_xy_m=m.hip_xy_m, angles_rad=bad, skeleton=m.skeleton)
     with pytest.raises(ValueError):
-        Motion(time_s=m.time_s[::-1], hip_xy_m=m.hip_xy_m, angles_rad=m.angles_rad,
-               skeleton=m.skeleton)
+        Motion(
+            time_s=m.time_s[::-1], hip_xy_m=m.hip_xy_m, angles_rad=m.angles_rad, skeleton=m.skeleton
+        )
     with pytest.raises(ValueError):
-        Motion(time_s=m.time_s, hip_xy_m=m.hip_xy_m[:, :1], angles_rad=m.angles_rad,
-               skeleton=m.skeleton)
+        Motion(
+            time_s=m.time_s,
+            hip_xy_m=m.hip_xy_m[:, :1],
+            angles_rad=m.angles_rad,
+            skeleton=m.skeleton,
+        )
 
 
 def test_estimate_skeleton_from_points():

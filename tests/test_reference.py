@@ -32,7 +32,7 @@ def test_gap_fill_is_exact_on_smooth_curves():
     holed = x.copy()
     holed[50:62] = np.nan
     holed[:3] = np.nan
-    filled, gap = fill_gaps(holed, t)
+    filled, _ = fill_gaps(holed, t)
     assert np.max(np.abs(filled[50:62] - x[50:62])) < 0.01  # 0.2 s gap: < 1 % of amplitude
     assert np.all(filled[:3] == x[3])  # leading gap holds the first valid value
 
@@ -40,8 +40,14 @@ def test_gap_fill_is_exact_on_smooth_curves():
 def test_reference_with_gaps_still_derives(opensim_trc):
     xyz = opensim_trc.xyz.copy()
     xyz[30:34, opensim_trc.names.index("L.Shank.Front")] = np.nan
-    trc = TrcData(opensim_trc.names, opensim_trc.frame, opensim_trc.time_s, xyz,
-                  opensim_trc.units, opensim_trc.rate_hz)
+    trc = TrcData(
+        opensim_trc.names,
+        opensim_trc.frame,
+        opensim_trc.time_s,
+        xyz,
+        opensim_trc.units,
+        opensim_trc.rate_hz,
+    )
     m = reference_motion(trc)
     assert m.extra["reference"]["filled"]["L.Shank.Front"] == 4
     assert np.all(np.isfinite(m.angles_rad))

@@ -19,7 +19,7 @@ VIDEOS = ("walk_scuff", "walk_clean", "swing_known")
 @pytest.mark.parametrize("name", VIDEOS)
 def test_sample_video_format(name):
     path = SAMPLES / f"{name}.mp4"
-    assert path.stat().st_size < 3 * 2 ** 20
+    assert path.stat().st_size < 3 * 2**20
     meta = probe_video(path)
     assert (meta["width"], meta["height"], meta["codec"]) == (960, 540, "h264")
     assert meta["fps"] == pytest.approx(60.0, rel=1e-3)
@@ -39,9 +39,9 @@ def test_walk_scuff_toe_dips_in_every_swing():
     pts_s, pts_c = scuff.points(), clean.points()
     assert len(defect["swings"]) >= 6
     for swing in defect["swings"]:
-        i0, i1 = (int(round(t * scuff.fps)) for t in (swing["t0_s"], swing["t1_s"]))
-        toe_s = pts_s[f"toe_{swing['side']}"][i0:i1 + 1, 1]
-        toe_c = pts_c[f"toe_{swing['side']}"][i0:i1 + 1, 1]
+        i0, i1 = (round(t * scuff.fps) for t in (swing["t0_s"], swing["t1_s"]))
+        toe_s = pts_s[f"toe_{swing['side']}"][i0 : i1 + 1, 1]
+        toe_c = pts_c[f"toe_{swing['side']}"][i0 : i1 + 1, 1]
         assert toe_s.min() <= -0.015 + 1e-9
         assert toe_c.min() > -0.005  # the clean gait clears the floor
     # overground: the hip advances at walking speed, the stance foot stays put
@@ -65,8 +65,11 @@ def test_swing_known_obeys_its_model():
         values[dof] = q
         values[f"{dof}_dot"] = np.gradient(q, dt)
         values[f"u_{dof}"] = control[f"u_{dof}"]
-    switches = {round(p[0] / dt) for dof in doc["dofs"] for p in
-                doc["dofs"][dof]["phases"][0]["control"]["levels"]}
+    switches = {
+        round(p[0] / dt)
+        for dof in doc["dofs"]
+        for p in doc["dofs"][dof]["phases"][0]["control"]["levels"]
+    }
     keep = np.array([all(abs(i - s) > 2 for s in switches) for i in range(len(t))])
     keep[:2] = keep[-2:] = False
     for dof, spec in doc["dofs"].items():
@@ -84,8 +87,7 @@ def test_samples_regenerate_from_the_script():
     from pipeline.samples import looped_gait, scuffing_gait, swing_motion, with_overground
     from pipeline.trc import read_trc
 
-    clean = with_overground(looped_gait(reference_motion(read_trc(SHARED_TRC)),
-                                        seconds=4.5))
+    clean = with_overground(looped_gait(reference_motion(read_trc(SHARED_TRC)), seconds=4.5))
     scuff, _ = scuffing_gait(clean)
     for fresh, name in ((clean, "walk_clean"), (scuff, "walk_scuff")):
         committed = read_motion(SAMPLES / f"{name}_motion.csv")

@@ -33,8 +33,13 @@ def resample_motion_arrays(motion: Motion, time_s: np.ndarray) -> tuple[np.ndarr
     """Hip ``(n, 2)`` and angles ``(n, 7)`` linearly interpolated at ``time_s``."""
     t = np.clip(time_s, motion.time_s[0], motion.time_s[-1])
     hip = np.stack([np.interp(t, motion.time_s, motion.hip_xy_m[:, k]) for k in range(2)], -1)
-    ang = np.stack([np.interp(t, motion.time_s, motion.angles_rad[:, k])
-                    for k in range(motion.angles_rad.shape[1])], -1)
+    ang = np.stack(
+        [
+            np.interp(t, motion.time_s, motion.angles_rad[:, k])
+            for k in range(motion.angles_rad.shape[1])
+        ],
+        -1,
+    )
     return hip, ang
 
 
@@ -50,8 +55,14 @@ def treads_of(motion: Motion) -> list[tuple[float, float, float]]:
     return [(float(s["x0_m"]), float(s["x1_m"]), float(s["height_m"])) for s in motion.stairs]
 
 
-def render_motion(motion: Motion, path: str | os.PathLike, *, options: RenderOptions = RenderOptions(),
-                  ghost: Motion | None = None, progress=None) -> dict:
+def render_motion(
+    motion: Motion,
+    path: str | os.PathLike,
+    *,
+    options: RenderOptions = RenderOptions(),
+    ghost: Motion | None = None,
+    progress=None,
+) -> dict:
     """Render ``motion`` to an MP4 at ``path``; returns timings.
 
     Rendering of frame k+1 overlaps with the encoding of frame k (the encoder runs
@@ -69,35 +80,55 @@ def render_motion(motion: Motion, path: str | os.PathLike, *, options: RenderOpt
     if ghost_pts is not None:
         frame_pts.update({f"ghost_{k}": v for k, v in ghost_pts.items()})
         frame_pts["ghost_head_top"] = head_top(ghost_pts, ghost.skeleton)
-    views = framing_views(frame_pts | {"hip": pts["hip"]}, width=options.width,
-                          height=options.height, follow=options.follow, time_s=times)
+    views = framing_views(
+        frame_pts | {"hip": pts["hip"]},
+        width=options.width,
+        height=options.height,
+        follow=options.follow,
+        time_s=times,
+    )
     renderer = Renderer(options.width, options.height, samples=options.samples)
     treads = treads_of(motion)
     style = FigureStyle()
     t0 = time.perf_counter()
     try:
-        with VideoWriter(path, width=options.width, height=options.height, fps=fps,
-                         crf=options.crf) as writer:
+        with VideoWriter(
+            path, width=options.width, height=options.height, fps=fps, crf=options.crf
+        ) as writer:
             for i in range(len(times)):
                 frame = {k: v[i] for k, v in pts.items()}
-                rows = figure_rows(frame, motion.skeleton, near_side=options.near_side,
-                                   style=style)
+                rows = figure_rows(frame, motion.skeleton, near_side=options.near_side, style=style)
                 translucent = []
                 if options.shadows:
-                    translucent += shadow_rows(frame, motion.skeleton,
-                                               ground_y_m=motion.ground_height_m)
+                    translucent += shadow_rows(
+                        frame, motion.skeleton, ground_y_m=motion.ground_height_m
+                    )
                 if ghost_pts is not None:
                     g = {k: v[i] for k, v in ghost_pts.items()}
-                    translucent += figure_rows(g, ghost.skeleton, near_side=options.near_side,
-                                               style=GHOST_STYLE, depth_bias=-0.05)
-                renderer.draw(views[i], np.asarray(rows, "f4"),
-                              translucent=np.asarray(translucent, "f4"),
-                              ground_y_m=motion.ground_height_m, treads=treads)
+                    translucent += figure_rows(
+                        g,
+                        ghost.skeleton,
+                        near_side=options.near_side,
+                        style=GHOST_STYLE,
+                        depth_bias=-0.05,
+                    )
+                renderer.draw(
+                    views[i],
+                    np.asarray(rows, "f4"),
+                    translucent=np.asarray(translucent, "f4"),
+                    ground_y_m=motion.ground_height_m,
+                    treads=treads,
+                )
                 writer.write(renderer.read())
                 if progress is not None:
                     progress(1)
     finally:
         renderer.release()
     elapsed = time.perf_counter() - t0
-    return {"frames": len(times), "seconds": elapsed, "fps": len(times) / max(elapsed, 1e-9),
-            "width": options.width, "height": options.height}
+    return {
+        "frames": len(times),
+        "seconds": elapsed,
+        "fps": len(times) / max(elapsed, 1e-9),
+        "width": options.width,
+        "height": options.height,
+    }

@@ -6,8 +6,10 @@ import functools
 
 from ..errors import BadInput
 
-INSTALL_HINT = ("no OpenGL driver for headless rendering: install Mesa's EGL "
-                "(Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri)")
+INSTALL_HINT = (
+    "no OpenGL driver for headless rendering: install Mesa's EGL "
+    "(Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri)"
+)
 
 
 class RenderingUnavailable(BadInput):

@@ -57,8 +57,9 @@ class Renderer:
         MSAA samples (clamped to what the driver offers).
     """
 
-    def __init__(self, width: int, height: int, *, samples: int = 4,
-                 backdrop: Backdrop | None = None) -> None:
+    def __init__(
+        self, width: int, height: int, *, samples: int = 4, backdrop: Backdrop | None = None
+    ) -> None:
         if width < 16 or height < 16:
             raise ValueError(f"frame size {width}x{height} is too small")
         self.width, self.height = int(width), int(height)
@@ -66,9 +67,9 @@ class Renderer:
         ctx = self.ctx = gl_context()
         self.samples = int(min(samples, ctx.max_samples)) if samples > 1 else 0
         self._msaa = ctx.framebuffer(
-            color_attachments=[ctx.renderbuffer((width, height), 4, samples=self.samples)])
-        self._resolved = ctx.framebuffer(
-            color_attachments=[ctx.renderbuffer((width, height), 4)])
+            color_attachments=[ctx.renderbuffer((width, height), 4, samples=self.samples)]
+        )
+        self._resolved = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4)])
         self._caps = ctx.program(vertex_shader=CAPSULE_VS, fragment_shader=CAPSULE_FS)
         self._back = ctx.program(vertex_shader=BACKDROP_VS, fragment_shader=BACKDROP_FS)
         verts, idx = _capsule_template()
@@ -78,14 +79,18 @@ class Renderer:
         self._inst_capacity = 256
         self._caps_vao = self._make_capsule_vao()
         self._quad = ctx.buffer(reserve=7 * 4 * 6 * 512, dynamic=True)
-        self._back_vao = ctx.vertex_array(self._back,
-                                          [(self._quad, "2f 4f 1f", "pos", "colour", "tex")])
+        self._back_vao = ctx.vertex_array(
+            self._back, [(self._quad, "2f 4f 1f", "pos", "colour", "tex")]
+        )
         self._textures = []
         b = self.backdrop
         if b.wall_texture is not None and b.floor_texture is not None:
             for unit, img in ((0, b.wall_texture), (1, b.floor_texture)):
-                tex = ctx.texture((img.shape[1], img.shape[0]), 3,
-                                  np.ascontiguousarray(img[::-1], dtype=np.uint8).tobytes())
+                tex = ctx.texture(
+                    (img.shape[1], img.shape[0]),
+                    3,
+                    np.ascontiguousarray(img[::-1], dtype=np.uint8).tobytes(),
+                )
                 tex.repeat_x = tex.repeat_y = True
                 tex.build_mipmaps()
                 self._textures.append((unit, tex))
@@ -94,9 +99,12 @@ class Renderer:
     def _make_capsule_vao(self):
         return self.ctx.vertex_array(
             self._caps,
-            [(self._tmpl, "2f", "tmpl"),
-             (self._inst, "2f 2f 1f 4x 4f 1f/i", "p0", "p1", "radius", "colour", "mode")],
-            index_buffer=self._idx)
+            [
+                (self._tmpl, "2f", "tmpl"),
+                (self._inst, "2f 2f 1f 4x 4f 1f/i", "p0", "p1", "radius", "colour", "mode"),
+            ],
+            index_buffer=self._idx,
+        )
 
     def _set_backdrop_uniforms(self) -> None:
         if self._textures:
@@ -105,8 +113,9 @@ class Renderer:
         light = np.array([-0.45, 0.65, 0.62])
         self._caps["light_dir"].value = tuple(light / np.linalg.norm(light))
 
-    def _backdrop_vertices(self, view: View, ground_y_m: float,
-                           treads: list[tuple[float, float, float]]) -> np.ndarray:
+    def _backdrop_vertices(
+        self, view: View, ground_y_m: float, treads: list[tuple[float, float, float]]
+    ) -> np.ndarray:
         """Triangles of wall, floor, grid, ground line and stairs: ``(k, 7)`` pos, rgba, tex."""
         b = self.backdrop
         px = 1.0 / view.px_per_m
@@ -119,8 +128,16 @@ class Renderer:
         def quad(xa, xb, ya, yb, c_bottom, c_top, tex=0.0):
             lo = [*c_bottom, tex]
             hi = [*c_top, tex]
-            tris.extend([[xa, ya, *lo], [xb, ya, *lo], [xa, yb, *hi],
-                         [xb, ya, *lo], [xb, yb, *hi], [xa, yb, *hi]])
+            tris.extend(
+                [
+                    [xa, ya, *lo],
+                    [xb, ya, *lo],
+                    [xa, yb, *hi],
+                    [xb, ya, *lo],
+                    [xb, yb, *hi],
+                    [xa, yb, *hi],
+                ]
+            )
 
         g = min(max(ground_y_m, y0), y1)
         if self._textures or b.sky_top != b.sky_bottom:
@@ -153,8 +170,15 @@ class Renderer:
         n = self._upload(rows)
         self._caps_vao.render(instances=n)
 
-    def draw(self, view: View, opaque: np.ndarray, *, translucent: np.ndarray | None = None,
-             ground_y_m: float = 0.0, treads: list[tuple[float, float, float]] = ()) -> None:
+    def draw(
+        self,
+        view: View,
+        opaque: np.ndarray,
+        *,
+        translucent: np.ndarray | None = None,
+        ground_y_m: float = 0.0,
+        treads: list[tuple[float, float, float]] = (),
+    ) -> None:
         """Draw one frame into the MSAA buffer (read it with :meth:`read`).
 
         Parameters
@@ -209,8 +233,18 @@ class Renderer:
         return self.read()
 
     def release(self) -> None:
-        for obj in (self._msaa, self._resolved, self._tmpl, self._idx, self._inst, self._quad,
-                    self._caps_vao, self._back_vao, self._caps, self._back):
+        for obj in (
+            self._msaa,
+            self._resolved,
+            self._tmpl,
+            self._idx,
+            self._inst,
+            self._quad,
+            self._caps_vao,
+            self._back_vao,
+            self._caps,
+            self._back,
+        ):
             obj.release()
         for _, tex in self._textures:
             tex.release()

@@ -31,8 +31,17 @@ class VideoWriter:
         x264 speed preset; ``superfast`` keeps encoding under the render time.
     """
 
-    def __init__(self, path: str | os.PathLike, *, width: int, height: int, fps: float,
-                 crf: int = 20, preset: str = "superfast", queue_size: int = 16) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        *,
+        width: int,
+        height: int,
+        fps: float,
+        crf: int = 20,
+        preset: str = "superfast",
+        queue_size: int = 16,
+    ) -> None:
         if width % 2 or height % 2:
             raise BadInput(f"H.264 needs an even frame size, got {width}x{height}")
         self.path = Path(path)
@@ -111,9 +120,14 @@ def probe_video(path: str | os.PathLike) -> dict:
             s = container.streams.video[0]
             rate = float(s.average_rate or s.guessed_rate or 0) or None
             duration = float(s.duration * s.time_base) if s.duration else None
-            return {"width": s.codec_context.width, "height": s.codec_context.height,
-                    "fps": rate, "frames": int(s.frames) or None, "duration_s": duration,
-                    "codec": s.codec_context.name}
+            return {
+                "width": s.codec_context.width,
+                "height": s.codec_context.height,
+                "fps": rate,
+                "frames": int(s.frames) or None,
+                "duration_s": duration,
+                "codec": s.codec_context.name,
+            }
     except BadInput:
         raise
     except Exception as exc:
@@ -134,8 +148,11 @@ def iter_frames(path: str | os.PathLike) -> Iterator[tuple[float, np.ndarray]]:
             stream = container.streams.video[0]
             stream.thread_type = "AUTO"
             for index, frame in enumerate(container.decode(stream)):
-                t = float(frame.time) if frame.time is not None else index / float(
-                    stream.average_rate or 30)
+                t = (
+                    float(frame.time)
+                    if frame.time is not None
+                    else index / float(stream.average_rate or 30)
+                )
                 t0 = t if t0 is None else t0
                 yield t - t0, frame.to_ndarray(format="rgb24")
     except av.FFmpegError as exc:

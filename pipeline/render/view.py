@@ -44,9 +44,16 @@ class View:
         return scale, -np.asarray(self.centre_xy_m) * scale
 
 
-def framing_views(points: dict[str, np.ndarray], *, width: int, height: int,
-                  follow: bool, margin: float = 0.12, time_s: np.ndarray | None = None,
-                  follow_cutoff_hz: float = 0.5) -> list[View]:
+def framing_views(
+    points: dict[str, np.ndarray],
+    *,
+    width: int,
+    height: int,
+    follow: bool,
+    margin: float = 0.12,
+    time_s: np.ndarray | None = None,
+    follow_cutoff_hz: float = 0.5,
+) -> list[View]:
     """One view per frame that keeps the figure in the picture.
 
     Parameters

@@ -1,0 +1,131 @@
+"""Rendering speed: ``rotosynth render`` (moderngl, MSAA, H.264) vs matplotlib, same clip.
+
+Both draw the walk_clean sample motion looped to ``--seconds`` at 1280x720 and
+encode it with the same H.264 writer (PyAV, libx264). The matplotlib baseline
+draws the stick figure (segments, joints, ground) with Agg, one figure reused,
+``canvas.draw()`` + RGBA buffer per frame. Prints frames per second of each and
+the ratio; every figure is the median of ``--repeats`` runs.
+
+    .venv/bin/python benchmarks/render.py [--seconds 6] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.motion import Motion
+from pipeline.motion_io import read_motion
+from pipeline.render.clip import RenderOptions, render_motion
+from pipeline.render.video import VideoWriter
+from pipeline.skeleton import SEGMENT_POINTS
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def looped(motion: Motion, seconds: float) -> Motion:
+    """The motion repeated (hip advancing) to ``seconds``."""
+    n = int(seconds * motion.fps) + 1
+    reps = int(np.ceil(n / motion.n_frames))
+    span = (
+        motion.hip_xy_m[-1, 0]
+        - motion.hip_xy_m[0, 0]
+        + motion.hip_xy_m[1, 0]
+        - motion.hip_xy_m[0, 0]
+    )
+    hip = np.concatenate([motion.hip_xy_m + np.array([k * span, 0.0]) for k in range(reps)])[:n]
+    ang = np.concatenate([motion.angles_rad] * reps)[:n]
+    return motion.with_(
+        time_s=np.arange(n) / motion.fps,
+        hip_xy_m=hip,
+        angles_rad=ang,
+        contact=np.concatenate([motion.contact] * reps)[:n],
+        phase=np.concatenate([motion.phase] * reps)[:n],
+    )
+
+
+def matplotlib_clip(motion: Motion, path: Path, width: int, height: int) -> float:
+    """Draw and encode the stick-figure clip with matplotlib; returns frames per second."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = motion.points()
+    dpi = 100
+    fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    ax = fig.add_axes((0, 0, 1, 1))
+    t0 = time.perf_counter()
+    with VideoWriter(path, width=width, height=height, fps=motion.fps) as writer:
+        for i in range(motion.n_frames):
+            ax.cla()
+            hx = pts["hip"][i, 0]
+            ax.set_xlim(hx - 1.6, hx + 1.6)
+            ax.set_ylim(-0.1, 1.9)
+            ax.axis("off")
+            ax.axhline(0.0, color="0.3", lw=2)
+            for seg, (a, b) in SEGMENT_POINTS.items():
+                xs = [pts[a][i, 0], pts[b][i, 0]]
+                ys = [pts[a][i, 1], pts[b][i, 1]]
+                ax.plot(
+                    xs,
+                    ys,
+                    lw=10 if seg == "trunk" else 6,
+                    solid_capstyle="round",
+                    color="tab:blue" if seg == "trunk" else "tab:orange",
+                    antialiased=True,
+                )
+            joints = np.array([pts[k][i] for k in pts])
+            ax.scatter(joints[:, 0], joints[:, 1], s=30, color="white", edgecolors="k", zorder=3)
+            fig.canvas.draw()
+            rgba = np.asarray(fig.canvas.buffer_rgba())
+            writer.write(rgba[:, :, :3])
+    elapsed = time.perf_counter() - t0
+    plt.close(fig)
+    return motion.n_frames / elapsed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=6.0)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--size", default="1280x720")
+    args = parser.parse_args()
+    width, height = (int(v) for v in args.size.split("x"))
+    motion = looped(read_motion(REPO / "sample_videos" / "walk_clean_motion.csv"), args.seconds)
+    results: dict[str, list[float]] = {
+        "moderngl MSAA4": [],
+        "moderngl MSAA4 + ghost": [],
+        "moderngl no MSAA": [],
+        "matplotlib": [],
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "clip.mp4"
+        for _ in range(args.repeats):
+            opts = RenderOptions(width=width, height=height, samples=4)
+            results["moderngl MSAA4"].append(render_motion(motion, out, options=opts)["fps"])
+            results["moderngl MSAA4 + ghost"].append(
+                render_motion(motion, out, options=opts, ghost=motion)["fps"]
+            )
+            opts0 = RenderOptions(width=width, height=height, samples=0)
+            results["moderngl no MSAA"].append(render_motion(motion, out, options=opts0)["fps"])
+            results["matplotlib"].append(matplotlib_clip(motion, out, width, height))
+    med = {k: statistics.median(v) for k, v in results.items()}
+    print(
+        f"render benchmark: {motion.n_frames} frames {width}x{height}, H.264 (libx264), "
+        f"median of {args.repeats}"
+    )
+    for name, fps in med.items():
+        print(
+            f"  {name:24s} {fps:7.1f} fps   (runs: {', '.join(f'{v:.1f}' for v in results[name])})"
+        )
+    print(f"  speed-up MSAA4 / matplotlib: {med['moderngl MSAA4'] / med['matplotlib']:.1f}x")
+
+
+if __name__ == "__main__":
+    main()
