@@ -49,8 +49,41 @@ def looped(motion: Motion, seconds: float) -> Motion:
     )
 
 
-def matplotlib_clip(motion: Motion, path: Path, width: int, height: int) -> float:
-    """Draw and encode the stick-figure clip with matplotlib; returns frames per second."""
+def gl_draw_only(motion: Motion, width: int, height: int) -> float:
+    """Frames per second of drawing + reading back (MSAA 4) without encoding."""
+    from pipeline.render.renderer import Renderer
+    from pipeline.render.scene import figure_rows, shadow_rows
+    from pipeline.render.view import framing_views
+
+    pts = motion.points()
+    views = framing_views(pts, width=width, height=height, follow=True, time_s=motion.time_s)
+    renderer = Renderer(width, height, samples=4)
+    t0 = time.perf_counter()
+    for i in range(motion.n_frames):
+        frame = {k: v[i] for k, v in pts.items()}
+        rows = np.asarray(figure_rows(frame, motion.skeleton), "f4")
+        shadows = np.asarray(shadow_rows(frame, motion.skeleton), "f4")
+        renderer.render(views[i], rows, translucent=shadows)
+    elapsed = time.perf_counter() - t0
+    renderer.release()
+    return motion.n_frames / elapsed
+
+
+class _NoWriter:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def write(self, frame):
+        pass
+
+
+def matplotlib_clip(
+    motion: Motion, path: Path, width: int, height: int, *, encode: bool = True
+) -> float:
+    """Draw (and encode) the stick-figure clip with matplotlib; returns frames per second."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,7 +94,8 @@ def matplotlib_clip(motion: Motion, path: Path, width: int, height: int) -> floa
     fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
     ax = fig.add_axes((0, 0, 1, 1))
     t0 = time.perf_counter()
-    with VideoWriter(path, width=width, height=height, fps=motion.fps) as writer:
+    sink = VideoWriter(path, width=width, height=height, fps=motion.fps) if encode else _NoWriter()
+    with sink as writer:
         for i in range(motion.n_frames):
             ax.cla()
             hx = pts["hip"][i, 0]
@@ -101,8 +135,10 @@ def main() -> None:
     results: dict[str, list[float]] = {
         "moderngl MSAA4": [],
         "moderngl MSAA4 + ghost": [],
-        "moderngl no MSAA": [],
+        "moderngl analytic AA, no MSAA": [],
         "matplotlib": [],
+        "moderngl MSAA4 draw only": [],
+        "matplotlib draw only": [],
     }
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "clip.mp4"
@@ -113,8 +149,14 @@ def main() -> None:
                 render_motion(motion, out, options=opts, ghost=motion)["fps"]
             )
             opts0 = RenderOptions(width=width, height=height, samples=0)
-            results["moderngl no MSAA"].append(render_motion(motion, out, options=opts0)["fps"])
+            results["moderngl analytic AA, no MSAA"].append(
+                render_motion(motion, out, options=opts0)["fps"]
+            )
             results["matplotlib"].append(matplotlib_clip(motion, out, width, height))
+            results["moderngl MSAA4 draw only"].append(gl_draw_only(motion, width, height))
+            results["matplotlib draw only"].append(
+                matplotlib_clip(motion, out, width, height, encode=False)
+            )
     med = {k: statistics.median(v) for k, v in results.items()}
     print(
         f"render benchmark: {motion.n_frames} frames {width}x{height}, H.264 (libx264), "
@@ -122,9 +164,20 @@ def main() -> None:
     )
     for name, fps in med.items():
         print(
-            f"  {name:24s} {fps:7.1f} fps   (runs: {', '.join(f'{v:.1f}' for v in results[name])})"
+            f"  {name:32s} {fps:7.1f} fps   (runs: {', '.join(f'{v:.1f}' for v in results[name])})"
         )
-    print(f"  speed-up MSAA4 / matplotlib: {med['moderngl MSAA4'] / med['matplotlib']:.1f}x")
+    print(
+        f"  speed-up MSAA4 / matplotlib (with encoding): "
+        f"{med['moderngl MSAA4'] / med['matplotlib']:.2f}x"
+    )
+    print(
+        f"  speed-up analytic AA / matplotlib (with encoding): "
+        f"{med['moderngl analytic AA, no MSAA'] / med['matplotlib']:.2f}x"
+    )
+    print(
+        f"  speed-up MSAA4 / matplotlib (draw only): "
+        f"{med['moderngl MSAA4 draw only'] / med['matplotlib draw only']:.2f}x"
+    )
 
 
 if __name__ == "__main__":

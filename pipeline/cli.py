@@ -70,6 +70,7 @@ def cmd_render(args) -> int:
         height=h,
         fps=args.fps,
         follow=not args.static,
+        samples=args.msaa,
         near_side="l" if motion.source.get("mirrored") else "r",
     )
     update, close = _progress(len(output_times(motion, args.fps)), "render")
@@ -162,6 +163,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=_positive, default=None, help="frame rate (default: motion's)")
     p.add_argument("--ghost", default=None, help="second motion drawn translucent")
     p.add_argument("--static", action="store_true", help="fixed camera framing the whole motion")
+    p.add_argument(
+        "--msaa",
+        type=int,
+        choices=(0, 2, 4),
+        default=4,
+        help="MSAA samples (default 4); 0 keeps only the shader's analytic edge AA (faster)",
+    )
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("film", help="virtual camera: synthetic capture + ground truth")

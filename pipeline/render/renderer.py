@@ -204,6 +204,7 @@ class Renderer:
         for prog in (self._caps, self._back):
             prog["scale"].value = tuple(scale)
             prog["offset"].value = tuple(offset)
+        self._caps["px_m"].value = 1.0 / view.px_per_m
         for unit, tex in self._textures:
             tex.use(location=unit)
         verts = self._backdrop_vertices(view, ground_y_m, list(treads)[:64])

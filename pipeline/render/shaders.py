@@ -10,6 +10,7 @@ in vec4 colour;
 in float mode;           // 0 shaded capsule, 1 soft blob (shadow), 2 flat disc (marker)
 uniform vec2 scale;
 uniform vec2 offset;
+uniform float px_m;      // one pixel in metres: the outline grows by it for the AA ramp
 out vec2 v_world;
 flat out vec2 v_p0;
 flat out vec2 v_p1;
@@ -26,7 +27,7 @@ void main() {
     } else {
         vec2 c = tmpl.x > 0.5 ? p1 : p0;
         float a = atan(dir.y, dir.x) + tmpl.y;
-        pos = c + radius * vec2(cos(a), sin(a));
+        pos = c + (radius + px_m) * vec2(cos(a), sin(a));
     }
     v_world = pos; v_p0 = p0; v_p1 = p1; v_r = radius;
     v_colour = colour; v_mode = mode;
@@ -43,15 +44,19 @@ flat in float v_r;
 flat in vec4 v_colour;
 flat in float v_mode;
 uniform vec3 light_dir;
+uniform float px_m;
 out vec4 f_colour;
 void main() {
     vec2 pa = v_world - v_p0;
     vec2 ba = v_p1 - v_p0;
     float h = clamp(dot(pa, ba) / max(dot(ba, ba), 1e-12), 0.0, 1.0);
     vec2 off = pa - ba * h;
-    float rr = min(length(off) / max(v_r, 1e-9), 1.0);
+    float d = length(off);
+    float rr = min(d / max(v_r, 1e-9), 1.0);
+    // analytic anti-aliasing: the pixel's coverage of the exact outline
+    float coverage = clamp((v_r - d) / px_m + 0.5, 0.0, 1.0);
     if (v_mode > 1.5) {
-        f_colour = v_colour;
+        f_colour = vec4(v_colour.rgb, v_colour.a * coverage);
         return;
     }
     if (v_mode > 0.5) {
@@ -66,7 +71,7 @@ void main() {
     s *= s; s *= s; s *= s; s *= s; s *= s;  // ^32
     float edge = 1.0 - n.z;
     vec3 c = v_colour.rgb * (0.32 + 0.68 * diffuse - 0.15 * edge * edge) + 0.22 * s;
-    f_colour = vec4(c, v_colour.a);
+    f_colour = vec4(c, v_colour.a * coverage);
 }
 """
 
