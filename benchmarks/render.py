@@ -49,15 +49,15 @@ def looped(motion: Motion, seconds: float) -> Motion:
     )
 
 
-def gl_draw_only(motion: Motion, width: int, height: int) -> float:
-    """Frames per second of drawing + reading back (MSAA 4) without encoding."""
+def gl_draw_only(motion: Motion, width: int, height: int, samples: int = 4) -> float:
+    """Frames per second of drawing + reading back without encoding."""
     from pipeline.render.renderer import Renderer
     from pipeline.render.scene import figure_rows, shadow_rows
     from pipeline.render.view import framing_views
 
     pts = motion.points()
     views = framing_views(pts, width=width, height=height, follow=True, time_s=motion.time_s)
-    renderer = Renderer(width, height, samples=4)
+    renderer = Renderer(width, height, samples=samples)
     t0 = time.perf_counter()
     for i in range(motion.n_frames):
         frame = {k: v[i] for k, v in pts.items()}
@@ -138,6 +138,7 @@ def main() -> None:
         "moderngl analytic AA, no MSAA": [],
         "matplotlib": [],
         "moderngl MSAA4 draw only": [],
+        "moderngl analytic AA draw only": [],
         "matplotlib draw only": [],
     }
     with tempfile.TemporaryDirectory() as tmp:
@@ -154,6 +155,9 @@ def main() -> None:
             )
             results["matplotlib"].append(matplotlib_clip(motion, out, width, height))
             results["moderngl MSAA4 draw only"].append(gl_draw_only(motion, width, height))
+            results["moderngl analytic AA draw only"].append(
+                gl_draw_only(motion, width, height, samples=0)
+            )
             results["matplotlib draw only"].append(
                 matplotlib_clip(motion, out, width, height, encode=False)
             )

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -192,9 +192,7 @@ def film_motion(
     )
     light = lighting_field(options.width, options.height, depth=options.lighting, seed=options.seed)
     rng = np.random.default_rng(options.seed)
-    style = FigureStyle(
-        **{**asdict(FILM_STYLE), "marker_diameter_frac": options.marker_diameter_frac}
-    )
+    style = replace(FILM_STYLE, marker_diameter_frac=options.marker_diameter_frac)
     offsets = (
         (
             np.linspace(-0.5, 0.5, options.blur_subframes)

@@ -37,6 +37,19 @@ SEGMENT_POINTS = MappingProxyType(
     }
 )
 
+# Where each marker sits: (segment, fraction of the way from its proximal to its distal
+# point). Heel and toe sit on the sole's edge, so their height is the foot's clearance.
+MARKER_PLACEMENT = MappingProxyType(
+    {
+        "shoulder": ("trunk", 1.0),
+        "hip": ("trunk", 0.0),
+        **{f"knee_{s}": (f"thigh_{s}", 1.0) for s in SIDES},
+        **{f"ankle_{s}": (f"shank_{s}", 1.0) for s in SIDES},
+        **{f"heel_{s}": (f"foot_{s}", 0.0) for s in SIDES},
+        **{f"toe_{s}": (f"foot_{s}", 1.0) for s in SIDES},
+    }
+)
+
 # Default colours of DESIGN.md, RGB 0..255.
 MARKER_COLOURS_RGB = MappingProxyType(
     {

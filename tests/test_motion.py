@@ -87,3 +87,14 @@ def test_estimate_skeleton_from_points():
     sk = estimate_skeleton(m.points())
     for s in SEGMENTS:
         assert sk.length(s) == pytest.approx(m.skeleton.length(s), rel=1e-12)
+
+
+def test_marker_placement_matches_kinematics():
+    from pipeline.skeleton import MARKER_PLACEMENT, SEGMENT_POINTS
+
+    m = standing_motion(3)
+    pts = m.points()
+    for marker, (segment, frac) in MARKER_PLACEMENT.items():
+        a, b = SEGMENT_POINTS[segment]
+        assert np.allclose(pts[marker], pts[a] + frac * (pts[b] - pts[a]), atol=1e-12), marker
+    assert set(MARKER_PLACEMENT) == set(MARKERS)
