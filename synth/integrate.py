@@ -1,0 +1,307 @@
+"""Compiled (numba) RK4 integration of model (3) under test control functions.
+
+State per DOF: ``q, q_dot`` and two running integrals, ``u^2`` and ``|u q_dot|``.
+Controls are rows ``[kind, A, k, t_c, w]`` per DOF:
+
+* ``KIND_PULSE`` (bang-bang, bang-pause-bang): ``u = A`` before ``t_c - w/2``, 0 in the
+  pause, ``-A`` after ``t_c + w/2`` (``w = 0``: bang-bang switching at ``t_c``);
+* ``KIND_SLOPE`` (bang-slope-bang): ``u = clip(k (t_c - t), -A, A)``: the level ``A``,
+  a ramp of slope ``-k`` through zero at ``t_c``, the opposite level after it.
+
+Every switch of every DOF is a step boundary, so each RK4 step sees a smooth control
+(RK4 is then exact for the double integrator). Steps are at most ``T / n_steps``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .program import Program
+
+KIND_PULSE, KIND_SLOPE = 0.0, 1.0
+_STACK = 64
+
+
+@njit(cache=True)
+def _run(ops, args, start, end, x, stack):
+    sp = 0
+    for k in range(start, end):
+        op = ops[k]
+        if op == 0:
+            stack[sp] = args[k]
+            sp += 1
+        elif op == 1:
+            stack[sp] = x[int(args[k])]
+            sp += 1
+        elif op == 7:
+            stack[sp - 1] = -stack[sp - 1]
+        elif op == 8:
+            stack[sp - 1] = math.sin(stack[sp - 1])
+        elif op == 9:
+            stack[sp - 1] = math.cos(stack[sp - 1])
+        elif op == 10:
+            stack[sp - 1] = abs(stack[sp - 1])
+        elif op == 11:
+            a = stack[sp - 1]
+            stack[sp - 1] = 1.0 if a > 0 else (-1.0 if a < 0 else 0.0)
+        else:
+            b = stack[sp - 1]
+            sp -= 1
+            a = stack[sp - 1]
+            if op == 2:
+                stack[sp - 1] = a + b
+            elif op == 3:
+                stack[sp - 1] = a - b
+            elif op == 4:
+                stack[sp - 1] = a * b
+            elif op == 5:
+                stack[sp - 1] = a / b
+            else:
+                stack[sp - 1] = a**b
+    return stack[0]
+
+
+@njit(cache=True)
+def _control(row, t):
+    if row[0] == 0.0:
+        if t < row[3] - 0.5 * row[4]:
+            return row[1]
+        if t < row[3] + 0.5 * row[4]:
+            return 0.0
+        return -row[1]
+    value = row[2] * (row[3] - t)
+    return min(max(value, -row[1]), row[1])
+
+
+@njit(cache=True)
+def _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, dy, lo, hi):
+    # the control is read inside the current smooth piece [lo, hi] (its one-sided limit
+    # at a switch), so a step ending on a switch never sees the next level
+    tc = min(max(t, lo), hi)
+    for i in range(n):
+        u = _control(ctrl[i], tc)
+        x[i] = y[i]
+        x[n + i] = y[n + i]
+        x[2 * n + i] = u
+    for i in range(n):
+        u = x[2 * n + i]
+        v = y[n + i]
+        dy[i] = v
+        dy[n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
+        dy[2 * n + i] = u * u
+        dy[3 * n + i] = abs(u * v)
+
+
+@njit(cache=True)
+def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp):
+    m = y.shape[0]
+    eps = 1e-9 * h
+    lo, hi = t + eps, t + h - eps
+    _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, k1, lo, hi)
+    for j in range(m):
+        tmp[j] = y[j] + 0.5 * h * k1[j]
+    _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k2, lo, hi)
+    for j in range(m):
+        tmp[j] = y[j] + 0.5 * h * k2[j]
+    _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k3, lo, hi)
+    for j in range(m):
+        tmp[j] = y[j] + h * k3[j]
+    _deriv(ops, args, starts, gain, n, tmp, t + h, ctrl, x, stack, k4, lo, hi)
+    for j in range(m):
+        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@njit(cache=True)
+def _breaks(ctrl, n, t_end, extra):
+    pts = np.empty(2 * n + extra.shape[0] + 2)
+    c = 0
+    pts[c] = 0.0
+    c += 1
+    pts[c] = t_end
+    c += 1
+    for i in range(n):
+        row = ctrl[i]
+        if row[0] == 0.0:
+            a, b = row[3] - 0.5 * row[4], row[3] + 0.5 * row[4]
+        elif row[2] != 0.0:
+            half = row[1] / abs(row[2])
+            a, b = row[3] - half, row[3] + half
+        else:
+            continue
+        if 0.0 < a < t_end:
+            pts[c] = a
+            c += 1
+        if 0.0 < b < t_end:
+            pts[c] = b
+            c += 1
+    for p in extra:
+        if 0.0 < p < t_end:
+            pts[c] = p
+            c += 1
+    return np.unique(pts[:c])
+
+
+@njit(cache=True)
+def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out):
+    n = q0.shape[0]
+    y = np.zeros(4 * n)
+    y[:n] = q0
+    y[n : 2 * n] = v0
+    x = np.zeros(3 * n)
+    stack = np.zeros(_STACK)
+    k1, k2, k3, k4, tmp = (
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+    )
+    h_max = t_end / n_steps
+    pts = _breaks(ctrl, n, t_end, t_out)
+    j = 0
+    for s in range(pts.shape[0] - 1):
+        while j < t_out.shape[0] and t_out[j] <= pts[s] + 1e-15:
+            out[j, :] = y
+            j += 1
+        a, b = pts[s], pts[s + 1]
+        steps = max(1, math.ceil((b - a) / h_max - 1e-9))
+        h = (b - a) / steps
+        for k in range(steps):
+            _rk4(ops, args, starts, gain, n, y, a + k * h, h, ctrl, x, stack, k1, k2, k3, k4, tmp)
+    while j < t_out.shape[0]:
+        out[j, :] = y
+        j += 1
+    return y
+
+
+@njit(cache=True)
+def final_states(ops, args, starts, gain, q0, v0, ctrls, t_end, n_steps):
+    """Final ``[q, q_dot, int u^2, int |u q_dot|]`` per candidate: ``(m, 4 n)``."""
+    m, n = ctrls.shape[0], q0.shape[0]
+    res = np.zeros((m, 4 * n))
+    none = np.zeros(0)
+    dummy = np.zeros((0, 4 * n))
+    for c in range(m):
+        res[c] = _integrate(
+            ops, args, starts, gain, q0, v0, ctrls[c], t_end[c], n_steps, none, dummy
+        )
+    return res
+
+
+@njit(cache=True)
+def trajectory(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out):
+    """States at the times ``t_out`` (sorted, within [0, T]): ``(len(t_out), 4 n)``."""
+    out = np.zeros((t_out.shape[0], 4 * q0.shape[0]))
+    _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out)
+    return out
+
+
+@njit(cache=True)
+def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min, t_max, h_max):
+    """First time after ``t_min[c]`` where DOF ``dof``'s velocity reaches ``v_target``.
+
+    Returns ``(m, 1 + 4 n)``: the event time (NaN if none before ``t_max``) and the
+    state there; steps are at most ``h_max``. The crossing inside a step is refined
+    by bisection on the length of a single RK4 step from the step's start.
+    """
+    m, n = ctrls.shape[0], q0.shape[0]
+    res = np.full((m, 1 + 4 * n), np.nan)
+    x = np.zeros(3 * n)
+    stack = np.zeros(_STACK)
+    k1, k2, k3, k4, tmp = (
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+        np.zeros(4 * n),
+    )
+    y0 = np.zeros(4 * n)
+    trial = np.zeros(4 * n)
+    none = np.zeros(0)
+    for c in range(m):
+        ctrl = ctrls[c]
+        y = np.zeros(4 * n)
+        y[:n] = q0
+        y[n : 2 * n] = v0
+        pts = _breaks(ctrl, n, t_max, none)
+        done = False
+        for s in range(pts.shape[0] - 1):
+            if done:
+                break
+            a, b = pts[s], pts[s + 1]
+            steps = max(1, math.ceil((b - a) / h_max - 1e-9))
+            h = (b - a) / steps
+            for k in range(steps):
+                t = a + k * h
+                y0[:] = y
+                _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp)
+                if t + h <= t_min[c]:
+                    continue
+                g0 = y0[n + dof] - v_target
+                g1 = y[n + dof] - v_target
+                if t < t_min[c]:
+                    g0 = 0.0 if g1 == 0.0 else g0
+                if g0 == 0.0 and t >= t_min[c]:
+                    res[c, 0] = t
+                    res[c, 1:] = y0
+                    done = True
+                    break
+                if g0 * g1 < 0.0 or g1 == 0.0:
+                    lo, hi = 0.0, h
+                    for _ in range(60):
+                        mid = 0.5 * (lo + hi)
+                        trial[:] = y0
+                        _rk4(
+                            ops,
+                            args,
+                            starts,
+                            gain,
+                            n,
+                            trial,
+                            t,
+                            mid,
+                            ctrl,
+                            x,
+                            stack,
+                            k1,
+                            k2,
+                            k3,
+                            k4,
+                            tmp,
+                        )
+                        if (trial[n + dof] - v_target) * g0 > 0.0:
+                            lo = mid
+                        else:
+                            hi = mid
+                    trial[:] = y0
+                    _rk4(
+                        ops,
+                        args,
+                        starts,
+                        gain,
+                        n,
+                        trial,
+                        t,
+                        hi,
+                        ctrl,
+                        x,
+                        stack,
+                        k1,
+                        k2,
+                        k3,
+                        k4,
+                        tmp,
+                    )
+                    res[c, 0] = t + hi
+                    res[c, 1:] = trial
+                    done = True
+                    break
+    return res
+
+
+def program_args(program: Program, gain: np.ndarray) -> tuple:
+    """The first four arguments of the kernels for a compiled system."""
+    return (program.ops, program.args, program.starts, np.ascontiguousarray(gain, np.float64))

@@ -1,0 +1,459 @@
+"""Learning control of point-to-point movements (the paper's Section 4).
+
+A movement takes each DOF from ``(q0, v0)`` to ``(qf, vf)``. Its controls are *test
+control functions* with few parameters, learned by repeated forward simulation:
+
+1. **time-optimal** (maximal magnitudes): bang-bang at ``+-u_max``; for each DOF the
+   reached position is paired with the switch time and the shooting equation is
+   solved by bisection, the movement ending when the DOF's velocity is back to
+   ``vf`` (an event); coupled DOFs iterate these per-DOF solves;
+2. **energy-optimal at a prescribed time** ``T >= T_min``: per DOF two parameters
+   (magnitude or slope, and the switch time) meet ``q(T) = qf`` and
+   ``q_dot(T) = vf`` (a safeguarded Newton step on the paired system, all DOFs
+   together, so they finish together); bang-pause-bang chooses the pause length
+   that minimises the cost, bang-slope-bang uses the slope (the double
+   integrator's optimum, a saturated ramp, is in that family).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .integrate import KIND_PULSE, KIND_SLOPE
+from .model import ReducedModel
+from .shooting import ShootingError, bisect, check_monotonic, expand_bracket, newton
+from .simulate import Simulator
+
+FAMILIES = ("bang-bang", "bang-pause-bang", "bang-slope-bang")
+COSTS = ("u2", "work")  # sum of int u^2 dt, or of int |u q_dot| dt
+
+
+class Infeasible(ValueError):
+    """A target out of reach within the bounds and time; names the DOF."""
+
+    def __init__(self, dof: str, message: str, *, reachable: tuple[float, float] | None = None):
+        self.dof = dof
+        self.reachable = reachable
+        extra = f" (reachable: {reachable[0]:.6g} .. {reachable[1]:.6g})" if reachable else ""
+        super().__init__(f"DOF {dof}: {message}{extra}")
+
+
+@dataclass(frozen=True)
+class DofGoal:
+    """Boundary states and bounds of one DOF (``du_max``: bound on ``|du/dt|``)."""
+
+    q0: float
+    qf: float
+    v0: float = 0.0
+    vf: float = 0.0
+    u_max: float = 1.0
+    du_max: float | None = None
+
+    def __post_init__(self) -> None:
+        values = [self.q0, self.qf, self.v0, self.vf, self.u_max]
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError("boundary states and bounds must be finite")
+        if self.u_max <= 0 or (self.du_max is not None and not self.du_max > 0):
+            raise ValueError("u_max and du_max must be positive")
+
+
+@dataclass(frozen=True, eq=False)
+class Movement:
+    """A point-to-point movement of every DOF of ``model``."""
+
+    model: ReducedModel
+    goals: tuple[DofGoal, ...]
+    n_steps: int = 200
+
+    def __post_init__(self) -> None:
+        if len(self.goals) != self.model.n_dof:
+            raise ValueError("one goal per DOF of the model")
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([getattr(g, name) for g in self.goals], dtype=float)
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A learned movement: controls ``(n_dof, 5)`` rows (see :mod:`synth.integrate`)."""
+
+    movement: Movement
+    family: str
+    objective: str
+    T_s: float
+    controls: np.ndarray
+    energy: float
+    work: float
+    final_state_error: float
+    solve_time_s: float
+    evaluations: int
+    T_min_s: float | None = None
+    extra: dict = field(default_factory=dict)
+
+    def sample(self, n: int = 201) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``t (n,)``, ``q (n, n_dof)``, ``q_dot (n, n_dof)``, ``u (n, n_dof)``."""
+        from .integrate import _control
+
+        mv = self.movement
+        sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
+        t = np.linspace(0.0, self.T_s, n)
+        states = sim.path(self.controls, self.T_s, t)
+        k = mv.model.n_dof
+        u = np.array([[_control.py_func(row, ti) for row in self.controls] for ti in t])
+        return t, states[:, :k], states[:, k : 2 * k], u
+
+    def params(self) -> dict[str, dict]:
+        """The learned parameters per DOF, in words."""
+        out = {}
+        for name, row in zip(self.movement.model.dofs, self.controls, strict=True):
+            if row[0] == KIND_PULSE:
+                a, b = row[3] - 0.5 * row[4], row[3] + 0.5 * row[4]
+                p = {
+                    "magnitude": float(row[1]),
+                    "switch_times_s": [float(a), float(b)],
+                    "pause_s": float(row[4]),
+                }
+            else:
+                half = row[1] / abs(row[2]) if row[2] else math.inf
+                p = {
+                    "level": float(row[1]),
+                    "slope": float(-row[2]),
+                    "zero_crossing_s": float(row[3]),
+                    "switch_times_s": [float(row[3] - half), float(row[3] + half)],
+                }
+            out[name] = {"family": self.family, **p}
+        return out
+
+
+# -- the time-optimal stage ---------------------------------------------------------------
+
+
+def _pulse_rows(
+    ctrls: np.ndarray, i: int, sign: float, u_max: float, t_switch: np.ndarray
+) -> np.ndarray:
+    batch = np.repeat(ctrls[None], len(t_switch), axis=0)
+    batch[:, i] = [KIND_PULSE, sign * u_max, 0.0, 0.0, 0.0]
+    batch[:, i, 3] = t_switch
+    return batch
+
+
+def _dof_time_optimal(sim: Simulator, mv: Movement, ctrls: np.ndarray, i: int) -> tuple:
+    """Bang-bang at ``+-u_max`` for DOF ``i`` (others as in ``ctrls``): ``(T, t_switch, sign)``.
+
+    The reached position (when the velocity is back to ``vf``) is paired with the
+    switch time and solved by bisection.
+    """
+    g = mv.goals[i]
+    name = mv.model.dofs[i]
+    d = g.qf - g.q0
+    t_guess = math.sqrt(max(abs(d), 1e-9) / g.u_max) + (abs(g.v0) + abs(g.vf)) / g.u_max
+    t_max = 60.0 * (t_guess + 1.0)
+    best = None
+    signs = [1.0 if d >= 0 else -1.0]
+    if g.v0 != 0 or g.vf != 0:
+        signs.append(-signs[0])
+    errors = []
+    for s in signs:
+
+        def reached(ts: np.ndarray, s=s) -> np.ndarray:
+            ev = sim.event(
+                _pulse_rows(ctrls, i, s, g.u_max, ts), i, g.vf, ts, t_max, t_scale=2 * t_guess
+            )
+            return s * (ev[:, 1 + i] - g.q0)
+
+        try:
+            lo, hi, _, values = expand_bracket(reached, s * d, t_guess)
+            check_monotonic(values)
+            ts, _ = bisect(lambda x: float(reached(np.array([x]))[0]), s * d, lo, hi)
+        except ShootingError as exc:
+            errors.append(str(exc))
+            continue
+        ev = sim.event(
+            _pulse_rows(ctrls, i, s, g.u_max, np.array([ts])),
+            i,
+            g.vf,
+            np.array([ts]),
+            t_max,
+            t_scale=2 * t_guess,
+        )[0]
+        if math.isfinite(ev[0]) and (best is None or ev[0] < best[0]):
+            best = (float(ev[0]), float(ts), s)
+    if best is None:
+        raise Infeasible(
+            name,
+            f"no bang-bang movement with |u| <= {g.u_max:g} reaches "
+            f"q = {g.qf:g}, q_dot = {g.vf:g} ({'; '.join(errors)})",
+        )
+    return best
+
+
+def time_optimal(mv: Movement, *, max_sweeps: int = 30) -> tuple[float, np.ndarray, list]:
+    """Per-DOF minimal times with the other DOFs on their own time-optimal controls.
+
+    Returns ``(T_min, controls, per-DOF times)``; coupled DOFs converge by
+    iterating the per-DOF solves (Gauss-Seidel) until the times settle.
+    """
+    n = mv.model.n_dof
+    sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
+    ctrls = np.zeros((n, 5))
+    times = np.zeros(n)
+    for _ in range(max_sweeps):
+        previous = times.copy()
+        for i in range(n):
+            times[i], ts, s = _dof_time_optimal(sim, mv, ctrls, i)
+            ctrls[i] = [KIND_PULSE, s * mv.goals[i].u_max, 0.0, ts, 0.0]
+        if n == 1 or np.max(np.abs(times - previous)) <= 1e-12 * max(1.0, times.max()):
+            break
+    return float(times.max()), ctrls, times.tolist()
+
+
+# -- fixed-time shooting ------------------------------------------------------------------
+
+
+def _guess(g: DofGoal, T: float, family: str, pause_ratio: float) -> tuple[float, float]:
+    """Double-integrator parameters of the family at time ``T`` (``f = 0``)."""
+    dv = g.vf - g.v0
+    d_lin = g.qf - g.q0 - g.v0 * T
+    if family == "bang-slope-bang":
+        k = 12.0 * (d_lin - dv * T / 2.0) / T**3
+        tc = T / 2.0 + (dv / (k * T) if abs(k) > 1e-12 else 0.0)
+        return k, tc
+    tau = max((1.0 - pause_ratio) * T / 2.0, 1e-6 * T)
+    d = g.qf - g.q0 - 0.5 * (g.v0 + g.vf) * T
+    a = d / (tau * (T - tau)) if abs(d) > 1e-15 else 1e-9
+    tc = T / 2.0 + dv / (2.0 * a) if abs(a) > 1e-12 else T / 2.0
+    return a, tc
+
+
+def _rows(
+    params: np.ndarray, mv: Movement, T: float, family: str, pause_ratio: float
+) -> np.ndarray:
+    """Control rows ``(m, n, 5)`` from parameters ``(m, 2 n)``."""
+    m = params.shape[0]
+    n = mv.model.n_dof
+    p = params.reshape(m, n, 2)
+    rows = np.zeros((m, n, 5))
+    if family == "bang-slope-bang":
+        rows[..., 0] = KIND_SLOPE
+        rows[..., 1] = mv.column("u_max")[None]
+        rows[..., 2] = p[..., 0]
+    else:
+        rows[..., 0] = KIND_PULSE
+        rows[..., 1] = p[..., 0]
+        rows[..., 4] = pause_ratio * T if family == "bang-pause-bang" else 0.0
+    rows[..., 3] = p[..., 1]
+    return rows
+
+
+def _solve_at(
+    mv: Movement, sim: Simulator, T: float, family: str, pause_ratio: float, p0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    n = mv.model.n_dof
+    target = np.concatenate([mv.column("qf"), mv.column("vf")])
+
+    def residual_many(params: np.ndarray) -> np.ndarray:
+        out = sim.final(_rows(params, mv, T, family, pause_ratio), np.full(len(params), T))
+        return out[:, : 2 * n] - target[None]
+
+    p, _, _ = newton(residual_many, p0)
+    final = sim.final(_rows(p[None], mv, T, family, pause_ratio), np.array([T]))[0]
+    return p, final
+
+
+def fixed_time(
+    mv: Movement,
+    T: float,
+    *,
+    family: str = "bang-slope-bang",
+    cost: str = "u2",
+    pause_ratio: float | None = None,
+) -> Solution:
+    """Energy-efficient controls of ``family`` reaching every goal at time ``T``.
+
+    ``bang-pause-bang`` chooses the (shared) pause ratio minimising ``cost`` by a
+    golden-section search unless ``pause_ratio`` is given; the others have no free
+    shape parameter. Raises :class:`Infeasible` when a bound cannot be met.
+    """
+    if family not in FAMILIES:
+        raise ValueError(f"control must be one of {', '.join(FAMILIES)}")
+    if cost not in COSTS:
+        raise ValueError(f"cost must be one of {', '.join(COSTS)}")
+    t0 = time.perf_counter()
+    n = mv.model.n_dof
+    sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
+    col = 2 * n if cost == "u2" else 3 * n
+
+    def solve(ratio: float, p0: np.ndarray | None = None):
+        if p0 is None:
+            p0 = np.concatenate([_guess(g, T, family, ratio) for g in mv.goals])
+        try:
+            return _solve_at(mv, sim, T, family, ratio, p0)
+        except ShootingError:
+            # start again from the plain double-integrator guess (no warm start)
+            guess = np.concatenate([_guess(g, T, family, ratio) for g in mv.goals])
+            return _solve_at(mv, sim, T, family, ratio, guess)
+
+    try:
+        if family == "bang-pause-bang" and pause_ratio is None:
+            ratio, (p, final) = _golden_pause(lambda r, p0=None: solve(r, p0), col, n)
+        else:
+            ratio = (pause_ratio or 0.0) if family == "bang-pause-bang" else 0.0
+            p, final = solve(ratio)
+    except ShootingError as exc:
+        raise Infeasible(
+            mv.model.dofs[0] if n == 1 else "all",
+            f"no {family} controls reach the goals at T = {T:g} s ({exc})",
+        ) from None
+    rows = _rows(p[None], mv, T, family, ratio)[0]
+    _check_bounds(mv, rows, T, family)
+    err = _final_error(mv, final)
+    return Solution(
+        movement=mv,
+        family=family,
+        objective="energy",
+        T_s=float(T),
+        controls=rows,
+        energy=float(final[2 * n : 3 * n].sum()),
+        work=float(final[3 * n : 4 * n].sum()),
+        final_state_error=err,
+        solve_time_s=time.perf_counter() - t0,
+        evaluations=sim.evaluations,
+        extra={"pause_ratio": ratio} if family == "bang-pause-bang" else {},
+    )
+
+
+def _golden_pause(solve, col: int, n: int, *, lo: float = 0.0, hi: float = 0.9, tol: float = 1e-4):
+    """Golden-section search of the pause ratio minimising the cost column ``col``."""
+    phi = (math.sqrt(5) - 1) / 2
+    cache: dict[float, tuple] = {}
+    warm = [None]
+
+    def cost(r: float) -> float:
+        if r not in cache:
+            p, final = solve(r, warm[0])
+            warm[0] = p
+            cache[r] = (p, final)
+        return float(cache[r][1][col : col + n].sum())
+
+    a, b = lo, hi
+    c, d = b - phi * (b - a), a + phi * (b - a)
+    fc, fd = cost(c), cost(d)
+    while b - a > tol:
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - phi * (b - a)
+            fc = cost(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + phi * (b - a)
+            fd = cost(d)
+    best = min(cache, key=lambda r: float(cache[r][1][col : col + n].sum()))
+    return best, cache[best]
+
+
+def _check_bounds(mv: Movement, rows: np.ndarray, T: float, family: str) -> None:
+    for name, g, row in zip(mv.model.dofs, mv.goals, rows, strict=True):
+        if family != "bang-slope-bang" and abs(row[1]) > g.u_max * (1 + 1e-9):
+            raise Infeasible(
+                name,
+                f"T = {T:g} s is too short: needs |u| = {abs(row[1]):.6g} > u_max = {g.u_max:g}",
+            )
+        if family == "bang-slope-bang":
+            half = g.u_max / abs(row[2]) if row[2] else math.inf
+            if row[3] - half < -1e-9 * T and row[3] + half > T * (1 + 1e-9):
+                pass  # an unsaturated ramp: fine
+            if g.du_max is not None and abs(row[2]) > g.du_max * (1 + 1e-9):
+                raise Infeasible(
+                    name,
+                    f"needs |du/dt| = {abs(row[2]):.6g} > du_max = {g.du_max:g} at T = {T:g} s",
+                )
+        for t_switch in (row[3] - 0.5 * row[4], row[3] + 0.5 * row[4]):
+            if family != "bang-slope-bang" and not -1e-9 * T <= t_switch <= T * (1 + 1e-9):
+                raise Infeasible(name, f"T = {T:g} s: the switch time falls outside the movement")
+
+
+def _final_error(mv: Movement, final: np.ndarray) -> float:
+    n = mv.model.n_dof
+    return float(
+        max(
+            np.max(np.abs(final[:n] - mv.column("qf"))),
+            np.max(np.abs(final[n : 2 * n] - mv.column("vf"))),
+        )
+    )
+
+
+# -- the two objectives -------------------------------------------------------------------
+
+
+def solve_time_optimal(mv: Movement, *, family: str = "bang-bang") -> Solution:
+    """The time-optimal movement, all DOFs synchronised to finish at ``T_min``.
+
+    The slowest DOF keeps its bang-bang at full magnitude; the others are re-solved
+    at ``T_min`` with ``family`` (energy-efficient), so all finish together.
+    """
+    t0 = time.perf_counter()
+    T_min, ctrls, times = time_optimal(mv)
+    n = mv.model.n_dof
+    sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
+    if n == 1:
+        final = sim.final(ctrls[None], np.array([T_min]))[0]
+        return Solution(
+            movement=mv,
+            family="bang-bang",
+            objective="time",
+            T_s=T_min,
+            controls=ctrls,
+            energy=float(final[2]),
+            work=float(final[3]),
+            final_state_error=_final_error(mv, final),
+            solve_time_s=time.perf_counter() - t0,
+            evaluations=sim.evaluations,
+            T_min_s=T_min,
+            extra={"dof_times_s": times},
+        )
+    # synchronise: smallest T >= T_min at which the family meets every bound
+    T = T_min
+    for _ in range(60):
+        try:
+            sol = fixed_time(mv, T, family=family)
+            break
+        except Infeasible:
+            T *= 1.0 + 1e-3
+    else:
+        raise Infeasible("all", f"cannot synchronise the DOFs near T_min = {T_min:g} s")
+    return Solution(
+        movement=mv,
+        family=sol.family,
+        objective="time",
+        T_s=sol.T_s,
+        controls=sol.controls,
+        energy=sol.energy,
+        work=sol.work,
+        final_state_error=sol.final_state_error,
+        solve_time_s=time.perf_counter() - t0,
+        evaluations=sim.evaluations,
+        T_min_s=T_min,
+        extra={"dof_times_s": times, **sol.extra},
+    )
+
+
+def solve_energy_optimal(
+    mv: Movement, T: float, *, family: str = "bang-slope-bang", cost: str = "u2"
+) -> Solution:
+    """Energy-efficient movement at the prescribed time ``T``; checks ``T >= T_min`` first."""
+    t0 = time.perf_counter()
+    try:
+        sol = fixed_time(mv, T, family=family, cost=cost)
+    except Infeasible:
+        T_min, _, times = time_optimal(mv)
+        if T < T_min:
+            slow = mv.model.dofs[int(np.argmax(times))]
+            raise Infeasible(
+                slow, f"T = {T:g} s is shorter than the minimal time T_min = {T_min:.6g} s"
+            ) from None
+        raise
+    return Solution(**{**sol.__dict__, "solve_time_s": time.perf_counter() - t0})

@@ -1,0 +1,132 @@
+"""Model (3) for a set of DOFs: ``q_ddot_i = g_i u_i - f_i(q, q_dot)``.
+
+A :class:`ReducedModel` holds the DOF names, the control gains ``g_i`` and ``f``:
+either terms of the model-term language (compiled, fast) or a Python callable
+``f(q, q_dot) -> (n_dof,)`` (integrated with numpy, slower).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .program import Program, compile_sums
+from .terms import TermError, parse_term
+
+
+@dataclass(frozen=True, eq=False)
+class ReducedModel:
+    """The reduced, control-decoupled dynamics of ``dofs``.
+
+    Parameters
+    ----------
+    dofs : tuple of str
+    f_terms : per DOF a list of ``(term, coef)``; ``f_i = sum(coef * term)``
+        (ignored when ``f_callable`` is given).
+    gains : (n_dof,) float
+        Control gains ``g_i`` (non-dimensional model: 1).
+    f_callable : callable, optional
+        ``f(q, q_dot)`` with ``q, q_dot : (n_dof,)`` returning ``(n_dof,)``.
+    """
+
+    dofs: tuple[str, ...]
+    f_terms: tuple = ()
+    gains: np.ndarray = field(default_factory=lambda: np.ones(0))
+    f_callable: Callable | None = None
+    program: Program | None = None
+
+    def __post_init__(self) -> None:
+        dofs = tuple(self.dofs)
+        if not dofs or len(set(dofs)) != len(dofs):
+            raise ValueError("a model needs distinct DOF names")
+        object.__setattr__(self, "dofs", dofs)
+        gains = np.ones(len(dofs)) if len(self.gains) == 0 else np.asarray(self.gains, float)
+        if gains.shape != (len(dofs),) or np.any(gains == 0) or not np.all(np.isfinite(gains)):
+            raise ValueError("one finite, non-zero control gain per DOF")
+        object.__setattr__(self, "gains", gains)
+        if self.f_callable is None:
+            terms = tuple(tuple(t) for t in self.f_terms) or tuple(() for _ in dofs)
+            if len(terms) != len(dofs):
+                raise ValueError("one list of f terms per DOF")
+            # q_ddot = g u - f: the integrator evaluates the sum of -coef * term
+            program = compile_sums([[(t, -float(c)) for t, c in dof] for dof in terms], dofs)
+            object.__setattr__(self, "f_terms", terms)
+            object.__setattr__(self, "program", program)
+
+    @property
+    def n_dof(self) -> int:
+        return len(self.dofs)
+
+    @property
+    def compiled(self) -> bool:
+        return self.program is not None
+
+    def f(self, q: np.ndarray, q_dot: np.ndarray) -> np.ndarray:
+        """``f(q, q_dot)``, ``(n_dof,)``, evaluated in Python (for checks and plots)."""
+        if self.f_callable is not None:
+            return np.asarray(self.f_callable(np.asarray(q), np.asarray(q_dot)), dtype=float)
+        values = {d: q[i] for i, d in enumerate(self.dofs)}
+        values.update({f"{d}_dot": q_dot[i] for i, d in enumerate(self.dofs)})
+        return np.array(
+            [sum(float(c) * float(parse_term(t)(values)) for t, c in dof) for dof in self.f_terms]
+        )
+
+    @classmethod
+    def from_terms(
+        cls,
+        f: Mapping[str, str | list[tuple[str, float]]],
+        *,
+        gains: Mapping[str, float] | None = None,
+    ) -> ReducedModel:
+        """From ``{dof: "expression"}`` or ``{dof: [(term, coef), ...]}``."""
+        dofs = tuple(f)
+        terms = []
+        for dof in dofs:
+            spec = f[dof]
+            terms.append([(spec, 1.0)] if isinstance(spec, str) else list(spec))
+        for dof_terms in terms:
+            for t, _ in dof_terms:
+                for name in parse_term(t).variables:
+                    if name.startswith("u_"):
+                        raise TermError(f"f must not contain controls, got {t!r}")
+        g = np.array([(gains or {}).get(d, 1.0) for d in dofs])
+        return cls(dofs=dofs, f_terms=tuple(tuple(x) for x in terms), gains=g)
+
+
+def model_from_json(
+    path: str | os.PathLike, *, phase: str | None = None, dofs: tuple[str, ...] | None = None
+) -> ReducedModel:
+    """Model (3) from an identification ``model.json``.
+
+    For each DOF the phase ``phase`` (default: the first listed) gives
+    ``q_ddot = sum(coef * term)``; the ``u_<dof>`` term's coefficient is the gain and
+    the rest, negated, is ``f``. Raises ``ValueError`` for a malformed file.
+    """
+    with open(path, encoding="utf-8") as fh:
+        doc = json.load(fh)
+    try:
+        table = doc["dofs"]
+        names = tuple(dofs or table)
+        f, gains = {}, {}
+        for dof in names:
+            phases = table[dof]["phases"]
+            entry = next((p for p in phases if phase is None or p["phase"] == phase), None)
+            if entry is None:
+                raise ValueError(f"DOF {dof} has no phase {phase!r}")
+            rest = []
+            gains[dof] = 0.0
+            for term, coef in entry["rhs"]:
+                if term.strip() == f"u_{dof}":
+                    gains[dof] += float(coef)
+                else:
+                    rest.append((term, -float(coef)))
+            if gains[dof] == 0.0:
+                raise ValueError(f"DOF {dof}: the rhs has no u_{dof} term")
+            f[dof] = rest
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f"{path}: not a model.json ({exc})") from None
+    return ReducedModel.from_terms(f, gains=gains)
