@@ -147,6 +147,43 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_solve(args) -> int:
+    import json
+
+    from synth.learner import Infeasible, solve_energy_optimal, solve_time_optimal
+    from synth.report import plot_solution, solution_document
+    from synth.shooting import ShootingError
+    from synth.spec import SpecError, read_spec
+
+    from .atomic import atomic_paths
+
+    try:
+        spec = read_spec(args.spec)
+    except FileNotFoundError:
+        raise BadInput(f"{args.spec}: no such file") from None
+    except (SpecError, OSError, UnicodeDecodeError) as exc:
+        raise BadInput(f"{args.spec}: {exc}") from None
+    try:
+        if spec.objective == "time":
+            sol = solve_time_optimal(spec.movement, family=spec.control)
+        else:
+            sol = solve_energy_optimal(spec.movement, spec.T_s, family=spec.control, cost=spec.cost)
+    except (Infeasible, ShootingError) as exc:
+        raise BadInput(f"{args.spec}: infeasible: {exc}") from None
+    doc = solution_document(sol, samples=args.samples)
+    targets = [args.output] + ([args.plot] if args.plot else [])
+    with atomic_paths(*targets) as tmps:
+        tmps[0].write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        if args.plot:
+            plot_solution(sol, tmps[1])
+    print(
+        f"{spec.objective}-optimal {sol.family}: T = {sol.T_s:.6g} s, energy = {sol.energy:.6g}, "
+        f"final-state error = {sol.final_state_error:.2e}, {1e3 * sol.solve_time_s:.1f} ms "
+        f"({sol.evaluations} simulations) -> {args.output}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="rotosynth",
@@ -191,6 +228,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_film)
+
+    p = sub.add_parser("solve", help="learn the controls of one point-to-point movement")
+    p.add_argument("spec", help="SPEC.toml (objective, control, T_s, [dof.<name>] tables)")
+    p.add_argument("-o", "--output", required=True, help="OUT.json")
+    p.add_argument("--plot", default=None, help="also write angles and controls to a PNG")
+    p.add_argument("--samples", type=int, default=101, help="trajectory samples in OUT.json")
+    p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser("demo", help="run the pipeline on the committed sample video")
     p.add_argument("-o", "--output", default="demo_out", help="folder (default ./demo_out)")

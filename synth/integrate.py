@@ -3,10 +3,11 @@
 State per DOF: ``q, q_dot`` and two running integrals, ``u^2`` and ``|u q_dot|``.
 Controls are rows ``[kind, A, k, t_c, w]`` per DOF:
 
-* ``KIND_PULSE`` (bang-bang, bang-pause-bang): ``u = A`` before ``t_c - w/2``, 0 in the
-  pause, ``-A`` after ``t_c + w/2`` (``w = 0``: bang-bang switching at ``t_c``);
-* ``KIND_SLOPE`` (bang-slope-bang): ``u = clip(k (t_c - t), -A, A)``: the level ``A``,
-  a ramp of slope ``-k`` through zero at ``t_c``, the opposite level after it.
+* ``KIND_PULSE`` (bang-bang, bang-pause-bang): ``u = A`` before ``t_1 = row[3]``, 0 in
+  the pause ``[t_1, t_1 + w)`` (``w = row[4]``), ``-A`` after it (``w = 0``: bang-bang
+  switching at ``t_1``);
+* ``KIND_SLOPE`` (bang-slope-bang): ``u = clip(c + s t, -A, A)`` with ``c = row[3]``,
+  ``s = row[2]``: a ramp of slope ``s`` clipped at the levels ``+-A``.
 
 Every switch of every DOF is a step boundary, so each RK4 step sees a smooth control
 (RK4 is then exact for the double integrator). Steps are at most ``T / n_steps``.
@@ -67,12 +68,12 @@ def _run(ops, args, start, end, x, stack):
 @njit(cache=True)
 def _control(row, t):
     if row[0] == 0.0:
-        if t < row[3] - 0.5 * row[4]:
+        if t < row[3]:
             return row[1]
-        if t < row[3] + 0.5 * row[4]:
+        if t < row[3] + row[4]:
             return 0.0
         return -row[1]
-    value = row[2] * (row[3] - t)
+    value = row[3] + row[2] * t
     return min(max(value, -row[1]), row[1])
 
 
@@ -125,10 +126,9 @@ def _breaks(ctrl, n, t_end, extra):
     for i in range(n):
         row = ctrl[i]
         if row[0] == 0.0:
-            a, b = row[3] - 0.5 * row[4], row[3] + 0.5 * row[4]
+            a, b = row[3], row[3] + row[4]
         elif row[2] != 0.0:
-            half = row[1] / abs(row[2])
-            a, b = row[3] - half, row[3] + half
+            a, b = (-row[1] - row[3]) / row[2], (row[1] - row[3]) / row[2]
         else:
             continue
         if 0.0 < a < t_end:

@@ -111,19 +111,30 @@ class Solution:
         out = {}
         for name, row in zip(self.movement.model.dofs, self.controls, strict=True):
             if row[0] == KIND_PULSE:
-                a, b = row[3] - 0.5 * row[4], row[3] + 0.5 * row[4]
+                a, b = row[3], row[3] + row[4]
                 p = {
                     "magnitude": float(row[1]),
                     "switch_times_s": [float(a), float(b)],
                     "pause_s": float(row[4]),
                 }
             else:
-                half = row[1] / abs(row[2]) if row[2] else math.inf
+                T = self.T_s
+                ends = [float(np.clip(row[3] + row[2] * t, -row[1], row[1])) for t in (0.0, T)]
+                clip_times = (
+                    []
+                    if row[2] == 0
+                    else sorted(
+                        float(t)
+                        for t in ((-row[1] - row[3]) / row[2], (row[1] - row[3]) / row[2])
+                        if 0.0 < t < T
+                    )
+                )
                 p = {
                     "level": float(row[1]),
-                    "slope": float(-row[2]),
-                    "zero_crossing_s": float(row[3]),
-                    "switch_times_s": [float(row[3] - half), float(row[3] + half)],
+                    "slope": float(row[2]),
+                    "u_start": ends[0],
+                    "u_end": ends[1],
+                    "switch_times_s": clip_times,
                 }
             out[name] = {"family": self.family, **p}
         return out
@@ -157,6 +168,7 @@ def _dof_time_optimal(sim: Simulator, mv: Movement, ctrls: np.ndarray, i: int) -
     if g.v0 != 0 or g.vf != 0:
         signs.append(-signs[0])
     errors = []
+    reach: list[float] = []
     for s in signs:
 
         def reached(ts: np.ndarray, s=s) -> np.ndarray:
@@ -171,6 +183,8 @@ def _dof_time_optimal(sim: Simulator, mv: Movement, ctrls: np.ndarray, i: int) -
             ts, _ = bisect(lambda x: float(reached(np.array([x]))[0]), s * d, lo, hi)
         except ShootingError as exc:
             errors.append(str(exc))
+            if exc.reached is not None:
+                reach += [g.q0 + s * exc.reached[0], g.q0 + s * exc.reached[1]]
             continue
         ev = sim.event(
             _pulse_rows(ctrls, i, s, g.u_max, np.array([ts])),
@@ -185,7 +199,8 @@ def _dof_time_optimal(sim: Simulator, mv: Movement, ctrls: np.ndarray, i: int) -
     if best is None:
         raise Infeasible(
             name,
-            f"no bang-bang movement with |u| <= {g.u_max:g} reaches "
+            reachable=(min(reach), max(reach)) if reach else None,
+            message=f"no bang-bang movement with |u| <= {g.u_max:g} reaches "
             f"q = {g.qf:g}, q_dot = {g.vf:g} ({'; '.join(errors)})",
         )
     return best
@@ -219,14 +234,15 @@ def _guess(g: DofGoal, T: float, family: str, pause_ratio: float) -> tuple[float
     dv = g.vf - g.v0
     d_lin = g.qf - g.q0 - g.v0 * T
     if family == "bang-slope-bang":
-        k = 12.0 * (d_lin - dv * T / 2.0) / T**3
-        tc = T / 2.0 + (dv / (k * T) if abs(k) > 1e-12 else 0.0)
-        return k, tc
+        # the linear u = a + b t meeting both boundary conditions (u(0), u(T))
+        a, b = np.linalg.solve([[T, T**2 / 2], [T**2 / 2, T**3 / 6]], [dv, d_lin])
+        return float(a), float(a + b * T)
     tau = max((1.0 - pause_ratio) * T / 2.0, 1e-6 * T)
     d = g.qf - g.q0 - 0.5 * (g.v0 + g.vf) * T
     a = d / (tau * (T - tau)) if abs(d) > 1e-15 else 1e-9
-    tc = T / 2.0 + dv / (2.0 * a) if abs(a) > 1e-12 else T / 2.0
-    return a, tc
+    # first switch: the symmetric accelerating time, shifted for the net impulse dv
+    t1 = tau + (dv / (2.0 * a) if abs(a) > 1e-12 else 0.0)
+    return a, float(np.clip(t1, 0.0, T * (1 - pause_ratio)))
 
 
 def _rows(
@@ -238,14 +254,16 @@ def _rows(
     p = params.reshape(m, n, 2)
     rows = np.zeros((m, n, 5))
     if family == "bang-slope-bang":
+        # parameters: the ramp's values at 0 and T (clipped at +-u_max)
         rows[..., 0] = KIND_SLOPE
         rows[..., 1] = mv.column("u_max")[None]
-        rows[..., 2] = p[..., 0]
+        rows[..., 2] = (p[..., 1] - p[..., 0]) / T
+        rows[..., 3] = p[..., 0]
     else:
         rows[..., 0] = KIND_PULSE
         rows[..., 1] = p[..., 0]
+        rows[..., 3] = p[..., 1]
         rows[..., 4] = pause_ratio * T if family == "bang-pause-bang" else 0.0
-    rows[..., 3] = p[..., 1]
     return rows
 
 
@@ -287,19 +305,37 @@ def fixed_time(
     sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
     col = 2 * n if cost == "u2" else 3 * n
 
+    def guess(ratio: float) -> np.ndarray:
+        return np.concatenate([_guess(g, T, family, ratio) for g in mv.goals])
+
     def solve(ratio: float, p0: np.ndarray | None = None):
-        if p0 is None:
-            p0 = np.concatenate([_guess(g, T, family, ratio) for g in mv.goals])
+        for start in ([p0] if p0 is not None else []) + [guess(ratio)]:
+            try:
+                return _solve_at(mv, sim, T, family, ratio, start)
+            except ShootingError:
+                continue
+        # continuation: from the double integrator (f = 0) to the full model
         try:
-            return _solve_at(mv, sim, T, family, ratio, p0)
+            p = guess(ratio)
+            for factor in np.linspace(0.125, 0.875, 7):
+                scaled = Movement(mv.model.with_f_scaled(float(factor)), mv.goals, mv.n_steps)
+                s_sim = Simulator(
+                    scaled.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps
+                )
+                p, _ = _solve_at(scaled, s_sim, T, family, ratio, p)
+                sim.evaluations += s_sim.evaluations
+            return _solve_at(mv, sim, T, family, ratio, p)
         except ShootingError:
-            # start again from the plain double-integrator guess (no warm start)
-            guess = np.concatenate([_guess(g, T, family, ratio) for g in mv.goals])
-            return _solve_at(mv, sim, T, family, ratio, guess)
+            pass
+        # last resort: a coarse grid of each DOF's two parameters picks the basin
+        start = _grid_start(mv, sim, T, family, ratio, guess(ratio))
+        return _solve_at(mv, sim, T, family, ratio, start)
 
     try:
         if family == "bang-pause-bang" and pause_ratio is None:
-            ratio, (p, final) = _golden_pause(lambda r, p0=None: solve(r, p0), col, n)
+            ratio, (p, final) = _golden_pause(
+                lambda r, p0=None: solve(r, p0), col, n, mv.column("u_max")
+            )
         else:
             ratio = (pause_ratio or 0.0) if family == "bang-pause-bang" else 0.0
             p, final = solve(ratio)
@@ -326,24 +362,73 @@ def fixed_time(
     )
 
 
-def _golden_pause(solve, col: int, n: int, *, lo: float = 0.0, hi: float = 0.9, tol: float = 1e-4):
-    """Golden-section search of the pause ratio minimising the cost column ``col``."""
+def _grid_start(
+    mv: Movement,
+    sim: Simulator,
+    T: float,
+    family: str,
+    ratio: float,
+    p: np.ndarray,
+    *,
+    size: int = 21,
+    sweeps: int = 2,
+) -> np.ndarray:
+    """The best point of a per-DOF parameter grid (one batched simulation per DOF),
+    sweeping the DOFs in turn with the others held: a start for Newton when the
+    double-integrator guess lies in the wrong basin."""
+    n = mv.model.n_dof
+    p = p.copy()
+    target = np.concatenate([mv.column("qf"), mv.column("vf")])
+    scale = np.concatenate([np.ones(n), np.full(n, T)])
+    for _ in range(sweeps):
+        for i, g in enumerate(mv.goals):
+            a = np.linspace(-g.u_max, g.u_max, size)
+            b = a if family == "bang-slope-bang" else np.linspace(0.0, T * (1 - ratio), size)
+            aa, bb = (x.ravel() for x in np.meshgrid(a, b))
+            batch = np.repeat(p[None], aa.size, axis=0)
+            batch[:, 2 * i], batch[:, 2 * i + 1] = aa, bb
+            out = sim.final(_rows(batch, mv, T, family, ratio), np.full(aa.size, T))
+            miss = np.abs(out[:, : 2 * n] - target[None]) * scale[None]
+            p = batch[int(np.argmin(np.nan_to_num(miss.sum(axis=1), nan=np.inf)))]
+    return p
+
+
+def _golden_pause(
+    solve,
+    col: int,
+    n: int,
+    u_max: np.ndarray,
+    *,
+    lo: float = 0.0,
+    hi: float = 0.9,
+    tol: float = 1e-4,
+):
+    """Golden-section search of the pause ratio minimising the cost column ``col``.
+
+    A longer pause needs larger magnitudes: ratios whose magnitudes exceed ``u_max``
+    cost infinity, so the search settles on the bound when it binds.
+    """
     phi = (math.sqrt(5) - 1) / 2
     cache: dict[float, tuple] = {}
     warm = [None]
 
     def cost(r: float) -> float:
         if r not in cache:
-            p, final = solve(r, warm[0])
+            try:
+                p, final = solve(r, warm[0])
+            except ShootingError:
+                cache[r] = (None, None, math.inf)
+                return math.inf
             warm[0] = p
-            cache[r] = (p, final)
-        return float(cache[r][1][col : col + n].sum())
+            over = np.any(np.abs(p.reshape(n, 2)[:, 0]) > u_max * (1 + 1e-12))
+            cache[r] = (p, final, math.inf if over else float(final[col : col + n].sum()))
+        return cache[r][2]
 
     a, b = lo, hi
     c, d = b - phi * (b - a), a + phi * (b - a)
     fc, fd = cost(c), cost(d)
     while b - a > tol:
-        if fc < fd:
+        if fc < fd or (fc == fd == math.inf):
             b, d, fd = d, c, fc
             c = b - phi * (b - a)
             fc = cost(c)
@@ -351,8 +436,11 @@ def _golden_pause(solve, col: int, n: int, *, lo: float = 0.0, hi: float = 0.9, 
             a, c, fc = c, d, fd
             d = a + phi * (b - a)
             fd = cost(d)
-    best = min(cache, key=lambda r: float(cache[r][1][col : col + n].sum()))
-    return best, cache[best]
+    cost(lo)  # a pure bang-bang is the last resort
+    best = min(cache, key=lambda r: cache[r][2])
+    if not math.isfinite(cache[best][2]):
+        raise ShootingError("no pause length meets the magnitude bounds")
+    return best, cache[best][:2]
 
 
 def _check_bounds(mv: Movement, rows: np.ndarray, T: float, family: str) -> None:
@@ -363,15 +451,12 @@ def _check_bounds(mv: Movement, rows: np.ndarray, T: float, family: str) -> None
                 f"T = {T:g} s is too short: needs |u| = {abs(row[1]):.6g} > u_max = {g.u_max:g}",
             )
         if family == "bang-slope-bang":
-            half = g.u_max / abs(row[2]) if row[2] else math.inf
-            if row[3] - half < -1e-9 * T and row[3] + half > T * (1 + 1e-9):
-                pass  # an unsaturated ramp: fine
             if g.du_max is not None and abs(row[2]) > g.du_max * (1 + 1e-9):
                 raise Infeasible(
                     name,
                     f"needs |du/dt| = {abs(row[2]):.6g} > du_max = {g.du_max:g} at T = {T:g} s",
                 )
-        for t_switch in (row[3] - 0.5 * row[4], row[3] + 0.5 * row[4]):
+        for t_switch in (row[3], row[3] + row[4]):
             if family != "bang-slope-bang" and not -1e-9 * T <= t_switch <= T * (1 + 1e-9):
                 raise Infeasible(name, f"T = {T:g} s: the switch time falls outside the movement")
 

@@ -57,6 +57,18 @@ class ReducedModel:
             object.__setattr__(self, "f_terms", terms)
             object.__setattr__(self, "program", program)
 
+    def with_f_scaled(self, factor: float) -> ReducedModel:
+        """The same DOFs and gains with ``f`` multiplied by ``factor`` (for continuation)."""
+        if self.f_callable is not None:
+            f = self.f_callable
+            return ReducedModel(
+                dofs=self.dofs,
+                gains=self.gains,
+                f_callable=lambda q, qd: factor * np.asarray(f(q, qd)),
+            )
+        terms = tuple(tuple((t, factor * float(c)) for t, c in dof) for dof in self.f_terms)
+        return ReducedModel(dofs=self.dofs, f_terms=terms, gains=self.gains)
+
     @property
     def n_dof(self) -> int:
         return len(self.dofs)

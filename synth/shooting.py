@@ -9,7 +9,14 @@ import numpy as np
 
 
 class ShootingError(ValueError):
-    """No bracket, or the shooting map is not monotonic on the bracket."""
+    """No bracket, or the shooting map is not monotonic on the bracket.
+
+    ``reached`` is the (lowest, highest) output seen while searching, when known.
+    """
+
+    def __init__(self, message: str, *, reached: tuple[float, float] | None = None):
+        super().__init__(message)
+        self.reached = reached
 
 
 def bisect(
@@ -64,18 +71,22 @@ def expand_bracket(
     ``(p, fn(p))`` used for the monotonicity check.
     """
     hi = start
+    seen: list[float] = [0.0]
     for _ in range(max_steps):
         grid = np.linspace(lower, hi, 9)[1:]
         values = fn_many(grid)
         ok = np.isfinite(values)
+        seen += values[ok].tolist()
         crossed = ok & ((values - target) >= 0)
         if crossed.any():
             j = int(np.argmax(crossed))
             return (grid[j - 1] if j else lower), grid[j], grid[: j + 1], values[: j + 1]
         if not ok.all():
-            raise ShootingError("the movement cannot be stopped within the bounds")
+            raise ShootingError(
+                "the movement cannot be stopped within the bounds", reached=(min(seen), max(seen))
+            )
         hi *= grow
-    raise ShootingError("no bracket found")
+    raise ShootingError("the target is out of reach", reached=(min(seen), max(seen)))
 
 
 def check_monotonic(values: np.ndarray, *, increasing: bool = True, rtol: float = 1e-9) -> None:

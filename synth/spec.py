@@ -1,0 +1,130 @@
+"""``rotosynth solve`` specs (TOML): read and validated once into a :class:`SolveSpec`."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from .learner import COSTS, FAMILIES, DofGoal, Movement
+from .model import ReducedModel, model_from_json
+from .terms import TermError, parse_term
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+_DOF_KEYS = {"q0", "qf", "v0", "vf", "u_max", "du_max", "f"}
+_TOP_KEYS = {"objective", "control", "T_s", "cost", "dof", "model", "phase", "n_steps"}
+
+
+class SpecError(ValueError):
+    """A malformed spec; the message names the key."""
+
+
+@dataclass(frozen=True, eq=False)
+class SolveSpec:
+    """One point-to-point movement to solve."""
+
+    movement: Movement
+    objective: str
+    control: str
+    T_s: float | None
+    cost: str
+
+
+def _number(table: dict, key: str, where: str, default: float | None = None) -> float | None:
+    if key not in table:
+        if default is None:
+            raise SpecError(f"{where}: missing {key}")
+        return default
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise SpecError(f"{where}.{key}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def read_spec(path: str | os.PathLike) -> SolveSpec:
+    """Parse and check a spec; raises :class:`SpecError` (or ``OSError``) when bad."""
+    try:
+        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"malformed TOML ({exc})") from None
+    unknown = set(doc) - _TOP_KEYS
+    if unknown:
+        raise SpecError(f"unknown key(s) {', '.join(sorted(unknown))}")
+    objective = doc.get("objective", "energy")
+    if objective not in ("energy", "time"):
+        raise SpecError(f"objective must be 'energy' or 'time', got {objective!r}")
+    control = doc.get("control", "bang-slope-bang" if objective == "energy" else "bang-bang")
+    if control not in FAMILIES:
+        raise SpecError(f"control must be one of {', '.join(FAMILIES)}, got {control!r}")
+    cost = doc.get("cost", "u2")
+    if cost not in COSTS:
+        raise SpecError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+    T = _number(doc, "T_s", "spec", default=math.nan)
+    if objective == "energy":
+        if not T > 0:
+            raise SpecError("T_s: an energy objective needs a positive prescribed time")
+    else:
+        T = None
+    n_steps = doc.get("n_steps", 200)
+    if not isinstance(n_steps, int) or not 10 <= n_steps <= 100000:
+        raise SpecError("n_steps: an integer from 10 to 100000")
+    dofs = doc.get("dof")
+    if not isinstance(dofs, dict) or not dofs:
+        raise SpecError("no [dof.<name>] tables")
+    goals, f_terms = [], {}
+    for name, table in dofs.items():
+        where = f"dof.{name}"
+        if not isinstance(table, dict):
+            raise SpecError(f"{where}: expected a table")
+        bad = set(table) - _DOF_KEYS
+        if bad:
+            raise SpecError(f"{where}: unknown key(s) {', '.join(sorted(bad))}")
+        u_max = _number(table, "u_max", where)
+        du_max = table.get("du_max")
+        if du_max is not None:
+            du_max = _number(table, "du_max", where)
+            if control != "bang-slope-bang":
+                raise SpecError(f"{where}.du_max: a slope bound needs control = 'bang-slope-bang'")
+        if u_max <= 0 or (du_max is not None and du_max <= 0):
+            raise SpecError(f"{where}: u_max and du_max must be positive")
+        goals.append(
+            DofGoal(
+                q0=_number(table, "q0", where),
+                qf=_number(table, "qf", where),
+                v0=_number(table, "v0", where, 0.0),
+                vf=_number(table, "vf", where, 0.0),
+                u_max=u_max,
+                du_max=du_max,
+            )
+        )
+        f = table.get("f", "0")
+        if not isinstance(f, str):
+            raise SpecError(f"{where}.f: expected a term string")
+        f_terms[name] = f
+    names = tuple(dofs)
+    allowed = set(names) | {f"{d}_dot" for d in names}
+    try:
+        if "model" in doc:
+            model_path = Path(path).parent / str(doc["model"])
+            model = model_from_json(model_path, phase=doc.get("phase"), dofs=names)
+        else:
+            for f in f_terms.values():
+                parse_term(f, allowed=allowed)
+            model = ReducedModel.from_terms(f_terms)
+    except TermError as exc:
+        raise SpecError(str(exc)) from None
+    except (OSError, ValueError) as exc:
+        raise SpecError(f"model: {exc}") from None
+    return SolveSpec(
+        movement=Movement(model, tuple(goals), n_steps=n_steps),
+        objective=objective,
+        control=control,
+        T_s=T,
+        cost=cost,
+    )
