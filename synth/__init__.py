@@ -1,5 +1,38 @@
 """Learning control: test controls, simulation, shooting, editing, synthesis (no OpenCV/GL)."""
 
+from .anthropometry import gravity_coefficient, gravity_terms
+from .learner import (
+    FAMILIES,
+    DofGoal,
+    Infeasible,
+    Movement,
+    Solution,
+    fixed_time,
+    solve_energy_optimal,
+    solve_time_optimal,
+    time_optimal,
+)
+from .model import ReducedModel, model_from_json
+from .simulate import Simulator
 from .terms import Term, TermError, evaluate_rhs, parse_term
 
-__all__ = ["Term", "TermError", "evaluate_rhs", "parse_term"]
+__all__ = [
+    "FAMILIES",
+    "DofGoal",
+    "Infeasible",
+    "Movement",
+    "ReducedModel",
+    "Simulator",
+    "Solution",
+    "Term",
+    "TermError",
+    "evaluate_rhs",
+    "fixed_time",
+    "gravity_coefficient",
+    "gravity_terms",
+    "model_from_json",
+    "parse_term",
+    "solve_energy_optimal",
+    "solve_time_optimal",
+    "time_optimal",
+]

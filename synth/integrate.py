@@ -26,7 +26,7 @@ KIND_PULSE, KIND_SLOPE = 0.0, 1.0
 _STACK = 64
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _run(ops, args, start, end, x, stack):
     sp = 0
     for k in range(start, end):
@@ -65,25 +65,31 @@ def _run(ops, args, start, end, x, stack):
     return stack[0]
 
 
+@njit(cache=True, inline="always")
+def _control_at(ctrl, i, t):
+    if ctrl[i, 0] == 0.0:
+        if t < ctrl[i, 3]:
+            return ctrl[i, 1]
+        if t < ctrl[i, 3] + ctrl[i, 4]:
+            return 0.0
+        return -ctrl[i, 1]
+    value = ctrl[i, 3] + ctrl[i, 2] * t
+    return min(max(value, -ctrl[i, 1]), ctrl[i, 1])
+
+
 @njit(cache=True)
 def _control(row, t):
-    if row[0] == 0.0:
-        if t < row[3]:
-            return row[1]
-        if t < row[3] + row[4]:
-            return 0.0
-        return -row[1]
-    value = row[3] + row[2] * t
-    return min(max(value, -row[1]), row[1])
+    """The control of one row at time ``t`` (for Python-side sampling)."""
+    return _control_at(row.reshape(1, 5), 0, t)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, dy, lo, hi):
     # the control is read inside the current smooth piece [lo, hi] (its one-sided limit
     # at a switch), so a step ending on a switch never sees the next level
     tc = min(max(t, lo), hi)
     for i in range(n):
-        u = _control(ctrl[i], tc)
+        u = _control_at(ctrl, i, tc)
         x[i] = y[i]
         x[n + i] = y[n + i]
         x[2 * n + i] = u
@@ -96,7 +102,7 @@ def _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, dy, lo, hi):
         dy[3 * n + i] = abs(u * v)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp):
     m = y.shape[0]
     eps = 1e-9 * h

@@ -292,6 +292,52 @@ def fixed_time(
 ) -> Solution:
     """Energy-efficient controls of ``family`` reaching every goal at time ``T``.
 
+    DOFs that no ``f`` term links are learned separately (the cost is a sum, so the
+    parts' optima make the whole's); see :func:`_fixed_time_group`.
+    """
+    groups = mv.model.coupling_groups()
+    if len(groups) == 1:
+        return _fixed_time_group(mv, T, family=family, cost=cost, pause_ratio=pause_ratio)
+    t0 = time.perf_counter()
+    parts = []
+    for index in groups:
+        sub = Movement(mv.model.subset(index), tuple(mv.goals[i] for i in index), mv.n_steps)
+        parts.append(
+            (index, _fixed_time_group(sub, T, family=family, cost=cost, pause_ratio=pause_ratio))
+        )
+    rows = np.zeros((mv.model.n_dof, 5))
+    for index, sol in parts:
+        rows[list(index)] = sol.controls
+    extra = {}
+    if family == "bang-pause-bang":
+        extra["pause_ratio"] = {
+            mv.model.dofs[i]: sol.extra["pause_ratio"] for index, sol in parts for i in index
+        }
+    return Solution(
+        movement=mv,
+        family=family,
+        objective="energy",
+        T_s=float(T),
+        controls=rows,
+        energy=sum(s.energy for _, s in parts),
+        work=sum(s.work for _, s in parts),
+        final_state_error=max(s.final_state_error for _, s in parts),
+        solve_time_s=time.perf_counter() - t0,
+        evaluations=sum(s.evaluations for _, s in parts),
+        extra=extra,
+    )
+
+
+def _fixed_time_group(
+    mv: Movement,
+    T: float,
+    *,
+    family: str = "bang-slope-bang",
+    cost: str = "u2",
+    pause_ratio: float | None = None,
+) -> Solution:
+    """Energy-efficient controls of ``family`` reaching every goal at time ``T``.
+
     ``bang-pause-bang`` chooses the (shared) pause ratio minimising ``cost`` by a
     golden-section search unless ``pause_ratio`` is given; the others have no free
     shape parameter. Raises :class:`Infeasible` when a bound cannot be met.

@@ -69,6 +69,40 @@ class ReducedModel:
         terms = tuple(tuple((t, factor * float(c)) for t, c in dof) for dof in self.f_terms)
         return ReducedModel(dofs=self.dofs, f_terms=terms, gains=self.gains)
 
+    def coupling_groups(self) -> list[tuple[int, ...]]:
+        """DOFs whose ``f`` terms link them (connected components); a callable is one group."""
+        n = len(self.dofs)
+        if self.f_callable is not None:
+            return [tuple(range(n))]
+        parent = list(range(n))
+
+        def root(i: int) -> int:
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        for i, terms in enumerate(self.f_terms):
+            for text, _ in terms:
+                for name in parse_term(text).variables:
+                    base = name[:-4] if name.endswith("_dot") else name
+                    if base in self.dofs:
+                        parent[root(self.dofs.index(base))] = root(i)
+        groups: dict[int, list[int]] = {}
+        for i in range(n):
+            groups.setdefault(root(i), []).append(i)
+        return [tuple(g) for g in groups.values()]
+
+    def subset(self, index: tuple[int, ...]) -> ReducedModel:
+        """The model of the DOFs ``index`` (their terms may only use those DOFs)."""
+        if self.f_callable is not None:
+            raise ValueError("a callable model cannot be split")
+        return ReducedModel(
+            dofs=tuple(self.dofs[i] for i in index),
+            f_terms=tuple(self.f_terms[i] for i in index),
+            gains=self.gains[list(index)],
+        )
+
     @property
     def n_dof(self) -> int:
         return len(self.dofs)

@@ -126,13 +126,19 @@ def newton(
             delta = np.linalg.solve(jac, -r)
         except np.linalg.LinAlgError:
             delta = np.linalg.lstsq(jac, -r, rcond=None)[0]
-        # backtracking: try full, half, ... steps in one batch
-        alphas = 0.5 ** np.arange(8)
+        # the full step first; if it does not reduce max |r|, halvings in one batch
+        current = np.max(np.abs(r))
+        trial = p + delta
+        r_trial = residual_many(trial[None])[0]
+        if np.all(np.isfinite(r_trial)) and np.max(np.abs(r_trial)) < current:
+            p, r = trial, r_trial
+            continue
+        alphas = 0.5 ** np.arange(1, 9)
         trials = p[None] + alphas[:, None] * delta[None]
         rs = residual_many(trials)
         norms = np.where(np.all(np.isfinite(rs), axis=1), np.max(np.abs(rs), axis=1), np.inf)
         j = int(np.argmin(norms))
-        if norms[j] >= np.max(np.abs(r)):
+        if norms[j] >= current:
             raise ShootingError("Newton made no progress")
         p, r = trials[j], rs[j]
     if np.max(np.abs(r)) <= tol * 1e3:

@@ -191,3 +191,34 @@ def test_every_unreachable_target_raises(d, u_max, shrink):
     mv = double(d, u_max)
     with pytest.raises(Infeasible, match="DOF x"):
         solve_energy_optimal(mv, shrink * 2 * math.sqrt(abs(d) / u_max), family="bang-bang")
+
+
+def test_anthropometric_gravity_and_the_7dof_swing():
+    from pipeline.motion_io import read_motion
+    from pipeline.skeleton import SEGMENTS
+    from synth.anthropometry import gravity_coefficient, gravity_terms
+
+    # thigh of 0.46 m: COM 0.433 L, gyration 0.323 L about the COM (Winter)
+    lc, rg = 0.433 * 0.46, 0.323 * 0.46
+    assert gravity_coefficient("thigh", 0.46) == pytest.approx(9.81 * lc / (lc**2 + rg**2))
+    motion = read_motion(SAMPLES / "walk_clean_motion.csv")
+    model = ReducedModel.from_terms(gravity_terms(dict(motion.skeleton.segment_lengths_m)))
+    assert model.coupling_groups() == [(i,) for i in range(7)]  # gravity alone: decoupled
+    t0, t1 = motion.events["toe_off_r"][0], motion.events["heel_strike_r"][0]
+    if t1 < t0:
+        t1 = motion.events["heel_strike_r"][1]
+    i0, i1 = (int(np.argmin(np.abs(motion.time_s - t))) for t in (t0, t1))
+    vel = np.gradient(motion.angles_rad, motion.time_s, axis=0)
+    goals = tuple(
+        DofGoal(
+            float(motion.angles_rad[i0, k]),
+            float(motion.angles_rad[i1, k]),
+            v0=float(vel[i0, k]),
+            vf=float(vel[i1, k]),
+            u_max=300.0,
+        )
+        for k in range(len(SEGMENTS))
+    )
+    sol = solve_energy_optimal(Movement(model, goals), motion.time_s[i1] - motion.time_s[i0])
+    assert sol.final_state_error <= 1e-6
+    assert np.all(np.abs(sol.sample(101)[3]) <= 300.0 + 1e-9)

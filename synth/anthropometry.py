@@ -1,0 +1,29 @@
+"""Gravity terms of model (3) from Winter's anthropometry (no identification needed).
+
+A segment turning about its proximal joint, centre of mass ``l_c`` along it and
+radius of gyration ``rho L`` about the centre of mass, has
+``q_ddot = u - g l_c / (l_c^2 + (rho L)^2) cos(q)`` (non-dimensional: per unit inertia).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from pipeline.skeleton import ANTHROPOMETRY  # data only: the biped's Winter table
+
+GRAVITY_MPS2 = 9.81
+
+
+def gravity_coefficient(kind: str, length_m: float) -> float:
+    """``g l_c / (l_c^2 + (rho L)^2)`` of a segment kind (``thigh``...), 1/s^2."""
+    lc = ANTHROPOMETRY[kind]["com_from_proximal"] * length_m
+    rg = ANTHROPOMETRY[kind]["gyration_about_com"] * length_m
+    return GRAVITY_MPS2 * lc / (lc**2 + rg**2)
+
+
+def gravity_terms(segment_lengths_m: Mapping[str, float]) -> dict[str, list[tuple[str, float]]]:
+    """``f`` terms ``{segment: [("cos(segment)", c)]}`` for each segment given."""
+    return {
+        name: [(f"cos({name})", gravity_coefficient(name.split("_")[0], length))]
+        for name, length in segment_lengths_m.items()
+    }
