@@ -151,20 +151,27 @@ def _breaks(ctrl, n, t_end, extra):
 
 
 @njit(cache=True)
+def _scratch(n):
+    """Work arrays of the integrator: variables, bytecode stack, RK4 stages."""
+    m = 4 * n
+    return (
+        np.zeros(3 * n),
+        np.zeros(_STACK),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+    )
+
+
+@njit(cache=True)
 def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out):
     n = q0.shape[0]
     y = np.zeros(4 * n)
     y[:n] = q0
     y[n : 2 * n] = v0
-    x = np.zeros(3 * n)
-    stack = np.zeros(_STACK)
-    k1, k2, k3, k4, tmp = (
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-    )
+    x, stack, k1, k2, k3, k4, tmp = _scratch(n)
     h_max = t_end / n_steps
     pts = _breaks(ctrl, n, t_end, t_out)
     j = 0
@@ -215,15 +222,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
     """
     m, n = ctrls.shape[0], q0.shape[0]
     res = np.full((m, 1 + 4 * n), np.nan)
-    x = np.zeros(3 * n)
-    stack = np.zeros(_STACK)
-    k1, k2, k3, k4, tmp = (
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-        np.zeros(4 * n),
-    )
+    x, stack, k1, k2, k3, k4, tmp = _scratch(n)
     y0 = np.zeros(4 * n)
     trial = np.zeros(4 * n)
     none = np.zeros(0)
