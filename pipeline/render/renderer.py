@@ -66,10 +66,11 @@ class Renderer:
         self.backdrop = backdrop or Backdrop()
         ctx = self.ctx = gl_context()
         self.samples = int(min(samples, ctx.max_samples)) if samples > 1 else 0
-        self._msaa = ctx.framebuffer(
-            color_attachments=[ctx.renderbuffer((width, height), 4, samples=self.samples)]
-        )
-        self._resolved = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4)])
+        # the whole frame at one sample; with MSAA the figure's bounding box is drawn
+        # again, multisampled, and pasted in (a full-frame MSAA target costs ~2x here)
+        self._plain = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4)])
+        self._region_size = (0, 0)
+        self._region = None
         self._caps = ctx.program(vertex_shader=CAPSULE_VS, fragment_shader=CAPSULE_FS)
         self._back = ctx.program(vertex_shader=BACKDROP_VS, fragment_shader=BACKDROP_FS)
         verts, idx = _capsule_template()
@@ -195,15 +196,9 @@ class Renderer:
         import moderngl
 
         ctx = self.ctx
-        self._msaa.use()
-        ctx.viewport = (0, 0, self.width, self.height)
-        ctx.clear(*self.backdrop.sky_top, 1.0)
         scale, offset = view.ndc_scale_offset()
         # drawn upside down, so that read-back rows come top first with no flip copy
         scale, offset = scale * (1.0, -1.0), offset * (1.0, -1.0)
-        for prog in (self._caps, self._back):
-            prog["scale"].value = tuple(scale)
-            prog["offset"].value = tuple(offset)
         self._caps["px_m"].value = 1.0 / view.px_per_m
         for unit, tex in self._textures:
             tex.use(location=unit)
@@ -211,22 +206,95 @@ class Renderer:
         if verts.nbytes > self._quad.size:
             self._quad.orphan(2 * verts.nbytes)
         self._quad.write(verts.tobytes())
-        ctx.enable(moderngl.BLEND)
-        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-        self._back_vao.render(moderngl.TRIANGLES, vertices=len(verts))
         # painter's algorithm: every row back to front (no depth buffer: on llvmpipe
         # its MSAA clear and per-sample tests cost more than sorting ~50 rows)
         rows = [np.asarray(opaque, "f4").reshape(-1, INSTANCE_FLOATS)]
         if translucent is not None and len(translucent):
             rows.append(np.asarray(translucent, "f4").reshape(-1, INSTANCE_FLOATS))
         rows = np.concatenate(rows)
-        self._draw_instances(rows[np.argsort(-rows[:, 5], kind="stable")])
+        rows = rows[np.argsort(-rows[:, 5], kind="stable")]
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        region = self._figure_box(view, rows) if self.samples and len(rows) else None
+        self._pass(
+            self._plain,
+            (self.width, self.height),
+            scale,
+            offset,
+            len(verts),
+            None if region else rows,
+        )
+        self._region = region
+        if region is not None:
+            c0, r0, w, h = region
+            fbo = self._region_fbos(w, h)[0]
+            k = np.array([self.width / w, self.height / h])
+            corner = np.array([2 * c0 / self.width - 1, 2 * r0 / self.height - 1])
+            self._pass(fbo, (w, h), scale * k, (offset - corner) * k - 1, len(verts), rows)
+
+    def _pass(self, fbo, size, scale, offset, n_back: int, rows) -> None:
+        import moderngl
+
+        ctx = self.ctx
+        fbo.use()
+        ctx.viewport = (0, 0, *size)
+        ctx.clear(*self.backdrop.sky_top, 1.0)
+        for prog in (self._caps, self._back):
+            prog["scale"].value = tuple(scale)
+            prog["offset"].value = tuple(offset)
+        self._back_vao.render(moderngl.TRIANGLES, vertices=n_back)
+        if rows is not None and len(rows):
+            self._draw_instances(rows)
+
+    def _figure_box(self, view: View, rows: np.ndarray) -> tuple[int, int, int, int] | None:
+        """Pixel box ``(col, row, w, h)`` holding every capsule (+ a 4 px margin)."""
+        r = rows[:, 4:5]
+        lo = np.minimum(rows[:, 0:2], rows[:, 2:4]) - r
+        hi = np.maximum(rows[:, 0:2], rows[:, 2:4]) + r
+        a = view.to_px(lo.min(axis=0))
+        b = view.to_px(hi.max(axis=0))
+        c0 = int(np.clip(np.floor(min(a[0], b[0])) - 4, 0, self.width))
+        c1 = int(np.clip(np.ceil(max(a[0], b[0])) + 5, 0, self.width))
+        r0 = int(np.clip(np.floor(min(a[1], b[1])) - 4, 0, self.height))
+        r1 = int(np.clip(np.ceil(max(a[1], b[1])) + 5, 0, self.height))
+        if c1 - c0 < 2 or r1 - r0 < 2:
+            return None
+        return c0, r0, c1 - c0, r1 - r0
+
+    def _region_fbos(self, w: int, h: int):
+        """MSAA and resolve framebuffers at least ``w`` x ``h`` (grown in 64 px steps)."""
+        if w > self._region_size[0] or h > self._region_size[1]:
+            size = (
+                (max(w, self._region_size[0]) + 63) // 64 * 64,
+                (max(h, self._region_size[1]) + 63) // 64 * 64,
+            )
+            size = (min(size[0], self.width), min(size[1], self.height))
+            if self._region_size != (0, 0):
+                for fbo in self._region_pair:
+                    fbo.release()
+            ctx = self.ctx
+            self._region_pair = (
+                ctx.framebuffer(
+                    color_attachments=[ctx.renderbuffer(size, 4, samples=self.samples)]
+                ),
+                ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)]),
+            )
+            self._region_size = size
+        return self._region_pair
 
     def read(self) -> np.ndarray:
         """The last drawn frame, ``(height, width, 3)`` uint8, row 0 at the top."""
-        self.ctx.copy_framebuffer(self._resolved, self._msaa)
-        data = self._resolved.read(components=3, alignment=1)
-        return np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
+        data = self._plain.read(components=3, alignment=1)
+        frame = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
+        if self._region is None:
+            return frame
+        frame = frame.copy()
+        c0, r0, w, h = self._region
+        msaa, resolved = self._region_pair
+        self.ctx.copy_framebuffer(resolved, msaa)
+        patch = resolved.read(viewport=(0, 0, w, h), components=3, alignment=1)
+        frame[r0 : r0 + h, c0 : c0 + w] = np.frombuffer(patch, np.uint8).reshape(h, w, 3)
+        return frame
 
     def render(self, view: View, opaque: np.ndarray, **kwargs) -> np.ndarray:
         """:meth:`draw` then :meth:`read`."""
@@ -234,9 +302,11 @@ class Renderer:
         return self.read()
 
     def release(self) -> None:
+        if self._region_size != (0, 0):
+            for fbo in self._region_pair:
+                fbo.release()
         for obj in (
-            self._msaa,
-            self._resolved,
+            self._plain,
             self._tmpl,
             self._idx,
             self._inst,
