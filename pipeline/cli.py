@@ -147,6 +147,50 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_track(args) -> int:
+    import json
+
+    from .render.video import probe_video
+    from .track import read_track_config, track_video
+
+    config = read_track_config(args.config)
+    px_per_m = None
+    if args.calibration:
+        try:
+            cal = json.loads(Path(args.calibration).read_text(encoding="utf-8"))
+            px_per_m = float(cal["px_per_m"])
+        except FileNotFoundError:
+            raise BadInput(f"{args.calibration}: no such calibration file") from None
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
+        if not px_per_m > 0:
+            raise BadInput(f"{args.calibration}: px_per_m must be positive")
+    elif args.height_m is None:
+        raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
+    meta = probe_video(args.video)
+    total = meta["frames"] or int((meta["duration_s"] or 0) * (meta["fps"] or 0)) or None
+    update, close = _progress(total or 0, "track")
+    try:
+        report = track_video(
+            args.video,
+            args.output,
+            config=config,
+            height_m=args.height_m,
+            px_per_m=px_per_m,
+            overlay=not args.no_overlay,
+            progress=update,
+        )
+    finally:
+        close()
+    gaps = sum(len(v) for v in report["gaps_left_open"].values())
+    print(
+        f"{args.output}: {report['frames']} frames, {report['direction']}, "
+        f"{report['scale_px_per_m']:.1f} px/m, {gaps} gap(s) longer than "
+        f"{config.max_gap_s:g} s left open; see track_report.json"
+    )
+    return 0
+
+
 def cmd_solve(args) -> int:
     import json
 
@@ -228,6 +272,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_film)
+
+    p = sub.add_parser("track", help="track coloured markers: markers, motion, overlay")
+    p.add_argument("video", help="side-view video (H.264 MP4 or anything FFmpeg reads)")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--height-m", type=_positive, default=None, help="subject's height, m")
+    p.add_argument("--calibration", default=None, help="JSON with px_per_m")
+    p.add_argument("--config", default=None, help="TOML: marker colours, filter, gaps")
+    p.add_argument("--no-overlay", action="store_true", help="skip overlay.mp4")
+    p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("solve", help="learn the controls of one point-to-point movement")
     p.add_argument("spec", help="SPEC.toml (objective, control, T_s, [dof.<name>] tables)")

@@ -1,0 +1,8 @@
+"""The capture stage: coloured disc markers in side-view video to labelled markers,
+segment angles, gait events and phases (``rotosynth track``)."""
+
+from .config import TrackConfig, read_track_config
+from .detect import ColourModel, detect_markers
+from .run import track_video
+
+__all__ = ["ColourModel", "TrackConfig", "detect_markers", "read_track_config", "track_video"]

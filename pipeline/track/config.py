@@ -1,0 +1,82 @@
+"""Tracking configuration, read and validated once (TOML at the CLI edge)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import BadInput
+from ..skeleton import MARKER_COLOURS_RGB, MARKERS
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+@dataclass(frozen=True)
+class TrackConfig:
+    """How markers are found and motion is derived.
+
+    ``colours`` maps each marker name to its RGB colour (markers sharing a colour are
+    told apart by the skeleton's geometry). ``cutoff_hz``: zero-lag 4th-order
+    Butterworth low-pass of the angles; ``max_gap_s``: longest gap filled.
+    """
+
+    colours: dict = field(default_factory=lambda: dict(MARKER_COLOURS_RGB))
+    hue_tol: float = 12.0
+    sat_min: float = 130.0
+    val_min: float = 60.0
+    cutoff_hz: float = 6.0
+    max_gap_s: float = 0.25
+    contact_threshold_m: float = 0.02
+    min_area_px: int = 6
+
+    def __post_init__(self) -> None:
+        missing = [m for m in MARKERS if m not in self.colours]
+        if missing:
+            raise ValueError(f"no colour for marker(s) {', '.join(missing)}")
+        for name, rgb in self.colours.items():
+            if len(rgb) != 3 or not all(0 <= int(c) <= 255 for c in rgb):
+                raise ValueError(f"colour of {name} must be three values 0-255")
+        if not (0 < self.cutoff_hz < 100 and 0 < self.max_gap_s <= 5):
+            raise ValueError("cutoff_hz in (0, 100), max_gap_s in (0, 5]")
+
+
+def read_track_config(path: str | os.PathLike | None) -> TrackConfig:
+    """A :class:`TrackConfig` from TOML (``[colours] knee_l = [0, 200, 60]`` etc.)."""
+    if path is None:
+        return TrackConfig()
+    try:
+        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise BadInput(f"{path}: no such config file") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise BadInput(f"{path}: malformed TOML ({exc})") from None
+    known = {
+        "colours",
+        "hue_tol",
+        "sat_min",
+        "val_min",
+        "cutoff_hz",
+        "max_gap_s",
+        "contact_threshold_m",
+        "min_area_px",
+    }
+    unknown = set(doc) - known
+    if unknown:
+        raise BadInput(f"{path}: unknown key(s) {', '.join(sorted(unknown))}")
+    colours = dict(MARKER_COLOURS_RGB)
+    extra = doc.pop("colours", {})
+    if not isinstance(extra, dict):
+        raise BadInput(f"{path}: [colours] must be a table")
+    for name, rgb in extra.items():
+        if name not in MARKERS:
+            raise BadInput(f"{path}: colours.{name}: unknown marker")
+        colours[name] = tuple(rgb) if isinstance(rgb, list) else rgb
+    try:
+        return TrackConfig(colours=colours, **doc)
+    except (TypeError, ValueError) as exc:
+        raise BadInput(f"{path}: {exc}") from None

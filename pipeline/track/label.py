@@ -1,0 +1,110 @@
+"""Labelling detections with marker names, frame by frame.
+
+Markers of one colour form a group (default: the yellow trunk pair and one group per
+leg, so the legs can never swap). Alive tracks are continued by constant-velocity
+prediction and optimal assignment (Hungarian, gated); a group whose tracks are lost is
+(re)acquired only when all its markers are seen at once, by the skeleton's geometry:
+shoulder above hip; knee highest, then ankle; of the two lowest, the heel is the one
+horizontally nearer the ankle (the ankle sits over the back of the foot), the toe the
+other. A fully seen group is checked against the same geometry every frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+_ROLE_ORDER = ("shoulder", "hip", "knee", "ankle", "heel", "toe")
+
+
+def role(name: str) -> str:
+    return name.split("_")[0]
+
+
+def geometric_labels(names: list[str], points: np.ndarray) -> dict[str, int] | None:
+    """Assign ``points (k, 2)`` (k == len(names)) to ``names`` by the skeleton's geometry."""
+    roles = [role(n) for n in names]
+    order = np.argsort(points[:, 1])  # top (small v) first
+    if set(roles) == {"shoulder", "hip"}:
+        return {
+            names[roles.index("shoulder")]: int(order[0]),
+            names[roles.index("hip")]: int(order[1]),
+        }
+    if set(roles) == {"knee", "ankle", "heel", "toe"}:
+        knee, ankle, low_a, low_b = (int(i) for i in order)
+        near_a = abs(points[low_a, 0] - points[ankle, 0])
+        near_b = abs(points[low_b, 0] - points[ankle, 0])
+        heel, toe = (low_a, low_b) if near_a <= near_b else (low_b, low_a)
+        idx = {"knee": knee, "ankle": ankle, "heel": heel, "toe": toe}
+        return {n: idx[r] for n, r in zip(names, roles, strict=True)}
+    if len(names) == 1:
+        return {names[0]: 0}
+    return None
+
+
+def geometry_ok(labels: dict[str, np.ndarray]) -> bool:
+    """Whether a fully seen group's positions obey the skeleton's vertical order."""
+    by_role = {role(n): p for n, p in labels.items()}
+    if {"shoulder", "hip"} <= set(by_role):
+        return by_role["shoulder"][1] < by_role["hip"][1]
+    if {"knee", "ankle", "heel", "toe"} <= set(by_role):
+        k, a = by_role["knee"], by_role["ankle"]
+        return k[1] < a[1] < max(by_role["heel"][1], by_role["toe"][1]) + 2.0
+    return True
+
+
+class GroupTracker:
+    """Tracks the markers of one colour through a clip."""
+
+    def __init__(self, names: list[str], *, gate_px: float, coast_frames: int) -> None:
+        self.names = list(names)
+        self.gate_px = gate_px
+        self.coast_frames = coast_frames
+        self.last = np.full((len(names), 2), np.nan)
+        self.velocity = np.zeros((len(names), 2))
+        self.missed = np.full(len(names), 10**9)
+
+    def _predict(self) -> np.ndarray:
+        return self.last + self.velocity * np.minimum(self.missed, self.coast_frames)[:, None]
+
+    def update(self, detections: np.ndarray) -> np.ndarray:
+        """Positions ``(n, 2)`` of this frame (NaN where not seen) from detections ``(k, 2)``."""
+        n = len(self.names)
+        out = np.full((n, 2), np.nan)
+        alive = self.missed <= self.coast_frames
+        if len(detections) == n and (not alive.all() or n == 1):
+            labels = geometric_labels(self.names, detections)
+            if labels is not None:
+                for j, name in enumerate(self.names):
+                    out[j] = detections[labels[name]]
+        elif alive.any() and len(detections):
+            pred = self._predict()
+            rows = np.flatnonzero(alive)
+            cost = np.linalg.norm(pred[rows, None, :] - detections[None, :, :], axis=-1)
+            gate = self.gate_px * (1 + 0.5 * np.minimum(self.missed[rows], 4))[:, None]
+            cost = np.where(cost > gate, 1e6, cost)
+            r, c = linear_sum_assignment(cost)
+            for i, k in zip(r, c, strict=True):
+                if cost[i, k] < 1e6:
+                    out[rows[i]] = detections[k]
+        seen = np.isfinite(out[:, 0])
+        if seen.all() and n > 1:
+            full = {name: out[j] for j, name in enumerate(self.names)}
+            if not geometry_ok(full):
+                labels = geometric_labels(self.names, out.copy())
+                if labels is not None:
+                    src = out.copy()
+                    for j, name in enumerate(self.names):
+                        out[j] = src[labels[name]]
+        # the track state: velocity from consecutive measurements only
+        for j in range(n):
+            if seen[j]:
+                if self.missed[j] == 0:
+                    self.velocity[j] = out[j] - self.last[j]
+                elif self.missed[j] > self.coast_frames:
+                    self.velocity[j] = 0.0
+                self.last[j] = out[j]
+                self.missed[j] = 0
+            else:
+                self.missed[j] += 1
+        return out

@@ -1,0 +1,63 @@
+"""``overlay.mp4``: the source frames with markers, names and the skeleton drawn on."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..markers_io import FILLED, MEASURED, MarkerTable
+from ..render.video import VideoWriter, iter_frames, probe_video
+from ..skeleton import SEGMENT_POINTS
+
+
+def write_overlay(video, path, table: MarkerTable) -> None:
+    """Measured markers as filled rings, gap-filled ones hollow and orange."""
+    meta = probe_video(video)
+    w, h = meta["width"], meta["height"]
+    index = {n: i for i, n in enumerate(table.names)}
+    scale = max(w, h) / 960.0
+    with VideoWriter(
+        path, width=w - w % 2, height=h - h % 2, fps=meta["fps"] or 30.0, crf=23
+    ) as writer:
+        for k, (_, frame) in enumerate(iter_frames(video)):
+            if k >= len(table.time_s):
+                break
+            img = np.ascontiguousarray(frame[: h - h % 2, : w - w % 2])
+            uv = table.uv_px[k]
+            st = table.status[k]
+            for a, b in SEGMENT_POINTS.values():
+                pa, pb = uv[index[a]], uv[index[b]]
+                if np.all(np.isfinite(pa)) and np.all(np.isfinite(pb)):
+                    cv2.line(
+                        img,
+                        _pt(pa),
+                        _pt(pb),
+                        (255, 255, 255),
+                        max(1, int(scale)),
+                        cv2.LINE_AA,
+                        shift=4,
+                    )
+            for name, i in index.items():
+                if not np.all(np.isfinite(uv[i])):
+                    continue
+                colour = (0, 255, 255) if st[i] == MEASURED else (255, 140, 0)
+                thick = -1 if st[i] == MEASURED else max(1, int(scale))
+                cv2.circle(
+                    img, _pt(uv[i]), int(4 * scale * 16), colour, thick, cv2.LINE_AA, shift=4
+                )
+                cv2.putText(
+                    img,
+                    name,
+                    (int(uv[i][0] + 6 * scale), int(uv[i][1] - 4 * scale)),
+                    cv2.FONT_HERSHEY_SIMPLEX,
+                    0.35 * scale,
+                    (255, 255, 255) if st[i] != FILLED else (255, 140, 0),
+                    1,
+                    cv2.LINE_AA,
+                )
+            writer.write(img)
+
+
+def _pt(p) -> tuple[int, int]:
+    """Sub-pixel point for OpenCV drawing with ``shift=4``."""
+    return round((p[0] + 0.5) * 16 - 8), round((p[1] + 0.5) * 16 - 8)

@@ -1,0 +1,228 @@
+"""``rotosynth track``: a side-view marker video to markers, motion and an overlay.
+
+Frames are processed as they are decoded (memory does not grow with the video's
+length: per frame only the labelled marker positions are kept).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+from ..atomic import write_text_atomic
+from ..errors import BadInput
+from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
+from ..motion import Motion, clinical_angles_deg, estimate_skeleton, segment_angles
+from ..motion_io import write_motion
+from ..phases import gait_events, gait_phases
+from ..render.video import iter_frames, probe_video
+from ..skeleton import MARKERS, Skeleton
+from ..trc import write_trc
+from .config import TrackConfig
+from .detect import ColourModel, detect_markers
+from .label import GroupTracker
+from .overlay import write_overlay
+from .postprocess import fill_gaps, ground_line, hampel, to_world
+
+
+def _groups(config: TrackConfig) -> dict[tuple, list[str]]:
+    groups: dict[tuple, list[str]] = {}
+    for name in MARKERS:
+        groups.setdefault(tuple(int(c) for c in config.colours[name]), []).append(name)
+    return groups
+
+
+def label_video(
+    video: str | os.PathLike, config: TrackConfig, *, progress=None
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Decode and label: times ``(n,)`` s, marker pixels ``(n, 10, 2)`` (NaN unseen)."""
+    meta = probe_video(video)
+    groups = _groups(config)
+    models = [
+        ColourModel.from_rgb(
+            str(rgb), rgb, hue_tol=config.hue_tol, sat_min=config.sat_min, val_min=config.val_min
+        )
+        for rgb in groups
+    ]
+    trackers: dict[str, GroupTracker] = {}
+    times, tracks = [], []
+    t_detect = 0.0
+    for t, frame in iter_frames(video):
+        if not trackers:
+            scale = max(frame.shape[:2]) / 960.0
+            trackers = {
+                str(rgb): GroupTracker(
+                    names, gate_px=18.0 * scale, coast_frames=int(0.25 * (meta["fps"] or 30))
+                )
+                for rgb, names in groups.items()
+            }
+        t0 = time.perf_counter()
+        dets = detect_markers(frame, models, min_area=config.min_area_px)
+        t_detect += time.perf_counter() - t0
+        row = np.full((len(MARKERS), 2), np.nan)
+        for rgb, names in groups.items():
+            pos = trackers[str(rgb)].update(dets[str(rgb)][:, :2])
+            for j, name in enumerate(names):
+                row[MARKERS.index(name)] = pos[j]
+        times.append(t)
+        tracks.append(row)
+        if progress is not None:
+            progress(1)
+    if not times:
+        raise BadInput(f"{video}: the video has no frames")
+    uv = np.asarray(tracks)
+    seen = np.isfinite(uv[..., 0])
+    if not seen.any():
+        raise BadInput(f"{video}: no markers of the configured colours found")
+    never = [m for i, m in enumerate(MARKERS) if seen[:, i].mean() < 0.2]
+    if len(never) > 4:
+        raise BadInput(f"{video}: too few markers to label ({', '.join(never)} barely seen)")
+    return np.asarray(times), uv, {"detect_s": t_detect, "video": meta}
+
+
+def track_video(
+    video: str | os.PathLike,
+    out_dir: str | os.PathLike,
+    *,
+    config: TrackConfig | None = None,
+    height_m: float | None = None,
+    px_per_m: float | None = None,
+    overlay: bool = True,
+    progress=None,
+) -> dict:
+    """Track ``video`` into ``out_dir``; returns the report (also ``track_report.json``)."""
+    t_start = time.perf_counter()
+    config = config or TrackConfig()
+    out = Path(out_dir)
+    time_s, uv_raw, info = label_video(video, config, progress=progress)
+    n = len(time_s)
+    uv = np.stack([hampel(uv_raw[:, i]) for i in range(len(MARKERS))], axis=1)
+    status = np.empty((n, len(MARKERS)), np.int8)
+    long_gaps = {}
+    for i, name in enumerate(MARKERS):
+        uv[:, i], status[:, i], gaps = fill_gaps(uv[:, i], time_s, max_gap_s=config.max_gap_s)
+        if gaps:
+            long_gaps[name] = gaps
+    pts_px = {m: uv[:, i] for i, m in enumerate(MARKERS)}
+    # walking direction from the feet: toe ahead of heel
+    feet = [pts_px[f"toe_{s}"][:, 0] - pts_px[f"heel_{s}"][:, 0] for s in "lr"]
+    mirrored = bool(np.nanmedian(np.concatenate(feet)) < 0)
+    # scale: given, or from the subject's height and the segments' median lengths in px
+    ground = ground_line(
+        np.stack([pts_px[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in "lr"]),
+        np.stack([pts_px[f"{p}_{s}"][:, 0] for p in ("heel", "toe") for s in "lr"]),
+    )
+    flat = to_world(uv, px_per_m=1.0, ground=ground, mirrored=mirrored)
+    sk_px = estimate_skeleton({m: _fill_nan(flat[:, i]) for i, m in enumerate(MARKERS)})
+    if px_per_m is None:
+        if height_m is None:
+            raise BadInput("give the subject's height (--height-m) or a calibration file")
+        px_per_m = sk_px.height_m / height_m
+    xy = flat / px_per_m
+    points = {m: xy[:, i] for i, m in enumerate(MARKERS)}
+    complete = {m: _fill_nan(p) for m, p in points.items()}
+    angles = segment_angles(complete)
+    hip = complete["hip"]
+    fps = 1.0 / np.median(np.diff(time_s))
+    if n > 15:
+        b, a = butter(4, min(config.cutoff_hz / (fps / 2), 0.99))
+        angles = filtfilt(b, a, angles, axis=0)
+        hip = filtfilt(b, a, hip, axis=0)
+    skeleton = Skeleton(
+        {k: v / px_per_m for k, v in sk_px.segment_lengths_m.items()},
+        tuple(v / px_per_m for v in sk_px.ankle_in_foot_m),
+    )
+    motion = Motion(time_s=time_s - time_s[0], hip_xy_m=hip, angles_rad=angles, skeleton=skeleton)
+    contact, phase = gait_phases(
+        motion.points(), motion.time_s, threshold_m=config.contact_threshold_m
+    )
+    events = gait_events(motion.time_s, contact)
+    source = {"kind": "video", "path": str(video), "mirrored": mirrored}
+    calibration = {
+        "px_per_m": px_per_m,
+        "ground_v_px": list(ground),
+        "from": "height" if height_m is not None else "calibration",
+    }
+    motion = motion.with_(
+        contact=contact,
+        phase=phase,
+        events=events,
+        source=source,
+        extra={"calibration": calibration},
+    )
+    table = MarkerTable(
+        names=MARKERS,
+        frame=np.arange(n),
+        time_s=motion.time_s,
+        uv_px=np.where(status[..., None] == MISSING, np.nan, uv),
+        xy_m=np.where(status[..., None] == MISSING, np.nan, xy),
+        status=status,
+    )
+    write_markers(out / "markers.csv", table)
+    write_trc(out / "markers.trc", names=MARKERS, time_s=motion.time_s, xyz_m=table.xy_m)
+    write_motion(out / "motion.csv", motion)
+    clinical = clinical_angles_deg(motion)
+    t_overlay = 0.0
+    if overlay:
+        t0 = time.perf_counter()
+        write_overlay(video, out / "overlay.mp4", table)
+        t_overlay = time.perf_counter() - t0
+    report = {
+        "video": str(video),
+        "frames": n,
+        "time_span_s": [float(time_s[0]), float(time_s[-1])],
+        "fps": fps,
+        "markers": {
+            m: {
+                "visible": int((status[:, i] == MEASURED).sum()),
+                "filled": int((status[:, i] == FILLED).sum()),
+                "missing": int((status[:, i] == MISSING).sum()),
+                "longest_gap_s": _longest_gap(status[:, i], time_s),
+            }
+            for i, m in enumerate(MARKERS)
+        },
+        "gaps_left_open": long_gaps,
+        "scale_px_per_m": px_per_m,
+        "direction": "right-to-left (mirrored)" if mirrored else "left-to-right",
+        "ground_line_px": {"v_at_u0": ground[0], "slope": ground[1]},
+        "segment_lengths_m": dict(skeleton.segment_lengths_m),
+        "events_s": events,
+        "knee_flexion_peak_deg": {s: float(clinical[f"knee_flexion_{s}"].max()) for s in "lr"},
+        "timings_s": {
+            "detect": info["detect_s"],
+            "overlay": t_overlay,
+            "total": time.perf_counter() - t_start,
+        },
+    }
+    write_text_atomic(out / "track_report.json", json.dumps(report, indent=2) + "\n")
+    return report
+
+
+def _fill_nan(p: np.ndarray) -> np.ndarray:
+    """Linear interpolation across NaN runs (long gaps), nearest at the ends."""
+    out = p.copy()
+    ok = np.isfinite(p[:, 0])
+    if ok.all() or not ok.any():
+        return np.nan_to_num(out)
+    idx = np.arange(len(p))
+    for c in range(p.shape[1]):
+        out[~ok, c] = np.interp(idx[~ok], idx[ok], p[ok, c])
+    return out
+
+
+def _longest_gap(status: np.ndarray, time_s: np.ndarray) -> float:
+    gap = status != MEASURED
+    best, run_start = 0.0, None
+    for i, g in enumerate(gap):
+        if g and run_start is None:
+            run_start = i
+        if (not g or i == len(gap) - 1) and run_start is not None:
+            end = i if not g else i + 1
+            best = max(best, float(time_s[min(end, len(time_s) - 1)] - time_s[run_start]))
+            run_start = None
+    return best
