@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+CANDIDATE_FACTOR = 3  # candidates are found on a 1/3-resolution image
+
 
 @dataclass(frozen=True)
 class ColourModel:
@@ -73,7 +75,8 @@ def detect_markers(
     dict colour name -> (k, 4) float: ``u, v`` (px, pixel centres at integers), area
     (px) and the peak membership of each blob.
     """
-    small = cv2.resize(frame_rgb, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
+    f = CANDIDATE_FACTOR
+    small = cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
     hsv_small = cv2.cvtColor(small, cv2.COLOR_RGB2HSV)
     h_full, w_full = frame_rgb.shape[:2]
     out = {}
@@ -83,12 +86,12 @@ def detect_markers(
         found = []
         for k in range(1, n):
             x, y, bw, bh, area = stats[k]
-            if not max(1, min_area // 4) <= area <= max_area // 4:
+            if not 1 <= area <= max_area // (f * f):
                 continue
             # the blob's window at full resolution, with a margin for the rim
-            pad = 3 + max(bw, bh) // 2
-            x0, y0 = max(0, 2 * x - pad), max(0, 2 * y - pad)
-            x1, y1 = min(w_full, 2 * (x + bw) + pad), min(h_full, 2 * (y + bh) + pad)
+            pad = 3 + f * max(bw, bh) // 4
+            x0, y0 = max(0, f * x - pad), max(0, f * y - pad)
+            x1, y1 = min(w_full, f * (x + bw) + pad), min(h_full, f * (y + bh) + pad)
             hsv = cv2.cvtColor(frame_rgb[y0:y1, x0:x1], cv2.COLOR_RGB2HSV)
             m = membership(hsv, model)
             inside = m > threshold
@@ -98,8 +101,8 @@ def detect_markers(
             n_sub, sub = cv2.connectedComponents(inside.astype(np.uint8), connectivity=8)
             if n_sub > 2:
                 core = sub[
-                    min(max(2 * y + bh - y0, 0), sub.shape[0] - 1),
-                    min(max(2 * x + bw - x0, 0), sub.shape[1] - 1),
+                    min(max(f * y + f * bh // 2 - y0, 0), sub.shape[0] - 1),
+                    min(max(f * x + f * bw // 2 - x0, 0), sub.shape[1] - 1),
                 ]
                 if core == 0:
                     core = np.bincount(sub.ravel())[1:].argmax() + 1

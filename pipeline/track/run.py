@@ -9,6 +9,8 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -51,19 +53,9 @@ def label_video(
     ]
     trackers: dict[str, GroupTracker] = {}
     times, tracks = [], []
-    t_detect = 0.0
-    for t, frame in iter_frames(video):
-        if not trackers:
-            scale = max(frame.shape[:2]) / 960.0
-            trackers = {
-                str(rgb): GroupTracker(
-                    names, gate_px=18.0 * scale, coast_frames=int(0.25 * (meta["fps"] or 30))
-                )
-                for rgb, names in groups.items()
-            }
-        t0 = time.perf_counter()
-        dets = detect_markers(frame, models, min_area=config.min_area_px)
-        t_detect += time.perf_counter() - t0
+    t0 = time.perf_counter()
+
+    def label(t, dets) -> None:
         row = np.full((len(MARKERS), 2), np.nan)
         for rgb, names in groups.items():
             pos = trackers[str(rgb)].update(dets[str(rgb)][:, :2])
@@ -73,6 +65,29 @@ def label_video(
         tracks.append(row)
         if progress is not None:
             progress(1)
+
+    # detection (OpenCV and numpy release the GIL) runs in two threads while frames
+    # are decoded; results are labelled in frame order, a bounded number in flight
+    pending: deque = deque()
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for t, frame in iter_frames(video):
+            if not trackers:
+                scale = max(frame.shape[:2]) / 960.0
+                coast = int(0.25 * (meta["fps"] or 30))
+                trackers = {
+                    str(rgb): GroupTracker(names, gate_px=18.0 * scale, coast_frames=coast)
+                    for rgb, names in groups.items()
+                }
+            pending.append(
+                (t, pool.submit(detect_markers, frame, models, min_area=config.min_area_px))
+            )
+            while len(pending) > 8 or (pending and pending[0][1].done()):
+                t_done, fut = pending.popleft()
+                label(t_done, fut.result())
+        while pending:
+            t_done, fut = pending.popleft()
+            label(t_done, fut.result())
+    t_detect = time.perf_counter() - t0
     if not times:
         raise BadInput(f"{video}: the video has no frames")
     uv = np.asarray(tracks)

@@ -1,0 +1,105 @@
+"""Tracking throughput vs decode-only throughput of the same file, and peak memory.
+
+Decode-only: PyAV decoding every frame to an RGB array (what tracking starts from).
+Tracking: ``rotosynth track`` without the overlay (decode + detect + label + the
+post-processing). With ``--long`` a 60 s 960x540 clip is filmed first (looped
+walk_clean gait, no motion blur to save time) and tracked in a child process whose
+peak RSS is reported (streaming: memory must not grow with the video's length).
+
+    .venv/bin/python benchmarks/track.py [--long]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def decode_fps(video: Path) -> float:
+    from pipeline.render.video import iter_frames
+
+    t0 = time.perf_counter()
+    n = sum(1 for _ in iter_frames(video))
+    return n / (time.perf_counter() - t0)
+
+
+def track_fps(video: Path, out: Path) -> tuple[float, dict]:
+    from pipeline.track import track_video
+
+    px = json.loads(video.with_name(video.stem + "_film.json").read_text())["px_per_m"]
+    t0 = time.perf_counter()
+    report = track_video(video, out, px_per_m=px, overlay=False)
+    return report["frames"] / (time.perf_counter() - t0), report
+
+
+def long_clip(path: Path, seconds: float = 60.0) -> None:
+    import numpy as np
+
+    from pipeline.film import FilmOptions, film_motion
+    from pipeline.motion_io import read_motion
+
+    m = read_motion(REPO / "sample_videos" / "walk_clean_motion.csv")
+    # treadmill version of the gait, repeated: the subject stays in the picture
+    reps = int(np.ceil(seconds / m.time_s[-1]))
+    n = m.n_frames - 1
+    hip = m.hip_xy_m[:-1].copy()
+    hip[:, 0] -= np.linspace(0, hip[-1, 0] - hip[0, 0], n)
+    ang = m.angles_rad[:-1] - np.linspace(0, 1, n)[:, None] * (m.angles_rad[-1] - m.angles_rad[0])
+    count = int(seconds * m.fps) + 1
+    tiled = m.with_(
+        time_s=np.arange(count) / m.fps,
+        hip_xy_m=np.concatenate([hip] * reps)[:count],
+        angles_rad=np.concatenate([ang] * reps)[:count],
+        contact=np.concatenate([m.contact[:-1]] * reps)[:count],
+        phase=np.concatenate([m.phase[:-1]] * reps)[:count],
+    )
+    film_motion(tiled, path, options=FilmOptions(blur_subframes=1, seed=21))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--long", action="store_true", help="also a 60 s clip: fps and RSS")
+    parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        fps, report = track_fps(Path(args.child), Path(args.child).with_suffix(".out"))
+        peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(json.dumps({"fps": fps, "frames": report["frames"], "peak_rss_mb": peak_mb}))
+        return
+    sample = REPO / "sample_videos" / "walk_scuff.mp4"
+    with tempfile.TemporaryDirectory() as tmp:
+        d = [decode_fps(sample) for _ in range(3)]
+        t = [track_fps(sample, Path(tmp) / f"o{i}")[0] for i in range(3)]
+        d_med, t_med = sorted(d)[1], sorted(t)[1]
+        print(
+            f"walk_scuff.mp4 (960x540, 271 frames): decode-only {d_med:.0f} fps, "
+            f"tracking {t_med:.0f} fps, ratio {t_med / d_med:.2f} (median of 3)"
+        )
+        if args.long:
+            clip = Path(tmp) / "long.mp4"
+            long_clip(clip)
+            d_long = decode_fps(clip)
+            res = subprocess.run(
+                [sys.executable, __file__, "--child", str(clip)],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            child = json.loads(res.stdout.strip().splitlines()[-1])
+            print(
+                f"60 s clip (960x540, {child['frames']} frames): decode-only {d_long:.0f} fps, "
+                f"tracking {child['fps']:.0f} fps, ratio {child['fps'] / d_long:.2f}, "
+                f"peak RSS of the tracking process {child['peak_rss_mb']:.0f} MB"
+            )
+
+
+if __name__ == "__main__":
+    main()
