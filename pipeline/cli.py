@@ -120,20 +120,29 @@ def cmd_film(args) -> int:
 
 
 def cmd_demo(args) -> int:
+    import json
+
     from .motion_io import read_motion
     from .render.clip import RenderOptions, render_motion
+    from .track import track_video
 
     samples = REPO_ROOT / "sample_videos"
     if not samples.is_dir():
         samples = Path.cwd() / "sample_videos"
-    scuff = samples / "walk_scuff_motion.csv"
+    video = samples / "walk_scuff.mp4"
+    camera = samples / "walk_scuff_film.json"
     clean = samples / "walk_clean_motion.csv"
-    if not scuff.is_file():
-        raise BadInput(f"{scuff}: sample motion not found (run from the repository)")
+    for needed in (video, camera):
+        if not needed.is_file():
+            raise BadInput(f"{needed}: sample not found (run from the repository)")
     out = Path(args.output)
-    motion = read_motion(scuff)
+    # 1. track the sample video (its camera's scale stands in for a calibration)
+    px_per_m = float(json.loads(camera.read_text(encoding="utf-8"))["px_per_m"])
+    report = track_video(video, out / "track", px_per_m=px_per_m)
+    # 2. render the tracked motion, the clean gait as a translucent ghost
+    motion = read_motion(out / "track" / "motion.csv")
     ghost = read_motion(clean) if clean.is_file() else None
-    update, close = _progress(motion.n_frames, "demo")
+    update, close = _progress(motion.n_frames, "render")
     try:
         info = render_motion(
             motion, out / "clip.mp4", options=RenderOptions(), ghost=ghost, progress=update
@@ -141,8 +150,12 @@ def cmd_demo(args) -> int:
     finally:
         close()
     print(
-        f"demo: rendered the scuffing sample gait ({scuff.name}) with the clean gait as a "
-        f"ghost -> {out / 'clip.mp4'} ({info['frames']} frames, {info['fps']:.0f} fps)"
+        f"demo: tracked {video.name} ({report['frames']} frames) -> {out / 'track'}/ "
+        "(markers.csv, markers.trc, motion.csv/json, overlay.mp4, track_report.json)"
+    )
+    print(
+        f"demo: rendered the tracked gait with the clean gait as a ghost -> "
+        f"{out / 'clip.mp4'} ({info['frames']} frames, {info['fps']:.0f} fps)"
     )
     return 0
 

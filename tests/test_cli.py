@@ -156,3 +156,5 @@ def test_demo_renders_the_sample(tmp_path):
     assert code == 0, err
     meta = probe_video(tmp_path / "demo" / "clip.mp4")
     assert meta["codec"] == "h264" and np.isclose(meta["fps"], 60.0, rtol=1e-3)
+    for name in ("markers.csv", "motion.csv", "overlay.mp4", "track_report.json"):
+        assert (tmp_path / "demo" / "track" / name).is_file()
