@@ -167,7 +167,7 @@ def cmd_track(args) -> int:
     from .track import read_track_config, track_video
 
     config = read_track_config(args.config)
-    px_per_m = None
+    px_per_m, cal = None, None
     if args.calibration:
         try:
             cal = json.loads(Path(args.calibration).read_text(encoding="utf-8"))
@@ -190,6 +190,7 @@ def cmd_track(args) -> int:
             config=config,
             height_m=args.height_m,
             px_per_m=px_per_m,
+            lens=cal,
             overlay=not args.no_overlay,
             progress=update,
         )
@@ -200,6 +201,25 @@ def cmd_track(args) -> int:
         f"{args.output}: {report['frames']} frames, {report['direction']}, "
         f"{report['scale_px_per_m']:.1f} px/m, {gaps} gap(s) longer than "
         f"{config.max_gap_s:g} s left open; see track_report.json"
+    )
+    return 0
+
+
+def cmd_calibrate(args) -> int:
+    from .track.calibrate import calibrate_video, write_calibration
+
+    try:
+        cols, rows = (int(v) for v in args.pattern.lower().split("x"))
+    except ValueError:
+        raise BadInput(f"--pattern must look like 9x6, got {args.pattern!r}") from None
+    if cols < 2 or rows < 2:
+        raise BadInput("--pattern needs at least 2x2 inner corners")
+    cal = calibrate_video(args.video, pattern=(cols, rows), square_m=args.square_m)
+    write_calibration(args.output, cal)
+    print(
+        f"{args.output}: {cal['views']} views, reprojection RMS "
+        f"{cal['rms_reprojection_px']:.3f} px, fx = {cal['camera_matrix'][0][0]:.1f} px, "
+        f"{cal['px_per_m']:.1f} px/m on the board"
     )
     return 0
 
@@ -294,6 +314,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", default=None, help="TOML: marker colours, filter, gaps")
     p.add_argument("--no-overlay", action="store_true", help="skip overlay.mp4")
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("calibrate", help="lens and scale from a checkerboard video")
+    p.add_argument("video", help="video of a checkerboard shown in several poses")
+    p.add_argument("-o", "--output", required=True, help="CAL.json")
+    p.add_argument("--pattern", default="9x6", help="inner corners, columns x rows")
+    p.add_argument("--square-m", type=_positive, default=0.025, help="square size, m")
+    p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("solve", help="learn the controls of one point-to-point movement")
     p.add_argument("spec", help="SPEC.toml (objective, control, T_s, [dof.<name>] tables)")

@@ -25,6 +25,7 @@ from ..phases import gait_events, gait_phases
 from ..render.video import iter_frames, probe_video
 from ..skeleton import MARKERS, Skeleton
 from ..trc import write_trc
+from .calibrate import undistort_pixels
 from .config import TrackConfig
 from .detect import ColourModel, detect_markers
 from .label import GroupTracker
@@ -107,6 +108,7 @@ def track_video(
     config: TrackConfig | None = None,
     height_m: float | None = None,
     px_per_m: float | None = None,
+    lens: dict | None = None,
     overlay: bool = True,
     progress=None,
 ) -> dict:
@@ -123,7 +125,9 @@ def track_video(
         uv[:, i], status[:, i], gaps = fill_gaps(uv[:, i], time_s, max_gap_s=config.max_gap_s)
         if gaps:
             long_gaps[name] = gaps
-    pts_px = {m: uv[:, i] for i, m in enumerate(MARKERS)}
+    # world geometry uses undistorted pixels (markers.csv keeps the source frame's)
+    uv_geo = undistort_pixels(uv, lens) if lens and "camera_matrix" in lens else uv
+    pts_px = {m: uv_geo[:, i] for i, m in enumerate(MARKERS)}
     # walking direction from the feet: toe ahead of heel
     feet = [pts_px[f"toe_{s}"][:, 0] - pts_px[f"heel_{s}"][:, 0] for s in "lr"]
     mirrored = bool(np.nanmedian(np.concatenate(feet)) < 0)
@@ -132,7 +136,7 @@ def track_video(
         np.stack([pts_px[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in "lr"]),
         np.stack([pts_px[f"{p}_{s}"][:, 0] for p in ("heel", "toe") for s in "lr"]),
     )
-    flat = to_world(uv, px_per_m=1.0, ground=ground, mirrored=mirrored)
+    flat = to_world(uv_geo, px_per_m=1.0, ground=ground, mirrored=mirrored)
     sk_px = estimate_skeleton({m: _fill_nan(flat[:, i]) for i, m in enumerate(MARKERS)})
     if px_per_m is None:
         if height_m is None:

@@ -1,0 +1,95 @@
+"""``rotosynth calibrate``: lens intrinsics, distortion and scale from a checkerboard video.
+
+Every few frames the board's inner corners are found (``cv2.findChessboardCorners`` and
+``cv2.cornerSubPix``); ``cv2.calibrateCamera`` fits the camera matrix and distortion.
+The scale (``px_per_m``) is that of the board in the frame where it faces the camera
+most squarely — hold it once in the walking plane.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import cv2
+import numpy as np
+
+from ..atomic import write_text_atomic
+from ..errors import BadInput
+from ..render.video import iter_frames, probe_video
+
+
+def board_points(pattern: tuple[int, int], square_m: float) -> np.ndarray:
+    """Inner-corner positions on the board, ``(cols * rows, 3)`` m (z = 0)."""
+    cols, rows = pattern
+    grid = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2).astype(np.float32)
+    return np.hstack([grid * square_m, np.zeros((len(grid), 1), np.float32)])
+
+
+def calibrate_video(
+    video: str | os.PathLike,
+    *,
+    pattern: tuple[int, int] = (9, 6),
+    square_m: float = 0.025,
+    max_views: int = 40,
+) -> dict:
+    """Calibrate from a video of a checkerboard; raises ``BadInput`` if it is not seen."""
+    meta = probe_video(video)
+    total = meta["frames"] or 300
+    stride = max(1, total // (3 * max_views))
+    obj = board_points(pattern, square_m)
+    views, size = [], None
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 40, 1e-4)
+    for k, (_, frame) in enumerate(iter_frames(video)):
+        if k % stride or len(views) >= max_views:
+            continue
+        gray = cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY)
+        size = gray.shape[::-1]
+        ok, corners = cv2.findChessboardCorners(gray, pattern, None)
+        if ok:
+            views.append(cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1), criteria))
+    if len(views) < 3:
+        raise BadInput(
+            f"{video}: a {pattern[0]}x{pattern[1]} checkerboard was found in "
+            f"{len(views)} frames (need at least 3)"
+        )
+    rms, K, dist, rvecs, _ = cv2.calibrateCamera([obj] * len(views), views, size, None, None)
+    # the most frontal view gives the plane's scale: px per metre on the board
+    tilts = [abs(cv2.Rodrigues(r)[0][2, 2]) for r in rvecs]
+    best = int(np.argmax(tilts))
+    undist = cv2.undistortPoints(views[best], K, dist, P=K).reshape(-1, 2)
+    cols = pattern[0]
+    grid = undist.reshape(pattern[1], cols, 2)
+    step = np.concatenate(
+        [
+            np.linalg.norm(np.diff(grid, axis=1), axis=-1).ravel(),
+            np.linalg.norm(np.diff(grid, axis=0), axis=-1).ravel(),
+        ]
+    )
+    return {
+        "camera_matrix": K.tolist(),
+        "dist_coeffs": dist.ravel().tolist(),
+        "image_size": list(size),
+        "rms_reprojection_px": float(rms),
+        "views": len(views),
+        "px_per_m": float(np.median(step) / square_m),
+        "pattern": list(pattern),
+        "square_m": square_m,
+    }
+
+
+def write_calibration(path: str | os.PathLike, calibration: dict) -> None:
+    write_text_atomic(path, json.dumps(calibration, indent=2) + "\n")
+
+
+def undistort_pixels(uv: np.ndarray, calibration: dict) -> np.ndarray:
+    """Marker pixels ``(..., 2)`` with the lens distortion removed (same camera matrix)."""
+    K = np.asarray(calibration["camera_matrix"], dtype=float)
+    dist = np.asarray(calibration["dist_coeffs"], dtype=float)
+    flat = uv.reshape(-1, 2)
+    ok = np.all(np.isfinite(flat), axis=1)
+    out = np.full_like(flat, np.nan)
+    if ok.any():
+        pts = flat[ok].astype(np.float64).reshape(-1, 1, 2)
+        out[ok] = cv2.undistortPoints(pts, K, dist, P=K).reshape(-1, 2)
+    return out.reshape(uv.shape)

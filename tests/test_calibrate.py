@@ -1,0 +1,81 @@
+"""Lens calibration from a synthetic checkerboard video with known intrinsics."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from pipeline.cli import main
+from pipeline.render.video import VideoWriter
+from pipeline.track.calibrate import board_points, undistort_pixels
+
+K = np.array([[820.0, 0.0, 478.0], [0.0, 820.0, 272.0], [0.0, 0.0, 1.0]])
+DIST = np.array([-0.18, 0.06, 0.0, 0.0, 0.0])
+PATTERN, SQUARE = (9, 6), 0.03
+
+
+def board_video(path, n=24, seed=3):
+    """A 10 x 7 square board in ``n`` poses, drawn through the distorting camera."""
+    rng = np.random.default_rng(seed)
+    # every square's corners (the inner corners plus the outer border), board frame
+    cols, rows = PATTERN[0] + 1, PATTERN[1] + 1
+    grid = np.mgrid[-1:cols, -1:rows].T.reshape(-1, 2).astype(float) * SQUARE
+    obj = np.hstack([grid, np.zeros((len(grid), 1))])
+    with VideoWriter(path, width=960, height=544, fps=10, crf=12) as writer:
+        for k in range(n):
+            rvec = np.zeros(3) if k == 0 else rng.normal(0, 0.25, 3)  # one frontal view
+            tvec = np.array(
+                [rng.uniform(-0.12, 0.02), rng.uniform(-0.1, 0.0), rng.uniform(0.7, 1.0)]
+            )
+            img = np.full((544, 960, 3), 255, np.uint8)
+            px, _ = cv2.projectPoints(obj, rvec, tvec, K, DIST)
+            px = px.reshape(rows + 1, cols + 1, 2)
+            for i in range(rows):
+                for j in range(cols):
+                    if (i + j) % 2 == 0:
+                        quad = np.array([px[i, j], px[i, j + 1], px[i + 1, j + 1], px[i + 1, j]])
+                        cv2.fillConvexPoly(
+                            img,
+                            np.round(quad * 16).astype(np.int32),
+                            (20, 20, 20),
+                            cv2.LINE_AA,
+                            shift=4,
+                        )
+            writer.write(img)
+
+
+def test_calibration_recovers_the_camera(tmp_path, capsys):
+    video = tmp_path / "board.mp4"
+    board_video(video)
+    out = tmp_path / "cal.json"
+    assert (
+        main(
+            ["calibrate", str(video), "-o", str(out), "--pattern", "9x6", "--square-m", str(SQUARE)]
+        )
+        == 0
+    )
+    cal = json.loads(out.read_text())
+    assert cal["views"] >= 10
+    assert cal["rms_reprojection_px"] < 0.5
+    Kf = np.asarray(cal["camera_matrix"])
+    assert Kf[0, 0] == pytest.approx(820.0, rel=0.02)
+    assert Kf[0, 2] == pytest.approx(478.0, abs=8)
+    # undistorting distorted projections gives the pinhole projections back
+    pts = board_points(PATTERN, SQUARE)
+    dist_px, _ = cv2.projectPoints(pts, np.zeros(3), np.array([-0.1, -0.05, 0.8]), K, DIST)
+    pin_px, _ = cv2.projectPoints(pts, np.zeros(3), np.array([-0.1, -0.05, 0.8]), K, None)
+    und = undistort_pixels(dist_px.reshape(-1, 2), cal)
+    assert np.max(np.abs(und - pin_px.reshape(-1, 2))) < 1.0
+    # the frontal view's scale: f / z px per metre (z ~ 0.7 .. 1.0 m)
+    assert 800 < cal["px_per_m"] < 1250
+
+
+def test_no_board_is_one_line(tmp_path, capsys):
+    video = tmp_path / "blank.mp4"
+    with VideoWriter(video, width=64, height=64, fps=10) as w:
+        for _ in range(5):
+            w.write(np.full((64, 64, 3), 200, np.uint8))
+    assert main(["calibrate", str(video), "-o", str(tmp_path / "c.json")]) == 2
+    assert "checkerboard" in capsys.readouterr().err
+    assert not (tmp_path / "c.json").exists()
