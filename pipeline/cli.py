@@ -58,9 +58,20 @@ def _progress(total: int, desc: str):
     return bar.update, bar.close
 
 
+def _render(motion, path, options, ghost, desc: str) -> dict:
+    """``render_motion`` with a progress bar on a terminal."""
+    from .render.clip import output_times, render_motion
+
+    update, close = _progress(len(output_times(motion, options.fps)), desc)
+    try:
+        return render_motion(motion, path, options=options, ghost=ghost, progress=update)
+    finally:
+        close()
+
+
 def cmd_render(args) -> int:
     from .motion_io import read_motion
-    from .render.clip import RenderOptions, output_times, render_motion
+    from .render.clip import RenderOptions
 
     motion = read_motion(args.motion)
     ghost = read_motion(args.ghost) if args.ghost else None
@@ -73,11 +84,7 @@ def cmd_render(args) -> int:
         samples=args.msaa,
         near_side="l" if motion.source.get("mirrored") else "r",
     )
-    update, close = _progress(len(output_times(motion, args.fps)), "render")
-    try:
-        info = render_motion(motion, args.output, options=options, ghost=ghost, progress=update)
-    finally:
-        close()
+    info = _render(motion, args.output, options, ghost, "render")
     print(
         f"{args.output}: {info['frames']} frames {w}x{h} in {info['seconds']:.1f} s "
         f"({info['fps']:.0f} fps)"
@@ -123,7 +130,7 @@ def cmd_demo(args) -> int:
     import json
 
     from .motion_io import read_motion
-    from .render.clip import RenderOptions, render_motion
+    from .render.clip import RenderOptions
     from .track import track_video
 
     samples = REPO_ROOT / "sample_videos"
@@ -142,13 +149,7 @@ def cmd_demo(args) -> int:
     # 2. render the tracked motion, the clean gait as a translucent ghost
     motion = read_motion(out / "track" / "motion.csv")
     ghost = read_motion(clean) if clean.is_file() else None
-    update, close = _progress(motion.n_frames, "render")
-    try:
-        info = render_motion(
-            motion, out / "clip.mp4", options=RenderOptions(), ghost=ghost, progress=update
-        )
-    finally:
-        close()
+    info = _render(motion, out / "clip.mp4", RenderOptions(), ghost, "render")
     print(
         f"demo: tracked {video.name} ({report['frames']} frames) -> {out / 'track'}/ "
         "(markers.csv, markers.trc, motion.csv/json, overlay.mp4, track_report.json)"

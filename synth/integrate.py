@@ -255,9 +255,10 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
                     done = True
                     break
                 if g0 * g1 < 0.0 or g1 == 0.0:
+                    # bisection on the step length; the last pass integrates to hi
                     lo, hi = 0.0, h
-                    for _ in range(60):
-                        mid = 0.5 * (lo + hi)
+                    for it in range(61):
+                        step = hi if it == 60 else 0.5 * (lo + hi)
                         trial[:] = y0
                         _rk4(
                             ops,
@@ -267,7 +268,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
                             n,
                             trial,
                             t,
-                            mid,
+                            step,
                             ctrl,
                             x,
                             stack,
@@ -277,29 +278,11 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
                             k4,
                             tmp,
                         )
-                        if (trial[n + dof] - v_target) * g0 > 0.0:
-                            lo = mid
-                        else:
-                            hi = mid
-                    trial[:] = y0
-                    _rk4(
-                        ops,
-                        args,
-                        starts,
-                        gain,
-                        n,
-                        trial,
-                        t,
-                        hi,
-                        ctrl,
-                        x,
-                        stack,
-                        k1,
-                        k2,
-                        k3,
-                        k4,
-                        tmp,
-                    )
+                        if it < 60:
+                            if (trial[n + dof] - v_target) * g0 > 0.0:
+                                lo = step
+                            else:
+                                hi = step
                     res[c, 0] = t + hi
                     res[c, 1:] = trial
                     done = True
