@@ -76,7 +76,7 @@ def detect_markers(
     (px) and the peak membership of each blob.
     """
     f = CANDIDATE_FACTOR
-    small = cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_AREA)
+    small = cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_LINEAR)
     hsv_small = cv2.cvtColor(small, cv2.COLOR_RGB2HSV)
     h_full, w_full = frame_rgb.shape[:2]
     out = {}
@@ -109,15 +109,14 @@ def detect_markers(
                 keep = cv2.dilate((sub == core).astype(np.uint8), np.ones((3, 3), np.uint8))
                 m = m * keep
             win = np.clip(m - floor, 0.0, None)
-            total = win.sum()
-            if not total > 0:
+            mom = cv2.moments(win)  # the weighted centroid, in C
+            if not mom["m00"] > 0:
                 continue
-            vv, uu = np.mgrid[y0:y1, x0:x1]
             found.append(
                 (
-                    (win * uu).sum() / total,
-                    (win * vv).sum() / total,
-                    float((m > threshold).sum()),
+                    x0 + mom["m10"] / mom["m00"],
+                    y0 + mom["m01"] / mom["m00"],
+                    float(inside.sum()),
                     float(m.max()),
                 )
             )
