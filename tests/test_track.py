@@ -33,9 +33,12 @@ def test_walk_scuff_against_truth(tmp_path):
     report, truth, tracked, err, visible, filled, m, t, d = _score(
         SAMPLES / "walk_scuff.mp4", tmp_path
     )
-    assert visible.sum() >= 0.99 * (truth.status == MEASURED).sum()  # nearly every disc found
+    seen = truth.status == MEASURED
+    # nearly every visible disc is measured (partly hidden ones are dropped and filled)
+    assert visible.sum() >= 0.97 * seen.sum()
+    assert np.all(tracked.status[seen] != -1)
     rms = np.sqrt(np.mean(err[visible] ** 2))
-    assert rms <= 0.6  # measured 0.53 px (issue 3 aims at 0.5)
+    assert rms <= 0.6  # measured 0.515 px (issue 3 aims at 0.5)
     assert np.percentile(err[visible], 99) <= 1.5
     assert err[tracked.status == MEASURED].max() < 8  # no marker carries another's name
     assert np.sqrt(np.mean(err[filled] ** 2)) <= 3.0

@@ -33,6 +33,7 @@ class TrackConfig:
     max_gap_s: float = 0.25
     contact_threshold_m: float = 0.02
     min_area_px: int = 6
+    min_visible_fraction: float = 0.6  # of a marker's usual blob area, else not measured
 
     def __post_init__(self) -> None:
         missing = [m for m in MARKERS if m not in self.colours]
@@ -64,6 +65,7 @@ def read_track_config(path: str | os.PathLike | None) -> TrackConfig:
         "max_gap_s",
         "contact_threshold_m",
         "min_area_px",
+        "min_visible_fraction",
     }
     unknown = set(doc) - known
     if unknown:

@@ -68,14 +68,23 @@ class GroupTracker:
         return self.last + self.velocity * np.minimum(self.missed, self.coast_frames)[:, None]
 
     def update(self, detections: np.ndarray) -> np.ndarray:
-        """Positions ``(n, 2)`` of this frame (NaN where not seen) from detections ``(k, 2)``."""
+        """Rows ``(n, c)`` of this frame (NaN where not seen) from detections ``(k, c)``.
+
+        Columns 0 and 1 are the position (px); further columns (e.g. the blob's area)
+        travel with the assignment.
+        """
         n = len(self.names)
+        rows_in = detections
+        detections = rows_in[:, :2]
+        out_rows = np.full((n, rows_in.shape[1]), np.nan)
         out = np.full((n, 2), np.nan)
+        chosen = np.full(n, -1)
         alive = self.missed <= self.coast_frames
         if len(detections) == n and (not alive.all() or n == 1):
             labels = geometric_labels(self.names, detections)
             if labels is not None:
                 for j, name in enumerate(self.names):
+                    chosen[j] = labels[name]
                     out[j] = detections[labels[name]]
         elif alive.any() and len(detections):
             pred = self._predict()
@@ -86,6 +95,7 @@ class GroupTracker:
             r, c = linear_sum_assignment(cost)
             for i, k in zip(r, c, strict=True):
                 if cost[i, k] < 1e6:
+                    chosen[rows[i]] = k
                     out[rows[i]] = detections[k]
         seen = np.isfinite(out[:, 0])
         if seen.all() and n > 1:
@@ -93,9 +103,10 @@ class GroupTracker:
             if not geometry_ok(full):
                 labels = geometric_labels(self.names, out.copy())
                 if labels is not None:
-                    src = out.copy()
+                    src, src_k = out.copy(), chosen.copy()
                     for j, name in enumerate(self.names):
                         out[j] = src[labels[name]]
+                        chosen[j] = src_k[labels[name]]
         # the track state: velocity from consecutive measurements only
         for j in range(n):
             if seen[j]:
@@ -107,4 +118,6 @@ class GroupTracker:
                 self.missed[j] = 0
             else:
                 self.missed[j] += 1
-        return out
+        for j in np.flatnonzero(chosen >= 0):
+            out_rows[j] = rows_in[chosen[j]]
+        return out_rows

@@ -57,9 +57,9 @@ def label_video(
     t0 = time.perf_counter()
 
     def label(t, dets) -> None:
-        row = np.full((len(MARKERS), 2), np.nan)
+        row = np.full((len(MARKERS), 3), np.nan)  # u, v, blob area
         for rgb, names in groups.items():
-            pos = trackers[str(rgb)].update(dets[str(rgb)][:, :2])
+            pos = trackers[str(rgb)].update(dets[str(rgb)][:, :3])
             for j, name in enumerate(names):
                 row[MARKERS.index(name)] = pos[j]
         times.append(t)
@@ -118,6 +118,12 @@ def track_video(
     out = Path(out_dir)
     time_s, uv_raw, info = label_video(video, config, progress=progress)
     n = len(time_s)
+    # a disc much smaller than usual is partly hidden: its centroid is biased, so it
+    # is dropped and filled from its neighbours like any short gap
+    area = uv_raw[..., 2]
+    typical = np.nanmedian(area, axis=0)
+    partial = area < config.min_visible_fraction * typical[None]
+    uv_raw = np.where(partial[..., None], np.nan, uv_raw[..., :2])
     uv = np.stack([hampel(uv_raw[:, i]) for i in range(len(MARKERS))], axis=1)
     status = np.empty((n, len(MARKERS)), np.int8)
     long_gaps = {}
