@@ -10,6 +10,15 @@ from ..render.video import VideoWriter, iter_frames, probe_video
 from ..skeleton import SEGMENT_POINTS
 
 
+def _marker_rgb(name: str) -> tuple[int, int, int]:
+    """Overlay colour of a measured marker: yellow trunk, cyan left, red right."""
+    if name.endswith("_l"):
+        return (0, 220, 255)
+    if name.endswith("_r"):
+        return (255, 60, 60)
+    return (255, 230, 0)
+
+
 def write_overlay(video, path, table: MarkerTable) -> None:
     """Measured markers as filled rings, gap-filled ones hollow and orange."""
     meta = probe_video(video)
@@ -40,11 +49,22 @@ def write_overlay(video, path, table: MarkerTable) -> None:
             for name, i in index.items():
                 if not np.all(np.isfinite(uv[i])):
                     continue
-                colour = (0, 255, 255) if st[i] == MEASURED else (255, 140, 0)
-                thick = -1 if st[i] == MEASURED else max(1, int(scale))
-                cv2.circle(
-                    img, _pt(uv[i]), int(4 * scale * 16), colour, thick, cv2.LINE_AA, shift=4
-                )
+                # measured: a dot in the side's colour with a white ring (cyan left,
+                # red right, yellow trunk); gap-filled: a hollow orange ring
+                radius = int(4 * scale * 16)
+                if st[i] == MEASURED:
+                    cv2.circle(img, _pt(uv[i]), radius, _marker_rgb(name), -1, cv2.LINE_AA, shift=4)
+                    cv2.circle(img, _pt(uv[i]), radius, (255, 255, 255), 1, cv2.LINE_AA, shift=4)
+                else:
+                    cv2.circle(
+                        img,
+                        _pt(uv[i]),
+                        radius,
+                        (255, 140, 0),
+                        max(1, int(scale)),
+                        cv2.LINE_AA,
+                        shift=4,
+                    )
                 cv2.putText(
                     img,
                     name,
