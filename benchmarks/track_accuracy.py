@@ -70,14 +70,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         motion = read_motion(REPO / "sample_videos" / "walk_clean_motion.csv")
-        n = int(2.5 * motion.fps)
-        short = motion.with_(
-            time_s=motion.time_s[:n],
-            hip_xy_m=motion.hip_xy_m[:n],
-            angles_rad=motion.angles_rad[:n],
-            contact=motion.contact[:n],
-            phase=motion.phase[:n],
-        )
+        short = motion.frames(0, int(2.5 * motion.fps))
         for k, (name, (w, h, noise, seed, direction)) in enumerate(FRESH.items()):
             clips[name] = tmp / f"fresh{k}.mp4"
             film_motion(

@@ -107,6 +107,20 @@ class Motion:
         """Every joint and marker point, ``name -> (n_frames, 2)`` m."""
         return forward_kinematics(self.angles_rad, self.hip_xy_m, self.skeleton)
 
+    def frames(self, start: int, stop: int) -> Motion:
+        """The frames ``start:stop`` (times kept), with the events inside them."""
+        t = self.time_s[start:stop]
+        events = {k: [x for x in v if t[0] <= x <= t[-1]] for k, v in self.events.items()}
+        return replace(
+            self,
+            time_s=t,
+            hip_xy_m=self.hip_xy_m[start:stop],
+            angles_rad=self.angles_rad[start:stop],
+            contact=self.contact[start:stop],
+            phase=self.phase[start:stop],
+            events=events,
+        )
+
     def with_(self, **changes) -> Motion:
         """A copy with some fields replaced."""
         return replace(self, **changes)

@@ -98,3 +98,12 @@ def test_marker_placement_matches_kinematics():
         a, b = SEGMENT_POINTS[segment]
         assert np.allclose(pts[marker], pts[a] + frac * (pts[b] - pts[a]), atol=1e-12), marker
     assert set(MARKER_PLACEMENT) == set(MARKERS)
+
+
+def test_frames_slice_keeps_times_and_events():
+    m = standing_motion(20).with_(events={"heel_strike_l": [0.05, 0.1, 0.3]})
+    part = m.frames(5, 12)  # 5/60 .. 11/60 s
+    assert part.n_frames == 7
+    assert part.time_s[0] == m.time_s[5]
+    assert part.events["heel_strike_l"] == [0.1]
+    assert np.array_equal(part.angles_rad, m.angles_rad[5:12])

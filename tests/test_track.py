@@ -53,15 +53,7 @@ def test_walk_scuff_against_truth(tmp_path):
 
 
 def test_fresh_film_other_size_noise_direction(tmp_path):
-    motion = read_motion(SAMPLES / "walk_clean_motion.csv")
-    n = 150
-    short = motion.with_(
-        time_s=motion.time_s[:n],
-        hip_xy_m=motion.hip_xy_m[:n],
-        angles_rad=motion.angles_rad[:n],
-        contact=motion.contact[:n],
-        phase=motion.phase[:n],
-    )
+    short = read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 150)
     video = tmp_path / "clip.mp4"
     film_motion(
         short,
