@@ -26,7 +26,7 @@ import numpy as np
 from .integrate import KIND_PULSE, KIND_SLOPE
 from .model import ReducedModel
 from .shooting import ShootingError, bisect, check_monotonic, expand_bracket, newton
-from .simulate import Simulator
+from .simulate import Simulator, control_values
 
 FAMILIES = ("bang-bang", "bang-pause-bang", "bang-slope-bang")
 COSTS = ("u2", "work")  # sum of int u^2 dt, or of int |u q_dot| dt
@@ -96,14 +96,12 @@ class Solution:
 
     def sample(self, n: int = 201) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``t (n,)``, ``q (n, n_dof)``, ``q_dot (n, n_dof)``, ``u (n, n_dof)``."""
-        from .integrate import _control
-
         mv = self.movement
         sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
         t = np.linspace(0.0, self.T_s, n)
         states = sim.path(self.controls, self.T_s, t)
         k = mv.model.n_dof
-        u = np.array([[_control.py_func(row, ti) for row in self.controls] for ti in t])
+        u = np.array([control_values(self.controls, ti) for ti in t])
         return t, states[:, :k], states[:, k : 2 * k], u
 
     def params(self) -> dict[str, dict]:
@@ -523,14 +521,14 @@ def _final_error(mv: Movement, final: np.ndarray) -> float:
 def solve_time_optimal(mv: Movement, *, family: str = "bang-bang") -> Solution:
     """The time-optimal movement, all DOFs synchronised to finish at ``T_min``.
 
-    The slowest DOF keeps its bang-bang at full magnitude; the others are re-solved
-    at ``T_min`` with ``family`` (energy-efficient), so all finish together.
+    One DOF: its bang-bang at full magnitude. Several: every DOF is re-solved with
+    ``family`` at the smallest ``T >= T_min`` where all bounds hold (the slowest DOF
+    then runs at full magnitude), so all finish together.
     """
     t0 = time.perf_counter()
     T_min, ctrls, times = time_optimal(mv)
-    n = mv.model.n_dof
-    sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
-    if n == 1:
+    if mv.model.n_dof == 1:
+        sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
         final = sim.final(ctrls[None], np.array([T_min]))[0]
         return Solution(
             movement=mv,
@@ -566,7 +564,7 @@ def solve_time_optimal(mv: Movement, *, family: str = "bang-bang") -> Solution:
         work=sol.work,
         final_state_error=sol.final_state_error,
         solve_time_s=time.perf_counter() - t0,
-        evaluations=sim.evaluations,
+        evaluations=sol.evaluations,
         T_min_s=T_min,
         extra={"dof_times_s": times, **sol.extra},
     )

@@ -16,7 +16,8 @@ from . import integrate as k
 from .model import ReducedModel
 
 
-def _control_rows(ctrl: np.ndarray, t: float) -> np.ndarray:
+def control_values(ctrl: np.ndarray, t: float) -> np.ndarray:
+    """Every DOF's control ``(n_dof,)`` at time ``t`` from its rows ``(n_dof, 5)``."""
     out = np.empty(ctrl.shape[0])
     for i, row in enumerate(ctrl):
         out[i] = k._control.py_func(row, t)
@@ -99,7 +100,7 @@ class Simulator:
     # -- the Python integrator for callables ---------------------------------------------
     def _deriv(self, y: np.ndarray, t: float, ctrl: np.ndarray, lo: float, hi: float):
         n = self.n
-        u = _control_rows(ctrl, min(max(t, lo), hi))
+        u = control_values(ctrl, min(max(t, lo), hi))
         q, v = y[:n], y[n : 2 * n]
         a = self.model.gains * u - self.model.f(q, v)
         return np.concatenate([v, a, u * u, np.abs(u * v)])

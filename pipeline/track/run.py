@@ -88,7 +88,7 @@ def label_video(
         while pending:
             t_done, fut = pending.popleft()
             label(t_done, fut.result())
-    t_detect = time.perf_counter() - t0
+    t_detect = time.perf_counter() - t0  # decoding, detection and labelling together
     if not times:
         raise BadInput(f"{video}: the video has no frames")
     uv = np.asarray(tracks)
@@ -98,7 +98,7 @@ def label_video(
     never = [m for i, m in enumerate(MARKERS) if seen[:, i].mean() < 0.2]
     if len(never) > 4:
         raise BadInput(f"{video}: too few markers to label ({', '.join(never)} barely seen)")
-    return np.asarray(times), uv, {"detect_s": t_detect, "video": meta}
+    return np.asarray(times), uv, {"label_s": t_detect, "video": meta}
 
 
 def track_video(
@@ -219,7 +219,7 @@ def track_video(
         "events_s": events,
         "knee_flexion_peak_deg": {s: float(clinical[f"knee_flexion_{s}"].max()) for s in "lr"},
         "timings_s": {
-            "detect": info["detect_s"],
+            "decode_detect_label": info["label_s"],
             "overlay": t_overlay,
             "total": time.perf_counter() - t_start,
         },
