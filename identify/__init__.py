@@ -1,1 +1,27 @@
-"""PySINDy identification of the per-DOF reduced models (issue 4); no OpenCV or GL here."""
+"""PySINDy identification of the per-DOF reduced models ``q̈_i = u_i − f_i(q, q̇)``.
+
+No OpenCV or GL here. The public surface:
+
+* :class:`ReducedModelIdentifier` — the estimator (``fit(motion, control=None)``);
+* :func:`differentiate` and :data:`DERIVATIVE_METHODS` — pysindy's derivative methods;
+* :func:`read_control` — ``control.csv`` matched to a motion;
+* :func:`model_document`, :func:`equations_text`, :func:`plot_dof` — outputs.
+"""
+
+from .control_io import read_control
+from .derivatives import DEFAULT_METHOD, differentiate
+from .derivatives import METHODS as DERIVATIVE_METHODS
+from .identifier import PhaseModel, ReducedModelIdentifier
+from .report import equations_text, model_document, plot_dof
+
+__all__ = [
+    "DEFAULT_METHOD",
+    "DERIVATIVE_METHODS",
+    "PhaseModel",
+    "ReducedModelIdentifier",
+    "differentiate",
+    "equations_text",
+    "model_document",
+    "plot_dof",
+    "read_control",
+]

@@ -262,6 +262,66 @@ def cmd_solve(args) -> int:
     return 0
 
 
+def _options(text: str) -> dict[str, float]:
+    out = {}
+    for item in filter(None, (x.strip() for x in text.split(","))):
+        key, sep, value = item.partition("=")
+        try:
+            out[key.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            raise argparse.ArgumentTypeError(
+                f"options must look like key=1.5,other=2, got {text!r}"
+            )
+    return out
+
+
+def cmd_identify(args) -> int:
+    import json
+
+    from identify import (
+        ReducedModelIdentifier,
+        equations_text,
+        model_document,
+        plot_dof,
+        read_control,
+    )
+
+    from .atomic import atomic_paths
+    from .motion_io import read_motion
+
+    motion = read_motion(args.motion)
+    control = read_control(args.control, motion.time_s) if args.control else None
+    dofs = tuple(d.strip() for d in args.dofs.split(",") if d.strip()) if args.dofs else None
+    try:
+        est = ReducedModelIdentifier(
+            derivative=args.derivative,
+            derivative_params=args.derivative_options,
+            phases=args.phases,
+            dofs=dofs,
+        ).fit(motion, control)
+    except ValueError as exc:
+        raise BadInput(f"{args.motion}: {exc}") from None
+    source = {"motion": str(args.motion), "control": str(args.control) if args.control else None}
+    doc = model_document(est, source=source)
+    out = Path(args.output)
+    plots = [] if args.no_plot else [out.with_name(f"{out.stem}_{d}.png") for d in est.models_]
+    with atomic_paths(out, *plots) as tmps:
+        tmps[0].write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        for dof, tmp in zip(est.models_, tmps[1:], strict=False):
+            plot_dof(est, dof, tmp)
+    if args.print:
+        sys.stdout.write(equations_text(doc))
+    n_phases = sum(len(v) for v in est.models_.values())
+    print(
+        f"{args.output}: {len(est.models_)} DOF(s), {n_phases} phase model(s) in "
+        f"{est.fit_time_s_:.2f} s ({args.derivative} derivatives)"
+        + (f"; plots {out.stem}_<dof>.png" if plots else "")
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="rotosynth",
@@ -329,6 +389,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, help="also write angles and controls to a PNG")
     p.add_argument("--samples", type=int, default=101, help="trajectory samples in OUT.json")
     p.set_defaults(func=cmd_solve)
+
+    from identify.derivatives import DEFAULT_METHOD, METHODS
+
+    p = sub.add_parser("identify", help="identify the per-DOF reduced models (PySINDy)")
+    p.add_argument("motion", help="motion.csv (with its motion.json)")
+    p.add_argument("-o", "--output", required=True, help="MODEL.json (plots beside it)")
+    p.add_argument("--control", default=None, help="control.csv with time_s,u_<dof> columns")
+    p.add_argument("--derivative", choices=sorted(METHODS), default=DEFAULT_METHOD)
+    p.add_argument("--derivative-options", type=_options, default=None, help="e.g. window_s=0.12")
+    p.add_argument("--phases", choices=("auto", "gait", "whole"), default="auto")
+    p.add_argument("--dofs", default=None, help="comma-separated DOFs (default: all that move)")
+    p.add_argument("--print", action="store_true", help="print the identified equations")
+    p.add_argument("--no-plot", action="store_true", help="skip the per-DOF PNG plots")
+    p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("demo", help="run the pipeline on the committed sample video")
     p.add_argument("-o", "--output", default="demo_out", help="folder (default ./demo_out)")

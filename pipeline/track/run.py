@@ -154,10 +154,13 @@ def track_video(
     angles = segment_angles(complete)
     hip = complete["hip"]
     fps = 1.0 / np.median(np.diff(time_s))
+    smoothing = None
     if n > 15:
         b, a = butter(4, min(config.cutoff_hz / (fps / 2), 0.99))
         angles = filtfilt(b, a, angles, axis=0)
         hip = filtfilt(b, a, hip, axis=0)
+        # recorded so identification can filter its regressors the same way
+        smoothing = {"kind": "butterworth", "order": 4, "cutoff_hz": config.cutoff_hz}
     skeleton = Skeleton(
         {k: v / px_per_m for k, v in sk_px.segment_lengths_m.items()},
         tuple(v / px_per_m for v in sk_px.ankle_in_foot_m),
@@ -178,7 +181,7 @@ def track_video(
         phase=phase,
         events=events,
         source=source,
-        extra={"calibration": calibration},
+        extra={"calibration": calibration, **({"filter": smoothing} if smoothing else {})},
     )
     table = MarkerTable(
         names=MARKERS,

@@ -1,0 +1,376 @@
+"""``ReducedModelIdentifier``: per DOF and phase, ``q̈_i = Σ ξ_k θ_k(q, q̇) + u_i``.
+
+The estimator (scikit-learn style: ``__init__`` stores options, ``fit`` returns self,
+learned state ends in ``_``) runs, for every DOF that moves:
+
+1. velocities and accelerations of all angles (:mod:`identify.derivatives`);
+2. the DOF's phases and primitive movements (:mod:`identify.segments`);
+3. the candidate library (:mod:`identify.library`) and the control: a given control
+   column with a free gain per phase (SINDy with control), or else one unknown level
+   per primitive movement (the paper's piecewise-constant test control);
+4. weak-form rows inside each phase (:mod:`identify.weak`), all phases of the DOF as
+   one block-diagonal system, and the sparse fit (:mod:`identify.sparse`);
+5. fit metrics and the re-simulation of every movement (:mod:`identify.resim`).
+
+When the motion was low-passed (``motion.json`` ``filter``, written by ``track``), the
+control columns are passed through the same zero-lag filter before the fit
+(consistent filtering), so a measured, smoothed response is regressed on an equally
+smoothed input.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+from pipeline import SEGMENTS, Motion
+
+from .derivatives import DEFAULT_METHOD, differentiate, method_params
+from .library import NEIGHBOURS, CandidateLibrary, independent_columns
+from .resim import resimulate
+from .segments import dof_phase_labels, is_gait, primitive_movements, runs
+from .sparse import THRESHOLDS, sparse_fit
+from .weak import place_test_functions, weak_operators
+
+STILL_RANGE_RAD = np.radians(1.0)
+
+
+@dataclass(frozen=True)
+class PhaseModel:
+    """The identified model of one DOF in one phase (``model.json`` entry)."""
+
+    dof: str
+    phase: str
+    role: str | None
+    intervals_s: list
+    terms: list
+    coef: list
+    coef_std: list
+    inclusion: list
+    control: dict
+    fit: dict
+
+    def rhs(self) -> list:
+        """``[[term, coef], ...]`` with the control term last."""
+        out = [[t, c] for t, c in zip(self.terms, self.coef, strict=True)]
+        gain = self.control.get("gain", 1.0)
+        return [*out, [f"u_{self.dof}", gain]]
+
+
+class ReducedModelIdentifier:
+    """Identify the reduced per-DOF models of a motion.
+
+    Parameters
+    ----------
+    derivative : str
+        A method of :data:`identify.derivatives.METHODS`.
+    derivative_params : dict, optional
+        Its options.
+    phases : {"auto", "gait", "whole"}
+        One model per gait phase (``gait``), one for the clip (``whole``), or ``gait``
+        when both legs stand and swing in the clip (``auto``).
+    dofs : tuple of str, optional
+        DOFs to identify (default: every segment that moves more than 1°).
+    window_s : float
+        Width of the weak form's test functions.
+    min_movement_s : float
+        Primitive movements shorter than this are merged into a neighbour.
+    thresholds, n_folds, n_models, seed
+        Sparse regression (:func:`identify.sparse.sparse_fit`).
+    keep_gravity : bool
+        Keep the DOF's own gravity term ``cos(q_i)`` in every model (every segment has
+        weight; the data give its coefficient and sign) instead of letting the
+        threshold cut it.
+    """
+
+    def __init__(
+        self,
+        *,
+        derivative: str = DEFAULT_METHOD,
+        derivative_params: Mapping[str, float] | None = None,
+        phases: str = "auto",
+        dofs: tuple[str, ...] | None = None,
+        window_s: float = 0.27,
+        min_movement_s: float = 0.08,
+        thresholds: tuple[float, ...] = THRESHOLDS,
+        n_folds: int = 5,
+        n_models: int = 20,
+        seed: int = 0,
+        keep_gravity: bool = True,
+    ) -> None:
+        self.derivative = derivative
+        self.derivative_params = method_params(derivative, derivative_params)
+        if phases not in ("auto", "gait", "whole"):
+            raise ValueError("phases must be auto, gait or whole")
+        self.phases = phases
+        if dofs is not None and (not dofs or set(dofs) - set(SEGMENTS)):
+            raise ValueError(f"dofs must be among {', '.join(SEGMENTS)}")
+        self.dofs = dofs
+        if not (0 < window_s < 5 and 0 < min_movement_s < 5):
+            raise ValueError("window_s and min_movement_s must be in (0, 5) s")
+        self.window_s = window_s
+        self.min_movement_s = min_movement_s
+        self.thresholds = tuple(sorted(thresholds))
+        self.n_folds = n_folds
+        self.n_models = n_models
+        self.seed = seed
+        self.keep_gravity = keep_gravity
+
+    # -- public ---------------------------------------------------------------------------
+    def fit(self, motion: Motion, control: Mapping[str, np.ndarray] | None = None):
+        """Identify every DOF's models; ``control`` maps a DOF to ``(n_frames,)`` values
+        held from each frame to the next (a known control, as ``control.csv``)."""
+        t0 = time.perf_counter()
+        q = np.asarray(motion.angles_rad, float)
+        time_s = np.asarray(motion.time_s, float)
+        if not np.all(np.isfinite(q)):
+            raise ValueError("the motion's angles contain NaN or infinite values")
+        dt = np.diff(time_s)
+        dt_s = float(np.median(dt))
+        if np.max(np.abs(dt - dt_s)) > 0.01 * dt_s:
+            raise ValueError("the motion's frames are not evenly spaced in time")
+        control = {k: np.asarray(v, float) for k, v in (control or {}).items()}
+        for dof, u in control.items():
+            if dof not in SEGMENTS or u.shape != time_s.shape or not np.all(np.isfinite(u)):
+                raise ValueError(f"control u_{dof}: one finite value per motion frame needed")
+        q_dot, q_ddot = differentiate(
+            q, time_s, method=self.derivative, params=self.derivative_params
+        )
+        values = {}
+        for i, name in enumerate(SEGMENTS):
+            values[name], values[f"{name}_dot"], values[f"{name}_ddot"] = (
+                q[:, i],
+                q_dot[:, i],
+                q_ddot[:, i],
+            )
+        gait = is_gait(motion) if self.phases == "auto" else self.phases == "gait"
+        if gait and (motion.phase is None or motion.contact is None):
+            raise ValueError("phases='gait' needs a motion with contacts and phases")
+        smooth = self._control_filter(motion, 1.0 / dt_s)
+        self._time = time_s
+        wanted = self.dofs or SEGMENTS
+        self.skipped_ = {}
+        self.models_ = {}
+        self.movements_ = {}
+        self.resim_ = {}
+        for dof in wanted:
+            span = np.ptp(q[:, SEGMENTS.index(dof)])
+            if span < STILL_RANGE_RAD:
+                self.skipped_[dof] = f"still (range {np.degrees(span):.2f} deg)"
+                continue
+            labels = dof_phase_labels(motion, dof, gait=gait)
+            models, movements, skipped = self._fit_dof(
+                dof, values, control.get(dof), labels, dt_s=dt_s, smooth=smooth
+            )
+            for key, why in skipped.items():
+                self.skipped_[f"{dof}/{key}"] = why
+            if models:
+                self.models_[dof] = models
+                self.movements_[dof] = movements
+            else:
+                self.skipped_[dof] = "no phase long enough for the weak form"
+        if not self.models_:
+            raise ValueError("no DOF could be identified (every angle is still or too short)")
+        self.gait_ = gait
+        self.time_s_ = time_s
+        self.values_ = values
+        self.fit_time_s_ = time.perf_counter() - t0
+        return self
+
+    # -- private --------------------------------------------------------------------------
+    @staticmethod
+    def _control_filter(motion: Motion, fps: float):
+        spec = dict(motion.extra).get("filter")
+        if not spec or spec.get("kind") != "butterworth":
+            return None
+        b, a = butter(int(spec.get("order", 4)), min(float(spec["cutoff_hz"]) / (fps / 2), 0.99))
+        return lambda x: filtfilt(b, a, x, axis=0) if len(x) > 3 * max(len(a), len(b)) else x
+
+    def _fit_dof(self, dof, values, u_given, labels, *, dt_s, smooth):
+        n = len(labels)
+        time_s = self._time
+        min_frames = max(3, round(self.min_movement_s / dt_s))
+        movements = primitive_movements(values[f"{dof}_ddot"], labels, min_frames=min_frames)
+        known = u_given is not None
+        # a still neighbour's terms would be constants: only moving neighbours count
+        moving = tuple(j for j in NEIGHBOURS[dof] if np.ptp(values[j]) >= STILL_RANGE_RAD)
+        terms, theta = CandidateLibrary(dof, moving, bias=known).evaluate(values)
+        # control columns per frame: the given control, or one indicator per movement
+        if known:
+            u_cols = u_given[:, None]
+        else:
+            u_cols = np.zeros((n, len(movements)))
+            for m, (_, a, b) in enumerate(movements):
+                u_cols[a:b, m] = 1.0
+        held = smooth is None
+        if not held:
+            u_cols = smooth(u_cols)
+        half = max(3, round(self.window_s / dt_s / 2))
+        keys = list(dict.fromkeys(lab for lab in labels if lab))
+        blocks, skipped = [], {}
+        for key in keys:
+            tests = place_test_functions(
+                [(a, b) for lab, a, b in runs(labels) if lab == key], half_width_frames=half
+            )
+            frames = labels == key
+            if len(tests) == 0:
+                skipped[key] = "every run shorter than the weak form's smallest window"
+                continue
+            lhs_w, smooth_w, held_w = weak_operators(tests, n, dt_s=dt_s)
+            c_w = held_w if held else smooth_w
+            if known:
+                c_idx = np.array([0]) if np.any(u_cols[frames, 0] != 0) else np.zeros(0, int)
+                f_idx = independent_columns(theta[frames])
+            else:
+                c_idx = np.array([m for m, mv in enumerate(movements) if mv[0] == key], int)
+                f_idx = independent_columns(theta[frames], base=u_cols[frames][:, c_idx])
+            a_c = c_w @ u_cols[:, c_idx]
+            touched = np.abs(a_c).sum(axis=0) > 0
+            c_idx, a_c = c_idx[touched], a_c[:, touched]
+            a_f = smooth_w @ theta[:, f_idx]
+            if len(tests) < len(f_idx) + len(c_idx) + 2:
+                skipped[key] = f"{len(tests)} weak-form rows for {len(f_idx) + len(c_idx)} unknowns"
+                continue
+            blocks.append((key, frames, lhs_w @ values[dof], a_f, a_c, f_idx, c_idx))
+        if not blocks:
+            return [], movements, skipped
+        n_rows = sum(len(blk[2]) for blk in blocks)
+        n_cols = sum(blk[3].shape[1] + blk[4].shape[1] for blk in blocks)
+        big_a = np.zeros((n_rows, n_cols))
+        big_b = np.zeros(n_rows)
+        exempt = np.zeros(n_cols, bool)
+        block_of_row = np.zeros(n_rows, int)
+        r = c = 0
+        spans = []
+        for k, (_, _, lhs, a_f, a_c, _, _) in enumerate(blocks):
+            nr, nf, nc = len(lhs), a_f.shape[1], a_c.shape[1]
+            big_a[r : r + nr, c : c + nf] = a_f
+            big_a[r : r + nr, c + nf : c + nf + nc] = a_c
+            exempt[c + nf : c + nf + nc] = True
+            if self.keep_gravity:
+                exempt[c : c + nf] = [terms[j] == f"cos({dof})" for j in blocks[k][5]]
+            big_b[r : r + nr] = lhs
+            block_of_row[r : r + nr] = k
+            spans.append((r, r + nr, c, c + nf, c + nf + nc))
+            r, c = r + nr, c + nf + nc
+        fit = sparse_fit(
+            big_a,
+            big_b,
+            exempt=exempt,
+            blocks=block_of_row,
+            thresholds=self.thresholds,
+            n_folds=self.n_folds,
+            n_models=self.n_models,
+            seed=self.seed,
+        )
+        models = []
+        for (key, frames, lhs, _, _, f_idx, c_idx), (r0, r1, c0, c1, c2) in zip(
+            blocks, spans, strict=True
+        ):
+            xi_f, xi_c = fit.coef[c0:c1], fit.coef[c1:c2]
+            pred = theta[frames][:, f_idx] @ xi_f + u_cols[frames][:, c_idx] @ xi_c
+            meas = values[f"{dof}_ddot"][frames]
+            r2 = 1.0 - np.sum((meas - pred) ** 2) / max(np.sum((meas - meas.mean()) ** 2), 1e-300)
+            heldout = fit.heldout[r0:r1]
+            bn = lhs
+            r2_h = 1.0 - np.sum((bn - heldout) ** 2) / max(np.sum((bn - bn.mean()) ** 2), 1e-300)
+            keep = xi_f != 0
+            phase, _, role = key.partition(":")
+            entry = {
+                "dof": dof,
+                "phase": phase,
+                "role": role or None,
+                "intervals_s": [
+                    [float(time_s[a]), float(self._end_time(b))]
+                    for lab, a, b in runs(labels)
+                    if lab == key
+                ],
+                "terms": [terms[j] for j in f_idx[keep]],
+                "coef": [float(x) for x in xi_f[keep]],
+                "coef_std": [float(x) for x in fit.coef_std[c0:c1][keep]],
+                "inclusion": [float(x) for x in fit.inclusion[c0:c1][keep]],
+                "fit": {
+                    "r2": float(r2),
+                    "r2_heldout": float(r2_h),
+                    "threshold": fit.threshold,
+                    "weak_rows": int(r1 - r0),
+                    "candidates": [terms[j] for j in f_idx],
+                },
+            }
+            if known:
+                gain = float(xi_c[0]) if len(xi_c) else 1.0
+                entry["control"] = {
+                    "kind": "given",
+                    "gain": gain,
+                    "gain_std": float(fit.coef_std[c1:c2][0]) if len(xi_c) else 0.0,
+                }
+            else:
+                levels = [
+                    [
+                        float(time_s[movements[m][1]]),
+                        float(self._end_time(movements[m][2])),
+                        float(u),
+                    ]
+                    for m, u in zip(c_idx, xi_c, strict=True)
+                ]
+                entry["control"] = {"kind": "piecewise_constant", "gain": 1.0, "levels": levels}
+            entry["_xi"] = (f_idx, xi_f, c_idx, xi_c)
+            models.append(entry)
+        self._validate(dof, models, movements, terms, u_cols, values, dt_s=dt_s, held=held)
+        out = []
+        for entry in models:
+            entry.pop("_xi")
+            out.append(PhaseModel(**entry))
+        return out, movements, skipped
+
+    def _end_time(self, b: int) -> float:
+        t = self._time
+        return t[b] if b < len(t) else t[-1] + (t[-1] - t[-2])
+
+    def _validate(self, dof, models, movements, terms, u_cols, values, *, dt_s, held):
+        """Re-simulate every movement of a fitted phase; RMS per movement into ``fit``."""
+        by_key = {(m["phase"] + (":" + m["role"] if m["role"] else "")): m for m in models}
+        chosen = [(k, mv) for k, mv in enumerate(movements) if mv[0] in by_key]
+        if not chosen:
+            return
+        n = len(values[dof])
+        coef = np.zeros((len(chosen), len(terms)))
+        drive = np.zeros((len(chosen), n))
+        for row, (_, (key, _, _)) in enumerate(chosen):
+            f_idx, xi_f, c_idx, xi_c = by_key[key]["_xi"]
+            coef[row, f_idx] = xi_f
+            drive[row] = u_cols[:, c_idx] @ xi_c
+        sims = resimulate(
+            dof,
+            [(a, b) for _, (_, a, b) in chosen],
+            terms,
+            coef,
+            drive,
+            values,
+            dt_s=dt_s,
+            held=held,
+        )
+        for m in models:
+            m["fit"]["movements"] = []
+        self.resim_[dof] = [(a, b, sim) for (_, (_, a, b)), sim in zip(chosen, sims, strict=True)]
+        sq = {}
+        for (_, (key, a, b)), sim in zip(chosen, sims, strict=True):
+            err = sim - values[dof][a:b]
+            with np.errstate(all="ignore"):
+                rms = float(np.sqrt(np.mean(err**2)))
+            if not np.isfinite(rms):  # an unstable model diverged: reported, not hidden
+                rms = float("inf")
+            entry = by_key[key]
+            entry["fit"]["movements"].append([float(self._time[a]), float(self._end_time(b)), rms])
+            sq.setdefault(key, []).append(err**2)
+        for key, parts in sq.items():
+            fit = by_key[key]["fit"]
+            with np.errstate(all="ignore"):
+                total = float(np.sqrt(np.mean(np.concatenate(parts))))
+            fit["resim_rms_rad"] = total if np.isfinite(total) else float("inf")
+            fit["resim_max_movement_rms_rad"] = max(x[2] for x in fit["movements"])
+            fit["resim_diverged"] = sum(not np.isfinite(x[2]) for x in fit["movements"])

@@ -1,0 +1,93 @@
+"""Validation by re-simulation: each identified DOF model integrated over its movements.
+
+Every primitive movement starts from the measured state ``(q, q̇)`` of its first frame
+and is integrated (RK4, one step per frame) with the identified ``f`` and control,
+while the other DOFs follow their measurements (interpolated linearly inside a step).
+All movements of a DOF are integrated together, as one batch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from synth.terms import parse_term
+
+
+def resimulate(
+    dof: str,
+    movements: list[tuple[int, int]],
+    terms: list[str],
+    coef: np.ndarray,
+    drive: np.ndarray,
+    values: Mapping[str, np.ndarray],
+    *,
+    dt_s: float,
+    held: bool,
+) -> list[np.ndarray]:
+    """Re-simulated angle of ``dof`` over each movement.
+
+    Parameters
+    ----------
+    dof : str
+    movements : list of (a, b)
+        Frame ranges ``[a, b)``.
+    terms : list of str
+        Terms of the right-hand side (without the control).
+    coef : (n_movements, n_terms) float
+        Coefficient of each term in the model of each movement's phase.
+    drive : (n_movements, n_frames) float, rad/s²
+        The control's contribution to ``q̈`` per frame, for each movement.
+    values : dict name -> (n_frames,) float
+        Measured angles, velocities and accelerations of every DOF.
+    held : bool
+        ``drive`` is held over each frame interval (else interpolated linearly).
+
+    Returns
+    -------
+    list of (b - a,) float arrays, rad
+    """
+    if not movements:
+        return []
+    parsed = [parse_term(t) for t in terms]
+    start = np.array([a for a, _ in movements])
+    length = np.array([b - a for a, b in movements])
+    n_frames = len(values[dof])
+    q = np.asarray(values[dof], float)[start].copy()
+    v = np.asarray(values[f"{dof}_dot"], float)[start].copy()
+    exo = {k: np.asarray(x, float) for k, x in values.items() if k not in (dof, f"{dof}_dot")}
+    rows = np.arange(len(movements))
+    out = np.zeros((len(movements), int(length.max())))
+    out[:, 0] = q
+
+    def accel(qb, vb, frame):
+        i0 = np.minimum(np.floor(frame).astype(int), n_frames - 1)
+        i1 = np.minimum(i0 + 1, n_frames - 1)
+        w = frame - i0
+        env = {k: x[i0] * (1 - w) + x[i1] * w for k, x in exo.items()}
+        env[dof], env[f"{dof}_dot"] = qb, vb
+        acc = np.zeros_like(qb)
+        for j, term in enumerate(parsed):
+            acc += coef[:, j] * np.broadcast_to(term(env), qb.shape)
+        if held:
+            return acc + drive[rows, np.minimum(np.floor(frame + 1e-9).astype(int), n_frames - 1)]
+        return acc + drive[rows, i0] * (1 - w) + drive[rows, i1] * w
+
+    with np.errstate(all="ignore"):  # an unstable model may diverge; the caller reports it
+        _integrate(accel, q, v, start, length, out, dt_s=dt_s, held=held)
+    return [out[m, : length[m]] for m in range(len(movements))]
+
+
+def _integrate(accel, q, v, start, length, out, *, dt_s, held):
+    for step in range(int(length.max()) - 1):
+        f0 = (start + step).astype(float)
+        # a held drive stays at its value of this interval through the whole step
+        fm, f1 = f0 + 0.5, f0 + (0.999999 if held else 1.0)
+        k1v, k1q = accel(q, v, f0), v
+        k2v, k2q = accel(q + 0.5 * dt_s * k1q, v + 0.5 * dt_s * k1v, fm), v + 0.5 * dt_s * k1v
+        k3v, k3q = accel(q + 0.5 * dt_s * k2q, v + 0.5 * dt_s * k2v, fm), v + 0.5 * dt_s * k2v
+        k4v, k4q = accel(q + dt_s * k3q, v + dt_s * k3v, f1), v + dt_s * k3v
+        q = q + dt_s / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        v = v + dt_s / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        out[:, step + 1] = q

@@ -1,0 +1,103 @@
+"""Where each DOF's model holds: its phases, and its primitive movements inside them.
+
+A leg DOF is in the gait phase of the frame (``DS``, or ``TO``/``SS``/``L``) and, outside
+double support, in the *swing* or *stance* role (the swing leg is the one off the
+ground in SS, the rear leg in TO, the front leg in L). The trunk has the phase only.
+A motion that is not a gait (a leg that never leaves the ground or never lands, as a
+swing from a fixed hip) is one phase, ``all``.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from pipeline import SIDES, Motion
+
+
+def is_gait(motion: Motion) -> bool:
+    """Both feet both stand and swing somewhere in the clip."""
+    if motion.contact is None or motion.phase is None:
+        return False
+    c = np.asarray(motion.contact)
+    return bool(np.all(c.max(axis=0) == 1) and np.all(c.min(axis=0) == 0))
+
+
+def swing_side(motion: Motion) -> np.ndarray:
+    """``(n_frames,)`` str: ``l``/``r`` for the leg in swing, ``""`` in DS, ``lr`` in flight."""
+    contact = np.asarray(motion.contact)
+    phase = np.asarray(motion.phase)
+    pts = motion.points()
+    mid_x = {s: 0.5 * (pts[f"heel_{s}"][:, 0] + pts[f"toe_{s}"][:, 0]) for s in SIDES}
+    front = np.where(mid_x["l"] >= mid_x["r"], "l", "r")
+    rear = np.where(front == "l", "r", "l")
+    side = np.full(len(phase), "", dtype="<U2")
+    ss = phase == "SS"
+    off_l, off_r = contact[:, 0] == 0, contact[:, 1] == 0
+    side[ss & off_l & ~off_r] = "l"
+    side[ss & off_r & ~off_l] = "r"
+    side[ss & off_l & off_r] = "lr"
+    side[phase == "TO"] = rear[phase == "TO"]
+    side[phase == "L"] = front[phase == "L"]
+    return side
+
+
+def dof_phase_labels(motion: Motion, dof: str, *, gait: bool) -> np.ndarray:
+    """``(n_frames,)`` str: the phase key of every frame for ``dof`` (``""`` = unknown).
+
+    Keys are ``all``; ``DS``, ``TO``, ``SS``, ``L`` (trunk); and ``DS`` or
+    ``<phase>:swing`` / ``<phase>:stance`` (legs).
+    """
+    n = len(motion.time_s)
+    if not gait:
+        return np.full(n, "all", dtype="<U10")
+    phase = np.asarray(motion.phase).astype("<U10")
+    if dof == "trunk":
+        return phase
+    side = swing_side(motion)
+    leg = dof[-1]
+    role = np.where(np.char.find(side, leg) >= 0, ":swing", ":stance")
+    labels = np.char.add(phase, role)
+    labels[phase == "DS"] = "DS"
+    labels[phase == ""] = ""
+    return labels
+
+
+def runs(labels: np.ndarray) -> list[tuple[str, int, int]]:
+    """Maximal runs ``(label, a, b)`` of equal labels, frames ``[a, b)``."""
+    labels = np.asarray(labels)
+    if len(labels) == 0:
+        return []
+    cuts = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    starts = np.r_[0, cuts]
+    ends = np.r_[cuts, len(labels)]
+    return [(str(labels[a]), int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
+
+
+def primitive_movements(
+    q_ddot: np.ndarray, labels: np.ndarray, *, min_frames: int
+) -> list[tuple[str, int, int]]:
+    """Segments ``(label, a, b)`` between sign changes of ``q_ddot`` inside each phase run.
+
+    ``q_ddot`` : (n_frames,) float. Segments shorter than ``min_frames`` are merged into
+    the previous one of the run (or the next, at a run's start); runs shorter than
+    ``min_frames`` stay whole.
+    """
+    out = []
+    for label, a, b in runs(labels):
+        if not label:
+            continue
+        sign = np.sign(q_ddot[a:b])
+        cuts = [a + int(i) + 1 for i in np.flatnonzero(sign[1:] * sign[:-1] < 0)]
+        bounds = [a, *cuts, b]
+        merged = [a]
+        for x in bounds[1:]:
+            if x - merged[-1] < min_frames and x != b:
+                continue
+            if x == b and x - merged[-1] < min_frames and len(merged) > 1:
+                merged[-1] = b
+                continue
+            merged.append(x)
+        out.extend((label, s, e) for s, e in itertools.pairwise(merged))
+    return out
