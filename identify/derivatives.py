@@ -10,7 +10,7 @@ finite_difference  ``FiniteDifference(order=2)``                               �
 savgol             ``SmoothedFiniteDifference`` (Savitzky–Golay smoother)       window_s, polyorder
 spline             ``SINDyDerivative(kind="spline")``, smoothing ``s = n σ²``    noise_rad
 kalman             ``SINDyDerivative(kind="kalman")``                           alpha
-trend_filtered     ``SINDyDerivative(kind="trend_filtered", order=2)``          alpha
+trend_filtered     ``SINDyDerivative(kind="trend_filtered", order=1)``          alpha
 =================  ==========================================================  =========
 
 The default, ``savgol`` with a 0.1 s window, had the lowest velocity and acceleration
@@ -71,7 +71,7 @@ METHODS: Mapping[str, DerivativeMethod] = {
     "trend_filtered": DerivativeMethod(
         {"alpha": 1e-4},
         lambda dt, n, *, alpha: ps.SINDyDerivative(
-            kind="trend_filtered", order=2, alpha=alpha, save_smooth=False
+            kind="trend_filtered", order=1, alpha=alpha, save_smooth=False
         ),
         5,
     ),

@@ -12,10 +12,9 @@ learned state ends in ``_``) runs, for every DOF that moves:
    one block-diagonal system, and the sparse fit (:mod:`identify.sparse`);
 5. fit metrics and the re-simulation of every movement (:mod:`identify.resim`).
 
-When the motion was low-passed (``motion.json`` ``filter``, written by ``track``), the
-control columns are passed through the same zero-lag filter before the fit
-(consistent filtering), so a measured, smoothed response is regressed on an equally
-smoothed input.
+A given control is taken as held from each frame to the next and integrated exactly
+against the test functions; optionally (``filter_control``) it is first passed through
+the zero-lag low-pass the tracker recorded in ``motion.json``.
 """
 
 from __future__ import annotations
@@ -31,7 +30,7 @@ from pipeline import SEGMENTS, Motion
 
 from .derivatives import DEFAULT_METHOD, differentiate, method_params
 from .library import NEIGHBOURS, CandidateLibrary, independent_columns
-from .resim import resimulate
+from .resim import resimulate, start_velocity
 from .segments import dof_phase_labels, is_gait, primitive_movements, runs
 from .sparse import THRESHOLDS, sparse_fit
 from .weak import place_test_functions, weak_operators
@@ -85,6 +84,12 @@ class ReducedModelIdentifier:
         Keep the DOF's own gravity term ``cos(q_i)`` in every model (every segment has
         weight; the data give its coefficient and sign) instead of letting the
         threshold cut it.
+    filter_control : bool
+        Pass the control columns through the motion's recorded low-pass (``motion.json``
+        ``filter``) before the fit (consistent filtering). Off by default: the weak
+        form's test functions already low-pass both sides, and on the tracked
+        swing_known clip the held, unfiltered control gave the true terms within 2.1 %
+        while the filtered one let two spurious terms in.
     """
 
     def __init__(
@@ -101,6 +106,7 @@ class ReducedModelIdentifier:
         n_models: int = 20,
         seed: int = 0,
         keep_gravity: bool = True,
+        filter_control: bool = False,
     ) -> None:
         self.derivative = derivative
         self.derivative_params = method_params(derivative, derivative_params)
@@ -119,6 +125,7 @@ class ReducedModelIdentifier:
         self.n_models = n_models
         self.seed = seed
         self.keep_gravity = keep_gravity
+        self.filter_control = filter_control
 
     # -- public ---------------------------------------------------------------------------
     def fit(self, motion: Motion, control: Mapping[str, np.ndarray] | None = None):
@@ -150,7 +157,7 @@ class ReducedModelIdentifier:
         gait = is_gait(motion) if self.phases == "auto" else self.phases == "gait"
         if gait and (motion.phase is None or motion.contact is None):
             raise ValueError("phases='gait' needs a motion with contacts and phases")
-        smooth = self._control_filter(motion, 1.0 / dt_s)
+        smooth = self._control_filter(motion, 1.0 / dt_s) if self.filter_control else None
         self._time = time_s
         wanted = self.dofs or SEGMENTS
         self.skipped_ = {}
@@ -194,7 +201,9 @@ class ReducedModelIdentifier:
         n = len(labels)
         time_s = self._time
         min_frames = max(3, round(self.min_movement_s / dt_s))
-        movements = primitive_movements(values[f"{dof}_ddot"], labels, min_frames=min_frames)
+        movements = primitive_movements(
+            values[f"{dof}_ddot"], labels, min_frames=min_frames, q=values[dof]
+        )
         known = u_given is not None
         # a still neighbour's terms would be constants: only moving neighbours count
         moving = tuple(j for j in NEIGHBOURS[dof] if np.ptp(values[j]) >= STILL_RANGE_RAD)
@@ -275,9 +284,13 @@ class ReducedModelIdentifier:
             pred = theta[frames][:, f_idx] @ xi_f + u_cols[frames][:, c_idx] @ xi_c
             meas = values[f"{dof}_ddot"][frames]
             r2 = 1.0 - np.sum((meas - pred) ** 2) / max(np.sum((meas - meas.mean()) ** 2), 1e-300)
-            heldout = fit.heldout[r0:r1]
-            bn = lhs
-            r2_h = 1.0 - np.sum((bn - heldout) ** 2) / max(np.sum((bn - bn.mean()) ** 2), 1e-300)
+            seen = np.isfinite(fit.heldout[r0:r1])
+            bn, heldout = lhs[seen], fit.heldout[r0:r1][seen]
+            r2_h = (
+                1.0 - np.sum((bn - heldout) ** 2) / max(np.sum((bn - bn.mean()) ** 2), 1e-300)
+                if seen.sum() > 2
+                else float("nan")
+            )
             keep = xi_f != 0
             phase, _, role = key.partition(":")
             entry = {
@@ -353,6 +366,7 @@ class ReducedModelIdentifier:
             values,
             dt_s=dt_s,
             held=held,
+            v0=[start_velocity(values[dof], a, b, dt_s=dt_s) for _, (_, a, b) in chosen],
         )
         for m in models:
             m["fit"]["movements"] = []
@@ -362,11 +376,11 @@ class ReducedModelIdentifier:
             err = sim - values[dof][a:b]
             with np.errstate(all="ignore"):
                 rms = float(np.sqrt(np.mean(err**2)))
-            if not np.isfinite(rms):  # an unstable model diverged: reported, not hidden
-                rms = float("inf")
+                if not np.isfinite(rms):  # an unstable model diverged: reported, not hidden
+                    rms = float("inf")
+                sq.setdefault(key, []).append(err**2)
             entry = by_key[key]
             entry["fit"]["movements"].append([float(self._time[a]), float(self._end_time(b)), rms])
-            sq.setdefault(key, []).append(err**2)
         for key, parts in sq.items():
             fit = by_key[key]["fit"]
             with np.errstate(all="ignore"):

@@ -145,7 +145,7 @@ def independent_columns(
     """
     n_rows, n_terms = theta.shape
     scale = np.sqrt(np.mean(theta**2, axis=0))
-    tiny = 1e-12 * max(float(scale.max()), 1e-300)
+    tiny = 1e-6 * max(float(scale.max()), 1e-300)
     chosen: list[int] = []
     ones = np.ones((n_rows, 1)) if base is None or base.shape[1] == 0 else base
     has_constant = False

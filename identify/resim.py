@@ -25,6 +25,7 @@ def resimulate(
     *,
     dt_s: float,
     held: bool,
+    v0: np.ndarray | None = None,
 ) -> list[np.ndarray]:
     """Re-simulated angle of ``dof`` over each movement.
 
@@ -43,6 +44,8 @@ def resimulate(
         Measured angles, velocities and accelerations of every DOF.
     held : bool
         ``drive`` is held over each frame interval (else interpolated linearly).
+    v0 : (n_movements,) float, optional
+        Initial velocities (default: the measured ``<dof>_dot`` at each start).
 
     Returns
     -------
@@ -55,7 +58,7 @@ def resimulate(
     length = np.array([b - a for a, b in movements])
     n_frames = len(values[dof])
     q = np.asarray(values[dof], float)[start].copy()
-    v = np.asarray(values[f"{dof}_dot"], float)[start].copy()
+    v = np.asarray(values[f"{dof}_dot"], float)[start].copy() if v0 is None else np.array(v0)
     exo = {k: np.asarray(x, float) for k, x in values.items() if k not in (dof, f"{dof}_dot")}
     rows = np.arange(len(movements))
     out = np.zeros((len(movements), int(length.max())))
@@ -91,3 +94,17 @@ def _integrate(accel, q, v, start, length, out, *, dt_s, held):
         q = q + dt_s / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
         v = v + dt_s / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
         out[:, step + 1] = q
+
+
+def start_velocity(q: np.ndarray, a: int, b: int, *, dt_s: float, frames: int = 6) -> float:
+    """Velocity at frame ``a`` from a one-sided cubic through the movement's first frames.
+
+    Inside a movement the control is one level, so ``q`` is smooth there; the kink of
+    ``q̇`` at the switch that starts it would bias a centred derivative.
+    """
+    k = min(frames, b - a)
+    if k < 3:
+        return float((q[min(a + 1, len(q) - 1)] - q[a]) / dt_s) if len(q) > 1 else 0.0
+    t = np.arange(k) * dt_s
+    coef = np.polynomial.polynomial.polyfit(t, q[a : a + k], min(3, k - 1))
+    return float(coef[1])

@@ -75,21 +75,42 @@ def runs(labels: np.ndarray) -> list[tuple[str, int, int]]:
     return [(str(labels[a]), int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
 
 
+def _mid_jump(second_diff: np.ndarray, cut: int, a: int, b: int) -> int:
+    """The frame of ``cut - 1 .. cut + 1`` that sits mid-way in the jump of ``q̈``.
+
+    A control switch at frame ``k`` leaves ``q̈`` samples ``A, (A + B)/2, B`` at
+    ``k - 1, k, k + 1`` in the second difference of ``q``, so ``k`` is the frame whose
+    value is closest to the mean of its neighbours.
+    """
+    best, best_gap = cut, np.inf
+    for k in (cut - 1, cut, cut + 1):
+        if a < k < b - 1:
+            gap = abs(second_diff[k] - 0.5 * (second_diff[k - 1] + second_diff[k + 1]))
+            if gap < best_gap:
+                best, best_gap = k, gap
+    return best
+
+
 def primitive_movements(
-    q_ddot: np.ndarray, labels: np.ndarray, *, min_frames: int
+    q_ddot: np.ndarray, labels: np.ndarray, *, min_frames: int, q: np.ndarray | None = None
 ) -> list[tuple[str, int, int]]:
     """Segments ``(label, a, b)`` between sign changes of ``q_ddot`` inside each phase run.
 
-    ``q_ddot`` : (n_frames,) float. Segments shorter than ``min_frames`` are merged into
-    the previous one of the run (or the next, at a run's start); runs shorter than
-    ``min_frames`` stay whole.
+    ``q_ddot`` : (n_frames,) float. With the angle ``q`` : (n_frames,) given, each cut is
+    moved (by at most a frame) to the middle of the jump in ``q``'s second difference,
+    where a switch of a piecewise-constant control lies. Segments shorter than
+    ``min_frames`` are merged into the previous one of the run (or the next, at a run's
+    start); runs shorter than ``min_frames`` stay whole.
     """
+    second = None if q is None else np.gradient(np.gradient(np.asarray(q, float)))
     out = []
     for label, a, b in runs(labels):
         if not label:
             continue
         sign = np.sign(q_ddot[a:b])
         cuts = [a + int(i) + 1 for i in np.flatnonzero(sign[1:] * sign[:-1] < 0)]
+        if second is not None:
+            cuts = sorted({_mid_jump(second, c, a, b) for c in cuts})
         bounds = [a, *cuts, b]
         merged = [a]
         for x in bounds[1:]:

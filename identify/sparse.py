@@ -122,14 +122,21 @@ def sparse_fit(
     fold = _folds(len(bn), n_folds, chunk_rows)
     errors = np.zeros((len(thresholds), n_folds))
     predicted = np.zeros((len(thresholds), len(bn)))
+    valid = np.zeros(len(bn), bool)
     for f in range(n_folds):
         train, test = fold != f, fold == f
         if not test.any() or train.sum() <= a.shape[1]:
             continue
+        # rows needing an exempt column (a level) the training rows never see cannot
+        # be predicted: they are left out of the fold's error
+        unseen = np.abs(a_c[train]).sum(axis=0) == 0
+        scored = test & ~(np.abs(a_c[:, unseen]).sum(axis=1) > 0)
         for i, thr in enumerate(thresholds):
             xi_f, xi_c = _solve(a_f[train], a_c[train], bn[train], thr)
             predicted[i, test] = a_f[test] @ xi_f + a_c[test] @ xi_c
-            errors[i, f] = np.mean((bn[test] - predicted[i, test]) ** 2)
+            if scored.any():
+                errors[i, f] = np.mean((bn[scored] - predicted[i, scored]) ** 2)
+        valid[test] = scored[test]
     mean = errors.mean(axis=1)
     se = errors.std(axis=1, ddof=1) / np.sqrt(n_folds) if n_folds > 1 else np.zeros_like(mean)
     best = int(np.argmin(mean))
@@ -166,5 +173,5 @@ def sparse_fit(
         threshold=float(threshold),
         cv_error=mean,
         r2_heldout=float(r2_heldout),
-        heldout=predicted[pick] / row_scale,
+        heldout=np.where(valid, predicted[pick] / row_scale, np.nan),
     )

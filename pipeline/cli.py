@@ -146,13 +146,31 @@ def cmd_demo(args) -> int:
     # 1. track the sample video (its camera's scale stands in for a calibration)
     px_per_m = float(json.loads(camera.read_text(encoding="utf-8"))["px_per_m"])
     report = track_video(video, out / "track", px_per_m=px_per_m)
-    # 2. render the tracked motion, the clean gait as a translucent ghost
     motion = read_motion(out / "track" / "motion.csv")
+    # 2. identify the per-DOF reduced models of the tracked gait
+    from identify import ReducedModelIdentifier, model_document, plot_dof
+
+    from .atomic import atomic_paths
+
+    est = ReducedModelIdentifier().fit(motion)
+    model_path = out / "model.json"
+    plots = [out / f"model_{dof}.png" for dof in est.models_]
+    with atomic_paths(model_path, *plots) as tmps:
+        doc = model_document(est, source={"motion": str(out / "track" / "motion.csv")})
+        tmps[0].write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        for dof, tmp in zip(est.models_, tmps[1:], strict=True):
+            plot_dof(est, dof, tmp)
+    # 3. render the tracked motion, the clean gait as a translucent ghost
     ghost = read_motion(clean) if clean.is_file() else None
     info = _render(motion, out / "clip.mp4", RenderOptions(), ghost, "render")
     print(
         f"demo: tracked {video.name} ({report['frames']} frames) -> {out / 'track'}/ "
         "(markers.csv, markers.trc, motion.csv/json, overlay.mp4, track_report.json)"
+    )
+    n_phase = sum(len(v) for v in est.models_.values())
+    print(
+        f"demo: identified {len(est.models_)} DOFs x phases ({n_phase} models) in "
+        f"{est.fit_time_s_:.2f} s -> {model_path} (+ model_<dof>.png)"
     )
     print(
         f"demo: rendered the tracked gait with the clean gait as a ghost -> "

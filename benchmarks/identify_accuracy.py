@@ -1,0 +1,128 @@
+"""Identification accuracy on filmed and tracked clips (the issue's figures, printed).
+
+1. swing_known.mp4 tracked, with its known control: selected terms vs the true model,
+   coefficient errors, re-simulation RMS per primitive movement.
+2. The same true motion filmed again by the virtual camera at 3 other seeds and noise
+   levels (one right-to-left), tracked and identified: the same support?
+3. walk_clean.mp4 tracked, control unknown (piecewise-constant levels): per DOF and
+   phase R², held-out R², re-simulation RMS, and the sign of the own gravity term
+   ``cos(q)`` of the stance-phase trunk and the swing-phase thighs (physically < 0:
+   a segment's weight pulls it down about its proximal joint).
+
+    .venv/bin/python benchmarks/identify_accuracy.py
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
+
+from identify import ReducedModelIdentifier, read_control  # noqa: E402
+from pipeline.motion_io import read_motion  # noqa: E402
+from pipeline.samples import SWING_MODEL  # noqa: E402
+
+SAMPLES = REPO / "sample_videos"
+DOFS = ("thigh_r", "shank_r")
+TRUE = {d: {t: c for t, c in rhs if not t.startswith("u_")} for d, rhs in SWING_MODEL.items()}
+
+
+def cli(*args: str) -> None:
+    subprocess.run([sys.executable, "-m", "pipeline.cli", *args], check=True, capture_output=True)
+
+
+def track(video: Path, out: Path):
+    cli("track", str(video), "-o", str(out), "--height-m", "1.8", "--no-overlay")
+    return read_motion(out / "motion.csv")
+
+
+def swing_report(label: str, motion) -> bool:
+    full = read_motion(SAMPLES / "swing_known_motion.csv").time_s
+    n = len(motion.time_s)  # a re-filmed clip may end a frame earlier
+    control = {k: u[:n] for k, u in read_control(SAMPLES / "swing_known_control.csv", full).items()}
+    est = ReducedModelIdentifier(dofs=DOFS).fit(motion, control)
+    exact = True
+    for dof in DOFS:
+        (m,) = est.models_[dof]
+        same = set(m.terms) == set(TRUE[dof])
+        exact &= same
+        errs = [
+            f"{t} {c:+.4g} ({100 * (c / TRUE[dof][t] - 1):+.1f} %)"
+            if t in TRUE[dof]
+            else f"{t} {c:+.4g} (spurious)"
+            for t, c in zip(m.terms, m.coef, strict=True)
+        ]
+        worst = np.degrees(max(x[2] for x in m.fit["movements"]))
+        print(
+            f"  {label:28s} {dof}: support {'exact' if same else 'DIFFERENT'}; {', '.join(errs)}; "
+            f"gain {m.control['gain']:.4f}; re-sim RMS {np.degrees(m.fit['resim_rms_rad']):.2f} deg, "
+            f"worst movement {worst:.2f} deg ({len(m.fit['movements'])} movements)"
+        )
+    return exact
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        print("swing_known: true motion, noiseless")
+        truth = read_motion(SAMPLES / "swing_known_motion.csv")
+        swing_report("true motion", truth)
+        print("swing_known.mp4 tracked")
+        swing_report("swing_known.mp4 (seed 3)", track(SAMPLES / "swing_known.mp4", tmp / "sk"))
+        print("the same motion filmed at other seeds / noise levels, tracked")
+        same = 0
+        for seed, noise, direction in ((11, 2.0, "ltr"), (12, 4.0, "ltr"), (13, 3.0, "rtl")):
+            video = tmp / f"swing_{seed}.mp4"
+            cli(
+                "film",
+                str(SAMPLES / "swing_known_motion.csv"),
+                "-o",
+                str(video),
+                "--seed",
+                str(seed),
+                "--noise",
+                str(noise),
+                "--direction",
+                direction,
+            )
+            label = f"seed {seed}, noise {noise:g}, {direction}"
+            same += swing_report(label, track(video, tmp / f"t{seed}"))
+        print(f"  same support in {same} of 3 (aim: at least 2)")
+        print("walk_clean.mp4 tracked, control unknown (piecewise-constant levels)")
+        gait = track(SAMPLES / "walk_clean.mp4", tmp / "wc")
+        est = ReducedModelIdentifier().fit(gait)
+        print(
+            f"  identified in {est.fit_time_s_:.2f} s; skipped: {len(est.skipped_)} (TO runs of ~4 frames)"
+        )
+        for dof, models in est.models_.items():
+            for m in models:
+                resim = m.fit.get("resim_rms_rad", float("nan"))
+                grav = dict(zip(m.terms, m.coef, strict=True)).get(f"cos({dof})")
+                where = m.phase + (f"/{m.role}" if m.role else "")
+                print(
+                    f"  {dof:8s} {where:11s} R2 {m.fit['r2']:+.3f}  held-out R2 {m.fit['r2_heldout']:+.3f}  "
+                    f"re-sim RMS {np.degrees(resim):7.2f} deg  cos({dof}) coef "
+                    f"{'(dropped)' if grav is None else f'{grav:+.4g}'}  "
+                    f"{len(m.terms)} terms"
+                )
+        for dof, phase, role in (
+            ("trunk", "SS", None),
+            ("thigh_l", "SS", "swing"),
+            ("thigh_r", "SS", "swing"),
+        ):
+            m = next(x for x in est.models_[dof] if x.phase == phase and x.role == role)
+            c = dict(zip(m.terms, m.coef, strict=True)).get(f"cos({dof})", 0.0)
+            print(
+                f"  gravity sign, {dof} {phase}{'/' + role if role else ''}: cos coef {c:+.4g} -> "
+                f"{'right (negative)' if c < 0 else 'WRONG (positive)'}"
+            )
+
+
+if __name__ == "__main__":
+    main()
