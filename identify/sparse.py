@@ -149,6 +149,7 @@ def sparse_fit(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # EnsembleOptimizer draws its bags from numpy's legacy global state
+        saved = np.random.get_state()  # noqa: NPY002
         np.random.seed(seed)  # noqa: NPY002
         ens = ps.EnsembleOptimizer(
             _stlsq(threshold, max(int(0.7 * len(bn)), a.shape[1] + 1)),
@@ -156,6 +157,7 @@ def sparse_fit(
             n_models=n_models,
             n_subset=max(int(0.7 * len(bn)), a.shape[1] + 1),
         ).fit(r_f / scale, r_b)
+        np.random.set_state(saved)  # noqa: NPY002
     bags_f = np.array([np.asarray(c)[0] for c in ens.coef_list]) / scale
     bags_c = np.array([_exempt_coef(a_f, a_c, bn, x) for x in bags_f])
     coef = np.zeros(a.shape[1])
