@@ -13,9 +13,12 @@ kalman             ``SINDyDerivative(kind="kalman")``                           
 trend_filtered     ``SINDyDerivative(kind="trend_filtered", order=1)``          alpha
 =================  ==========================================================  =========
 
-The default, ``savgol`` with a 0.1 s window, had the lowest velocity and acceleration
-errors against the true motion of the tracked ``swing_known`` clip
-(``benchmarks/identify.py`` prints the comparison).
+The default, ``savgol`` with a 0.1 s window, was picked by measured error against the
+true swing (``benchmarks/identify.py``, figures in ``benchmarks/RESULTS.md``): on tracked
+(already low-passed) angles it ties with finite differences (0.026 rad/s velocity RMS);
+on raw angles with 0.3° noise it is 2× better than finite differences (0.10 rad/s);
+``kalman`` is better there still (0.043 rad/s) but 25× slower than the 2-s budget of a
+10-s clip allows.
 """
 
 from __future__ import annotations
