@@ -1,8 +1,8 @@
 """Identification speed and the derivative methods' errors.
 
-1. Speed: a 10-s, 60-fps gait (the walk_clean sample's true motion, whole strides
-   repeated, 0.3° Gaussian angle noise, then the tracker's 6 Hz zero-lag Butterworth)
-   identified with every DOF, every phase and 20-model ensembling; median of repeats.
+1. Speed: a 10-s, 60-fps gait (the walk_clean sample's true motion, one stride looped
+   as the samples are, 0.3° Gaussian angle noise, then the tracker's 6 Hz zero-lag
+   Butterworth) identified with every DOF, every phase and 20-model ensembling; median of repeats.
 2. Derivatives: each method of ``identify.derivatives`` on the tracked swing_known
    clip against the true velocity and acceleration of its simulation (RMS, and time).
 
@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -21,45 +20,28 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 # this script's own name would shadow the ``identify`` package: import from the repo root
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 
 from identify import DERIVATIVE_METHODS, ReducedModelIdentifier, differentiate  # noqa: E402
-from pipeline.motion import forward_kinematics  # noqa: E402
+from pipeline.film import prepare_motion  # noqa: E402
+from pipeline.filters import lowpass_record, zero_lag_lowpass  # noqa: E402
 from pipeline.motion_io import read_motion  # noqa: E402
-from pipeline.phases import gait_events, gait_phases  # noqa: E402
-from pipeline.samples import simulate_swing  # noqa: E402
+from pipeline.samples import looped_gait, simulate_swing, with_overground  # noqa: E402
+from pipeline.track import track_video  # noqa: E402
 
 
 def long_gait(seconds: float = 10.0, *, noise_deg: float = 0.3, seed: int = 0):
-    """Whole strides of walk_clean's true motion repeated to ``seconds``, noisy + filtered."""
-    m = read_motion(REPO / "sample_videos/walk_clean_motion.csv")
-    strikes = m.events["heel_strike_r"]
-    i0, i1 = (int(np.searchsorted(m.time_s, s)) for s in strikes[:2])
-    ang, hip = m.angles_rad[i0:i1], m.hip_xy_m[i0:i1]
-    advance = m.hip_xy_m[i1, 0] - m.hip_xy_m[i0, 0]
-    n = round(seconds * m.fps) + 1
-    reps = int(np.ceil(n / len(ang)))
-    angles = np.concatenate([ang] * reps)[:n]
-    hip_xy = np.concatenate([hip + np.array([k * advance, 0.0]) for k in range(reps)])[:n]
+    """walk_clean's true gait looped to ``seconds`` (contacts and phases of the truth),
+    its angles noisy and then low-passed as the tracker does."""
+    clean = read_motion(REPO / "sample_videos/walk_clean_motion.csv")
+    gait = with_overground(looped_gait(prepare_motion(clean, "treadmill"), seconds=seconds))
     rng = np.random.default_rng(seed)
-    angles = angles + np.radians(noise_deg) * rng.standard_normal(angles.shape)
-    b, a = butter(4, 6.0 / (m.fps / 2))
-    angles = filtfilt(b, a, angles, axis=0)
-    time_s = np.arange(n) / m.fps
-    contact, phase = gait_phases(forward_kinematics(angles, hip_xy, m.skeleton), time_s)
-    return m.with_(
-        time_s=time_s,
-        hip_xy_m=hip_xy,
-        angles_rad=angles,
-        contact=contact,
-        phase=phase,
-        events=gait_events(time_s, contact),
-        extra={"filter": {"kind": "butterworth", "order": 4, "cutoff_hz": 6.0}},
-    )
+    noisy = gait.angles_rad + np.radians(noise_deg) * rng.standard_normal(gait.angles_rad.shape)
+    angles = zero_lag_lowpass(noisy, fps=gait.fps, cutoff_hz=6.0)
+    return gait.with_(angles_rad=angles, extra={"filter": lowpass_record(6.0)})
 
 
 def bench_speed(repeats: int) -> None:
@@ -87,22 +69,7 @@ def bench_derivatives() -> None:
         -16 * np.cos(sh) - 0.9 * shd + controls["shank_r"],
     ]
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "pipeline.cli",
-                "track",
-                str(REPO / "sample_videos/swing_known.mp4"),
-                "-o",
-                tmp,
-                "--height-m",
-                "1.8",
-                "--no-overlay",
-            ],
-            check=True,
-            capture_output=True,
-        )
+        track_video(REPO / "sample_videos/swing_known.mp4", tmp, height_m=1.8, overlay=False)
         tracked = read_motion(Path(tmp) / "motion.csv").angles_rad[:, [4, 5]]
     noisy = np.c_[th, sh] + np.radians(0.3) * np.random.default_rng(0).standard_normal((len(t), 2))
     for label, q in (

@@ -14,7 +14,6 @@
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -25,27 +24,24 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 
 from identify import ReducedModelIdentifier, read_control  # noqa: E402
+from pipeline.film import FilmOptions, film_motion  # noqa: E402
 from pipeline.motion_io import read_motion  # noqa: E402
 from pipeline.samples import SWING_MODEL  # noqa: E402
+from pipeline.track import track_video  # noqa: E402
 
 SAMPLES = REPO / "sample_videos"
 DOFS = ("thigh_r", "shank_r")
 TRUE = {d: {t: c for t, c in rhs if not t.startswith("u_")} for d, rhs in SWING_MODEL.items()}
 
 
-def cli(*args: str) -> None:
-    subprocess.run([sys.executable, "-m", "pipeline.cli", *args], check=True, capture_output=True)
-
-
 def track(video: Path, out: Path):
-    cli("track", str(video), "-o", str(out), "--height-m", "1.8", "--no-overlay")
+    track_video(video, out, height_m=1.8, overlay=False)
     return read_motion(out / "motion.csv")
 
 
-def swing_report(label: str, motion) -> bool:
-    full = read_motion(SAMPLES / "swing_known_motion.csv").time_s
+def swing_report(label: str, motion, control: dict) -> bool:
     n = len(motion.time_s)  # a re-filmed clip may end a frame earlier
-    control = {k: u[:n] for k, u in read_control(SAMPLES / "swing_known_control.csv", full).items()}
+    control = {k: u[:n] for k, u in control.items()}
     est = ReducedModelIdentifier(dofs=DOFS).fit(motion, control)
     exact = True
     for dof in DOFS:
@@ -72,27 +68,19 @@ def main() -> None:
         tmp = Path(tmp)
         print("swing_known: true motion, noiseless")
         truth = read_motion(SAMPLES / "swing_known_motion.csv")
-        swing_report("true motion", truth)
+        control = read_control(SAMPLES / "swing_known_control.csv", truth.time_s)
+        swing_report("true motion", truth, control)
         print("swing_known.mp4 tracked")
-        swing_report("swing_known.mp4 (seed 3)", track(SAMPLES / "swing_known.mp4", tmp / "sk"))
+        tracked = track(SAMPLES / "swing_known.mp4", tmp / "sk")
+        swing_report("swing_known.mp4 (seed 3)", tracked, control)
         print("the same motion filmed at other seeds / noise levels, tracked")
         same = 0
         for seed, noise, direction in ((11, 2.0, "ltr"), (12, 4.0, "ltr"), (13, 3.0, "rtl")):
             video = tmp / f"swing_{seed}.mp4"
-            cli(
-                "film",
-                str(SAMPLES / "swing_known_motion.csv"),
-                "-o",
-                str(video),
-                "--seed",
-                str(seed),
-                "--noise",
-                str(noise),
-                "--direction",
-                direction,
-            )
+            options = FilmOptions(seed=seed, noise_dn=noise, direction=direction)
+            film_motion(truth, video, options=options)
             label = f"seed {seed}, noise {noise:g}, {direction}"
-            same += swing_report(label, track(video, tmp / f"t{seed}"))
+            same += swing_report(label, track(video, tmp / f"t{seed}"), control)
         print(f"  same support in {same} of 3 (aim: at least 2)")
         print("walk_clean.mp4 tracked, control unknown (piecewise-constant levels)")
         gait = track(SAMPLES / "walk_clean.mp4", tmp / "wc")

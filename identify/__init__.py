@@ -5,14 +5,15 @@ No OpenCV or GL here. The public surface:
 * :class:`ReducedModelIdentifier` — the estimator (``fit(motion, control=None)``);
 * :func:`differentiate` and :data:`DERIVATIVE_METHODS` — pysindy's derivative methods;
 * :func:`read_control` — ``control.csv`` matched to a motion;
-* :func:`model_document`, :func:`equations_text`, :func:`plot_dof` — outputs.
+* :func:`write_model` (``model.json`` + plots), :func:`model_document`,
+  :func:`equations_text`, :func:`plot_dof` — outputs.
 """
 
 from .control_io import read_control
 from .derivatives import DEFAULT_METHOD, differentiate
 from .derivatives import METHODS as DERIVATIVE_METHODS
 from .identifier import PhaseModel, ReducedModelIdentifier
-from .report import equations_text, model_document, plot_dof
+from .report import equations_text, model_document, plot_dof, write_model
 
 __all__ = [
     "DEFAULT_METHOD",
@@ -24,4 +25,5 @@ __all__ = [
     "model_document",
     "plot_dof",
     "read_control",
+    "write_model",
 ]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import os
 
 import numpy as np
@@ -18,20 +17,13 @@ def read_control(path: str | os.PathLike, time_s: np.ndarray) -> dict[str, np.nd
     segment; its times must be the motion's frame times (to a hundredth of a frame).
     A value holds from its row's time until the next row.
     """
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            header = [h.strip() for h in next(csv.reader(fh), [])]
-    except FileNotFoundError:
-        raise BadInput(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BadInput(f"{path}: cannot read ({exc})") from None
-    names = [h for h in header if h.startswith("u_")]
+    table = read_table(path, required=["time_s"])
+    names = [h for h in table if h.startswith("u_")]
     unknown = [h for h in names if h[2:] not in SEGMENTS]
     if unknown:
         raise BadInput(f"{path}: unknown control column(s) {', '.join(unknown)}")
     if not names:
         raise BadInput(f"{path}: no u_<dof> column")
-    table = read_table(path, required=["time_s", *names])
     t = np.asarray(time_s, float)
     tc = table["time_s"]
     dt = float(np.median(np.diff(t)))

@@ -123,8 +123,8 @@ def differentiate(
     t = np.asarray(time_s, dtype=float)
     if q.ndim != 2 or t.shape != (q.shape[0],):
         raise ValueError("angles must be (n_frames, n_dof) with one time per frame")
-    spec = METHODS.get(method)
     opts = method_params(method, params)
+    spec = METHODS[method]
     if q.shape[0] < spec.min_frames:
         raise ValueError(f"derivative {method!r} needs at least {spec.min_frames} frames")
     dt_s = float(np.median(np.diff(t)))

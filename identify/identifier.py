@@ -24,14 +24,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 from pipeline import SEGMENTS, Motion
+from pipeline.filters import zero_lag_lowpass
 
 from .derivatives import DEFAULT_METHOD, differentiate, method_params
 from .library import NEIGHBOURS, CandidateLibrary, independent_columns
 from .resim import resimulate, start_velocity
-from .segments import dof_phase_labels, is_gait, primitive_movements, runs
+from .segments import is_gait, phase_labels, primitive_movements, runs
 from .sparse import THRESHOLDS, sparse_fit
 from .weak import place_test_functions, weak_operators
 
@@ -158,33 +158,33 @@ class ReducedModelIdentifier:
         if gait and (motion.phase is None or motion.contact is None):
             raise ValueError("phases='gait' needs a motion with contacts and phases")
         smooth = self._control_filter(motion, 1.0 / dt_s) if self.filter_control else None
-        self._time = time_s
+        span = dict(zip(SEGMENTS, np.ptp(q, axis=0), strict=True))
+        moving = {name for name, r in span.items() if r >= STILL_RANGE_RAD}
         wanted = self.dofs or SEGMENTS
+        labels = phase_labels(motion, [d for d in wanted if d in moving], gait=gait)
+        self.time_s_ = time_s
+        self.values_ = values
+        self.gait_ = gait
         self.skipped_ = {}
         self.models_ = {}
-        self.movements_ = {}
         self.resim_ = {}
         for dof in wanted:
-            span = np.ptp(q[:, SEGMENTS.index(dof)])
-            if span < STILL_RANGE_RAD:
-                self.skipped_[dof] = f"still (range {np.degrees(span):.2f} deg)"
+            if dof not in moving:
+                self.skipped_[dof] = f"still (range {np.degrees(span[dof]):.2f} deg)"
                 continue
-            labels = dof_phase_labels(motion, dof, gait=gait)
-            models, movements, skipped = self._fit_dof(
-                dof, values, control.get(dof), labels, dt_s=dt_s, smooth=smooth
+            # a still neighbour's terms would be constants: only moving neighbours count
+            neighbours = tuple(j for j in NEIGHBOURS[dof] if j in moving)
+            models, skipped = self._fit_dof(
+                dof, neighbours, control.get(dof), labels[dof], dt_s=dt_s, smooth=smooth
             )
             for key, why in skipped.items():
                 self.skipped_[f"{dof}/{key}"] = why
             if models:
                 self.models_[dof] = models
-                self.movements_[dof] = movements
             else:
                 self.skipped_[dof] = "no phase long enough for the weak form"
         if not self.models_:
             raise ValueError("no DOF could be identified (every angle is still or too short)")
-        self.gait_ = gait
-        self.time_s_ = time_s
-        self.values_ = values
         self.fit_time_s_ = time.perf_counter() - t0
         return self
 
@@ -194,20 +194,20 @@ class ReducedModelIdentifier:
         spec = dict(motion.extra).get("filter")
         if not spec or spec.get("kind") != "butterworth":
             return None
-        b, a = butter(int(spec.get("order", 4)), min(float(spec["cutoff_hz"]) / (fps / 2), 0.99))
-        return lambda x: filtfilt(b, a, x, axis=0) if len(x) > 3 * max(len(a), len(b)) else x
+        cutoff_hz, order = float(spec["cutoff_hz"]), int(spec.get("order", 4))
+        return lambda x: zero_lag_lowpass(x, fps=fps, cutoff_hz=cutoff_hz, order=order)
 
-    def _fit_dof(self, dof, values, u_given, labels, *, dt_s, smooth):
+    def _fit_dof(self, dof, neighbours, u_given, labels, *, dt_s, smooth):
+        """The DOF's phase models and the reasons phases were skipped."""
+        values = self.values_
         n = len(labels)
-        time_s = self._time
+        time_s = self.time_s_
         min_frames = max(3, round(self.min_movement_s / dt_s))
         movements = primitive_movements(
             values[f"{dof}_ddot"], labels, min_frames=min_frames, q=values[dof]
         )
         known = u_given is not None
-        # a still neighbour's terms would be constants: only moving neighbours count
-        moving = tuple(j for j in NEIGHBOURS[dof] if np.ptp(values[j]) >= STILL_RANGE_RAD)
-        terms, theta = CandidateLibrary(dof, moving, bias=known).evaluate(values)
+        terms, theta = CandidateLibrary(dof, neighbours, bias=known).evaluate(values)
         # control columns per frame: the given control, or one indicator per movement
         if known:
             u_cols = u_given[:, None]
@@ -246,7 +246,7 @@ class ReducedModelIdentifier:
                 continue
             blocks.append((key, frames, lhs_w @ values[dof], a_f, a_c, f_idx, c_idx))
         if not blocks:
-            return [], movements, skipped
+            return [], skipped
         n_rows = sum(len(blk[2]) for blk in blocks)
         n_cols = sum(blk[3].shape[1] + blk[4].shape[1] for blk in blocks)
         big_a = np.zeros((n_rows, n_cols))
@@ -255,13 +255,13 @@ class ReducedModelIdentifier:
         block_of_row = np.zeros(n_rows, int)
         r = c = 0
         spans = []
-        for k, (_, _, lhs, a_f, a_c, _, _) in enumerate(blocks):
+        for k, (_, _, lhs, a_f, a_c, f_idx, _) in enumerate(blocks):
             nr, nf, nc = len(lhs), a_f.shape[1], a_c.shape[1]
             big_a[r : r + nr, c : c + nf] = a_f
             big_a[r : r + nr, c + nf : c + nf + nc] = a_c
             exempt[c + nf : c + nf + nc] = True
             if self.keep_gravity:
-                exempt[c : c + nf] = [terms[j] == f"cos({dof})" for j in blocks[k][5]]
+                exempt[c : c + nf] = [terms[j] == f"cos({dof})" for j in f_idx]
             big_b[r : r + nr] = lhs
             block_of_row[r : r + nr] = k
             spans.append((r, r + nr, c, c + nf, c + nf + nc))
@@ -276,7 +276,7 @@ class ReducedModelIdentifier:
             n_models=self.n_models,
             seed=self.seed,
         )
-        models = []
+        fitted = {}
         for (key, frames, lhs, _, _, f_idx, c_idx), (r0, r1, c0, c1, c2) in zip(
             blocks, spans, strict=True
         ):
@@ -331,58 +331,56 @@ class ReducedModelIdentifier:
                     for m, u in zip(c_idx, xi_c, strict=True)
                 ]
                 entry["control"] = {"kind": "piecewise_constant", "gain": 1.0, "levels": levels}
-            entry["_xi"] = (f_idx, xi_f, c_idx, xi_c)
-            models.append(entry)
-        self._validate(dof, models, movements, terms, u_cols, values, dt_s=dt_s, held=held)
-        out = []
-        for entry in models:
-            entry.pop("_xi")
-            out.append(PhaseModel(**entry))
-        return out, movements, skipped
+            fitted[key] = (entry, f_idx, xi_f, c_idx, xi_c)
+        self._validate(dof, fitted, movements, terms, u_cols, dt_s=dt_s, held=held)
+        return [PhaseModel(**entry) for entry, *_ in fitted.values()], skipped
 
     def _end_time(self, b: int) -> float:
-        t = self._time
+        t = self.time_s_
         return t[b] if b < len(t) else t[-1] + (t[-1] - t[-2])
 
-    def _validate(self, dof, models, movements, terms, u_cols, values, *, dt_s, held):
-        """Re-simulate every movement of a fitted phase; RMS per movement into ``fit``."""
-        by_key = {(m["phase"] + (":" + m["role"] if m["role"] else "")): m for m in models}
-        chosen = [(k, mv) for k, mv in enumerate(movements) if mv[0] in by_key]
+    def _validate(self, dof, fitted, movements, terms, u_cols, *, dt_s, held):
+        """Re-simulate every movement of a fitted phase; RMS per movement into ``fit``.
+
+        ``fitted`` maps a phase key to ``(entry, f_idx, xi_f, c_idx, xi_c)``.
+        """
+        values = self.values_
+        chosen = [(key, a, b) for key, a, b in movements if key in fitted]
         if not chosen:
             return
-        n = len(values[dof])
         coef = np.zeros((len(chosen), len(terms)))
-        drive = np.zeros((len(chosen), n))
-        for row, (_, (key, _, _)) in enumerate(chosen):
-            f_idx, xi_f, c_idx, xi_c = by_key[key]["_xi"]
+        drive = np.zeros((len(chosen), len(values[dof])))
+        for row, (key, _, _) in enumerate(chosen):
+            _, f_idx, xi_f, c_idx, xi_c = fitted[key]
             coef[row, f_idx] = xi_f
             drive[row] = u_cols[:, c_idx] @ xi_c
         sims = resimulate(
             dof,
-            [(a, b) for _, (_, a, b) in chosen],
+            [(a, b) for _, a, b in chosen],
             terms,
             coef,
             drive,
             values,
             dt_s=dt_s,
             held=held,
-            v0=[start_velocity(values[dof], a, b, dt_s=dt_s) for _, (_, a, b) in chosen],
+            v0=[start_velocity(values[dof], a, b, dt_s=dt_s) for _, a, b in chosen],
         )
-        for m in models:
-            m["fit"]["movements"] = []
-        self.resim_[dof] = [(a, b, sim) for (_, (_, a, b)), sim in zip(chosen, sims, strict=True)]
+        for entry, *_ in fitted.values():
+            entry["fit"]["movements"] = []
+        self.resim_[dof] = [(a, b, sim) for (_, a, b), sim in zip(chosen, sims, strict=True)]
         sq = {}
-        for (_, (key, a, b)), sim in zip(chosen, sims, strict=True):
+        for (key, a, b), sim in zip(chosen, sims, strict=True):
             err = sim - values[dof][a:b]
             with np.errstate(all="ignore"):
                 rms = float(np.sqrt(np.mean(err**2)))
                 if not np.isfinite(rms):  # an unstable model diverged: reported, not hidden
                     rms = float("inf")
                 sq.setdefault(key, []).append(err**2)
-            entry = by_key[key]
-            entry["fit"]["movements"].append([float(self._time[a]), float(self._end_time(b)), rms])
+            fitted[key][0]["fit"]["movements"].append(
+                [float(self.time_s_[a]), float(self._end_time(b)), rms]
+            )
         for key, parts in sq.items():
-            fit = by_key[key]["fit"]
+            fit = fitted[key][0]["fit"]
             with np.errstate(all="ignore"):
                 total = float(np.sqrt(np.mean(np.concatenate(parts))))
             fit["resim_rms_rad"] = total if np.isfinite(total) else float("inf")

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
 import numpy as np
+
+from pipeline.atomic import atomic_paths
 
 from .identifier import PhaseModel, ReducedModelIdentifier
 
@@ -60,9 +63,9 @@ def model_document(est: ReducedModelIdentifier, *, source: dict | None = None) -
 
 
 def _fmt(coef: float, term: str, first: bool) -> str:
-    sign = "-" if coef < 0 else ("" if first else "+")
-    gap = "" if first else " "
-    return f"{gap}{sign}{'' if first else ' '}{abs(coef):.4g}*{term}"
+    if first:
+        return f"{'-' if coef < 0 else ''}{abs(coef):.4g}*{term}"
+    return f" {'-' if coef < 0 else '+'} {abs(coef):.4g}*{term}"
 
 
 def equations_text(doc: dict) -> str:
@@ -118,3 +121,18 @@ def plot_dof(est: ReducedModelIdentifier, dof: str, path: str | Path) -> None:
     fig.tight_layout()
     fig.savefig(path, format="png")
     plt.close(fig)
+
+
+def write_model(
+    est: ReducedModelIdentifier, path: str | Path, *, source: dict, plots: bool = True
+) -> dict:
+    """Write ``model.json`` and, unless ``plots`` is false, ``<stem>_<dof>.png`` beside it;
+    all or nothing (temporary files renamed at the end). Returns the document."""
+    path = Path(path)
+    pngs = [path.with_name(f"{path.stem}_{dof}.png") for dof in est.models_] if plots else []
+    doc = model_document(est, source=source)
+    with atomic_paths(path, *pngs) as tmps:
+        tmps[0].write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        for dof, tmp in zip(est.models_, tmps[1:], strict=False):
+            plot_dof(est, dof, tmp)
+    return doc

@@ -78,22 +78,18 @@ def resimulate(
         return acc + drive[rows, i0] * (1 - w) + drive[rows, i1] * w
 
     with np.errstate(all="ignore"):  # an unstable model may diverge; the caller reports it
-        _integrate(accel, q, v, start, length, out, dt_s=dt_s, held=held)
+        for step in range(int(length.max()) - 1):
+            f0 = (start + step).astype(float)
+            # a held drive stays at its value of this interval through the whole step
+            fm, f1 = f0 + 0.5, f0 + (0.999999 if held else 1.0)
+            k1v, k1q = accel(q, v, f0), v
+            k2v, k2q = accel(q + 0.5 * dt_s * k1q, v + 0.5 * dt_s * k1v, fm), v + 0.5 * dt_s * k1v
+            k3v, k3q = accel(q + 0.5 * dt_s * k2q, v + 0.5 * dt_s * k2v, fm), v + 0.5 * dt_s * k2v
+            k4v, k4q = accel(q + dt_s * k3q, v + dt_s * k3v, f1), v + dt_s * k3v
+            q = q + dt_s / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+            v = v + dt_s / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            out[:, step + 1] = q
     return [out[m, : length[m]] for m in range(len(movements))]
-
-
-def _integrate(accel, q, v, start, length, out, *, dt_s, held):
-    for step in range(int(length.max()) - 1):
-        f0 = (start + step).astype(float)
-        # a held drive stays at its value of this interval through the whole step
-        fm, f1 = f0 + 0.5, f0 + (0.999999 if held else 1.0)
-        k1v, k1q = accel(q, v, f0), v
-        k2v, k2q = accel(q + 0.5 * dt_s * k1q, v + 0.5 * dt_s * k1v, fm), v + 0.5 * dt_s * k1v
-        k3v, k3q = accel(q + 0.5 * dt_s * k2q, v + 0.5 * dt_s * k2v, fm), v + 0.5 * dt_s * k2v
-        k4v, k4q = accel(q + dt_s * k3q, v + dt_s * k3v, f1), v + dt_s * k3v
-        q = q + dt_s / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        v = v + dt_s / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
-        out[:, step + 1] = q
 
 
 def start_velocity(q: np.ndarray, a: int, b: int, *, dt_s: float, frames: int = 6) -> float:

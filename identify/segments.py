@@ -43,25 +43,28 @@ def swing_side(motion: Motion) -> np.ndarray:
     return side
 
 
-def dof_phase_labels(motion: Motion, dof: str, *, gait: bool) -> np.ndarray:
-    """``(n_frames,)`` str: the phase key of every frame for ``dof`` (``""`` = unknown).
+def phase_labels(motion: Motion, dofs, *, gait: bool) -> dict[str, np.ndarray]:
+    """Per DOF, ``(n_frames,)`` str: the phase key of every frame (``""`` = unknown).
 
     Keys are ``all``; ``DS``, ``TO``, ``SS``, ``L`` (trunk); and ``DS`` or
     ``<phase>:swing`` / ``<phase>:stance`` (legs).
     """
     n = len(motion.time_s)
     if not gait:
-        return np.full(n, "all", dtype="<U10")
+        return {dof: np.full(n, "all", dtype="<U10") for dof in dofs}
     phase = np.asarray(motion.phase).astype("<U10")
-    if dof == "trunk":
-        return phase
     side = swing_side(motion)
-    leg = dof[-1]
-    role = np.where(np.char.find(side, leg) >= 0, ":swing", ":stance")
-    labels = np.char.add(phase, role)
-    labels[phase == "DS"] = "DS"
-    labels[phase == ""] = ""
-    return labels
+    out = {}
+    for dof in dofs:
+        if dof == "trunk":
+            out[dof] = phase
+            continue
+        role = np.where(np.char.find(side, dof[-1]) >= 0, ":swing", ":stance")
+        labels = np.char.add(phase, role)
+        labels[phase == "DS"] = "DS"
+        labels[phase == ""] = ""
+        out[dof] = labels
+    return out
 
 
 def runs(labels: np.ndarray) -> list[tuple[str, int, int]]:

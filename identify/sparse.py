@@ -30,16 +30,15 @@ RIDGE = 0.01
 class SparseFit:
     """Result of :func:`sparse_fit` in the caller's units.
 
-    ``coef``, ``coef_std``, ``inclusion`` : (n_terms,); ``threshold``; ``cv_error`` per
-    threshold (normalised mean squared error); ``r2_heldout`` at the chosen threshold.
+    ``coef``, ``coef_std``, ``inclusion`` : (n_terms,); ``threshold`` (the chosen one);
+    ``heldout`` : (n_rows,) each row's prediction by the model fitted without its fold
+    (NaN where that fold held every row of one of its control levels).
     """
 
     coef: np.ndarray
     coef_std: np.ndarray
     inclusion: np.ndarray
     threshold: float
-    cv_error: np.ndarray
-    r2_heldout: float
     heldout: np.ndarray
 
 
@@ -80,10 +79,18 @@ def _exempt_coef(a_f, a_c, b, xi_f):
     return xi_c
 
 
-def _solve(a_f, a_c, b, threshold):
-    """STLSQ on the candidate columns with the exempt ones always in the model."""
+def _reduce(a_f, a_c, b):
+    """The candidate system with the exempt columns projected out, and its column scales."""
     r_f, r_b = _residualise(a_f, a_c, b)
-    scale = _scale(r_f)
+    return r_f, r_b, _scale(r_f)
+
+
+def _solve(a_f, a_c, b, threshold, reduced=None):
+    """STLSQ on the candidate columns with the exempt ones always in the model.
+
+    ``reduced``: ``_reduce(a_f, a_c, b)`` when already computed.
+    """
+    r_f, r_b, scale = reduced or _reduce(a_f, a_c, b)
     xi_f = _fit(r_f / scale, r_b, threshold) / scale
     return xi_f, _exempt_coef(a_f, a_c, b, xi_f)
 
@@ -142,20 +149,17 @@ def sparse_fit(
     best = int(np.argmin(mean))
     pick = max(i for i in range(len(thresholds)) if mean[i] <= mean[best] + se[best])
     threshold = thresholds[pick]
-    xi_f, xi_c = _solve(a_f, a_c, bn, threshold)
+    r_f, r_b, scale = reduced = _reduce(a_f, a_c, bn)
+    xi_f, xi_c = _solve(a_f, a_c, bn, threshold, reduced)
     # bagging at the chosen threshold: spread and inclusion of every coefficient
-    r_f, r_b = _residualise(a_f, a_c, bn)
-    scale = _scale(r_f)
+    n_subset = max(int(0.7 * len(bn)), a.shape[1] + 1)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         # EnsembleOptimizer draws its bags from numpy's legacy global state
         saved = np.random.get_state()  # noqa: NPY002
         np.random.seed(seed)  # noqa: NPY002
         ens = ps.EnsembleOptimizer(
-            _stlsq(threshold, max(int(0.7 * len(bn)), a.shape[1] + 1)),
-            bagging=True,
-            n_models=n_models,
-            n_subset=max(int(0.7 * len(bn)), a.shape[1] + 1),
+            _stlsq(threshold, n_subset), bagging=True, n_models=n_models, n_subset=n_subset
         ).fit(r_f / scale, r_b)
         np.random.set_state(saved)  # noqa: NPY002
     bags_f = np.array([np.asarray(c)[0] for c in ens.coef_list]) / scale
@@ -167,13 +171,10 @@ def sparse_fit(
     std[exempt] = bags_c.std(axis=0) if bags_c.size else 0.0
     inclusion = np.ones(a.shape[1])
     inclusion[~exempt] = (bags_f != 0).mean(axis=0)
-    r2_heldout = 1.0 - mean[pick] / max(np.mean((bn - bn.mean()) ** 2), 1e-300)
     return SparseFit(
         coef=coef,
         coef_std=std,
         inclusion=inclusion,
         threshold=float(threshold),
-        cv_error=mean,
-        r2_heldout=float(r2_heldout),
         heldout=np.where(valid, predicted[pick] / row_scale, np.nan),
     )

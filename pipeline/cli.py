@@ -148,18 +148,11 @@ def cmd_demo(args) -> int:
     report = track_video(video, out / "track", px_per_m=px_per_m)
     motion = read_motion(out / "track" / "motion.csv")
     # 2. identify the per-DOF reduced models of the tracked gait
-    from identify import ReducedModelIdentifier, model_document, plot_dof
-
-    from .atomic import atomic_paths
+    from identify import ReducedModelIdentifier, write_model
 
     est = ReducedModelIdentifier().fit(motion)
     model_path = out / "model.json"
-    plots = [out / f"model_{dof}.png" for dof in est.models_]
-    with atomic_paths(model_path, *plots) as tmps:
-        doc = model_document(est, source={"motion": str(out / "track" / "motion.csv")})
-        tmps[0].write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-        for dof, tmp in zip(est.models_, tmps[1:], strict=True):
-            plot_dof(est, dof, tmp)
+    write_model(est, model_path, source={"motion": str(out / "track" / "motion.csv")})
     # 3. render the tracked motion, the clean gait as a translucent ghost
     ghost = read_motion(clean) if clean.is_file() else None
     info = _render(motion, out / "clip.mp4", RenderOptions(), ghost, "render")
@@ -283,30 +276,19 @@ def cmd_solve(args) -> int:
 def _options(text: str) -> dict[str, float]:
     out = {}
     for item in filter(None, (x.strip() for x in text.split(","))):
-        key, sep, value = item.partition("=")
+        key, _, value = item.partition("=")
         try:
-            out[key.strip()] = float(value)
+            out[key.strip()] = float(value)  # "" (no "=") is not a number either
         except ValueError:
-            sep = ""
-        if not sep:
             raise argparse.ArgumentTypeError(
                 f"options must look like key=1.5,other=2, got {text!r}"
-            )
+            ) from None
     return out
 
 
 def cmd_identify(args) -> int:
-    import json
+    from identify import ReducedModelIdentifier, equations_text, read_control, write_model
 
-    from identify import (
-        ReducedModelIdentifier,
-        equations_text,
-        model_document,
-        plot_dof,
-        read_control,
-    )
-
-    from .atomic import atomic_paths
     from .motion_io import read_motion
 
     motion = read_motion(args.motion)
@@ -322,20 +304,14 @@ def cmd_identify(args) -> int:
     except ValueError as exc:
         raise BadInput(f"{args.motion}: {exc}") from None
     source = {"motion": str(args.motion), "control": str(args.control) if args.control else None}
-    doc = model_document(est, source=source)
-    out = Path(args.output)
-    plots = [] if args.no_plot else [out.with_name(f"{out.stem}_{d}.png") for d in est.models_]
-    with atomic_paths(out, *plots) as tmps:
-        tmps[0].write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-        for dof, tmp in zip(est.models_, tmps[1:], strict=False):
-            plot_dof(est, dof, tmp)
+    doc = write_model(est, args.output, source=source, plots=not args.no_plot)
     if args.print:
         sys.stdout.write(equations_text(doc))
     n_phases = sum(len(v) for v in est.models_.values())
     print(
         f"{args.output}: {len(est.models_)} DOF(s), {n_phases} phase model(s) in "
         f"{est.fit_time_s_:.2f} s ({args.derivative} derivatives)"
-        + (f"; plots {out.stem}_<dof>.png" if plots else "")
+        + ("" if args.no_plot else f"; plots {Path(args.output).stem}_<dof>.png")
     )
     return 0
 

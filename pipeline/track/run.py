@@ -14,10 +14,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 from ..atomic import write_text_atomic
 from ..errors import BadInput
+from ..filters import lowpass_record, zero_lag_lowpass
 from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
 from ..motion import Motion, clinical_angles_deg, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
@@ -156,11 +156,10 @@ def track_video(
     fps = 1.0 / np.median(np.diff(time_s))
     smoothing = None
     if n > 15:
-        b, a = butter(4, min(config.cutoff_hz / (fps / 2), 0.99))
-        angles = filtfilt(b, a, angles, axis=0)
-        hip = filtfilt(b, a, hip, axis=0)
+        angles = zero_lag_lowpass(angles, fps=fps, cutoff_hz=config.cutoff_hz)
+        hip = zero_lag_lowpass(hip, fps=fps, cutoff_hz=config.cutoff_hz)
         # recorded so identification can filter its regressors the same way
-        smoothing = {"kind": "butterworth", "order": 4, "cutoff_hz": config.cutoff_hz}
+        smoothing = lowpass_record(config.cutoff_hz)
     skeleton = Skeleton(
         {k: v / px_per_m for k, v in sk_px.segment_lengths_m.items()},
         tuple(v / px_per_m for v in sk_px.ankle_in_foot_m),
