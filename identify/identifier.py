@@ -27,11 +27,12 @@ import numpy as np
 
 from pipeline import SEGMENTS, Motion
 from pipeline.filters import zero_lag_lowpass
+from pipeline.phases import runs
 
 from .derivatives import DEFAULT_METHOD, differentiate, method_params
 from .library import NEIGHBOURS, CandidateLibrary, independent_columns
 from .resim import resimulate, start_velocity
-from .segments import is_gait, phase_labels, primitive_movements, runs
+from .segments import is_gait, phase_labels, primitive_movements
 from .sparse import THRESHOLDS, sparse_fit
 from .weak import place_test_functions, weak_operators
 

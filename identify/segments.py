@@ -13,7 +13,8 @@ import itertools
 
 import numpy as np
 
-from pipeline import SIDES, Motion
+from pipeline import Motion
+from pipeline.phases import runs, swing_side
 
 
 def is_gait(motion: Motion) -> bool:
@@ -22,25 +23,6 @@ def is_gait(motion: Motion) -> bool:
         return False
     c = np.asarray(motion.contact)
     return bool(np.all(c.max(axis=0) == 1) and np.all(c.min(axis=0) == 0))
-
-
-def swing_side(motion: Motion) -> np.ndarray:
-    """``(n_frames,)`` str: ``l``/``r`` for the leg in swing, ``""`` in DS, ``lr`` in flight."""
-    contact = np.asarray(motion.contact)
-    phase = np.asarray(motion.phase)
-    pts = motion.points()
-    mid_x = {s: 0.5 * (pts[f"heel_{s}"][:, 0] + pts[f"toe_{s}"][:, 0]) for s in SIDES}
-    front = np.where(mid_x["l"] >= mid_x["r"], "l", "r")
-    rear = np.where(front == "l", "r", "l")
-    side = np.full(len(phase), "", dtype="<U2")
-    ss = phase == "SS"
-    off_l, off_r = contact[:, 0] == 0, contact[:, 1] == 0
-    side[ss & off_l & ~off_r] = "l"
-    side[ss & off_r & ~off_l] = "r"
-    side[ss & off_l & off_r] = "lr"
-    side[phase == "TO"] = rear[phase == "TO"]
-    side[phase == "L"] = front[phase == "L"]
-    return side
 
 
 def phase_labels(motion: Motion, dofs, *, gait: bool) -> dict[str, np.ndarray]:
@@ -65,17 +47,6 @@ def phase_labels(motion: Motion, dofs, *, gait: bool) -> dict[str, np.ndarray]:
         labels[phase == ""] = ""
         out[dof] = labels
     return out
-
-
-def runs(labels: np.ndarray) -> list[tuple[str, int, int]]:
-    """Maximal runs ``(label, a, b)`` of equal labels, frames ``[a, b)``."""
-    labels = np.asarray(labels)
-    if len(labels) == 0:
-        return []
-    cuts = np.flatnonzero(labels[1:] != labels[:-1]) + 1
-    starts = np.r_[0, cuts]
-    ends = np.r_[cuts, len(labels)]
-    return [(str(labels[a]), int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
 
 
 def _mid_jump(second_diff: np.ndarray, cut: int, a: int, b: int) -> int:

@@ -7,6 +7,8 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .errors import BadInput
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -316,6 +318,114 @@ def cmd_identify(args) -> int:
     return 0
 
 
+def _skeleton_file(path: str, current):
+    """A Skeleton from a JSON/TOML file holding ``segment_lengths_m`` (and ``ankle_in_foot_m``)."""
+    import json
+
+    from .skeleton import SEGMENTS, Skeleton
+
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+        if path.lower().endswith(".toml"):
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python < 3.11
+                import tomli as tomllib
+            doc = tomllib.loads(text)
+        else:
+            doc = json.loads(text)
+    except FileNotFoundError:
+        raise BadInput(f"{path}: segment-length file not found") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise BadInput(f"{path}: not a readable JSON/TOML file ({exc})") from None
+    lengths = doc.get("segment_lengths_m") if isinstance(doc, dict) else None
+    if not isinstance(lengths, dict):
+        raise BadInput(f"{path}: needs a segment_lengths_m table")
+    missing = [s for s in SEGMENTS if s not in lengths]
+    if missing:
+        raise BadInput(f"{path}: segment_lengths_m lacks {', '.join(missing)}")
+    try:
+        values = {s: float(lengths[s]) for s in SEGMENTS}
+        ankle = doc.get("ankle_in_foot_m")
+        if ankle is None:
+            ratio = (values["foot_l"] + values["foot_r"]) / (
+                current.length("foot_l") + current.length("foot_r")
+            )
+            ankle = [v * ratio for v in current.ankle_in_foot_m]
+        return Skeleton(values, (float(ankle[0]), float(ankle[1])))
+    except (TypeError, ValueError, IndexError) as exc:
+        raise BadInput(f"{path}: bad segment lengths ({exc})") from None
+
+
+def _primitives_text(movements) -> str:
+    lines = ["dof        phase side step part  t0_s   t1_s    q0_deg   qf_deg  v0_dps  vf_dps"]
+    for dof, moves in movements.items():
+        for m in moves:
+            lines.append(
+                f"{dof:<10} {m.phase or '-':<5} {m.side or '-':<4} {m.step:>4} {m.part:>4} "
+                f"{m.t0_s:6.3f} {m.t1_s:6.3f} {np.degrees(m.q0_rad):8.1f} "
+                f"{np.degrees(m.qf_rad):8.1f} {np.degrees(m.v0_radps):7.0f} "
+                f"{np.degrees(m.vf_radps):7.0f}"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def cmd_edit(args) -> int:
+    import json
+
+    from synth.displacement import EditInfeasible
+    from synth.edit_report import edit_report, plot_edit
+    from synth.editing import EditOptions, edit_motion
+    from synth.primitives import primitive_movements
+
+    from .atomic import atomic_paths
+    from .motion_io import read_motion, write_motion
+
+    motion = read_motion(args.motion)
+    if args.show_primitives:
+        sys.stdout.write(_primitives_text(primitive_movements(motion)))
+    if args.output is None:
+        if not args.show_primitives:
+            raise BadInput("give -o OUT.csv (or --show-primitives alone)")
+        return 0
+    if not str(args.output).lower().endswith(".csv"):
+        raise BadInput(f"{args.output}: the edited motion is written as a .csv (with its .json)")
+    skeleton = None
+    if args.segment_lengths:
+        skeleton = _skeleton_file(args.segment_lengths, motion.skeleton)
+    elif args.height_m:
+        skeleton = motion.skeleton.scaled(args.height_m / motion.skeleton.height_m)
+    try:
+        options = EditOptions(
+            clearance_m=args.clearance,
+            step_length_scale=args.step_length_scale,
+            rate_scale=args.rate_scale,
+            skeleton=skeleton,
+            du_max_radps2=args.du_max,
+            du_rate_max_radps3=args.du_rate_max,
+        )
+        result = edit_motion(motion, options)
+    except (ValueError, EditInfeasible) as exc:
+        raise BadInput(f"{args.motion}: {exc}") from None
+    report = edit_report(motion, result)
+    out = Path(args.output)
+    report_path = out.with_name(out.stem + "_report.json")
+    plot_path = out.with_suffix(".png")
+    with atomic_paths(report_path, plot_path) as (tmp_report, tmp_plot):
+        tmp_report.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+        plot_edit(motion, result, tmp_plot)
+        write_motion(out, result.motion)
+    clip = report["clip"]
+    print(
+        f"{out}: {clip['frames_out']} frames; {len(result.swings)} swing(s) edited; "
+        f"min swing clearance {clip['min_swing_clearance_m']['after']:.3f} m "
+        f"(was {clip['min_swing_clearance_m']['before']:.3f}); "
+        f"angle change max {clip['angle_change_deg']['max']:.1f} deg; "
+        f"{result.timings_s['total_s']:.2f} s; report {report_path.name}, plot {plot_path.name}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="rotosynth",
@@ -397,6 +507,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--print", action="store_true", help="print the identified equations")
     p.add_argument("--no-plot", action="store_true", help="skip the per-DOF PNG plots")
     p.set_defaults(func=cmd_identify)
+
+    p = sub.add_parser("edit", help="edit a captured gait by motion displacement")
+    p.add_argument("motion", help="motion.csv (with its motion.json)")
+    p.add_argument("-o", "--output", default=None, help="OUT.csv (+ .json, _report.json, .png)")
+    p.add_argument("--clearance", type=float, default=None, help="swing toe/heel clearance, m")
+    p.add_argument("--step-length-scale", type=_positive, default=1.0)
+    p.add_argument("--rate-scale", type=_positive, default=1.0, help=">1 plays faster")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--height-m", type=_positive, default=None, help="retarget to a height")
+    group.add_argument("--segment-lengths", default=None, help="retarget: JSON/TOML lengths")
+    p.add_argument("--du-max", type=_positive, default=None, help="bound on |Δu|, rad/s²")
+    p.add_argument("--du-rate-max", type=_positive, default=None, help="bound on |Δu̇|, rad/s³")
+    p.add_argument("--show-primitives", action="store_true", help="print primitive movements")
+    p.set_defaults(func=cmd_edit)
 
     p = sub.add_parser("demo", help="run the pipeline on the committed sample video")
     p.add_argument("-o", "--output", default="demo_out", help="folder (default ./demo_out)")

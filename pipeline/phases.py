@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy import ndimage
 
 from .skeleton import SIDES
+
+if TYPE_CHECKING:
+    from .motion import Motion
 
 
 def point_contact(
@@ -172,3 +177,33 @@ def stance_skate_m(
         same = np.isfinite(cp[1:, 0]) & np.isfinite(cp[:-1, 0]) & (heel_low[1:] == heel_low[:-1])
         slides.append(np.abs(np.diff(cp[:, 0]))[same])
     return np.concatenate(slides)
+
+
+def swing_side(motion: Motion) -> np.ndarray:
+    """``(n_frames,)`` str: ``l``/``r`` for the leg in swing, ``""`` in DS, ``lr`` in flight."""
+    contact = np.asarray(motion.contact)
+    phase = np.asarray(motion.phase)
+    pts = motion.points()
+    mid_x = {s: 0.5 * (pts[f"heel_{s}"][:, 0] + pts[f"toe_{s}"][:, 0]) for s in SIDES}
+    front = np.where(mid_x["l"] >= mid_x["r"], "l", "r")
+    rear = np.where(front == "l", "r", "l")
+    side = np.full(len(phase), "", dtype="<U2")
+    ss = phase == "SS"
+    off_l, off_r = contact[:, 0] == 0, contact[:, 1] == 0
+    side[ss & off_l & ~off_r] = "l"
+    side[ss & off_r & ~off_l] = "r"
+    side[ss & off_l & off_r] = "lr"
+    side[phase == "TO"] = rear[phase == "TO"]
+    side[phase == "L"] = front[phase == "L"]
+    return side
+
+
+def runs(labels: np.ndarray) -> list[tuple[str, int, int]]:
+    """Maximal runs ``(label, a, b)`` of equal labels, frames ``[a, b)``."""
+    labels = np.asarray(labels)
+    if len(labels) == 0:
+        return []
+    cuts = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    starts = np.r_[0, cuts]
+    ends = np.r_[cuts, len(labels)]
+    return [(str(labels[a]), int(a), int(b)) for a, b in zip(starts, ends, strict=True)]

@@ -1,0 +1,74 @@
+"""Issue-6 figures of the clearance edit: ``python benchmarks/edit.py``.
+
+Edits ``walk_scuff``'s true motion and its tracked motion (tracked here from
+``sample_videos/walk_scuff.mp4``) with ``--clearance 0.02`` and prints, per input:
+the swing-sole clearance (whole SS, and SS without its three kept edge frames),
+the stance skate before/after, the angle change, the boundary-state error at
+untargeted knots, the Δu used against its declared bounds, the RMS angle distance
+to walk_clean's true motion before/after, and the edit time (median of 7).
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
+
+from pipeline.motion_io import read_motion  # noqa: E402
+from pipeline.track import track_video  # noqa: E402
+from synth.edit_report import edit_report  # noqa: E402
+from synth.editing import EditOptions, edit_motion  # noqa: E402
+
+SAMPLES = REPO / "sample_videos"
+
+
+def figures(label: str, motion, clean) -> None:
+    options = EditOptions(clearance_m=0.02)
+    times = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        result = edit_motion(motion, options)
+        times.append(time.perf_counter() - t0)
+    report = edit_report(motion, result)
+    clip, bounds = report["clip"], report["bounds"]
+    inside = min(s["min_clearance_inside_m"]["after"] for s in report["steps"])
+    n = min(motion.n_frames, clean.n_frames)
+
+    def to_clean(m):
+        return np.degrees(np.sqrt(np.mean((m.angles_rad[:n] - clean.angles_rad[:n]) ** 2)))
+
+    c = clip["min_swing_clearance_m"]
+    s = clip["stance_skate_mm_per_frame"]
+    print(f"{label}: {len(result.swings)} swings edited")
+    print(f"  min swing clearance {c['before']:.4f} -> {c['after']:.4f} m (inside SS {inside:.4f})")
+    print(f"  stance skate {s['before']:.2f} -> {s['after']:.2f} mm/frame")
+    print(
+        f"  angle change rms {clip['angle_change_deg']['rms']:.2f} deg, "
+        f"max {clip['angle_change_deg']['max']:.2f} deg"
+    )
+    print(f"  boundary error at untargeted knots {clip['boundary_error_rad']:.1e} rad")
+    print(
+        f"  |du| {clip['max_abs_du_radps2']:.0f} <= {bounds['du_max_radps2']:.0f} rad/s^2, "
+        f"|du/dt| {clip['max_abs_du_rate_radps3']:.0f} <= {bounds['du_rate_max_radps3']:.0f} rad/s^3"
+    )
+    print(f"  rms to walk_clean truth {to_clean(motion):.2f} -> {to_clean(result.motion):.2f} deg")
+    print(f"  edit time median {statistics.median(times) * 1000:.0f} ms (aim <= 500 ms)")
+
+
+def main() -> None:
+    clean = read_motion(SAMPLES / "walk_clean_motion.csv")
+    figures("walk_scuff true motion", read_motion(SAMPLES / "walk_scuff_motion.csv"), clean)
+    with tempfile.TemporaryDirectory() as tmp:
+        track_video(SAMPLES / "walk_scuff.mp4", Path(tmp), height_m=1.8, overlay=False)
+        figures("walk_scuff tracked", read_motion(Path(tmp) / "motion.csv"), clean)
+
+
+if __name__ == "__main__":
+    main()

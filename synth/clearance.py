@@ -1,0 +1,308 @@
+"""Swing-foot clearance by motion displacement (the paper's Fig. 2).
+
+For each step whose swing toe or heel comes closer to the ground than the wanted
+clearance during SS, the boundary states of the swing leg's SS sub-movements (the
+knots inside SS of its thigh, shank and foot) are displaced; the SS start and end,
+and every other DOF and movement, keep their states (next to an SS edge that is
+itself lower than the clearance, the wanted clearance ramps up over a few frames). The displacement direction is
+the minimum-norm one (smallest angle change over the swing) whose linearised sole
+lift gives the clearance within the declared ``Δu`` bounds; its size is then found
+by bisection on the true (nonlinear) clearance.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from pipeline import SEGMENTS, Motion, forward_kinematics
+from pipeline.phases import runs, swing_side
+
+from .displacement import EditInfeasible, PulseShape, displacement_operator
+from .primitives import PrimitiveMovement, knots_of
+
+LEG = ("thigh", "shank", "foot")
+MIN_SPLIT_FRAMES = 2
+ANKLE_WEIGHT = 2.0
+
+
+@dataclass(frozen=True)
+class DisplacementBounds:
+    """Declared bounds of the control change: ``|Δu| ≤ du_max``, ``|Δu̇| ≤ du_rate_max``."""
+
+    du_max_radps2: float = 400.0
+    du_rate_max_radps3: float = 40000.0
+    max_change_rad: float = 0.2
+
+
+def sole_lift_jacobian(angles_rad: np.ndarray, skeleton, side: str) -> dict[str, np.ndarray]:
+    """``∂y/∂(thigh, shank, foot)`` of the toe and the heel, ``(n_frames, 3)`` m/rad each."""
+    th, sh, ft = (angles_rad[:, SEGMENTS.index(f"{k}_{side}")] for k in LEG)
+    lth, lsh = skeleton.length(f"thigh_{side}"), skeleton.length(f"shank_{side}")
+    lft = skeleton.length(f"foot_{side}")
+    ax, ay = skeleton.ankle_in_foot_m
+    heel_foot = -(np.cos(ft) * ax - np.sin(ft) * ay)
+    heel = np.stack([lth * np.cos(th), lsh * np.cos(sh), heel_foot], axis=-1)
+    toe = heel.copy()
+    toe[:, 2] += lft * np.cos(ft)
+    return {"toe": toe, "heel": heel}
+
+
+@dataclass(frozen=True)
+class SwingEdit:
+    """What one step's clearance edit did."""
+
+    side: str
+    step: int
+    frames: tuple[int, int]
+    knots: dict
+    scale: float
+    clearance_before_m: float
+    clearance_after_m: float
+    du_max_radps2: float
+    du_rate_max_radps3: float
+    solve_time_s: float
+
+
+def _lowest_frame(angles, hip, skeleton, side, frames) -> int:
+    pts = forward_kinematics(angles[frames], hip[frames], skeleton)
+    low = np.minimum(pts[f"toe_{side}"][:, 1], pts[f"heel_{side}"][:, 1])
+    return int(frames[np.argmin(low)])
+
+
+def _sole_clearance(angles, hip, skeleton, side, frames) -> float:
+    pts = forward_kinematics(angles[frames], hip[frames], skeleton)
+    return float(min(pts[f"toe_{side}"][:, 1].min(), pts[f"heel_{side}"][:, 1].min()))
+
+
+def clear_swings(
+    motion: Motion,
+    movements: dict[str, list[PrimitiveMovement]],
+    *,
+    clearance_m: float,
+    shape: PulseShape | None = None,
+    bounds: DisplacementBounds | None = None,
+    edge_frames: int = 3,
+) -> tuple[np.ndarray, list[SwingEdit]]:
+    """Displace the swing legs' SS knots until every swing sole clears ``clearance_m``.
+
+    Parameters
+    ----------
+    motion : Motion
+        A gait with phases and contacts.
+    movements : dict dof -> list of PrimitiveMovement
+        From :func:`synth.primitives.primitive_movements` of ``motion``.
+    clearance_m : float
+        Wanted height of the swing toe and heel above the ground through SS.
+    edge_frames : int
+        Next to an SS start or end whose own (kept) state is lower than
+        ``clearance_m``, the wanted clearance ramps from that height to
+        ``clearance_m`` over this many frames; elsewhere in SS it is ``clearance_m``.
+
+    Returns
+    -------
+    angles : (n_frames, 7) float, rad
+        The edited segment angles.
+    edits : list of SwingEdit
+        One per step that needed an edit.
+
+    Raises
+    ------
+    EditInfeasible
+        When no displacement within the bounds gives the clearance.
+    """
+    shape = shape or PulseShape()
+    bounds = bounds or DisplacementBounds()
+    angles = motion.angles_rad.copy()
+    hip = motion.hip_xy_m
+    t = motion.time_s
+    n = motion.n_frames
+    ground = motion.ground_height_m
+    side_of = swing_side(motion)
+    edits = []
+    step = -1
+    for label, a, b in runs(np.asarray(motion.phase)):
+        if label != "SS":
+            continue
+        step += 1
+        side = str(side_of[a])
+        if side not in ("l", "r"):
+            continue
+        end = min(b, n - 1)
+        ss = np.arange(a, b)
+        before = _sole_clearance(angles, hip, motion.skeleton, side, ss) - ground
+        if before >= clearance_m:
+            continue
+        started = time.perf_counter()
+        # the SS start and end keep their states (they bound the untargeted TO and L);
+        # next to an edge that is itself lower than the clearance, the wanted clearance
+        # ramps up from the edge's height over ``edge_frames``
+        frames = np.arange(a + 1, b) if a > 0 else ss
+        target = np.full(len(frames), clearance_m)
+        for edge, fixed in ((a, a > 0), (end, end < n - 1)):
+            height = _sole_clearance(angles, hip, motion.skeleton, side, [edge]) - ground
+            if fixed and height < clearance_m:
+                k = np.abs(frames - edge)
+                ramp = height + (clearance_m - height) * np.minimum(k / edge_frames, 1.0)
+                target = np.minimum(target, ramp)
+        critical = _lowest_frame(angles, hip, motion.skeleton, side, frames)
+        ops, free = {}, {}
+        for k in LEG:
+            dof = f"{k}_{side}"
+            knots = knots_of(movements[dof])
+            first, last = a, end
+            span = knots[(knots >= first) & (knots <= last)]
+            inner = span[(span > a) & (span < end)]
+            # a targeted SS with no sub-movement knot near its lowest frame is split there
+            if not np.any(np.abs(inner - critical) <= MIN_SPLIT_FRAMES):
+                span = np.r_[span, critical]
+            span = np.unique(np.r_[first, span, last])
+            op = displacement_operator(t, span, shape=shape)
+            fixed_ends = [i for i, kn in enumerate(span) if kn in (first, last) and 0 < kn < n - 1]
+            cols = [c for i in range(len(span)) if i not in fixed_ends for c in (2 * i, 2 * i + 1)]
+            ops[dof], free[dof] = op, np.array(cols, dtype=int)
+        x, scale = _design_and_scale(
+            motion, angles, side, frames, ops, free, target_m=target, bounds=bounds
+        )
+        used_u, used_rate = 0.0, 0.0
+        knot_report = {}
+        for dof, op in ops.items():
+            full = np.zeros(op.dq.shape[1])
+            full[free[dof]] = scale * x[dof]
+            angles[:, SEGMENTS.index(dof)] += op.dq @ full
+            u, rate = op.bounds_used(full)
+            used_u, used_rate = max(used_u, u), max(used_rate, rate)
+            knot_report[dof] = [
+                {
+                    "frame": int(kn),
+                    "free": bool(2 * i in free[dof]),
+                    "dq_rad": float(full[2 * i]),
+                    "dv_radps": float(full[2 * i + 1]),
+                }
+                for i, kn in enumerate(op.knots)
+            ]
+        after = _sole_clearance(angles, hip, motion.skeleton, side, frames) - ground
+        if used_u > bounds.du_max_radps2 * (1 + 1e-9) or used_rate > bounds.du_rate_max_radps3 * (
+            1 + 1e-9
+        ):
+            raise EditInfeasible(
+                f"clearance {clearance_m:g} m in the {side} swing at {t[a]:.2f} s needs "
+                f"|Δu| {used_u:.0f} rad/s², |Δu̇| {used_rate:.0f} rad/s³, over the bounds"
+            )
+        edits.append(
+            SwingEdit(
+                side=side,
+                step=step,
+                frames=(int(a), int(b)),
+                knots=knot_report,
+                scale=float(scale),
+                clearance_before_m=before,
+                clearance_after_m=after,
+                du_max_radps2=used_u,
+                du_rate_max_radps3=used_rate,
+                solve_time_s=time.perf_counter() - started,
+            )
+        )
+    return angles, edits
+
+
+def min_norm_qp(hess: np.ndarray, upper: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, bool]:
+    """``min xᵀ H x`` subject to ``upper @ x <= limit``; returns ``(x, feasible)``.
+
+    Solved with SLSQP on a problem scaled to unit diagonal and unit constraint rows.
+    """
+    nx = hess.shape[0]
+    scale = 1.0 / np.sqrt(np.maximum(np.diag(hess), 1e-12 * max(np.diag(hess).max(), 1e-300)))
+    h = hess * scale[:, None] * scale[None, :] + 1e-9 * np.eye(nx)
+    g = upper * scale[None, :]
+    norm = np.linalg.norm(g, axis=1)
+    keep = norm > 0
+    g, lim = g[keep] / norm[keep, None], limit[keep] / norm[keep]
+    if np.any(limit[~keep] < 0):
+        return np.zeros(nx), False
+    result = minimize(
+        lambda y: y @ h @ y,
+        np.zeros(nx),
+        jac=lambda y: 2 * h @ y,
+        constraints=[{"type": "ineq", "fun": lambda y: lim - g @ y, "jac": lambda y: -g}],
+        method="SLSQP",
+        options={"maxiter": 500, "ftol": 1e-14},
+    )
+    y = result.x
+    return scale * y, bool(np.all(g @ y - lim <= 1e-7))
+
+
+def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, bounds):
+    """Minimum-norm knot displacement for the linearised lift, then its bisected scale."""
+    dofs = list(ops)
+    sizes = [len(free[d]) for d in dofs]
+    offsets = np.r_[0, np.cumsum(sizes)]
+    nx = int(offsets[-1])
+    jac = sole_lift_jacobian(angles[frames], motion.skeleton, side)
+    pts = forward_kinematics(angles[frames], motion.hip_xy_m[frames], motion.skeleton)
+    span = slice(int(ops[dofs[0]].knots[0]), int(ops[dofs[0]].knots[-1]) + 1)
+    lift_rows, need = [], []
+    q_rows = np.zeros((0, nx))
+    amp_rows, rate_rows = [], []
+    blocks = {}
+    for i, d in enumerate(dofs):
+        block = np.zeros((ops[d].dq.shape[0], nx))
+        block[:, offsets[i] : offsets[i + 1]] = ops[d].dq[:, free[d]]
+        blocks[d] = block
+        q_rows = np.vstack([q_rows, block[span]])
+        amp = np.zeros((ops[d].amplitudes.shape[0], nx))
+        amp[:, offsets[i] : offsets[i + 1]] = ops[d].amplitudes[:, free[d]]
+        amp_rows.append(amp)
+        rate_rows.append(amp / ops[d].ramp_s[:, None])
+    for p in ("toe", "heel"):
+        lift = sum(jac[p][:, i, None] * blocks[d][frames] for i, d in enumerate(dofs))
+        lift_rows.append(lift)
+        need.append(target_m + motion.ground_height_m - pts[f"{p}_{side}"][:, 1])
+    lift, need = np.vstack(lift_rows), np.concatenate(need)
+    amp, rate = np.vstack(amp_rows), np.vstack(rate_rows)
+    # the angle change is measured in joint angles, as an animator would: hip (Δthigh),
+    # knee (Δthigh - Δshank) and, weighted up, ankle (Δfoot - Δshank): the lift comes
+    # mostly from more knee and hip flexion
+    th, sh, ft = (blocks[d][span] for d in dofs)
+    joints = np.vstack([th, th - sh, ANKLE_WEIGHT * (ft - sh)])
+    hess = joints.T @ joints
+    upper = np.vstack([-lift, amp, -amp, rate, -rate, q_rows, -q_rows])
+    limit = np.concatenate(
+        [
+            -need,
+            np.full(2 * len(amp), bounds.du_max_radps2),
+            np.full(2 * len(rate), bounds.du_rate_max_radps3),
+            np.full(2 * len(q_rows), bounds.max_change_rad),
+        ]
+    )
+    x, ok = min_norm_qp(hess, upper, limit)
+    t0 = motion.time_s[frames[0]]
+    if not ok:
+        raise EditInfeasible(
+            f"no swing posture within the bounds gives {target_m.max():g} m clearance "
+            f"to the {side} foot at {t0:.2f} s"
+        )
+
+    def margin(scale: float) -> float:
+        trial = angles.copy()
+        for d in dofs:
+            trial[:, SEGMENTS.index(d)] += scale * (blocks[d] @ x)
+        pts = forward_kinematics(trial[frames], motion.hip_xy_m[frames], motion.skeleton)
+        low = np.minimum(pts[f"toe_{side}"][:, 1], pts[f"heel_{side}"][:, 1])
+        return float(np.min(low - motion.ground_height_m - target_m))
+
+    lo, hi = 0.0, 1.0
+    while margin(hi) < 0:
+        lo, hi = hi, hi * 1.25
+        if hi > 2.0:
+            raise EditInfeasible(
+                f"clearance {target_m.max():g} m for the {side} foot at {t0:.2f} s is not reached "
+                "by scaling the displacement"
+            )
+    while hi - lo > 1e-6:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if margin(mid) < 0 else (lo, mid)
+    return {d: x[offsets[i] : offsets[i + 1]] for i, d in enumerate(dofs)}, hi

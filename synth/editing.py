@@ -1,0 +1,176 @@
+"""``rotosynth edit``: compose motion edits by displacement on a captured gait.
+
+Order of the edits: retarget (new segment lengths, feet re-planted), step length
+(the legs' knot states scaled about the vertical, feet re-planted), clearance (the
+swing legs' SS knots displaced), rate (the result re-sampled to the new time).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from pipeline import SEGMENTS, SIDES, Motion, Skeleton
+
+from .clearance import DisplacementBounds, SwingEdit, clear_swings
+from .displacement import EditInfeasible, PulseShape, displacement_operator
+from .footplant import replant
+from .primitives import PrimitiveMovement, knots_of, primitive_movements
+
+LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
+
+
+@dataclass(frozen=True)
+class EditOptions:
+    """What to change; ``None`` / 1.0 leave a quantity as captured.
+
+    ``du_max_radps2`` / ``du_rate_max_radps3`` declare the bounds of ``Δu`` and ``Δu̇``;
+    ``None`` takes the captured motion's own peak ``|q̈|`` / ``|q⃛|`` over the leg DOFs,
+    so the edit never asks more of a DOF than the capture did.
+    """
+
+    clearance_m: float | None = None
+    step_length_scale: float = 1.0
+    rate_scale: float = 1.0
+    skeleton: Skeleton | None = None
+    shape: PulseShape = field(default_factory=PulseShape)
+    du_max_radps2: float | None = None
+    du_rate_max_radps3: float | None = None
+    max_change_rad: float = 0.2
+
+    def __post_init__(self) -> None:
+        if self.clearance_m is not None and not 0.0 <= self.clearance_m < 0.5:
+            raise ValueError(f"clearance must be 0 to 0.5 m, got {self.clearance_m}")
+        if not 0.5 <= self.step_length_scale <= 1.6:
+            raise ValueError(f"step-length scale must be 0.5 to 1.6, got {self.step_length_scale}")
+        if not 0.25 <= self.rate_scale <= 4.0:
+            raise ValueError(f"rate scale must be 0.25 to 4, got {self.rate_scale}")
+
+
+@dataclass(frozen=True)
+class EditResult:
+    motion: Motion
+    displaced: Motion
+    movements: dict[str, list[PrimitiveMovement]]
+    swings: list[SwingEdit]
+    bounds: DisplacementBounds
+    timings_s: dict
+
+
+def captured_bounds(motion: Motion, options: EditOptions) -> DisplacementBounds:
+    """The declared ``Δu`` bounds: given, or the capture's own peaks over the legs."""
+    legs = [SEGMENTS.index(d) for d in LEG_DOFS]
+    vel = np.gradient(motion.angles_rad[:, legs], motion.time_s, axis=0)
+    acc = np.gradient(vel, motion.time_s, axis=0)
+    jerk = np.gradient(acc, motion.time_s, axis=0)
+    return DisplacementBounds(
+        du_max_radps2=options.du_max_radps2 or float(np.abs(acc).max()),
+        du_rate_max_radps3=options.du_rate_max_radps3 or float(np.abs(jerk).max()),
+        max_change_rad=options.max_change_rad,
+    )
+
+
+def scale_step_length(
+    motion: Motion, movements: dict[str, list[PrimitiveMovement]], *, scale: float, shape
+) -> np.ndarray:
+    """Angles with every leg knot state scaled about the vertical by ``scale``.
+
+    At each knot of a thigh or shank, ``q + π/2`` and ``q̇`` are multiplied by
+    ``scale``; feet keep their angles. Returns ``(n_frames, 7)`` rad.
+    """
+    angles = motion.angles_rad.copy()
+    velocity = np.gradient(motion.angles_rad, motion.time_s, axis=0)
+    for dof in LEG_DOFS:
+        if dof.startswith("foot"):
+            continue
+        j = SEGMENTS.index(dof)
+        knots = knots_of(movements[dof])
+        x = np.zeros(2 * len(knots))
+        x[0::2] = (scale - 1.0) * (motion.angles_rad[knots, j] + np.pi / 2)
+        x[1::2] = (scale - 1.0) * velocity[knots, j]
+        op = displacement_operator(motion.time_s, knots, shape=shape)
+        angles[:, j] += op.dq @ x
+    return angles
+
+
+def retime(motion: Motion, *, rate_scale: float) -> Motion:
+    """The motion played ``rate_scale`` times faster, re-sampled at its own frame rate."""
+    t = motion.time_s - motion.time_s[0]
+    dt = float(np.median(np.diff(t)))
+    n = int(np.floor(t[-1] / rate_scale / dt + 1e-9)) + 1
+    new_t = np.arange(n) * dt
+    src = new_t * rate_scale
+    angles = CubicSpline(t, motion.angles_rad, axis=0)(src)
+    hip = CubicSpline(t, motion.hip_xy_m, axis=0)(src)
+    nearest = np.clip(np.searchsorted(t, src - 0.5 * dt), 0, len(t) - 1)
+    events = {k: [x / rate_scale for x in v] for k, v in motion.events.items()}
+    return motion.with_(
+        time_s=new_t + motion.time_s[0],
+        hip_xy_m=hip,
+        angles_rad=angles,
+        contact=motion.contact[nearest],
+        phase=motion.phase[nearest],
+        events=events,
+    )
+
+
+def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
+    """Apply the edits of ``options`` to a captured gait.
+
+    Raises
+    ------
+    EditInfeasible
+        When the motion has no steps, or an edit cannot be met within the bounds.
+    """
+    contact = np.asarray(motion.contact)
+    if not (np.any(np.asarray(motion.phase) == "SS") and contact.min(axis=0).max() == 0):
+        raise EditInfeasible("the motion has no detectable steps (no single support phase)")
+    timings = {}
+    started = time.perf_counter()
+    movements = primitive_movements(motion)
+    timings["primitives_s"] = time.perf_counter() - started
+    bounds = captured_bounds(motion, options)
+    edited = motion
+    if options.skeleton is not None:
+        edited = replant(edited.with_(skeleton=options.skeleton), reference=motion)
+    if options.step_length_scale != 1.0:
+        angles = scale_step_length(
+            edited, movements, scale=options.step_length_scale, shape=options.shape
+        )
+        edited = replant(edited.with_(angles_rad=angles), reference=motion)
+    swings: list[SwingEdit] = []
+    if options.clearance_m is not None:
+        t0 = time.perf_counter()
+        angles, swings = clear_swings(
+            edited, movements, clearance_m=options.clearance_m, shape=options.shape, bounds=bounds
+        )
+        edited = edited.with_(angles_rad=angles)
+        timings["clearance_s"] = time.perf_counter() - t0
+    _check_geometry(edited)
+    displaced = edited
+    if options.rate_scale != 1.0:
+        edited = retime(edited, rate_scale=options.rate_scale)
+    timings["total_s"] = time.perf_counter() - started
+    edits = {
+        "clearance_m": options.clearance_m,
+        "step_length_scale": options.step_length_scale,
+        "rate_scale": options.rate_scale,
+        "retarget": None if options.skeleton is None else dict(options.skeleton.segment_lengths_m),
+    }
+    edited = edited.with_(source={**motion.source, "edited": edits})
+    return EditResult(edited, displaced, movements, swings, bounds, timings)
+
+
+def _check_geometry(motion: Motion) -> None:
+    """A knee bent backwards by more than 5 degrees is not a posture."""
+    for side in SIDES:
+        knee = motion.angle(f"thigh_{side}") - motion.angle(f"shank_{side}")
+        if np.degrees(knee.min()) < -5.0:
+            frame = int(np.argmin(knee))
+            raise EditInfeasible(
+                f"the edit bends the {side} knee backwards ({np.degrees(knee.min()):.0f} deg) "
+                f"at {motion.time_s[frame]:.2f} s"
+            )

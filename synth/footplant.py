@@ -1,0 +1,101 @@
+"""Foot plants: the hip path that keeps every stance foot where it was put down.
+
+A foot in contact bears on its lower sole point (heel or toe). Frame to frame, a
+bearing point that is planted implies the hip's step: the one that keeps the point
+still. The hip takes the weighted mean of the implied steps, each foot weighted by
+how planted it is in the captured motion (slow against the ground or belt, well
+inside its contact run), with a trace of the captured hip's own step so a frame
+without a planted foot keeps the captured velocity; planted points are then eased
+onto the ground. Stance feet stay put whatever the segment lengths or angles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline import SIDES, Motion, forward_kinematics
+from pipeline.phases import belt_speed_mps
+
+PLANTED_SPEED_MPS = 0.25
+GROUND_GAIN = 0.2
+CAPTURED_WEIGHT = 1e-3
+
+
+def planted_hip(motion: Motion, *, reference: Motion | None = None) -> np.ndarray:
+    """Hip path that plants the stance feet of ``motion``, ``(n_frames, 2)`` m.
+
+    Parameters
+    ----------
+    motion : Motion
+        Angles, skeleton, contacts and ground height of the wanted motion.
+    reference : Motion, optional
+        The captured motion whose foot speeds say how planted each foot is and whose
+        hip step is followed in flight (default ``motion``). Same frames.
+    """
+    reference = reference or motion
+    n = motion.n_frames
+    ground = motion.ground_height_m
+    rel = forward_kinematics(motion.angles_rad, np.zeros((n, 2)), motion.skeleton)
+    offset = {s: _bearing(rel, s) for s in SIDES}
+    weight = _plant_weights(reference)
+    captured = reference.hip_xy_m
+    hip = np.empty((n, 2))
+    hip[0] = captured[0]
+    w0 = weight[0]
+    if w0.sum() > 0:
+        low = np.average([offset[s][0, 1] for s in SIDES], weights=w0)
+        hip[0, 1] = ground - low
+    for f in range(1, n):
+        steps = [captured[f] - captured[f - 1]]
+        ws = [CAPTURED_WEIGHT]
+        for i, side in enumerate(SIDES):
+            if weight[f, i] > 0:
+                steps.append(-(offset[side][f] - offset[side][f - 1]))
+                ws.append(weight[f, i])
+        hip[f] = hip[f - 1] + np.average(np.asarray(steps), axis=0, weights=ws)
+        w = weight[f]
+        if w.sum() > 0.5:
+            heights = [hip[f, 1] + offset[s][f, 1] for s in SIDES]
+            hip[f, 1] += GROUND_GAIN * (ground - np.average(heights, weights=w))
+    return hip
+
+
+def _bearing(rel: dict[str, np.ndarray], side: str) -> np.ndarray:
+    """The lower of heel and toe relative to the hip, per frame, ``(n_frames, 2)`` m."""
+    heel, toe = rel[f"heel_{side}"], rel[f"toe_{side}"]
+    return np.where((heel[:, 1] <= toe[:, 1])[:, None], heel, toe)
+
+
+def _plant_weights(motion: Motion) -> np.ndarray:
+    """``(n_frames, 2)`` in [0, 1]: how firmly each foot is planted in ``motion``."""
+    pts = motion.points()
+    t = motion.time_s
+    belt = belt_speed_mps(pts, t, ground_m=motion.ground_height_m)
+    contact = np.asarray(motion.contact)
+    out = np.zeros((motion.n_frames, 2))
+    for i, side in enumerate(SIDES):
+        rel = {k: pts[k] - pts["hip"] for k in (f"heel_{side}", f"toe_{side}")}
+        bearing = _bearing(rel, side) + pts["hip"]
+        slip = np.abs(np.gradient(bearing[:, 0], t) - belt)
+        inside = np.minimum(_run_depth(contact[:, i]) / 3.0, 1.0)
+        out[:, i] = contact[:, i] * inside * np.exp(-((slip / PLANTED_SPEED_MPS) ** 2))
+    return out
+
+
+def _run_depth(contact: np.ndarray) -> np.ndarray:
+    """Per frame, the distance (frames, >= 1) to the nearer end of its contact run."""
+    c = np.asarray(contact).astype(int)
+    out = np.zeros(len(c))
+    d = np.diff(np.r_[0, c, 0])
+    for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True):
+        k = np.arange(a, b)
+        # a run cut by the clip's start or end is not ending there
+        since = k - a + 1 if a > 0 else np.full(len(k), len(c))
+        until = b - k if b < len(c) else np.full(len(k), len(c))
+        out[a:b] = np.minimum(since, until)
+    return out
+
+
+def replant(motion: Motion, *, reference: Motion | None = None) -> Motion:
+    """``motion`` with its hip path replaced by :func:`planted_hip`."""
+    return motion.with_(hip_xy_m=planted_hip(motion, reference=reference))
