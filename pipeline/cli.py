@@ -140,7 +140,6 @@ def cmd_demo(args) -> int:
         samples = Path.cwd() / "sample_videos"
     video = samples / "walk_scuff.mp4"
     camera = samples / "walk_scuff_film.json"
-    clean = samples / "walk_clean_motion.csv"
     for needed in (video, camera):
         if not needed.is_file():
             raise BadInput(f"{needed}: sample not found (run from the repository)")
@@ -155,9 +154,13 @@ def cmd_demo(args) -> int:
     est = ReducedModelIdentifier().fit(motion)
     model_path = out / "model.json"
     write_model(est, model_path, source={"motion": str(out / "track" / "motion.csv")})
-    # 3. render the tracked motion, the clean gait as a translucent ghost
-    ghost = read_motion(clean) if clean.is_file() else None
-    info = _render(motion, out / "clip.mp4", RenderOptions(), ghost, "render")
+    # 3. edit: lift the scuffing swing feet to 2 cm clearance
+    from synth.editing import EditOptions, edit_motion
+
+    edited = edit_motion(motion, EditOptions(clearance_m=0.02))
+    edit_summary = _write_edit(motion, edited, out / "edited.csv")["clip"]
+    # 4. render the corrected motion, the captured one as a translucent ghost
+    info = _render(edited.motion, out / "clip.mp4", RenderOptions(), motion, "render")
     print(
         f"demo: tracked {video.name} ({report['frames']} frames) -> {out / 'track'}/ "
         "(markers.csv, markers.trc, motion.csv/json, overlay.mp4, track_report.json)"
@@ -167,8 +170,14 @@ def cmd_demo(args) -> int:
         f"demo: identified {len(est.models_)} DOFs x phases ({n_phase} models) in "
         f"{est.fit_time_s_:.2f} s -> {model_path} (+ model_<dof>.png)"
     )
+    c = edit_summary["min_swing_clearance_m"]
     print(
-        f"demo: rendered the tracked gait with the clean gait as a ghost -> "
+        f"demo: edited {len(edited.swings)} swings to 0.02 m clearance (lowest swing sole "
+        f"{c['before']:.3f} -> {c['after']:.3f} m) -> {out / 'edited.csv'} "
+        "(+ edited.json, edited_report.json, edited.png)"
+    )
+    print(
+        f"demo: rendered the corrected gait with the captured one as a ghost -> "
         f"{out / 'clip.mp4'} ({info['frames']} frames, {info['fps']:.0f} fps)"
     )
     return 0
@@ -370,16 +379,30 @@ def _primitives_text(movements) -> str:
     return "\n".join(lines) + "\n"
 
 
-def cmd_edit(args) -> int:
+def _write_edit(motion, result, out: Path) -> dict:
+    """The edited motion, ``<out>_report.json`` and ``<out>.png``; returns the report."""
     import json
 
-    from synth.displacement import EditInfeasible
     from synth.edit_report import edit_report, plot_edit
+
+    from .atomic import atomic_paths
+    from .motion_io import write_motion
+
+    report = edit_report(motion, result)
+    report_path = out.with_name(out.stem + "_report.json")
+    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
+        tmp_report.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+        plot_edit(motion, result, tmp_plot)
+        write_motion(out, result.motion)
+    return report
+
+
+def cmd_edit(args) -> int:
+    from synth.displacement import EditInfeasible
     from synth.editing import EditOptions, edit_motion
     from synth.primitives import primitive_movements
 
-    from .atomic import atomic_paths
-    from .motion_io import read_motion, write_motion
+    from .motion_io import read_motion
 
     motion = read_motion(args.motion)
     if args.show_primitives:
@@ -407,14 +430,10 @@ def cmd_edit(args) -> int:
         result = edit_motion(motion, options)
     except (ValueError, EditInfeasible) as exc:
         raise BadInput(f"{args.motion}: {exc}") from None
-    report = edit_report(motion, result)
     out = Path(args.output)
+    report = _write_edit(motion, result, out)
     report_path = out.with_name(out.stem + "_report.json")
     plot_path = out.with_suffix(".png")
-    with atomic_paths(report_path, plot_path) as (tmp_report, tmp_plot):
-        tmp_report.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        plot_edit(motion, result, tmp_plot)
-        write_motion(out, result.motion)
     clip = report["clip"]
     print(
         f"{out}: {clip['frames_out']} frames; {len(result.swings)} swing(s) edited; "

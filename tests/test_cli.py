@@ -158,3 +158,5 @@ def test_demo_renders_the_sample(tmp_path):
     assert meta["codec"] == "h264" and np.isclose(meta["fps"], 60.0, rtol=1e-3)
     for name in ("markers.csv", "motion.csv", "overlay.mp4", "track_report.json"):
         assert (tmp_path / "demo" / "track" / name).is_file()
+    for name in ("model.json", "edited.csv", "edited.json", "edited_report.json", "edited.png"):
+        assert (tmp_path / "demo" / name).is_file()
