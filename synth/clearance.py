@@ -67,15 +67,18 @@ class SwingEdit:
     solve_time_s: float
 
 
+def sole_heights_m(angles_rad, hip_xy_m, skeleton, side: str, frames) -> np.ndarray:
+    """Height of the lower of heel and toe of ``side`` on ``frames``, ``(len(frames),)`` m."""
+    pts = forward_kinematics(angles_rad[frames], hip_xy_m[frames], skeleton)
+    return np.minimum(pts[f"toe_{side}"][:, 1], pts[f"heel_{side}"][:, 1])
+
+
 def _lowest_frame(angles, hip, skeleton, side, frames) -> int:
-    pts = forward_kinematics(angles[frames], hip[frames], skeleton)
-    low = np.minimum(pts[f"toe_{side}"][:, 1], pts[f"heel_{side}"][:, 1])
-    return int(frames[np.argmin(low)])
+    return int(frames[np.argmin(sole_heights_m(angles, hip, skeleton, side, frames))])
 
 
 def _sole_clearance(angles, hip, skeleton, side, frames) -> float:
-    pts = forward_kinematics(angles[frames], hip[frames], skeleton)
-    return float(min(pts[f"toe_{side}"][:, 1].min(), pts[f"heel_{side}"][:, 1].min()))
+    return float(sole_heights_m(angles, hip, skeleton, side, frames).min())
 
 
 def clear_swings(
@@ -153,15 +156,14 @@ def clear_swings(
         for k in LEG:
             dof = f"{k}_{side}"
             knots = knots_of(movements[dof])
-            first, last = a, end
-            span = knots[(knots >= first) & (knots <= last)]
+            span = knots[(knots >= a) & (knots <= end)]
             inner = span[(span > a) & (span < end)]
             # a targeted SS with no sub-movement knot near its lowest frame is split there
             if not np.any(np.abs(inner - critical) <= MIN_SPLIT_FRAMES):
                 span = np.r_[span, critical]
-            span = np.unique(np.r_[first, span, last])
+            span = np.unique(np.r_[a, span, end])
             op = displacement_operator(t, span, shape=shape)
-            fixed_ends = [i for i, kn in enumerate(span) if kn in (first, last) and 0 < kn < n - 1]
+            fixed_ends = [i for i, kn in enumerate(span) if kn in (a, end) and 0 < kn < n - 1]
             cols = [c for i in range(len(span)) if i not in fixed_ends for c in (2 * i, 2 * i + 1)]
             ops[dof], free[dof] = op, np.array(cols, dtype=int)
         x, scale = _design_and_scale(
@@ -290,8 +292,7 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
         trial = angles.copy()
         for d in dofs:
             trial[:, SEGMENTS.index(d)] += scale * (blocks[d] @ x)
-        pts = forward_kinematics(trial[frames], motion.hip_xy_m[frames], motion.skeleton)
-        low = np.minimum(pts[f"toe_{side}"][:, 1], pts[f"heel_{side}"][:, 1])
+        low = sole_heights_m(trial, motion.hip_xy_m, motion.skeleton, side, frames)
         return float(np.min(low - motion.ground_height_m - target_m))
 
     lo, hi = 0.0, 1.0

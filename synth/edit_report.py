@@ -9,6 +9,7 @@ import numpy as np
 from pipeline import SEGMENTS, SIDES, Motion
 from pipeline.phases import runs, stance_skate_m, swing_side
 
+from .clearance import sole_heights_m
 from .editing import EditResult
 from .primitives import knots_of
 
@@ -17,9 +18,8 @@ EDGE_FRAMES = 3
 
 def sole_clearance_m(motion: Motion, side: str, frames) -> float:
     """Lowest height of the heel or toe of ``side`` over ``frames``, m."""
-    pts = motion.frames(int(frames[0]), int(frames[-1]) + 1).points()
-    low = min(pts[f"heel_{side}"][:, 1].min(), pts[f"toe_{side}"][:, 1].min())
-    return float(low - motion.ground_height_m)
+    low = sole_heights_m(motion.angles_rad, motion.hip_xy_m, motion.skeleton, side, frames)
+    return float(low.min() - motion.ground_height_m)
 
 
 def penetration_m(motion: Motion, a: int, b: int) -> float:

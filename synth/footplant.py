@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline import SIDES, Motion, forward_kinematics
-from pipeline.phases import belt_speed_mps
+from pipeline.phases import belt_speed_mps, runs
 
 PLANTED_SPEED_MPS = 0.25
 GROUND_GAIN = 0.2
@@ -84,14 +84,15 @@ def _plant_weights(motion: Motion) -> np.ndarray:
 
 def _run_depth(contact: np.ndarray) -> np.ndarray:
     """Per frame, the distance (frames, >= 1) to the nearer end of its contact run."""
-    c = np.asarray(contact).astype(int)
-    out = np.zeros(len(c))
-    d = np.diff(np.r_[0, c, 0])
-    for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True):
+    n = len(contact)
+    out = np.zeros(n)
+    for label, a, b in runs(np.asarray(contact).astype(int)):
+        if label != "1":
+            continue
         k = np.arange(a, b)
         # a run cut by the clip's start or end is not ending there
-        since = k - a + 1 if a > 0 else np.full(len(k), len(c))
-        until = b - k if b < len(c) else np.full(len(k), len(c))
+        since = k - a + 1 if a > 0 else np.full(len(k), n)
+        until = b - k if b < n else np.full(len(k), n)
         out[a:b] = np.minimum(since, until)
     return out
 

@@ -48,9 +48,6 @@ class PrimitiveMovement:
     qf_rad: float
     vf_radps: float
 
-    def as_dict(self) -> dict:
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
-
 
 def velocity_sign_changes(v: np.ndarray, a: int, b: int, *, min_speed_radps: float) -> list[int]:
     """Frames in ``(a, b)`` where ``v`` changes sign, with a dead band.
@@ -139,9 +136,8 @@ def primitive_movements(
             label = str(phase[a])
             part = part + 1 if label == last_phase and label else 0
             last_phase = label
-            step = int(np.searchsorted(ss_starts, a, side="right")) - 1
-            if label in ("TO", "SS"):
-                step += 1 if label == "TO" else 0
+            # a TO leads into the next SS: it belongs to that step
+            step = int(np.searchsorted(ss_starts, a, side="right")) - (label != "TO")
             moves.append(
                 PrimitiveMovement(
                     dof=dof,
