@@ -135,6 +135,7 @@ def main() -> None:
     results: dict[str, list[float]] = {
         "moderngl MSAA4": [],
         "moderngl MSAA4 + ghost": [],
+        "moderngl MSAA4 + ghost + HUD": [],
         "moderngl analytic AA, no MSAA": [],
         "matplotlib": [],
         "moderngl MSAA4 draw only": [],
@@ -148,6 +149,10 @@ def main() -> None:
             results["moderngl MSAA4"].append(render_motion(motion, out, options=opts)["fps"])
             results["moderngl MSAA4 + ghost"].append(
                 render_motion(motion, out, options=opts, ghost=motion)["fps"]
+            )
+            hud = RenderOptions(width=width, height=height, samples=4, hud=True)
+            results["moderngl MSAA4 + ghost + HUD"].append(
+                render_motion(motion, out, options=hud, ghost=motion)["fps"]
             )
             opts0 = RenderOptions(width=width, height=height, samples=0)
             results["moderngl analytic AA, no MSAA"].append(

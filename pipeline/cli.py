@@ -60,13 +60,15 @@ def _progress(total: int, desc: str):
     return bar.update, bar.close
 
 
-def _render(motion, path, options, ghost, desc: str) -> dict:
+def _render(motion, path, options, ghost, desc: str, png_dir=None) -> dict:
     """``render_motion`` with a progress bar on a terminal."""
     from .render.clip import output_times, render_motion
 
     update, close = _progress(len(output_times(motion, options.fps)), desc)
     try:
-        return render_motion(motion, path, options=options, ghost=ghost, progress=update)
+        return render_motion(
+            motion, path, options=options, ghost=ghost, png_dir=png_dir, progress=update
+        )
     finally:
         close()
 
@@ -85,8 +87,9 @@ def cmd_render(args) -> int:
         follow=not args.static,
         samples=args.msaa,
         near_side="l" if motion.source.get("mirrored") else "r",
+        hud=args.hud,
     )
-    info = _render(motion, args.output, options, ghost, "render")
+    info = _render(motion, args.output, options, ghost, "render", png_dir=args.png)
     print(
         f"{args.output}: {info['frames']} frames {w}x{h} in {info['seconds']:.1f} s "
         f"({info['fps']:.0f} fps)"
@@ -128,12 +131,39 @@ def cmd_film(args) -> int:
     return 0
 
 
+def _print_run(report: dict, out: Path, prefix: str) -> None:
+    """Where a run put everything, one line per stage."""
+    st, t = report["stages"], report["timings_s"]
+    tr, ident, ed = st["track"], st["identify"], st["edit"]["clip"]
+    c = ed["min_swing_clearance_m"]
+    fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
+    lines = [
+        f"tracked {Path(report['input']).name} ({tr['frames']} frames) in {t['track_s']:.1f} s"
+        f" -> {out / 'track'}/ (markers.csv, markers.trc, motion.csv/json, overlay.mp4, "
+        "track_report.json)",
+        f"identified {len(ident['dofs'])} DOFs in {ident['fit_time_s']:.2f} s -> "
+        f"{out / 'model.json'} (+ model_<dof>.png)",
+        f"edited: lowest swing sole {fmt(c['before'])} -> {fmt(c['after'])} m, angle change "
+        f"max {ed['angle_change_deg']['max']:.1f} deg -> {out / 'edited.csv'} (+ edited.json, "
+        "edited_report.json, edited.png)",
+        f"rendered the corrected gait with the captured one as a ghost -> {out / 'clip.mp4'} "
+        f"({st['render']['frames']} frames, {st['render']['fps']:.0f} fps)",
+    ]
+    if st["compare"] is not None:
+        lines.append(f"source overlay | corrected render, in sync -> {out / 'compare.mp4'}")
+    lines.append(f"whole run {t['total_s']:.1f} s; report {out / 'run_report.json'}")
+    for line in lines:
+        print(f"{prefix}: {line}")
+
+
+def _run_progress(desc: str, total: int):
+    return _progress(total, desc)
+
+
 def cmd_demo(args) -> int:
     import json
 
-    from .motion_io import read_motion
-    from .render.clip import RenderOptions
-    from .track import track_video
+    from .run import RunOptions, run_pipeline
 
     samples = REPO_ROOT / "sample_videos"
     if not samples.is_dir():
@@ -144,53 +174,54 @@ def cmd_demo(args) -> int:
         if not needed.is_file():
             raise BadInput(f"{needed}: sample not found (run from the repository)")
     out = Path(args.output)
-    # 1. track the sample video (its camera's scale stands in for a calibration)
+    # the sample's virtual camera stands in for a calibration; the demo folder is its own
     px_per_m = float(json.loads(camera.read_text(encoding="utf-8"))["px_per_m"])
-    report = track_video(video, out / "track", px_per_m=px_per_m)
-    motion = read_motion(out / "track" / "motion.csv")
-    # 2. identify the per-DOF reduced models of the tracked gait
-    from identify import ReducedModelIdentifier, write_model
-
-    est = ReducedModelIdentifier().fit(motion)
-    model_path = out / "model.json"
-    write_model(est, model_path, source={"motion": str(out / "track" / "motion.csv")})
-    # 3. edit: lift the scuffing swing feet to 2 cm clearance
-    from synth.editing import EditOptions, edit_motion
-
-    edited = edit_motion(motion, EditOptions(clearance_m=0.02))
-    edit_summary = _write_edit(motion, edited, out / "edited.csv")["clip"]
-    # 4. render the corrected motion, the captured one as a translucent ghost
-    info = _render(edited.motion, out / "clip.mp4", RenderOptions(), motion, "render")
-    print(
-        f"demo: tracked {video.name} ({report['frames']} frames) -> {out / 'track'}/ "
-        "(markers.csv, markers.trc, motion.csv/json, overlay.mp4, track_report.json)"
-    )
-    n_phase = sum(len(v) for v in est.models_.values())
-    print(
-        f"demo: identified {len(est.models_)} DOFs x phases ({n_phase} models) in "
-        f"{est.fit_time_s_:.2f} s -> {model_path} (+ model_<dof>.png)"
-    )
-    c = edit_summary["min_swing_clearance_m"]
-    print(
-        f"demo: edited {len(edited.swings)} swings to 0.02 m clearance (lowest swing sole "
-        f"{c['before']:.3f} -> {c['after']:.3f} m) -> {out / 'edited.csv'} "
-        "(+ edited.json, edited_report.json, edited.png)"
-    )
-    print(
-        f"demo: rendered the corrected gait with the captured one as a ghost -> "
-        f"{out / 'clip.mp4'} ({info['frames']} frames, {info['fps']:.0f} fps)"
-    )
+    options = RunOptions(px_per_m=px_per_m, overwrite=True)
+    report = run_pipeline(video, out, options=options, progress=_run_progress)
+    _print_run(report, out, "demo")
     return 0
 
 
-def cmd_track(args) -> int:
+def cmd_batch(args) -> int:
+    from tqdm import tqdm
+
+    from .batch import find_clips, run_batch, summary_table
+
+    if args.jobs < 1:
+        raise BadInput("-j must be at least 1")
+    options = _run_options(args, overwrite=args.overwrite)
+    total = len(find_clips(args.input, args.output))
+    bar = tqdm(total=total, desc="batch", unit="clip", disable=not sys.stderr.isatty())
+
+    def on_clip(clip, entry):
+        bar.update(1)
+        if entry["status"] != "done":
+            bar.write(f"batch: {clip.key}: failed: {entry['reason']}", file=sys.stderr)
+
+    try:
+        result = run_batch(
+            args.input,
+            args.output,
+            options=options,
+            jobs=args.jobs,
+            resume=args.resume,
+            scheduler=args.scheduler,
+            on_clip=on_clip,
+        )
+    finally:
+        bar.close()
+    sys.stdout.write(summary_table(result))
+    print(f"batch: manifest {Path(args.output) / 'manifest.json'}")
+    if result.interrupted:
+        sys.stderr.write("rotosynth batch: interrupted; --resume goes on from here\n")
+        return 130
+    return 3 if result.failed else 0
+
+
+def _scale(args) -> tuple[float | None, float | None, dict | None]:
+    """``(height_m, px_per_m, calibration)`` from ``--height-m`` / ``--calibration``."""
     import json
 
-    from .render.video import probe_video
-    from .track import read_track_config, track_video
-
-    config = read_track_config(args.config)
-    px_per_m, cal = None, None
     if args.calibration:
         try:
             cal = json.loads(Path(args.calibration).read_text(encoding="utf-8"))
@@ -201,8 +232,66 @@ def cmd_track(args) -> int:
             raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
         if not px_per_m > 0:
             raise BadInput(f"{args.calibration}: px_per_m must be positive")
-    elif args.height_m is None:
+        return None, px_per_m, cal
+    if args.height_m is None:
         raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
+    return args.height_m, None, None
+
+
+def _edit_options(args, *, skeleton=None):
+    """The :class:`synth.editing.EditOptions` of the edit arguments."""
+    from synth.editing import EditOptions
+
+    try:
+        return EditOptions(
+            clearance_m=args.clearance,
+            step_length_scale=args.step_length_scale,
+            rate_scale=args.rate_scale,
+            skeleton=skeleton,
+            du_max_radps2=args.du_max,
+            du_rate_max_radps3=args.du_rate_max,
+        )
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+
+
+def _run_options(args, *, overwrite: bool):
+    """The :class:`RunOptions` of ``run`` / ``batch`` arguments (validated here, once)."""
+
+    from .render.clip import RenderOptions
+    from .run import RunOptions
+    from .track import read_track_config
+
+    height_m, px_per_m, cal = _scale(args)
+    w, h = args.size
+    edit = _edit_options(args)
+    return RunOptions(
+        height_m=height_m,
+        px_per_m=px_per_m,
+        lens=cal,
+        track_config=read_track_config(args.config),
+        edit=edit,
+        render=RenderOptions(width=w, height=h, hud=not args.no_hud),
+        compare=not args.no_compare,
+        overwrite=overwrite,
+    )
+
+
+def cmd_run(args) -> int:
+    from .run import run_pipeline
+
+    options = _run_options(args, overwrite=args.overwrite)
+    report = run_pipeline(args.video, args.output, options=options, progress=_run_progress)
+    _print_run(report, Path(args.output), "run")
+    return 0
+
+
+def cmd_track(args) -> int:
+    from .render.video import probe_video
+    from .track import read_track_config, track_video
+
+    config = read_track_config(args.config)
+    height_m, px_per_m, cal = _scale(args)
     meta = probe_video(args.video)
     total = meta["frames"] or int((meta["duration_s"] or 0) * (meta["fps"] or 0)) or None
     update, close = _progress(total or 0, "track")
@@ -211,7 +300,7 @@ def cmd_track(args) -> int:
             args.video,
             args.output,
             config=config,
-            height_m=args.height_m,
+            height_m=height_m,
             px_per_m=px_per_m,
             lens=cal,
             overlay=not args.no_overlay,
@@ -379,27 +468,9 @@ def _primitives_text(movements) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _write_edit(motion, result, out: Path) -> dict:
-    """The edited motion, ``<out>_report.json`` and ``<out>.png``; returns the report."""
-    import json
-
-    from synth.edit_report import edit_report, plot_edit
-
-    from .atomic import atomic_paths
-    from .motion_io import write_motion
-
-    report = edit_report(motion, result)
-    report_path = out.with_name(out.stem + "_report.json")
-    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
-        tmp_report.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        plot_edit(motion, result, tmp_plot)
-        write_motion(out, result.motion)
-    return report
-
-
 def cmd_edit(args) -> int:
     from synth.displacement import EditInfeasible
-    from synth.editing import EditOptions, edit_motion
+    from synth.editing import edit_motion
     from synth.primitives import primitive_movements
 
     from .motion_io import read_motion
@@ -418,20 +489,15 @@ def cmd_edit(args) -> int:
         skeleton = _skeleton_file(args.segment_lengths, motion.skeleton)
     elif args.height_m:
         skeleton = motion.skeleton.scaled(args.height_m / motion.skeleton.height_m)
+    options = _edit_options(args, skeleton=skeleton)
     try:
-        options = EditOptions(
-            clearance_m=args.clearance,
-            step_length_scale=args.step_length_scale,
-            rate_scale=args.rate_scale,
-            skeleton=skeleton,
-            du_max_radps2=args.du_max,
-            du_rate_max_radps3=args.du_rate_max,
-        )
         result = edit_motion(motion, options)
     except (ValueError, EditInfeasible) as exc:
         raise BadInput(f"{args.motion}: {exc}") from None
+    from .run import write_edit
+
     out = Path(args.output)
-    report = _write_edit(motion, result, out)
+    report = write_edit(motion, result, out)
     report_path = out.with_name(out.stem + "_report.json")
     plot_path = out.with_suffix(".png")
     clip = report["clip"]
@@ -441,6 +507,57 @@ def cmd_edit(args) -> int:
         f"(was {clip['min_swing_clearance_m']['before']:.3f}); "
         f"angle change max {clip['angle_change_deg']['max']:.1f} deg; "
         f"{result.timings_s['total_s']:.2f} s; report {report_path.name}, plot {plot_path.name}"
+    )
+    return 0
+
+
+def _edit_arguments(p, *, clearance: float | None) -> None:
+    p.add_argument("--clearance", type=float, default=clearance, help="swing toe/heel clearance, m")
+    p.add_argument("--step-length-scale", type=_positive, default=1.0)
+    p.add_argument("--rate-scale", type=_positive, default=1.0, help=">1 plays faster")
+    p.add_argument("--du-max", type=_positive, default=None, help="bound on |Δu|, rad/s²")
+    p.add_argument("--du-rate-max", type=_positive, default=None, help="bound on |Δu̇|, rad/s³")
+
+
+def _run_arguments(p) -> None:
+    """Options shared by ``run`` and ``batch``: scale, tracking, edits, rendering."""
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--height-m", type=_positive, default=None, help="subject's height, m")
+    group.add_argument("--calibration", default=None, help="JSON with px_per_m")
+    p.add_argument("--config", default=None, help="tracking TOML: marker colours, filter, gaps")
+    _edit_arguments(p, clearance=0.02)
+    p.add_argument("--size", type=_size, default=(1280, 720), help="clip WxH (default 1280x720)")
+    p.add_argument("--no-hud", action="store_true", help="no time/phase/clearance overlay")
+    p.add_argument("--no-compare", action="store_true", help="skip compare.mp4")
+
+
+def cmd_export(args) -> int:
+    from .exchange import export_motion
+    from .motion_io import read_motion
+
+    motion = read_motion(args.motion)
+    suffix = Path(args.output).suffix.lower().lstrip(".")
+    if suffix != args.to:
+        raise BadInput(f"{args.output}: a --to {args.to} file should end in .{args.to}")
+    export_motion(motion, args.output, to=args.to)
+    print(f"{args.output}: {motion.n_frames} frames at {motion.fps:g} fps as {args.to.upper()}")
+    return 0
+
+
+def cmd_import(args) -> int:
+    from .exchange.importing import import_markers
+
+    out = Path(args.output)
+    present = [n for n in ("motion.csv", "markers.csv") if (out / n).exists()]
+    if present and not args.overwrite:
+        raise BadInput(f"{out}: already holds {', '.join(present)}; pass --overwrite")
+    report = import_markers(args.file, out, map_path=args.map)
+    n_hs = sum(len(v) for k, v in report["events"].items() if k.startswith("heel_strike"))
+    print(
+        f"{out}: {report['frames']} frames at {report['fps']:g} fps, {n_hs} heel strikes, "
+        f"{report['frames_with_filled_markers']} frame(s) with filled markers "
+        f"({report['map']} map); see import_report.json"
     )
     return 0
 
@@ -468,6 +585,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=4,
         help="MSAA samples (default 4); 0 keeps only the shader's analytic edge AA (faster)",
     )
+    p.add_argument("--hud", action="store_true", help="overlay time, phase and swing clearance")
+    p.add_argument("--png", default=None, metavar="DIR", help="also write the frames as PNGs")
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("film", help="virtual camera: synthetic capture + ground truth")
@@ -530,16 +649,42 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("edit", help="edit a captured gait by motion displacement")
     p.add_argument("motion", help="motion.csv (with its motion.json)")
     p.add_argument("-o", "--output", default=None, help="OUT.csv (+ .json, _report.json, .png)")
-    p.add_argument("--clearance", type=float, default=None, help="swing toe/heel clearance, m")
-    p.add_argument("--step-length-scale", type=_positive, default=1.0)
-    p.add_argument("--rate-scale", type=_positive, default=1.0, help=">1 plays faster")
+    _edit_arguments(p, clearance=None)
     group = p.add_mutually_exclusive_group()
     group.add_argument("--height-m", type=_positive, default=None, help="retarget to a height")
     group.add_argument("--segment-lengths", default=None, help="retarget: JSON/TOML lengths")
-    p.add_argument("--du-max", type=_positive, default=None, help="bound on |Δu|, rad/s²")
-    p.add_argument("--du-rate-max", type=_positive, default=None, help="bound on |Δu̇|, rad/s³")
     p.add_argument("--show-primitives", action="store_true", help="print primitive movements")
     p.set_defaults(func=cmd_edit)
+
+    p = sub.add_parser("run", help="track -> identify -> edit -> render one video")
+    p.add_argument("video", help="side-view marker video")
+    _run_arguments(p)
+    p.add_argument("--overwrite", action="store_true", help="replace results already in DIR")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("batch", help="many videos (or motions) through run, in parallel")
+    p.add_argument("input", help="folder of videos / motion.csv files (searched recursively)")
+    _run_arguments(p)
+    p.add_argument("-j", "--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--resume", action="store_true", help="skip clips the manifest has done")
+    p.add_argument("--overwrite", action="store_true", help="redo an earlier batch in OUT")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
+    p.set_defaults(func=cmd_batch)
+
+    from .exchange import EXPORT_FORMATS
+
+    p = sub.add_parser("export", help="a motion as BVH, OpenSim MOT, C3D or TRC")
+    p.add_argument("motion", help="motion.csv (with its motion.json)")
+    p.add_argument("--to", required=True, choices=sorted(EXPORT_FORMATS))
+    p.add_argument("-o", "--output", required=True, help="FILE.bvh|.mot|.c3d|.trc")
+    p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("import", help="lab marker file (TRC, C3D) or BVH -> markers + motion")
+    p.add_argument("file", help="FILE.trc, FILE.c3d or FILE.bvh")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--map", default=None, help="MAP.toml: biped marker -> source labels")
+    p.add_argument("--overwrite", action="store_true", help="replace an earlier import in DIR")
+    p.set_defaults(func=cmd_import)
 
     p = sub.add_parser("demo", help="run the pipeline on the committed sample video")
     p.add_argument("-o", "--output", default="demo_out", help="folder (default ./demo_out)")

@@ -12,6 +12,7 @@ by bisection on the true (nonlinear) clearance.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 
@@ -26,6 +27,8 @@ from .primitives import PrimitiveMovement, knots_of
 
 LEG = ("thigh", "shank", "foot")
 MIN_SPLIT_FRAMES = 2
+#: Times a targeted SS whose lift the knots cannot give is refined (its movements halved).
+REFINEMENTS = 2
 ANKLE_WEIGHT = 2.0
 
 
@@ -151,24 +154,29 @@ def clear_swings(
                 k = np.abs(frames - edge)
                 ramp = height + (clearance_m - height) * np.minimum(k / edge_frames, 1.0)
                 target = np.minimum(target, ramp)
-        critical = _lowest_frame(angles, hip, motion.skeleton, side, frames)
-        ops, free = {}, {}
-        for k in LEG:
-            dof = f"{k}_{side}"
-            knots = knots_of(movements[dof])
-            span = knots[(knots >= a) & (knots <= end)]
-            inner = span[(span > a) & (span < end)]
-            # a targeted SS with no sub-movement knot near its lowest frame is split there
-            if not np.any(np.abs(inner - critical) <= MIN_SPLIT_FRAMES):
-                span = np.r_[span, critical]
-            span = np.unique(np.r_[a, span, end])
-            op = displacement_operator(t, span, shape=shape)
-            fixed_ends = [i for i, kn in enumerate(span) if kn in (a, end) and 0 < kn < n - 1]
-            cols = [c for i in range(len(span)) if i not in fixed_ends for c in (2 * i, 2 * i + 1)]
-            ops[dof], free[dof] = op, np.array(cols, dtype=int)
-        x, scale = _design_and_scale(
-            motion, angles, side, frames, ops, free, target_m=target, bounds=bounds
-        )
+        # knots: the sub-movement knots inside SS, one at the lowest frame if none is
+        # near it, and more where the lift cannot be met between the knots so far
+        splits = [_lowest_frame(angles, hip, motion.skeleton, side, frames)]
+        for refinement in range(REFINEMENTS + 1):
+            ops, free = _swing_operators(t, movements, side, a, end, n, splits, shape)
+            x, scale = _design_and_scale(
+                motion, angles, side, frames, ops, free, target_m=target, bounds=bounds
+            )
+            if x is not None:
+                break
+            # too stiff: every sub-movement long enough is split in two
+            knots = np.unique(np.concatenate([op.knots for op in ops.values()]))
+            halves = [
+                (k0 + k1) // 2
+                for k0, k1 in itertools.pairwise(knots)
+                if k1 - k0 > 2 * MIN_SPLIT_FRAMES
+            ]
+            if refinement == REFINEMENTS or not halves:
+                raise EditInfeasible(
+                    f"no swing posture within the bounds gives {clearance_m:g} m clearance "
+                    f"to the {side} foot at {t[a]:.2f} s"
+                )
+            splits += halves
         used_u, used_rate = 0.0, 0.0
         knot_report = {}
         for dof, op in ops.items():
@@ -211,6 +219,25 @@ def clear_swings(
     return angles, edits
 
 
+def _swing_operators(t, movements, side, a, end, n, splits, shape):
+    """Per swing-leg DOF its displacement operator over SS and the columns that may move."""
+    ops, free = {}, {}
+    for k in LEG:
+        dof = f"{k}_{side}"
+        knots = knots_of(movements[dof])
+        span = knots[(knots >= a) & (knots <= end)]
+        for frame in splits:
+            inner = span[(span > a) & (span < end)]
+            if not np.any(np.abs(inner - frame) <= MIN_SPLIT_FRAMES):
+                span = np.r_[span, frame]
+        span = np.unique(np.r_[a, span, end])
+        op = displacement_operator(t, span, shape=shape)
+        fixed_ends = [i for i, kn in enumerate(span) if kn in (a, end) and 0 < kn < n - 1]
+        cols = [c for i in range(len(span)) if i not in fixed_ends for c in (2 * i, 2 * i + 1)]
+        ops[dof], free[dof] = op, np.array(cols, dtype=int)
+    return ops, free
+
+
 def min_norm_qp(hess: np.ndarray, upper: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, bool]:
     """``min xᵀ H x`` subject to ``upper @ x <= limit``; returns ``(x, feasible)``.
 
@@ -238,7 +265,10 @@ def min_norm_qp(hess: np.ndarray, upper: np.ndarray, limit: np.ndarray) -> tuple
 
 
 def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, bounds):
-    """Minimum-norm knot displacement for the linearised lift, then its bisected scale."""
+    """Minimum-norm knot displacement for the linearised lift, then its bisected scale.
+
+    Returns ``(x, scale)``, or ``(None, 0)`` when the lift cannot be met with these knots.
+    """
     dofs = list(ops)
     sizes = [len(free[d]) for d in dofs]
     offsets = np.r_[0, np.cumsum(sizes)]
@@ -283,10 +313,7 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
     x, ok = min_norm_qp(hess, upper, limit)
     t0 = motion.time_s[frames[0]]
     if not ok:
-        raise EditInfeasible(
-            f"no swing posture within the bounds gives {target_m.max():g} m clearance "
-            f"to the {side} foot at {t0:.2f} s"
-        )
+        return None, 0.0
 
     def margin(scale: float) -> float:
         trial = angles.copy()

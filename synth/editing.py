@@ -29,7 +29,7 @@ class EditOptions:
 
     ``du_max_radps2`` / ``du_rate_max_radps3`` declare the bounds of ``Δu`` and ``Δu̇``;
     ``None`` takes the captured motion's own peak ``|q̈|`` / ``|q⃛|`` over the leg DOFs,
-    so the edit never asks more of a DOF than the capture did.
+    but at least 200 rad/s² / 20000 rad/s³ (see :func:`captured_bounds`).
     """
 
     clearance_m: float | None = None
@@ -60,15 +60,23 @@ class EditResult:
     timings_s: dict
 
 
+#: Least default bounds of ``|Δu|`` (rad/s²) and ``|Δu̇|`` (rad/s³): a smoothly tracked
+#: capture's own peaks can be far below what a 2 cm lift late in swing needs.
+MIN_DEFAULT_DU_RADPS2 = 200.0
+MIN_DEFAULT_DU_RATE_RADPS3 = 20000.0
+
+
 def captured_bounds(motion: Motion, options: EditOptions) -> DisplacementBounds:
-    """The declared ``Δu`` bounds: given, or the capture's own peaks over the legs."""
+    """The declared ``Δu`` bounds: given, or the capture's own peaks over the legs, but
+    at least :data:`MIN_DEFAULT_DU_RADPS2` / :data:`MIN_DEFAULT_DU_RATE_RADPS3`."""
     legs = [SEGMENTS.index(d) for d in LEG_DOFS]
     vel = np.gradient(motion.angles_rad[:, legs], motion.time_s, axis=0)
     acc = np.gradient(vel, motion.time_s, axis=0)
     jerk = np.gradient(acc, motion.time_s, axis=0)
     return DisplacementBounds(
-        du_max_radps2=options.du_max_radps2 or float(np.abs(acc).max()),
-        du_rate_max_radps3=options.du_rate_max_radps3 or float(np.abs(jerk).max()),
+        du_max_radps2=options.du_max_radps2 or max(float(np.abs(acc).max()), MIN_DEFAULT_DU_RADPS2),
+        du_rate_max_radps3=options.du_rate_max_radps3
+        or max(float(np.abs(jerk).max()), MIN_DEFAULT_DU_RATE_RADPS3),
         max_change_rad=options.max_change_rad,
     )
 

@@ -1,5 +1,6 @@
 """The command line: success paths and bad input (exit 2, one line, nothing written)."""
 
+import json
 import subprocess
 import sys
 
@@ -152,7 +153,7 @@ def test_no_command_and_help():
 
 def test_demo_renders_the_sample(tmp_path):
     assert (SAMPLES / "walk_scuff_motion.csv").is_file()
-    code, _, err = run_cli("demo", "-o", str(tmp_path / "demo"))
+    code, out, err = run_cli("demo", "-o", str(tmp_path / "demo"))
     assert code == 0, err
     meta = probe_video(tmp_path / "demo" / "clip.mp4")
     assert meta["codec"] == "h264" and np.isclose(meta["fps"], 60.0, rtol=1e-3)
@@ -160,3 +161,17 @@ def test_demo_renders_the_sample(tmp_path):
         assert (tmp_path / "demo" / "track" / name).is_file()
     for name in ("model.json", "edited.csv", "edited.json", "edited_report.json", "edited.png"):
         assert (tmp_path / "demo" / name).is_file()
+    # compare.mp4: the tracked overlay | the corrected render, frame for frame
+    source = probe_video(SAMPLES / "walk_scuff.mp4")
+    compare = probe_video(tmp_path / "demo" / "compare.mp4")
+    assert compare["codec"] == "h264"
+    assert (compare["width"], compare["height"]) == (2 * source["width"], source["height"])
+    assert compare["frames"] == source["frames"]
+    report = json.loads((tmp_path / "demo" / "run_report.json").read_text())
+    assert set(report["stages"]) == {"track", "identify", "edit", "render", "compare"}
+    assert report["stages"]["edit"]["clip"]["min_swing_clearance_m"]["after"] > 0.0
+    for rel in report["outputs"].values():
+        for name in [rel] if isinstance(rel, str) else rel:
+            assert (tmp_path / "demo" / name).is_file(), name
+    assert report["timings_s"]["total_s"] < 60
+    assert "demo: whole run" in out and "compare.mp4" in out

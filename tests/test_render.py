@@ -66,3 +66,56 @@ def test_render_at_another_rate(tmp_path):
     m = standing_motion(31)  # 0.5 s
     info = render_motion(m, tmp_path / "c.mp4", options=RenderOptions(width=128, height=96, fps=30))
     assert info["frames"] == 16
+
+
+def test_hud_and_png_frames(tmp_path):
+    from pipeline.render.clip import clip_frames
+
+    m = standing_motion(8)
+    plain = next(iter(clip_frames(m, options=RenderOptions(width=320, height=180, samples=0))))
+    hud = next(
+        iter(clip_frames(m, options=RenderOptions(width=320, height=180, samples=0, hud=True)))
+    )
+    # the HUD darkens a panel in the top-left corner and leaves the rest as drawn
+    corner = (slice(0, 40), slice(0, 100))
+    assert hud[corner].mean() < plain[corner].mean() - 30
+    np.testing.assert_array_equal(hud[100:], plain[100:])
+    pngs = tmp_path / "frames"
+    pngs.mkdir()
+    (pngs / "old.txt").write_text("earlier frames")
+    options = RenderOptions(width=160, height=96, samples=0)
+    info = render_motion(m, tmp_path / "c.mp4", options=options, png_dir=pngs)
+    names = sorted(p.name for p in pngs.iterdir())
+    assert names == [f"frame_{k:05d}.png" for k in range(info["frames"])]
+    first = next(iter(iter_frames(tmp_path / "c.mp4")))[1]
+    import cv2
+
+    png = cv2.imread(str(pngs / "frame_00000.png"))[..., ::-1]
+    assert png.shape == first.shape
+    assert np.abs(png.astype(int) - first).mean() < 4  # H.264 vs lossless
+
+
+def test_interrupted_render_leaves_nothing_half_written(tmp_path):
+    m = standing_motion(20)
+    out = tmp_path / "c.mp4"
+    out.write_bytes(b"earlier clip")
+    pngs = tmp_path / "frames"
+    pngs.mkdir()
+    (pngs / "frame_00000.png").write_bytes(b"earlier frame")
+
+    def interrupt(k, seen=[]):  # noqa: B006 - counts calls
+        seen.append(k)
+        if len(seen) == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        render_motion(
+            m,
+            out,
+            options=RenderOptions(width=160, height=96, samples=0),
+            png_dir=pngs,
+            progress=interrupt,
+        )
+    assert out.read_bytes() == b"earlier clip"
+    assert [p.name for p in pngs.iterdir()] == ["frame_00000.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.mp4", "frames"]

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..motion import Motion, forward_kinematics
+from .hud import HudLines, draw_hud
 from .renderer import Renderer
 from .scene import GHOST_STYLE, FigureStyle, figure_rows, head_top, shadow_rows
-from .video import VideoWriter
+from .video import PngWriter, VideoWriter
 from .view import framing_views
 
 
@@ -25,6 +27,7 @@ class RenderOptions:
     follow: bool = True
     samples: int = 4
     shadows: bool = True
+    hud: bool = False
     near_side: str = "r"
     crf: int = 20
 
@@ -55,26 +58,56 @@ def treads_of(motion: Motion) -> list[tuple[float, float, float]]:
     return [(float(s["x0_m"]), float(s["x1_m"]), float(s["height_m"])) for s in motion.stairs]
 
 
-def render_motion(
+def hud_lines(motion: Motion, time_s: np.ndarray, pts: dict[str, np.ndarray]) -> list[HudLines]:
+    """Per frame: clip time, gait phase (and swing side), swing-foot clearance above the ground.
+
+    Parameters
+    ----------
+    time_s : (n,) float, s
+    pts : name -> (n, 2) float, m, the figure's points at ``time_s``
+    """
+    idx = np.clip(np.searchsorted(motion.time_s, time_s - 0.5 / motion.fps), 0, motion.n_frames - 1)
+    contact = np.asarray(motion.contact)[idx]
+    phase = np.asarray(motion.phase)[idx]
+    ground = motion.ground_height_m
+    lines = []
+    for i, t in enumerate(time_s):
+        swing = [s for k, s in enumerate("lr") if not contact[i, k]]
+        text = [f"t {t - motion.time_s[0]:6.2f} s", f"phase {phase[i] or '-'}"]
+        if len(swing) == 1:
+            s = swing[0]
+            sole = min(pts[f"toe_{s}"][i, 1], pts[f"heel_{s}"][i, 1]) - ground
+            text[1] += f" ({s})"
+            text.append(f"swing clearance {1e3 * sole:5.0f} mm")
+        lines.append(HudLines(tuple(text)))
+    return lines
+
+
+def clip_frames(
     motion: Motion,
-    path: str | os.PathLike,
     *,
     options: RenderOptions = RenderOptions(),
     ghost: Motion | None = None,
-    progress=None,
-) -> dict:
-    """Render ``motion`` to an MP4 at ``path``; returns timings.
+    time_s: np.ndarray | None = None,
+    ghost_time_s: np.ndarray | None = None,
+) -> Iterator[np.ndarray]:
+    """Render ``motion`` frame by frame: ``(height, width, 3)`` uint8 RGB, row 0 at the top.
 
-    Rendering of frame k+1 overlaps with the encoding of frame k (the encoder runs
-    in its own thread).
+    Parameters
+    ----------
+    time_s : (n,) float, s, optional
+        Times of ``motion`` to draw (default: :func:`output_times`).
+    ghost_time_s : (n,) float, s, optional
+        Times of ``ghost`` drawn beside them (default: ``time_s``).
     """
-    times = output_times(motion, options.fps)
-    fps = options.fps or motion.fps
+    times = output_times(motion, options.fps) if time_s is None else np.asarray(time_s, float)
     hip, ang = resample_motion_arrays(motion, times)
     pts = forward_kinematics(ang, hip, motion.skeleton)
     ghost_pts = None
     if ghost is not None:
-        g_hip, g_ang = resample_motion_arrays(ghost, times)
+        g_hip, g_ang = resample_motion_arrays(
+            ghost, times if ghost_time_s is None else np.asarray(ghost_time_s, float)
+        )
         ghost_pts = forward_kinematics(g_ang, g_hip, ghost.skeleton)
     frame_pts = {**pts, "head_top": head_top(pts, motion.skeleton)}
     if ghost_pts is not None:
@@ -87,43 +120,75 @@ def render_motion(
         follow=options.follow,
         time_s=times,
     )
+    hud = hud_lines(motion, times, pts) if options.hud else None
     renderer = Renderer(options.width, options.height, samples=options.samples)
     treads = treads_of(motion)
     style = FigureStyle()
+    try:
+        for i in range(len(times)):
+            frame = {k: v[i] for k, v in pts.items()}
+            rows = figure_rows(frame, motion.skeleton, near_side=options.near_side, style=style)
+            translucent = []
+            if options.shadows:
+                translucent += shadow_rows(
+                    frame, motion.skeleton, ground_y_m=motion.ground_height_m
+                )
+            if ghost_pts is not None:
+                g = {k: v[i] for k, v in ghost_pts.items()}
+                translucent += figure_rows(
+                    g,
+                    ghost.skeleton,
+                    near_side=options.near_side,
+                    style=GHOST_STYLE,
+                    depth_bias=-0.05,
+                )
+            renderer.draw(
+                views[i],
+                np.asarray(rows, "f4"),
+                translucent=np.asarray(translucent, "f4"),
+                ground_y_m=motion.ground_height_m,
+                treads=treads,
+            )
+            image = renderer.read()
+            yield image if hud is None else draw_hud(image, hud[i])
+    finally:
+        renderer.release()
+
+
+def render_motion(
+    motion: Motion,
+    path: str | os.PathLike,
+    *,
+    options: RenderOptions = RenderOptions(),
+    ghost: Motion | None = None,
+    png_dir: str | os.PathLike | None = None,
+    progress=None,
+) -> dict:
+    """Render ``motion`` to an MP4 at ``path`` (and PNG frames into ``png_dir``); returns timings.
+
+    Drawing frame k+1 overlaps with the encoding of frame k (the encoder runs in its
+    own thread). Files appear only when the whole clip is done.
+    """
+    times = output_times(motion, options.fps)
+    fps = options.fps or motion.fps
     t0 = time.perf_counter()
+    pngs = PngWriter(png_dir) if png_dir is not None else None
     try:
         with VideoWriter(
             path, width=options.width, height=options.height, fps=fps, crf=options.crf
         ) as writer:
-            for i in range(len(times)):
-                frame = {k: v[i] for k, v in pts.items()}
-                rows = figure_rows(frame, motion.skeleton, near_side=options.near_side, style=style)
-                translucent = []
-                if options.shadows:
-                    translucent += shadow_rows(
-                        frame, motion.skeleton, ground_y_m=motion.ground_height_m
-                    )
-                if ghost_pts is not None:
-                    g = {k: v[i] for k, v in ghost_pts.items()}
-                    translucent += figure_rows(
-                        g,
-                        ghost.skeleton,
-                        near_side=options.near_side,
-                        style=GHOST_STYLE,
-                        depth_bias=-0.05,
-                    )
-                renderer.draw(
-                    views[i],
-                    np.asarray(rows, "f4"),
-                    translucent=np.asarray(translucent, "f4"),
-                    ground_y_m=motion.ground_height_m,
-                    treads=treads,
-                )
-                writer.write(renderer.read())
+            for image in clip_frames(motion, options=options, ghost=ghost, time_s=times):
+                writer.write(image)
+                if pngs is not None:
+                    pngs.write(image)
                 if progress is not None:
                     progress(1)
-    finally:
-        renderer.release()
+    except BaseException:
+        if pngs is not None:
+            pngs.close(discard=True)
+        raise
+    if pngs is not None:
+        pngs.close()
     elapsed = time.perf_counter() - t0
     return {
         "frames": len(times),

@@ -14,6 +14,10 @@ import numpy as np
 from ..atomic import atomic_paths
 from ..errors import BadInput
 
+#: x264 threads per writer; 0 lets x264 choose. ``rotosynth batch`` gives its workers 1
+#: (through the environment) so that parallel clips do not oversubscribe the cores.
+ENCODER_THREADS_ENV = "ROTOSYNTH_ENCODER_THREADS"
+
 
 class VideoWriter:
     """Encode RGB frames to an H.264 MP4 (yuv420p) in a background thread.
@@ -54,7 +58,7 @@ class VideoWriter:
         stream = self._container.add_stream("libx264", rate=rate)
         stream.width, stream.height, stream.pix_fmt = width, height, "yuv420p"
         stream.options = {"crf": str(crf), "preset": preset}
-        stream.codec_context.thread_count = 0
+        stream.codec_context.thread_count = int(os.environ.get(ENCODER_THREADS_ENV, "0") or 0)
         self._stream = stream
         self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
         self._error: BaseException | None = None
@@ -104,6 +108,58 @@ class VideoWriter:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         self.close(discard=exc_type is not None)
+
+
+class PngWriter:
+    """Write frames as ``frame_00000.png``... into a folder, encoded in a background thread.
+
+    The frames go to a hidden sibling folder first; on :meth:`close` it replaces
+    ``folder`` (an earlier set of frames there is removed), so an interrupted clip
+    leaves the old folder as it was and no half-written PNG.
+    """
+
+    def __init__(self, folder: str | os.PathLike) -> None:
+        import tempfile
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.folder = Path(folder)
+        self.folder.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.folder.name}.", dir=self.folder.parent))
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self._pending: list = []
+        self.frames_written = 0
+
+    def write(self, frame_rgb: np.ndarray) -> None:
+        """Queue one ``(height, width, 3)`` uint8 RGB frame."""
+        import cv2
+
+        path = self._tmp / f"frame_{self.frames_written:05d}.png"
+        bgr = np.ascontiguousarray(frame_rgb[..., ::-1])
+        self._pending.append(self._pool.submit(cv2.imwrite, str(path), bgr))
+        self.frames_written += 1
+        if len(self._pending) > 8:
+            if not self._pending.pop(0).result():
+                raise OSError(f"{self.folder}: could not write a PNG frame")
+
+    def close(self, *, discard: bool = False) -> None:
+        """Finish the frames and move them into place (``discard``: drop them)."""
+        import shutil
+
+        self._pool.shutdown(wait=True)
+        ok = all(f.result() for f in self._pending)
+        if discard or not ok:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            if not discard:
+                raise OSError(f"{self.folder}: could not write a PNG frame")
+            return
+        if self.folder.exists():
+            old = self.folder.with_name(f".{self.folder.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            self.folder.rename(old)
+            self._tmp.rename(self.folder)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            self._tmp.rename(self.folder)
 
 
 def probe_video(path: str | os.PathLike) -> dict:

@@ -3,17 +3,11 @@
 from __future__ import annotations
 
 import os
-import sys
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from ..errors import BadInput
 from ..skeleton import MARKER_COLOURS_RGB, MARKERS
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+from ..tomlio import read_toml
 
 
 @dataclass(frozen=True)
@@ -50,12 +44,7 @@ def read_track_config(path: str | os.PathLike | None) -> TrackConfig:
     """A :class:`TrackConfig` from TOML (``[colours] knee_l = [0, 200, 60]`` etc.)."""
     if path is None:
         return TrackConfig()
-    try:
-        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise BadInput(f"{path}: no such config file") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise BadInput(f"{path}: malformed TOML ({exc})") from None
+    doc = read_toml(path, what="config")
     known = {
         "colours",
         "hue_tol",

@@ -1,0 +1,137 @@
+"""BVH import: the sagittal hip, knee, ankle, toe chains of a walking clip (read by bvhio).
+
+Joints are found by name: the root is the hip; per side (``Left``/``L``/``_l``…) the
+upper leg (``UpLeg``, ``Thigh``, ``Hip``), the knee (``Leg``, ``Knee``, ``Shin``), the
+ankle (``Foot``, ``Ankle``) and the toe (``Toe``); the shoulder line is ``Neck``
+(or ``Head``, ``Shoulder``, ``Spine``). A BVH without a heel joint: the rest pose is taken to stand on
+flat feet, so the rest ankle→toe line gives the foot's angle, and the heel lies a
+quarter of the foot length behind the ankle (the biped's default proportion).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings
+
+import numpy as np
+
+from ..errors import BadInput
+from ..motion import Motion
+from ..skeleton import SIDES
+from .importing import planar_motion, sagittal_plane
+
+PARTS = {
+    "upleg": ("upleg", "thigh", "hip", "femur"),
+    "knee": ("leg", "knee", "shin", "calf", "tibia"),
+    "ankle": ("foot", "ankle"),
+    "toe": ("toe",),
+    "heel": ("heel",),
+}
+TRUNK_TOP = ("neck", "shoulder", "head", "spine")
+#: The ankle's distance in front of the heel, as a fraction of the heel→toe length.
+HEEL_BACK = 0.25
+
+
+def _side_of(name: str) -> str | None:
+    """``"l"``, ``"r"`` or None from a joint name (LeftUpLeg, L_Knee, lHip, knee_l, …)."""
+    low = name.lower()
+    for side, word in (("l", "left"), ("r", "right")):
+        if (
+            low.startswith(word)
+            or low.endswith(word)
+            or re.match(rf"^{side}[_.\s]", low)
+            or re.search(rf"[_.\s]{side}$", low)
+            or re.match(rf"^[{side}{side.upper()}](?=[A-Z])", name)
+        ):
+            return side
+    return None
+
+
+def _bare(name: str) -> str:
+    """The joint name without its side: ``LeftUpLeg`` -> ``upleg``, ``knee_l`` -> ``knee``."""
+    return re.sub(r"^(left|right)|(left|right)$|[_.\s](l|r)$|^(l|r)[_.\s]", "", name.lower())
+
+
+def _find_joints(names: list[str]) -> dict[str, str]:
+    """Our point name -> BVH joint name; ``BadInput`` when a leg chain is missing."""
+    found: dict[str, str] = {}
+    for side in SIDES:
+        mine = [n for n in names if _side_of(n) == side]
+        for part, keys in PARTS.items():
+            low = {
+                n: re.sub(r"^(left|right)|[_.\s]?(left|right|l|r)$", "", n.lower()) for n in mine
+            }
+            hits = [n for n in mine if any(k in low[n] for k in keys)]
+            if part == "knee":  # "leg" also matches "upleg"
+                hits = [n for n in hits if not any(k in low[n] for k in PARTS["upleg"])]
+            if part == "ankle":
+                hits = [n for n in hits if "toe" not in low[n] and "heel" not in low[n]]
+            if hits:
+                found[f"{part}_{side}"] = hits[0]
+    top = [n for key in TRUNK_TOP for n in names if key in n.lower() and _side_of(n) is None]
+    if top:
+        found["shoulder"] = top[0]
+    needed = [f"{p}_{s}" for s in SIDES for p in ("knee", "ankle", "toe")] + ["shoulder"]
+    missing = [k for k in needed if k not in found]
+    if missing:
+        raise BadInput(f"no recognisable leg chain: no joint for {', '.join(missing)}")
+    return found
+
+
+def bvh_motion(path: str | os.PathLike) -> Motion:
+    """The sagittal biped of a BVH walking clip (Y up, as BVH has it)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PendingDeprecationWarning)  # PyGLM's import name
+        import bvhio
+
+    try:
+        root = bvhio.readAsHierarchy(str(path))
+        container = bvhio.readAsBvh(str(path), loadKeyFrames=False)
+    except FileNotFoundError:
+        raise BadInput(f"{path}: no such file") from None
+    except Exception as exc:  # the parser raises many kinds on a bad file
+        raise BadInput(f"{path}: not a readable BVH file ({exc})") from None
+    joints = {j.Name: j for j, _, _ in root.layout()}
+    try:
+        chain = _find_joints(list(joints))
+    except BadInput as exc:
+        raise BadInput(f"{path}: {exc}") from None
+    n = len(root.Keyframes)
+    if n < 2:
+        raise BadInput(f"{path}: the BVH clip has fewer than two frames")
+    root.loadRestPose()
+    rest = {k: np.array(tuple(joints[chain[k]].PositionWorld)) for k in chain}
+    points3 = {k: np.zeros((n, 3)) for k in ("hip", *chain)}
+    for i in range(n):
+        root.loadPose(i)
+        points3["hip"][i] = tuple(root.PositionWorld)
+        for ours, theirs in chain.items():
+            points3[ours][i] = tuple(joints[theirs].PositionWorld)
+    # BVH files come in metres, centimetres or millimetres: a leg is about 0.8 m
+    leg = float(np.median(np.linalg.norm(points3["hip"] - points3["ankle_l"], axis=-1)))
+    unit = 1.0 if leg < 5 else 0.01 if leg < 500 else 0.001
+    points3 = {k: v * unit for k, v in points3.items()}
+    for side in SIDES:
+        points3.setdefault(f"heel_{side}", points3[f"ankle_{side}"])  # for the plane fit
+    forward, up = sagittal_plane(points3, up="y")
+    pts = {k: np.stack([v @ forward, v @ up], axis=-1) for k, v in points3.items()}
+    for side in SIDES:
+        if f"heel_{side}" in chain:
+            continue
+        # the rest pose stands on flat feet: its ankle -> toe line gives the foot's tilt
+        d_rest = (rest[f"toe_{side}"] - rest[f"ankle_{side}"]) * unit
+        dx, dy = d_rest @ forward, d_rest @ up
+        tilt = np.arctan2(-dy, dx)
+        length = dx / (1 - HEEL_BACK)  # heel -> toe, the heel HEEL_BACK of it behind the ankle
+        d = pts[f"toe_{side}"] - pts[f"ankle_{side}"]
+        foot = np.arctan2(d[:, 1], d[:, 0]) + tilt
+        pts[f"heel_{side}"] = pts[f"toe_{side}"] - length * np.stack(
+            [np.cos(foot), np.sin(foot)], axis=-1
+        )
+    return planar_motion(
+        pts,
+        np.arange(n) * float(container.FrameTime),
+        source={"kind": "bvh", "path": str(path), "mirrored": False},
+        extra={"import": {"joints": chain, "forward": forward.tolist(), "up": up.tolist()}},
+    )

@@ -1,0 +1,60 @@
+"""Marker files from gait labs read into :class:`pipeline.trc.TrcData`: TRC and C3D."""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import BadInput
+from ..trc import TrcData, read_trc
+
+_C3D_UNITS = {"mm": "mm", "m": "m", "cm": "cm"}
+
+
+def read_c3d(path: str | os.PathLike) -> TrcData:
+    """The 3-D points of a C3D file (``c3d`` library); missing samples become NaN."""
+    import c3d
+
+    try:
+        with open(path, "rb") as handle, warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "no analog data" and the like
+            reader = c3d.Reader(handle)
+            labels = tuple(s.strip() for s in reader.point_labels)
+            units = str(reader.get("POINT:UNITS").string_value).strip().lower() or "mm"
+            rate = float(reader.point_rate)
+            frames = [points.copy() for _, points, _ in reader.read_frames()]
+    except FileNotFoundError:
+        raise BadInput(f"{path}: no such file") from None
+    except Exception as exc:  # the library raises many kinds on a bad file
+        raise BadInput(f"{path}: not a readable C3D file ({exc})") from None
+    if not labels or not frames or frames[0].shape[0] == 0:
+        raise BadInput(f"{path}: the C3D file holds no points")
+    if units not in _C3D_UNITS:
+        raise BadInput(f"{path}: unknown C3D point units {units!r}")
+    data = np.stack(frames)  # (n, m, 5): x y z residual cameras
+    xyz = data[:, :, :3].astype(float)
+    xyz[data[:, :, 3] < 0] = np.nan  # a negative residual marks an invalid sample
+    n = len(frames)
+    return TrcData(
+        names=labels,
+        frame=np.arange(1, n + 1),
+        time_s=np.arange(n) / rate,
+        xyz=xyz,
+        units=_C3D_UNITS[units],
+        rate_hz=rate,
+    )
+
+
+def read_marker_file(path: str | os.PathLike) -> TrcData:
+    """A TRC or C3D file, by its suffix."""
+    suffix = Path(path).suffix.lower()
+    if not Path(path).is_file():
+        raise BadInput(f"{path}: no such file")
+    if suffix == ".trc":
+        return read_trc(path)
+    if suffix == ".c3d":
+        return read_c3d(path)
+    raise BadInput(f"{path}: unknown marker file type {suffix!r} (expected .trc, .c3d or .bvh)")

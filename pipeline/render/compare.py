@@ -1,0 +1,114 @@
+"""Side-by-side clips: a source video (e.g. the tracked overlay) | the rendered motion, in sync."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ..motion import Motion
+from .clip import RenderOptions, clip_frames
+from .video import VideoWriter, iter_frames, probe_video
+
+
+def render_side_by_side(
+    left_video: str | os.PathLike,
+    motion: Motion,
+    path: str | os.PathLike,
+    *,
+    time_s: np.ndarray,
+    options: RenderOptions | None = None,
+    ghost: Motion | None = None,
+    ghost_time_s: np.ndarray | None = None,
+    progress=None,
+) -> dict:
+    """``left_video``'s frames beside ``motion`` rendered at the same size, one clip.
+
+    Parameters
+    ----------
+    time_s : (n_frames,) float, s
+        For each frame of ``left_video``, the time of ``motion`` drawn beside it (a
+        re-timed edit maps source time to its own). The clip stops at the shorter.
+    ghost_time_s : (n_frames,) float, s, optional
+        Times of ``ghost`` (default ``time_s``).
+
+    Returns the frame count, size and timings.
+    """
+    meta = probe_video(left_video)
+    w, h = meta["width"] // 2 * 2, meta["height"] // 2 * 2
+    fps = meta["fps"] or motion.fps
+    options = options or RenderOptions()
+    right = replace(options, width=w, height=h, fps=None)
+    t0 = time.perf_counter()
+    n = 0
+    frames = clip_frames(
+        motion, options=right, ghost=ghost, time_s=time_s, ghost_time_s=ghost_time_s
+    )
+    with VideoWriter(path, width=2 * w, height=h, fps=fps, crf=options.crf) as writer:
+        for (_, left), image in zip(iter_frames(left_video), frames, strict=False):
+            writer.write(np.concatenate([left[:h, :w], image], axis=1))
+            n += 1
+            if progress is not None:
+                progress(1)
+    frames.close()
+    elapsed = time.perf_counter() - t0
+    return {"frames": n, "width": 2 * w, "height": h, "seconds": elapsed, "fps": n / elapsed}
+
+
+def render_with_comparison(
+    motion: Motion,
+    clip_path: str | os.PathLike,
+    left_video: str | os.PathLike,
+    compare_path: str | os.PathLike,
+    *,
+    options: RenderOptions | None = None,
+    ghost: Motion | None = None,
+    progress=None,
+) -> tuple[dict, dict]:
+    """The clip of ``motion`` and, from the same drawn frames scaled to ``left_video``'s
+    size, the side-by-side comparison: one rendering pass for both files.
+
+    ``motion`` must be drawn at ``left_video``'s frame times (its own times, one per
+    source frame) and the clip's aspect ratio must match the source's; otherwise use
+    :func:`render_motion` and :func:`render_side_by_side`. Returns both files' timings.
+    """
+    import cv2
+
+    options = replace(options or RenderOptions(), fps=None)
+    meta = probe_video(left_video)
+    w, h = meta["width"] // 2 * 2, meta["height"] // 2 * 2
+    fps = meta["fps"] or motion.fps
+    t0 = time.perf_counter()
+    n = 0
+    frames = clip_frames(motion, options=options, ghost=ghost)
+    try:
+        with (
+            VideoWriter(
+                clip_path,
+                width=options.width,
+                height=options.height,
+                fps=motion.fps,
+                crf=options.crf,
+            ) as clip,
+            VideoWriter(compare_path, width=2 * w, height=h, fps=fps, crf=options.crf) as both,
+        ):
+            for (_, left), image in zip(iter_frames(left_video), frames, strict=False):
+                clip.write(image)
+                small = cv2.resize(image, (w, h), interpolation=cv2.INTER_LINEAR)
+                both.write(np.concatenate([left[:h, :w], small], axis=1))
+                n += 1
+                if progress is not None:
+                    progress(1)
+    finally:
+        frames.close()
+    elapsed = time.perf_counter() - t0
+    clip_info = {
+        "frames": n,
+        "width": options.width,
+        "height": options.height,
+        "seconds": elapsed,
+        "fps": n / elapsed,
+    }
+    return clip_info, {**clip_info, "width": 2 * w, "height": h}

@@ -1,0 +1,288 @@
+"""``rotosynth run``: track → identify → edit → render, every stage's outputs in one folder."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import atomic_paths, write_text_atomic
+from .errors import BadInput
+from .render.clip import RenderOptions
+
+#: What a finished run leaves in its folder (``track/`` holds the capture stage's files).
+RUN_OUTPUTS = (
+    "track",
+    "model.json",
+    "edited.csv",
+    "edited.json",
+    "edited_report.json",
+    "edited.png",
+    "clip.mp4",
+    "compare.mp4",
+    "run_report.json",
+)
+
+Progress = Callable[[str, int], tuple[Callable[[int], None], Callable[[], None]]]
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How ``rotosynth run`` processes one video.
+
+    Scale: ``px_per_m`` (from a calibration, with its ``lens``) or the subject's
+    ``height_m``. ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm
+    swing clearance). ``compare``: also write ``compare.mp4``.
+    """
+
+    height_m: float | None = None
+    px_per_m: float | None = None
+    lens: dict | None = None
+    track_config: object | None = None
+    edit: object | None = None
+    render: RenderOptions = field(default_factory=lambda: RenderOptions(hud=True))
+    compare: bool = True
+    overwrite: bool = False
+
+    def __post_init__(self) -> None:
+        if self.height_m is None and self.px_per_m is None:
+            raise ValueError("give the subject's height (--height-m H) or --calibration FILE")
+
+
+def existing_outputs(out_dir: str | os.PathLike) -> list[str]:
+    """The names of :data:`RUN_OUTPUTS` already present in ``out_dir``."""
+    out = Path(out_dir)
+    return [name for name in RUN_OUTPUTS if (out / name).exists()]
+
+
+def write_edit(motion, result, out: Path) -> dict:
+    """The edited motion (``out`` + sidecar), ``<out>_report.json`` and ``<out>.png``.
+
+    All or nothing; returns the report.
+    """
+    from synth.edit_report import edit_report, plot_edit
+
+    from .motion_io import write_motion
+
+    report = edit_report(motion, result)
+    report_path = out.with_name(out.stem + "_report.json")
+    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
+        tmp_report.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+        plot_edit(motion, result, tmp_plot)
+        write_motion(out, result.motion)
+    return report
+
+
+def _no_progress(desc: str, total: int):
+    return (lambda k: None), (lambda: None)
+
+
+def _identify_summary(doc: dict, est) -> dict:
+    """Per DOF: phases, mean R² on q̈ and worst re-simulation RMS (deg)."""
+    dofs = {}
+    for dof, entry in doc["dofs"].items():
+        fits = [p["fit"] for p in entry["phases"]]
+        r2 = [f["r2"] for f in fits if f.get("r2") is not None]
+        rms = [f["resim_rms_rad"] for f in fits if f.get("resim_rms_rad") is not None]
+        dofs[dof] = {
+            "phases": len(fits),
+            "r2_mean": float(np.mean(r2)) if r2 else None,
+            "resim_rms_deg_max": float(np.degrees(max(rms))) if rms else None,
+        }
+    return {"fit_time_s": est.fit_time_s_, "dofs": dofs}
+
+
+def source_times(edited, captured) -> np.ndarray:
+    """For each captured frame, the time of the edited motion that shows it.
+
+    A re-timed edit plays ``rate_scale`` times faster: source time ``t`` is shown at
+    ``t0 + (t − t0) / rate_scale``.
+    """
+    rate = float(edited.source.get("edited", {}).get("rate_scale", 1.0) or 1.0)
+    t0 = captured.time_s[0]
+    return t0 + (captured.time_s - t0) / rate
+
+
+def _same_frames(edited, captured, render: RenderOptions, source: dict) -> bool:
+    """Whether one rendering pass serves both clips: same frame times, same aspect."""
+    same_times = edited.n_frames == captured.n_frames and np.allclose(
+        edited.time_s, captured.time_s
+    )
+    aspect = render.width / render.height
+    return (
+        render.fps is None
+        and same_times
+        and abs(source["width"] / source["height"] / aspect - 1) < 0.01
+    )
+
+
+def run_pipeline(
+    video: str | os.PathLike,
+    out_dir: str | os.PathLike,
+    *,
+    options: RunOptions,
+    progress: Progress | None = None,
+) -> dict:
+    """Track ``video``, identify its reduced models, edit it and render it into ``out_dir``.
+
+    Returns the run report (also written as ``run_report.json``, last, so a folder
+    holding it holds a finished run).
+
+    Raises
+    ------
+    BadInput
+        When the video is unusable, ``out_dir`` already holds results (unless
+        ``options.overwrite``), or an edit cannot be met.
+    """
+    from identify import ReducedModelIdentifier, write_model
+    from synth.displacement import EditInfeasible
+    from synth.editing import EditOptions, edit_motion
+
+    from .motion_io import read_motion
+    from .render.clip import output_times, render_motion
+    from .render.compare import render_side_by_side, render_with_comparison
+    from .track import track_video
+
+    progress = progress or _no_progress
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"{out}: exists and is not a folder")
+    present = existing_outputs(out)
+    if present and not options.overwrite:
+        raise BadInput(
+            f"{out}: already holds results ({', '.join(present[:3])}); pass --overwrite "
+            "to replace them"
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    timings: dict[str, float] = {}
+    t_run = time.perf_counter()
+
+    # 1. markers, angles and phases from the video
+    t = time.perf_counter()
+    from .render.video import probe_video
+
+    meta = probe_video(video)
+    update, close = progress("track", meta["frames"] or 0)
+    try:
+        track_report = track_video(
+            video,
+            out / "track",
+            config=options.track_config,
+            height_m=options.height_m,
+            px_per_m=options.px_per_m,
+            lens=options.lens,
+            progress=update,
+        )
+    finally:
+        close()
+    captured = read_motion(out / "track" / "motion.csv")
+    timings["track_s"] = time.perf_counter() - t
+
+    # 2. per-DOF reduced models
+    t = time.perf_counter()
+    try:
+        est = ReducedModelIdentifier().fit(captured)
+    except ValueError as exc:
+        raise BadInput(f"{video}: identification failed: {exc}") from None
+    model_doc = write_model(
+        est, out / "model.json", source={"motion": str(out / "track" / "motion.csv")}
+    )
+    timings["identify_s"] = time.perf_counter() - t
+
+    # 3. the edits (default: 2 cm swing clearance)
+    t = time.perf_counter()
+    edit_options = options.edit if options.edit is not None else EditOptions(clearance_m=0.02)
+    try:
+        edited = edit_motion(captured, edit_options)
+    except (ValueError, EditInfeasible) as exc:
+        raise BadInput(f"{video}: edit: {exc}") from None
+    edit_report = write_edit(captured, edited, out / "edited.csv")
+    timings["edit_s"] = time.perf_counter() - t
+
+    # 4. the corrected biped with the captured motion as a ghost, and 5. the source
+    # overlay | that render, frame for frame (from the same drawn frames when they match)
+    t = time.perf_counter()
+    render = options.render
+    if captured.source.get("mirrored"):
+        from dataclasses import replace
+
+        render = replace(render, near_side="l")
+    overlay = out / "track" / "overlay.mp4"
+    compare_info = None
+    if options.compare and _same_frames(edited.motion, captured, render, probe_video(overlay)):
+        update, close = progress("render", captured.n_frames)
+        try:
+            clip_info, compare_info = render_with_comparison(
+                edited.motion,
+                out / "clip.mp4",
+                overlay,
+                out / "compare.mp4",
+                options=render,
+                ghost=captured,
+                progress=update,
+            )
+        finally:
+            close()
+        timings["render_s"] = time.perf_counter() - t
+    else:
+        update, close = progress("render", len(output_times(edited.motion, render.fps)))
+        try:
+            clip_info = render_motion(
+                edited.motion, out / "clip.mp4", options=render, ghost=captured, progress=update
+            )
+        finally:
+            close()
+        timings["render_s"] = time.perf_counter() - t
+        if options.compare:
+            t = time.perf_counter()
+            update, close = progress("compare", captured.n_frames)
+            try:
+                compare_info = render_side_by_side(
+                    overlay,
+                    edited.motion,
+                    out / "compare.mp4",
+                    time_s=source_times(edited.motion, captured),
+                    options=render,
+                    ghost=captured,
+                    ghost_time_s=captured.time_s,
+                    progress=update,
+                )
+            finally:
+                close()
+            timings["compare_s"] = time.perf_counter() - t
+    timings["total_s"] = time.perf_counter() - t_run
+
+    outputs = {
+        "markers": "track/markers.csv",
+        "markers_trc": "track/markers.trc",
+        "motion": "track/motion.csv",
+        "overlay": "track/overlay.mp4",
+        "track_report": "track/track_report.json",
+        "model": "model.json",
+        "model_plots": [f"model_{dof}.png" for dof in est.models_],
+        "edited": "edited.csv",
+        "edit_report": "edited_report.json",
+        "edit_plot": "edited.png",
+        "clip": "clip.mp4",
+    }
+    if compare_info is not None:
+        outputs["compare"] = "compare.mp4"
+    report = {
+        "input": str(video),
+        "outputs": outputs,
+        "stages": {
+            "track": track_report,
+            "identify": _identify_summary(model_doc, est),
+            "edit": {k: edit_report[k] for k in ("edits", "bounds", "clip", "timings_s")},
+            "render": clip_info,
+            "compare": compare_info,
+        },
+        "timings_s": timings,
+    }
+    write_text_atomic(out / "run_report.json", json.dumps(report, indent=2) + "\n")
+    return report
