@@ -17,6 +17,7 @@ from pathlib import Path
 
 from .atomic import write_text_atomic
 from .errors import BadInput
+from .run import LAB_SUFFIXES
 
 #: Each local worker runs single-threaded (BLAS, numba, llvmpipe, x264): N workers on N
 #: cores then do not fight over them.
@@ -39,7 +40,7 @@ class Clip:
 
     key: str
     path: str
-    kind: str  # "video" (whole pipeline) or "motion" (render only)
+    kind: str  # "video" / "labfile" (whole pipeline) or "motion" (render only)
     out: str
 
 
@@ -54,7 +55,8 @@ def _is_motion_csv(path: Path) -> bool:
 
 
 def find_clips(input_path: str | os.PathLike, out_dir: str | os.PathLike) -> list[Clip]:
-    """Every video (and motion ``.csv`` with its sidecar) under ``input_path``, sorted.
+    """Every video, lab file (TRC, C3D, BVH) and motion ``.csv`` (with its sidecar) under
+    ``input_path``, sorted.
 
     Each clip's outputs go to ``out_dir/<relative path without suffix>/``; hidden
     files and anything inside ``out_dir`` are skipped.
@@ -75,6 +77,8 @@ def find_clips(input_path: str | os.PathLike, out_dir: str | os.PathLike) -> lis
         suffix = p.suffix.lower()
         if suffix in VIDEO_SUFFIXES:
             found.append((rel, "video"))
+        elif suffix in LAB_SUFFIXES:
+            found.append((rel, "labfile"))
         elif suffix == ".csv" and _is_motion_csv(p):
             found.append((rel, "motion"))
     stems = [rel.with_suffix("").as_posix() for rel, _ in found]
@@ -83,7 +87,9 @@ def find_clips(input_path: str | os.PathLike, out_dir: str | os.PathLike) -> lis
         name = stem if stems.count(stem) == 1 else f"{stem}_{rel.suffix[1:].lower()}"
         clips.append(Clip(rel.as_posix(), str(base / rel), kind, str(Path(out_dir) / name)))
     if not clips:
-        raise BadInput(f"{input_path}: no videos ({', '.join(VIDEO_SUFFIXES)}) or motion files")
+        raise BadInput(
+            f"{input_path}: no videos ({', '.join(VIDEO_SUFFIXES)}), lab files or motion files"
+        )
     return clips
 
 
@@ -94,7 +100,7 @@ def process_clip(clip: Clip, options) -> dict:
     """
     t0 = time.perf_counter()
     try:
-        if clip.kind == "video":
+        if clip.kind in ("video", "labfile"):
             from .run import run_pipeline
 
             report = run_pipeline(clip.path, clip.out, options=options)

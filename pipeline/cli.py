@@ -134,13 +134,15 @@ def cmd_film(args) -> int:
 def _print_run(report: dict, out: Path, prefix: str) -> None:
     """Where a run put everything, one line per stage."""
     st, t = report["stages"], report["timings_s"]
-    tr, ident, ed = st["track"], st["identify"], st["edit"]["clip"]
+    stage = "track" if "track" in st else "import"
+    tr, ident, ed = st[stage], st["identify"], st["edit"]["clip"]
     c = ed["min_swing_clearance_m"]
     fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
     lines = [
-        f"tracked {Path(report['input']).name} ({tr['frames']} frames) in {t['track_s']:.1f} s"
-        f" -> {out / 'track'}/ (markers.csv, markers.trc, motion.csv/json, overlay.mp4, "
-        "track_report.json)",
+        f"{stage}ed {Path(report['input']).name} ({tr['frames']} frames) in "
+        f"{t[stage + '_s']:.1f} s -> {out / stage}/ (markers.csv, markers.trc, motion.csv/json, "
+        + ("overlay.mp4, " if stage == "track" else "")
+        + f"{stage}_report.json)",
         f"identified {len(ident['dofs'])} DOFs in {ident['fit_time_s']:.2f} s -> "
         f"{out / 'model.json'} (+ model_<dof>.png)",
         f"edited: lowest swing sole {fmt(c['before'])} -> {fmt(c['after'])} m, angle change "
@@ -150,7 +152,8 @@ def _print_run(report: dict, out: Path, prefix: str) -> None:
         f"({st['render']['frames']} frames, {st['render']['fps']:.0f} fps)",
     ]
     if st["compare"] is not None:
-        lines.append(f"source overlay | corrected render, in sync -> {out / 'compare.mp4'}")
+        left = "source overlay" if stage == "track" else "captured"
+        lines.append(f"{left} | corrected render, in sync -> {out / 'compare.mp4'}")
     lines.append(f"whole run {t['total_s']:.1f} s; report {out / 'run_report.json'}")
     for line in lines:
         print(f"{prefix}: {line}")
@@ -233,8 +236,6 @@ def _scale(args) -> tuple[float | None, float | None, dict | None]:
         if not px_per_m > 0:
             raise BadInput(f"{args.calibration}: px_per_m must be positive")
         return None, px_per_m, cal
-    if args.height_m is None:
-        raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
     return args.height_m, None, None
 
 
@@ -269,6 +270,7 @@ def _run_options(args, *, overwrite: bool):
         height_m=height_m,
         px_per_m=px_per_m,
         lens=cal,
+        marker_map=args.map,
         track_config=read_track_config(args.config),
         edit=edit,
         render=RenderOptions(width=w, height=h, hud=not args.no_hud),
@@ -292,6 +294,8 @@ def cmd_track(args) -> int:
 
     config = read_track_config(args.config)
     height_m, px_per_m, cal = _scale(args)
+    if height_m is None and px_per_m is None:
+        raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
     meta = probe_video(args.video)
     total = meta["frames"] or int((meta["duration_s"] or 0) * (meta["fps"] or 0)) or None
     update, close = _progress(total or 0, "track")
@@ -526,6 +530,7 @@ def _run_arguments(p) -> None:
     group.add_argument("--height-m", type=_positive, default=None, help="subject's height, m")
     group.add_argument("--calibration", default=None, help="JSON with px_per_m")
     p.add_argument("--config", default=None, help="tracking TOML: marker colours, filter, gaps")
+    p.add_argument("--map", default=None, help="lab-file input: MAP.toml of its markers")
     _edit_arguments(p, clearance=0.02)
     p.add_argument("--size", type=_size, default=(1280, 720), help="clip WxH (default 1280x720)")
     p.add_argument("--no-hud", action="store_true", help="no time/phase/clearance overlay")
@@ -657,7 +662,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_edit)
 
     p = sub.add_parser("run", help="track -> identify -> edit -> render one video")
-    p.add_argument("video", help="side-view marker video")
+    p.add_argument("video", help="side-view marker video, or a TRC / C3D / BVH file")
     _run_arguments(p)
     p.add_argument("--overwrite", action="store_true", help="replace results already in DIR")
     p.set_defaults(func=cmd_run)

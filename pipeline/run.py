@@ -15,9 +15,14 @@ from .atomic import atomic_paths, write_text_atomic
 from .errors import BadInput
 from .render.clip import RenderOptions
 
-#: What a finished run leaves in its folder (``track/`` holds the capture stage's files).
+#: Lab files ``run`` imports instead of tracking a video.
+LAB_SUFFIXES = (".trc", ".c3d", ".bvh")
+
+#: What a finished run leaves in its folder (``track/`` or, for a lab file, ``import/``
+#: holds the capture stage's files).
 RUN_OUTPUTS = (
     "track",
+    "import",
     "model.json",
     "edited.csv",
     "edited.json",
@@ -35,23 +40,21 @@ Progress = Callable[[str, int], tuple[Callable[[int], None], Callable[[], None]]
 class RunOptions:
     """How ``rotosynth run`` processes one video.
 
-    Scale: ``px_per_m`` (from a calibration, with its ``lens``) or the subject's
-    ``height_m``. ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm
-    swing clearance). ``compare``: also write ``compare.mp4``.
+    Scale of a video: ``px_per_m`` (from a calibration, with its ``lens``) or the
+    subject's ``height_m``. ``marker_map``: the mapping TOML of a lab file's markers.
+    ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm swing
+    clearance). ``compare``: also write ``compare.mp4``.
     """
 
     height_m: float | None = None
     px_per_m: float | None = None
     lens: dict | None = None
+    marker_map: str | None = None
     track_config: object | None = None
     edit: object | None = None
     render: RenderOptions = field(default_factory=lambda: RenderOptions(hud=True))
     compare: bool = True
     overwrite: bool = False
-
-    def __post_init__(self) -> None:
-        if self.height_m is None and self.px_per_m is None:
-            raise ValueError("give the subject's height (--height-m H) or --calibration FILE")
 
 
 def existing_outputs(out_dir: str | os.PathLike) -> list[str]:
@@ -145,7 +148,8 @@ def run_pipeline(
 
     from .motion_io import read_motion
     from .render.clip import output_times, render_motion
-    from .render.compare import render_side_by_side, render_with_comparison
+    from .render.compare import render_motion_pair, render_side_by_side, render_with_comparison
+    from .render.video import probe_video
     from .track import track_video
 
     progress = progress or _no_progress
@@ -162,26 +166,38 @@ def run_pipeline(
     timings: dict[str, float] = {}
     t_run = time.perf_counter()
 
-    # 1. markers, angles and phases from the video
+    # 1. markers, angles and phases: tracked from the video, or imported from a lab file
     t = time.perf_counter()
-    from .render.video import probe_video
+    lab = Path(video).suffix.lower() in LAB_SUFFIXES
+    if lab:
+        from .exchange.importing import import_markers
 
-    meta = probe_video(video)
-    update, close = progress("track", meta["frames"] or 0)
-    try:
-        track_report = track_video(
-            video,
-            out / "track",
-            config=options.track_config,
-            height_m=options.height_m,
-            px_per_m=options.px_per_m,
-            lens=options.lens,
-            progress=update,
+        stage, capture_report = (
+            "import",
+            import_markers(video, out / "import", map_path=options.marker_map),
         )
-    finally:
-        close()
-    captured = read_motion(out / "track" / "motion.csv")
-    timings["track_s"] = time.perf_counter() - t
+    else:
+        if options.height_m is None and options.px_per_m is None:
+            raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
+        meta = probe_video(video)
+        update, close = progress("track", meta["frames"] or 0)
+        try:
+            stage, capture_report = (
+                "track",
+                track_video(
+                    video,
+                    out / "track",
+                    config=options.track_config,
+                    height_m=options.height_m,
+                    px_per_m=options.px_per_m,
+                    lens=options.lens,
+                    progress=update,
+                ),
+            )
+        finally:
+            close()
+    captured = read_motion(out / stage / "motion.csv")
+    timings[f"{stage}_s"] = time.perf_counter() - t
 
     # 2. per-DOF reduced models
     t = time.perf_counter()
@@ -190,7 +206,7 @@ def run_pipeline(
     except ValueError as exc:
         raise BadInput(f"{video}: identification failed: {exc}") from None
     model_doc = write_model(
-        est, out / "model.json", source={"motion": str(out / "track" / "motion.csv")}
+        est, out / "model.json", source={"motion": str(out / stage / "motion.csv")}
     )
     timings["identify_s"] = time.perf_counter() - t
 
@@ -214,7 +230,25 @@ def run_pipeline(
         render = replace(render, near_side="l")
     overlay = out / "track" / "overlay.mp4"
     compare_info = None
-    if options.compare and _same_frames(edited.motion, captured, render, probe_video(overlay)):
+    if options.compare and lab:
+        update, close = progress("render", 2 * captured.n_frames)
+        try:
+            clip_info = render_motion(
+                edited.motion, out / "clip.mp4", options=render, ghost=captured, progress=update
+            )
+            # no source video: the captured motion | the corrected one
+            compare_info = render_motion_pair(
+                captured,
+                edited.motion,
+                out / "compare.mp4",
+                right_time_s=source_times(edited.motion, captured),
+                options=render,
+                progress=update,
+            )
+        finally:
+            close()
+        timings["render_s"] = time.perf_counter() - t
+    elif options.compare and _same_frames(edited.motion, captured, render, probe_video(overlay)):
         update, close = progress("render", captured.n_frames)
         try:
             clip_info, compare_info = render_with_comparison(
@@ -258,11 +292,10 @@ def run_pipeline(
     timings["total_s"] = time.perf_counter() - t_run
 
     outputs = {
-        "markers": "track/markers.csv",
-        "markers_trc": "track/markers.trc",
-        "motion": "track/motion.csv",
-        "overlay": "track/overlay.mp4",
-        "track_report": "track/track_report.json",
+        "markers": f"{stage}/markers.csv",
+        "markers_trc": f"{stage}/markers.trc",
+        "motion": f"{stage}/motion.csv",
+        f"{stage}_report": f"{stage}/{stage}_report.json",
         "model": "model.json",
         "model_plots": [f"model_{dof}.png" for dof in est.models_],
         "edited": "edited.csv",
@@ -270,13 +303,15 @@ def run_pipeline(
         "edit_plot": "edited.png",
         "clip": "clip.mp4",
     }
+    if not lab:
+        outputs["overlay"] = "track/overlay.mp4"
     if compare_info is not None:
         outputs["compare"] = "compare.mp4"
     report = {
         "input": str(video),
         "outputs": outputs,
         "stages": {
-            "track": track_report,
+            stage: capture_report,
             "identify": _identify_summary(model_doc, est),
             "edit": {k: edit_report[k] for k in ("edits", "bounds", "clip", "timings_s")},
             "render": clip_info,
@@ -284,5 +319,5 @@ def run_pipeline(
         },
         "timings_s": timings,
     }
-    write_text_atomic(out / "run_report.json", json.dumps(report, indent=2) + "\n")
+    write_text_atomic(out / "run_report.json", json.dumps(report, indent=2, default=dict) + "\n")
     return report

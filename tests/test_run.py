@@ -111,3 +111,25 @@ def test_batch_without_a_scheduler_says_so(tmp_path, capsys):
     assert main([*args, "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Dask scheduler" in err[0]
+
+
+def test_run_on_a_lab_file(tmp_path):
+    from pipeline.exchange import write_bvh
+
+    walk = read_motion(SAMPLES / "walk_scuff_motion.csv")
+    write_bvh(tmp_path / "walk.bvh", walk)
+    out = tmp_path / "run"
+    assert main(["run", str(tmp_path / "walk.bvh"), "-o", str(out), "--size", "320x180"]) == 0
+    report = json.loads((out / "run_report.json").read_text())
+    assert "import" in report["stages"] and "track" not in report["stages"]
+    for rel in report["outputs"].values():
+        for name in [rel] if isinstance(rel, str) else rel:
+            assert (out / name).is_file(), name
+    # no source video: the captured motion | the corrected one, frame for frame
+    compare = probe_video(out / "compare.mp4")
+    assert (compare["width"], compare["height"]) == (320, 180)
+    assert compare["frames"] == walk.n_frames
+    clip = report["stages"]["edit"]["clip"]
+    assert clip["min_swing_clearance_m"]["after"] >= 0.019
+    keys = [c.key for c in find_clips(tmp_path, tmp_path / "batch")]
+    assert "walk.bvh" in keys

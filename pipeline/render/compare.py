@@ -112,3 +112,42 @@ def render_with_comparison(
         "fps": n / elapsed,
     }
     return clip_info, {**clip_info, "width": 2 * w, "height": h}
+
+
+def render_motion_pair(
+    left: Motion,
+    right: Motion,
+    path: str | os.PathLike,
+    *,
+    right_time_s: np.ndarray | None = None,
+    options: RenderOptions | None = None,
+    progress=None,
+) -> dict:
+    """Two motions side by side, each in its own half (when there is no source video).
+
+    Parameters
+    ----------
+    right_time_s : (left.n_frames,) float, s, optional
+        For each frame of ``left``, the time of ``right`` drawn beside it (default: the
+        same times).
+    """
+    options = options or RenderOptions()
+    w, h = options.width // 4 * 2, options.height // 2 * 2
+    half = replace(options, width=w, height=h, fps=None)
+    t0 = time.perf_counter()
+    n = 0
+    right_times = left.time_s if right_time_s is None else right_time_s
+    a = clip_frames(left, options=half)
+    b = clip_frames(right, options=half, time_s=right_times)
+    try:
+        with VideoWriter(path, width=2 * w, height=h, fps=left.fps, crf=options.crf) as writer:
+            for image_a, image_b in zip(a, b, strict=False):
+                writer.write(np.concatenate([image_a, image_b], axis=1))
+                n += 1
+                if progress is not None:
+                    progress(1)
+    finally:
+        a.close()
+        b.close()
+    elapsed = time.perf_counter() - t0
+    return {"frames": n, "width": 2 * w, "height": h, "seconds": elapsed, "fps": n / elapsed}
