@@ -162,13 +162,15 @@ def run_pipeline(
             f"{out}: already holds results ({', '.join(present[:3])}); pass --overwrite "
             "to replace them"
         )
+    lab = Path(video).suffix.lower() in LAB_SUFFIXES
+    if not lab and options.height_m is None and options.px_per_m is None:
+        raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
     out.mkdir(parents=True, exist_ok=True)
     timings: dict[str, float] = {}
     t_run = time.perf_counter()
 
     # 1. markers, angles and phases: tracked from the video, or imported from a lab file
     t = time.perf_counter()
-    lab = Path(video).suffix.lower() in LAB_SUFFIXES
     if lab:
         from .exchange.importing import import_markers
 
@@ -177,8 +179,6 @@ def run_pipeline(
             import_markers(video, out / "import", map_path=options.marker_map),
         )
     else:
-        if options.height_m is None and options.px_per_m is None:
-            raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
         meta = probe_video(video)
         update, close = progress("track", meta["frames"] or 0)
         try:
