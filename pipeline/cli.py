@@ -537,6 +537,54 @@ def _run_arguments(p) -> None:
     p.add_argument("--no-compare", action="store_true", help="skip compare.mp4")
 
 
+def cmd_stairs(args) -> int:
+    import json
+
+    from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
+    from synth.stairs_report import plot_climb, stairs_report
+
+    from .atomic import atomic_paths
+    from .motion_io import write_motion
+    from .skeleton import Skeleton
+
+    if not str(args.output).lower().endswith(".csv"):
+        raise BadInput(f"{args.output}: the climb is written as a .csv (with its .json)")
+    try:
+        spec = StairSpec(rise_m=args.rise, going_m=args.going, steps=args.steps)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    identified = None
+    if args.model:
+        try:
+            doc = json.loads(Path(args.model).read_text(encoding="utf-8"))
+            identified = identified_swing_terms(doc)
+        except FileNotFoundError:
+            raise BadInput(f"{args.model}: no such model file") from None
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+            raise BadInput(f"{args.model}: not a usable model.json ({exc})") from None
+    try:
+        motion, stats = climb_stairs(
+            spec, skeleton=Skeleton.from_height(args.height_m), identified=identified
+        )
+    except StairsInfeasible as exc:
+        raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {exc}") from None
+    report = stairs_report(motion, stats)
+    out = Path(args.output)
+    report_path = out.with_name(out.stem + "_report.json")
+    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
+        tmp_report.write_text(json.dumps(report, indent=2, default=dict) + "\n", encoding="utf-8")
+        plot_climb(motion, tmp_plot)
+        write_motion(out, motion)
+    print(
+        f"{out}: {spec.steps} steps up {spec.steps * spec.rise_m:.2f} m in "
+        f"{report['duration_s']:.2f} s ({motion.n_frames} frames), solved in "
+        f"{stats['solve_time_s']:.2f} s; toe over the nosings >= "
+        f"{report['min_nosing_clearance_m']:.3f} m, penetration "
+        f"{1e3 * report['max_penetration_m']:.2f} mm; report {report_path.name}"
+    )
+    return 0
+
+
 def cmd_export(args) -> int:
     from .exchange import export_motion
     from .motion_io import read_motion
@@ -675,6 +723,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="redo an earlier batch in OUT")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
     p.set_defaults(func=cmd_batch)
+
+    p = sub.add_parser("stairs", help="synthesise climbing stairs (learning control)")
+    p.add_argument("--rise", type=_positive, required=True, help="riser height, m")
+    p.add_argument("--going", type=_positive, required=True, help="tread depth, m")
+    p.add_argument("--steps", type=int, required=True, help="number of steps")
+    p.add_argument("--height-m", type=_positive, default=1.75, help="figure's height (1.75)")
+    p.add_argument("--model", default=None, help="model.json: identified swing dynamics")
+    p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
+    p.set_defaults(func=cmd_stairs)
 
     from .exchange import EXPORT_FORMATS
 

@@ -58,8 +58,18 @@ def treads_of(motion: Motion) -> list[tuple[float, float, float]]:
     return [(float(s["x0_m"]), float(s["x1_m"]), float(s["height_m"])) for s in motion.stairs]
 
 
+def surface_height_m(x_m: float, treads, ground_m: float = 0.0) -> float:
+    """Height of what a foot at ``x_m`` stands on: the ground or the tread under it."""
+    height = ground_m
+    for x0, _, h in treads:
+        if x_m >= x0:
+            height = h
+    return height
+
+
 def hud_lines(motion: Motion, time_s: np.ndarray, pts: dict[str, np.ndarray]) -> list[HudLines]:
-    """Per frame: clip time, gait phase (and swing side), swing-foot clearance above the ground.
+    """Per frame: clip time, gait phase (and swing side), swing-foot clearance above the
+    ground or the stairs under it.
 
     Parameters
     ----------
@@ -70,13 +80,17 @@ def hud_lines(motion: Motion, time_s: np.ndarray, pts: dict[str, np.ndarray]) ->
     contact = np.asarray(motion.contact)[idx]
     phase = np.asarray(motion.phase)[idx]
     ground = motion.ground_height_m
+    treads = treads_of(motion)
     lines = []
     for i, t in enumerate(time_s):
         swing = [s for k, s in enumerate("lr") if not contact[i, k]]
         text = [f"t {t - motion.time_s[0]:6.2f} s", f"phase {phase[i] or '-'}"]
         if len(swing) == 1:
             s = swing[0]
-            sole = min(pts[f"toe_{s}"][i, 1], pts[f"heel_{s}"][i, 1]) - ground
+            sole = min(
+                pts[f"{p}_{s}"][i, 1] - surface_height_m(pts[f"{p}_{s}"][i, 0], treads, ground)
+                for p in ("toe", "heel")
+            )
             text[1] += f" ({s})"
             text.append(f"swing clearance {1e3 * sole:5.0f} mm")
         lines.append(HudLines(tuple(text)))

@@ -1,0 +1,90 @@
+"""Issue-6 figures of ``rotosynth stairs``: ``python benchmarks/stairs.py [--repeats 5]``.
+
+Synthesises ``--rise 0.17 --going 0.28 --steps 4`` (Winter-proportioned 1.75 m figure)
+and prints the figures of the issue from ``stairs_report``: every landing within its
+tread and at its height, the deepest foot point inside the stairs, the swing toe's
+clearance over each nosing, the hip's rise, the stance-foot skate, and the time to
+compute the whole climb (median of ``--repeats``). Beside it, the baseline of the
+project's optimal-control benchmarks: the same phase TPBVPs (the learner's movements,
+captured during one solve) solved by trapezoidal collocation with CasADi + IPOPT
+(50 intervals, NLP built and solved per phase), with both energies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
+sys.path.append(str(REPO / "benchmarks"))
+
+import synth.stairs as stairs  # noqa: E402
+from synth.stairs_report import stairs_report  # noqa: E402
+
+SPEC = stairs.StairSpec(rise_m=0.17, going_m=0.28, steps=4)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    stairs.climb_stairs(SPEC)  # warm: numba's compiled integrator is loaded once
+    times = []
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        motion, stats = stairs.climb_stairs(SPEC)
+        times.append(time.perf_counter() - t0)
+    report = stairs_report(motion, stats)
+    print("rotosynth stairs --rise 0.17 --going 0.28 --steps 4")
+    for c in report["contacts"]:
+        print(
+            f"  landing {c['side']} at {c['t_s']:.2f} s on the {c['tread_height_m']:.2f} m tread: "
+            f"heel {c['heel_x_m']:.3f} .. toe {c['toe_x_m']:.3f} m, within it "
+            f"{c['within_tread']}, height error {1e3 * c['height_error_m']:.3f} mm"
+        )
+    print(f"  deepest foot point inside the stairs {1e3 * report['max_penetration_m']:.3f} mm")
+    print(
+        "  swing toe over the nosings: "
+        + ", ".join(f"{100 * c['clearance_m']:.1f}" for c in report["nosing_clearance"])
+        + " cm"
+    )
+    print(f"  hip rise {report['hip_rise_m']:.4f} m (stairs {report['stairs_rise_m']:.2f} m)")
+    skate = report["stance_skate_mm_per_frame"]
+    print(f"  stance skate mean {skate['mean']:.2e}, max {skate['max']:.2e} mm/frame")
+    print(
+        f"  compute (median of {args.repeats}): {1e3 * statistics.median(times):.0f} ms for "
+        f"{stats['phases_solved']} phase TPBVPs, learner energy {stats['energy']:.0f}"
+    )
+    # the baseline: the same TPBVPs by collocation
+    captured = []
+    solve = stairs.solve_energy_optimal
+
+    def recording(mv, T, **kw):
+        captured.append((mv, T))
+        return solve(mv, T, **kw)
+
+    stairs.solve_energy_optimal = recording
+    stairs.climb_stairs(SPEC)
+    stairs.solve_energy_optimal = solve
+    from learner import collocation
+
+    t0 = time.perf_counter()
+    energy, solved = 0.0, 0
+    for mv, T in captured:
+        e, _, ok = collocation(mv, T)()
+        energy += e
+        solved += bool(ok)
+    colloc_s = time.perf_counter() - t0
+    print(
+        f"  CasADi/IPOPT collocation of the same {len(captured)} TPBVPs (build + solve): "
+        f"{1e3 * colloc_s:.0f} ms ({solved} converged), energy {energy:.0f} "
+        f"(learner / collocation energy {stats['energy'] / energy:.3f})"
+    )
+
+
+if __name__ == "__main__":
+    main()

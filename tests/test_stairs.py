@@ -1,0 +1,69 @@
+"""Stair climbing by direct synthesis: the issue's geometry figures, other stairs, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pipeline.cli import main
+from pipeline.motion_io import read_motion
+from synth.stairs import StairSpec, climb_stairs
+from synth.stairs_report import sole_points, stair_height_m, stairs_report
+
+
+def _check_climb(report: dict, spec: StairSpec) -> None:
+    # every landing: heel and toe on the tread, at its height within 5 mm
+    assert len(report["contacts"]) == spec.steps + 1
+    for c in report["contacts"]:
+        assert c["within_tread"], c
+        assert c["height_error_m"] <= 0.005
+    assert report["max_penetration_m"] <= 0.002
+    # the swing toe clears every nosing it passes by 2 cm
+    assert len(report["nosing_clearance"]) >= spec.steps + 1
+    assert report["min_nosing_clearance_m"] >= 0.02
+    assert report["hip_rise_m"] == pytest.approx(spec.steps * spec.rise_m, abs=0.02)
+    assert report["stance_skate_mm_per_frame"]["max"] <= 1.0
+
+
+def test_issue_stairs_figures(tmp_path):
+    out = tmp_path / "climb.csv"
+    args = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "4", "-o", str(out)]
+    assert main(args) == 0
+    report = json.loads((tmp_path / "climb_report.json").read_text())
+    _check_climb(report, StairSpec(rise_m=0.17, going_m=0.28, steps=4))
+    motion = read_motion(out)
+    # the stairs travel in motion.json, so render draws them
+    assert [t["height_m"] for t in motion.stairs] == pytest.approx([0.17, 0.34, 0.51, 0.68])
+    assert (tmp_path / "climb.png").is_file()
+    # no frame puts a sole point inside the stairs (checked independently of the report)
+    pts = motion.points()
+    for side in "lr":
+        sole = sole_points(pts, side)
+        assert np.max(stair_height_m(sole[..., 0], motion.stairs) - sole[..., 1]) <= 0.002
+    # every DOF moves continuously (no jumps in angle or velocity between frames); the
+    # bound on the hip's acceleration guards today's 37 m/s² peak at the via postures
+    fps = motion.fps
+    assert np.abs(np.diff(motion.angles_rad, axis=0)).max() < np.radians(10)
+    assert np.abs(np.diff(motion.angles_rad, 2, axis=0)).max() * fps**2 < 400
+    assert np.abs(np.diff(motion.hip_xy_m, 2, axis=0)).max() * fps**2 < 40
+
+
+@pytest.mark.parametrize(("rise", "going", "steps"), [(0.15, 0.30, 2), (0.19, 0.27, 3)])
+def test_other_stairs(rise, going, steps):
+    spec = StairSpec(rise_m=rise, going_m=going, steps=steps)
+    motion, stats = climb_stairs(spec)
+    _check_climb(stairs_report(motion, stats), spec)
+
+
+def test_impossible_stairs_exit_2(tmp_path, capsys):
+    for args in (
+        ["--rise", "0.17", "--going", "0.20", "--steps", "3"],  # the foot is longer
+        ["--rise", "0.25", "--going", "0.6", "--steps", "3"],  # out of reach
+        ["--rise", "0.9", "--going", "0.3", "--steps", "3"],  # not a stair
+    ):
+        assert main(["stairs", *args, "-o", str(tmp_path / "x.csv")]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 3 and "does not fit" in err[0]
+    assert list(tmp_path.iterdir()) == []
