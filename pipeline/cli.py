@@ -537,6 +537,39 @@ def _run_arguments(p) -> None:
     p.add_argument("--no-compare", action="store_true", help="skip compare.mp4")
 
 
+def cmd_blend(args) -> int:
+    import json
+
+    from synth.blend import BlendOptions, blend_motions, blend_report, plot_blend
+    from synth.displacement import EditInfeasible
+
+    from .atomic import atomic_paths
+    from .motion_io import read_motion, write_motion
+
+    if not str(args.output).lower().endswith(".csv"):
+        raise BadInput(f"{args.output}: the blend is written as a .csv (with its .json)")
+    a, b = read_motion(args.a), read_motion(args.b)
+    try:
+        options = BlendOptions(side=args.side, cycles=args.cycles)
+        result = blend_motions(a, b, options=options)
+    except (ValueError, EditInfeasible) as exc:
+        raise BadInput(f"{args.a} -> {args.b}: {exc}") from None
+    report = blend_report(a, b, result)
+    out = Path(args.output)
+    report_path = out.with_name(out.stem + "_report.json")
+    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
+        tmp_report.write_text(json.dumps(report, indent=2, default=dict) + "\n", encoding="utf-8")
+        plot_blend(a, b, result, tmp_plot)
+        write_motion(out, result.motion)
+    t0, t1 = report["transition"]["t_s"]
+    print(
+        f"{out}: {result.motion.n_frames} frames; transition {t0:.2f}-{t1:.2f} s from the "
+        f"{report['side']} heel strike, max |Δu| {report['max_abs_du_radps2']:.0f} rad/s²; "
+        f"report {report_path.name}"
+    )
+    return 0
+
+
 def cmd_stairs(args) -> int:
     import json
 
@@ -723,6 +756,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="redo an earlier batch in OUT")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
     p.set_defaults(func=cmd_batch)
+
+    p = sub.add_parser("blend", help="a dynamics-based transition from clip A into clip B")
+    p.add_argument("a", help="A: motion.csv (with its .json) played first")
+    p.add_argument("b", help="B: motion.csv the transition leads into")
+    p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
+    p.add_argument("--side", choices=("l", "r"), default=None, help="heel strike to start at")
+    p.add_argument("--cycles", type=int, default=1, help="gait cycles of transition (1)")
+    p.set_defaults(func=cmd_blend)
 
     p = sub.add_parser("stairs", help="synthesise climbing stairs (learning control)")
     p.add_argument("--rise", type=_positive, required=True, help="riser height, m")

@@ -1,0 +1,280 @@
+"""``rotosynth blend A B``: a dynamics-based transition from one gait clip into another.
+
+Clip A plays up to a heel strike; then one gait cycle of A, re-timed to B's cycle,
+is displaced by motion displacement (eq. 4–6: ``Δq̈ = Δu``, bounded trapezoid
+pulses of minimum norm between the primitive movements' knots) so that it leaves
+A's state unchanged at its start and arrives exactly at B's state (angle and
+velocity) at B's heel strike of the same foot; B plays on from there. The hip
+over the transition is re-planted on the stance feet, and B is moved to continue
+from where the transition ends.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from pipeline.motion import Motion
+from pipeline.phases import gait_events
+from pipeline.skeleton import SEGMENTS, SIDES
+
+from .displacement import EditInfeasible, PulseShape, displacement_operator
+from .editing import EditOptions, captured_bounds
+from .footplant import replant
+from .primitives import knots_of, primitive_movements
+
+#: B is entered within this many frames of its heel strike, where its state is closest.
+MATCH_FRAMES = 6
+MATCH_TIME_S = 0.1  # weight of velocity against angle differences in that match
+
+
+@dataclass(frozen=True)
+class BlendOptions:
+    """Which heel strike starts the transition (``side``: default the side of A's last
+    complete cycle), how many of A's cycles it spans, and the pulse shape."""
+
+    side: str | None = None
+    cycles: int = 1
+    shape: PulseShape = field(default_factory=PulseShape)
+
+    def __post_init__(self) -> None:
+        if self.side not in (None, "l", "r"):
+            raise ValueError(f"side must be l or r, got {self.side!r}")
+        if not 1 <= self.cycles <= 4:
+            raise ValueError(f"cycles must be 1 to 4, got {self.cycles}")
+
+
+@dataclass(frozen=True)
+class BlendResult:
+    motion: Motion
+    transition: tuple[int, int]  # frames [start, stop) of the transition in ``motion``
+    base: Motion  # A's cycle(s), re-timed, before displacement
+    info: dict
+
+
+def heel_strikes(motion: Motion, side: str) -> np.ndarray:
+    """Frames where ``side``'s foot comes into contact (not the first frame)."""
+    c = np.asarray(motion.contact)[:, SIDES.index(side)].astype(int)
+    return np.flatnonzero(np.diff(c) == 1) + 1
+
+
+def _at_rate(motion: Motion, fps: float) -> Motion:
+    """``motion`` re-sampled at ``fps`` (itself when it already is)."""
+    if abs(motion.fps - fps) < 1e-6 * fps:
+        return motion
+    t = motion.time_s - motion.time_s[0]
+    n = int(np.floor(t[-1] * fps + 1e-9)) + 1
+    new_t = np.arange(n) / fps
+    nearest = np.clip(np.searchsorted(t, new_t - 0.5 / motion.fps), 0, motion.n_frames - 1)
+    return motion.with_(
+        time_s=new_t + motion.time_s[0],
+        hip_xy_m=CubicSpline(t, motion.hip_xy_m, axis=0)(new_t),
+        angles_rad=CubicSpline(t, motion.angles_rad, axis=0)(new_t),
+        contact=np.asarray(motion.contact)[nearest],
+        phase=np.asarray(motion.phase)[nearest],
+    )
+
+
+def _state(motion: Motion, frame: int) -> tuple[np.ndarray, np.ndarray]:
+    """Angles and angular velocities ``(7,)`` of ``motion`` at ``frame``."""
+    v = np.gradient(motion.angles_rad, motion.time_s, axis=0)
+    return motion.angles_rad[frame], v[frame]
+
+
+def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) -> BlendResult:
+    """The transition from ``a`` into ``b``; see the module doc.
+
+    Raises
+    ------
+    EditInfeasible
+        When a clip lacks the heel strikes the transition needs, or the transition
+        needs more ``Δu`` than the declared bounds.
+    """
+    started = time.perf_counter()
+    options = options or BlendOptions()
+    b = _at_rate(b, a.fps)
+    side = options.side
+    if side is None:  # the side whose last complete cycle in A ends latest
+        ends = {s: heel_strikes(a, s) for s in SIDES}
+        ok = {s: h for s, h in ends.items() if len(h) > options.cycles}
+        if not ok:
+            raise EditInfeasible("clip A has no complete gait cycle to blend from")
+        side = max(ok, key=lambda s: ok[s][-1])
+    hs_a, hs_b = heel_strikes(a, side), heel_strikes(b, side)
+    if len(hs_a) <= options.cycles:
+        raise EditInfeasible(f"clip A has no complete {side} gait cycle to blend from")
+    if len(hs_b) == 0:
+        raise EditInfeasible(f"clip B has no {side} heel strike to blend into")
+    i0, i1, j0 = int(hs_a[-1 - options.cycles]), int(hs_a[-1]), int(hs_b[0])
+    cycle_a = a.time_s[i1] - a.time_s[i0]
+    cycle_b = (b.time_s[hs_b[1]] - b.time_s[j0]) * options.cycles if len(hs_b) > 1 else cycle_a
+    # the base: A's cycle(s) played in B's cycle time
+    dt = 1.0 / a.fps
+    n = round(cycle_b / dt) + 1
+    t_base = np.arange(n) * dt
+    src = a.time_s[i0] + t_base * (cycle_a / (t_base[-1] or 1.0))
+    part = a.frames(i0, i1 + 1)
+    rel = part.time_s - part.time_s[0]
+    spline = CubicSpline(rel, part.angles_rad, axis=0)
+    angles = spline(src - a.time_s[i0])
+    nearest = np.clip(np.searchsorted(a.time_s, src - 0.5 * dt), i0, i1)
+    base = a.with_(
+        time_s=t_base + a.time_s[i0],
+        hip_xy_m=CubicSpline(rel, part.hip_xy_m, axis=0)(src - a.time_s[i0]),
+        angles_rad=angles,
+        contact=np.asarray(a.contact)[nearest],
+        phase=np.asarray(a.phase)[nearest],
+        events={},
+    )
+    # B is entered at the frame near its heel strike whose state is closest to the
+    # base's end (angles, and velocities over MATCH_TIME_S), then the displacement is
+    # zero at the start, B's state at the end, minimum ∫Δu² in between
+    q_end, v_end = _state(base, n - 1)
+    q_all = b.angles_rad
+    v_all = np.gradient(q_all, b.time_s, axis=0)
+    window = np.arange(max(j0 - MATCH_FRAMES, 1), min(j0 + MATCH_FRAMES + 1, b.n_frames - 1))
+    cost = np.sum((q_all[window] - q_end) ** 2 + ((v_all[window] - v_end) * MATCH_TIME_S) ** 2, 1)
+    j0 = int(window[np.argmin(cost)])
+    q_b, v_b = q_all[j0], v_all[j0]
+    movements = primitive_movements(base)
+    bounds = captured_bounds(a, EditOptions())
+    delta = np.zeros_like(angles)
+    used_u, used_rate = 0.0, 0.0
+    for k, dof in enumerate(SEGMENTS):
+        knots = np.unique(np.r_[0, knots_of(movements[dof]), n - 1])
+        op = displacement_operator(base.time_s, knots, shape=options.shape)
+        x = np.zeros(2 * len(knots))
+        x[-2], x[-1] = q_b[k] - q_end[k], v_b[k] - v_end[k]
+        free = np.arange(2, 2 * len(knots) - 2)
+        if free.size:
+            # ∫Δu² = Σ c_j² w_j over the pulses (c: amplitudes, w ∝ each pulse's ramp time)
+            rows = op.amplitudes * np.sqrt(op.ramp_s)[:, None]
+            fixed = np.r_[0, 1, 2 * len(knots) - 2, 2 * len(knots) - 1]
+            x[free] = -np.linalg.lstsq(rows[:, free], rows[:, fixed] @ x[fixed], rcond=None)[0]
+        delta[:, k] = op.dq @ x
+        u, rate = op.bounds_used(x)
+        used_u, used_rate = max(used_u, u), max(used_rate, rate)
+    if used_u > bounds.du_max_radps2 or used_rate > bounds.du_rate_max_radps3:
+        raise EditInfeasible(
+            f"the transition needs |Δu| {used_u:.0f} rad/s², |Δu̇| {used_rate:.0f} rad/s³, "
+            f"over the bounds ({bounds.du_max_radps2:.0f}, {bounds.du_rate_max_radps3:.0f}); "
+            "try more --cycles"
+        )
+    transition = replant(base.with_(angles_rad=angles + delta), reference=base)
+    # B continues from where the transition ends
+    shift = transition.hip_xy_m[-1] - b.hip_xy_m[j0]
+    tail = b.frames(j0, b.n_frames)
+    t0 = a.time_s[i0] + t_base[-1]
+    pieces = [a.frames(0, i0), transition.frames(0, n - 1)]
+    motion = a.with_(
+        time_s=np.r_[a.time_s[:i0], t_base[:-1] + a.time_s[i0], tail.time_s - tail.time_s[0] + t0],
+        hip_xy_m=np.concatenate([p.hip_xy_m for p in pieces] + [tail.hip_xy_m + shift]),
+        angles_rad=np.concatenate([p.angles_rad for p in pieces] + [tail.angles_rad]),
+        contact=np.concatenate([np.asarray(p.contact) for p in pieces] + [tail.contact]),
+        phase=np.concatenate([np.asarray(p.phase) for p in pieces] + [np.asarray(tail.phase)]),
+        events={},
+        source={**a.source, "blend": {"into": dict(b.source), "side": side}},
+    )
+    motion = motion.with_(events=gait_events(motion.time_s, motion.contact))
+    info = {
+        "side": side,
+        "a_frames": [i0, i1],
+        "b_frame": j0,
+        "cycle_s": {"a": float(cycle_a), "b": float(cycle_b)},
+        "max_abs_du_radps2": used_u,
+        "max_abs_du_rate_radps3": used_rate,
+        "bounds": {
+            "du_max_radps2": bounds.du_max_radps2,
+            "du_rate_max_radps3": bounds.du_rate_max_radps3,
+        },
+        "end_state_error": {
+            "angle_rad": float(np.abs(angles[-1] + delta[-1] - q_b).max()),
+            "velocity_radps": float(
+                np.abs(np.gradient(angles + delta, base.time_s, axis=0)[-1] - v_b).max()
+            ),
+        },
+        "solve_time_s": time.perf_counter() - started,
+    }
+    return BlendResult(motion, (i0, i0 + n - 1), base, info)
+
+
+def blend_report(a: Motion, b: Motion, result: BlendResult) -> dict:
+    """``blend_report.json``: the junctions' continuity, the transition's feet and Δu."""
+    from .edit_report import penetration_m, skate_mm_per_frame
+
+    m = result.motion
+    i0, i1 = result.transition
+    v = np.gradient(m.angles_rad, m.time_s, axis=0)
+    acc = np.abs(np.diff(v, axis=0)) * m.fps
+
+    def jump(frame: int) -> dict:
+        near = acc[max(frame - 2, 0) : frame + 2]
+        return {
+            "frame": int(frame),
+            "t_s": float(m.time_s[frame]),
+            "angle_step_deg": float(
+                np.degrees(np.abs(np.diff(m.angles_rad, axis=0))[frame - 1].max())
+            ),
+            "max_accel_radps2": float(near.max()),
+        }
+
+    delta = np.degrees(m.angles_rad[i0 : i1 + 1] - result.base.angles_rad)
+    typical = float(np.percentile(acc, 99))
+    return {
+        "side": result.info["side"],
+        "frames": m.n_frames,
+        "transition": {
+            "frames": [int(i0), int(i1)],
+            "t_s": [float(m.time_s[i0]), float(m.time_s[i1])],
+        },
+        "junctions": {"a_to_transition": jump(i0), "transition_to_b": jump(i1)},
+        "accel_p99_radps2": typical,
+        "end_state_error": result.info["end_state_error"],
+        "max_abs_du_radps2": result.info["max_abs_du_radps2"],
+        "max_abs_du_rate_radps3": result.info["max_abs_du_rate_radps3"],
+        "bounds": result.info["bounds"],
+        "angle_change_deg": {
+            "rms": float(np.sqrt(np.mean(delta**2))),
+            "max": float(np.abs(delta).max()),
+        },
+        "stance_skate_mm_per_frame": {
+            "a": skate_mm_per_frame(a, 0, a.n_frames),
+            "b": skate_mm_per_frame(b, 0, b.n_frames),
+            "transition": skate_mm_per_frame(m, i0, i1 + 1),
+        },
+        "penetration_m": {"transition": penetration_m(m, i0, i1 + 1)},
+        "cycle_s": result.info["cycle_s"],
+        "solve_time_s": result.info["solve_time_s"],
+    }
+
+
+def plot_blend(a: Motion, b: Motion, result: BlendResult, path) -> None:
+    """Angles of the blended clip, the transition shaded; PNG at ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    m = result.motion
+    i0, i1 = result.transition
+    fig, axes = plt.subplots(len(SEGMENTS), 1, figsize=(9, 12), sharex=True)
+    for k, (ax, seg) in enumerate(zip(axes, SEGMENTS, strict=True)):
+        ax.plot(m.time_s, np.degrees(m.angles_rad[:, k]), lw=1.2, label="blend")
+        ax.plot(
+            result.base.time_s,
+            np.degrees(result.base.angles_rad[:, k]),
+            "--",
+            lw=0.9,
+            label="A's cycle, re-timed",
+        )
+        ax.axvspan(m.time_s[i0], m.time_s[i1], color="0.9", zorder=0)
+        ax.set_ylabel(f"{seg}\n(deg)", fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
