@@ -62,9 +62,30 @@ def figures(label: str, motion, clean) -> None:
     print(f"  edit time median {statistics.median(times) * 1000:.0f} ms (aim <= 500 ms)")
 
 
+def feet_figures(label: str, motion, options: EditOptions) -> None:
+    """Stance skate and foot penetration of a retargeting / step-length edit."""
+    result = edit_motion(motion, options)
+    clip = edit_report(motion, result)["clip"]
+    skate, pen = clip["stance_skate_mm_per_frame"], clip["penetration_m"]
+    print(
+        f"{label}: skate {skate['before']:.2f} -> {skate['after']:.2f} mm/frame, "
+        f"penetration {1e3 * pen['before']:.1f} -> {1e3 * pen['after']:.1f} mm, "
+        f"step length {clip['step_length_m']['before']:.3f} -> "
+        f"{clip['step_length_m']['after']:.3f} m, angle change max "
+        f"{clip['angle_change_deg']['max']:.1f} deg"
+    )
+
+
 def main() -> None:
     clean = read_motion(SAMPLES / "walk_clean_motion.csv")
     figures("walk_scuff true motion", read_motion(SAMPLES / "walk_scuff_motion.csv"), clean)
+    feet_figures(
+        "walk_clean retargeted 20 % shorter",
+        clean,
+        EditOptions(skeleton=clean.skeleton.scaled(0.8)),
+    )
+    feet_figures("walk_clean step length x 1.2", clean, EditOptions(step_length_scale=1.2))
+    feet_figures("walk_clean --plant-feet", clean, EditOptions(plant_feet=True))
     with tempfile.TemporaryDirectory() as tmp:
         track_video(SAMPLES / "walk_scuff.mp4", Path(tmp), height_m=1.8, overlay=False)
         figures("walk_scuff tracked", read_motion(Path(tmp) / "motion.csv"), clean)

@@ -251,6 +251,7 @@ def _edit_options(args, *, skeleton=None):
             skeleton=skeleton,
             du_max_radps2=args.du_max,
             du_rate_max_radps3=args.du_rate_max,
+            plant_feet=args.plant_feet,
         )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
@@ -521,6 +522,9 @@ def _edit_arguments(p, *, clearance: float | None) -> None:
     p.add_argument("--rate-scale", type=_positive, default=1.0, help=">1 plays faster")
     p.add_argument("--du-max", type=_positive, default=None, help="bound on |Δu|, rad/s²")
     p.add_argument("--du-rate-max", type=_positive, default=None, help="bound on |Δu̇|, rad/s³")
+    p.add_argument(
+        "--plant-feet", action="store_true", help="hold stance feet still (stance-leg IK)"
+    )
 
 
 def _run_arguments(p) -> None:

@@ -17,7 +17,7 @@ from pipeline import SEGMENTS, SIDES, Motion, Skeleton
 
 from .clearance import DisplacementBounds, SwingEdit, clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
-from .footplant import replant
+from .footplant import plant_feet, replant
 from .primitives import PrimitiveMovement, knots_of, primitive_movements
 
 LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
@@ -40,6 +40,7 @@ class EditOptions:
     du_max_radps2: float | None = None
     du_rate_max_radps3: float | None = None
     max_change_rad: float = 0.2
+    plant_feet: bool = False
 
     def __post_init__(self) -> None:
         if self.clearance_m is not None and not 0.0 <= self.clearance_m < 0.5:
@@ -149,6 +150,11 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
             edited, movements, scale=options.step_length_scale, shape=options.shape
         )
         edited = replant(edited.with_(angles_rad=angles), reference=motion)
+    # a new skeleton or stride moves the feet: stance legs are re-solved to hold them
+    if options.plant_feet or options.skeleton is not None or options.step_length_scale != 1.0:
+        t0 = time.perf_counter()
+        edited = plant_feet(edited)
+        timings["plant_feet_s"] = time.perf_counter() - t0
     swings: list[SwingEdit] = []
     if options.clearance_m is not None:
         t0 = time.perf_counter()
@@ -167,6 +173,9 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
         "step_length_scale": options.step_length_scale,
         "rate_scale": options.rate_scale,
         "retarget": None if options.skeleton is None else dict(options.skeleton.segment_lengths_m),
+        "plant_feet": bool(
+            options.plant_feet or options.skeleton is not None or options.step_length_scale != 1.0
+        ),
     }
     edited = edited.with_(source={**motion.source, "edited": edits})
     return EditResult(edited, displaced, movements, swings, bounds, timings)

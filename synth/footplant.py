@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline import SIDES, Motion, forward_kinematics
-from pipeline.phases import belt_speed_mps, runs
+from pipeline import SEGMENTS, SIDES, Motion, forward_kinematics
+from pipeline.phases import belt_speed_mps, contact_points, runs
+
+SEGMENTS_INDEX = {s: k for k, s in enumerate(SEGMENTS)}
 
 PLANTED_SPEED_MPS = 0.25
+PLANT_NEAR_M = 0.005  # a foot bears on a sole point this close to the ground
 GROUND_GAIN = 0.2
 CAPTURED_WEIGHT = 1e-3
 
@@ -100,3 +103,67 @@ def _run_depth(contact: np.ndarray) -> np.ndarray:
 def replant(motion: Motion, *, reference: Motion | None = None) -> Motion:
     """``motion`` with its hip path replaced by :func:`planted_hip`."""
     return motion.with_(hip_xy_m=planted_hip(motion, reference=reference))
+
+
+def _fade(n: int, frames: int) -> np.ndarray:
+    """Smoothstep from 1 to 0 over ``frames`` samples, ``(n,)``."""
+    s = np.clip(np.arange(1, n + 1) / max(frames, 1), 0.0, 1.0)
+    return 1.0 - s * s * (3.0 - 2.0 * s)
+
+
+def plant_feet(motion: Motion, *, fade_frames: int = 6) -> Motion:
+    """Stance feet held exactly where they bear, by inverse kinematics of the stance legs.
+
+    While a foot in contact bears on the ground (its lower sole point within
+    ``PLANT_NEAR_M`` of it; a new run starts when heel and toe swap) the bearing point
+    keeps the position it had at the run's first frame (moving
+    with the belt on a treadmill) on the ground; the foot is translated there, its
+    angle kept, and the thigh and shank re-solved from the hip. After a run the
+    correction fades out over ``fade_frames`` (and fades in before one), so swing legs
+    stay smooth. The hip and the trunk are not changed.
+    """
+    from pipeline.reference import leg_ik
+
+    pts = motion.points()
+    t = motion.time_s
+    ground = motion.ground_height_m
+    belt = belt_speed_mps(pts, t, ground_m=ground)
+    angles = motion.angles_rad.copy()
+    contact = np.asarray(motion.contact)
+    n = motion.n_frames
+    sk = motion.skeleton
+    bearing = contact_points(pts, contact, ground_m=ground, near_m=PLANT_NEAR_M)
+    for side in SIDES:
+        heel, toe = pts[f"heel_{side}"], pts[f"toe_{side}"]
+        heel_low = heel[:, 1] <= toe[:, 1]
+        lower = np.where(heel_low[:, None], heel, toe)
+        planted = np.isfinite(bearing[side][:, 0])
+        key = np.where(planted, np.where(heel_low, 1, 2), 0)
+        offset = np.zeros((n, 2))
+        for label, a, b in runs(key):
+            if label == "0":
+                continue
+            target_x = lower[a, 0] + belt * (t[a:b] - t[a])
+            offset[a:b, 0] = target_x - lower[a:b, 0]
+            offset[a:b, 1] = ground - lower[a:b, 1]
+        # fade the correction out after each run and in before the next
+        on = planted
+        for label, a, b in runs(on.astype(int)):
+            if label == "1":
+                continue
+            m = b - a
+            after = offset[a - 1] * _fade(m, fade_frames)[:, None] if a > 0 else 0.0
+            before = offset[b] * _fade(m, fade_frames)[::-1, None] if b < n else 0.0
+            offset[a:b] = after + before
+        moved = np.flatnonzero(np.abs(offset).max(axis=1) > 1e-9)
+        if not moved.size:
+            continue
+        ankle = pts[f"ankle_{side}"][moved] + offset[moved]
+        th, sh = leg_ik(
+            motion.hip_xy_m[moved], ankle, sk.length(f"thigh_{side}"), sk.length(f"shank_{side}")
+        )
+        j_th, j_sh = SEGMENTS_INDEX[f"thigh_{side}"], SEGMENTS_INDEX[f"shank_{side}"]
+        # keep each angle on the branch it had (leg_ik unwraps within the selection only)
+        angles[moved, j_th] = th + 2 * np.pi * np.round((angles[moved, j_th] - th) / (2 * np.pi))
+        angles[moved, j_sh] = sh + 2 * np.pi * np.round((angles[moved, j_sh] - sh) / (2 * np.pi))
+    return motion.with_(angles_rad=angles)

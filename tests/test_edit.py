@@ -180,3 +180,23 @@ def test_edit_cli_motion_without_steps(tmp_path, capsys):
     )
     assert "no detectable steps" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_retarget_shorter_keeps_feet_planted():
+    """Issue figure: a character 20 % shorter, no penetration > 2 mm, no skate > 1 mm/frame."""
+    from synth.edit_report import edit_report
+
+    clean = read_motion(SAMPLES / "walk_clean_motion.csv")
+    result = edit_motion(clean, EditOptions(skeleton=clean.skeleton.scaled(0.8)))
+    clip = edit_report(clean, result)["clip"]
+    assert clip["penetration_m"]["after"] <= 0.002
+    assert clip["stance_skate_mm_per_frame"]["after"] <= 1.0
+    assert result.motion.skeleton.length("thigh_l") == pytest.approx(
+        0.8 * clean.skeleton.length("thigh_l")
+    )
+    # a longer stride: the feet stay on the ground and planted too
+    longer = edit_motion(clean, EditOptions(step_length_scale=1.2))
+    clip = edit_report(clean, longer)["clip"]
+    assert clip["step_length_m"]["after"] > 1.1 * clip["step_length_m"]["before"]
+    assert clip["penetration_m"]["after"] <= 0.002
+    assert clip["stance_skate_mm_per_frame"]["after"] <= 1.0
