@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from pipeline import SEGMENTS, Motion, forward_kinematics
-from pipeline.phases import runs, swing_side
+from pipeline.phases import contact_points, runs, swing_side
 
 from .displacement import EditInfeasible, PulseShape, displacement_operator
 from .primitives import PrimitiveMovement, knots_of
@@ -130,7 +130,14 @@ def clear_swings(
     side_of = swing_side(motion)
     edits = []
     step = -1
-    for label, a, b in runs(np.asarray(motion.phase)):
+    phase_runs = runs(np.asarray(motion.phase))
+    bearing = {
+        k: np.isfinite(v[:, 0])
+        for k, v in contact_points(
+            motion.points(), motion.contact, ground_m=motion.ground_height_m
+        ).items()
+    }
+    for r, (label, a, b) in enumerate(phase_runs):
         if label != "SS":
             continue
         step += 1
@@ -143,22 +150,38 @@ def clear_swings(
         if before >= clearance_m:
             continue
         started = time.perf_counter()
-        # the SS start and end keep their states (they bound the untargeted TO and L);
-        # next to an edge that is itself lower than the clearance, the wanted clearance
-        # ramps up from the edge's height over ``edge_frames``
-        frames = np.arange(a + 1, b) if a > 0 else ss
-        target = np.full(len(frames), clearance_m)
-        for edge, fixed in ((a, a > 0), (end, end < n - 1)):
+        # the displaced span: the swing leg from the last frame its foot bears on the
+        # ground in TO to the first in L; those keep their states (so no planted foot
+        # moves), the SS start and end move with the lift
+        lo = phase_runs[r - 1][1] if r > 0 and phase_runs[r - 1][0] == "TO" else a
+        hi = (
+            min(phase_runs[r + 1][2], n - 1)
+            if r + 1 < len(phase_runs) and (phase_runs[r + 1][0] == "L")
+            else end
+        )
+        bears = np.flatnonzero(bearing[side])
+        lo = int(max((f for f in bears if lo <= f <= a), default=lo))
+        hi = int(min((f for f in bears if end <= f <= hi), default=hi))
+        frames = np.arange(lo + 1 if lo > 0 else lo, hi if hi < n - 1 else hi + 1)
+        low_now = sole_heights_m(angles, hip, motion.skeleton, side, frames) - ground
+        in_ss = (frames >= a) & (frames < b)
+        # through SS the wanted clearance; in TO and L no foot point lower than it was
+        # (or than the ground)
+        target = np.where(in_ss, clearance_m, np.minimum(low_now, 0.0))
+        # near an end of the span that stays (the foot still bearing, or the SS edge
+        # itself when no TO / L is beside it) and is lower than the clearance, the wanted
+        # clearance ramps up from its height over ``edge_frames``
+        for edge, fixed in ((lo, lo > 0), (hi, hi < n - 1)):
             height = _sole_clearance(angles, hip, motion.skeleton, side, [edge]) - ground
             if fixed and height < clearance_m:
                 k = np.abs(frames - edge)
                 ramp = height + (clearance_m - height) * np.minimum(k / edge_frames, 1.0)
-                target = np.minimum(target, ramp)
+                target = np.where(in_ss, np.minimum(target, ramp), target)
         # knots: the sub-movement knots inside SS, one at the lowest frame if none is
         # near it, and more where the lift cannot be met between the knots so far
-        splits = [_lowest_frame(angles, hip, motion.skeleton, side, frames)]
+        splits = [_lowest_frame(angles, hip, motion.skeleton, side, frames[in_ss])]
         for refinement in range(REFINEMENTS + 1):
-            ops, free = _swing_operators(t, movements, side, a, end, n, splits, shape)
+            ops, free = _swing_operators(t, movements, side, lo, hi, n, splits, shape)
             x, scale = _design_and_scale(
                 motion, angles, side, frames, ops, free, target_m=target, bounds=bounds
             )
