@@ -263,21 +263,50 @@ def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
         )
         angles[:, SEGMENTS.index(f"thigh_{side}")] = thigh
         angles[:, SEGMENTS.index(f"shank_{side}")] = shank
-    points = forward_kinematics(angles, hip, skeleton)
+    return grounded_motion(
+        time_s,
+        hip,
+        angles,
+        skeleton,
+        source={"kind": "trc", "path": source_path, "mirrored": False, "treadmill": True},
+        extra={"reference": info},
+    )
+
+
+def grounded_motion(
+    time_s: np.ndarray,
+    hip_xy_m: np.ndarray,
+    angles_rad: np.ndarray,
+    skeleton: Skeleton,
+    *,
+    source: dict,
+    extra: dict,
+) -> Motion:
+    """The figure lifted so that its stance soles rest on y = 0, with contacts, phases
+    and events detected from its feet.
+
+    Parameters
+    ----------
+    time_s : (n_frames,) float, s
+    hip_xy_m : (n_frames, 2) float, m
+    angles_rad : (n_frames, 7) float, rad
+    """
+    hip = np.array(hip_xy_m, dtype=float)
+    points = forward_kinematics(angles_rad, hip, skeleton)
     soles = np.concatenate([points[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in SIDES])
     hip[:, 1] -= np.quantile(soles, 0.1)
-    points = forward_kinematics(angles, hip, skeleton)
+    points = forward_kinematics(angles_rad, hip, skeleton)
     contact, phase = gait_phases(points, time_s, threshold_m=0.02)
     return Motion(
         time_s=time_s,
         hip_xy_m=hip,
-        angles_rad=angles,
+        angles_rad=angles_rad,
         skeleton=skeleton,
         contact=contact,
         phase=phase,
         events=gait_events(time_s, contact),
-        source={"kind": "trc", "path": source_path, "mirrored": False, "treadmill": True},
-        extra={"reference": info},
+        source=source,
+        extra=extra,
     )
 
 

@@ -85,6 +85,15 @@ def _no_progress(desc: str, total: int):
     return (lambda k: None), (lambda: None)
 
 
+def _with_bar(progress: Progress, desc: str, total: int, stage, *args, **kwargs):
+    """``stage(*args, progress=..., **kwargs)`` under a progress bar of ``total`` steps."""
+    update, close = progress(desc, total)
+    try:
+        return stage(*args, progress=update, **kwargs)
+    finally:
+        close()
+
+
 def _identify_summary(doc: dict, est) -> dict:
     """Per DOF: phases, mean R² on q̈ and worst re-simulation RMS (deg)."""
     dofs = {}
@@ -229,66 +238,63 @@ def run_pipeline(
 
         render = replace(render, near_side="l")
     overlay = out / "track" / "overlay.mp4"
+    n_clip = len(output_times(edited.motion, render.fps))
     compare_info = None
-    if options.compare and lab:
-        update, close = progress("render", 2 * captured.n_frames)
-        try:
-            clip_info = render_motion(
-                edited.motion, out / "clip.mp4", options=render, ghost=captured, progress=update
-            )
-            # no source video: the captured motion | the corrected one
-            compare_info = render_motion_pair(
+    if (
+        options.compare
+        and not lab
+        and _same_frames(edited.motion, captured, render, probe_video(overlay))
+    ):
+        clip_info, compare_info = _with_bar(
+            progress,
+            "render",
+            captured.n_frames,
+            render_with_comparison,
+            edited.motion,
+            out / "clip.mp4",
+            overlay,
+            out / "compare.mp4",
+            options=render,
+            ghost=captured,
+        )
+    else:
+        clip_info = _with_bar(
+            progress,
+            "render",
+            n_clip,
+            render_motion,
+            edited.motion,
+            out / "clip.mp4",
+            options=render,
+            ghost=captured,
+        )
+        if options.compare and lab:  # no source video: the captured motion | the corrected
+            compare_info = _with_bar(
+                progress,
+                "compare",
+                captured.n_frames,
+                render_motion_pair,
                 captured,
                 edited.motion,
                 out / "compare.mp4",
                 right_time_s=source_times(edited.motion, captured),
                 options=render,
-                progress=update,
             )
-        finally:
-            close()
-        timings["render_s"] = time.perf_counter() - t
-    elif options.compare and _same_frames(edited.motion, captured, render, probe_video(overlay)):
-        update, close = progress("render", captured.n_frames)
-        try:
-            clip_info, compare_info = render_with_comparison(
-                edited.motion,
-                out / "clip.mp4",
+        elif options.compare:
+            compare_info = _with_bar(
+                progress,
+                "compare",
+                captured.n_frames,
+                render_side_by_side,
                 overlay,
+                edited.motion,
                 out / "compare.mp4",
+                time_s=source_times(edited.motion, captured),
                 options=render,
                 ghost=captured,
-                progress=update,
+                ghost_time_s=captured.time_s,
             )
-        finally:
-            close()
-        timings["render_s"] = time.perf_counter() - t
-    else:
-        update, close = progress("render", len(output_times(edited.motion, render.fps)))
-        try:
-            clip_info = render_motion(
-                edited.motion, out / "clip.mp4", options=render, ghost=captured, progress=update
-            )
-        finally:
-            close()
-        timings["render_s"] = time.perf_counter() - t
-        if options.compare:
-            t = time.perf_counter()
-            update, close = progress("compare", captured.n_frames)
-            try:
-                compare_info = render_side_by_side(
-                    overlay,
-                    edited.motion,
-                    out / "compare.mp4",
-                    time_s=source_times(edited.motion, captured),
-                    options=render,
-                    ghost=captured,
-                    ghost_time_s=captured.time_s,
-                    progress=update,
-                )
-            finally:
-                close()
-            timings["compare_s"] = time.perf_counter() - t
+    timings["render_s"] = time.perf_counter() - t
     timings["total_s"] = time.perf_counter() - t_run
 
     outputs = {

@@ -253,28 +253,15 @@ def blend_report(a: Motion, b: Motion, result: BlendResult) -> dict:
 
 def plot_blend(a: Motion, b: Motion, result: BlendResult, path) -> None:
     """Angles of the blended clip, the transition shaded; PNG at ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .edit_report import plot_angles
 
     m = result.motion
     i0, i1 = result.transition
-    fig, axes = plt.subplots(len(SEGMENTS), 1, figsize=(9, 12), sharex=True)
-    for k, (ax, seg) in enumerate(zip(axes, SEGMENTS, strict=True)):
-        ax.plot(m.time_s, np.degrees(m.angles_rad[:, k]), lw=1.2, label="blend")
-        ax.plot(
-            result.base.time_s,
-            np.degrees(result.base.angles_rad[:, k]),
-            "--",
-            lw=0.9,
-            label="A's cycle, re-timed",
-        )
-        ax.axvspan(m.time_s[i0], m.time_s[i1], color="0.9", zorder=0)
-        ax.set_ylabel(f"{seg}\n(deg)", fontsize=8)
-        ax.tick_params(labelsize=7)
-    axes[0].legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    plot_angles(
+        [
+            ("blend", m.time_s, m.angles_rad, "-"),
+            ("A's cycle, re-timed", result.base.time_s, result.base.angles_rad, "--"),
+        ],
+        [(m.time_s[i0], m.time_s[i1])],
+        path,
+    )

@@ -171,21 +171,22 @@ def edit_report(original: Motion, result: EditResult) -> dict:
     }
 
 
-def plot_edit(original: Motion, result: EditResult, path: Path) -> None:
-    """Angles before / after per segment, the edited swings shaded; PNG at ``path``."""
+def plot_angles(series, shaded, path: Path) -> None:
+    """One panel per segment, angles in degrees; PNG at ``path``.
+
+    ``series``: ``(label, time_s (n,), angles_rad (n, 7), style)``; ``shaded``: time spans.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    edited = result.motion
     fig, axes = plt.subplots(len(SEGMENTS), 1, figsize=(9, 12), sharex=True)
-    for ax, seg in zip(axes, SEGMENTS, strict=True):
-        ax.plot(original.time_s, np.degrees(original.angle(seg)), lw=1.2, label="captured")
-        ax.plot(edited.time_s, np.degrees(edited.angle(seg)), lw=1.2, label="edited")
-        for swing in result.swings:
-            a, b = swing.frames
-            ax.axvspan(original.time_s[a], original.time_s[b - 1], color="0.9", zorder=0)
+    for k, (ax, seg) in enumerate(zip(axes, SEGMENTS, strict=True)):
+        for label, t, angles, style in series:
+            ax.plot(t, np.degrees(angles[:, k]), style, lw=1.1, label=label)
+        for t0, t1 in shaded:
+            ax.axvspan(t0, t1, color="0.9", zorder=0)
         ax.set_ylabel(f"{seg}\n(deg)", fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].legend(fontsize=7, loc="upper right")
@@ -193,3 +194,16 @@ def plot_edit(original: Motion, result: EditResult, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
+
+
+def plot_edit(original: Motion, result: EditResult, path: Path) -> None:
+    """Angles before / after per segment, the edited swings shaded; PNG at ``path``."""
+    t = original.time_s
+    plot_angles(
+        [
+            ("captured", t, original.angles_rad, "-"),
+            ("edited", result.motion.time_s, result.motion.angles_rad, "-"),
+        ],
+        [(t[s.frames[0]], t[s.frames[1] - 1]) for s in result.swings],
+        path,
+    )

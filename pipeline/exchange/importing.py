@@ -34,10 +34,9 @@ import numpy as np
 from ..atomic import write_text_atomic
 from ..errors import BadInput
 from ..markers_io import FILLED, MEASURED, MarkerTable, write_markers
-from ..motion import Motion, estimate_skeleton, forward_kinematics, segment_angles
+from ..motion import Motion, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
-from ..phases import gait_events, gait_phases
-from ..reference import CLUSTERS, PELVIS, fill_gaps, reference_motion
+from ..reference import CLUSTERS, PELVIS, fill_gaps, grounded_motion, reference_motion
 from ..skeleton import MARKERS, SIDES
 from ..tomlio import read_toml
 from ..trc import TrcData, write_trc
@@ -109,23 +108,11 @@ def planar_motion(
         The ten markers of DESIGN.md.
     time_s : (n_frames,) float, s
     """
-    skeleton = estimate_skeleton(points)
-    angles = segment_angles(points)
-    hip = points["hip"].copy()
-    fk = forward_kinematics(angles, hip, skeleton)
-    soles = np.concatenate([fk[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in SIDES])
-    hip[:, 1] -= np.quantile(soles, 0.1)  # the stance soles rest on y = 0
-    fk = forward_kinematics(angles, hip, skeleton)
-    time_s = np.asarray(time_s, float) - time_s[0]
-    contact, phase = gait_phases(fk, time_s, threshold_m=0.02)
-    return Motion(
-        time_s=time_s,
-        hip_xy_m=hip,
-        angles_rad=angles,
-        skeleton=skeleton,
-        contact=contact,
-        phase=phase,
-        events=gait_events(time_s, contact),
+    return grounded_motion(
+        np.asarray(time_s, float) - time_s[0],
+        points["hip"],
+        segment_angles(points),
+        estimate_skeleton(points),
         source=source,
         extra=extra,
     )
