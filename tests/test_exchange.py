@@ -200,9 +200,21 @@ def test_bvh_import_of_an_exported_walk(tmp_path, walk):
 
 
 def test_bad_lab_files(tmp_path, capsys):
+    import c3d
+
     empty = tmp_path / "empty.c3d"
     empty.write_bytes(b"\x00" * 512)
     assert main(["import", str(empty), "-o", str(tmp_path / "o")]) == 2
+    # a well-formed C3D with analog channels only
+    writer = c3d.Writer(point_rate=60.0, analog_rate=60.0)
+    writer.add_frames(
+        [(np.zeros((0, 5), np.float32), np.zeros((1, 1), np.float32)) for _ in range(5)]
+    )
+    writer.set_analog_labels(["EMG1"])
+    with open(tmp_path / "emg.c3d", "wb") as fh, warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        writer.write(fh)
+    assert main(["import", str(tmp_path / "emg.c3d"), "-o", str(tmp_path / "o")]) == 2
     trc = tmp_path / "odd.trc"
     t = np.arange(10) / 60
     write_trc(
@@ -210,7 +222,7 @@ def test_bad_lab_files(tmp_path, capsys):
     )
     assert main(["import", str(trc), "-o", str(tmp_path / "o")]) == 2
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
-    assert len(err) == 2 and "unknown markers" in err[1]
+    assert len(err) == 3 and "holds no points" in err[1] and "unknown markers" in err[2]
     assert not (tmp_path / "o").exists()
 
 

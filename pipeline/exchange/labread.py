@@ -22,12 +22,16 @@ def read_c3d(path: str | os.PathLike) -> TrcData:
         with open(path, "rb") as handle, warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "no analog data" and the like
             reader = c3d.Reader(handle)
+            if reader.point_used == 0:
+                raise BadInput(f"{path}: the C3D file holds no points")
             labels = tuple(s.strip() for s in reader.point_labels)
             units = str(reader.get("POINT:UNITS").string_value).strip().lower() or "mm"
             rate = float(reader.point_rate)
             frames = [points.copy() for _, points, _ in reader.read_frames()]
     except FileNotFoundError:
         raise BadInput(f"{path}: no such file") from None
+    except BadInput:
+        raise
     except Exception as exc:  # the library raises many kinds on a bad file
         raise BadInput(f"{path}: not a readable C3D file ({exc})") from None
     if not labels or not frames or frames[0].shape[0] == 0:
