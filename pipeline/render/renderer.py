@@ -7,13 +7,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from .context import gl_context
-from .shaders import BACKDROP_FS, BACKDROP_VS, CAPSULE_FS, CAPSULE_VS
+from .shaders import (
+    BACKDROP_FS,
+    BACKDROP_VS,
+    CAPSULE_FS,
+    CAPSULE_VS,
+    COMPOSITE_FS,
+    COMPOSITE_VS,
+)
 from .view import View
 
 # One capsule instance: p0 (2), p1 (2), radius, depth, rgba (4), mode -> 11 float32.
 INSTANCE_FLOATS = 11
 MODE_SHADED, MODE_SOFT, MODE_FLAT = 0.0, 1.0, 2.0
 _ARC_SEGMENTS = 16
+REGION_UNIT = 2  # texture unit of the resolved MSAA region (0, 1: wall and floor)
 
 
 def capsule_row(p0, p1, radius_m: float, depth: float, rgba, mode: float = MODE_SHADED):
@@ -70,8 +78,11 @@ class Renderer:
         # again, multisampled, and pasted in (a full-frame MSAA target costs ~2x here)
         self._plain = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4)])
         self._region_size = (0, 0)
-        self._region = None
         self._caps = ctx.program(vertex_shader=CAPSULE_VS, fragment_shader=CAPSULE_FS)
+        self._comp = ctx.program(vertex_shader=COMPOSITE_VS, fragment_shader=COMPOSITE_FS)
+        self._comp_quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
+        self._comp_vao = ctx.vertex_array(self._comp, [(self._comp_quad, "2f", "pos")])
+        self._comp["region"].value = REGION_UNIT
         self._back = ctx.program(vertex_shader=BACKDROP_VS, fragment_shader=BACKDROP_FS)
         verts, idx = _capsule_template()
         self._tmpl = ctx.buffer(verts.tobytes())
@@ -177,10 +188,11 @@ class Renderer:
         opaque: np.ndarray,
         *,
         translucent: np.ndarray | None = None,
+        overlay: np.ndarray | None = None,
         ground_y_m: float = 0.0,
         treads: list[tuple[float, float, float]] = (),
     ) -> None:
-        """Draw one frame into the MSAA buffer (read it with :meth:`read`).
+        """Draw one frame (read it with :meth:`read`).
 
         Parameters
         ----------
@@ -190,6 +202,9 @@ class Renderer:
         translucent : (m, 11) float, optional
             Rows with alpha < 1 (ghost figure, shadows). All rows are drawn back to
             front by their depth (painter's algorithm) and alpha-blended.
+        overlay : (k, 11) float, optional
+            Rows drawn last, over everything, at one sample with the shader's edge
+            anti-aliasing (a ghost figure: it then adds nothing to the MSAA area).
         treads : list of (x0_m, x1_m, height_m)
             Stair treads drawn as solid blocks down to the ground.
         """
@@ -224,13 +239,28 @@ class Renderer:
             len(verts),
             None if region else rows,
         )
-        self._region = region
         if region is not None:
             c0, r0, w, h = region
-            fbo = self._region_fbos(w, h)[0]
+            msaa, resolved, texture = self._region_fbos(w, h)
             k = np.array([self.width / w, self.height / h])
             corner = np.array([2 * c0 / self.width - 1, 2 * r0 / self.height - 1])
-            self._pass(fbo, (w, h), scale * k, (offset - corner) * k - 1, len(verts), rows)
+            self._pass(msaa, (w, h), scale * k, (offset - corner) * k - 1, len(verts), rows)
+            # resolved, and pasted into the frame by the GPU
+            ctx.copy_framebuffer(resolved, msaa)
+            self._plain.use()
+            ctx.viewport = (c0, r0, w, h)
+            ctx.disable(moderngl.BLEND)
+            texture.use(location=REGION_UNIT)
+            self._comp["uv_scale"].value = (w / texture.width, h / texture.height)
+            self._comp_vao.render(moderngl.TRIANGLE_STRIP)
+            ctx.enable(moderngl.BLEND)
+        if overlay is not None and len(overlay):
+            top = np.asarray(overlay, "f4").reshape(-1, INSTANCE_FLOATS)
+            self._plain.use()
+            ctx.viewport = (0, 0, self.width, self.height)
+            self._caps["scale"].value = tuple(scale)
+            self._caps["offset"].value = tuple(offset)
+            self._draw_instances(top[np.argsort(-top[:, 5], kind="stable")])
 
     def _pass(self, fbo, size, scale, offset, n_back: int, rows) -> None:
         import moderngl
@@ -262,7 +292,10 @@ class Renderer:
         return c0, r0, c1 - c0, r1 - r0
 
     def _region_fbos(self, w: int, h: int):
-        """MSAA and resolve framebuffers at least ``w`` x ``h`` (grown in 64 px steps)."""
+        """MSAA and resolve framebuffers (and the resolve's texture) at least ``w`` x ``h``
+        (grown in 64 px steps)."""
+        import moderngl
+
         if w > self._region_size[0] or h > self._region_size[1]:
             size = (
                 (max(w, self._region_size[0]) + 63) // 64 * 64,
@@ -270,14 +303,17 @@ class Renderer:
             )
             size = (min(size[0], self.width), min(size[1], self.height))
             if self._region_size != (0, 0):
-                for fbo in self._region_pair:
-                    fbo.release()
+                for obj in self._region_pair:
+                    obj.release()
             ctx = self.ctx
+            texture = ctx.texture(size, 4)
+            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
             self._region_pair = (
                 ctx.framebuffer(
                     color_attachments=[ctx.renderbuffer(size, 4, samples=self.samples)]
                 ),
-                ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)]),
+                ctx.framebuffer(color_attachments=[texture]),
+                texture,
             )
             self._region_size = size
         return self._region_pair
@@ -285,16 +321,7 @@ class Renderer:
     def read(self) -> np.ndarray:
         """The last drawn frame, ``(height, width, 3)`` uint8, row 0 at the top."""
         data = self._plain.read(components=3, alignment=1)
-        frame = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
-        if self._region is None:
-            return frame
-        frame = frame.copy()
-        c0, r0, w, h = self._region
-        msaa, resolved = self._region_pair
-        self.ctx.copy_framebuffer(resolved, msaa)
-        patch = resolved.read(viewport=(0, 0, w, h), components=3, alignment=1)
-        frame[r0 : r0 + h, c0 : c0 + w] = np.frombuffer(patch, np.uint8).reshape(h, w, 3)
-        return frame
+        return np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
 
     def render(self, view: View, opaque: np.ndarray, **kwargs) -> np.ndarray:
         """:meth:`draw` then :meth:`read`."""
@@ -303,10 +330,13 @@ class Renderer:
 
     def release(self) -> None:
         if self._region_size != (0, 0):
-            for fbo in self._region_pair:
-                fbo.release()
+            for obj in self._region_pair:
+                obj.release()
         for obj in (
             self._plain,
+            self._comp_vao,
+            self._comp_quad,
+            self._comp,
             self._tmpl,
             self._idx,
             self._inst,

@@ -110,3 +110,24 @@ void main() {
     f_colour = c;
 }
 """
+
+COMPOSITE_VS = """
+#version 330
+in vec2 pos;                 // the viewport's corners, -1..1
+uniform vec2 uv_scale;       // the used part of the (larger) region texture
+out vec2 v_uv;
+void main() {
+    v_uv = (0.5 * pos + 0.5) * uv_scale;
+    gl_Position = vec4(pos, 0.0, 1.0);
+}
+"""
+
+COMPOSITE_FS = """
+#version 330
+in vec2 v_uv;
+uniform sampler2D region;
+out vec4 f_colour;
+void main() {
+    f_colour = texture(region, v_uv);
+}
+"""
