@@ -368,12 +368,10 @@ class StairClimb:
         for i, (sw, a, b, st, sslot) in enumerate(swings):
             lift = self.liftoff(st, sslot, sw, a)
             nosings = [self.nosing(b)] if b - a == 1 else [self.nosing(b - 1), self.nosing(b)]
-            vias = [
-                self.over(st, sslot, sw, z, hip_dx_m=dx)
-                for z, dx in zip(
-                    nosings, (0.06,) if len(nosings) == 1 else (-0.03, 0.06), strict=True
-                )
-            ]
+            vias = [self.over(st, sslot, sw, nosings[-1], hip_dx_m=0.06)]
+            if len(nosings) == 2:  # the nosing passed first, the hip halfway up
+                half = 0.5 * (lift.hip + vias[0].hip)
+                vias.insert(0, self.over_with_hip(half, st, sslot, sw, nosings[0]))
             land = self.landing(st, sslot, sw, b)
             vias.append(self.above_landing(land, sw, b))
             toe = self.slot(sslot)[1]

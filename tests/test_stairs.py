@@ -43,7 +43,7 @@ def test_issue_stairs_figures(tmp_path):
         sole = sole_points(pts, side)
         assert np.max(stair_height_m(sole[..., 0], motion.stairs) - sole[..., 1]) <= 0.002
     # every DOF moves continuously (no jumps in angle or velocity between frames); the
-    # bound on the hip's acceleration guards today's 37 m/s² peak at the via postures
+    # bound on the hip's acceleration guards today's 34 m/s² peak at the via postures
     fps = motion.fps
     assert np.abs(np.diff(motion.angles_rad, axis=0)).max() < np.radians(10)
     assert np.abs(np.diff(motion.angles_rad, 2, axis=0)).max() * fps**2 < 400
