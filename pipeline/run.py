@@ -174,6 +174,10 @@ def run_pipeline(
     lab = Path(video).suffix.lower() in LAB_SUFFIXES
     if not lab and options.height_m is None and options.px_per_m is None:
         raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
+    # the input is looked at before anything is written
+    if lab and not Path(video).is_file():
+        raise BadInput(f"{video}: no such file")
+    meta = None if lab else probe_video(video)
     out.mkdir(parents=True, exist_ok=True)
     timings: dict[str, float] = {}
     t_run = time.perf_counter()
@@ -188,7 +192,6 @@ def run_pipeline(
             import_markers(video, out / "import", map_path=options.marker_map),
         )
     else:
-        meta = probe_video(video)
         update, close = progress("track", meta["frames"] or 0)
         try:
             stage, capture_report = (

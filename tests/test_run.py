@@ -44,8 +44,12 @@ def test_run_clip_lists_and_protects_its_outputs(tmp_path):
     assert code == 2
     assert (out / "run_report.json").read_text() == "{}"
     assert sorted(p.name for p in out.iterdir()) == ["run_report.json"]
-    # no scale: exit 2, nothing created
+    # no scale, or no such video: exit 2, nothing created
     code = main(["run", str(SAMPLES / "walk_scuff.mp4"), "-o", str(tmp_path / "x")])
+    assert code == 2 and not (tmp_path / "x").exists()
+    code = main(
+        ["run", str(tmp_path / "missing.mp4"), "-o", str(tmp_path / "x"), "--height-m", "1.8"]
+    )
     assert code == 2 and not (tmp_path / "x").exists()
 
 
