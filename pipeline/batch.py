@@ -11,12 +11,14 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections import Counter
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .atomic import write_text_atomic
 from .errors import BadInput
+from .motion_io import MOTION_COLUMNS
 from .run import LAB_SUFFIXES
 
 #: Each local worker runs single-threaded (BLAS, numba, llvmpipe, x264): N workers on N
@@ -31,7 +33,7 @@ WORKER_ENV = {
 }
 VIDEO_SUFFIXES = (".mp4", ".mov", ".avi", ".mkv", ".m4v", ".webm")
 MANIFEST = "manifest.json"
-MOTION_HEADER = "time_s,hip_x_m,hip_y_m"
+MOTION_HEADER = ",".join(MOTION_COLUMNS[:3])  # what marks a motion.csv
 
 
 @dataclass(frozen=True)
@@ -82,9 +84,10 @@ def find_clips(input_path: str | os.PathLike, out_dir: str | os.PathLike) -> lis
         elif suffix == ".csv" and _is_motion_csv(p):
             found.append((rel, "motion"))
     stems = [rel.with_suffix("").as_posix() for rel, _ in found]
+    uses = Counter(stems)
     clips = []
     for (rel, kind), stem in zip(found, stems, strict=True):
-        name = stem if stems.count(stem) == 1 else f"{stem}_{rel.suffix[1:].lower()}"
+        name = stem if uses[stem] == 1 else f"{stem}_{rel.suffix[1:].lower()}"
         clips.append(Clip(rel.as_posix(), str(base / rel), kind, str(Path(out_dir) / name)))
     if not clips:
         raise BadInput(
@@ -110,9 +113,7 @@ def process_clip(clip: Clip, options) -> dict:
             from .render.clip import render_motion
 
             motion = read_motion(clip.path)
-            render = options.render
-            if motion.source.get("mirrored"):
-                render = replace(render, near_side="l")
+            render = options.render.facing(motion)
             target = Path(clip.out) / "clip.mp4"
             if target.exists() and not options.overwrite:
                 raise BadInput(f"{target}: already exists; pass --overwrite to replace it")
@@ -144,6 +145,10 @@ class BatchResult:
     skipped: int
     seconds: float
     interrupted: bool = False
+
+
+def _save_manifest(path: Path, manifest: dict) -> None:
+    write_text_atomic(path, json.dumps(manifest, indent=1) + "\n")
 
 
 def _load_manifest(path: Path) -> dict:
@@ -259,7 +264,7 @@ def run_batch(
     out.mkdir(parents=True, exist_ok=True)
     for clip, _ in todo:
         manifest["clips"][clip.key] = {"status": "started", "kind": clip.kind, "out": clip.out}
-    write_text_atomic(manifest_path, json.dumps(manifest, indent=1) + "\n")
+    _save_manifest(manifest_path, manifest)
 
     failed, interrupted = 0, False
     by_options: dict[bool, list[Clip]] = {}
@@ -283,7 +288,7 @@ def run_batch(
                 }
                 manifest["clips"][clip.key] = entry
                 failed += result["status"] != "done"
-                write_text_atomic(manifest_path, json.dumps(manifest, indent=1) + "\n")
+                _save_manifest(manifest_path, manifest)
                 if on_clip is not None:
                     on_clip(clip, entry)
     except KeyboardInterrupt:
@@ -292,7 +297,7 @@ def run_batch(
         if client is not None:
             client.close()
     failed += sum(1 for e in manifest["clips"].values() if e.get("status") == "started")
-    write_text_atomic(manifest_path, json.dumps(manifest, indent=1) + "\n")
+    _save_manifest(manifest_path, manifest)
     return BatchResult(
         {c.key: manifest["clips"][c.key] for c in clips if c.key in manifest["clips"]},
         failed,

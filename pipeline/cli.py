@@ -52,7 +52,7 @@ def _mp4(text: str) -> Path:
     return Path(text)
 
 
-def _progress(total: int, desc: str):
+def _progress(desc: str, total: int):
     """A tqdm progress bar on a terminal, nothing otherwise; returns (update, close)."""
     from tqdm import tqdm
 
@@ -60,22 +60,10 @@ def _progress(total: int, desc: str):
     return bar.update, bar.close
 
 
-def _render(motion, path, options, ghost, desc: str, png_dir=None) -> dict:
-    """``render_motion`` with a progress bar on a terminal."""
-    from .render.clip import output_times, render_motion
-
-    update, close = _progress(len(output_times(motion, options.fps)), desc)
-    try:
-        return render_motion(
-            motion, path, options=options, ghost=ghost, png_dir=png_dir, progress=update
-        )
-    finally:
-        close()
-
-
 def cmd_render(args) -> int:
     from .motion_io import read_motion
-    from .render.clip import RenderOptions
+    from .render.clip import RenderOptions, output_times, render_motion
+    from .run import with_progress
 
     motion = read_motion(args.motion)
     ghost = read_motion(args.ghost) if args.ghost else None
@@ -86,10 +74,20 @@ def cmd_render(args) -> int:
         fps=args.fps,
         follow=not args.static,
         samples=args.msaa,
-        near_side="l" if motion.source.get("mirrored") else "r",
         hud=args.hud,
+    ).facing(motion)
+    n = len(output_times(motion, options.fps))
+    info = with_progress(
+        _progress,
+        "render",
+        n,
+        render_motion,
+        motion,
+        args.output,
+        options=options,
+        ghost=ghost,
+        png_dir=args.png,
     )
-    info = _render(motion, args.output, options, ghost, "render", png_dir=args.png)
     print(
         f"{args.output}: {info['frames']} frames {w}x{h} in {info['seconds']:.1f} s "
         f"({info['fps']:.0f} fps)"
@@ -117,12 +115,10 @@ def cmd_film(args) -> int:
         )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    from .run import with_progress
+
     n = int((motion.time_s[-1] - motion.time_s[0]) * (args.fps or motion.fps)) + 1
-    update, close = _progress(n, "film")
-    try:
-        info = film_motion(motion, args.output, options=options, progress=update)
-    finally:
-        close()
+    info = with_progress(_progress, "film", n, film_motion, motion, args.output, options=options)
     stem = Path(args.output).with_suffix("")
     print(
         f"{args.output}: {info['frames']} frames, {info['px_per_m']:.1f} px/m; truth in "
@@ -159,10 +155,6 @@ def _print_run(report: dict, out: Path, prefix: str) -> None:
         print(f"{prefix}: {line}")
 
 
-def _run_progress(desc: str, total: int):
-    return _progress(total, desc)
-
-
 def cmd_demo(args) -> int:
     import json
 
@@ -180,7 +172,7 @@ def cmd_demo(args) -> int:
     # the sample's virtual camera stands in for a calibration; the demo folder is its own
     px_per_m = float(json.loads(camera.read_text(encoding="utf-8"))["px_per_m"])
     options = RunOptions(px_per_m=px_per_m, overwrite=True)
-    report = run_pipeline(video, out, options=options, progress=_run_progress)
+    report = run_pipeline(video, out, options=options, progress=_progress)
     _print_run(report, out, "demo")
     return 0
 
@@ -284,35 +276,33 @@ def cmd_run(args) -> int:
     from .run import run_pipeline
 
     options = _run_options(args, overwrite=args.overwrite)
-    report = run_pipeline(args.video, args.output, options=options, progress=_run_progress)
+    report = run_pipeline(args.video, args.output, options=options, progress=_progress)
     _print_run(report, Path(args.output), "run")
     return 0
 
 
 def cmd_track(args) -> int:
-    from .render.video import probe_video
+    from .render.video import expected_frames, probe_video
+    from .run import with_progress
     from .track import read_track_config, track_video
 
     config = read_track_config(args.config)
     height_m, px_per_m, cal = _scale(args)
     if height_m is None and px_per_m is None:
         raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
-    meta = probe_video(args.video)
-    total = meta["frames"] or int((meta["duration_s"] or 0) * (meta["fps"] or 0)) or None
-    update, close = _progress(total or 0, "track")
-    try:
-        report = track_video(
-            args.video,
-            args.output,
-            config=config,
-            height_m=height_m,
-            px_per_m=px_per_m,
-            lens=cal,
-            overlay=not args.no_overlay,
-            progress=update,
-        )
-    finally:
-        close()
+    report = with_progress(
+        _progress,
+        "track",
+        expected_frames(probe_video(args.video)),
+        track_video,
+        args.video,
+        args.output,
+        config=config,
+        height_m=height_m,
+        px_per_m=px_per_m,
+        lens=cal,
+        overlay=not args.no_overlay,
+    )
     gaps = sum(len(v) for v in report["gaps_left_open"].values())
     print(
         f"{args.output}: {report['frames']} frames, {report['direction']}, "
@@ -499,12 +489,12 @@ def cmd_edit(args) -> int:
         result = edit_motion(motion, options)
     except (ValueError, EditInfeasible) as exc:
         raise BadInput(f"{args.motion}: {exc}") from None
+    from .motion_io import report_paths
     from .run import write_edit
 
     out = Path(args.output)
     report = write_edit(motion, result, out)
-    report_path = out.with_name(out.stem + "_report.json")
-    plot_path = out.with_suffix(".png")
+    report_path, plot_path = report_paths(out)
     clip = report["clip"]
     print(
         f"{out}: {clip['frames_out']} frames; {len(result.swings)} swing(s) edited; "
@@ -542,13 +532,10 @@ def _run_arguments(p) -> None:
 
 
 def cmd_blend(args) -> int:
-    import json
-
     from synth.blend import BlendOptions, blend_motions, blend_report, plot_blend
     from synth.displacement import EditInfeasible
 
-    from .atomic import atomic_paths
-    from .motion_io import read_motion, write_motion
+    from .motion_io import read_motion, report_paths, write_motion_outputs
 
     if not str(args.output).lower().endswith(".csv"):
         raise BadInput(f"{args.output}: the blend is written as a .csv (with its .json)")
@@ -560,11 +547,10 @@ def cmd_blend(args) -> int:
         raise BadInput(f"{args.a} -> {args.b}: {exc}") from None
     report = blend_report(a, b, result)
     out = Path(args.output)
-    report_path = out.with_name(out.stem + "_report.json")
-    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
-        tmp_report.write_text(json.dumps(report, indent=2, default=dict) + "\n", encoding="utf-8")
-        plot_blend(a, b, result, tmp_plot)
-        write_motion(out, result.motion)
+    write_motion_outputs(
+        out, result.motion, report=report, plot=lambda png: plot_blend(a, b, result, png)
+    )
+    report_path, _ = report_paths(out)
     t0, t1 = report["transition"]["t_s"]
     print(
         f"{out}: {result.motion.n_frames} frames; transition {t0:.2f}-{t1:.2f} s from the "
@@ -580,8 +566,7 @@ def cmd_stairs(args) -> int:
     from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
     from synth.stairs_report import plot_climb, stairs_report
 
-    from .atomic import atomic_paths
-    from .motion_io import write_motion
+    from .motion_io import report_paths, write_motion_outputs
     from .skeleton import Skeleton
 
     if not str(args.output).lower().endswith(".csv"):
@@ -607,11 +592,8 @@ def cmd_stairs(args) -> int:
         raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {exc}") from None
     report = stairs_report(motion, stats)
     out = Path(args.output)
-    report_path = out.with_name(out.stem + "_report.json")
-    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
-        tmp_report.write_text(json.dumps(report, indent=2, default=dict) + "\n", encoding="utf-8")
-        plot_climb(motion, tmp_plot)
-        write_motion(out, motion)
+    write_motion_outputs(out, motion, report=report, plot=lambda png: plot_climb(motion, png))
+    report_path, _ = report_paths(out)
     print(
         f"{out}: {spec.steps} steps up {spec.steps * spec.rise_m:.2f} m in "
         f"{report['duration_s']:.2f} s ({motion.n_frames} frames), solved in "

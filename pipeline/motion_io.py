@@ -75,6 +75,22 @@ def write_motion(path: str | os.PathLike, motion: Motion) -> None:
         tmp_json.write_text(json.dumps(motion_sidecar(motion), indent=2) + "\n", encoding="utf-8")
 
 
+def report_paths(path: str | os.PathLike) -> tuple[Path, Path]:
+    """``OUT_report.json`` and ``OUT.png`` beside a result motion ``OUT.csv``."""
+    out = Path(path)
+    return out.with_name(out.stem + "_report.json"), out.with_suffix(".png")
+
+
+def write_motion_outputs(path: str | os.PathLike, motion: Motion, *, report: dict, plot) -> None:
+    """A command's result: ``OUT.csv`` + ``.json``, ``OUT_report.json`` and ``OUT.png``
+    (drawn by ``plot(png_path)``), all or nothing."""
+    with atomic_paths(*report_paths(path)) as (tmp_report, tmp_plot):
+        text = json.dumps(report, indent=2, default=dict) + "\n"
+        tmp_report.write_text(text, encoding="utf-8")
+        plot(tmp_plot)
+        write_motion(path, motion)
+
+
 def read_sidecar(path: str | os.PathLike) -> dict:
     """The JSON sidecar of a motion CSV (or a JSON path given directly)."""
     json_path = sidecar_path(path)

@@ -139,6 +139,19 @@ def gait_events(time_s: np.ndarray, contact: np.ndarray) -> dict[str, list[float
     return events
 
 
+def surface_height_m(x_m, stairs=(), *, ground_m: float = 0.0) -> np.ndarray:
+    """Height of what a foot at ``x_m`` stands on: the ground, or the tread under it.
+
+    ``stairs``: the treads of ``motion.json`` (``x0_m``, ``height_m``; walking +x, each
+    tread running on to the next). ``x_m`` of any shape; the result has its shape.
+    """
+    x = np.asarray(x_m, dtype=float)
+    height = np.full(x.shape, float(ground_m))
+    for tread in stairs:
+        height = np.where(x >= tread["x0_m"], tread["height_m"], height)
+    return height
+
+
 def contact_points(
     points: dict[str, np.ndarray],
     contact: np.ndarray,

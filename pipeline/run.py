@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_paths, write_text_atomic
+from .atomic import write_text_atomic
 from .errors import BadInput
 from .render.clip import RenderOptions
 
@@ -70,14 +70,12 @@ def write_edit(motion, result, out: Path) -> dict:
     """
     from synth.edit_report import edit_report, plot_edit
 
-    from .motion_io import write_motion
+    from .motion_io import write_motion_outputs
 
     report = edit_report(motion, result)
-    report_path = out.with_name(out.stem + "_report.json")
-    with atomic_paths(report_path, out.with_suffix(".png")) as (tmp_report, tmp_plot):
-        tmp_report.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        plot_edit(motion, result, tmp_plot)
-        write_motion(out, result.motion)
+    write_motion_outputs(
+        out, result.motion, report=report, plot=lambda png: plot_edit(motion, result, png)
+    )
     return report
 
 
@@ -85,8 +83,8 @@ def _no_progress(desc: str, total: int):
     return (lambda k: None), (lambda: None)
 
 
-def _with_bar(progress: Progress, desc: str, total: int, stage, *args, **kwargs):
-    """``stage(*args, progress=..., **kwargs)`` under a progress bar of ``total`` steps."""
+def with_progress(progress: Progress, desc: str, total: int, stage, *args, **kwargs):
+    """``stage(*args, progress=..., **kwargs)`` under ``progress(desc, total)``'s bar."""
     update, close = progress(desc, total)
     try:
         return stage(*args, progress=update, **kwargs)
@@ -158,7 +156,7 @@ def run_pipeline(
     from .motion_io import read_motion
     from .render.clip import output_times, render_motion
     from .render.compare import render_motion_pair, render_side_by_side, render_with_comparison
-    from .render.video import probe_video
+    from .render.video import expected_frames, probe_video
     from .track import track_video
 
     progress = progress or _no_progress
@@ -192,22 +190,21 @@ def run_pipeline(
             import_markers(video, out / "import", map_path=options.marker_map),
         )
     else:
-        update, close = progress("track", meta["frames"] or 0)
-        try:
-            stage, capture_report = (
+        stage, capture_report = (
+            "track",
+            with_progress(
+                progress,
                 "track",
-                track_video(
-                    video,
-                    out / "track",
-                    config=options.track_config,
-                    height_m=options.height_m,
-                    px_per_m=options.px_per_m,
-                    lens=options.lens,
-                    progress=update,
-                ),
-            )
-        finally:
-            close()
+                expected_frames(meta),
+                track_video,
+                video,
+                out / "track",
+                config=options.track_config,
+                height_m=options.height_m,
+                px_per_m=options.px_per_m,
+                lens=options.lens,
+            ),
+        )
     captured = read_motion(out / stage / "motion.csv")
     timings[f"{stage}_s"] = time.perf_counter() - t
 
@@ -235,11 +232,7 @@ def run_pipeline(
     # 4. the corrected biped with the captured motion as a ghost, and 5. the source
     # overlay | that render, frame for frame (from the same drawn frames when they match)
     t = time.perf_counter()
-    render = options.render
-    if captured.source.get("mirrored"):
-        from dataclasses import replace
-
-        render = replace(render, near_side="l")
+    render = options.render.facing(captured)
     overlay = out / "track" / "overlay.mp4"
     n_clip = len(output_times(edited.motion, render.fps))
     compare_info = None
@@ -248,7 +241,7 @@ def run_pipeline(
         and not lab
         and _same_frames(edited.motion, captured, render, probe_video(overlay))
     ):
-        clip_info, compare_info = _with_bar(
+        clip_info, compare_info = with_progress(
             progress,
             "render",
             captured.n_frames,
@@ -261,7 +254,7 @@ def run_pipeline(
             ghost=captured,
         )
     else:
-        clip_info = _with_bar(
+        clip_info = with_progress(
             progress,
             "render",
             n_clip,
@@ -272,7 +265,7 @@ def run_pipeline(
             ghost=captured,
         )
         if options.compare and lab:  # no source video: the captured motion | the corrected
-            compare_info = _with_bar(
+            compare_info = with_progress(
                 progress,
                 "compare",
                 captured.n_frames,
@@ -284,7 +277,7 @@ def run_pipeline(
                 options=render,
             )
         elif options.compare:
-            compare_info = _with_bar(
+            compare_info = with_progress(
                 progress,
                 "compare",
                 captured.n_frames,

@@ -15,14 +15,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from pipeline.motion import Motion
 from pipeline.phases import gait_events
 from pipeline.skeleton import SEGMENTS, SIDES
 
 from .displacement import EditInfeasible, PulseShape, displacement_operator
-from .editing import EditOptions, captured_bounds
+from .editing import EditOptions, captured_bounds, resampled
 from .footplant import replant
 from .primitives import knots_of, primitive_movements
 
@@ -65,17 +64,10 @@ def _at_rate(motion: Motion, fps: float) -> Motion:
     """``motion`` re-sampled at ``fps`` (itself when it already is)."""
     if abs(motion.fps - fps) < 1e-6 * fps:
         return motion
-    t = motion.time_s - motion.time_s[0]
-    n = int(np.floor(t[-1] * fps + 1e-9)) + 1
-    new_t = np.arange(n) / fps
-    nearest = np.clip(np.searchsorted(t, new_t - 0.5 / motion.fps), 0, motion.n_frames - 1)
-    return motion.with_(
-        time_s=new_t + motion.time_s[0],
-        hip_xy_m=CubicSpline(t, motion.hip_xy_m, axis=0)(new_t),
-        angles_rad=CubicSpline(t, motion.angles_rad, axis=0)(new_t),
-        contact=np.asarray(motion.contact)[nearest],
-        phase=np.asarray(motion.phase)[nearest],
-    )
+    t0 = motion.time_s[0]
+    n = int(np.floor((motion.time_s[-1] - t0) * fps + 1e-9)) + 1
+    times = t0 + np.arange(n) / fps
+    return resampled(motion, times, time_s=times)
 
 
 def _state(motion: Motion, frame: int) -> tuple[np.ndarray, np.ndarray]:
@@ -116,19 +108,8 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
     n = round(cycle_b / dt) + 1
     t_base = np.arange(n) * dt
     src = a.time_s[i0] + t_base * (cycle_a / (t_base[-1] or 1.0))
-    part = a.frames(i0, i1 + 1)
-    rel = part.time_s - part.time_s[0]
-    spline = CubicSpline(rel, part.angles_rad, axis=0)
-    angles = spline(src - a.time_s[i0])
-    nearest = np.clip(np.searchsorted(a.time_s, src - 0.5 * dt), i0, i1)
-    base = a.with_(
-        time_s=t_base + a.time_s[i0],
-        hip_xy_m=CubicSpline(rel, part.hip_xy_m, axis=0)(src - a.time_s[i0]),
-        angles_rad=angles,
-        contact=np.asarray(a.contact)[nearest],
-        phase=np.asarray(a.phase)[nearest],
-        events={},
-    )
+    base = resampled(a.frames(i0, i1 + 1), src, time_s=t_base + a.time_s[i0]).with_(events={})
+    angles = base.angles_rad
     # B is entered at the frame near its heel strike whose state is closest to the
     # base's end (angles, and velocities over MATCH_TIME_S), then the displacement is
     # zero at the start, B's state at the end, minimum ∫Δu² in between

@@ -105,25 +105,35 @@ def scale_step_length(
     return angles
 
 
+def resampled(motion: Motion, source_time_s: np.ndarray, *, time_s: np.ndarray) -> Motion:
+    """``motion`` sampled at ``source_time_s`` (its own times) and stamped ``time_s``.
+
+    Hip and angles by cubic splines; contacts and phases of the frame at (or just
+    after) each sample; events as they were.
+
+    Parameters
+    ----------
+    source_time_s, time_s : (n,) float, s
+    """
+    t = motion.time_s
+    nearest = np.clip(np.searchsorted(t, source_time_s - 0.5 / motion.fps), 0, len(t) - 1)
+    return motion.with_(
+        time_s=time_s,
+        hip_xy_m=CubicSpline(t, motion.hip_xy_m, axis=0)(source_time_s),
+        angles_rad=CubicSpline(t, motion.angles_rad, axis=0)(source_time_s),
+        contact=np.asarray(motion.contact)[nearest],
+        phase=np.asarray(motion.phase)[nearest],
+    )
+
+
 def retime(motion: Motion, *, rate_scale: float) -> Motion:
     """The motion played ``rate_scale`` times faster, re-sampled at its own frame rate."""
-    t = motion.time_s - motion.time_s[0]
-    dt = float(np.median(np.diff(t)))
-    n = int(np.floor(t[-1] / rate_scale / dt + 1e-9)) + 1
+    t0 = motion.time_s[0]
+    dt = 1.0 / motion.fps
+    n = int(np.floor((motion.time_s[-1] - t0) / rate_scale / dt + 1e-9)) + 1
     new_t = np.arange(n) * dt
-    src = new_t * rate_scale
-    angles = CubicSpline(t, motion.angles_rad, axis=0)(src)
-    hip = CubicSpline(t, motion.hip_xy_m, axis=0)(src)
-    nearest = np.clip(np.searchsorted(t, src - 0.5 * dt), 0, len(t) - 1)
     events = {k: [x / rate_scale for x in v] for k, v in motion.events.items()}
-    return motion.with_(
-        time_s=new_t + motion.time_s[0],
-        hip_xy_m=hip,
-        angles_rad=angles,
-        contact=motion.contact[nearest],
-        phase=motion.phase[nearest],
-        events=events,
-    )
+    return resampled(motion, t0 + new_t * rate_scale, time_s=t0 + new_t).with_(events=events)
 
 
 def edit_motion(motion: Motion, options: EditOptions) -> EditResult:

@@ -83,15 +83,6 @@ class StairSpec:
         return out
 
 
-def _foot_points(ankle, foot_rad, skeleton: Skeleton, side: str):
-    """Heel and toe ``(n, 2)`` of a foot at ``ankle`` ``(n, 2)`` with angle ``foot_rad``."""
-    ax, ay = skeleton.ankle_in_foot_m
-    c, s = np.cos(foot_rad), np.sin(foot_rad)
-    heel = ankle - np.stack([c * ax - s * ay, s * ax + c * ay], axis=-1)
-    toe = heel + skeleton.length(f"foot_{side}") * np.stack([c, s], axis=-1)
-    return heel, toe
-
-
 def _ankle_from_toe(toe, foot_rad, skeleton: Skeleton, side: str):
     ax, ay = skeleton.ankle_in_foot_m
     lx = skeleton.length(f"foot_{side}") - ax

@@ -5,18 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline.motion import Motion
-from pipeline.phases import runs
+from pipeline.phases import runs, surface_height_m
 from pipeline.skeleton import SIDES
 
 SOLE_SAMPLES = 21
-
-
-def stair_height_m(x: np.ndarray, treads) -> np.ndarray:
-    """Top of the stairs' solid under ``x`` (the ground, 0, before the first tread)."""
-    h = np.zeros_like(np.asarray(x, float))
-    for tr in treads:
-        h = np.where(x >= tr["x0_m"], tr["height_m"], h)
-    return h
 
 
 def sole_points(pts: dict, side: str) -> np.ndarray:
@@ -35,7 +27,7 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
     depth = 0.0
     for side in SIDES:
         sole = sole_points(pts, side)
-        depth = max(depth, float(np.max(stair_height_m(sole[..., 0], treads) - sole[..., 1])))
+        depth = max(depth, float(np.max(surface_height_m(sole[..., 0], treads) - sole[..., 1])))
     # each landing: heel and toe within the tread they land on, at its height
     contacts = []
     phase = np.asarray(motion.phase)
@@ -88,7 +80,7 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
         on = (motion.contact[1:, i] == 1) & (motion.contact[:-1, i] == 1)
         for p in ("toe", "heel"):
             step = np.linalg.norm(np.diff(pts[f"{p}_{side}"], axis=0), axis=-1)
-            height = pts[f"{p}_{side}"][1:, 1] - stair_height_m(pts[f"{p}_{side}"][1:, 0], treads)
+            height = pts[f"{p}_{side}"][1:, 1] - surface_height_m(pts[f"{p}_{side}"][1:, 0], treads)
             planted = on & (height < 0.002)
             skate.extend(step[planted])
     skate = np.asarray(skate) * 1e3
@@ -130,7 +122,7 @@ def plot_climb(motion: Motion, path) -> None:
     top.legend(fontsize=7, ncol=4)
     pts = motion.points()
     xs = np.linspace(pts["heel_l"][:, 0].min() - 0.3, motion.stairs[-1]["x1_m"], 400)
-    bottom.fill_between(xs, stair_height_m(xs, motion.stairs), -0.05, color="0.7", step="post")
+    bottom.fill_between(xs, surface_height_m(xs, motion.stairs), -0.05, color="0.7", step="post")
     for side, colour in (("l", "tab:green"), ("r", "tab:purple")):
         for p, style in (("toe", "-"), ("heel", ":")):
             xy = pts[f"{p}_{side}"]

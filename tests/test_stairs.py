@@ -9,8 +9,9 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.motion_io import read_motion
+from pipeline.phases import surface_height_m
 from synth.stairs import StairSpec, climb_stairs
-from synth.stairs_report import sole_points, stair_height_m, stairs_report
+from synth.stairs_report import sole_points, stairs_report
 
 
 def _check_climb(report: dict, spec: StairSpec) -> None:
@@ -41,7 +42,7 @@ def test_issue_stairs_figures(tmp_path):
     pts = motion.points()
     for side in "lr":
         sole = sole_points(pts, side)
-        assert np.max(stair_height_m(sole[..., 0], motion.stairs) - sole[..., 1]) <= 0.002
+        assert np.max(surface_height_m(sole[..., 0], motion.stairs) - sole[..., 1]) <= 0.002
     # every DOF moves continuously (no jumps in angle or velocity between frames); the
     # bound on the hip's acceleration guards today's 34 m/s² peak at the via postures
     fps = motion.fps

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..motion import Motion, forward_kinematics
+from ..phases import surface_height_m
+from ..skeleton import SIDES
 from .hud import HudLines, draw_hud
 from .renderer import Renderer
 from .scene import GHOST_STYLE, FigureStyle, figure_rows, head_top, shadow_rows
@@ -30,6 +33,10 @@ class RenderOptions:
     hud: bool = False
     near_side: str = "r"
     crf: int = 20
+
+    def facing(self, motion: Motion) -> RenderOptions:
+        """These options with ``motion``'s near side: its left when filmed mirrored."""
+        return replace(self, near_side="l" if motion.source.get("mirrored") else "r")
 
 
 def resample_motion_arrays(motion: Motion, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -58,15 +65,6 @@ def treads_of(motion: Motion) -> list[tuple[float, float, float]]:
     return [(float(s["x0_m"]), float(s["x1_m"]), float(s["height_m"])) for s in motion.stairs]
 
 
-def surface_height_m(x_m: float, treads, ground_m: float = 0.0) -> float:
-    """Height of what a foot at ``x_m`` stands on: the ground or the tread under it."""
-    height = ground_m
-    for x0, _, h in treads:
-        if x_m >= x0:
-            height = h
-    return height
-
-
 def hud_lines(motion: Motion, time_s: np.ndarray, pts: dict[str, np.ndarray]) -> list[HudLines]:
     """Per frame: clip time, gait phase (and swing side), swing-foot clearance above the
     ground or the stairs under it.
@@ -79,20 +77,27 @@ def hud_lines(motion: Motion, time_s: np.ndarray, pts: dict[str, np.ndarray]) ->
     idx = np.clip(np.searchsorted(motion.time_s, time_s - 0.5 / motion.fps), 0, motion.n_frames - 1)
     contact = np.asarray(motion.contact)[idx]
     phase = np.asarray(motion.phase)[idx]
-    ground = motion.ground_height_m
-    treads = treads_of(motion)
+    # each sole's height above the ground or the tread under it, per frame
+    sole = {
+        s: np.minimum.reduce(
+            [
+                pts[f"{p}_{s}"][:, 1]
+                - surface_height_m(
+                    pts[f"{p}_{s}"][:, 0], motion.stairs, ground_m=motion.ground_height_m
+                )
+                for p in ("toe", "heel")
+            ]
+        )
+        for s in SIDES
+    }
     lines = []
     for i, t in enumerate(time_s):
-        swing = [s for k, s in enumerate("lr") if not contact[i, k]]
+        swing = [s for k, s in enumerate(SIDES) if not contact[i, k]]
         text = [f"t {t - motion.time_s[0]:6.2f} s", f"phase {phase[i] or '-'}"]
         if len(swing) == 1:
             s = swing[0]
-            sole = min(
-                pts[f"{p}_{s}"][i, 1] - surface_height_m(pts[f"{p}_{s}"][i, 0], treads, ground)
-                for p in ("toe", "heel")
-            )
             text[1] += f" ({s})"
-            text.append(f"swing clearance {1e3 * sole:5.0f} mm")
+            text.append(f"swing clearance {1e3 * sole[s][i]:5.0f} mm")
         lines.append(HudLines(tuple(text)))
     return lines
 
@@ -186,23 +191,20 @@ def render_motion(
     times = output_times(motion, options.fps)
     fps = options.fps or motion.fps
     t0 = time.perf_counter()
-    pngs = PngWriter(png_dir) if png_dir is not None else None
-    try:
-        with VideoWriter(
+    pngs = PngWriter(png_dir) if png_dir is not None else contextlib.nullcontext()
+    # the frames folder is replaced only once the clip itself is finished
+    with (
+        pngs,
+        VideoWriter(
             path, width=options.width, height=options.height, fps=fps, crf=options.crf
-        ) as writer:
-            for image in clip_frames(motion, options=options, ghost=ghost, time_s=times):
-                writer.write(image)
-                if pngs is not None:
-                    pngs.write(image)
-                if progress is not None:
-                    progress(1)
-    except BaseException:
-        if pngs is not None:
-            pngs.close(discard=True)
-        raise
-    if pngs is not None:
-        pngs.close()
+        ) as writer,
+    ):
+        for image in clip_frames(motion, options=options, ghost=ghost, time_s=times):
+            writer.write(image)
+            if png_dir is not None:
+                pngs.write(image)
+            if progress is not None:
+                progress(1)
     elapsed = time.perf_counter() - t0
     return {
         "frames": len(times),

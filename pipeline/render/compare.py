@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from dataclasses import replace
@@ -11,6 +12,38 @@ import numpy as np
 from ..motion import Motion
 from .clip import RenderOptions, clip_frames
 from .video import VideoWriter, iter_frames, probe_video
+
+
+def _source_size(video: str | os.PathLike, fallback_fps: float) -> tuple[int, int, float]:
+    """Even width, height and frame rate of ``video`` (its frames are cropped to that)."""
+    meta = probe_video(video)
+    return meta["width"] // 2 * 2, meta["height"] // 2 * 2, meta["fps"] or fallback_fps
+
+
+def _write_pairs(
+    path: str | os.PathLike, pairs, *, width: int, height: int, fps: float, crf: int, progress
+) -> dict:
+    """Write ``(left, right)`` panels of ``width`` x ``height`` side by side; returns the
+    frame count, size and timings. ``pairs`` is closed (with the renderers behind it)."""
+    t0 = time.perf_counter()
+    n = 0
+    with (
+        contextlib.closing(pairs),
+        VideoWriter(path, width=2 * width, height=height, fps=fps, crf=crf) as writer,
+    ):
+        for left, right in pairs:
+            writer.write(np.concatenate([left, right], axis=1))
+            n += 1
+            if progress is not None:
+                progress(1)
+    elapsed = time.perf_counter() - t0
+    return {
+        "frames": n,
+        "width": 2 * width,
+        "height": height,
+        "seconds": elapsed,
+        "fps": n / elapsed,
+    }
 
 
 def render_side_by_side(
@@ -36,25 +69,21 @@ def render_side_by_side(
 
     Returns the frame count, size and timings.
     """
-    meta = probe_video(left_video)
-    w, h = meta["width"] // 2 * 2, meta["height"] // 2 * 2
-    fps = meta["fps"] or motion.fps
+    w, h, fps = _source_size(left_video, motion.fps)
     options = options or RenderOptions()
     right = replace(options, width=w, height=h, fps=None)
-    t0 = time.perf_counter()
-    n = 0
     frames = clip_frames(
         motion, options=right, ghost=ghost, time_s=time_s, ghost_time_s=ghost_time_s
     )
-    with VideoWriter(path, width=2 * w, height=h, fps=fps, crf=options.crf) as writer:
-        for (_, left), image in zip(iter_frames(left_video), frames, strict=False):
-            writer.write(np.concatenate([left[:h, :w], image], axis=1))
-            n += 1
-            if progress is not None:
-                progress(1)
-    frames.close()
-    elapsed = time.perf_counter() - t0
-    return {"frames": n, "width": 2 * w, "height": h, "seconds": elapsed, "fps": n / elapsed}
+
+    def pairs():
+        with contextlib.closing(frames):
+            for (_, left), image in zip(iter_frames(left_video), frames, strict=False):
+                yield left[:h, :w], image
+
+    return _write_pairs(
+        path, pairs(), width=w, height=h, fps=fps, crf=options.crf, progress=progress
+    )
 
 
 def render_with_comparison(
@@ -77,41 +106,24 @@ def render_with_comparison(
     import cv2
 
     options = replace(options or RenderOptions(), fps=None)
-    meta = probe_video(left_video)
-    w, h = meta["width"] // 2 * 2, meta["height"] // 2 * 2
-    fps = meta["fps"] or motion.fps
-    t0 = time.perf_counter()
-    n = 0
+    w, h, fps = _source_size(left_video, motion.fps)
     frames = clip_frames(motion, options=options, ghost=ghost)
-    try:
-        with (
-            VideoWriter(
-                clip_path,
-                width=options.width,
-                height=options.height,
-                fps=motion.fps,
-                crf=options.crf,
-            ) as clip,
-            VideoWriter(compare_path, width=2 * w, height=h, fps=fps, crf=options.crf) as both,
-        ):
-            for (_, left), image in zip(iter_frames(left_video), frames, strict=False):
-                clip.write(image)
-                small = cv2.resize(image, (w, h), interpolation=cv2.INTER_LINEAR)
-                both.write(np.concatenate([left[:h, :w], small], axis=1))
-                n += 1
-                if progress is not None:
-                    progress(1)
-    finally:
-        frames.close()
-    elapsed = time.perf_counter() - t0
-    clip_info = {
-        "frames": n,
-        "width": options.width,
-        "height": options.height,
-        "seconds": elapsed,
-        "fps": n / elapsed,
-    }
-    return clip_info, {**clip_info, "width": 2 * w, "height": h}
+    with VideoWriter(
+        clip_path, width=options.width, height=options.height, fps=motion.fps, crf=options.crf
+    ) as clip:
+
+        def pairs():
+            with contextlib.closing(frames):
+                for (_, left), image in zip(iter_frames(left_video), frames, strict=False):
+                    clip.write(image)
+                    small = cv2.resize(image, (w, h), interpolation=cv2.INTER_LINEAR)
+                    yield left[:h, :w], small
+
+        compare_info = _write_pairs(
+            compare_path, pairs(), width=w, height=h, fps=fps, crf=options.crf, progress=progress
+        )
+    clip_info = {**compare_info, "width": options.width, "height": options.height}
+    return clip_info, compare_info
 
 
 def render_motion_pair(
@@ -134,20 +146,15 @@ def render_motion_pair(
     options = options or RenderOptions()
     w, h = options.width // 4 * 2, options.height // 2 * 2
     half = replace(options, width=w, height=h, fps=None)
-    t0 = time.perf_counter()
-    n = 0
-    right_times = left.time_s if right_time_s is None else right_time_s
     a = clip_frames(left, options=half)
-    b = clip_frames(right, options=half, time_s=right_times)
-    try:
-        with VideoWriter(path, width=2 * w, height=h, fps=left.fps, crf=options.crf) as writer:
-            for image_a, image_b in zip(a, b, strict=False):
-                writer.write(np.concatenate([image_a, image_b], axis=1))
-                n += 1
-                if progress is not None:
-                    progress(1)
-    finally:
-        a.close()
-        b.close()
-    elapsed = time.perf_counter() - t0
-    return {"frames": n, "width": 2 * w, "height": h, "seconds": elapsed, "fps": n / elapsed}
+    b = clip_frames(
+        right, options=half, time_s=left.time_s if right_time_s is None else right_time_s
+    )
+
+    def pairs():
+        with contextlib.closing(a), contextlib.closing(b):
+            yield from zip(a, b, strict=False)
+
+    return _write_pairs(
+        path, pairs(), width=w, height=h, fps=left.fps, crf=options.crf, progress=progress
+    )

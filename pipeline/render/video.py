@@ -161,6 +161,12 @@ class PngWriter:
         else:
             self._tmp.rename(self.folder)
 
+    def __enter__(self) -> PngWriter:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(discard=exc_type is not None)
+
 
 def probe_video(path: str | os.PathLike) -> dict:
     """Width, height, frame rate, frame count (estimate) and duration of a video file."""
@@ -188,6 +194,11 @@ def probe_video(path: str | os.PathLike) -> dict:
         raise
     except Exception as exc:
         raise BadInput(f"{path}: not a readable video ({str(exc).splitlines()[0][:100]})") from None
+
+
+def expected_frames(meta: dict) -> int:
+    """The frame count a :func:`probe_video` result promises (0 when it cannot tell)."""
+    return meta["frames"] or int((meta["duration_s"] or 0) * (meta["fps"] or 0))
 
 
 def iter_frames(path: str | os.PathLike) -> Iterator[tuple[float, np.ndarray]]:
