@@ -219,12 +219,14 @@ def run_batch(
     jobs: int = 1,
     resume: bool = False,
     scheduler: str | None = None,
+    on_start: Callable[[int], None] | None = None,
     on_clip: Callable[[Clip, dict], None] | None = None,
 ) -> BatchResult:
     """Process every clip under ``input_path`` into ``out_dir``.
 
     ``options`` is a :class:`pipeline.run.RunOptions`; its ``overwrite`` lets the
-    batch replace an earlier batch's results. ``on_clip`` is called as each clip ends.
+    batch replace an earlier batch's results. ``on_start`` is told how many clips will be
+    processed (those ``resume`` skips not counted), ``on_clip`` is called as each ends.
 
     Raises
     ------
@@ -261,6 +263,8 @@ def run_batch(
         # a clip this batch started before may hold its own partial results
         todo.append((clip, bool(options.overwrite or entry is not None)))
     client = _dask_client(scheduler) if scheduler and todo else None
+    if on_start is not None:
+        on_start(len(todo))
     out.mkdir(parents=True, exist_ok=True)
     for clip, _ in todo:
         manifest["clips"][clip.key] = {"status": "started", "kind": clip.kind, "out": clip.out}

@@ -180,13 +180,16 @@ def cmd_demo(args) -> int:
 def cmd_batch(args) -> int:
     from tqdm import tqdm
 
-    from .batch import find_clips, run_batch, summary_table
+    from .batch import run_batch, summary_table
 
     if args.jobs < 1:
         raise BadInput("-j must be at least 1")
     options = _run_options(args, overwrite=args.overwrite)
-    total = len(find_clips(args.input, args.output))
-    bar = tqdm(total=total, desc="batch", unit="clip", disable=not sys.stderr.isatty())
+    bar = tqdm(desc="batch", unit="clip", disable=not sys.stderr.isatty())
+
+    def on_start(total):
+        bar.total = total
+        bar.refresh()
 
     def on_clip(clip, entry):
         bar.update(1)
@@ -201,6 +204,7 @@ def cmd_batch(args) -> int:
             jobs=args.jobs,
             resume=args.resume,
             scheduler=args.scheduler,
+            on_start=on_start,
             on_clip=on_clip,
         )
     finally:
