@@ -258,3 +258,15 @@ def test_opensim_trial_import_and_round_trip(tmp_path, opensim_trc):
     from pipeline.exchange import bvh_segment_angles
 
     _assert_angles(bvh_segment_angles(rot), motion, 1e-6)
+
+
+def test_bvh_joint_names_of_other_tools():
+    from pipeline.exchange.bvhread import _find_joints
+
+    names = ["Hips", "Spine", "Neck"] + [
+        f"{s}{part}" for s in "LR" for part in ("Femur", "Tibia", "Foot", "Toe", "Heel")
+    ]
+    found = _find_joints(names)
+    assert found["upleg_l"] == "LFemur" and found["knee_r"] == "RTibia"
+    assert found["ankle_l"] == "LFoot" and found["toe_r"] == "RToe"
+    assert found["heel_l"] == "LHeel" and found["shoulder"] == "Neck"

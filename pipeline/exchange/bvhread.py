@@ -58,10 +58,8 @@ def _find_joints(names: list[str]) -> dict[str, str]:
     found: dict[str, str] = {}
     for side in SIDES:
         mine = [n for n in names if _side_of(n) == side]
+        low = {n: _bare(n) for n in mine}
         for part, keys in PARTS.items():
-            low = {
-                n: re.sub(r"^(left|right)|[_.\s]?(left|right|l|r)$", "", n.lower()) for n in mine
-            }
             hits = [n for n in mine if any(k in low[n] for k in keys)]
             if part == "knee":  # "leg" also matches "upleg"
                 hits = [n for n in hits if not any(k in low[n] for k in PARTS["upleg"])]
