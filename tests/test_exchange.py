@@ -242,6 +242,20 @@ def test_opensim_trial_import_and_round_trip(tmp_path, opensim_trc):
     _, _, points3, _ = reference_points(opensim_trc)
     for name, lengths in segment_lengths_3d(points3).items():
         assert np.max(np.abs(lengths / np.median(lengths) - 1)) < 0.02, name
+    # the same trial starting 1 s later imports the same, events included
+    shifted = tmp_path / "later.trc"
+    write_trc(
+        shifted,
+        names=opensim_trc.names,
+        time_s=opensim_trc.time_s + 1.0,
+        xyz_m=opensim_trc.in_metres(),
+        rate_hz=opensim_trc.rate_hz,
+    )
+    assert main(["import", str(shifted), "-o", str(tmp_path / "later")]) == 0
+    later = read_motion(tmp_path / "later" / "motion.csv")
+    np.testing.assert_allclose(later.time_s, motion.time_s, atol=1e-6)
+    for key, times in motion.events.items():
+        np.testing.assert_allclose(later.events[key], times, atol=1e-6)
     # TRC -> motion -> BVH -> (bvhio) -> the same angles
     bvh = tmp_path / "trial.bvh"
     assert main(["export", str(out / "motion.csv"), "--to", "bvh", "-o", str(bvh)]) == 0

@@ -173,7 +173,11 @@ def import_markers(
             motion = mapped_motion(trc, mapping, up=up, source_path=str(path))
         elif is_opensim_gait_set(trc.names):
             motion = reference_motion(trc, source_path=str(path))
-            motion = motion.with_(time_s=motion.time_s - motion.time_s[0])
+            t0 = motion.time_s[0]  # the clip starts at 0, as a tracked one does
+            motion = motion.with_(
+                time_s=motion.time_s - t0,
+                events={k: [x - t0 for x in v] for k, v in motion.events.items()},
+            )
         else:
             shown = ", ".join(trc.names[:5]) + ("…" if len(trc.names) > 5 else "")
             raise BadInput(
