@@ -20,6 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -67,6 +69,7 @@ def long_clip(path: Path, seconds: float = 60.0) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--long", action="store_true", help="also a 60 s clip: fps and RSS")
+    parser.add_argument("--repeats", type=int, default=7, help="runs of each, alternated")
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -76,12 +79,17 @@ def main() -> None:
         return
     sample = REPO / "sample_videos" / "walk_scuff.mp4"
     with tempfile.TemporaryDirectory() as tmp:
-        d = [decode_fps(sample) for _ in range(3)]
-        t = [track_fps(sample, Path(tmp) / f"o{i}")[0] for i in range(3)]
-        d_med, t_med = sorted(d)[1], sorted(t)[1]
+        # alternated, so that the machine's drifting speed weighs on both alike
+        track_fps(sample, Path(tmp) / "warm")
+        d, t = [], []
+        for i in range(args.repeats):
+            d.append(decode_fps(sample))
+            t.append(track_fps(sample, Path(tmp) / f"o{i}")[0])
+        d_med, t_med = float(np.median(d)), float(np.median(t))
         print(
             f"walk_scuff.mp4 (960x540, 271 frames): decode-only {d_med:.0f} fps, "
-            f"tracking {t_med:.0f} fps, ratio {t_med / d_med:.2f} (median of 3)"
+            f"tracking {t_med:.0f} fps, ratio {t_med / d_med:.2f} "
+            f"(medians of {args.repeats}, alternated)"
         )
         if args.long:
             clip = Path(tmp) / "long.mp4"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import os
 
 import numpy as np
@@ -61,17 +62,17 @@ def read_table(
 
 def format_rows(header: list[str], columns: list, fmt: list[str]) -> str:
     """CSV text from equal-length columns; NaN becomes an empty cell."""
-    n = len(columns[0])
-    lines = [",".join(header)]
-    for i in range(n):
-        cells = []
-        for col, f in zip(columns, fmt, strict=True):
-            v = col[i]
-            if isinstance(v, str | np.str_):
-                cells.append(str(v))
-            elif not np.isfinite(v):
-                cells.append("")
-            else:
-                cells.append(format(v, f))
-        lines.append(",".join(cells))
+    cells = [_column_cells(col, f) for col, f in zip(columns, fmt, strict=True)]
+    lines = [",".join(header), *(",".join(row) for row in zip(*cells, strict=True))]
     return "\n".join(lines) + "\n"
+
+
+def _column_cells(column, f: str) -> list[str]:
+    """One column's cells: text as is, numbers formatted with ``f``, NaN/inf empty."""
+    values = np.asarray(column)
+    if values.dtype.kind in "USO":
+        return [
+            str(v) if isinstance(v, str) else (format(v, f) if math.isfinite(v) else "")
+            for v in values.tolist()
+        ]
+    return [format(v, f) if math.isfinite(v) else "" for v in values.astype(float).tolist()]

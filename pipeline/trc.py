@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -127,8 +128,8 @@ def write_trc(
         "\t\t" + "\t".join(f"X{i}\tY{i}\tZ{i}" for i in range(1, m + 1)),
         "",
     ]
-    for i in range(n):
-        cells = ["" if not np.isfinite(v) else f"{v:.6f}" for v in xyz[i].ravel()]
+    for i, row in enumerate(xyz.reshape(n, -1).tolist()):
+        cells = [f"{v:.6f}" if math.isfinite(v) else "" for v in row]
         out.append(f"{i + 1}\t{t[i]:.6f}\t" + "\t".join(cells))
     with atomic_paths(path) as (tmp,):
         tmp.write_text("\n".join(out) + "\n", encoding="utf-8")

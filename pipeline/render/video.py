@@ -206,6 +206,16 @@ def iter_frames(path: str | os.PathLike) -> Iterator[tuple[float, np.ndarray]]:
 
     Times come from the stream's timestamps, relative to the first frame.
     """
+    for t, frame in iter_decoded(path):
+        yield t, frame.to_ndarray(format="rgb24")
+
+
+def iter_decoded(path: str | os.PathLike) -> Iterator[tuple[float, object]]:
+    """Decode a video: ``(time_s, av.VideoFrame)`` per frame, not yet converted to RGB.
+
+    For callers that convert in worker threads (``frame.to_ndarray(format="rgb24")``
+    releases the GIL); times as in :func:`iter_frames`.
+    """
     import av
 
     probe_video(path)
@@ -221,7 +231,7 @@ def iter_frames(path: str | os.PathLike) -> Iterator[tuple[float, np.ndarray]]:
                     else index / float(stream.average_rate or 30)
                 )
                 t0 = t if t0 is None else t0
-                yield t - t0, frame.to_ndarray(format="rgb24")
+                yield t - t0, frame
     except av.FFmpegError as exc:
         raise BadInput(f"{path}: corrupt video ({str(exc).splitlines()[0][:100]})") from None
     if t0 is None:

@@ -1,9 +1,10 @@
 """Coloured disc markers: soft colour membership, blobs, sub-pixel centres.
 
-Per colour a soft membership map in HSV (hue closeness x saturation and value ramps)
-is thresholded into connected components; each blob's centre is the membership-weighted
-centroid over a window around it, with the threshold subtracted so that the faint
-rim (blur, compression) weighs little and background noise nothing.
+Per colour a fast HSV band on a 1/3-resolution image gives candidate blobs; each is
+refined at full resolution (:mod:`.refine`): a soft membership (hue closeness x
+saturation and value ramps), the disc's connected core, and the centroid weighted by
+membership above a floor, so that the faint rim (blur, compression) weighs little and
+background noise nothing. One disc seen as two candidates is reported once.
 """
 
 from __future__ import annotations
@@ -13,7 +14,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from .refine import refine_blobs
+
 CANDIDATE_FACTOR = 3  # candidates are found on a 1/3-resolution image
+RIM_PX = 2  # pixels around a disc's core that still weigh in its centre
 
 
 @dataclass(frozen=True)
@@ -30,18 +34,6 @@ class ColourModel:
     def from_rgb(cls, name: str, rgb, **kw) -> ColourModel:
         hsv = cv2.cvtColor(np.uint8([[list(rgb)]]), cv2.COLOR_RGB2HSV)[0, 0]
         return cls(name=name, hue=float(hsv[0]), **kw)
-
-
-def membership(hsv: np.ndarray, model: ColourModel) -> np.ndarray:
-    """Soft membership ``(h, w)`` float32 in [0, 1] of pixels to ``model``."""
-    h = hsv[..., 0].astype(np.float32)
-    dh = np.abs(h - model.hue)
-    dh = np.minimum(dh, 180.0 - dh)
-    hue = np.clip(1.25 - dh / model.hue_tol, 0.0, 1.0)
-    # markers are vivid: full weight from sat_min + 70 up, none below sat_min
-    sat = np.clip((hsv[..., 1].astype(np.float32) - model.sat_min) / 70.0, 0.0, 1.0)
-    val = np.clip((hsv[..., 2].astype(np.float32) - model.val_min) / 60.0, 0.0, 1.0)
-    return hue * sat * val
 
 
 def _candidate_mask(hsv: np.ndarray, model: ColourModel) -> np.ndarray:
@@ -64,61 +56,71 @@ def detect_markers(
     max_area: int = 20000,
     threshold: float = 0.35,
     floor: float = 0.2,
+    rim_px: int = RIM_PX,
 ) -> dict[str, np.ndarray]:
     """Discs of every colour in one frame.
 
-    Candidate pixels come from a fast hue/saturation/value band (``cv2.inRange``);
-    the soft membership is computed only in a window around each candidate blob.
+    Candidate blobs come from a fast hue/saturation/value band (``cv2.inRange``) on a
+    reduced image; each is refined at full resolution by :func:`refine_blobs`.
 
     Returns
     -------
-    dict colour name -> (k, 4) float: ``u, v`` (px, pixel centres at integers), area
-    (px) and the peak membership of each blob.
+    dict colour name -> (k, 4) float: ``u, v`` (px, pixel centres at integers), core
+    area (px) and the peak membership of each blob.
     """
     f = CANDIDATE_FACTOR
-    small = cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_LINEAR)
+    frame_rgb = np.ascontiguousarray(frame_rgb)
+    small = cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
     hsv_small = cv2.cvtColor(small, cv2.COLOR_RGB2HSV)
-    h_full, w_full = frame_rgb.shape[:2]
-    out = {}
-    for model in models:
-        cand = _candidate_mask(hsv_small, model)
-        n, _, stats, _ = cv2.connectedComponentsWithStats(cand, connectivity=8)
-        found = []
-        for k in range(1, n):
-            x, y, bw, bh, area = stats[k]
-            if not 1 <= area <= max_area // (f * f):
-                continue
-            # the blob's window at full resolution, with a margin for the rim
-            pad = 3 + f * max(bw, bh) // 4
-            x0, y0 = max(0, f * x - pad), max(0, f * y - pad)
-            x1, y1 = min(w_full, f * (x + bw) + pad), min(h_full, f * (y + bh) + pad)
-            hsv = cv2.cvtColor(frame_rgb[y0:y1, x0:x1], cv2.COLOR_RGB2HSV)
-            m = membership(hsv, model)
-            inside = m > threshold
-            if m.max() < 0.6 or inside.sum() < min_area:
-                continue
-            # keep the connected part of the window that holds this blob's core
-            n_sub, sub = cv2.connectedComponents(inside.astype(np.uint8), connectivity=8)
-            if n_sub > 2:
-                core = sub[
-                    min(max(f * y + f * bh // 2 - y0, 0), sub.shape[0] - 1),
-                    min(max(f * x + f * bw // 2 - x0, 0), sub.shape[1] - 1),
-                ]
-                if core == 0:
-                    core = np.bincount(sub.ravel())[1:].argmax() + 1
-                keep = cv2.dilate((sub == core).astype(np.uint8), np.ones((3, 3), np.uint8))
-                m = m * keep
-            win = np.clip(m - floor, 0.0, None)
-            mom = cv2.moments(win)  # the weighted centroid, in C
-            if not mom["m00"] > 0:
-                continue
-            found.append(
-                (
-                    x0 + mom["m10"] / mom["m00"],
-                    y0 + mom["m01"] / mom["m00"],
-                    float(inside.sum()),
-                    float(m.max()),
-                )
-            )
-        out[model.name] = np.asarray(found, dtype=float).reshape(-1, 4)
-    return out
+    # candidate boxes (x, y, w, h) on the small image, with their colour's index
+    boxes, owner = [], []
+    for j, model in enumerate(models):
+        contours, _ = cv2.findContours(
+            _candidate_mask(hsv_small, model), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE
+        )
+        boxes.extend(cv2.boundingRect(c) for c in contours)
+        owner.extend([j] * len(contours))
+    found = np.empty((0, 4))
+    owner = np.asarray(owner, dtype=np.int64)
+    if boxes:
+        x, y, bw, bh = np.asarray(boxes, dtype=np.int64).T
+        small_enough = bw * bh <= max_area // (f * f)
+        x, y, bw, bh, owner = (
+            x[small_enough],
+            y[small_enough],
+            bw[small_enough],
+            bh[small_enough],
+            owner[small_enough],
+        )
+        h_full, w_full = frame_rgb.shape[:2]
+        # each blob's window at full resolution, with a margin for the rim
+        pad = 3 + f * np.maximum(bw, bh) // 4
+        windows = np.stack(
+            [
+                np.maximum(0, f * y - pad),
+                np.minimum(h_full, f * (y + bh) + pad),
+                np.maximum(0, f * x - pad),
+                np.minimum(w_full, f * (x + bw) + pad),
+                f * y,
+                f * (y + bh),
+                f * x,
+                f * (x + bw),
+            ],
+            axis=1,
+        )
+        table = np.array([[m.hue, m.hue_tol, m.sat_min, m.val_min] for m in models], dtype=float)
+        found = refine_blobs(frame_rgb, windows, table[owner], threshold, floor, min_area, rim_px)
+    seen = np.isfinite(found[:, 0])
+    return {model.name: _distinct(found[seen & (owner == j)]) for j, model in enumerate(models)}
+
+
+def _distinct(rows: np.ndarray, *, within_px: float = 1.5) -> np.ndarray:
+    """``rows`` less those repeating a larger blob's centre (one disc, two candidates)."""
+    if len(rows) < 2:
+        return rows
+    rows = rows[np.argsort(-rows[:, 2])]
+    keep: list[int] = []
+    for i in range(len(rows)):
+        if all(np.hypot(*(rows[i, :2] - rows[j, :2])) > within_px for j in keep):
+            keep.append(i)
+    return rows[keep]

@@ -89,7 +89,8 @@ class GroupTracker:
         elif alive.any() and len(detections):
             pred = self._predict()
             rows = np.flatnonzero(alive)
-            cost = np.linalg.norm(pred[rows, None, :] - detections[None, :, :], axis=-1)
+            gap = pred[rows, None, :] - detections[None, :, :]
+            cost = np.hypot(gap[..., 0], gap[..., 1])
             gate = self.gate_px * (1 + 0.5 * np.minimum(self.missed[rows], 4))[:, None]
             cost = np.where(cost > gate, 1e6, cost)
             r, c = linear_sum_assignment(cost)
@@ -108,16 +109,11 @@ class GroupTracker:
                         out[j] = src[labels[name]]
                         chosen[j] = src_k[labels[name]]
         # the track state: velocity from consecutive measurements only
-        for j in range(n):
-            if seen[j]:
-                if self.missed[j] == 0:
-                    self.velocity[j] = out[j] - self.last[j]
-                elif self.missed[j] > self.coast_frames:
-                    self.velocity[j] = 0.0
-                self.last[j] = out[j]
-                self.missed[j] = 0
-            else:
-                self.missed[j] += 1
-        for j in np.flatnonzero(chosen >= 0):
-            out_rows[j] = rows_in[chosen[j]]
+        steady = seen & (self.missed == 0)
+        self.velocity[steady] = out[steady] - self.last[steady]
+        self.velocity[seen & (self.missed > self.coast_frames)] = 0.0
+        self.last[seen] = out[seen]
+        self.missed = np.where(seen, 0, self.missed + 1)
+        picked = chosen >= 0
+        out_rows[picked] = rows_in[chosen[picked]]
         return out_rows

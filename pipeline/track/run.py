@@ -22,7 +22,7 @@ from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
 from ..motion import Motion, clinical_angles_deg, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
 from ..phases import gait_events, gait_phases
-from ..render.video import iter_frames, probe_video
+from ..render.video import iter_decoded, probe_video
 from ..skeleton import MARKERS, Skeleton
 from ..trc import write_trc
 from .calibrate import undistort_pixels
@@ -67,21 +67,24 @@ def label_video(
         if progress is not None:
             progress(1)
 
-    # detection (OpenCV and numpy release the GIL) runs in two threads while frames
-    # are decoded; results are labelled in frame order, a bounded number in flight
+    def detect(frame) -> dict[str, np.ndarray]:
+        rgb = frame.to_ndarray(format="rgb24")
+        return detect_markers(rgb, models, min_area=config.min_area_px)
+
+    # conversion to RGB and detection (PyAV, OpenCV and the compiled refinement release
+    # the GIL) run in two threads while frames are decoded; results are labelled in
+    # frame order, a bounded number in flight
     pending: deque = deque()
     with ThreadPoolExecutor(max_workers=2) as pool:
-        for t, frame in iter_frames(video):
+        for t, frame in iter_decoded(video):
             if not trackers:
-                scale = max(frame.shape[:2]) / 960.0
+                scale = max(frame.height, frame.width) / 960.0
                 coast = int(0.25 * (meta["fps"] or 30))
                 trackers = {
                     str(rgb): GroupTracker(names, gate_px=18.0 * scale, coast_frames=coast)
                     for rgb, names in groups.items()
                 }
-            pending.append(
-                (t, pool.submit(detect_markers, frame, models, min_area=config.min_area_px))
-            )
+            pending.append((t, pool.submit(detect, frame)))
             while len(pending) > 8 or (pending and pending[0][1].done()):
                 t_done, fut = pending.popleft()
                 label(t_done, fut.result())

@@ -1,0 +1,164 @@
+"""Sub-pixel disc centres from full-resolution windows, compiled (numba, no GIL held).
+
+Each candidate blob (found on a reduced image) is refined in its full-resolution window:
+per pixel the disc colour's coverage: the pixel's chroma (its offset from the grey axis)
+along the disc's hue, less its chroma across it. Blur, chroma subsampling and
+compression mix a disc's colour linearly with its surroundings, and a neutral
+background (bright wall or dark limb) adds no chroma, so the coverage falls off alike
+on every side of the disc; HSV saturation would not (mixing with white lowers it,
+mixing with black does not), which biased centres towards a dark limb. The disc's
+core is grown from the pixel of most coverage over ``threshold`` of it (8-connected,
+so a neighbouring disc of the same colour is left out), widened by a rim of
+``rim_px`` pixels, and the centre weighted by the coverage (relative to the seed's)
+less ``floor``. A window is a disc only if it holds a pixel of the disc's HSV
+membership (hue, saturation, brightness) >= 0.6.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: columns of a window row: y0, y1, x0, x1 (the window), then sy0, sy1, sx0, sx1 (the
+#: candidate's own box, where the core's seed is looked for), all full-resolution px
+WINDOW_COLUMNS = 8
+#: columns of a colour row: hue, hue_tol, sat_min, val_min
+COLOUR_COLUMNS = 4
+
+
+@njit(cache=True, inline="always")
+def _membership(r: float, g: float, b: float, hue0, hue_tol, sat_min, val_min) -> float:
+    hi = max(r, max(g, b))
+    lo = min(r, min(g, b))
+    if hi <= 0.0:
+        return 0.0
+    diff = hi - lo
+    sat = 255.0 * diff / hi
+    if diff <= 0.0:
+        hue = 0.0
+    elif hi == r:
+        hue = 60.0 * (g - b) / diff
+    elif hi == g:
+        hue = 120.0 + 60.0 * (b - r) / diff
+    else:
+        hue = 240.0 + 60.0 * (r - g) / diff
+    if hue < 0.0:
+        hue += 360.0
+    dh = abs(0.5 * hue - hue0)
+    dh = min(dh, 180.0 - dh)
+    w_hue = min(max(1.25 - dh / hue_tol, 0.0), 1.0)
+    # markers are vivid: full weight from sat_min + 70 up, none below sat_min
+    w_sat = min(max((sat - sat_min) / 70.0, 0.0), 1.0)
+    w_val = min(max((hi - val_min) / 60.0, 0.0), 1.0)
+    return w_hue * w_sat * w_val
+
+
+@njit(cache=True, inline="always")
+def _coverage(r: float, g: float, b: float, d1: float, d2: float) -> float:
+    """The disc colour's share of a pixel, up to the disc's own chroma (unnormalised)."""
+    # chroma: the colour's offset from the grey axis, on two opponent axes
+    c1 = r - 0.5 * (g + b)
+    c2 = 0.8660254037844386 * (g - b)
+    along = c1 * d1 + c2 * d2
+    across = abs(c2 * d1 - c1 * d2)
+    return along - across
+
+
+@njit(cache=True, nogil=True)
+def refine_blobs(
+    frame: np.ndarray,
+    windows: np.ndarray,
+    colours: np.ndarray,
+    threshold: float,
+    floor: float,
+    min_area: int,
+    rim_px: int,
+) -> np.ndarray:
+    """Centres of the candidate blobs of one frame.
+
+    Parameters
+    ----------
+    frame : (h, w, 3) uint8, RGB
+    windows : (k, 8) int64, see :data:`WINDOW_COLUMNS`
+    colours : (k, 4) float, each window's colour, see :data:`COLOUR_COLUMNS`
+
+    Returns
+    -------
+    (k, 4) float: ``u, v`` (px, pixel centres at integers), core area (px) and peak
+    membership; a row of NaN where the window holds no disc.
+    """
+    k = windows.shape[0]
+    out = np.full((k, 4), np.nan)
+    for i in range(k):
+        y0, y1, x0, x1 = windows[i, 0], windows[i, 1], windows[i, 2], windows[i, 3]
+        hh, ww = y1 - y0, x1 - x0
+        m = np.empty((hh, ww))
+        cover = np.empty((hh, ww))
+        d1 = np.cos(np.radians(2.0 * colours[i, 0]))
+        d2 = np.sin(np.radians(2.0 * colours[i, 0]))
+        for y in range(hh):
+            for x in range(ww):
+                px = frame[y0 + y, x0 + x]
+                cover[y, x] = _coverage(float(px[0]), float(px[1]), float(px[2]), d1, d2)
+                m[y, x] = _membership(
+                    float(px[0]),
+                    float(px[1]),
+                    float(px[2]),
+                    colours[i, 0],
+                    colours[i, 1],
+                    colours[i, 2],
+                    colours[i, 3],
+                )
+        # the seed: the candidate box's pixel of most disc colour; a disc it is only if
+        # the box holds a pixel of the disc's hue, saturation and brightness
+        ref, peak, sy, sx = 0.0, 0.0, 0, 0
+        for y in range(max(windows[i, 4], y0) - y0, min(windows[i, 5], y1) - y0):
+            for x in range(max(windows[i, 6], x0) - x0, min(windows[i, 7], x1) - x0):
+                peak = max(peak, m[y, x])
+                if cover[y, x] > ref:
+                    ref, sy, sx = cover[y, x], y, x
+        if peak < 0.6 or ref <= 0.0:
+            continue
+        # the core: pixels of over ``threshold`` of the seed's colour, 8-connected to it
+        core = np.zeros((hh, ww), np.uint8)
+        stack = np.empty((hh * ww, 2), np.int64)
+        stack[0, 0], stack[0, 1] = sy, sx
+        core[sy, sx] = 1
+        top, area = 1, 0
+        while top > 0:
+            top -= 1
+            cy, cx = stack[top, 0], stack[top, 1]
+            area += 1
+            for ny in range(max(cy - 1, 0), min(cy + 2, hh)):
+                for nx in range(max(cx - 1, 0), min(cx + 2, ww)):
+                    if core[ny, nx] == 0 and cover[ny, nx] > threshold * ref:
+                        core[ny, nx] = 1
+                        stack[top, 0], stack[top, 1] = ny, nx
+                        top += 1
+        if area < min_area:
+            continue
+        # the centroid over the core and its rim, weighted by coverage above the floor
+        s0 = s_u = s_v = 0.0
+        for y in range(hh):
+            for x in range(ww):
+                wgt = min(cover[y, x] / ref, 1.0) - floor
+                if wgt <= 0.0:
+                    continue
+                near = False
+                for ny in range(max(y - rim_px, 0), min(y + rim_px + 1, hh)):
+                    for nx in range(max(x - rim_px, 0), min(x + rim_px + 1, ww)):
+                        if core[ny, nx]:
+                            near = True
+                            break
+                    if near:
+                        break
+                if near:
+                    s0 += wgt
+                    s_u += wgt * x
+                    s_v += wgt * y
+        if s0 > 0.0:
+            out[i, 0] = x0 + s_u / s0
+            out[i, 1] = y0 + s_v / s0
+            out[i, 2] = area
+            out[i, 3] = peak
+    return out
