@@ -261,7 +261,7 @@ def _run_options(args, *, overwrite: bool):
     from .track import read_track_config
 
     height_m, px_per_m, cal = _scale(args)
-    w, h = args.size
+    w, h = args.size or (1280, 720)
     edit = _edit_options(args)
     return RunOptions(
         height_m=height_m,
@@ -273,6 +273,7 @@ def _run_options(args, *, overwrite: bool):
         render=RenderOptions(width=w, height=h, hud=not args.no_hud),
         compare=not args.no_compare,
         overwrite=overwrite,
+        source_size=args.size is None,
     )
 
 
@@ -530,7 +531,12 @@ def _run_arguments(p) -> None:
     p.add_argument("--config", default=None, help="tracking TOML: marker colours, filter, gaps")
     p.add_argument("--map", default=None, help="lab-file input: MAP.toml of its markers")
     _edit_arguments(p, clearance=0.02)
-    p.add_argument("--size", type=_size, default=(1280, 720), help="clip WxH (default 1280x720)")
+    p.add_argument(
+        "--size",
+        type=_size,
+        default=None,
+        help="clip WxH (default: the source video's, up to 1920 wide; 1280x720 for lab files)",
+    )
     p.add_argument("--no-hud", action="store_true", help="no time/phase/clearance overlay")
     p.add_argument("--no-compare", action="store_true", help="skip compare.mp4")
 

@@ -6,7 +6,7 @@ import json
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +43,10 @@ class RunOptions:
     Scale of a video: ``px_per_m`` (from a calibration, with its ``lens``) or the
     subject's ``height_m``. ``marker_map``: the mapping TOML of a lab file's markers.
     ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm swing
-    clearance). ``compare``: also write ``compare.mp4``.
+    clearance). ``compare``: also write ``compare.mp4``. ``source_size``: draw
+    ``clip.mp4`` at the source video's size (at most :data:`MAX_CLIP_SIDE_PX` on its
+    longer side), pixel for pixel with the footage, instead of ``render``'s size (which
+    lab-file inputs always use).
     """
 
     height_m: float | None = None
@@ -55,6 +58,19 @@ class RunOptions:
     render: RenderOptions = field(default_factory=lambda: RenderOptions(hud=True))
     compare: bool = True
     overwrite: bool = False
+    source_size: bool = True
+
+
+#: the longest side of a clip drawn at its source's size
+MAX_CLIP_SIDE_PX = 1920
+
+
+def clip_size(source: dict) -> tuple[int, int]:
+    """Even width and height of a clip at ``source``'s size (a :func:`probe_video` result),
+    scaled down to :data:`MAX_CLIP_SIDE_PX` on its longer side."""
+    w, h = int(source["width"]), int(source["height"])
+    k = min(1.0, MAX_CLIP_SIDE_PX / max(w, h))
+    return max(16, int(w * k) // 2 * 2), max(16, int(h * k) // 2 * 2)
 
 
 def existing_outputs(out_dir: str | os.PathLike) -> list[str]:
@@ -233,6 +249,9 @@ def run_pipeline(
     # overlay | that render, frame for frame (from the same drawn frames when they match)
     t = time.perf_counter()
     render = options.render.facing(captured)
+    if meta is not None and options.source_size:
+        w, h = clip_size(meta)
+        render = replace(render, width=w, height=h)
     overlay = out / "track" / "overlay.mp4"
     n_clip = len(output_times(edited.motion, render.fps))
     compare_info = None

@@ -167,6 +167,8 @@ def test_demo_renders_the_sample(tmp_path):
     assert compare["codec"] == "h264"
     assert (compare["width"], compare["height"]) == (2 * source["width"], source["height"])
     assert compare["frames"] == source["frames"]
+    # clip.mp4 is drawn at the footage's size, pixel for pixel
+    assert (meta["width"], meta["height"]) == (source["width"], source["height"])
     report = json.loads((tmp_path / "demo" / "run_report.json").read_text())
     assert set(report["stages"]) == {"track", "identify", "edit", "render", "compare"}
     assert report["stages"]["edit"]["clip"]["min_swing_clearance_m"]["after"] > 0.0

@@ -137,3 +137,12 @@ def test_run_on_a_lab_file(tmp_path):
     assert clip["min_swing_clearance_m"]["after"] >= 0.019
     keys = [c.key for c in find_clips(tmp_path, tmp_path / "batch")]
     assert "walk.bvh" in keys
+
+
+def test_clip_size_follows_the_source_up_to_1920():
+    from pipeline.run import clip_size
+
+    assert clip_size({"width": 960, "height": 540}) == (960, 540)
+    assert clip_size({"width": 641, "height": 361}) == (640, 360)
+    assert clip_size({"width": 3840, "height": 2160}) == (1920, 1080)
+    assert clip_size({"width": 1080, "height": 1920}) == (1080, 1920)

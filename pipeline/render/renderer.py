@@ -83,6 +83,8 @@ class Renderer:
         self._comp_quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], "f4").tobytes())
         self._comp_vao = ctx.vertex_array(self._comp, [(self._comp_quad, "2f", "pos")])
         self._comp["region"].value = REGION_UNIT
+        if self.samples:
+            self._comp["samples"].value = self.samples
         self._back = ctx.program(vertex_shader=BACKDROP_VS, fragment_shader=BACKDROP_FS)
         verts, idx = _capsule_template()
         self._tmpl = ctx.buffer(verts.tobytes())
@@ -241,17 +243,17 @@ class Renderer:
         )
         if region is not None:
             c0, r0, w, h = region
-            msaa, resolved, texture = self._region_fbos(w, h)
+            msaa, texture = self._region_fbo(w, h)
             k = np.array([self.width / w, self.height / h])
             corner = np.array([2 * c0 / self.width - 1, 2 * r0 / self.height - 1])
             self._pass(msaa, (w, h), scale * k, (offset - corner) * k - 1, len(verts), rows)
-            # resolved, and pasted into the frame by the GPU
-            ctx.copy_framebuffer(resolved, msaa)
+            # resolved and pasted into the frame in one shader pass (a resolving blit
+            # is several times slower on llvmpipe)
             self._plain.use()
             ctx.viewport = (c0, r0, w, h)
             ctx.disable(moderngl.BLEND)
             texture.use(location=REGION_UNIT)
-            self._comp["uv_scale"].value = (w / texture.width, h / texture.height)
+            self._comp["origin"].value = (c0, r0)
             self._comp_vao.render(moderngl.TRIANGLE_STRIP)
             ctx.enable(moderngl.BLEND)
         if overlay is not None and len(overlay):
@@ -291,11 +293,9 @@ class Renderer:
             return None
         return c0, r0, c1 - c0, r1 - r0
 
-    def _region_fbos(self, w: int, h: int):
-        """MSAA and resolve framebuffers (and the resolve's texture) at least ``w`` x ``h``
-        (grown in 64 px steps)."""
-        import moderngl
-
+    def _region_fbo(self, w: int, h: int):
+        """The MSAA framebuffer and its multisampled texture, at least ``w`` x ``h`` (grown
+        in 64 px steps)."""
         if w > self._region_size[0] or h > self._region_size[1]:
             size = (
                 (max(w, self._region_size[0]) + 63) // 64 * 64,
@@ -306,15 +306,8 @@ class Renderer:
                 for obj in self._region_pair:
                     obj.release()
             ctx = self.ctx
-            texture = ctx.texture(size, 4)
-            texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            self._region_pair = (
-                ctx.framebuffer(
-                    color_attachments=[ctx.renderbuffer(size, 4, samples=self.samples)]
-                ),
-                ctx.framebuffer(color_attachments=[texture]),
-                texture,
-            )
+            texture = ctx.texture(size, 4, samples=self.samples)
+            self._region_pair = (ctx.framebuffer(color_attachments=[texture]), texture)
             self._region_size = size
         return self._region_pair
 

@@ -114,20 +114,24 @@ void main() {
 COMPOSITE_VS = """
 #version 330
 in vec2 pos;                 // the viewport's corners, -1..1
-uniform vec2 uv_scale;       // the used part of the (larger) region texture
-out vec2 v_uv;
 void main() {
-    v_uv = (0.5 * pos + 0.5) * uv_scale;
     gl_Position = vec4(pos, 0.0, 1.0);
 }
 """
 
+# the multisampled region, resolved (its samples averaged) while it is pasted in
 COMPOSITE_FS = """
 #version 330
-in vec2 v_uv;
-uniform sampler2D region;
+uniform sampler2DMS region;
+uniform ivec2 origin;        // the region's lower-left pixel in the frame
+uniform int samples;
 out vec4 f_colour;
 void main() {
-    f_colour = texture(region, v_uv);
+    ivec2 p = ivec2(gl_FragCoord.xy) - origin;
+    vec4 c = vec4(0.0);
+    for (int i = 0; i < samples; ++i) {
+        c += texelFetch(region, p, i);
+    }
+    f_colour = c / float(samples);
 }
 """
