@@ -42,6 +42,22 @@ def track_fps(video: Path, out: Path) -> tuple[float, dict]:
     return report["frames"] / (time.perf_counter() - t0), report
 
 
+def peak_rss_mb() -> float:
+    """This process's peak resident memory, MB.
+
+    ``VmHWM`` belongs to the process's own address space; ``ru_maxrss`` (the fallback
+    off Linux) also carries the parent's resident size at ``fork``, since Linux keeps
+    the larger of the two across ``exec``.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def long_clip(path: Path, seconds: float = 60.0) -> None:
     import numpy as np
 
@@ -74,7 +90,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.child:
         fps, report = track_fps(Path(args.child), Path(args.child).with_suffix(".out"))
-        peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        peak_mb = peak_rss_mb()
         print(json.dumps({"fps": fps, "frames": report["frames"], "peak_rss_mb": peak_mb}))
         return
     sample = REPO / "sample_videos" / "walk_scuff.mp4"

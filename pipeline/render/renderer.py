@@ -242,20 +242,28 @@ class Renderer:
             None if region else rows,
         )
         if region is not None:
+            # the figure alone, multisampled over transparency (premultiplied colour and
+            # coverage), resolved and laid over the frame in one shader pass: the
+            # backdrop is never drawn at 4 samples, and a resolving blit (slow on
+            # llvmpipe) is not needed
             c0, r0, w, h = region
             msaa, texture = self._region_fbo(w, h)
             k = np.array([self.width / w, self.height / h])
             corner = np.array([2 * c0 / self.width - 1, 2 * r0 / self.height - 1])
-            self._pass(msaa, (w, h), scale * k, (offset - corner) * k - 1, len(verts), rows)
-            # resolved and pasted into the frame in one shader pass (a resolving blit
-            # is several times slower on llvmpipe)
+            ctx.blend_func = (
+                moderngl.SRC_ALPHA,
+                moderngl.ONE_MINUS_SRC_ALPHA,
+                moderngl.ONE,
+                moderngl.ONE_MINUS_SRC_ALPHA,
+            )
+            self._pass(msaa, (w, h), scale * k, (offset - corner) * k - 1, 0, rows, clear=0.0)
             self._plain.use()
             ctx.viewport = (c0, r0, w, h)
-            ctx.disable(moderngl.BLEND)
+            ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
             texture.use(location=REGION_UNIT)
             self._comp["origin"].value = (c0, r0)
             self._comp_vao.render(moderngl.TRIANGLE_STRIP)
-            ctx.enable(moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         if overlay is not None and len(overlay):
             top = np.asarray(overlay, "f4").reshape(-1, INSTANCE_FLOATS)
             self._plain.use()
@@ -264,17 +272,23 @@ class Renderer:
             self._caps["offset"].value = tuple(offset)
             self._draw_instances(top[np.argsort(-top[:, 5], kind="stable")])
 
-    def _pass(self, fbo, size, scale, offset, n_back: int, rows) -> None:
+    def _pass(self, fbo, size, scale, offset, n_back: int, rows, *, clear=None) -> None:
+        """Into ``fbo``: the backdrop's first ``n_back`` vertices, then ``rows``; cleared to
+        the sky colour, or to transparent black with ``clear=0.0``."""
         import moderngl
 
         ctx = self.ctx
         fbo.use()
         ctx.viewport = (0, 0, *size)
-        ctx.clear(*self.backdrop.sky_top, 1.0)
+        if clear is None:
+            ctx.clear(*self.backdrop.sky_top, 1.0)
+        else:
+            ctx.clear(clear, clear, clear, clear)
         for prog in (self._caps, self._back):
             prog["scale"].value = tuple(scale)
             prog["offset"].value = tuple(offset)
-        self._back_vao.render(moderngl.TRIANGLES, vertices=n_back)
+        if n_back:
+            self._back_vao.render(moderngl.TRIANGLES, vertices=n_back)
         if rows is not None and len(rows):
             self._draw_instances(rows)
 

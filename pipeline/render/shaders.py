@@ -119,7 +119,8 @@ void main() {
 }
 """
 
-# the multisampled region, resolved (its samples averaged) while it is pasted in
+# the multisampled figure (premultiplied colour, coverage), resolved (its samples
+# averaged) while it is laid over the frame
 COMPOSITE_FS = """
 #version 330
 uniform sampler2DMS region;

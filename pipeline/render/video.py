@@ -19,6 +19,30 @@ from ..errors import BadInput
 ENCODER_THREADS_ENV = "ROTOSYNTH_ENCODER_THREADS"
 
 
+#: full-range (JPEG) chroma -> BT.601 video range (16..240)
+_CHROMA_TO_VIDEO = np.clip(np.rint(128 + (np.arange(256) - 128) * 224 / 255), 16, 240).astype(
+    np.uint8
+)
+
+
+def rgb_to_i420(frame_rgb: np.ndarray) -> np.ndarray:
+    """``(h, w, 3)`` uint8 RGB (even ``h``, ``w``) to I420 ``(h * 3 // 2, w)`` uint8.
+
+    BT.601 video range, each chroma sample that of its 2x2 block's mean colour
+    (centred, as swscale reads yuv420p back: colour-weighted centres do not slip);
+    ~3x faster than swscale's own conversion, with no GIL held.
+    """
+    import cv2
+
+    h, w = frame_rgb.shape[:2]
+    out = cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2YUV_I420)  # its luma; chroma replaced
+    block = cv2.resize(frame_rgb, (w // 2, h // 2), interpolation=cv2.INTER_AREA)
+    ycrcb = cv2.LUT(cv2.cvtColor(block, cv2.COLOR_RGB2YCrCb), _CHROMA_TO_VIDEO)
+    out[h : h + h // 4] = ycrcb[..., 2].reshape(h // 4, w)
+    out[h + h // 4 :] = ycrcb[..., 1].reshape(h // 4, w)
+    return out
+
+
 class VideoWriter:
     """Encode RGB frames to an H.264 MP4 (yuv420p) in a background thread.
 
@@ -71,9 +95,9 @@ class VideoWriter:
 
         try:
             while (frame := self._queue.get()) is not None:
-                # (h, w, 3) RGB is converted by swscale; (h * 3 / 2, w) is I420 already
-                fmt = "rgb24" if frame.ndim == 3 else "yuv420p"
-                vf = av.VideoFrame.from_ndarray(frame, format=fmt)
+                if frame.ndim == 3:
+                    frame = rgb_to_i420(frame)
+                vf = av.VideoFrame.from_ndarray(frame, format="yuv420p")
                 for packet in self._stream.encode(vf):
                     self._container.mux(packet)
             for packet in self._stream.encode():
