@@ -327,8 +327,13 @@ class Renderer:
 
     def read(self) -> np.ndarray:
         """The last drawn frame, ``(height, width, 3)`` uint8, row 0 at the top."""
-        data = self._plain.read(components=3, alignment=1)
-        return np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
+        import cv2
+
+        # RGBA is what the framebuffer holds: read as is and dropped to RGB by OpenCV,
+        # ~3x faster than llvmpipe packing RGB
+        data = self._plain.read(components=4, alignment=1)
+        rgba = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 4)
+        return cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
 
     def render(self, view: View, opaque: np.ndarray, **kwargs) -> np.ndarray:
         """:meth:`draw` then :meth:`read`."""
