@@ -39,7 +39,28 @@ def geometric_labels(names: list[str], points: np.ndarray) -> dict[str, int] | N
         return {n: idx[r] for n, r in zip(names, roles, strict=True)}
     if len(names) == 1:
         return {names[0]: 0}
-    return None
+    return _ordered_labels(names, roles, points, order)
+
+
+def _ordered_labels(names, roles, points, order) -> dict[str, int] | None:
+    """Any other group (some of its markers found by tags): top to bottom in the
+    skeleton's order; a heel and toe pair told apart by the ankle (or knee) above."""
+    rank = {r: i for i, r in enumerate(_ROLE_ORDER)}
+    rank["toe"] = rank["heel"]
+    if len(set(roles)) < len(roles) or not set(roles) <= set(rank):
+        return None
+    by_rank = sorted(range(len(names)), key=lambda j: rank[roles[j]])
+    out = {names[j]: int(order[k]) for k, j in enumerate(by_rank)}
+    if {"heel", "toe"} <= set(roles):
+        above = next((r for r in ("ankle", "knee") if r in roles), None)
+        if above is None:
+            return None
+        ref = points[out[names[roles.index(above)]], 0]
+        heel, toe = names[roles.index("heel")], names[roles.index("toe")]
+        a, b = out[heel], out[toe]
+        if abs(points[a, 0] - ref) > abs(points[b, 0] - ref):
+            out[heel], out[toe] = b, a
+    return out
 
 
 def geometry_ok(labels: dict[str, np.ndarray]) -> bool:

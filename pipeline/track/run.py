@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
@@ -25,6 +26,7 @@ from ..phases import gait_events, gait_phases
 from ..render.video import iter_decoded, probe_video
 from ..skeleton import MARKERS, Skeleton
 from ..trc import write_trc
+from .aruco import detect_tags, make_detector
 from .calibrate import undistort_pixels
 from .config import TrackConfig
 from .detect import ColourModel, detect_markers
@@ -34,9 +36,11 @@ from .postprocess import fill_gaps, ground_line, hampel, to_world
 
 
 def _groups(config: TrackConfig) -> dict[tuple, list[str]]:
+    """The colour-found markers by colour (tagged markers are found by their tags)."""
     groups: dict[tuple, list[str]] = {}
     for name in MARKERS:
-        groups.setdefault(tuple(int(c) for c in config.colours[name]), []).append(name)
+        if name not in config.aruco_ids:
+            groups.setdefault(tuple(int(c) for c in config.colours[name]), []).append(name)
     return groups
 
 
@@ -56,8 +60,11 @@ def label_video(
     times, tracks = [], []
     t0 = time.perf_counter()
 
-    def label(t, dets) -> None:
+    def label(t, found) -> None:
+        dets, tags = found
         row = np.full((len(MARKERS), 3), np.nan)  # u, v, blob area
+        for name, tag in tags.items():
+            row[MARKERS.index(name)] = tag
         for rgb, names in groups.items():
             pos = trackers[str(rgb)].update(dets[str(rgb)][:, :3])
             for j, name in enumerate(names):
@@ -67,9 +74,18 @@ def label_video(
         if progress is not None:
             progress(1)
 
-    def detect(frame) -> dict[str, np.ndarray]:
+    names_by_id = {tag: name for name, tag in config.aruco_ids.items()}
+    detectors = threading.local()  # one ArUco detector per detection thread
+
+    def detect(frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         rgb = frame.to_ndarray(format="rgb24")
-        return detect_markers(rgb, models, min_area=config.min_area_px)
+        tags = {}
+        if names_by_id:
+            if not hasattr(detectors, "aruco"):
+                detectors.aruco = make_detector(config.aruco_dictionary)
+            tags = detect_tags(rgb, detectors.aruco, names_by_id)
+        colours = detect_markers(rgb, models, min_area=config.min_area_px) if models else {}
+        return colours, tags
 
     # conversion to RGB and detection (PyAV, OpenCV and the compiled refinement release
     # the GIL) run in two threads while frames are decoded; results are labelled in
@@ -97,7 +113,7 @@ def label_video(
     uv = np.asarray(tracks)
     seen = np.isfinite(uv[..., 0])
     if not seen.any():
-        raise BadInput(f"{video}: no markers of the configured colours found")
+        raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
     never = [m for i, m in enumerate(MARKERS) if seen[:, i].mean() < 0.2]
     if len(never) > 4:
         raise BadInput(f"{video}: too few markers to label ({', '.join(never)} barely seen)")
