@@ -95,7 +95,7 @@ def gait_phases(
     belt = belt_speed_mps(points, time_s, ground_m=ground_m, threshold_m=threshold_m)
 
     def contact_of(name: str, *, gated: bool) -> np.ndarray:
-        slip = np.gradient(points[name][:, 0], time_s) - belt if gated else None
+        slip = _still_speed_mps(points[name][:, 0], time_s, belt) if gated else None
         return point_contact(
             points[name][:, 1] - ground_m,
             threshold_m=threshold_m,
@@ -123,6 +123,22 @@ def gait_phases(
         phase[landing] = "L"
         phase[take_off] = "TO"
     return contact, phase
+
+
+def _still_speed_mps(x_m: np.ndarray, time_s: np.ndarray, belt_mps: float) -> np.ndarray:
+    """Per frame the slower of the point's moves to and from its neighbours, over the belt.
+
+    A point is still at a frame if it did not move since the one before or does not
+    move to the next: contact then ends the frame the point starts to slide, not half
+    a frame earlier as a central difference (which sees the next frame's move) would.
+    """
+    x = np.asarray(x_m, dtype=float)
+    if x.size < 2:
+        return np.zeros_like(x)
+    step = np.diff(x) / np.diff(time_s) - belt_mps
+    back = np.r_[step[0], step]
+    ahead = np.r_[step, step[-1]]
+    return np.where(np.abs(back) < np.abs(ahead), back, ahead)
 
 
 def gait_events(time_s: np.ndarray, contact: np.ndarray) -> dict[str, list[float]]:

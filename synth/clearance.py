@@ -91,7 +91,7 @@ def clear_swings(
     clearance_m: float,
     shape: PulseShape | None = None,
     bounds: DisplacementBounds | None = None,
-    edge_frames: int = 3,
+    lift_s: float = 1.0 / 30.0,
 ) -> tuple[np.ndarray, list[SwingEdit]]:
     """Displace the swing legs' SS knots until every swing sole clears ``clearance_m``.
 
@@ -103,10 +103,11 @@ def clear_swings(
         From :func:`synth.primitives.primitive_movements` of ``motion``.
     clearance_m : float
         Wanted height of the swing toe and heel above the ground through SS.
-    edge_frames : int
-        Next to an SS start or end whose own (kept) state is lower than
-        ``clearance_m``, the wanted clearance ramps from that height to
-        ``clearance_m`` over this many frames; elsewhere in SS it is ``clearance_m``.
+    lift_s : float
+        Next to a kept end of the displaced span (the foot still bearing, or an SS
+        edge with no TO / L beside it) lower than ``clearance_m``, the wanted clearance
+        ramps from that height to ``clearance_m`` over this time (two frames at 60 fps:
+        a toe leaves the floor at ~0.5 m/s); elsewhere in SS it is ``clearance_m``.
 
     Returns
     -------
@@ -166,16 +167,16 @@ def clear_swings(
         low_now = sole_heights_m(angles, hip, motion.skeleton, side, frames) - ground
         in_ss = (frames >= a) & (frames < b)
         # through SS the wanted clearance; in TO and L no foot point lower than it was
-        # (or than the ground)
-        target = np.where(in_ss, clearance_m, np.minimum(low_now, 0.0))
+        # (so no frame comes to bear that did not, and the stance skate stays as it was)
+        target = np.where(in_ss, clearance_m, low_now)
         # near an end of the span that stays (the foot still bearing, or the SS edge
         # itself when no TO / L is beside it) and is lower than the clearance, the wanted
-        # clearance ramps up from its height over ``edge_frames``
+        # clearance ramps up from its height over ``lift_s``
         for edge, fixed in ((lo, lo > 0), (hi, hi < n - 1)):
             height = _sole_clearance(angles, hip, motion.skeleton, side, [edge]) - ground
             if fixed and height < clearance_m:
-                k = np.abs(frames - edge)
-                ramp = height + (clearance_m - height) * np.minimum(k / edge_frames, 1.0)
+                share = np.minimum(np.abs(t[frames] - t[edge]) / lift_s + 1e-9, 1.0)
+                ramp = height + (clearance_m - height) * share
                 target = np.where(in_ss, np.minimum(target, ramp), target)
         # knots: the sub-movement knots inside SS, one at the lowest frame if none is
         # near it, and more where the lift cannot be met between the knots so far
