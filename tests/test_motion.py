@@ -107,3 +107,21 @@ def test_frames_slice_keeps_times_and_events():
     assert part.time_s[0] == m.time_s[5]
     assert part.events["heel_strike_l"] == [0.1]
     assert np.array_equal(part.angles_rad, m.angles_rad[5:12])
+
+
+def test_toe_contact_ends_the_frame_it_starts_to_slide():
+    """A toe resting on the ground, then sliding off fast while still low (no lift): its
+    contact ends on its last still frame, not a frame before (a central difference would
+    already see the next frame's move there)."""
+    from pipeline.phases import gait_phases
+
+    n, fps = 40, 60.0
+    t = np.arange(n) / fps
+    still = 20  # last frame at rest
+    x = np.where(np.arange(n) <= still, 0.0, (np.arange(n) - still) * 0.03)  # 1.8 m/s
+    low = np.stack([x, np.full(n, 0.005)], axis=-1)
+    far = np.stack([np.full(n, 5.0), np.full(n, 0.005)], axis=-1)  # the other foot rests
+    points = {"heel_l": low + np.array([0.0, 0.05]), "toe_l": low, "heel_r": far, "toe_r": far}
+    contact, _ = gait_phases(points, t)
+    assert contact[still, 0] == 1 and contact[still + 1, 0] == 0
+    assert contact[:, 1].all()
