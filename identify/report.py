@@ -116,9 +116,10 @@ def plot_dof(est: ReducedModelIdentifier, dof: str, path: str | Path) -> None:
     lo, hi = np.degrees(np.min(est.values_[dof])), np.degrees(np.max(est.values_[dof]))
     pad = 0.15 * max(hi - lo, 1.0)
     ax.set_ylim(lo - pad, hi + pad)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"{dof}: identified model re-simulated from each movement's measured start")
-    fig.tight_layout()
+    # fixed margins: a tight layout would draw every figure twice (7 plots a model)
+    fig.subplots_adjust(left=0.08, right=0.99, bottom=0.15, top=0.89)
     fig.savefig(path, format="png")
     plt.close(fig)
 
