@@ -256,7 +256,9 @@ class Renderer:
                 moderngl.ONE,
                 moderngl.ONE_MINUS_SRC_ALPHA,
             )
-            self._pass(msaa, (w, h), scale * k, (offset - corner) * k - 1, 0, rows, clear=0.0)
+            self._pass(
+                msaa, (w, h), scale * k, (offset - corner) * k - 1, 0, rows, transparent=True
+            )
             self._plain.use()
             ctx.viewport = (c0, r0, w, h)
             ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
@@ -272,18 +274,20 @@ class Renderer:
             self._caps["offset"].value = tuple(offset)
             self._draw_instances(top[np.argsort(-top[:, 5], kind="stable")])
 
-    def _pass(self, fbo, size, scale, offset, n_back: int, rows, *, clear=None) -> None:
+    def _pass(
+        self, fbo, size, scale, offset, n_back: int, rows, *, transparent: bool = False
+    ) -> None:
         """Into ``fbo``: the backdrop's first ``n_back`` vertices, then ``rows``; cleared to
-        the sky colour, or to transparent black with ``clear=0.0``."""
+        the sky colour, or to transparent black (``transparent``)."""
         import moderngl
 
         ctx = self.ctx
         fbo.use()
         ctx.viewport = (0, 0, *size)
-        if clear is None:
-            ctx.clear(*self.backdrop.sky_top, 1.0)
+        if transparent:
+            ctx.clear(0.0, 0.0, 0.0, 0.0)
         else:
-            ctx.clear(clear, clear, clear, clear)
+            ctx.clear(*self.backdrop.sky_top, 1.0)
         for prog in (self._caps, self._back):
             prog["scale"].value = tuple(scale)
             prog["offset"].value = tuple(offset)

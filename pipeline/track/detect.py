@@ -1,10 +1,11 @@
 """Coloured disc markers: soft colour membership, blobs, sub-pixel centres.
 
 Per colour a fast HSV band on a 1/3-resolution image gives candidate blobs; each is
-refined at full resolution (:mod:`.refine`): a soft membership (hue closeness x
-saturation and value ramps), the disc's connected core, and the centroid weighted by
-membership above a floor, so that the faint rim (blur, compression) weighs little and
-background noise nothing. One disc seen as two candidates is reported once.
+refined at full resolution (:mod:`.refine`): the disc colour's coverage of each pixel
+(its chroma along the disc's hue less its chroma across it), the disc's connected core,
+and the centroid weighted by coverage above a floor, so that the faint rim (blur,
+compression) weighs little and background noise nothing. One disc seen as two
+candidates is reported once.
 """
 
 from __future__ import annotations

@@ -92,7 +92,6 @@ def refine_blobs(
     for i in range(k):
         y0, y1, x0, x1 = windows[i, 0], windows[i, 1], windows[i, 2], windows[i, 3]
         hh, ww = y1 - y0, x1 - x0
-        m = np.empty((hh, ww))
         cover = np.empty((hh, ww))
         d1 = np.cos(np.radians(2.0 * colours[i, 0]))
         d2 = np.sin(np.radians(2.0 * colours[i, 0]))
@@ -100,7 +99,13 @@ def refine_blobs(
             for x in range(ww):
                 px = frame[y0 + y, x0 + x]
                 cover[y, x] = _coverage(float(px[0]), float(px[1]), float(px[2]), d1, d2)
-                m[y, x] = _membership(
+        # the seed: the candidate box's pixel of most disc colour; a disc it is only if
+        # the box holds a pixel of the disc's hue, saturation and brightness
+        ref, peak, sy, sx = 0.0, 0.0, 0, 0
+        for y in range(max(windows[i, 4], y0) - y0, min(windows[i, 5], y1) - y0):
+            for x in range(max(windows[i, 6], x0) - x0, min(windows[i, 7], x1) - x0):
+                px = frame[y0 + y, x0 + x]
+                member = _membership(
                     float(px[0]),
                     float(px[1]),
                     float(px[2]),
@@ -109,12 +114,7 @@ def refine_blobs(
                     colours[i, 2],
                     colours[i, 3],
                 )
-        # the seed: the candidate box's pixel of most disc colour; a disc it is only if
-        # the box holds a pixel of the disc's hue, saturation and brightness
-        ref, peak, sy, sx = 0.0, 0.0, 0, 0
-        for y in range(max(windows[i, 4], y0) - y0, min(windows[i, 5], y1) - y0):
-            for x in range(max(windows[i, 6], x0) - x0, min(windows[i, 7], x1) - x0):
-                peak = max(peak, m[y, x])
+                peak = max(peak, member)
                 if cover[y, x] > ref:
                     ref, sy, sx = cover[y, x], y, x
         if peak < 0.6 or ref <= 0.0:
@@ -137,22 +137,20 @@ def refine_blobs(
                         top += 1
         if area < min_area:
             continue
-        # the centroid over the core and its rim, weighted by coverage above the floor
+        # the core widened by its rim
+        near = np.zeros((hh, ww), np.uint8)
+        for y in range(hh):
+            for x in range(ww):
+                if core[y, x]:
+                    near[
+                        max(y - rim_px, 0) : y + rim_px + 1, max(x - rim_px, 0) : x + rim_px + 1
+                    ] = 1
+        # the centroid over it, weighted by coverage above the floor
         s0 = s_u = s_v = 0.0
         for y in range(hh):
             for x in range(ww):
                 wgt = min(cover[y, x] / ref, 1.0) - floor
-                if wgt <= 0.0:
-                    continue
-                near = False
-                for ny in range(max(y - rim_px, 0), min(y + rim_px + 1, hh)):
-                    for nx in range(max(x - rim_px, 0), min(x + rim_px + 1, ww)):
-                        if core[ny, nx]:
-                            near = True
-                            break
-                    if near:
-                        break
-                if near:
+                if near[y, x] and wgt > 0.0:
                     s0 += wgt
                     s_u += wgt * x
                     s_v += wgt * y

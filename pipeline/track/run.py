@@ -56,7 +56,7 @@ def label_video(
         )
         for rgb in groups
     ]
-    trackers: dict[str, GroupTracker] = {}
+    trackers: dict[str, GroupTracker] | None = None  # made at the first frame
     times, tracks = [], []
     t0 = time.perf_counter()
 
@@ -93,7 +93,7 @@ def label_video(
     pending: deque = deque()
     with ThreadPoolExecutor(max_workers=2) as pool:
         for t, frame in iter_decoded(video):
-            if not trackers:
+            if trackers is None:
                 scale = max(frame.height, frame.width) / 960.0
                 coast = int(0.25 * (meta["fps"] or 30))
                 trackers = {
