@@ -38,7 +38,9 @@ def figures(label: str, motion, clean) -> None:
         times.append(time.perf_counter() - t0)
     report = edit_report(motion, result)
     clip, bounds = report["clip"], report["bounds"]
-    inside = min(s["min_clearance_inside_m"]["after"] for s in report["steps"])
+    inside = min(
+        s["min_clearance_inside_m"]["after"] for s in report["steps"] if s["min_clearance_inside_m"]
+    )
     n = min(motion.n_frames, clean.n_frames)
 
     def to_clean(m):

@@ -1,7 +1,8 @@
 """Make the committed sample videos and their truth (``python -m pipeline.samples``).
 
 * ``walk_scuff.mp4``: the OpenSim trial's gait, looped over whole strides to
-  ``WALK_SECONDS``, walked overground, with the swing knee's flexion reduced
+  ``WALK_SECONDS``, walked overground, each landing heel brought down where it
+  stops (``sample_gaits.planted_landings``), with the swing knee's flexion reduced
   (a smooth bump over each swing) until the swing toe dips 1.6 cm (>= 1.5 cm) below the
   ground in mid-swing on every step (the paper's Fig. 2a defect).
 * ``walk_clean.mp4``: the same gait without the defect, walking right to left.
@@ -22,135 +23,36 @@ import numpy as np
 from .atomic import write_text_atomic
 from .csvtable import format_rows
 from .film import FilmOptions, film_motion
-from .motion import Motion, forward_kinematics
-from .phases import belt_speed_mps, gait_events, gait_phases
+from .motion import Motion
 from .reference import reference_motion
+from .sample_gaits import (
+    SCUFF_DEPTH_M,
+    _seg,
+    looped_gait,
+    planted_landings,
+    scuffing_gait,
+    walk_gaits,
+    with_overground,
+)
 from .skeleton import SEGMENTS, Skeleton
 from .trc import read_trc
 
+__all__ = [
+    "SCUFF_DEPTH_M",
+    "SWING_MODEL",
+    "looped_gait",
+    "make_samples",
+    "planted_landings",
+    "scuffing_gait",
+    "simulate_swing",
+    "swing_motion",
+    "walk_gaits",
+    "with_overground",
+]
+
 SHARED_TRC = Path(__file__).resolve().parents[1].parent / "shared/data/opensim_subject01_walk1.trc"
 WALK_SECONDS = 4.5
-SCUFF_DEPTH_M = 0.016  # "at least 1.5 cm" with margin for rounding
 SWING_BLOCK_M = 0.15
-
-
-def _seg(name: str) -> int:
-    return SEGMENTS.index(name)
-
-
-def looped_gait(motion: Motion, *, seconds: float) -> Motion:
-    """Repeat whole strides of a treadmill gait to ``seconds``, seamless at the joins.
-
-    One stride runs between two right heel strikes; the residual mismatch of its
-    end against its start is spread linearly over the stride, so angles and hip
-    height are periodic.
-    """
-    strikes = motion.events.get("heel_strike_r", [])
-    if len(strikes) < 2:
-        raise ValueError("the gait needs two right heel strikes to loop a stride")
-    i0, i1 = (int(np.searchsorted(motion.time_s, s)) for s in strikes[:2])
-    ang = motion.angles_rad[i0 : i1 + 1].copy()
-    hip = motion.hip_xy_m[i0 : i1 + 1].copy()
-    ramp = np.linspace(0, 1, len(ang))[:, None]
-    ang -= ramp * (ang[-1] - ang[0])
-    hip[:, 1:] -= ramp * (hip[-1, 1:] - hip[0, 1:])
-    ang, hip = ang[:-1], hip[:-1]
-    dt = 1.0 / motion.fps
-    n = round(seconds / dt) + 1
-    reps = int(np.ceil(n / len(ang)))
-    angles = np.concatenate([ang] * reps)[:n]
-    hip_xy = np.concatenate([hip] * reps)[:n]
-    time_s = np.arange(n) * dt
-    pts = forward_kinematics(angles, hip_xy, motion.skeleton)
-    contact, phase = gait_phases(pts, time_s)
-    return Motion(
-        time_s=time_s,
-        hip_xy_m=hip_xy,
-        angles_rad=angles,
-        skeleton=motion.skeleton,
-        contact=contact,
-        phase=phase,
-        events=gait_events(time_s, contact),
-        source={**motion.source, "looped_strides": reps},
-        extra=dict(motion.extra),
-    )
-
-
-def with_overground(motion: Motion) -> Motion:
-    """The treadmill gait walked overground: the hip advances at the belt speed.
-
-    A foot on a treadmill moves with the belt, so adding the belt speed (measured
-    from the flat stance feet) to the hip plants it.
-    """
-    t = motion.time_s
-    belt = belt_speed_mps(motion.points(), t)
-    hip = motion.hip_xy_m.copy()
-    hip[:, 0] += -belt * (t - t[0])
-    pts = forward_kinematics(motion.angles_rad, hip, motion.skeleton)
-    contact, phase = gait_phases(pts, t)
-    return motion.with_(
-        hip_xy_m=hip,
-        contact=contact,
-        phase=phase,
-        events=gait_events(t, contact),
-        source={**motion.source, "treadmill": False, "overground_speed_mps": -belt},
-    )
-
-
-def swing_intervals(motion: Motion, side: str) -> list[tuple[int, int]]:
-    """Frame ranges ``[i0, i1)`` where the foot of ``side`` is off the ground."""
-    c = motion.contact[:, "lr".index(side)]
-    d = np.diff(np.r_[1, c, 1])
-    return list(zip(np.flatnonzero(d == -1), np.flatnonzero(d == 1), strict=True))
-
-
-def _reduced_knee_swing(
-    motion: Motion, side: str, i0: int, i1: int, reduction: float
-) -> tuple[float, np.ndarray]:
-    """Angles of frames ``[i0, i1)`` with the swing knee's flexion scaled by
-    ``1 - reduction * sin^2(pi s)`` (the foot keeps its angle to the shank), and the
-    lowest toe height they give."""
-    th, sh, ft = (_seg(f"{k}_{side}") for k in ("thigh", "shank", "foot"))
-    trial = motion.angles_rad[i0:i1].copy()
-    s = np.linspace(0, 1, i1 - i0 + 2)[1:-1]
-    flex = trial[:, th] - trial[:, sh]
-    new_shank = trial[:, th] - flex * (1 - reduction * np.sin(np.pi * s) ** 2)
-    trial[:, ft] += new_shank - trial[:, sh]
-    trial[:, sh] = new_shank
-    pts = forward_kinematics(trial, motion.hip_xy_m[i0:i1], motion.skeleton)
-    return float(pts[f"toe_{side}"][:, 1].min()), trial
-
-
-def scuffing_gait(motion: Motion, *, depth_m: float = SCUFF_DEPTH_M) -> tuple[Motion, dict]:
-    """Reduce swing-knee flexion until every swing toe dips ``depth_m`` below the ground.
-
-    Knee flexion over a swing ``[t0, t1]`` is scaled by ``1 - a * sin^2(pi s)``
-    (s the swing's normalised time); the foot keeps its angle to the shank; ``a``
-    is found per swing by bisection. Contacts and phases are those of the original.
-    """
-    angles = motion.angles_rad.copy()
-    report = []
-    for side in "lr":
-        for i0, i1 in swing_intervals(motion, side):
-            if i0 == 0 or i1 >= motion.n_frames:
-                continue  # swings cut by the clip's ends
-            lo, hi = 0.0, 1.0
-            for _ in range(40):
-                mid = 0.5 * (lo + hi)
-                low, _ = _reduced_knee_swing(motion, side, i0, i1, mid)
-                lo, hi = (mid, hi) if low > -depth_m else (lo, mid)
-            low, angles[i0:i1] = _reduced_knee_swing(motion, side, i0, i1, hi)
-            report.append(
-                {
-                    "side": side,
-                    "t0_s": float(motion.time_s[i0]),
-                    "t1_s": float(motion.time_s[i1 - 1]),
-                    "knee_reduction": hi,
-                    "min_toe_y_m": low,
-                }
-            )
-    defect = {**motion.source, "defect": "reduced swing-knee flexion"}
-    return motion.with_(angles_rad=angles, source=defect), {"swings": report}
 
 
 # The known reduced model of swing_known: rhs of q_ddot in the term language (DESIGN.md).
@@ -301,8 +203,7 @@ def make_samples(out_dir: Path, trc_path: Path = SHARED_TRC, *, quiet: bool = Fa
     """Write every sample video with its truth into ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     reference = reference_motion(read_trc(trc_path), source_path="opensim_subject01_walk1.trc")
-    clean = with_overground(looped_gait(reference, seconds=WALK_SECONDS))
-    scuff, scuff_report = scuffing_gait(clean)
+    clean, scuff, scuff_report = walk_gaits(reference, seconds=WALK_SECONDS)
     films = {}
     films["walk_scuff"] = film_motion(
         scuff, out_dir / "walk_scuff.mp4", options=FilmOptions(direction="ltr", seed=1)

@@ -29,7 +29,11 @@ LEG = ("thigh", "shank", "foot")
 MIN_SPLIT_FRAMES = 2
 #: Times a targeted SS whose lift the knots cannot give is refined (its movements halved).
 REFINEMENTS = 2
-ANKLE_WEIGHT = 2.0
+#: Weights of the joint-angle change the displacement minimises, relative to the knee's:
+#: the lift comes first from knee flexion (the main source of swing toe clearance),
+#: then from the hip, least from the ankle.
+HIP_WEIGHT = 2.0
+ANKLE_WEIGHT = 3.0
 
 
 @dataclass(frozen=True)
@@ -320,10 +324,10 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
     lift, need = np.vstack(lift_rows), np.concatenate(need)
     amp, rate = np.vstack(amp_rows), np.vstack(rate_rows)
     # the angle change is measured in joint angles, as an animator would: hip (Δthigh),
-    # knee (Δthigh - Δshank) and, weighted up, ankle (Δfoot - Δshank): the lift comes
-    # mostly from more knee and hip flexion
+    # knee (Δthigh - Δshank) and ankle (Δfoot - Δshank), hip and ankle weighted up: the
+    # lift comes mostly from more knee flexion, then from the hip
     th, sh, ft = (blocks[d][span] for d in dofs)
-    joints = np.vstack([th, th - sh, ANKLE_WEIGHT * (ft - sh)])
+    joints = np.vstack([HIP_WEIGHT * th, th - sh, ANKLE_WEIGHT * (ft - sh)])
     hess = joints.T @ joints
     upper = np.vstack([-lift, amp, -amp, rate, -rate, q_rows, -q_rows])
     limit = np.concatenate(

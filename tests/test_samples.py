@@ -47,9 +47,11 @@ def test_walk_scuff_toe_dips_in_every_swing():
     # overground: the hip advances at walking speed, the stance foot stays put
     speed = np.diff(scuff.hip_xy_m[[0, -1], 0])[0] / scuff.time_s[-1]
     assert 0.8 < speed < 1.6
-    skate = stance_skate_m(pts_c, clean.contact)
-    assert skate.size > 100
-    assert np.median(skate) < 0.0005  # the planted foot stands still (< 0.5 mm/frame)
+    for walk in (clean, scuff):
+        skate = stance_skate_m(walk.points(), walk.contact)
+        assert skate.size > 100
+        # the planted foot stands still, landings included (no frame slides 5 mm)
+        assert np.mean(skate) < 0.0005 and np.max(skate) < 0.005
 
 
 def test_swing_known_obeys_its_model():
@@ -84,11 +86,10 @@ def test_samples_regenerate_from_the_script():
     if not SHARED_TRC.is_file():
         pytest.skip("../shared/data/opensim_subject01_walk1.trc not present")
     from pipeline.reference import reference_motion
-    from pipeline.samples import looped_gait, scuffing_gait, swing_motion, with_overground
+    from pipeline.samples import WALK_SECONDS, swing_motion, walk_gaits
     from pipeline.trc import read_trc
 
-    clean = with_overground(looped_gait(reference_motion(read_trc(SHARED_TRC)), seconds=4.5))
-    scuff, _ = scuffing_gait(clean)
+    clean, scuff, _ = walk_gaits(reference_motion(read_trc(SHARED_TRC)), seconds=WALK_SECONDS)
     for fresh, name in ((clean, "walk_clean"), (scuff, "walk_scuff")):
         committed = read_motion(SAMPLES / f"{name}_motion.csv")
         assert np.max(np.abs(committed.angles_rad - fresh.angles_rad)) < 1e-7
