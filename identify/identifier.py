@@ -80,7 +80,9 @@ class ReducedModelIdentifier:
     min_movement_s : float
         Primitive movements shorter than this are merged into a neighbour.
     thresholds, n_folds, n_models, seed
-        Sparse regression (:func:`identify.sparse.sparse_fit`).
+        Sparse regression (:func:`identify.sparse.sparse_fit`): the threshold is chosen
+        by cross-validation, then raised, while a higher one is left, as long as the
+        model's re-simulation of a movement diverges (an unstable model is not taken).
     keep_gravity : bool
         Keep the DOF's own gravity term ``cos(q_i)`` in every model (every segment has
         weight; the data give its coefficient and sign) instead of letting the
@@ -202,7 +204,6 @@ class ReducedModelIdentifier:
         """The DOF's phase models and the reasons phases were skipped."""
         values = self.values_
         n = len(labels)
-        time_s = self.time_s_
         min_frames = max(3, round(self.min_movement_s / dt_s))
         movements = primitive_movements(
             values[f"{dof}_ddot"], labels, min_frames=min_frames, q=values[dof]
@@ -267,16 +268,36 @@ class ReducedModelIdentifier:
             block_of_row[r : r + nr] = k
             spans.append((r, r + nr, c, c + nf, c + nf + nc))
             r, c = r + nr, c + nf + nc
-        fit = sparse_fit(
-            big_a,
-            big_b,
-            exempt=exempt,
-            blocks=block_of_row,
-            thresholds=self.thresholds,
-            n_folds=self.n_folds,
-            n_models=self.n_models,
-            seed=self.seed,
-        )
+        # a model whose re-simulation diverges is not taken: the threshold steps up
+        # (a sparser model) until every movement's re-simulation stays bounded
+        ladder = self.thresholds
+        while True:
+            fit = sparse_fit(
+                big_a,
+                big_b,
+                exempt=exempt,
+                blocks=block_of_row,
+                thresholds=ladder,
+                n_folds=self.n_folds,
+                n_models=self.n_models,
+                seed=self.seed,
+            )
+            fitted = self._phase_entries(
+                dof, fit, blocks, spans, theta, u_cols, terms, movements, labels, known=known
+            )
+            self._validate(dof, fitted, movements, terms, u_cols, dt_s=dt_s, held=held)
+            diverged = any(e["fit"].get("resim_diverged", 0) for e, *_ in fitted.values())
+            ladder = tuple(t for t in ladder if t > fit.threshold)
+            if not diverged or not ladder:
+                break
+        return [PhaseModel(**entry) for entry, *_ in fitted.values()], skipped
+
+    def _phase_entries(
+        self, dof, fit, blocks, spans, theta, u_cols, terms, movements, labels, *, known
+    ):
+        """Per phase key ``(entry, f_idx, xi_f, c_idx, xi_c)`` of a sparse fit."""
+        values = self.values_
+        time_s = self.time_s_
         fitted = {}
         for (key, frames, lhs, _, _, f_idx, c_idx), (r0, r1, c0, c1, c2) in zip(
             blocks, spans, strict=True
@@ -333,8 +354,7 @@ class ReducedModelIdentifier:
                 ]
                 entry["control"] = {"kind": "piecewise_constant", "gain": 1.0, "levels": levels}
             fitted[key] = (entry, f_idx, xi_f, c_idx, xi_c)
-        self._validate(dof, fitted, movements, terms, u_cols, dt_s=dt_s, held=held)
-        return [PhaseModel(**entry) for entry, *_ in fitted.values()], skipped
+        return fitted
 
     def _end_time(self, b: int) -> float:
         t = self.time_s_

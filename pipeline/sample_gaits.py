@@ -86,7 +86,7 @@ def planted_landings(
     motion: Motion,
     *,
     approach_s: float = 0.15,
-    touchdown_mps: float = 0.3,
+    touchdown_mps: float = 0.5,
     still_m: float = 0.001,
     near_m: float = 0.005,
 ) -> Motion:

@@ -17,9 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.motion import Motion
-from pipeline.phases import gait_events
+from pipeline.phases import gait_events, runs, swing_side
 from pipeline.skeleton import SEGMENTS, SIDES
 
+from .clearance import clear_swings, sole_heights_m
 from .displacement import EditInfeasible, PulseShape, displacement_operator
 from .editing import EditOptions, captured_bounds, resampled
 from .footplant import replant
@@ -70,6 +71,19 @@ def _at_rate(motion: Motion, fps: float) -> Motion:
     return resampled(motion, times, time_s=times)
 
 
+def _swing_clearance_m(motion: Motion) -> float:
+    """Lowest swing toe or heel over the SS runs of ``motion``, above its ground, m."""
+    side_of = swing_side(motion)
+    lows = [
+        sole_heights_m(
+            motion.angles_rad, motion.hip_xy_m, motion.skeleton, str(side_of[a]), np.arange(a, b)
+        ).min()
+        for label, a, b in runs(np.asarray(motion.phase))
+        if label == "SS" and side_of[a] in SIDES
+    ]
+    return float(min(lows) - motion.ground_height_m) if lows else 0.0
+
+
 def _state(motion: Motion, frame: int) -> tuple[np.ndarray, np.ndarray]:
     """Angles and angular velocities ``(7,)`` of ``motion`` at ``frame``."""
     v = np.gradient(motion.angles_rad, motion.time_s, axis=0)
@@ -113,7 +127,10 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
     # B is entered at the frame near its heel strike whose state is closest to the
     # base's end (angles, and velocities over MATCH_TIME_S), then the displacement is
     # zero at the start, B's state at the end, minimum ∫Δu² in between
-    q_end, v_end = _state(base, n - 1)
+    # the base's end state is A's at its heel strike (velocity by central differences
+    # in A, scaled to the base's time: a one-sided difference lags by half a frame)
+    q_end = angles[-1]
+    v_end = _state(a, i1)[1] * (cycle_a / (t_base[-1] or 1.0))
     q_all = b.angles_rad
     v_all = np.gradient(q_all, b.time_s, axis=0)
     window = np.arange(max(j0 - MATCH_FRAMES, 1), min(j0 + MATCH_FRAMES + 1, b.n_frames - 1))
@@ -124,6 +141,7 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
     bounds = captured_bounds(a, EditOptions())
     delta = np.zeros_like(angles)
     used_u, used_rate = 0.0, 0.0
+    v_arrive = v_end.copy()
     for k, dof in enumerate(SEGMENTS):
         knots = np.unique(np.r_[0, knots_of(movements[dof]), n - 1])
         op = displacement_operator(base.time_s, knots, shape=options.shape)
@@ -136,6 +154,7 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
             fixed = np.r_[0, 1, 2 * len(knots) - 2, 2 * len(knots) - 1]
             x[free] = -np.linalg.lstsq(rows[:, free], rows[:, fixed] @ x[fixed], rcond=None)[0]
         delta[:, k] = op.dq @ x
+        v_arrive[k] += (op.dv @ x)[-1]
         u, rate = op.bounds_used(x)
         used_u, used_rate = max(used_u, u), max(used_rate, rate)
     if used_u > bounds.du_max_radps2 or used_rate > bounds.du_rate_max_radps3:
@@ -145,6 +164,19 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
             "try more --cycles"
         )
     transition = replant(base.with_(angles_rad=angles + delta), reference=base)
+    # the displacement may lower a swing foot: each is lifted back to the lowest swing
+    # clearance of the base (at least the ground) by the clearance edit, which keeps
+    # the transition's ends and every bearing frame
+    floor_m = max(_swing_clearance_m(base), 0.0)
+    lifted, _ = clear_swings(
+        transition,
+        primitive_movements(transition),
+        clearance_m=floor_m,
+        shape=options.shape,
+        keep_clip_ends=True,
+    )
+    delta += lifted - transition.angles_rad
+    transition = transition.with_(angles_rad=lifted)
     # B continues from where the transition ends
     shift = transition.hip_xy_m[-1] - b.hip_xy_m[j0]
     tail = b.frames(j0, b.n_frames)
@@ -173,9 +205,7 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
         },
         "end_state_error": {
             "angle_rad": float(np.abs(angles[-1] + delta[-1] - q_b).max()),
-            "velocity_radps": float(
-                np.abs(np.gradient(angles + delta, base.time_s, axis=0)[-1] - v_b).max()
-            ),
+            "velocity_radps": float(np.abs(v_arrive - v_b).max()),
         },
         "solve_time_s": time.perf_counter() - started,
     }

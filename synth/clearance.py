@@ -96,6 +96,7 @@ def clear_swings(
     shape: PulseShape | None = None,
     bounds: DisplacementBounds | None = None,
     lift_s: float = 1.0 / 30.0,
+    keep_clip_ends: bool = False,
 ) -> tuple[np.ndarray, list[SwingEdit]]:
     """Displace the swing legs' SS knots until every swing sole clears ``clearance_m``.
 
@@ -112,6 +113,9 @@ def clear_swings(
         edge with no TO / L beside it) lower than ``clearance_m``, the wanted clearance
         ramps from that height to ``clearance_m`` over this time (two frames at 60 fps:
         a toe leaves the floor at ~0.5 m/s); elsewhere in SS it is ``clearance_m``.
+    keep_clip_ends : bool
+        Keep the states of the clip's first and last frames too (a piece that other
+        motion joins at both ends); by default a swing cut by a clip end may move there.
 
     Returns
     -------
@@ -167,7 +171,8 @@ def clear_swings(
         bears = np.flatnonzero(bearing[side])
         lo = int(max((f for f in bears if lo <= f <= a), default=lo))
         hi = int(min((f for f in bears if end <= f <= hi), default=hi))
-        frames = np.arange(lo + 1 if lo > 0 else lo, hi if hi < n - 1 else hi + 1)
+        lo_kept, hi_kept = lo > 0 or keep_clip_ends, hi < n - 1 or keep_clip_ends
+        frames = np.arange(lo + 1 if lo_kept else lo, hi if hi_kept else hi + 1)
         low_now = sole_heights_m(angles, hip, motion.skeleton, side, frames) - ground
         in_ss = (frames >= a) & (frames < b)
         # through SS the wanted clearance; in TO and L no foot point lower than it was
@@ -176,7 +181,7 @@ def clear_swings(
         # near an end of the span that stays (the foot still bearing, or the SS edge
         # itself when no TO / L is beside it) and is lower than the clearance, the wanted
         # clearance ramps up from its height over ``lift_s``
-        for edge, fixed in ((lo, lo > 0), (hi, hi < n - 1)):
+        for edge, fixed in ((lo, lo_kept), (hi, hi_kept)):
             height = _sole_clearance(angles, hip, motion.skeleton, side, [edge]) - ground
             if fixed and height < clearance_m:
                 share = np.minimum(np.abs(t[frames] - t[edge]) / lift_s + 1e-9, 1.0)
@@ -186,7 +191,9 @@ def clear_swings(
         # near it, and more where the lift cannot be met between the knots so far
         splits = [_lowest_frame(angles, hip, motion.skeleton, side, frames[in_ss])]
         for refinement in range(REFINEMENTS + 1):
-            ops, free = _swing_operators(t, movements, side, lo, hi, n, splits, shape)
+            ops, free = _swing_operators(
+                t, movements, side, lo, hi, n, splits, shape, keep_clip_ends=keep_clip_ends
+            )
             x, scale = _design_and_scale(
                 motion, angles, side, frames, ops, free, target_m=target, bounds=bounds
             )
@@ -247,7 +254,7 @@ def clear_swings(
     return angles, edits
 
 
-def _swing_operators(t, movements, side, a, end, n, splits, shape):
+def _swing_operators(t, movements, side, a, end, n, splits, shape, *, keep_clip_ends):
     """Per swing-leg DOF its displacement operator over SS and the columns that may move."""
     ops, free = {}, {}
     for k in LEG:
@@ -260,7 +267,9 @@ def _swing_operators(t, movements, side, a, end, n, splits, shape):
                 span = np.r_[span, frame]
         span = np.unique(np.r_[a, span, end])
         op = displacement_operator(t, span, shape=shape)
-        fixed_ends = [i for i, kn in enumerate(span) if kn in (a, end) and 0 < kn < n - 1]
+        fixed_ends = [
+            i for i, kn in enumerate(span) if kn in (a, end) and (keep_clip_ends or 0 < kn < n - 1)
+        ]
         cols = [c for i in range(len(span)) if i not in fixed_ends for c in (2 * i, 2 * i + 1)]
         ops[dof], free[dof] = op, np.array(cols, dtype=int)
     return ops, free

@@ -53,7 +53,11 @@ def planted_hip(motion: Motion, *, reference: Motion | None = None) -> np.ndarra
         ws = [CAPTURED_WEIGHT]
         for i, side in enumerate(SIDES):
             if weight[f, i] > 0:
-                steps.append(-(offset[side][f] - offset[side][f - 1]))
+                # the step that keeps the point bearing now still (the same point in
+                # both frames, also where the foot rolls from heel to toe)
+                heel, toe = rel[f"heel_{side}"], rel[f"toe_{side}"]
+                point = heel if heel[f, 1] <= toe[f, 1] else toe
+                steps.append(-(point[f] - point[f - 1]))
                 ws.append(weight[f, i])
         hip[f] = hip[f - 1] + np.average(np.asarray(steps), axis=0, weights=ws)
         w = weight[f]

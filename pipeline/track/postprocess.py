@@ -28,10 +28,13 @@ def hampel(
 
 
 def fill_gaps(
-    track: np.ndarray, time_s: np.ndarray, *, max_gap_s: float
+    track: np.ndarray, time_s: np.ndarray, *, max_gap_s: float, max_end_gap_s: float = 0.05
 ) -> tuple[np.ndarray, np.ndarray, list[tuple[float, float]]]:
     """Spline-fill gaps up to ``max_gap_s`` in a ``(n, 2)`` track.
 
+    A gap at the clip's start or end (the marker not yet, or no longer, seen) is
+    filled by extending the spline's end piece when it is no longer than
+    ``max_end_gap_s`` (a few frames, as a disc hidden at the last frame).
     Returns the track, the status per frame (MEASURED / FILLED / MISSING) and the
     longer gaps left open as ``(t_start, t_end)``.
     """
@@ -45,7 +48,11 @@ def fill_gaps(
     d = np.diff(np.r_[0, (~ok).astype(int), 0])
     for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True):
         inside = a > 0 and b < len(time_s)
-        if inside and time_s[b] - time_s[a - 1] <= max_gap_s + 1e-9:
+        if inside:
+            short = time_s[b] - time_s[a - 1] <= max_gap_s + 1e-9
+        else:  # from the first frame on, or to the last
+            short = time_s[b - 1] - time_s[a] < max_end_gap_s - 1e-9
+        if short:
             out[a:b] = spline(time_s[a:b])
             status[a:b] = FILLED
         else:
