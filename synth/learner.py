@@ -427,7 +427,11 @@ def _grid_start(
     for _ in range(sweeps):
         for i, g in enumerate(mv.goals):
             a = np.linspace(-g.u_max, g.u_max, size)
-            b = a if family == "bang-slope-bang" else np.linspace(0.0, T * (1 - ratio), size)
+            # switch times just inside the movement: at its very ends a switch has no
+            # effect on one side, which leaves Newton without a slope
+            span = T * (1 - ratio)
+            inner = np.clip(np.linspace(0.0, span, size), 1e-5 * span, (1 - 1e-5) * span)
+            b = a if family == "bang-slope-bang" else inner
             aa, bb = (x.ravel() for x in np.meshgrid(a, b))
             batch = np.repeat(p[None], aa.size, axis=0)
             batch[:, 2 * i], batch[:, 2 * i + 1] = aa, bb

@@ -6,9 +6,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from pipeline.motion import Motion
 from pipeline.skeleton import SEGMENTS, Skeleton
+
+# property tests draw the same examples on every run (fixed seed, no example database),
+# so a suite that passes here passes in CI
+settings.register_profile("fixed", derandomize=True, database=None)
+settings.load_profile("fixed")
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_TRC = REPO.parent / "shared" / "data" / "opensim_subject01_walk1.trc"
