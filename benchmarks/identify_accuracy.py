@@ -7,7 +7,8 @@
 3. walk_clean.mp4 tracked, control unknown (piecewise-constant levels): per DOF and
    phase R², held-out R², re-simulation RMS, and the sign of the own gravity term
    ``cos(q)`` of the stance-phase trunk and the swing-phase thighs (physically < 0:
-   a segment's weight pulls it down about its proximal joint).
+   a segment's weight pulls it down about its proximal joint); the same signs on
+   walk_clean's true motion and on three re-films of it (how robust they are).
 
     .venv/bin/python benchmarks/identify_accuracy.py
 """
@@ -99,17 +100,34 @@ def main() -> None:
                     f"{'(dropped)' if grav is None else f'{grav:+.4g}'}  "
                     f"{len(m.terms)} terms"
                 )
-        for dof, phase, role in (
-            ("trunk", "SS", None),
-            ("thigh_l", "SS", "swing"),
-            ("thigh_r", "SS", "swing"),
-        ):
-            m = next(x for x in est.models_[dof] if x.phase == phase and x.role == role)
-            c = dict(zip(m.terms, m.coef, strict=True)).get(f"cos({dof})", 0.0)
-            print(
-                f"  gravity sign, {dof} {phase}{'/' + role if role else ''}: cos coef {c:+.4g} -> "
-                f"{'right (negative)' if c < 0 else 'WRONG (positive)'}"
-            )
+        print("  " + gravity_signs(est))
+        print("walk_clean's true motion, and re-filmed at other seeds / noise levels, tracked")
+        clean = read_motion(SAMPLES / "walk_clean_motion.csv")
+        print(
+            f"  true motion                  {gravity_signs(ReducedModelIdentifier().fit(clean))}"
+        )
+        for seed, noise, direction in ((21, 3.0, "rtl"), (22, 4.0, "ltr"), (23, 2.0, "rtl")):
+            video = tmp / f"walk_{seed}.mp4"
+            options = FilmOptions(seed=seed, noise_dn=noise, direction=direction)
+            film_motion(clean, video, options=options)
+            est = ReducedModelIdentifier().fit(track(video, tmp / f"w{seed}"))
+            print(f"  seed {seed}, noise {noise:g}, {direction}       {gravity_signs(est)}")
+
+
+def gravity_signs(est) -> str:
+    """The own gravity coefficient of the SS trunk and the swing thighs, and its sign."""
+    out = []
+    for dof, phase, role in (
+        ("trunk", "SS", None),
+        ("thigh_l", "SS", "swing"),
+        ("thigh_r", "SS", "swing"),
+    ):
+        m = next(x for x in est.models_[dof] if x.phase == phase and x.role == role)
+        c = dict(zip(m.terms, m.coef, strict=True)).get(f"cos({dof})", 0.0)
+        out.append(
+            f"{dof} {phase}{'/' + role if role else ''} cos {c:+.4g} ({'right' if c < 0 else 'WRONG'})"
+        )
+    return "; ".join(out)
 
 
 if __name__ == "__main__":

@@ -5,8 +5,9 @@ is displaced by motion displacement (eq. 4–6: ``Δq̈ = Δu``, bounded trapezo
 pulses of minimum norm between the primitive movements' knots) so that it leaves
 A's state unchanged at its start and arrives exactly at B's state (angle and
 velocity) at B's heel strike of the same foot; B plays on from there. The hip
-over the transition is re-planted on the stance feet, and B is moved to continue
-from where the transition ends.
+over the transition is re-planted on the stance feet, a swing foot the displacement
+lowered is lifted back to the base's lowest swing clearance (the clearance edit, ends
+kept), and B is moved to continue from where the transition ends.
 """
 
 from __future__ import annotations
