@@ -8,7 +8,8 @@
    phase R², held-out R², re-simulation RMS, and the sign of the own gravity term
    ``cos(q)`` of the stance-phase trunk and the swing-phase thighs (physically < 0:
    a segment's weight pulls it down about its proximal joint); the same signs on
-   walk_clean's true motion and on three re-films of it (how robust they are).
+   walk_clean's true motion, on tracked walk_scuff and on three re-films of walk_clean
+   (how robust they are).
 
     .venv/bin/python benchmarks/identify_accuracy.py
 """
@@ -25,6 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 
 from identify import ReducedModelIdentifier, read_control  # noqa: E402
+from identify.library import apparent_gravity_term  # noqa: E402
 from pipeline.film import FilmOptions, film_motion  # noqa: E402
 from pipeline.motion_io import read_motion  # noqa: E402
 from pipeline.samples import SWING_MODEL  # noqa: E402
@@ -32,6 +34,7 @@ from pipeline.track import track_video  # noqa: E402
 
 SAMPLES = REPO / "sample_videos"
 DOFS = ("thigh_r", "shank_r")
+GRAVITY_MODELS = (("trunk", "SS", None), ("thigh_l", "SS", "swing"), ("thigh_r", "SS", "swing"))
 TRUE = {d: {t: c for t, c in rhs if not t.startswith("u_")} for d, rhs in SWING_MODEL.items()}
 
 
@@ -92,19 +95,25 @@ def main() -> None:
         for dof, models in est.models_.items():
             for m in models:
                 resim = m.fit.get("resim_rms_rad", float("nan"))
-                grav = dict(zip(m.terms, m.coef, strict=True)).get(f"cos({dof})")
+                coef = dict(zip(m.terms, m.coef, strict=True))
+                hip = coef.get(apparent_gravity_term(dof))
+                grav = coef.get(f"cos({dof})")
                 where = m.phase + (f"/{m.role}" if m.role else "")
                 print(
                     f"  {dof:8s} {where:11s} R2 {m.fit['r2']:+.3f}  held-out R2 {m.fit['r2_heldout']:+.3f}  "
-                    f"re-sim RMS {np.degrees(resim):7.2f} deg  cos({dof}) coef "
-                    f"{'(dropped)' if grav is None else f'{grav:+.4g}'}  "
+                    f"re-sim RMS {np.degrees(resim):7.2f} deg  "
+                    f"{'' if hip is None else f'hip-frame gravity {hip:+.4g}  '}cos {'-' if grav is None else f'{grav:+.4g}'}  "
                     f"{len(m.terms)} terms"
                 )
         print("  " + gravity_signs(est))
-        print("walk_clean's true motion, and re-filmed at other seeds / noise levels, tracked")
+        print("walk_clean's true motion, walk_scuff tracked, walk_clean re-filmed and tracked")
         clean = read_motion(SAMPLES / "walk_clean_motion.csv")
         print(
             f"  true motion                  {gravity_signs(ReducedModelIdentifier().fit(clean))}"
+        )
+        scuff = track(SAMPLES / "walk_scuff.mp4", tmp / "ws")
+        print(
+            f"  walk_scuff.mp4 tracked       {gravity_signs(ReducedModelIdentifier().fit(scuff))}"
         )
         for seed, noise, direction in ((21, 3.0, "rtl"), (22, 4.0, "ltr"), (23, 2.0, "rtl")):
             video = tmp / f"walk_{seed}.mp4"
@@ -115,18 +124,16 @@ def main() -> None:
 
 
 def gravity_signs(est) -> str:
-    """The own gravity coefficient of the SS trunk and the swing thighs, and its sign."""
+    """The own gravity coefficient of the SS trunk and the swing thighs, and its sign:
+    of the apparent gravity in the hip's frame where the model has it, else of cos(q)."""
     out = []
-    for dof, phase, role in (
-        ("trunk", "SS", None),
-        ("thigh_l", "SS", "swing"),
-        ("thigh_r", "SS", "swing"),
-    ):
+    for dof, phase, role in GRAVITY_MODELS:
         m = next(x for x in est.models_[dof] if x.phase == phase and x.role == role)
-        c = dict(zip(m.terms, m.coef, strict=True)).get(f"cos({dof})", 0.0)
-        out.append(
-            f"{dof} {phase}{'/' + role if role else ''} cos {c:+.4g} ({'right' if c < 0 else 'WRONG'})"
-        )
+        coef = dict(zip(m.terms, m.coef, strict=True))
+        name = "hip-frame" if apparent_gravity_term(dof) in coef else "cos"
+        c = coef.get(apparent_gravity_term(dof), coef.get(f"cos({dof})", 0.0))
+        where = f"{dof} {phase}{'/' + role if role else ''}"
+        out.append(f"{where} {name} {c:+.4g} ({'right' if c < 0 else 'WRONG'})")
     return "; ".join(out)
 
 

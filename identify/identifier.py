@@ -30,13 +30,20 @@ from pipeline.filters import zero_lag_lowpass
 from pipeline.phases import runs
 
 from .derivatives import DEFAULT_METHOD, differentiate, method_params
-from .library import NEIGHBOURS, CandidateLibrary, independent_columns
+from .library import (
+    HIP_ATTACHED,
+    NEIGHBOURS,
+    CandidateLibrary,
+    apparent_gravity_term,
+    independent_columns,
+)
 from .resim import resimulate, start_velocity
 from .segments import is_gait, phase_labels, primitive_movements
 from .sparse import THRESHOLDS, sparse_fit
 from .weak import place_test_functions, weak_operators
 
 STILL_RANGE_RAD = np.radians(1.0)
+HIP_STILL_MPS2 = 0.1  # a hip accelerating less than this (std, m/s²) is taken as fixed
 
 
 @dataclass(frozen=True)
@@ -84,9 +91,11 @@ class ReducedModelIdentifier:
         by cross-validation, then raised, while a higher one is left, as long as the
         model's re-simulation of a movement diverges (an unstable model is not taken).
     keep_gravity : bool
-        Keep the DOF's own gravity term ``cos(q_i)`` in every model (every segment has
-        weight; the data give its coefficient and sign) instead of letting the
-        threshold cut it.
+        Keep the DOF's own gravity term in every model (every segment has weight; the
+        data give its coefficient and sign) instead of letting the threshold cut it:
+        ``cos(q_i)``, or for the trunk and thighs on a moving hip the apparent gravity
+        of the hip's frame (:func:`identify.library.apparent_gravity_term`); ``cos(q_i)``
+        is then a candidate like the others (a balance stiffness).
     filter_control : bool
         Pass the control columns through the motion's recorded low-pass (``motion.json``
         ``filter``) before the fit (consistent filtering). Off by default: the weak
@@ -157,6 +166,18 @@ class ReducedModelIdentifier:
                 q_dot[:, i],
                 q_ddot[:, i],
             )
+        # the hip's path, differentiated alike: the frame the trunk and thighs hang in
+        hip = np.asarray(motion.hip_xy_m, float)
+        hip_dot, hip_ddot = differentiate(
+            hip, time_s, method=self.derivative, params=self.derivative_params
+        )
+        for i, axis in enumerate("xy"):
+            values[f"hip_{axis}"], values[f"hip_{axis}_dot"], values[f"hip_{axis}_ddot"] = (
+                hip[:, i],
+                hip_dot[:, i],
+                hip_ddot[:, i],
+            )
+        self.hip_moves_ = bool(np.std(hip_ddot, axis=0).max() > HIP_STILL_MPS2)
         gait = is_gait(motion) if self.phases == "auto" else self.phases == "gait"
         if gait and (motion.phase is None or motion.contact is None):
             raise ValueError("phases='gait' needs a motion with contacts and phases")
@@ -209,7 +230,11 @@ class ReducedModelIdentifier:
             values[f"{dof}_ddot"], labels, min_frames=min_frames, q=values[dof]
         )
         known = u_given is not None
-        terms, theta = CandidateLibrary(dof, neighbours, bias=known).evaluate(values)
+        hip_frame = self.hip_moves_ and dof in HIP_ATTACHED
+        library = CandidateLibrary(dof, neighbours, bias=known, hip_frame=hip_frame)
+        terms, theta = library.evaluate(values)
+        # the own gravity: the apparent one for a segment hung from a moving hip
+        gravity = apparent_gravity_term(dof) if hip_frame else f"cos({dof})"
         # control columns per frame: the given control, or one indicator per movement
         if known:
             u_cols = u_given[:, None]
@@ -263,7 +288,8 @@ class ReducedModelIdentifier:
             big_a[r : r + nr, c + nf : c + nf + nc] = a_c
             exempt[c + nf : c + nf + nc] = True
             if self.keep_gravity:
-                exempt[c : c + nf] = [terms[j] == f"cos({dof})" for j in f_idx]
+                own = gravity if any(terms[j] == gravity for j in f_idx) else f"cos({dof})"
+                exempt[c : c + nf] = [terms[j] == own for j in f_idx]
             big_b[r : r + nr] = lhs
             block_of_row[r : r + nr] = k
             spans.append((r, r + nr, c, c + nf, c + nf + nc))

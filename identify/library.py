@@ -6,7 +6,11 @@ columns the simpler one stays):
 
 * ``1`` (dropped when the control is fitted as levels: the levels span it);
 * gravity: ``cos``/``sin`` of ``q_i`` and of every ``q_j`` (``cos q`` is the torque of a
-  segment's weight, so it comes first);
+  segment's weight, so it comes first); for a segment hinged at a moving hip (trunk,
+  thighs) also its weight in the hip's accelerating frame, the apparent gravity
+  ``cos(q_i)*(9.81 + hip_y_ddot) - sin(q_i)*hip_x_ddot`` (one coefficient, ``-m l / I``,
+  for gravity and the hip's push: the hip's acceleration tells gravity's sign apart
+  from a balance stiffness, which ``cos q_i`` alone cannot);
 * damping ``q̇_i`` and drag ``q̇_i·|q̇_i|``;
 * coupling of the two-link Lagrangian: ``sin(q_i − q_j)·q̇_j²`` and ``cos(q_i − q_j)·q̈_j``.
 
@@ -21,6 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 import pysindy as ps
 
+GRAVITY_MPS2 = 9.81
+#: Segments hinged at the hip: their apparent gravity reads the hip's acceleration.
+HIP_ATTACHED = ("trunk", "thigh_l", "thigh_r")
+
 NEIGHBOURS = {
     "trunk": ("thigh_l", "thigh_r"),
     **{f"thigh_{s}": ("trunk", f"shank_{s}") for s in "lr"},
@@ -33,6 +41,18 @@ def _gravity_library() -> ps.CustomLibrary:
     return ps.CustomLibrary(
         [lambda a: np.cos(a), lambda a: np.sin(a)],
         [lambda a: f"cos({a})", lambda a: f"sin({a})"],
+    )
+
+
+def apparent_gravity_term(dof: str) -> str:
+    """The weight of ``dof``, hinged at the moving hip, in the hip's frame (a term)."""
+    return f"cos({dof})*({GRAVITY_MPS2:g} + hip_y_ddot) - sin({dof})*hip_x_ddot"
+
+
+def _apparent_gravity_library() -> ps.CustomLibrary:
+    return ps.CustomLibrary(
+        [lambda a, x, y: np.cos(a) * (GRAVITY_MPS2 + y) - np.sin(a) * x],
+        [lambda a, x, y: f"cos({a})*({GRAVITY_MPS2:g} + {y}) - sin({a})*{x}"],
     )
 
 
@@ -65,6 +85,8 @@ class CandidateLibrary:
         Chain neighbours present in the motion.
     bias, drag, coupling : bool
         Include the constant, the drag term, the coupling terms.
+    hip_frame : bool
+        Include the apparent gravity (a segment hinged at a hip that moves).
     """
 
     dof: str
@@ -72,6 +94,7 @@ class CandidateLibrary:
     bias: bool = True
     drag: bool = True
     coupling: bool = True
+    hip_frame: bool = False
 
     @property
     def inputs(self) -> list[str]:
@@ -83,12 +106,19 @@ class CandidateLibrary:
             f"{self.dof}_dot",
             *(f"{j}_dot" for j in nb),
             *(f"{j}_ddot" for j in nb),
+            *(("hip_x_ddot", "hip_y_ddot") if self.hip_frame else ()),
         ]
 
     def _generalized(self) -> ps.GeneralizedLibrary:
         k = len(self.neighbours)
-        libs = [_gravity_library(), _friction_library(drag=self.drag)]
-        inputs = [[0], [k + 1]]
+        libs, inputs = [], []
+        if self.hip_frame:  # the apparent gravity first: cos(q_i) then adds a stiffness
+            libs.append(_apparent_gravity_library())
+            inputs.append([0, 3 * k + 2, 3 * k + 3])
+        libs.append(_gravity_library())
+        inputs.append([0])
+        libs.append(_friction_library(drag=self.drag))
+        inputs.append([k + 1])
         if k:
             libs.append(_gravity_library())
             inputs.append(list(range(1, k + 1)))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import json
 import math
 from pathlib import Path
@@ -52,7 +53,8 @@ def model_document(est: ReducedModelIdentifier, *, source: dict | None = None) -
         "derivative": {"method": est.derivative, "params": est.derivative_params},
         "regression": {
             "form": f"weak (test functions (1 - s^2)^6, window {est.window_s:.3g} s)",
-            "optimizer": "pysindy STLSQ, threshold by 5-fold CV (one-SE rule)",
+            "optimizer": "pysindy STLSQ, threshold by 5-fold CV (one-SE rule), raised "
+            "while a re-simulated movement diverges",
             "ensemble": f"pysindy EnsembleOptimizer, bagging, {est.n_models} models",
             "phases": "gait" if est.gait_ else "whole",
         },
@@ -63,6 +65,11 @@ def model_document(est: ReducedModelIdentifier, *, source: dict | None = None) -
 
 
 def _fmt(coef: float, term: str, first: bool) -> str:
+    # a sum or difference (the hip-frame gravity) is bracketed, so the coefficient
+    # visibly multiplies all of it
+    body = ast.parse(term, mode="eval").body
+    if isinstance(body, ast.BinOp) and isinstance(body.op, ast.Add | ast.Sub):
+        term = f"({term})"
     if first:
         return f"{'-' if coef < 0 else ''}{abs(coef):.4g}*{term}"
     return f" {'-' if coef < 0 else '+'} {abs(coef):.4g}*{term}"

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .program import Program, compile_sums
-from .terms import TermError, parse_term
+from .terms import TermError, hip_at_rest, parse_term
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,7 +150,9 @@ def model_from_json(
 
     For each DOF the phase ``phase`` (default: the first listed) gives
     ``q_ddot = sum(coef * term)``; the ``u_<dof>`` term's coefficient is the gain and
-    the rest, negated, is ``f``. Raises ``ValueError`` for a malformed file.
+    the rest, negated, is ``f``; model (3) has no hip, so terms of the hip's frame are
+    taken with the hip at rest (:func:`synth.terms.hip_at_rest`). Raises ``ValueError``
+    for a malformed file.
     """
     with open(path, encoding="utf-8") as fh:
         doc = json.load(fh)
@@ -169,7 +171,7 @@ def model_from_json(
                 if term.strip() == f"u_{dof}":
                     gains[dof] += float(coef)
                 else:
-                    rest.append((term, -float(coef)))
+                    rest.append((hip_at_rest(term), -float(coef)))
             if gains[dof] == 0.0:
                 raise ValueError(f"DOF {dof}: the rhs has no u_{dof} term")
             f[dof] = rest

@@ -152,7 +152,7 @@ def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
 
     Raises ``ValueError`` when the document holds no SS model.
     """
-    from .terms import parse_term
+    from .terms import hip_at_rest, parse_term
 
     out = {}
     for dof, entry in doc.get("dofs", {}).items():
@@ -161,7 +161,7 @@ def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
             continue
         terms = []
         for text, coef in ss["rhs"]:
-            term = parse_term(text)
+            term = parse_term(hip_at_rest(text))  # model (3) has no hip
             if any(v.endswith("_ddot") or v.startswith("u_") for v in term.variables):
                 continue
             terms.append((term.text, -float(coef)))  # q_ddot = u - f

@@ -2,7 +2,8 @@
 
 A term is an expression over segment angles by name (``thigh_r``), velocities
 (``thigh_r_dot``), accelerations (``thigh_r_ddot``), controls (``u_thigh_r``), the
-functions ``sin cos abs sign``, numbers, ``+ - * / **`` and parentheses. It is
+hip's position and its derivatives (``hip_x``, ``hip_y_dot``, ``hip_y_ddot``, m and
+m/s, m/s²), the functions ``sin cos abs sign``, numbers, ``+ - * / **`` and parentheses. It is
 parsed with :mod:`ast`, checked against that grammar, and evaluated by walking
 the tree with numpy — never with ``eval``: a model file may come from anyone.
 """
@@ -29,7 +30,8 @@ _BINARY = {
     ast.Div: np.divide,
     ast.Pow: np.power,
 }
-_NAME = re.compile(r"^(u_)?([a-z][a-z0-9]*(?:_[lr])?)(_dot|_ddot)?$")
+_NAME = re.compile(r"^(u_)?([a-z][a-z0-9]*(?:_[lr])?)(_dot|_ddot)?$|^hip_[xy](_dot|_ddot)?$")
+_HIP = re.compile(r"^hip_[xy](_dot|_ddot)$")
 
 
 class TermError(ValueError):
@@ -113,6 +115,23 @@ def parse_term(text: str, *, allowed: set[str] | frozenset[str] | None = None) -
     names: set[str] = set()
     _check(tree, text, names, set(allowed) if allowed is not None else None)
     return Term(text.strip(), frozenset(names), tree)
+
+
+def hip_at_rest(text: str) -> str:
+    """``text`` with the hip's velocities and accelerations set to 0 (a fixed hip).
+
+    Model (3) of the learner has no hip: a term of the hip's frame (the apparent
+    gravity ``cos(q)*(9.81 + hip_y_ddot) - sin(q)*hip_x_ddot``) becomes plain gravity.
+    """
+    term = parse_term(text)
+    if not any(_HIP.match(v) for v in term.variables):
+        return term.text
+
+    class _Rest(ast.NodeTransformer):
+        def visit_Name(self, node: ast.Name) -> ast.AST:
+            return ast.Constant(0.0) if _HIP.match(node.id) else node
+
+    return ast.unparse(_Rest().visit(ast.parse(term.text, mode="eval")))
 
 
 def evaluate_rhs(rhs: list[tuple[str, float]], values: Mapping[str, np.ndarray]) -> np.ndarray:

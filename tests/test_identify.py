@@ -210,3 +210,85 @@ def test_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
     write_motion(still, stand.with_(angles_rad=np.tile(stand.angles_rad[0], (120, 1))))
     assert "still" in _run_bad(["identify", str(still), "-o", str(out)], capsys)
     assert not out.exists()
+
+
+def test_a_thigh_on_an_accelerating_hip_gives_its_apparent_gravity():
+    """q̈ = c [cos q (g + ÿ_hip) − sin q ẍ_hip] − 1.2 q̇ + u: the hip-frame gravity term is
+    found with its coefficient, and plain cos(q) (what a fixed hip would give) is not."""
+    from identify.library import apparent_gravity_term
+
+    fps, sub, n, c = 60, 40, 300, -0.9
+    t_all = np.arange(n * sub + 1) / (fps * sub)
+    wx, wy = 2 * np.pi * 1.3, 2 * np.pi * 2.1
+
+    def hip_acc(t):
+        return -0.04 * wx**2 * np.sin(wx * t), -0.015 * wy**2 * np.sin(wy * t)
+
+    switches = [0, 45, 80, 130, 170, 220, 260, n]
+    levels = [14.0, -12.0, 10.0, -13.0, 11.0, -10.0, 12.0]
+    u = np.zeros(n)
+    for (a, b), lev in zip(itertools.pairwise(switches), levels, strict=True):
+        u[a:b] = lev
+
+    def acc(q, v, t, k):
+        ax, ay = hip_acc(t)
+        return c * (np.cos(q) * (9.81 + ay) - np.sin(q) * ax) - 1.2 * v + u[k]
+
+    q, v, dt = -np.pi / 2, 0.0, 1 / fps / sub
+    qs = np.zeros(n)
+    for k in range(n):
+        qs[k] = q
+        for s in range(sub):
+            t = t_all[k * sub + s]
+            k1 = (v, acc(q, v, t, k))
+            k2 = (v + dt / 2 * k1[1], acc(q + dt / 2 * k1[0], v + dt / 2 * k1[1], t + dt / 2, k))
+            k3 = (v + dt / 2 * k2[1], acc(q + dt / 2 * k2[0], v + dt / 2 * k2[1], t + dt / 2, k))
+            k4 = (v + dt * k3[1], acc(q + dt * k3[0], v + dt * k3[1], t + dt, k))
+            q += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    base = standing_motion(n, fps=fps)
+    tt = base.time_s
+    hip = base.hip_xy_m + np.stack([0.04 * np.sin(wx * tt), 0.015 * np.sin(wy * tt)], axis=-1)
+    angles = base.angles_rad.copy()
+    angles[:, SEGMENTS.index("thigh_r")] = qs
+    motion = base.with_(angles_rad=angles, hip_xy_m=hip, contact=np.tile([1, 0], (n, 1)))
+    est = ReducedModelIdentifier(dofs=("thigh_r",)).fit(motion, {"thigh_r": u})
+    (model,) = est.models_["thigh_r"]
+    gravity = apparent_gravity_term("thigh_r")
+    assert set(model.terms) == {gravity, "thigh_r_dot"}
+    coef = dict(zip(model.terms, model.coef, strict=True))
+    assert coef[gravity] == pytest.approx(c, rel=0.02)
+    assert coef["thigh_r_dot"] == pytest.approx(-1.2, rel=0.05)
+    # re-simulated within 0.1 deg (measured 0.01-0.03), but for the movement that starts
+    # 3 frames before a control switch, whose start velocity the switch smears (2.0)
+    rms = np.array([m[2] for m in model.fit["movements"]])
+    assert np.median(rms) < np.radians(0.1) and rms.max() < np.radians(3.0)
+
+
+def test_hip_frame_terms_are_taken_with_the_hip_at_rest_by_model_3(tmp_path):
+    from identify.library import apparent_gravity_term
+    from synth.terms import hip_at_rest, parse_term
+
+    text = apparent_gravity_term("trunk")
+    rest = hip_at_rest(text)
+    assert parse_term(rest).variables == {"trunk"}
+    q = np.linspace(1.2, 1.9, 5)
+    assert np.allclose(parse_term(rest)({"trunk": q}), 9.81 * np.cos(q))
+    doc = {"dofs": {"trunk": {"phases": [{"phase": "SS", "rhs": [[text, -1.5], ["u_trunk", 1]]}]}}}
+    (tmp_path / "model.json").write_text(json.dumps(doc))
+    model = model_from_json(tmp_path / "model.json")
+    assert np.allclose(model.f(np.array([1.3]), np.array([0.0])), 1.5 * 9.81 * np.cos(1.3))
+
+
+def test_tracked_walk_gravity_terms_have_the_physical_sign(tmp_path):
+    """walk_clean.mp4 tracked: the SS trunk's and the swing thighs' own gravity (in the
+    hip's frame) pull them down, a negative coefficient (issue 4's figure)."""
+    from identify.library import apparent_gravity_term
+    from pipeline.track import track_video
+
+    track_video(SAMPLES / "walk_clean.mp4", tmp_path, height_m=1.8, overlay=False)
+    est = ReducedModelIdentifier().fit(read_motion(tmp_path / "motion.csv"))
+    for dof, role in (("trunk", None), ("thigh_l", "swing"), ("thigh_r", "swing")):
+        model = next(m for m in est.models_[dof] if m.phase == "SS" and m.role == role)
+        coef = dict(zip(model.terms, model.coef, strict=True))
+        assert coef[apparent_gravity_term(dof)] < 0, (dof, coef)
