@@ -69,8 +69,10 @@ def feet_figures(label: str, motion, options: EditOptions) -> None:
     result = edit_motion(motion, options)
     clip = edit_report(motion, result)["clip"]
     skate, pen = clip["stance_skate_mm_per_frame"], clip["penetration_m"]
+    worst = clip["stance_skate_max_mm_per_frame"]
     print(
-        f"{label}: skate {skate['before']:.2f} -> {skate['after']:.2f} mm/frame, "
+        f"{label}: skate {skate['before']:.2f} -> {skate['after']:.2f} mm/frame "
+        f"(worst frame {worst['before']:.2f} -> {worst['after']:.2f}), "
         f"penetration {1e3 * pen['before']:.1f} -> {1e3 * pen['after']:.1f} mm, "
         f"step length {clip['step_length_m']['before']:.3f} -> "
         f"{clip['step_length_m']['after']:.3f} m, angle change max "

@@ -29,11 +29,14 @@ def penetration_m(motion: Motion, a: int, b: int) -> float:
     return float(max(0.0, motion.ground_height_m - low))
 
 
-def skate_mm_per_frame(motion: Motion, a: int, b: int) -> float:
-    """Mean stance-foot slide over frames ``[a, b)``, mm per frame (0 with no stance)."""
+def skate_mm_per_frame(motion: Motion, a: int, b: int, *, worst: bool = False) -> float:
+    """Mean (``worst``: largest) stance-foot slide over frames ``[a, b)``, mm per frame
+    (0 with no stance)."""
     part = motion.frames(a, b)
     slides = stance_skate_m(part.points(), part.contact, ground_m=motion.ground_height_m)
-    return float(1000 * slides.mean()) if slides.size else 0.0
+    if not slides.size:
+        return 0.0
+    return float(1000 * (slides.max() if worst else slides.mean()))
 
 
 def step_lengths_m(motion: Motion) -> list[float]:
@@ -141,6 +144,10 @@ def edit_report(original: Motion, result: EditResult) -> dict:
             "min_swing_clearance_m": {
                 "before": min((s["min_clearance_m"]["before"] for s in steps), default=None),
                 "after": min((s["min_clearance_m"]["after"] for s in steps), default=None),
+            },
+            "stance_skate_max_mm_per_frame": {
+                "before": skate_mm_per_frame(original, 0, n, worst=True),
+                "after": skate_mm_per_frame(edited, 0, n, worst=True),
             },
             "stance_skate_mm_per_frame": {
                 "before": skate_mm_per_frame(original, 0, n),

@@ -104,6 +104,37 @@ def _run_depth(contact: np.ndarray) -> np.ndarray:
     return out
 
 
+def _rolled_over(
+    ankle: np.ndarray, pivot: np.ndarray, hip: np.ndarray, reach_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ankles ``(k, 2)`` turned about ``pivot`` to within ``reach_m`` of ``hip``, and the
+    turn ``(k,)`` rad (0 where already in reach): the smaller of the two turns that put
+    the ankle on the reach circle."""
+    turn = np.zeros(len(ankle))
+    arm = ankle - pivot
+    to_hip = hip - pivot
+    r = np.linalg.norm(arm, axis=-1)
+    d = np.linalg.norm(to_hip, axis=-1)
+    target = 0.999 * reach_m
+    far = (np.linalg.norm(ankle - hip, axis=-1) > target) & (r > 0) & (d > 0)
+    if not far.any():
+        return ankle, turn
+    cos_g = np.clip((r[far] ** 2 + d[far] ** 2 - target**2) / (2 * r[far] * d[far]), -1.0, 1.0)
+    gamma = np.arccos(cos_g)
+    alpha = np.arctan2(arm[far, 1], arm[far, 0])
+    beta = np.arctan2(to_hip[far, 1], to_hip[far, 0])
+    options = np.stack([beta + gamma - alpha, beta - gamma - alpha])
+    options = (options + np.pi) % (2 * np.pi) - np.pi
+    pick = np.take_along_axis(options, np.argmin(np.abs(options), axis=0)[None], axis=0)[0]
+    turn[far] = pick
+    c, s = np.cos(pick), np.sin(pick)
+    out = ankle.copy()
+    out[far] = pivot[far] + np.stack(
+        [c * arm[far, 0] - s * arm[far, 1], s * arm[far, 0] + c * arm[far, 1]], axis=-1
+    )
+    return out, turn
+
+
 def replant(motion: Motion, *, reference: Motion | None = None) -> Motion:
     """``motion`` with its hip path replaced by :func:`planted_hip`."""
     return motion.with_(hip_xy_m=planted_hip(motion, reference=reference))
@@ -115,7 +146,7 @@ def _fade(n: int, frames: int) -> np.ndarray:
     return 1.0 - s * s * (3.0 - 2.0 * s)
 
 
-def plant_feet(motion: Motion, *, fade_frames: int = 6) -> Motion:
+def plant_feet(motion: Motion, *, fade_frames: int = 6, max_passes: int = 3) -> Motion:
     """Stance feet held exactly where they bear, by inverse kinematics of the stance legs.
 
     While a foot in contact bears on the ground (its lower sole point within
@@ -124,8 +155,20 @@ def plant_feet(motion: Motion, *, fade_frames: int = 6) -> Motion:
     with the belt on a treadmill) on the ground; the foot is translated there, its
     angle kept, and the thigh and shank re-solved from the hip. After a run the
     correction fades out over ``fade_frames`` (and fades in before one), so swing legs
-    stay smooth. The hip and the trunk are not changed.
+    stay smooth. The hip and the trunk are not changed. A fade can bring a foot that did
+    not bear down onto the ground: the plant is then made again on its result, up to
+    ``max_passes`` times, until the bearing frames are those it planted.
     """
+    for _ in range(max_passes):
+        motion, settled = _plant_once(motion, fade_frames=fade_frames)
+        if settled:
+            break
+    return motion
+
+
+def _plant_once(motion: Motion, *, fade_frames: int) -> tuple[Motion, bool]:
+    """One plant of :func:`plant_feet`: the planted motion, and whether the frames that
+    bear in it are the ones it planted."""
     from pipeline.reference import leg_ik
 
     pts = motion.points()
@@ -163,6 +206,15 @@ def plant_feet(motion: Motion, *, fade_frames: int = 6) -> Motion:
         if not moved.size:
             continue
         ankle = pts[f"ankle_{side}"][moved] + offset[moved]
+        reach = sk.length(f"thigh_{side}") + sk.length(f"shank_{side}")
+        # a held toe out of the leg's reach: the foot rolls over it (heel up) until the
+        # ankle is within reach, as a rear foot does at push-off
+        on_toe = ~heel_low[moved]
+        pivot = lower[moved] + offset[moved]
+        ankle[on_toe], turn = _rolled_over(
+            ankle[on_toe], pivot[on_toe], motion.hip_xy_m[moved][on_toe], reach
+        )
+        angles[moved[on_toe], SEGMENTS_INDEX[f"foot_{side}"]] += turn
         th, sh = leg_ik(
             motion.hip_xy_m[moved], ankle, sk.length(f"thigh_{side}"), sk.length(f"shank_{side}")
         )
@@ -170,4 +222,9 @@ def plant_feet(motion: Motion, *, fade_frames: int = 6) -> Motion:
         # keep each angle on the branch it had (leg_ik unwraps within the selection only)
         angles[moved, j_th] = th + 2 * np.pi * np.round((angles[moved, j_th] - th) / (2 * np.pi))
         angles[moved, j_sh] = sh + 2 * np.pi * np.round((angles[moved, j_sh] - sh) / (2 * np.pi))
-    return motion.with_(angles_rad=angles)
+    out = motion.with_(angles_rad=angles)
+    after = contact_points(out.points(), contact, ground_m=ground, near_m=PLANT_NEAR_M)
+    settled = all(
+        np.array_equal(np.isfinite(after[s][:, 0]), np.isfinite(bearing[s][:, 0])) for s in SIDES
+    )
+    return out, settled

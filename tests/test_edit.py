@@ -190,7 +190,7 @@ def test_retarget_shorter_keeps_feet_planted():
     result = edit_motion(clean, EditOptions(skeleton=clean.skeleton.scaled(0.8)))
     clip = edit_report(clean, result)["clip"]
     assert clip["penetration_m"]["after"] <= 0.002
-    assert clip["stance_skate_mm_per_frame"]["after"] <= 1.0
+    assert clip["stance_skate_max_mm_per_frame"]["after"] <= 1.0  # every frame (0.01)
     assert result.motion.skeleton.length("thigh_l") == pytest.approx(
         0.8 * clean.skeleton.length("thigh_l")
     )
@@ -199,4 +199,4 @@ def test_retarget_shorter_keeps_feet_planted():
     clip = edit_report(clean, longer)["clip"]
     assert clip["step_length_m"]["after"] > 1.1 * clip["step_length_m"]["before"]
     assert clip["penetration_m"]["after"] <= 0.002
-    assert clip["stance_skate_mm_per_frame"]["after"] <= 1.0
+    assert clip["stance_skate_max_mm_per_frame"]["after"] <= 1.0
