@@ -28,7 +28,7 @@ CLUSTERS = {
     "shank": ("Shank.Upper", "Shank.Front", "Shank.Rear"),
     "foot": ("Heel", "Midfoot.Sup", "Midfoot.Lat", "Toe.Tip"),
 }
-_SIDE_PREFIX = {"l": "L.", "r": "R."}
+SIDE_PREFIX = {"l": "L.", "r": "R."}
 
 
 def fill_gaps(values: np.ndarray, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +150,7 @@ def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], d
         ``filled`` cells per marker, the projection axes.
     """
     needed = [*PELVIS, "R.Acromium", "L.Acromium"] + [
-        _SIDE_PREFIX[s] + m for s in SIDES for c in CLUSTERS.values() for m in c
+        SIDE_PREFIX[s] + m for s in SIDES for c in CLUSTERS.values() for m in c
     ]
     missing = [m for m in needed if m not in trc.names]
     if missing:
@@ -162,7 +162,7 @@ def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], d
     points3: dict[str, np.ndarray] = {"shoulder": 0.5 * (get["R.Acromium"] + get["L.Acromium"])}
     for side in SIDES:
         cl = {
-            k: np.stack([get[_SIDE_PREFIX[side] + m] for m in v], axis=1)
+            k: np.stack([get[SIDE_PREFIX[side] + m] for m in v], axis=1)
             for k, v in CLUSTERS.items()
         }
         # The hip rides on the thigh cluster (so hip->knee keeps its length); knee

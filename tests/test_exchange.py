@@ -11,6 +11,7 @@ from pipeline.cli import main
 from pipeline.exchange import export_motion, write_bvh
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import marker_points_m
+from pipeline.markers_io import FILLED, MEASURED, read_markers
 from pipeline.motion import clinical_angles_deg
 from pipeline.motion_io import read_motion
 from pipeline.skeleton import MARKERS, SEGMENTS
@@ -156,6 +157,14 @@ def test_c3d_with_a_map_in_a_z_up_lab(tmp_path, walk):
     report = import_markers(src, out, map_path=tmp_path / "map.toml")
     got = read_motion(out / "motion.csv")
     assert got.n_frames == walk.n_frames and report["frames_with_filled_markers"] == 6
+    # the gap is marked on the markers drawn from the gapped one (it and those below it
+    # in its chain), the others stay measured
+    status = read_markers(out / "markers.csv").status
+    assert names[3] == "ankle_l"
+    for k, marker in enumerate(MARKERS):
+        below = marker in ("ankle_l", "heel_l", "toe_l")
+        assert np.all(status[20:26, k] == (FILLED if below else MEASURED)), marker
+    assert np.all(status[:20] == MEASURED) and np.all(status[26:] == MEASURED)
     gap = np.zeros(walk.n_frames, bool)
     gap[20:26] = True
     np.testing.assert_allclose(got.angles_rad[~gap], walk.angles_rad[~gap], atol=2e-3)

@@ -36,7 +36,14 @@ from ..errors import BadInput
 from ..markers_io import FILLED, MEASURED, MarkerTable, write_markers
 from ..motion import Motion, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
-from ..reference import CLUSTERS, PELVIS, fill_gaps, grounded_motion, reference_motion
+from ..reference import (
+    CLUSTERS,
+    PELVIS,
+    SIDE_PREFIX,
+    fill_gaps,
+    grounded_motion,
+    reference_motion,
+)
 from ..skeleton import MARKERS, SIDES
 from ..tomlio import read_toml
 from ..trc import TrcData, write_trc
@@ -145,9 +152,48 @@ def mapped_motion(trc: TrcData, mapping: dict, *, up: str | None, source_path: s
     )
 
 
-def _source_gaps(trc: TrcData, motion: Motion) -> np.ndarray:
-    """Per frame: whether any source marker was filled there, ``(n_frames,)`` bool."""
-    return ~np.isfinite(trc.xyz).all(axis=(1, 2))[: motion.n_frames]
+#: Each biped marker and the markers above it in the chain its position is drawn from.
+_CHAIN = {
+    "shoulder": ("hip", "shoulder"),
+    "hip": ("hip",),
+    **{f"knee_{s}": ("hip", f"knee_{s}") for s in SIDES},
+    **{f"ankle_{s}": ("hip", f"knee_{s}", f"ankle_{s}") for s in SIDES},
+    **{
+        f"{p}_{s}": ("hip", f"knee_{s}", f"ankle_{s}", f"heel_{s}", f"toe_{s}")
+        for p in ("heel", "toe")
+        for s in SIDES
+    },
+}
+
+
+def opensim_sources() -> dict[str, tuple[str, ...]]:
+    """Per biped point, the OpenSim gait-set markers ``reference_points`` locates it from."""
+    cluster = {
+        (s, k): tuple(SIDE_PREFIX[s] + m for m in CLUSTERS[k]) for s in SIDES for k in CLUSTERS
+    }
+    out = {
+        "hip": (*PELVIS, *cluster["l", "thigh"], *cluster["r", "thigh"]),
+        "shoulder": ("R.Acromium", "L.Acromium"),
+    }
+    for s in SIDES:
+        out[f"knee_{s}"] = cluster[s, "thigh"] + cluster[s, "shank"]
+        out[f"ankle_{s}"] = cluster[s, "shank"] + cluster[s, "foot"]
+        out[f"heel_{s}"] = out[f"toe_{s}"] = cluster[s, "foot"]
+    return out
+
+
+def _source_gaps(trc: TrcData, sources: dict[str, tuple[str, ...]], n: int) -> np.ndarray:
+    """Per frame and biped marker: whether a source marker it is drawn from (along its
+    chain) was filled there, ``(n_frames, n_markers)`` bool."""
+    index = {name: i for i, name in enumerate(trc.names)}
+    missing = ~np.isfinite(trc.xyz).all(axis=2)[:n]
+    out = np.zeros((n, len(MARKERS)), bool)
+    for k, marker in enumerate(MARKERS):
+        labels = {lb for point in _CHAIN[marker] for lb in sources.get(point, ())}
+        cols = [index[lb] for lb in labels if lb in index]
+        if cols:
+            out[:, k] = missing[:, cols].any(axis=1)
+    return out
 
 
 def import_markers(
@@ -171,8 +217,10 @@ def import_markers(
         if map_path is not None:
             mapping, up = read_marker_map(map_path)
             motion = mapped_motion(trc, mapping, up=up, source_path=str(path))
+            sources = {name: tuple(labels) for name, labels in mapping.items()}
         elif is_opensim_gait_set(trc.names):
             motion = reference_motion(trc, source_path=str(path))
+            sources = opensim_sources()
             t0 = motion.time_s[0]  # the clip starts at 0, as a tracked one does
             motion = motion.with_(
                 time_s=motion.time_s - t0,
@@ -185,7 +233,7 @@ def import_markers(
                 "(only the OpenSim gait marker set is built in)"
             )
         motion = motion.with_(source={**motion.source, "kind": Path(path).suffix[1:].lower()})
-        gaps = _source_gaps(trc, motion)
+        gaps = _source_gaps(trc, sources, motion.n_frames)
     pts = motion.points()
     n = motion.n_frames
     xy = np.stack([pts[m] for m in MARKERS], axis=1)
@@ -212,7 +260,7 @@ def import_markers(
         "time_span_s": [float(motion.time_s[0]), float(motion.time_s[-1])],
         "fps": motion.fps,
         "map": "file " + str(map_path) if map_path else "built-in",
-        "frames_with_filled_markers": int(gaps.sum()) if gaps is not None else 0,
+        "frames_with_filled_markers": int(gaps.any(axis=1).sum()) if gaps is not None else 0,
         "segment_lengths_m": dict(motion.skeleton.segment_lengths_m),
         "events": motion.events,
         "details": motion.extra.get("import") or motion.extra.get("reference") or {},
