@@ -23,6 +23,7 @@ from numba import njit
 from .program import Program
 
 KIND_PULSE, KIND_SLOPE = 0.0, 1.0
+MAX_SPEED_RADPS = 1e6  # a velocity past this (or not finite): the model has diverged
 _STACK = 64
 
 
@@ -243,6 +244,9 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
                 t = a + k * h
                 y0[:] = y
                 _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp)
+                if not abs(y[n + dof]) < MAX_SPEED_RADPS:
+                    done = True  # the model diverged: no event (NaN)
+                    break
                 if t + h <= t_min[c]:
                     continue
                 g0 = y0[n + dof] - v_target

@@ -29,6 +29,7 @@ from .shooting import ShootingError, bisect, check_monotonic, expand_bracket, ne
 from .simulate import Simulator, control_values
 
 FAMILIES = ("bang-bang", "bang-pause-bang", "bang-slope-bang")
+MIN_MOVEMENT_S = 0.01  # the time scale of the shortest movement searched for
 COSTS = ("u2", "work")  # sum of int u^2 dt, or of int |u q_dot| dt
 
 
@@ -160,7 +161,10 @@ def _dof_time_optimal(sim: Simulator, mv: Movement, ctrls: np.ndarray, i: int) -
     name = mv.model.dofs[i]
     d = g.qf - g.q0
     t_guess = math.sqrt(max(abs(d), 1e-9) / g.u_max) + (abs(g.v0) + abs(g.vf)) / g.u_max
-    t_max = 60.0 * (t_guess + 1.0)
+    # a DOF that hardly moves has a vanishing double-integrator time: its steps (a
+    # fraction of it) would be too many for the search horizon
+    t_guess = max(t_guess, MIN_MOVEMENT_S)
+    t_max = 60.0 * t_guess + 2.0
     best = None
     signs = [1.0 if d >= 0 else -1.0]
     if g.v0 != 0 or g.vf != 0:

@@ -156,7 +156,9 @@ def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
 
     out = {}
     for dof, entry in doc.get("dofs", {}).items():
-        ss = next((p for p in entry.get("phases", []) if p.get("phase") == "SS"), None)
+        phases = [p for p in entry.get("phases", []) if p.get("phase") == "SS"]
+        # the swing leg's model where the legs have roles, else the one SS model
+        ss = next((p for p in phases if p.get("role") == "swing"), phases[0] if phases else None)
         if ss is None:
             continue
         terms = []

@@ -68,3 +68,56 @@ def test_impossible_stairs_exit_2(tmp_path, capsys):
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 3 and "does not fit" in err[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_climb_with_an_identified_model(tmp_path, capsys):
+    """--model: identified SS gravity as Winter's climbs like the default; a model whose
+    climb goes through the stairs is refused (exit 2, one line, nothing written)."""
+    from pipeline.skeleton import Skeleton
+    from synth.anthropometry import gravity_terms
+
+    lengths = dict(Skeleton.from_height(1.75).segment_lengths_m)
+
+    def model(name, f_terms):
+        doc = {"dofs": {}}
+        for dof, terms in f_terms.items():
+            rhs = [[t, -c] for t, c in terms] + [[f"u_{dof}", 1.0]]
+            doc["dofs"][dof] = {"phases": [{"phase": "SS", "role": "swing", "rhs": rhs}]}
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps(doc))
+        return path
+
+    winter = gravity_terms(lengths)
+    # a gait's stance-leg models (identified on tracked walk_clean) taken as the swing
+    # leg's: a weak hip, a shank pushed forward, a stiff swaying foot
+    wrong = {
+        "trunk": [("cos(trunk)", 14.6)],
+        "thigh_l": [("cos(thigh_l)", 46.0)],
+        "shank_l": [
+            ("cos(shank_l)", -78.17),
+            ("shank_l_dot", -19.73),
+            ("shank_l_dot*abs(shank_l_dot)", 10.86),
+            ("sin(shank_l - thigh_l)*thigh_l_dot**2", 9.35),
+            ("sin(shank_l - foot_l)*foot_l_dot**2", -22.8),
+        ],
+        "foot_l": [],
+        "thigh_r": [("cos(thigh_r)", 11.2)],
+        "shank_r": [("cos(shank_r)", 127.89)],
+        "foot_r": [
+            ("cos(foot_r)", -377.14),
+            ("sin(foot_r)", 224.21),
+            ("foot_r_dot", 58.34),
+            ("foot_r_dot*abs(foot_r_dot)", -5.52),
+        ],
+    }
+
+    args = ["--rise", "0.17", "--going", "0.28", "--steps", "4", "--height-m", "1.75"]
+    out = tmp_path / "ok" / "climb.csv"
+    assert main(["stairs", *args, "--model", str(model("winter", winter)), "-o", str(out)]) == 0
+    report = json.loads((tmp_path / "ok" / "climb_report.json").read_text())
+    assert report["max_penetration_m"] <= 0.002 and report["min_nosing_clearance_m"] >= 0.02
+    bad = tmp_path / "bad" / "climb.csv"
+    assert main(["stairs", *args, "--model", str(model("wrong", wrong)), "-o", str(bad)]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and err[0].startswith("rotosynth stairs:")
+    assert not (tmp_path / "bad").exists()
