@@ -8,6 +8,8 @@ from scipy.ndimage import median_filter
 
 from ..markers_io import FILLED, MEASURED, MISSING
 
+END_FIT_SAMPLES = 5
+
 
 def hampel(
     track: np.ndarray, *, window: int = 7, n_sigma: float = 4.0, min_px: float = 3.0
@@ -33,8 +35,9 @@ def fill_gaps(
     """Spline-fill gaps up to ``max_gap_s`` in a ``(n, 2)`` track.
 
     A gap at the clip's start or end (the marker not yet, or no longer, seen) is
-    filled by extending the spline's end piece when it is no longer than
-    ``max_end_gap_s`` (a few frames, as a disc hidden at the last frame).
+    filled when it is no longer than ``max_end_gap_s`` (a few frames, as a disc hidden
+    at the last frame): by the straight line fitted to the nearest ``END_FIT_SAMPLES``
+    measured samples (a spline's end piece would amplify their noise).
     Returns the track, the status per frame (MEASURED / FILLED / MISSING) and the
     longer gaps left open as ``(t_start, t_end)``.
     """
@@ -52,8 +55,18 @@ def fill_gaps(
             short = time_s[b] - time_s[a - 1] <= max_gap_s + 1e-9
         else:  # from the first frame on, or to the last
             short = time_s[b - 1] - time_s[a] < max_end_gap_s - 1e-9
-        if short:
+        if short and inside:
             out[a:b] = spline(time_s[a:b])
+            status[a:b] = FILLED
+        elif short:
+            near = (
+                np.flatnonzero(ok)[:END_FIT_SAMPLES]
+                if a == 0
+                else np.flatnonzero(ok)[-END_FIT_SAMPLES:]
+            )
+            for c in range(track.shape[1]):
+                slope, icpt = np.polyfit(time_s[near], track[near, c], 1)
+                out[a:b, c] = icpt + slope * time_s[a:b]
             status[a:b] = FILLED
         else:
             long_gaps.append((float(time_s[a]), float(time_s[b - 1])))
