@@ -164,7 +164,7 @@ def _dof_time_optimal(sim: Simulator, mv: Movement, ctrls: np.ndarray, i: int) -
     # a DOF that hardly moves has a vanishing double-integrator time: its steps (a
     # fraction of it) would be too many for the search horizon
     t_guess = max(t_guess, MIN_MOVEMENT_S)
-    t_max = 60.0 * t_guess + 2.0
+    t_max = 40.0 * t_guess + 0.5
     best = None
     signs = [1.0 if d >= 0 else -1.0]
     if g.v0 != 0 or g.vf != 0:
