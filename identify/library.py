@@ -52,7 +52,7 @@ def apparent_gravity_term(dof: str) -> str:
 def _apparent_gravity_library() -> ps.CustomLibrary:
     return ps.CustomLibrary(
         [lambda a, x, y: np.cos(a) * (GRAVITY_MPS2 + y) - np.sin(a) * x],
-        [lambda a, x, y: f"cos({a})*({GRAVITY_MPS2:g} + {y}) - sin({a})*{x}"],
+        [lambda a, x, y: apparent_gravity_term(a)],  # x, y: hip_x_ddot, hip_y_ddot
     )
 
 

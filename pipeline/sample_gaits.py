@@ -71,15 +71,8 @@ def with_overground(motion: Motion) -> Motion:
     belt = belt_speed_mps(motion.points(), t)
     hip = motion.hip_xy_m.copy()
     hip[:, 0] += -belt * (t - t[0])
-    pts = forward_kinematics(motion.angles_rad, hip, motion.skeleton)
-    contact, phase = gait_phases(pts, t)
-    return motion.with_(
-        hip_xy_m=hip,
-        contact=contact,
-        phase=phase,
-        events=gait_events(t, contact),
-        source={**motion.source, "treadmill": False, "overground_speed_mps": -belt},
-    )
+    source = {**motion.source, "treadmill": False, "overground_speed_mps": -belt}
+    return _with_phases(motion.with_(hip_xy_m=hip, source=source))
 
 
 def planted_landings(

@@ -27,7 +27,6 @@ from .motion import Motion
 from .reference import reference_motion
 from .sample_gaits import (
     SCUFF_DEPTH_M,
-    _seg,
     looped_gait,
     planted_landings,
     scuffing_gait,
@@ -145,11 +144,11 @@ def swing_motion(skeleton: Skeleton) -> tuple[Motion, dict]:
     times, states, controls = simulate_swing()
     n = len(times)
     angles = np.zeros((n, len(SEGMENTS)))
-    angles[:, _seg("trunk")] = np.pi / 2
-    angles[:, _seg("thigh_l")] = angles[:, _seg("shank_l")] = -np.pi / 2
-    angles[:, _seg("thigh_r")] = states[:, 0, 0]
-    angles[:, _seg("shank_r")] = states[:, 1, 0]
-    angles[:, _seg("foot_r")] = states[:, 1, 0] + np.pi / 2
+    angles[:, SEGMENTS.index("trunk")] = np.pi / 2
+    angles[:, SEGMENTS.index("thigh_l")] = angles[:, SEGMENTS.index("shank_l")] = -np.pi / 2
+    angles[:, SEGMENTS.index("thigh_r")] = states[:, 0, 0]
+    angles[:, SEGMENTS.index("shank_r")] = states[:, 1, 0]
+    angles[:, SEGMENTS.index("foot_r")] = states[:, 1, 0] + np.pi / 2
     # the standing foot is on a block so the swinging foot hangs free
     stand = skeleton.length("thigh_l") + skeleton.length("shank_l") + skeleton.ankle_in_foot_m[1]
     hip = np.tile([0.0, stand + SWING_BLOCK_M], (n, 1))

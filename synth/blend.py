@@ -21,7 +21,7 @@ from pipeline.motion import Motion
 from pipeline.phases import gait_events, runs, swing_side
 from pipeline.skeleton import SEGMENTS, SIDES
 
-from .clearance import clear_swings, sole_heights_m
+from .clearance import clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
 from .editing import EditOptions, captured_bounds, resampled
 from .footplant import replant
@@ -74,15 +74,15 @@ def _at_rate(motion: Motion, fps: float) -> Motion:
 
 def _swing_clearance_m(motion: Motion) -> float:
     """Lowest swing toe or heel over the SS runs of ``motion``, above its ground, m."""
+    from .edit_report import sole_clearance_m
+
     side_of = swing_side(motion)
     lows = [
-        sole_heights_m(
-            motion.angles_rad, motion.hip_xy_m, motion.skeleton, str(side_of[a]), np.arange(a, b)
-        ).min()
+        sole_clearance_m(motion, str(side_of[a]), np.arange(a, b))
         for label, a, b in runs(np.asarray(motion.phase))
         if label == "SS" and side_of[a] in SIDES
     ]
-    return float(min(lows) - motion.ground_height_m) if lows else 0.0
+    return min(lows, default=0.0)
 
 
 def _state(motion: Motion, frame: int) -> tuple[np.ndarray, np.ndarray]:

@@ -49,27 +49,22 @@ def fill_gaps(
         return out, status, [(float(time_s[0]), float(time_s[-1]))] if len(time_s) else []
     spline = CubicSpline(time_s[ok], track[ok], axis=0)
     d = np.diff(np.r_[0, (~ok).astype(int), 0])
+    measured = np.flatnonzero(ok)
     for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True):
-        inside = a > 0 and b < len(time_s)
-        if inside:
-            short = time_s[b] - time_s[a - 1] <= max_gap_s + 1e-9
-        else:  # from the first frame on, or to the last
-            short = time_s[b - 1] - time_s[a] < max_end_gap_s - 1e-9
-        if short and inside:
+        if 0 < a and b < len(time_s):
+            if time_s[b] - time_s[a - 1] > max_gap_s + 1e-9:
+                long_gaps.append((float(time_s[a]), float(time_s[b - 1])))
+                continue
             out[a:b] = spline(time_s[a:b])
-            status[a:b] = FILLED
-        elif short:
-            near = (
-                np.flatnonzero(ok)[:END_FIT_SAMPLES]
-                if a == 0
-                else np.flatnonzero(ok)[-END_FIT_SAMPLES:]
-            )
+        else:  # from the first frame on, or to the last
+            if time_s[b - 1] - time_s[a] >= max_end_gap_s - 1e-9:
+                long_gaps.append((float(time_s[a]), float(time_s[b - 1])))
+                continue
+            near = measured[:END_FIT_SAMPLES] if a == 0 else measured[-END_FIT_SAMPLES:]
             for c in range(track.shape[1]):
                 slope, icpt = np.polyfit(time_s[near], track[near, c], 1)
                 out[a:b, c] = icpt + slope * time_s[a:b]
-            status[a:b] = FILLED
-        else:
-            long_gaps.append((float(time_s[a]), float(time_s[b - 1])))
+        status[a:b] = FILLED
     return out, status, long_gaps
 
 
