@@ -22,9 +22,9 @@ class TrackConfig:
     """
 
     colours: dict = field(default_factory=lambda: dict(MARKER_COLOURS_RGB))
-    hue_tol: float = 12.0
-    sat_min: float = 130.0
-    val_min: float = 60.0
+    hue_tol: float = 20.0
+    sat_min: float = 90.0
+    val_min: float = 50.0
     cutoff_hz: float = 6.0
     max_gap_s: float = 0.25
     contact_threshold_m: float = 0.02

@@ -19,6 +19,7 @@ from .refine import refine_blobs
 
 CANDIDATE_FACTOR = 3  # candidates are found on a 1/3-resolution image
 RIM_PX = 2  # pixels around a disc's core that still weigh in its centre
+BRIDGE_PX = 2  # gaps inside one smeared disc (its sub-frame copies) bridged
 
 
 @dataclass(frozen=True)
@@ -27,9 +28,9 @@ class ColourModel:
 
     name: str
     hue: float
-    hue_tol: float = 12.0
-    sat_min: float = 130.0
-    val_min: float = 60.0
+    hue_tol: float = 20.0
+    sat_min: float = 90.0
+    val_min: float = 50.0
 
     @classmethod
     def from_rgb(cls, name: str, rgb, **kw) -> ColourModel:
@@ -40,7 +41,7 @@ class ColourModel:
 def _candidate_mask(hsv: np.ndarray, model: ColourModel) -> np.ndarray:
     """The vivid core of ``model``'s discs, uint8 0/255 (``cv2.inRange``)."""
     lo_h, hi_h = model.hue - model.hue_tol, model.hue + model.hue_tol
-    lo = (model.sat_min + 35, model.val_min + 30)
+    lo = (model.sat_min + 25, model.val_min + 20)
     if lo_h >= 0 and hi_h <= 180:
         return cv2.inRange(hsv, (lo_h, *lo), (hi_h, 255, 255))
     # a band wrapping around hue 0 / 180
@@ -58,6 +59,7 @@ def detect_markers(
     threshold: float = 0.35,
     floor: float = 0.2,
     rim_px: int = RIM_PX,
+    bridge_px: int = BRIDGE_PX,
 ) -> dict[str, np.ndarray]:
     """Discs of every colour in one frame.
 
@@ -66,8 +68,8 @@ def detect_markers(
 
     Returns
     -------
-    dict colour name -> (k, 4) float: ``u, v`` (px, pixel centres at integers), core
-    area (px) and the peak membership of each blob.
+    dict colour name -> (k, 5) float: ``u, v`` (px, pixel centres at integers), core
+    area (px), the peak membership and the core's hue (OpenCV units) of each blob.
     """
     f = CANDIDATE_FACTOR
     frame_rgb = np.ascontiguousarray(frame_rgb)
@@ -81,7 +83,7 @@ def detect_markers(
         )
         boxes.extend(cv2.boundingRect(c) for c in contours)
         owner.extend([j] * len(contours))
-    found = np.empty((0, 4))
+    found = np.empty((0, 5))
     owner = np.asarray(owner, dtype=np.int64)
     if boxes:
         x, y, bw, bh = np.asarray(boxes, dtype=np.int64).T
@@ -110,7 +112,9 @@ def detect_markers(
             axis=1,
         )
         table = np.array([[m.hue, m.hue_tol, m.sat_min, m.val_min] for m in models], dtype=float)
-        found = refine_blobs(frame_rgb, windows, table[owner], threshold, floor, min_area, rim_px)
+        found = refine_blobs(
+            frame_rgb, windows, table[owner], threshold, floor, min_area, rim_px, bridge_px
+        )
     seen = np.isfinite(found[:, 0])
     return {model.name: _distinct(found[seen & (owner == j)]) for j, model in enumerate(models)}
 

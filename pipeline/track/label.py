@@ -1,140 +1,235 @@
-"""Labelling detections with marker names, frame by frame.
+"""Labelling a clip's detections with marker names (after the whole clip is detected).
 
 Markers of one colour form a group (default: the yellow trunk pair and one group per
-leg, so the legs can never swap). Alive tracks are continued by constant-velocity
-prediction and optimal assignment (Hungarian, gated); a group whose tracks are lost is
-(re)acquired only when all its markers are seen at once, by the skeleton's geometry:
-shoulder above hip; knee highest, then ankle; of the two lowest, the heel is the one
-horizontally nearer the ankle (the ankle sits over the back of the foot), the toe the
-other. A fully seen group is checked against the same geometry every frame.
+leg, so the legs can never swap). Each group is labelled over the whole clip from
+the body's rigid structure (:mod:`.structure`): the trunk's group first, the others
+with the hip (and shoulder) as anchors. Before that, blobs unlike the clip's discs
+are set aside as distractors: far larger than the group's usual blob, still while
+other markers move, or out of a leg's reach of the hip.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
-_ROLE_ORDER = ("shoulder", "hip", "knee", "ankle", "heel", "toe")
+from ..errors import BadInput
+from .structure import (
+    MAX_BLOBS,
+    StructureModel,
+    label_group,
+    prior_lengths_px,
+    structure_pairs,
+)
 
-
-def role(name: str) -> str:
-    return name.split("_")[0]
-
-
-def geometric_labels(names: list[str], points: np.ndarray) -> dict[str, int] | None:
-    """Assign ``points (k, 2)`` (k == len(names)) to ``names`` by the skeleton's geometry."""
-    roles = [role(n) for n in names]
-    order = np.argsort(points[:, 1])  # top (small v) first
-    if set(roles) == {"shoulder", "hip"}:
-        return {
-            names[roles.index("shoulder")]: int(order[0]),
-            names[roles.index("hip")]: int(order[1]),
-        }
-    if set(roles) == {"knee", "ankle", "heel", "toe"}:
-        knee, ankle, low_a, low_b = (int(i) for i in order)
-        near_a = abs(points[low_a, 0] - points[ankle, 0])
-        near_b = abs(points[low_b, 0] - points[ankle, 0])
-        heel, toe = (low_a, low_b) if near_a <= near_b else (low_b, low_a)
-        idx = {"knee": knee, "ankle": ankle, "heel": heel, "toe": toe}
-        return {n: idx[r] for n, r in zip(names, roles, strict=True)}
-    if len(names) == 1:
-        return {names[0]: 0}
-    return _ordered_labels(names, roles, points, order)
+MAX_AREA_RATIO = 8.0  # a blob larger than this times the group's median is no disc
+STILL_PX = 1.0  # a blob that stays within this ...
+STILL_OFFSETS_S = (0.4, 0.8)  # ... this long before and after is a fixed object
+HUE_SPREAD_MIN = 8.0  # hue units (OpenCV) a disc may stray from its group's usual hue
+REACH_FACTOR = 1.3  # leg markers lie within this times the leg's length of the hip
 
 
-def _ordered_labels(names, roles, points, order) -> dict[str, int] | None:
-    """Any other group (some of its markers found by tags): top to bottom in the
-    skeleton's order; a heel and toe pair told apart by the ankle (or knee) above."""
-    rank = {r: i for i, r in enumerate(_ROLE_ORDER)}
-    rank["toe"] = rank["heel"]
-    if len(set(roles)) < len(roles) or not set(roles) <= set(rank):
-        return None
-    by_rank = sorted(range(len(names)), key=lambda j: rank[roles[j]])
-    out = {names[j]: int(order[k]) for k, j in enumerate(by_rank)}
-    if {"heel", "toe"} <= set(roles):
-        above = next((r for r in ("ankle", "knee") if r in roles), None)
-        if above is None:
-            return None
-        ref = points[out[names[roles.index(above)]], 0]
-        heel, toe = names[roles.index("heel")], names[roles.index("toe")]
-        a, b = out[heel], out[toe]
-        if abs(points[a, 0] - ref) > abs(points[b, 0] - ref):
-            out[heel], out[toe] = b, a
+@dataclass(frozen=True)
+class ClipLabels:
+    """Labelled detections of a clip.
+
+    ``rows``: (n_frames, n_markers, c) float, the detection (u, v, area, ...) each
+    marker took, NaN where not seen; ``ambiguous``: (n_frames, n_markers) bool, a
+    differently labelled hypothesis came close; ``cost``: (n_frames, n_markers) the
+    structure cost of the frame's labels in the marker's group (squared standard
+    deviations); ``model``: the structure the labels were fitted to;
+    ``distractors``: blobs set aside, per group.
+    """
+
+    rows: np.ndarray
+    ambiguous: np.ndarray
+    cost: np.ndarray
+    model: StructureModel
+    distractors: dict
+
+
+def pad_detections(dets: list[np.ndarray], width: int) -> np.ndarray:
+    """Frames of ``(k_t, c)`` detections -> ``(n, K, c)`` with NaN padding."""
+    k = max((len(d) for d in dets), default=0)
+    out = np.full((len(dets), max(k, 1), width), np.nan)
+    for t, d in enumerate(dets):
+        if len(d):
+            out[t, : len(d)] = d[:, :width]
     return out
 
 
-def geometry_ok(labels: dict[str, np.ndarray]) -> bool:
-    """Whether a fully seen group's positions obey the skeleton's vertical order."""
-    by_role = {role(n): p for n, p in labels.items()}
-    if {"shoulder", "hip"} <= set(by_role):
-        return by_role["shoulder"][1] < by_role["hip"][1]
-    if {"knee", "ankle", "heel", "toe"} <= set(by_role):
-        k, a = by_role["knee"], by_role["ankle"]
-        return k[1] < a[1] < max(by_role["heel"][1], by_role["toe"][1]) + 2.0
-    return True
+def _drop(blobs: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    out = blobs.copy()
+    out[mask] = np.nan
+    return out
 
 
-class GroupTracker:
-    """Tracks the markers of one colour through a clip."""
+def still_blobs(blobs: np.ndarray, *, fps: float) -> np.ndarray:
+    """``(n, K)`` bool: blobs with a blob at the same place (within ``STILL_PX``) at
+    every available offset of ``STILL_OFFSETS_S`` before and after (three at least)."""
+    n = len(blobs)
+    hits = np.zeros(blobs.shape[:2], np.int64)
+    tried = np.zeros(n, np.int64)
+    for off_s in STILL_OFFSETS_S:
+        off = max(1, round(off_s * fps))
+        for o in (-off, off):
+            t = np.arange(n)
+            ok = (t + o >= 0) & (t + o < n)
+            if not ok.any():
+                continue
+            other = blobs[np.clip(t + o, 0, n - 1)]
+            d = np.linalg.norm(blobs[:, :, None, :2] - other[:, None, :, :2], axis=-1)
+            near = np.nanmin(np.where(np.isnan(d), np.inf, d), axis=2) <= STILL_PX
+            hits += near & ok[:, None]
+            tried += ok
+    return (hits == tried[:, None]) & (tried[:, None] >= 3) & np.isfinite(blobs[..., 0])
 
-    def __init__(self, names: list[str], *, gate_px: float, coast_frames: int) -> None:
-        self.names = list(names)
-        self.gate_px = gate_px
-        self.coast_frames = coast_frames
-        self.last = np.full((len(names), 2), np.nan)
-        self.velocity = np.zeros((len(names), 2))
-        self.missed = np.full(len(names), 10**9)
 
-    def _predict(self) -> np.ndarray:
-        return self.last + self.velocity * np.minimum(self.missed, self.coast_frames)[:, None]
+def off_colour(blobs: np.ndarray) -> np.ndarray:
+    """``(n, K)`` bool: blobs whose hue (column 4) is far from the group's usual hue,
+    the clip's own rendering of the marker colour (the median over its blobs)."""
+    if blobs.shape[-1] < 5 or not np.isfinite(blobs[..., 4]).any():
+        return np.zeros(blobs.shape[:2], bool)
+    angle = np.radians(2.0 * blobs[..., 4])
+    centre = np.arctan2(np.nanmedian(np.sin(angle)), np.nanmedian(np.cos(angle)))
+    dh = np.degrees(np.abs(np.angle(np.exp(1j * (angle - centre))))) / 2.0
+    mad = 1.4826 * np.nanmedian(dh)
+    return dh > max(HUE_SPREAD_MIN, 4.0 * mad)
 
-    def update(self, detections: np.ndarray) -> np.ndarray:
-        """Rows ``(n, c)`` of this frame (NaN where not seen) from detections ``(k, c)``.
 
-        Columns 0 and 1 are the position (px); further columns (e.g. the blob's area)
-        travel with the assignment.
-        """
-        n = len(self.names)
-        rows_in = detections
-        detections = rows_in[:, :2]
-        out_rows = np.full((n, rows_in.shape[1]), np.nan)
-        out = np.full((n, 2), np.nan)
-        chosen = np.full(n, -1)
-        alive = self.missed <= self.coast_frames
-        if len(detections) == n and (not alive.all() or n == 1):
-            labels = geometric_labels(self.names, detections)
-            if labels is not None:
-                for j, name in enumerate(self.names):
-                    chosen[j] = labels[name]
-                    out[j] = detections[labels[name]]
-        elif alive.any() and len(detections):
-            pred = self._predict()
-            rows = np.flatnonzero(alive)
-            gap = pred[rows, None, :] - detections[None, :, :]
-            cost = np.hypot(gap[..., 0], gap[..., 1])
-            gate = self.gate_px * (1 + 0.5 * np.minimum(self.missed[rows], 4))[:, None]
-            cost = np.where(cost > gate, 1e6, cost)
-            r, c = linear_sum_assignment(cost)
-            for i, k in zip(r, c, strict=True):
-                if cost[i, k] < 1e6:
-                    chosen[rows[i]] = k
-                    out[rows[i]] = detections[k]
-        seen = np.isfinite(out[:, 0])
-        if seen.all() and n > 1:
-            full = {name: out[j] for j, name in enumerate(self.names)}
-            if not geometry_ok(full):
-                labels = geometric_labels(self.names, out.copy())
-                if labels is not None:
-                    src, src_k = out.copy(), chosen.copy()
-                    for j, name in enumerate(self.names):
-                        out[j] = src[labels[name]]
-                        chosen[j] = src_k[labels[name]]
-        # the track state: velocity from consecutive measurements only
-        steady = seen & (self.missed == 0)
-        self.velocity[steady] = out[steady] - self.last[steady]
-        self.velocity[seen & (self.missed > self.coast_frames)] = 0.0
-        self.last[seen] = out[seen]
-        self.missed = np.where(seen, 0, self.missed + 1)
-        picked = chosen >= 0
-        out_rows[picked] = rows_in[chosen[picked]]
-        return out_rows
+def _keep_most_plausible(blobs: np.ndarray, score: np.ndarray) -> np.ndarray:
+    """At most ``MAX_BLOBS`` per frame, lowest ``score`` first; NaN rows last."""
+    score = np.where(np.isfinite(blobs[..., 0]), score, np.inf)
+    order = np.argsort(score, axis=1, kind="stable")[:, :MAX_BLOBS]
+    return np.take_along_axis(blobs, order[..., None], axis=1)
+
+
+def _trunk_length_px(blobs: np.ndarray) -> float | None:
+    """The most common distance of near-vertical blob pairs of the trunk's group."""
+    a, b = blobs[:, :, None, :2], blobs[:, None, :, :2]
+    du, dv = a[..., 0] - b[..., 0], b[..., 1] - a[..., 1]  # a above b: dv > 0
+    upright = (dv > 0) & (np.abs(du) < 0.6 * dv)
+    d = np.hypot(du, dv)[upright]
+    d = d[np.isfinite(d) & (d > 4)]
+    if len(d) < 3:
+        return None
+    hist, edges = np.histogram(np.log(d), bins=60)
+    i = int(np.argmax(hist))
+    near = np.abs(np.log(d) - 0.5 * (edges[i] + edges[i + 1])) < 0.1
+    return float(np.median(d[near]))
+
+
+def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float):
+    """Lengths, tolerances, handedness and step scales from the clip's own labels."""
+    lengths, sigma = dict(model.lengths_px), dict(model.sigma_px)
+    for a, b in structure_pairs(list(labelled)):
+        d = np.linalg.norm(labelled[a] - labelled[b], axis=-1)
+        d = d[np.isfinite(d)]
+        if len(d) < 10:
+            continue
+        med = float(np.median(d))
+        mad = float(np.median(np.abs(d - med))) * 1.4826
+        lengths[(a, b)] = med
+        sigma[(a, b)] = max(1.5 * mad, 0.04 * med, 1.5)
+    votes = []
+    for s in ("l", "r"):
+        if {f"heel_{s}", f"toe_{s}", f"ankle_{s}"} <= set(labelled):
+            h, t, k = (labelled[f"{p}_{s}"] for p in ("heel", "toe", "ankle"))
+            ht, hk = t - h, k - h
+            votes.append(np.sign(ht[:, 0] * hk[:, 1] - ht[:, 1] * hk[:, 0]))
+    votes = np.concatenate(votes) if votes else np.zeros(0)
+    votes = votes[np.isfinite(votes)]
+    hand = int(np.sign(votes.sum())) if len(votes) and abs(votes.mean()) > 0.5 else 0
+    step = {}
+    for name, p in labelled.items():
+        d = np.linalg.norm(np.diff(p, axis=0), axis=-1)
+        d = d[np.isfinite(d)]
+        step[name] = float(np.percentile(d, 90)) * 1.5 + 2.0 if len(d) >= 10 else np.inf
+    return StructureModel(lengths, sigma, handedness=hand, step_px=step)
+
+
+def label_clip(
+    dets: dict[str, list[np.ndarray]],
+    groups: dict[str, list[str]],
+    *,
+    markers: tuple[str, ...],
+    fps: float,
+    known: np.ndarray | None = None,
+) -> ClipLabels:
+    """Label every colour group of a clip.
+
+    Parameters
+    ----------
+    dets : group key -> per frame ``(k_t, c)`` detections (u, v, area, ...)
+    groups : group key -> its marker names
+    markers : every marker name, the order of the output
+    known : (n_frames, n_markers, c) float; markers found otherwise (tags), NaN else
+    """
+    width = max((d.shape[1] for frames in dets.values() for d in frames), default=3)
+    n = len(next(iter(dets.values()))) if dets else len(known)
+    rows = np.full((n, len(markers), width), np.nan)
+    if known is not None:
+        rows[..., : known.shape[-1]] = known
+    order = sorted(groups, key=lambda g: not ({"hip", "shoulder"} & set(groups[g])))
+    blobs, distractors = {}, {}
+    for g in order:
+        b = pad_detections(dets[g], width)
+        area = b[..., 2]
+        big = area > MAX_AREA_RATIO * np.nanmedian(area) if np.isfinite(area).any() else area > 0
+        still = still_blobs(b, fps=fps)
+        moving = (np.isfinite(b[..., 0]) & ~still).any(axis=1)
+        drop = big | (still & moving[:, None]) | off_colour(b)
+        distractors[g] = int(drop.sum())
+        blobs[g] = _drop(b, drop)
+    # the trunk's length sets the scale of the first pass
+    trunk_px = None
+    tg = next((g for g in order if {"shoulder", "hip"} <= set(groups[g])), None)
+    if tg is not None:
+        trunk_px = _trunk_length_px(blobs[tg])
+    else:
+        s, h = (rows[:, markers.index(m), :2] for m in ("shoulder", "hip"))
+        d = np.linalg.norm(s - h, axis=-1)
+        trunk_px = float(np.nanmedian(d)) if np.isfinite(d).any() else None
+    if trunk_px is None:
+        raise BadInput("the trunk's markers (shoulder above hip) are not found in the clip")
+    prior = prior_lengths_px(trunk_px)
+    model = StructureModel(prior, {p: 0.2 * v + 2.0 for p, v in prior.items()})
+    reach = REACH_FACTOR * sum(
+        prior[p] for p in (("hip", "knee_l"), ("knee_l", "ankle_l"), ("heel_l", "toe_l"))
+    )
+    ambiguous = np.zeros((n, len(markers)), bool)
+    cost = np.zeros((n, len(markers)))
+    for _ in range(2):  # first with body proportions, then with the clip's own lengths
+        out = rows.copy()
+        for g in order:
+            names = groups[g]
+            cols = [markers.index(x) for x in names]
+            anchors = {
+                m: out[:, i, :2]
+                for i, m in enumerate(markers)
+                if m not in names and np.isfinite(out[:, i, 0]).any()
+            }
+            b = blobs[g]
+            hip = anchors.get("hip")
+            if hip is not None and not {"hip", "shoulder"} & set(names):
+                d = np.linalg.norm(b[..., :2] - hip[:, None, :], axis=-1)
+                b = _drop(b, d > reach)
+                score = d
+            else:
+                area = b[..., 2]
+                score = np.abs(np.log(area / np.nanmedian(area)))
+            b = _keep_most_plausible(b, score)
+            labels = label_group(b[..., :2], names, model, anchors=anchors)
+            picked = np.take_along_axis(
+                b, np.maximum(labels.index, 0)[..., None].repeat(width, -1), axis=1
+            )
+            picked[labels.index < 0] = np.nan
+            out[:, cols] = picked
+            ambiguous[:, cols] = labels.ambiguous[:, None]
+            cost[:, cols] = labels.cost[:, None]
+        labelled = {m: out[:, i, :2] for i, m in enumerate(markers)}
+        model = _refined(model, labelled, fps)
+    return ClipLabels(
+        rows=out, ambiguous=ambiguous, cost=cost, model=model, distractors=distractors
+    )

@@ -11,7 +11,9 @@ core is grown from the pixel of most coverage over ``threshold`` of it (8-connec
 so a neighbouring disc of the same colour is left out), widened by a rim of
 ``rim_px`` pixels, and the centre weighted by the coverage (relative to the seed's)
 less ``floor``. A window is a disc only if it holds a pixel of the disc's HSV
-membership (hue, saturation, brightness) >= 0.6.
+membership (hue, saturation, brightness) >= 0.5. Gaps up to ``bridge_px`` wide inside
+the core are bridged, so a fast disc split into sub-frame copies over the shutter is
+one measurement at mid-exposure.
 """
 
 from __future__ import annotations
@@ -46,10 +48,12 @@ def _membership(r: float, g: float, b: float, hue0, hue_tol, sat_min, val_min) -
         hue += 360.0
     dh = abs(0.5 * hue - hue0)
     dh = min(dh, 180.0 - dh)
-    w_hue = min(max(1.25 - dh / hue_tol, 0.0), 1.0)
-    # markers are vivid: full weight from sat_min + 70 up, none below sat_min
-    w_sat = min(max((sat - sat_min) / 70.0, 0.0), 1.0)
-    w_val = min(max((hi - val_min) / 60.0, 0.0), 1.0)
+    # full weight within 60 % of the tolerance, none beyond it (a footage's own
+    # rendering of a colour may sit several units off the nominal hue)
+    w_hue = min(max((hue_tol - dh) / (0.4 * hue_tol), 0.0), 1.0)
+    # markers are vivid: full weight from sat_min + 40 up, none below sat_min
+    w_sat = min(max((sat - sat_min) / 40.0, 0.0), 1.0)
+    w_val = min(max((hi - val_min) / 40.0, 0.0), 1.0)
     return w_hue * w_sat * w_val
 
 
@@ -73,6 +77,7 @@ def refine_blobs(
     floor: float,
     min_area: int,
     rim_px: int,
+    bridge_px: int,
 ) -> np.ndarray:
     """Centres of the candidate blobs of one frame.
 
@@ -82,13 +87,17 @@ def refine_blobs(
     windows : (k, 8) int64, see :data:`WINDOW_COLUMNS`
     colours : (k, 4) float, each window's colour, see :data:`COLOUR_COLUMNS`
 
+    bridge_px : gaps up to this wide inside a disc's core are bridged (the sub-frame
+        copies of a fast disc, smeared over the shutter, make one measurement)
+
     Returns
     -------
-    (k, 4) float: ``u, v`` (px, pixel centres at integers), core area (px) and peak
-    membership; a row of NaN where the window holds no disc.
+    (k, 5) float: ``u, v`` (px, pixel centres at integers), core area (px), peak
+    membership and the core's hue (OpenCV units, 0..180); a row of NaN where the
+    window holds no disc.
     """
     k = windows.shape[0]
-    out = np.full((k, 4), np.nan)
+    out = np.full((k, 5), np.nan)
     for i in range(k):
         y0, y1, x0, x1 = windows[i, 0], windows[i, 1], windows[i, 2], windows[i, 3]
         hh, ww = y1 - y0, x1 - x0
@@ -117,7 +126,7 @@ def refine_blobs(
                 peak = max(peak, member)
                 if cover[y, x] > ref:
                     ref, sy, sx = cover[y, x], y, x
-        if peak < 0.6 or ref <= 0.0:
+        if peak < 0.5 or ref <= 0.0:
             continue
         # the core: pixels of over ``threshold`` of the seed's colour, 8-connected to it
         core = np.zeros((hh, ww), np.uint8)
@@ -129,8 +138,8 @@ def refine_blobs(
             top -= 1
             cy, cx = stack[top, 0], stack[top, 1]
             area += 1
-            for ny in range(max(cy - 1, 0), min(cy + 2, hh)):
-                for nx in range(max(cx - 1, 0), min(cx + 2, ww)):
+            for ny in range(max(cy - 1 - bridge_px, 0), min(cy + 2 + bridge_px, hh)):
+                for nx in range(max(cx - 1 - bridge_px, 0), min(cx + 2 + bridge_px, ww)):
                     if core[ny, nx] == 0 and cover[ny, nx] > threshold * ref:
                         core[ny, nx] = 1
                         stack[top, 0], stack[top, 1] = ny, nx
@@ -146,7 +155,7 @@ def refine_blobs(
                         max(y - rim_px, 0) : y + rim_px + 1, max(x - rim_px, 0) : x + rim_px + 1
                     ] = 1
         # the centroid over it, weighted by coverage above the floor
-        s0 = s_u = s_v = 0.0
+        s0 = s_u = s_v = s_c1 = s_c2 = 0.0
         for y in range(hh):
             for x in range(ww):
                 wgt = min(cover[y, x] / ref, 1.0) - floor
@@ -154,9 +163,15 @@ def refine_blobs(
                     s0 += wgt
                     s_u += wgt * x
                     s_v += wgt * y
+                    if core[y, x]:
+                        px = frame[y0 + y, x0 + x]
+                        r, g, b = float(px[0]), float(px[1]), float(px[2])
+                        s_c1 += wgt * (r - 0.5 * (g + b))
+                        s_c2 += wgt * 0.8660254037844386 * (g - b)
         if s0 > 0.0:
             out[i, 0] = x0 + s_u / s0
             out[i, 1] = y0 + s_v / s0
             out[i, 2] = area
             out[i, 3] = peak
+            out[i, 4] = (np.degrees(np.arctan2(s_c2, s_c1)) % 360.0) / 2.0
     return out

@@ -30,7 +30,7 @@ from .aruco import detect_tags, make_detector
 from .calibrate import undistort_pixels
 from .config import TrackConfig
 from .detect import ColourModel, detect_markers
-from .label import GroupTracker
+from .label import label_clip
 from .overlay import write_overlay
 from .postprocess import fill_gaps, ground_line, hampel, to_world
 
@@ -56,21 +56,20 @@ def label_video(
         )
         for rgb in groups
     ]
-    trackers: dict[str, GroupTracker] | None = None  # made at the first frame
-    times, tracks = [], []
+    times: list[float] = []
+    tag_rows: list[np.ndarray] = []
+    dets: dict[str, list[np.ndarray]] = {str(rgb): [] for rgb in groups}
     t0 = time.perf_counter()
 
-    def label(t, found) -> None:
-        dets, tags = found
+    def collect(t, found) -> None:
+        colours, tags = found
         row = np.full((len(MARKERS), 3), np.nan)  # u, v, blob area
         for name, tag in tags.items():
             row[MARKERS.index(name)] = tag
-        for rgb, names in groups.items():
-            pos = trackers[str(rgb)].update(dets[str(rgb)][:, :3])
-            for j, name in enumerate(names):
-                row[MARKERS.index(name)] = pos[j]
+        for key in dets:
+            dets[key].append(colours[key])
         times.append(t)
-        tracks.append(row)
+        tag_rows.append(row)
         if progress is not None:
             progress(1)
 
@@ -88,36 +87,46 @@ def label_video(
         return colours, tags
 
     # conversion to RGB and detection (PyAV, OpenCV and the compiled refinement release
-    # the GIL) run in two threads while frames are decoded; results are labelled in
+    # the GIL) run in two threads while frames are decoded; results are collected in
     # frame order, a bounded number in flight
     pending: deque = deque()
     with ThreadPoolExecutor(max_workers=2) as pool:
         for t, frame in iter_decoded(video):
-            if trackers is None:
-                scale = max(frame.height, frame.width) / 960.0
-                coast = int(0.25 * (meta["fps"] or 30))
-                trackers = {
-                    str(rgb): GroupTracker(names, gate_px=18.0 * scale, coast_frames=coast)
-                    for rgb, names in groups.items()
-                }
             pending.append((t, pool.submit(detect, frame)))
             while len(pending) > 8 or (pending and pending[0][1].done()):
                 t_done, fut = pending.popleft()
-                label(t_done, fut.result())
+                collect(t_done, fut.result())
         while pending:
             t_done, fut = pending.popleft()
-            label(t_done, fut.result())
-    t_detect = time.perf_counter() - t0  # decoding, detection and labelling together
+            collect(t_done, fut.result())
+    t_detect = time.perf_counter() - t0  # decoding and detection together
     if not times:
         raise BadInput(f"{video}: the video has no frames")
-    uv = np.asarray(tracks)
+    known = np.asarray(tag_rows)
+    if not np.isfinite(known[..., 0]).any() and not any(len(d) for f in dets.values() for d in f):
+        raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
+    fps = 1.0 / np.median(np.diff(times)) if len(times) > 1 else (meta["fps"] or 30.0)
+    t1 = time.perf_counter()
+    labels = label_clip(
+        dets,
+        {str(rgb): names for rgb, names in groups.items()},
+        markers=MARKERS,
+        fps=fps,
+        known=known,
+    )
+    t_label = time.perf_counter() - t1
+    uv = labels.rows
     seen = np.isfinite(uv[..., 0])
     if not seen.any():
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
     never = [m for i, m in enumerate(MARKERS) if seen[:, i].mean() < 0.2]
     if len(never) > 4:
         raise BadInput(f"{video}: too few markers to label ({', '.join(never)} barely seen)")
-    return np.asarray(times), uv, {"label_s": t_detect, "video": meta}
+    return (
+        np.asarray(times),
+        uv,
+        {"detect_s": t_detect, "label_s": t_label, "video": meta, "labels": labels},
+    )
 
 
 def track_video(
@@ -240,7 +249,8 @@ def track_video(
         "events_s": events,
         "knee_flexion_peak_deg": {s: float(clinical[f"knee_flexion_{s}"].max()) for s in "lr"},
         "timings_s": {
-            "decode_detect_label": info["label_s"],
+            "decode_detect": info["detect_s"],
+            "label": info["label_s"],
             "overlay": t_overlay,
             "total": time.perf_counter() - t_start,
         },

@@ -1,0 +1,276 @@
+"""Marker labels from the body's rigid structure, decided over the whole clip.
+
+Per colour group and frame, every assignment of the frame's blobs to the group's
+markers ("not seen" allowed for any marker) is scored by how well it fits the body:
+the segment lengths (shoulder–hip, hip–knee, knee–ankle and the rigid ankle–heel–toe
+triangle), the triangle's handedness in the walking direction and the trunk's
+uprightness; markers of groups labelled before (the hip, for the knees) enter
+through their lengths to this group's. The best hypotheses of every frame are
+chained by dynamic programming (Viterbi) with a motion-continuity cost, so one
+ambiguous frame cannot flip the frames after it, and a frame is *ambiguous* when a
+differently labelled hypothesis comes within :data:`AMBIGUOUS_MARGIN` of the best
+path through it (min-marginals from the forward and backward passes).
+
+Lengths start from body proportions scaled by the trunk (Winter's fractions) with
+wide tolerances and are then re-estimated from the clip's own labels (median, MAD);
+a second pass labels with them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from itertools import combinations, permutations
+
+import numpy as np
+
+from ..skeleton import ANKLE_ALONG_FOOT_FRACTION, ANKLE_HEIGHT_FRACTION, LENGTH_FRACTIONS
+
+MAX_BLOBS = 7  # blobs per group and frame considered (the most plausible ones)
+TOP_STATES = 32  # hypotheses per frame kept for the dynamic programme
+MISS_COST = 6.0  # a marker reported "not seen" (in squared standard deviations)
+TERM_CAP = 16.0  # a violated length costs at most this (robust to one bad blob)
+STEP_CAP = 9.0  # a jump between frames costs at most this
+AMBIGUOUS_MARGIN = 4.0
+CHUNK_FRAMES = 256
+
+
+def role(name: str) -> str:
+    """``"knee_l"`` -> ``"knee"``."""
+    return name.split("_")[0]
+
+
+def side(name: str) -> str:
+    return name.split("_")[1] if "_" in name else ""
+
+
+def structure_pairs(names) -> list[tuple[str, str]]:
+    """The rigid pairs among ``names``: each segment's two markers and the foot triangle."""
+    have = set(names)
+    pairs = [("shoulder", "hip")]
+    for s in ("l", "r"):
+        pairs += [
+            ("hip", f"knee_{s}"),
+            (f"knee_{s}", f"ankle_{s}"),
+            (f"ankle_{s}", f"heel_{s}"),
+            (f"ankle_{s}", f"toe_{s}"),
+            (f"heel_{s}", f"toe_{s}"),
+        ]
+    return [(a, b) for a, b in pairs if a in have and b in have]
+
+
+def prior_lengths_px(trunk_px: float) -> dict[tuple[str, str], float]:
+    """Pair lengths from body proportions, scaled so that shoulder–hip is ``trunk_px``."""
+    unit = trunk_px / LENGTH_FRACTIONS["trunk"]  # px per body height
+    foot = LENGTH_FRACTIONS["foot"] * unit
+    ankle_x = ANKLE_ALONG_FOOT_FRACTION * foot
+    ankle_y = ANKLE_HEIGHT_FRACTION * unit
+    out = {("shoulder", "hip"): trunk_px}
+    for s in ("l", "r"):
+        out[("hip", f"knee_{s}")] = LENGTH_FRACTIONS["thigh"] * unit
+        out[(f"knee_{s}", f"ankle_{s}")] = LENGTH_FRACTIONS["shank"] * unit
+        out[(f"ankle_{s}", f"heel_{s}")] = float(np.hypot(ankle_x, ankle_y))
+        out[(f"ankle_{s}", f"toe_{s}")] = float(np.hypot(foot - ankle_x, ankle_y))
+        out[(f"heel_{s}", f"toe_{s}")] = foot
+    return out
+
+
+@dataclass(frozen=True)
+class StructureModel:
+    """What the labelling knows of the body in the image.
+
+    ``lengths_px`` / ``sigma_px``: per marker pair, its distance and tolerance;
+    ``handedness``: the sign of ``(toe − heel) × (ankle − heel)`` in image
+    coordinates (−1 walking towards +u, +1 towards −u, 0 not yet known);
+    ``step_px``: per marker name, the scale of its frame-to-frame motion.
+    """
+
+    lengths_px: dict
+    sigma_px: dict
+    handedness: int = 0
+    step_px: dict | None = None
+    upright_tol_rad: float = 0.5
+
+
+@cache
+def hypotheses(n_blobs: int, n_markers: int) -> np.ndarray:
+    """Every injective assignment of up to ``n_blobs`` blobs to ``n_markers`` markers.
+
+    Returns ``(h, n_markers)`` int, a blob index per marker or −1 (not seen).
+    """
+    rows = []
+    options = list(range(n_blobs))
+    for n_seen in range(n_markers + 1):
+        for seen in _subsets(n_markers, n_seen):
+            for blobs in permutations(options, n_seen):
+                row = [-1] * n_markers
+                for j, b in zip(seen, blobs, strict=True):
+                    row[j] = b
+                rows.append(row)
+    return np.asarray(rows, dtype=np.int64).reshape(-1, n_markers)
+
+
+def _subsets(n: int, k: int):
+    return combinations(range(n), k)
+
+
+def _positions(blobs: np.ndarray, hyp: np.ndarray) -> np.ndarray:
+    """``(f, K, 2)`` blobs and ``(h, m)`` hypotheses -> ``(f, h, m, 2)`` positions (NaN unseen)."""
+    padded = np.concatenate([blobs, np.full((len(blobs), 1, 2), np.nan)], axis=1)
+    return padded[:, np.where(hyp < 0, blobs.shape[1], hyp)]
+
+
+def _length_cost(d: np.ndarray, length: float, sigma: float) -> np.ndarray:
+    z2 = ((d - length) / sigma) ** 2
+    return np.where(np.isfinite(z2), np.minimum(z2, TERM_CAP), 0.0)
+
+
+def unary_costs(
+    blobs: np.ndarray,
+    names: list[str],
+    model: StructureModel,
+    *,
+    anchors: dict[str, np.ndarray],
+    hyp: np.ndarray,
+) -> np.ndarray:
+    """Structure cost of every hypothesis in every frame.
+
+    Parameters
+    ----------
+    blobs : (f, K, 2) float, px; NaN rows pad frames with fewer blobs
+    anchors : name -> (f, 2) float, px; markers labelled before (NaN unseen)
+    hyp : (h, m) int, from :func:`hypotheses`
+
+    Returns
+    -------
+    (f, h) float; ``inf`` where a hypothesis uses a padding row.
+    """
+    pos = _positions(blobs, hyp)
+    seen = hyp >= 0
+    cost = MISS_COST * (~seen).sum(axis=1)[None, :].astype(float)
+    used_pad = np.isnan(pos[..., 0]) & seen[None]
+    cost = np.where(used_pad.any(axis=-1), np.inf, cost)
+    index = {n: j for j, n in enumerate(names)}
+    point = {n: pos[:, :, j] for n, j in index.items()}
+    point.update({n: a[:, None, :] for n, a in anchors.items() if n not in index})
+    for a, b in structure_pairs(list(point)):
+        if a not in index and b not in index:
+            continue
+        d = np.linalg.norm(point[a] - point[b], axis=-1)
+        cost = cost + _length_cost(d, model.lengths_px[(a, b)], model.sigma_px[(a, b)])
+    if "shoulder" in point and "hip" in point and ({"shoulder", "hip"} & set(index)):
+        du = point["shoulder"][..., 0] - point["hip"][..., 0]
+        dv = point["hip"][..., 1] - point["shoulder"][..., 1]  # up is +
+        tilt = np.arctan2(np.abs(du), dv)
+        term = np.minimum((tilt / model.upright_tol_rad) ** 2, TERM_CAP)
+        cost = cost + np.where(np.isfinite(term), term, 0.0)
+    if model.handedness:
+        for s in ("l", "r"):
+            h, t, k = (f"heel_{s}", f"toe_{s}", f"ankle_{s}")
+            if not ({h, t, k} <= set(point) and {h, t, k} & set(index)):
+                continue
+            ht, hk = point[t] - point[h], point[k] - point[h]
+            cross = ht[..., 0] * hk[..., 1] - ht[..., 1] * hk[..., 0]
+            wrong = np.sign(cross) == -model.handedness
+            cost = cost + np.where(wrong, TERM_CAP, 0.0)
+    return cost
+
+
+def _step_costs(prev: np.ndarray, cur: np.ndarray, step_px: np.ndarray) -> np.ndarray:
+    """``(M, m, 2)`` and ``(M', m, 2)`` positions -> ``(M, M')`` continuity cost."""
+    d = np.linalg.norm(cur[None, :, :, :] - prev[:, None, :, :], axis=-1)
+    z2 = np.minimum((d / step_px[None, None, :]) ** 2, STEP_CAP)
+    return np.where(np.isfinite(z2), z2, 0.0).sum(axis=-1)
+
+
+@dataclass(frozen=True)
+class GroupLabels:
+    """The labelling of one group through a clip.
+
+    ``index``: (n_frames, m) int, the blob each marker took (−1 not seen);
+    ``cost``: (n_frames,) the chosen hypothesis's structure cost;
+    ``margin``: (n_frames,) how much worse the best differently labelled hypothesis is.
+    """
+
+    index: np.ndarray
+    cost: np.ndarray
+    margin: np.ndarray
+
+    @property
+    def ambiguous(self) -> np.ndarray:
+        return self.margin < AMBIGUOUS_MARGIN
+
+
+def label_group(
+    blobs: np.ndarray,
+    names: list[str],
+    model: StructureModel,
+    *,
+    anchors: dict[str, np.ndarray] | None = None,
+) -> GroupLabels:
+    """Label one colour group through the clip.
+
+    Parameters
+    ----------
+    blobs : (n_frames, K, 2) float, px; NaN rows pad frames with fewer blobs
+    names : the group's marker names
+    anchors : name -> (n_frames, 2) float, px; markers labelled before
+    """
+    anchors = anchors or {}
+    n, k = blobs.shape[:2]
+    m = len(names)
+    hyp = hypotheses(k, m)
+    n_keep = min(TOP_STATES, len(hyp))
+    states = np.empty((n, n_keep), np.int64)
+    unary = np.empty((n, n_keep))
+    for a in range(0, n, CHUNK_FRAMES):
+        sl = slice(a, min(n, a + CHUNK_FRAMES))
+        costs = unary_costs(
+            blobs[sl], names, model, anchors={x: v[sl] for x, v in anchors.items()}, hyp=hyp
+        )
+        top = np.argpartition(costs, n_keep - 1, axis=1)[:, :n_keep]
+        states[sl] = top
+        unary[sl] = np.take_along_axis(costs, top, axis=1)
+    step = np.asarray([(model.step_px or {}).get(x, np.inf) for x in names], dtype=float)
+    padded = np.concatenate([blobs, np.full((n, 1, 2), np.nan)], axis=1)
+    chosen_idx = np.where(hyp < 0, k, hyp)
+
+    def state_pos(t: int) -> np.ndarray:
+        return padded[t][chosen_idx[states[t]]]  # (M, m, 2)
+
+    # forward: alpha[t, s] the best cost of a path ending in state s at frame t
+    alpha = np.empty_like(unary)
+    back = np.zeros((n, n_keep), np.int64)
+    alpha[0] = unary[0]
+    trans = []
+    prev = state_pos(0)
+    for t in range(1, n):
+        cur = state_pos(t)
+        tc = _step_costs(prev, cur, step) if np.isfinite(step).any() else 0.0
+        tc = np.broadcast_to(tc, (n_keep, n_keep))
+        trans.append(tc)
+        total = alpha[t - 1][:, None] + tc
+        back[t] = np.argmin(total, axis=0)
+        alpha[t] = unary[t] + total[back[t], np.arange(n_keep)]
+        prev = cur
+    # backward: beta[t, s] the best cost from state s at t to the clip's end
+    beta = np.zeros_like(unary)
+    for t in range(n - 2, -1, -1):
+        beta[t] = np.min(trans[t] + (unary[t + 1] + beta[t + 1])[None, :], axis=1)
+    path = np.empty(n, np.int64)
+    path[-1] = int(np.argmin(alpha[-1]))
+    for t in range(n - 1, 0, -1):
+        path[t - 1] = back[t, path[t]]
+    best = states[np.arange(n), path]
+    index = hyp[best]
+    # min-marginals: a differently labelled state (some marker on another blob)
+    marginal = alpha + beta
+    best_total = marginal[np.arange(n), path]
+    alt = hyp[states]  # (n, M, m)
+    differs = ((alt != index[:, None, :]) & (alt >= 0) & (index[:, None, :] >= 0)).any(axis=-1)
+    rival = np.where(differs, marginal, np.inf).min(axis=1)
+    return GroupLabels(
+        index=index,
+        cost=unary[np.arange(n), path],
+        margin=rival - best_total,
+    )
