@@ -68,6 +68,9 @@ def gait_phases(
     threshold_m: float = 0.02,
     max_slip_mps: float = 0.8,
     min_frames: int = 3,
+    rest_m: dict[str, float] | None = None,
+    heel_slip_gated: bool = False,
+    heel_threshold_m: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-foot contact and the gait phase of each frame.
 
@@ -81,6 +84,18 @@ def gait_phases(
     threshold_m : float
         A sole point lower than this above the ground is in contact; the toe must
         also slide slower than ``max_slip_mps`` over the ground (or treadmill belt).
+    rest_m : dict sole point name -> float, optional
+        Each sole point's own resting height above ``ground_m`` (from
+        :func:`rest_heights_m`: markers sit at different heights on the shoe, and a
+        far foot seen in perspective rests higher in the image); heights are taken
+        from there.
+    heel_slip_gated : bool
+        The heel too must be still to touch (for footage whose swing heel skims the
+        floor; its strike is then the frame it stops).
+    heel_threshold_m : float, optional
+        The heel's own threshold (default ``threshold_m``): measured from its resting
+        height it can be tight, while a toe marker at the shoe's tip rises as the
+        foot rolls over the toes before it leaves.
 
     Returns
     -------
@@ -94,11 +109,13 @@ def gait_phases(
     """
     belt = belt_speed_mps(points, time_s, ground_m=ground_m, threshold_m=threshold_m)
 
-    def contact_of(name: str, *, gated: bool) -> np.ndarray:
+    rest_m = rest_m or {}
+
+    def contact_of(name: str, *, gated: bool, threshold: float) -> np.ndarray:
         slip = _still_speed_mps(points[name][:, 0], time_s, belt) if gated else None
         return point_contact(
-            points[name][:, 1] - ground_m,
-            threshold_m=threshold_m,
+            points[name][:, 1] - ground_m - rest_m.get(name, 0.0),
+            threshold_m=threshold,
             min_frames=min_frames,
             slip_mps=slip,
             max_slip_mps=max_slip_mps,
@@ -106,8 +123,12 @@ def gait_phases(
 
     # The heel lands fast (it is still sliding at strike): height alone; the toe
     # skims the floor in mid-swing: height and slip.
-    heel = {s: contact_of(f"heel_{s}", gated=False) for s in SIDES}
-    toe = {s: contact_of(f"toe_{s}", gated=True) for s in SIDES}
+    heel_threshold = threshold_m if heel_threshold_m is None else heel_threshold_m
+    heel = {
+        s: contact_of(f"heel_{s}", gated=heel_slip_gated, threshold=heel_threshold)
+        for s in SIDES
+    }
+    toe = {s: contact_of(f"toe_{s}", gated=True, threshold=threshold_m) for s in SIDES}
     contact = np.stack([heel[s] | toe[s] for s in SIDES], axis=-1).astype(np.int8)
     n = contact.shape[0]
     phase = np.full(n, "DS", dtype="<U2")
@@ -123,6 +144,34 @@ def gait_phases(
         phase[landing] = "L"
         phase[take_off] = "TO"
     return contact, phase
+
+
+def rest_heights_m(
+    points: dict[str, np.ndarray],
+    time_s: np.ndarray,
+    *,
+    ground_m: float = 0.0,
+    still_mps: float = 0.1,
+) -> dict[str, float]:
+    """Each sole point's resting height above ``ground_m``: ``heel_l`` ... ``toe_r`` -> m.
+
+    The median height of the point's still frames (slower than ``still_mps`` over the
+    ground or belt) among its lowest 40 %; 0 where it is never still and low.
+    """
+    belt = belt_speed_mps(points, time_s, ground_m=ground_m, threshold_m=0.03)
+    out = {}
+    for side in SIDES:
+        for part in ("heel", "toe"):
+            name = f"{part}_{side}"
+            h = points[name][:, 1] - ground_m
+            speed = np.abs(_still_speed_mps(points[name][:, 0], time_s, belt))
+            ok = np.isfinite(h) & np.isfinite(speed)
+            if ok.sum() < 5:
+                out[name] = 0.0
+                continue
+            rest = ok & (h <= np.quantile(h[ok], 0.4)) & (speed < still_mps)
+            out[name] = float(np.median(h[rest])) if rest.sum() >= 3 else 0.0
+    return out
 
 
 def _still_speed_mps(x_m: np.ndarray, time_s: np.ndarray, belt_mps: float) -> np.ndarray:

@@ -28,6 +28,9 @@ class TrackConfig:
     cutoff_hz: float = 6.0
     max_gap_s: float = 0.25
     contact_threshold_m: float = 0.02
+    # the heel from its own resting height: about three times a tracked marker's noise
+    # (0.5 px at ~200 px/m)
+    heel_contact_threshold_m: float = 0.008
     min_area_px: int = 6
     min_visible_fraction: float = 0.6  # of a marker's usual blob area, else not measured
     aruco_dictionary: str = "DICT_4X4_50"
@@ -68,6 +71,7 @@ def read_track_config(path: str | os.PathLike | None) -> TrackConfig:
         "cutoff_hz",
         "max_gap_s",
         "contact_threshold_m",
+        "heel_contact_threshold_m",
         "min_area_px",
         "min_visible_fraction",
         "aruco",

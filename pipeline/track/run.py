@@ -22,7 +22,7 @@ from ..filters import lowpass_record, zero_lag_lowpass
 from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
 from ..motion import Motion, clinical_angles_deg, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
-from ..phases import gait_events, gait_phases
+from ..phases import gait_events, gait_phases, rest_heights_m
 from ..render.video import iter_decoded, probe_video
 from ..skeleton import MARKERS, Skeleton
 from ..trc import write_trc
@@ -193,8 +193,16 @@ def track_video(
         tuple(v / px_per_m for v in sk_px.ankle_in_foot_m),
     )
     motion = Motion(time_s=time_s - time_s[0], hip_xy_m=hip, angles_rad=angles, skeleton=skeleton)
+    # each sole point's contact from its own resting height (markers sit at different
+    # heights on the shoe; the far foot rests higher in the image), and only while still
+    pts = motion.points()
     contact, phase = gait_phases(
-        motion.points(), motion.time_s, threshold_m=config.contact_threshold_m
+        pts,
+        motion.time_s,
+        threshold_m=config.contact_threshold_m,
+        rest_m=rest_heights_m(pts, motion.time_s),
+        heel_slip_gated=True,
+        heel_threshold_m=config.heel_contact_threshold_m,
     )
     events = gait_events(motion.time_s, contact)
     source = {"kind": "video", "path": str(video), "mirrored": mirrored}
