@@ -125,8 +125,7 @@ def gait_phases(
     # skims the floor in mid-swing: height and slip.
     heel_threshold = threshold_m if heel_threshold_m is None else heel_threshold_m
     heel = {
-        s: contact_of(f"heel_{s}", gated=heel_slip_gated, threshold=heel_threshold)
-        for s in SIDES
+        s: contact_of(f"heel_{s}", gated=heel_slip_gated, threshold=heel_threshold) for s in SIDES
     }
     toe = {s: contact_of(f"toe_{s}", gated=True, threshold=threshold_m) for s in SIDES}
     contact = np.stack([heel[s] | toe[s] for s in SIDES], axis=-1).astype(np.int8)

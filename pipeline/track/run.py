@@ -32,6 +32,7 @@ from .config import TrackConfig
 from .detect import ColourModel, detect_markers
 from .label import label_clip
 from .overlay import write_overlay
+from .rigid_fill import fill_from_skeleton
 from .postprocess import fill_gaps, ground_line, hampel, to_world
 
 
@@ -115,7 +116,7 @@ def label_video(
         known=known,
     )
     t_label = time.perf_counter() - t1
-    uv = labels.rows
+    uv = _off_border(labels.rows, width=meta["width"], height=meta["height"])
     seen = np.isfinite(uv[..., 0])
     if not seen.any():
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
@@ -153,12 +154,15 @@ def track_video(
     partial = area < config.min_visible_fraction * typical[None]
     uv_raw = np.where(partial[..., None], np.nan, uv_raw[..., :2])
     uv = np.stack([hampel(uv_raw[:, i]) for i in range(len(MARKERS))], axis=1)
+    # what the skeleton places first (rigid foot, two-link leg), then splines
+    uv, rigid = fill_from_skeleton(uv, time_s, max_gap_s=config.max_gap_s)
     status = np.empty((n, len(MARKERS)), np.int8)
     long_gaps = {}
     for i, name in enumerate(MARKERS):
         uv[:, i], status[:, i], gaps = fill_gaps(uv[:, i], time_s, max_gap_s=config.max_gap_s)
         if gaps:
             long_gaps[name] = gaps
+    status[rigid] = FILLED
     # world geometry uses undistorted pixels (markers.csv keeps the source frame's)
     uv_geo = undistort_pixels(uv, lens) if lens and "camera_matrix" in lens else uv
     pts_px = {m: uv_geo[:, i] for i, m in enumerate(MARKERS)}
@@ -265,6 +269,17 @@ def track_video(
     }
     write_text_atomic(out / "track_report.json", json.dumps(report, indent=2) + "\n")
     return report
+
+
+def _off_border(rows: np.ndarray, *, width: int, height: int) -> np.ndarray:
+    """``rows`` (u, v, area, ...) less the discs cut by the image's border (their
+    centroid is pulled inwards): NaN where the disc's radius reaches past the edge."""
+    radius = np.sqrt(np.nan_to_num(rows[..., 2], nan=0.0) / np.pi) + 1.0
+    u, v = rows[..., 0], rows[..., 1]
+    cut = (u < radius) | (v < radius) | (u > width - 1 - radius) | (v > height - 1 - radius)
+    out = rows.copy()
+    out[cut] = np.nan
+    return out
 
 
 def _fill_nan(p: np.ndarray) -> np.ndarray:

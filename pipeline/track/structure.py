@@ -32,6 +32,7 @@ MISS_COST = 6.0  # a marker reported "not seen" (in squared standard deviations)
 TERM_CAP = 16.0  # a violated length costs at most this (robust to one bad blob)
 STEP_CAP = 9.0  # a jump between frames costs at most this
 AMBIGUOUS_MARGIN = 4.0
+LEAST_REACH = 0.65  # of the straight leg: the hip's least distance to a foot marker
 CHUNK_FRAMES = 256
 
 
@@ -90,6 +91,19 @@ class StructureModel:
     handedness: int = 0
     step_px: dict | None = None
     upright_tol_rad: float = 0.5
+
+    def least_distances_px(self) -> dict[tuple[str, str], float]:
+        """Pairs that never come closer than this: the hip and a leg's ankle, heel and
+        toe (a walking knee bends less than 90 deg, so the hip–ankle distance stays
+        over 0.65 of the straight leg's)."""
+        out = {}
+        for s in ("l", "r"):
+            thigh = self.lengths_px.get(("hip", f"knee_{s}"))
+            shank = self.lengths_px.get((f"knee_{s}", f"ankle_{s}"))
+            if thigh and shank:
+                for p in ("ankle", "heel", "toe"):
+                    out[("hip", f"{p}_{s}")] = LEAST_REACH * (thigh + shank)
+        return out
 
 
 @cache
@@ -158,6 +172,12 @@ def unary_costs(
             continue
         d = np.linalg.norm(point[a] - point[b], axis=-1)
         cost = cost + _length_cost(d, model.lengths_px[(a, b)], model.sigma_px[(a, b)])
+    for (a, b), least in model.least_distances_px().items():
+        if a in point and b in point and ({a, b} & set(index)):
+            d = np.linalg.norm(point[a] - point[b], axis=-1)
+            sigma = model.sigma_px[("hip", f"knee_{side(b)}")]
+            z2 = (np.maximum(least - d, 0.0) / sigma) ** 2
+            cost = cost + np.where(np.isfinite(z2), np.minimum(z2, TERM_CAP), 0.0)
     if "shoulder" in point and "hip" in point and ({"shoulder", "hip"} & set(index)):
         du = point["shoulder"][..., 0] - point["hip"][..., 0]
         dv = point["hip"][..., 1] - point["shoulder"][..., 1]  # up is +
