@@ -314,6 +314,8 @@ def cmd_track(args) -> int:
         f"{report['scale_px_per_m']:.1f} px/m, {gaps} gap(s) longer than "
         f"{config.max_gap_s:g} s left open; see track_report.json"
     )
+    if report["quality"]["warning"]:
+        print(f"rotosynth track: warning: {report['quality']['warning']}", file=sys.stderr)
     return 0
 
 

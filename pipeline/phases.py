@@ -151,11 +151,14 @@ def rest_heights_m(
     *,
     ground_m: float = 0.0,
     still_mps: float = 0.1,
+    max_rest_m: float = 0.05,
 ) -> dict[str, float]:
     """Each sole point's resting height above ``ground_m``: ``heel_l`` ... ``toe_r`` -> m.
 
     The median height of the point's still frames (slower than ``still_mps`` over the
-    ground or belt) among its lowest 40 %; 0 where it is never still and low.
+    ground or belt) among its lowest 40 %; 0 where it is never still and low, or
+    where that height is over ``max_rest_m`` (a marker on a shoe sits within a few
+    centimetres of the sole: a point still higher up is a foot held in the air).
     """
     belt = belt_speed_mps(points, time_s, ground_m=ground_m, threshold_m=0.03)
     out = {}
@@ -169,7 +172,8 @@ def rest_heights_m(
                 out[name] = 0.0
                 continue
             rest = ok & (h <= np.quantile(h[ok], 0.4)) & (speed < still_mps)
-            out[name] = float(np.median(h[rest])) if rest.sum() >= 3 else 0.0
+            level = float(np.median(h[rest])) if rest.sum() >= 3 else 0.0
+            out[name] = level if abs(level) <= max_rest_m else 0.0
     return out
 
 

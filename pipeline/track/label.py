@@ -38,12 +38,15 @@ class ClipLabels:
     marker took, NaN where not seen; ``ambiguous``: (n_frames, n_markers) bool, a
     differently labelled hypothesis came close; ``cost``: (n_frames, n_markers) the
     structure cost of the frame's labels in the marker's group (squared standard
-    deviations); ``model``: the structure the labels were fitted to;
+    deviations); ``margin``: (n_frames, n_markers) how much worse (same units) the
+    best differently labelled hypothesis of the group is (inf for tagged markers);
+    ``model``: the structure the labels were fitted to;
     ``distractors``: blobs set aside, per group.
     """
 
     rows: np.ndarray
     ambiguous: np.ndarray
+    margin: np.ndarray
     cost: np.ndarray
     model: StructureModel
     distractors: dict
@@ -177,8 +180,10 @@ def label_clip(
         b = pad_detections(dets[g], width)
         area = b[..., 2]
         big = area > MAX_AREA_RATIO * np.nanmedian(area) if np.isfinite(area).any() else area > 0
+        # a fixed object: still while the group's own markers are all seen moving
+        # (a standing leg is still too, with no moving blobs to take its place)
         still = still_blobs(b, fps=fps)
-        moving = (np.isfinite(b[..., 0]) & ~still).any(axis=1)
+        moving = (np.isfinite(b[..., 0]) & ~still & ~big).sum(axis=1) >= len(groups[g])
         drop = big | (still & moving[:, None]) | off_colour(b)
         distractors[g] = int(drop.sum())
         blobs[g] = _drop(b, drop)
@@ -199,6 +204,7 @@ def label_clip(
         prior[p] for p in (("hip", "knee_l"), ("knee_l", "ankle_l"), ("heel_l", "toe_l"))
     )
     ambiguous = np.zeros((n, len(markers)), bool)
+    margin = np.full((n, len(markers)), np.inf)
     cost = np.zeros((n, len(markers)))
     for _ in range(2):  # first with body proportions, then with the clip's own lengths
         out = rows.copy()
@@ -227,9 +233,15 @@ def label_clip(
             picked[labels.index < 0] = np.nan
             out[:, cols] = picked
             ambiguous[:, cols] = labels.ambiguous[:, None]
+            margin[:, cols] = labels.margin[:, None]
             cost[:, cols] = labels.cost[:, None]
         labelled = {m: out[:, i, :2] for i, m in enumerate(markers)}
         model = _refined(model, labelled, fps)
     return ClipLabels(
-        rows=out, ambiguous=ambiguous, cost=cost, model=model, distractors=distractors
+        rows=out,
+        ambiguous=ambiguous,
+        margin=margin,
+        cost=cost,
+        model=model,
+        distractors=distractors,
     )

@@ -10,6 +10,8 @@ bend. Only what the skeleton determines is filled; the rest is left to the gap f
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from ..skeleton import MARKERS, SIDES
@@ -126,7 +128,7 @@ def _within_gap(known: np.ndarray, time_s: np.ndarray, max_gap_s: float) -> np.n
     """Frames inside a run of unknowns no longer than ``max_gap_s``, bounded both sides."""
     out = np.zeros(len(known), bool)
     idx = np.flatnonzero(known)
-    for a, b in zip(idx[:-1], idx[1:], strict=True):
+    for a, b in itertools.pairwise(idx):
         if b - a > 1 and time_s[b] - time_s[a] <= max_gap_s + 1e-9:
             out[a + 1 : b] = True
     return out

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_text_atomic
+from ..csvtable import format_rows
 from ..errors import BadInput
 from ..filters import lowpass_record, zero_lag_lowpass
 from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
@@ -32,8 +33,8 @@ from .config import TrackConfig
 from .detect import ColourModel, detect_markers
 from .label import label_clip
 from .overlay import write_overlay
-from .rigid_fill import fill_from_skeleton
 from .postprocess import fill_gaps, ground_line, hampel, to_world
+from .rigid_fill import fill_from_skeleton
 
 
 def _groups(config: TrackConfig) -> dict[tuple, list[str]]:
@@ -122,7 +123,10 @@ def label_video(
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
     never = [m for i, m in enumerate(MARKERS) if seen[:, i].mean() < 0.2]
     if len(never) > 4:
-        raise BadInput(f"{video}: too few markers to label ({', '.join(never)} barely seen)")
+        raise BadInput(
+            f"{video}: no markers of the configured colours found for {', '.join(never)} "
+            "(in under 20 % of the frames)"
+        )
     return (
         np.asarray(times),
         uv,
@@ -230,7 +234,19 @@ def track_video(
         xy_m=np.where(status[..., None] == MISSING, np.nan, xy),
         status=status,
     )
+    labels = info["labels"]
+    confidence = np.where(
+        status == MEASURED, 1.0 - np.exp(-np.nan_to_num(labels.margin, posinf=1e9) / 4.0), 0.0
+    )
     write_markers(out / "markers.csv", table)
+    write_text_atomic(
+        out / "track_quality.csv",
+        format_rows(
+            ["frame", "time_s", *(f"{m}_conf" for m in MARKERS)],
+            [np.arange(n), motion.time_s, *confidence.T],
+            [".0f", ".6f", *([".3f"] * len(MARKERS))],
+        ),
+    )
     write_trc(out / "markers.trc", names=MARKERS, time_s=motion.time_s, xyz_m=table.xy_m)
     write_motion(out / "motion.csv", motion)
     clinical = clinical_angles_deg(motion)
@@ -260,6 +276,7 @@ def track_video(
         "segment_lengths_m": dict(skeleton.segment_lengths_m),
         "events_s": events,
         "knee_flexion_peak_deg": {s: float(clinical[f"knee_flexion_{s}"].max()) for s in "lr"},
+        "quality": _quality(labels, status),
         "timings_s": {
             "decode_detect": info["detect_s"],
             "label": info["label_s"],
@@ -269,6 +286,41 @@ def track_video(
     }
     write_text_atomic(out / "track_report.json", json.dumps(report, indent=2) + "\n")
     return report
+
+
+AMBIGUOUS_WARN_FRACTION = 0.05
+LOW_MEASURED_FRACTION = 0.8
+
+
+def _quality(labels, status: np.ndarray) -> dict:
+    """What the labelling is sure of: ambiguous frames per marker, the measured
+    fraction of each marker over the frames it was found in at all, the structure's
+    fitted lengths and residual tolerances (px), and the distractors set aside."""
+    n = len(status)
+    amb = labels.ambiguous & (status == MEASURED)
+    frac = {m: float((status[:, i] == MEASURED).mean()) for i, m in enumerate(MARKERS)}
+    amb_frac = float(amb.any(axis=1).mean()) if n else 0.0
+    low = [m for m, f in frac.items() if f < LOW_MEASURED_FRACTION]
+    warning = []
+    if amb_frac > AMBIGUOUS_WARN_FRACTION:
+        warning.append(f"labels ambiguous in {100 * amb_frac:.0f} % of frames")
+    if low:
+        warning.append(
+            "measured in under 80 % of frames: "
+            + ", ".join(f"{m} ({100 * frac[m]:.0f} %)" for m in low)
+        )
+    return {
+        "warning": "; ".join(warning),
+        "ambiguous_frames": {m: int(amb[:, i].sum()) for i, m in enumerate(MARKERS)},
+        "ambiguous_fraction": amb_frac,
+        "measured_fraction": frac,
+        "structure_px": {
+            f"{a}-{b}": {"length": round(v, 2), "sigma": round(labels.model.sigma_px[(a, b)], 2)}
+            for (a, b), v in labels.model.lengths_px.items()
+        },
+        "foot_handedness": labels.model.handedness,
+        "distractor_blobs": labels.distractors,
+    }
 
 
 def _off_border(rows: np.ndarray, *, width: int, height: int) -> np.ndarray:

@@ -23,6 +23,7 @@ from functools import cache
 from itertools import combinations, permutations
 
 import numpy as np
+from numba import njit
 
 from ..skeleton import ANKLE_ALONG_FOOT_FRACTION, ANKLE_HEIGHT_FRACTION, LENGTH_FRACTIONS
 
@@ -196,11 +197,52 @@ def unary_costs(
     return cost
 
 
-def _step_costs(prev: np.ndarray, cur: np.ndarray, step_px: np.ndarray) -> np.ndarray:
-    """``(M, m, 2)`` and ``(M', m, 2)`` positions -> ``(M, M')`` continuity cost."""
-    d = np.linalg.norm(cur[None, :, :, :] - prev[:, None, :, :], axis=-1)
-    z2 = np.minimum((d / step_px[None, None, :]) ** 2, STEP_CAP)
-    return np.where(np.isfinite(z2), z2, 0.0).sum(axis=-1)
+@njit(cache=True)
+def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray):
+    """Best path and min-marginals over ``(n, M)`` states with ``(n, M, m, 2)`` positions.
+
+    The step cost of a marker seen in both frames is its squared move over
+    ``step_px`` (capped at ``STEP_CAP``). Returns the path ``(n,)`` and the
+    min-marginal cost of every state ``(n, M)`` (best total through it).
+    """
+    n, n_states, m = pos.shape[0], pos.shape[1], pos.shape[2]
+    alpha = np.empty((n, n_states))
+    beta = np.zeros((n, n_states))
+    back = np.zeros((n, n_states), np.int64)
+    alpha[0] = unary[0]
+
+    def step(t0, a, b):
+        total = 0.0
+        for j in range(m):
+            du = pos[t0 + 1, b, j, 0] - pos[t0, a, j, 0]
+            dv = pos[t0 + 1, b, j, 1] - pos[t0, a, j, 1]
+            z2 = (du * du + dv * dv) / (step_px[j] * step_px[j])
+            if z2 == z2:  # both seen
+                total += min(z2, STEP_CAP)
+        return total
+
+    for t in range(1, n):
+        for b in range(n_states):
+            best, arg = np.inf, 0
+            for a in range(n_states):
+                c = alpha[t - 1, a] + step(t - 1, a, b)
+                if c < best:
+                    best, arg = c, a
+            alpha[t, b] = unary[t, b] + best
+            back[t, b] = arg
+    for t in range(n - 2, -1, -1):
+        for a in range(n_states):
+            best = np.inf
+            for b in range(n_states):
+                c = step(t, a, b) + unary[t + 1, b] + beta[t + 1, b]
+                if c < best:
+                    best = c
+            beta[t, a] = best
+    path = np.empty(n, np.int64)
+    path[n - 1] = np.argmin(alpha[n - 1])
+    for t in range(n - 1, 0, -1):
+        path[t - 1] = back[t, path[t]]
+    return path, alpha + beta
 
 
 @dataclass(frozen=True)
@@ -238,57 +280,47 @@ def label_group(
     """
     anchors = anchors or {}
     n, k = blobs.shape[:2]
+    # each frame's blobs packed (seen ones first), mapped back at the end
+    packing = np.argsort(~np.isfinite(blobs[..., 0]), axis=1, kind="stable")
+    blobs = np.take_along_axis(blobs, packing[..., None], axis=1)
     m = len(names)
     hyp = hypotheses(k, m)
     n_keep = min(TOP_STATES, len(hyp))
-    states = np.empty((n, n_keep), np.int64)
-    unary = np.empty((n, n_keep))
-    for a in range(0, n, CHUNK_FRAMES):
-        sl = slice(a, min(n, a + CHUNK_FRAMES))
-        costs = unary_costs(
-            blobs[sl], names, model, anchors={x: v[sl] for x, v in anchors.items()}, hyp=hyp
-        )
-        top = np.argpartition(costs, n_keep - 1, axis=1)[:, :n_keep]
-        states[sl] = top
-        unary[sl] = np.take_along_axis(costs, top, axis=1)
+    states = np.zeros((n, n_keep), np.int64)
+    unary = np.full((n, n_keep), np.inf)
+    # frames are scored only on the hypotheses their own blobs allow
+    n_blobs = np.isfinite(blobs[..., 0]).sum(axis=1)
+    top_index = hyp.max(axis=1)
+    for kk in np.unique(n_blobs):
+        rows = np.flatnonzero(top_index < kk)
+        frames = np.flatnonzero(n_blobs == kk)
+        keep = min(n_keep, len(rows))
+        for a in range(0, len(frames), CHUNK_FRAMES):
+            fr = frames[a : a + CHUNK_FRAMES]
+            costs = unary_costs(
+                blobs[fr, : max(kk, 1)],
+                names,
+                model,
+                anchors={x: v[fr] for x, v in anchors.items()},
+                hyp=hyp[rows],
+            )
+            top = np.argpartition(costs, keep - 1, axis=1)[:, :keep]
+            states[fr, :keep] = rows[top]
+            unary[fr, :keep] = np.take_along_axis(costs, top, axis=1)
     step = np.asarray([(model.step_px or {}).get(x, np.inf) for x in names], dtype=float)
     padded = np.concatenate([blobs, np.full((n, 1, 2), np.nan)], axis=1)
-    chosen_idx = np.where(hyp < 0, k, hyp)
-
-    def state_pos(t: int) -> np.ndarray:
-        return padded[t][chosen_idx[states[t]]]  # (M, m, 2)
-
-    # forward: alpha[t, s] the best cost of a path ending in state s at frame t
-    alpha = np.empty_like(unary)
-    back = np.zeros((n, n_keep), np.int64)
-    alpha[0] = unary[0]
-    trans = []
-    prev = state_pos(0)
-    for t in range(1, n):
-        cur = state_pos(t)
-        tc = _step_costs(prev, cur, step) if np.isfinite(step).any() else 0.0
-        tc = np.broadcast_to(tc, (n_keep, n_keep))
-        trans.append(tc)
-        total = alpha[t - 1][:, None] + tc
-        back[t] = np.argmin(total, axis=0)
-        alpha[t] = unary[t] + total[back[t], np.arange(n_keep)]
-        prev = cur
-    # backward: beta[t, s] the best cost from state s at t to the clip's end
-    beta = np.zeros_like(unary)
-    for t in range(n - 2, -1, -1):
-        beta[t] = np.min(trans[t] + (unary[t + 1] + beta[t + 1])[None, :], axis=1)
-    path = np.empty(n, np.int64)
-    path[-1] = int(np.argmin(alpha[-1]))
-    for t in range(n - 1, 0, -1):
-        path[t - 1] = back[t, path[t]]
+    chosen = np.where(hyp < 0, k, hyp)[states]  # (n, M, m)
+    pos = np.take_along_axis(padded[:, None, :, :], chosen[..., None], axis=2)
+    # unused state slots (fewer hypotheses than slots) are never chosen
+    path, marginal = _viterbi(np.where(np.isfinite(unary), unary, 1e12), pos, step)
     best = states[np.arange(n), path]
     index = hyp[best]
-    # min-marginals: a differently labelled state (some marker on another blob)
-    marginal = alpha + beta
     best_total = marginal[np.arange(n), path]
     alt = hyp[states]  # (n, M, m)
     differs = ((alt != index[:, None, :]) & (alt >= 0) & (index[:, None, :] >= 0)).any(axis=-1)
+    differs &= np.isfinite(unary)
     rival = np.where(differs, marginal, np.inf).min(axis=1)
+    index = np.where(index >= 0, np.take_along_axis(packing, np.maximum(index, 0), axis=1), -1)
     return GroupLabels(
         index=index,
         cost=unary[np.arange(n), path],

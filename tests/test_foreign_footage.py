@@ -1,0 +1,81 @@
+"""Tracking on footage from a camera the project did not write (``../shared/footage/``).
+
+Each film is tracked with the defaults and scored by the footage's own scorer against
+its truth. The bounds are the issue's aims where they are met and the measured figure
+where they are not (README, "Tracking on foreign footage"); skipped without
+``../shared/footage``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+
+from pipeline.cli import main
+
+from .conftest import REPO
+
+FOOTAGE = REPO.parent / "shared" / "footage"
+
+AIMS = {
+    "visible_reported_fraction": 0.97,
+    "marker_rms_px": 0.5,
+    "marker_p99_px": 1.5,
+    "swap_frames": 0,
+    "filled_rms_px": 3.0,
+    "angle_rms_deg_max": 1.0,
+    "event_err_max_frames": 2.0,
+}
+# where an aim is not met yet: the measured figure (README)
+MEASURED = {
+    "foreign_walk": {"marker_p99_px": 1.65, "angle_rms_deg_max": 2.0},
+    "foreign_treadmill_clutter": {},
+    "foreign_lens_depth": {
+        "marker_p99_px": 1.8,
+        "angle_rms_deg_max": 4.7,  # the far thigh's parallax (no correction yet)
+        "event_err_max_frames": 3.0,
+    },
+    "foreign_rtl30": {
+        "visible_reported_fraction": 0.86,
+        "marker_rms_px": 5.3,
+        "marker_p99_px": 14.0,
+        "swap_frames": 23,
+        "filled_rms_px": 27.0,
+        "angle_rms_deg_max": 24.0,
+    },
+}
+
+
+def _scorer():
+    spec = importlib.util.spec_from_file_location("score_track", FOOTAGE / "score_track.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.score
+
+
+@pytest.mark.parametrize("clip", sorted(MEASURED))
+def test_foreign_film_against_truth(clip, tmp_path, capsys):
+    video = FOOTAGE / f"{clip}.mp4"
+    if not video.is_file():
+        pytest.skip("../shared/footage not present")
+    out = tmp_path / clip
+    assert main(["track", str(video), "-o", str(out), "--height-m", "1.75", "--no-overlay"]) == 0
+    warning = capsys.readouterr().err
+    figures = _scorer()(out, str(video) + ".truth.json")
+    bounds = {**AIMS, **MEASURED[clip]}
+    assert figures["visible_reported_fraction"] >= bounds["visible_reported_fraction"]
+    for key in AIMS:
+        if key != "visible_reported_fraction":
+            assert figures[key] <= bounds[key], (key, figures[key])
+    truth = json.loads((FOOTAGE / f"{clip}.mp4.truth.json").read_text())
+    report = json.loads((out / "track_report.json").read_text())
+    mirrored = report["direction"].startswith("right-to-left")
+    assert mirrored == (truth["direction"] == "rtl")
+    # the tracker says so when its labels are unsure; it is quiet when they are sure
+    assert bool(warning.strip()) == bool(report["quality"]["warning"])
+    if clip == "foreign_rtl30":
+        assert "ambiguous" in report["quality"]["warning"]
+    else:
+        assert report["quality"]["ambiguous_fraction"] <= 0.05
