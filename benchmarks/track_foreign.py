@@ -11,7 +11,6 @@ RMS (deg) and the worst event error (frames), then the tracker's own warning.
 from __future__ import annotations
 
 import importlib.util
-import json
 import sys
 import tempfile
 from pathlib import Path
@@ -43,7 +42,6 @@ def main() -> int:
                 f"{r['angle_rms_deg_max']:.2f} ({worst}) | {r['event_err_max_frames']:.0f} | "
                 f"{report['quality']['warning'] or '-'}"
             )
-            json.dumps(r)
     return 0
 
 
