@@ -129,15 +129,89 @@ def _subsets(n: int, k: int):
     return combinations(range(n), k)
 
 
-def _positions(blobs: np.ndarray, hyp: np.ndarray) -> np.ndarray:
-    """``(f, K, 2)`` blobs and ``(h, m)`` hypotheses -> ``(f, h, m, 2)`` positions (NaN unseen)."""
-    padded = np.concatenate([blobs, np.full((len(blobs), 1, 2), np.nan)], axis=1)
-    return padded[:, np.where(hyp < 0, blobs.shape[1], hyp)]
+LENGTH, LEAST, UPRIGHT, HANDED = 0, 1, 2, 3  # kinds of structure term
 
 
-def _length_cost(d: np.ndarray, length: float, sigma: float) -> np.ndarray:
-    z2 = ((d - length) / sigma) ** 2
-    return np.where(np.isfinite(z2), np.minimum(z2, TERM_CAP), 0.0)
+def structure_terms(
+    names: list[str], anchor_names: list[str], model: StructureModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """The terms scoring a group: ``(T, 4)`` int (kind and up to three points: the
+    group's markers ``0..m-1``, then the anchors) and ``(T, 2)`` float parameters
+    (length and tolerance; tolerance; handedness sign)."""
+    index = {n: j for j, n in enumerate(names)}
+    index.update({n: len(names) + j for j, n in enumerate(anchor_names) if n not in index})
+    own = set(names)
+    terms, params = [], []
+    for a, b in structure_pairs(list(index)):
+        if {a, b} & own:
+            terms.append((LENGTH, index[a], index[b], -1))
+            params.append((model.lengths_px[(a, b)], model.sigma_px[(a, b)]))
+    for (a, b), least in model.least_distances_px().items():
+        if a in index and b in index and {a, b} & own:
+            terms.append((LEAST, index[a], index[b], -1))
+            params.append((least, model.sigma_px[("hip", f"knee_{side(b)}")]))
+    if {"shoulder", "hip"} <= set(index) and {"shoulder", "hip"} & own:
+        terms.append((UPRIGHT, index["shoulder"], index["hip"], -1))
+        params.append((0.0, model.upright_tol_rad))
+    if model.handedness:
+        for s in ("l", "r"):
+            trio = (f"heel_{s}", f"toe_{s}", f"ankle_{s}")
+            if set(trio) <= set(index) and set(trio) & own:
+                terms.append((HANDED, *(index[x] for x in trio)))
+                params.append((float(model.handedness), 0.0))
+    return np.asarray(terms, np.int64).reshape(-1, 4), np.asarray(params, float).reshape(-1, 2)
+
+
+@njit(cache=True)
+def _unary_kernel(blobs, anchors, hyp, terms, params, miss_cost, cap):
+    """``(f, h)`` structure costs; see :func:`unary_costs` and :func:`structure_terms`."""
+    n, h, m = blobs.shape[0], hyp.shape[0], hyp.shape[1]
+    out = np.empty((n, h))
+    pts = np.empty((m + anchors.shape[1], 2))  # the group's markers, then the anchors
+    for t in range(n):
+        for a in range(anchors.shape[1]):
+            pts[m + a, 0] = anchors[t, a, 0]
+            pts[m + a, 1] = anchors[t, a, 1]
+        for i in range(h):
+            cost = 0.0
+            for j in range(m):
+                b = hyp[i, j]
+                if b < 0:
+                    cost += miss_cost
+                    pts[j, 0] = np.nan
+                    pts[j, 1] = np.nan
+                else:
+                    pts[j, 0] = blobs[t, b, 0]
+                    pts[j, 1] = blobs[t, b, 1]
+                    if blobs[t, b, 0] != blobs[t, b, 0]:
+                        cost = np.inf
+            for k in range(terms.shape[0]):
+                kind, p, q = terms[k, 0], terms[k, 1], terms[k, 2]
+                au, av, bu, bv = pts[p, 0], pts[p, 1], pts[q, 0], pts[q, 1]
+                if au != au or bu != bu:
+                    continue
+                if kind == LENGTH:
+                    d = np.sqrt((au - bu) ** 2 + (av - bv) ** 2)
+                    z = (d - params[k, 0]) / params[k, 1]
+                    cost += min(z * z, cap)
+                elif kind == LEAST:
+                    d = np.sqrt((au - bu) ** 2 + (av - bv) ** 2)
+                    z = max(params[k, 0] - d, 0.0) / params[k, 1]
+                    cost += min(z * z, cap)
+                elif kind == UPRIGHT:
+                    # p: shoulder, q: hip; image v grows downwards
+                    z = np.arctan2(abs(au - bu), bv - av) / params[k, 1]
+                    cost += min(z * z, cap)
+                else:
+                    r = terms[k, 3]
+                    cu, cv = pts[r, 0], pts[r, 1]
+                    if cu != cu:
+                        continue
+                    cross = (bu - au) * (cv - av) - (bv - av) * (cu - au)
+                    if cross * params[k, 0] < 0.0:
+                        cost += cap
+            out[t, i] = cost
+    return out
 
 
 def unary_costs(
@@ -158,43 +232,25 @@ def unary_costs(
 
     Returns
     -------
-    (f, h) float; ``inf`` where a hypothesis uses a padding row.
+    (f, h) float, squared standard deviations; ``inf`` where a hypothesis uses a
+    padding row.
     """
-    pos = _positions(blobs, hyp)
-    seen = hyp >= 0
-    cost = MISS_COST * (~seen).sum(axis=1)[None, :].astype(float)
-    used_pad = np.isnan(pos[..., 0]) & seen[None]
-    cost = np.where(used_pad.any(axis=-1), np.inf, cost)
-    index = {n: j for j, n in enumerate(names)}
-    point = {n: pos[:, :, j] for n, j in index.items()}
-    point.update({n: a[:, None, :] for n, a in anchors.items() if n not in index})
-    for a, b in structure_pairs(list(point)):
-        if a not in index and b not in index:
-            continue
-        d = np.linalg.norm(point[a] - point[b], axis=-1)
-        cost = cost + _length_cost(d, model.lengths_px[(a, b)], model.sigma_px[(a, b)])
-    for (a, b), least in model.least_distances_px().items():
-        if a in point and b in point and ({a, b} & set(index)):
-            d = np.linalg.norm(point[a] - point[b], axis=-1)
-            sigma = model.sigma_px[("hip", f"knee_{side(b)}")]
-            z2 = (np.maximum(least - d, 0.0) / sigma) ** 2
-            cost = cost + np.where(np.isfinite(z2), np.minimum(z2, TERM_CAP), 0.0)
-    if "shoulder" in point and "hip" in point and ({"shoulder", "hip"} & set(index)):
-        du = point["shoulder"][..., 0] - point["hip"][..., 0]
-        dv = point["hip"][..., 1] - point["shoulder"][..., 1]  # up is +
-        tilt = np.arctan2(np.abs(du), dv)
-        term = np.minimum((tilt / model.upright_tol_rad) ** 2, TERM_CAP)
-        cost = cost + np.where(np.isfinite(term), term, 0.0)
-    if model.handedness:
-        for s in ("l", "r"):
-            h, t, k = (f"heel_{s}", f"toe_{s}", f"ankle_{s}")
-            if not ({h, t, k} <= set(point) and {h, t, k} & set(index)):
-                continue
-            ht, hk = point[t] - point[h], point[k] - point[h]
-            cross = ht[..., 0] * hk[..., 1] - ht[..., 1] * hk[..., 0]
-            wrong = np.sign(cross) == -model.handedness
-            cost = cost + np.where(wrong, TERM_CAP, 0.0)
-    return cost
+    anchor_names = [a for a in anchors if a not in names]
+    terms, params = structure_terms(names, anchor_names, model)
+    stacked = (
+        np.stack([anchors[a] for a in anchor_names], axis=1)
+        if anchor_names
+        else np.zeros((len(blobs), 0, 2))
+    )
+    return _unary_kernel(
+        np.ascontiguousarray(blobs, dtype=float),
+        np.ascontiguousarray(stacked, dtype=float),
+        np.ascontiguousarray(hyp),
+        terms,
+        params,
+        MISS_COST,
+        TERM_CAP,
+    )
 
 
 @njit(cache=True)
@@ -209,23 +265,22 @@ def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray):
     alpha = np.empty((n, n_states))
     beta = np.zeros((n, n_states))
     back = np.zeros((n, n_states), np.int64)
+    trans = np.empty((max(n - 1, 1), n_states, n_states), np.float32)
+    inv2 = 1.0 / (step_px * step_px)
     alpha[0] = unary[0]
-
-    def step(t0, a, b):
-        total = 0.0
-        for j in range(m):
-            du = pos[t0 + 1, b, j, 0] - pos[t0, a, j, 0]
-            dv = pos[t0 + 1, b, j, 1] - pos[t0, a, j, 1]
-            z2 = (du * du + dv * dv) / (step_px[j] * step_px[j])
-            if z2 == z2:  # both seen
-                total += min(z2, STEP_CAP)
-        return total
-
     for t in range(1, n):
         for b in range(n_states):
             best, arg = np.inf, 0
             for a in range(n_states):
-                c = alpha[t - 1, a] + step(t - 1, a, b)
+                c = 0.0
+                for j in range(m):
+                    du = pos[t, b, j, 0] - pos[t - 1, a, j, 0]
+                    dv = pos[t, b, j, 1] - pos[t - 1, a, j, 1]
+                    z2 = (du * du + dv * dv) * inv2[j]
+                    if z2 == z2:  # both seen
+                        c += min(z2, STEP_CAP)
+                trans[t - 1, a, b] = c
+                c += alpha[t - 1, a]
                 if c < best:
                     best, arg = c, a
             alpha[t, b] = unary[t, b] + best
@@ -234,7 +289,7 @@ def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray):
         for a in range(n_states):
             best = np.inf
             for b in range(n_states):
-                c = step(t, a, b) + unary[t + 1, b] + beta[t + 1, b]
+                c = trans[t, a, b] + unary[t + 1, b] + beta[t + 1, b]
                 if c < best:
                     best = c
             beta[t, a] = best
