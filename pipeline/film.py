@@ -25,6 +25,7 @@ import numpy as np
 from scipy import ndimage
 
 from .atomic import write_text_atomic
+from .film_variation import FilmLook
 from .markers_io import FILLED, MEASURED, MarkerTable, write_markers
 from .motion import Motion, forward_kinematics
 from .motion_io import write_motion
@@ -163,9 +164,14 @@ def film_motion(
     video_path: str | os.PathLike,
     *,
     options: FilmOptions = FilmOptions(),
+    look: FilmLook | None = None,
     progress=None,
 ) -> dict:
-    """Film ``motion`` to ``video_path`` and write its truth files beside it."""
+    """Film ``motion`` to ``video_path`` and write its truth files beside it.
+
+    ``look``: another camera's colour rendering, clothing and background objects
+    (:mod:`.film_variation`); default: DESIGN.md's colours on a plain backdrop.
+    """
     motion = prepare_motion(motion, options.walk)
     fps = options.fps or motion.fps
     n = int(np.floor((motion.time_s[-1] - motion.time_s[0]) * fps + 1e-9)) + 1
@@ -193,6 +199,22 @@ def film_motion(
     light = lighting_field(options.width, options.height, depth=options.lighting, seed=options.seed)
     rng = np.random.default_rng(options.seed)
     style = replace(FILM_STYLE, marker_diameter_frac=options.marker_diameter_frac)
+    if look is not None:
+        style = replace(style, marker_colours=dict(look.marker_rgb))
+        if look.clothing_rgb is not None:
+            near, far, trunk = look.clothing_rgb
+            style = replace(style, near_rgb=near, far_rgb=far, joint_rgb=near, trunk_rgb=trunk)
+    # background objects painted over the backdrop, behind the figure: where a
+    # frame's pixel is the bare backdrop's
+    bare, boxes = None, []
+    if look is not None and look.objects:
+        bare = renderer.render(
+            view, np.zeros((0, 11), "f4"), ground_y_m=motion.ground_height_m, treads=treads
+        ).astype(np.float32)
+        painted = look.backdrop(bare)
+        boxes = look.object_boxes(options.width, options.height)
+    if look is not None:
+        light = light * look.response(options.width, options.height)
     offsets = (
         (
             np.linspace(-0.5, 0.5, options.blur_subframes)
@@ -220,9 +242,14 @@ def film_motion(
                     rows = np.asarray(
                         figure_rows(frame, sk, near_side=near_side, style=style), "f4"
                     )
-                    acc += renderer.render(
+                    sub = renderer.render(
                         view, rows, ground_y_m=motion.ground_height_m, treads=treads
-                    )
+                    ).astype(np.float32)
+                    for y0, y1, x0, x1 in boxes:
+                        here = sub[y0:y1, x0:x1]
+                        still = np.abs(here - bare[y0:y1, x0:x1]).max(axis=-1) < 1.0
+                        here[still] = painted[y0:y1, x0:x1][still]
+                    acc += sub
                     if j == len(offsets) // 2:
                         mid_rows = rows
                         mid = frame

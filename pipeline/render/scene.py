@@ -29,6 +29,7 @@ class FigureStyle:
     joints: bool = True
     alpha: float = 1.0
     marker_diameter_frac: float = 0.0  # > 0 draws the coloured disc markers (virtual camera)
+    marker_colours: dict | None = None  # marker name -> RGB 0..255 (default: DESIGN.md's)
 
     def radius(self, kind: str, height_m: float) -> float:
         frac = self.radius_frac or {"trunk": 0.075, "thigh": 0.042, "shank": 0.033, "foot": 0.020}
@@ -125,7 +126,11 @@ def figure_rows(
             )
         )
     if style.marker_diameter_frac > 0:
-        rows.extend(marker_rows(points, skeleton, near_side=near_side, style=style))
+        rows.extend(
+            marker_rows(
+                points, skeleton, near_side=near_side, style=style, colours=style.marker_colours
+            )
+        )
     return rows
 
 

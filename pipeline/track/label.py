@@ -23,7 +23,9 @@ from .structure import (
     structure_pairs,
 )
 
-MAX_AREA_RATIO = 8.0  # a blob larger than this times the group's median is no disc
+MAX_AREA_RATIO = 4.0  # a blob over this times the clip's disc area is no disc (a streak
+# of three diameters is about 3 times a disc)
+DISC_AREA_LOG_TOL = 0.5  # blobs within a factor e^0.5 of the disc area look like discs
 STILL_PX = 1.0  # a blob that stays within this ...
 STILL_OFFSETS_S = (0.4, 0.8)  # ... this long before and after is a fixed object
 HUE_SPREAD_MIN = 8.0  # hue units (OpenCV) a disc may stray from its group's usual hue
@@ -89,16 +91,20 @@ def still_blobs(blobs: np.ndarray, *, fps: float) -> np.ndarray:
     return (hits == tried[:, None]) & (tried[:, None] >= 3) & np.isfinite(blobs[..., 0])
 
 
-def off_colour(blobs: np.ndarray) -> np.ndarray:
-    """``(n, K)`` bool: blobs whose hue (column 4) is far from the group's usual hue,
-    the clip's own rendering of the marker colour (the median over its blobs)."""
-    if blobs.shape[-1] < 5 or not np.isfinite(blobs[..., 4]).any():
+def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
+    """``(n, K)`` bool: blobs whose hue (column 4) is far from the clip's own rendering
+    of the marker colour: the median over the group's labelled discs ``(n, m, c)``."""
+    if blobs.shape[-1] < 5 or not np.isfinite(labelled[..., 4]).any():
         return np.zeros(blobs.shape[:2], bool)
-    angle = np.radians(2.0 * blobs[..., 4])
-    centre = np.arctan2(np.nanmedian(np.sin(angle)), np.nanmedian(np.cos(angle)))
-    dh = np.degrees(np.abs(np.angle(np.exp(1j * (angle - centre))))) / 2.0
-    mad = 1.4826 * np.nanmedian(dh)
-    return dh > max(HUE_SPREAD_MIN, 4.0 * mad)
+
+    def offset(h, centre):
+        a = np.radians(2.0 * h)
+        return np.degrees(np.abs(np.angle(np.exp(1j * (a - centre))))) / 2.0
+
+    ref = np.radians(2.0 * labelled[..., 4])
+    centre = np.arctan2(np.nanmedian(np.sin(ref)), np.nanmedian(np.cos(ref)))
+    mad = 1.4826 * np.nanmedian(offset(labelled[..., 4], centre))
+    return offset(blobs[..., 4], centre) > max(HUE_SPREAD_MIN, 4.0 * mad)
 
 
 def _keep_most_plausible(blobs: np.ndarray, score: np.ndarray) -> np.ndarray:
@@ -176,22 +182,27 @@ def label_clip(
         rows[..., : known.shape[-1]] = known
     order = sorted(groups, key=lambda g: not ({"hip", "shoulder"} & set(groups[g])))
     blobs, distractors = {}, {}
+    padded = {g: pad_detections(dets[g], width) for g in order}
+    # every marker is a disc of one size: the clip's typical blob, over all colours
+    areas = np.concatenate([b[..., 2].ravel() for b in padded.values()])
+    disc_area = float(np.nanmedian(areas)) if np.isfinite(areas).any() else np.nan
     for g in order:
-        b = pad_detections(dets[g], width)
+        b = padded[g]
         area = b[..., 2]
-        big = area > MAX_AREA_RATIO * np.nanmedian(area) if np.isfinite(area).any() else area > 0
+        big = area > MAX_AREA_RATIO * disc_area
         # a fixed object: still while the group's own markers are all seen moving
         # (a standing leg is still too, with no moving blobs to take its place)
         still = still_blobs(b, fps=fps)
         moving = (np.isfinite(b[..., 0]) & ~still & ~big).sum(axis=1) >= len(groups[g])
-        drop = big | (still & moving[:, None]) | off_colour(b)
+        drop = big | (still & moving[:, None])
         distractors[g] = int(drop.sum())
         blobs[g] = _drop(b, drop)
     # the trunk's length sets the scale of the first pass
     trunk_px = None
     tg = next((g for g in order if {"shoulder", "hip"} <= set(groups[g])), None)
     if tg is not None:
-        trunk_px = _trunk_length_px(blobs[tg])
+        disc_like = np.abs(np.log(blobs[tg][..., 2] / disc_area)) < DISC_AREA_LOG_TOL
+        trunk_px = _trunk_length_px(_drop(blobs[tg], ~disc_like))
     else:
         s, h = (rows[:, markers.index(m), :2] for m in ("shoulder", "hip"))
         d = np.linalg.norm(s - h, axis=-1)
@@ -237,6 +248,12 @@ def label_clip(
             cost[:, cols] = labels.cost[:, None]
         labelled = {m: out[:, i, :2] for i, m in enumerate(markers)}
         model = _refined(model, labelled, fps)
+        # the clip's own rendering of each colour, from the discs labelled so far
+        for g in order:
+            cols = [markers.index(x) for x in groups[g]]
+            off = off_colour(blobs[g], out[:, cols])
+            distractors[g] += int(off.sum())
+            blobs[g] = _drop(blobs[g], off)
     return ClipLabels(
         rows=out,
         ambiguous=ambiguous,
