@@ -30,6 +30,7 @@ from ..skeleton import ANKLE_ALONG_FOOT_FRACTION, ANKLE_HEIGHT_FRACTION, LENGTH_
 MAX_BLOBS = 7  # blobs per group and frame considered (the most plausible ones)
 TOP_STATES = 32  # hypotheses per frame kept for the dynamic programme
 MISS_COST = 6.0  # a marker reported "not seen" (in squared standard deviations)
+PAIR_BONUS = 2.0  # what a segment length that holds is worth against one unchecked
 TERM_CAP = 16.0  # a violated length costs at most this (robust to one bad blob)
 STEP_CAP = 9.0  # a jump between frames costs at most this
 AMBIGUOUS_MARGIN = 4.0
@@ -163,7 +164,7 @@ def structure_terms(
 
 
 @njit(cache=True)
-def _unary_kernel(blobs, anchors, hyp, terms, params, miss_cost, cap):
+def _unary_kernel(blobs, anchors, hyp, terms, params, miss_cost, cap, pair_bonus):
     """``(f, h)`` structure costs; see :func:`unary_costs` and :func:`structure_terms`."""
     n, h, m = blobs.shape[0], hyp.shape[0], hyp.shape[1]
     out = np.empty((n, h))
@@ -191,9 +192,12 @@ def _unary_kernel(blobs, anchors, hyp, terms, params, miss_cost, cap):
                 if au != au or bu != bu:
                     continue
                 if kind == LENGTH:
+                    # a length that holds verifies the pair: it scores below a pair
+                    # left unchecked (so a blob at a marker's place on the body wins
+                    # over the same blob taken for a marker it constrains nothing of)
                     d = np.sqrt((au - bu) ** 2 + (av - bv) ** 2)
                     z = (d - params[k, 0]) / params[k, 1]
-                    cost += min(z * z, cap)
+                    cost += min(z * z, cap) - pair_bonus
                 elif kind == LEAST:
                     d = np.sqrt((au - bu) ** 2 + (av - bv) ** 2)
                     z = max(params[k, 0] - d, 0.0) / params[k, 1]
@@ -250,6 +254,7 @@ def unary_costs(
         params,
         MISS_COST,
         TERM_CAP,
+        PAIR_BONUS,
     )
 
 
