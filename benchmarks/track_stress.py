@@ -18,6 +18,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
+from pipeline.errors import BadInput
 from pipeline.film_variation import film_random_clip
 from pipeline.motion_io import read_motion
 from pipeline.track import track_video
@@ -45,9 +46,15 @@ def main() -> None:
     keys = ("measured", "rms", "p99", "identity_frames", "filled", "angle", "event_frames")
     print("seed | clip | " + " | ".join(keys))
     worst = {k: None for k in keys}
+    refused = 0
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.first_seed, args.first_seed + args.clips):
-            about, s = stress_clip(seed, Path(tmp), seconds=args.seconds)
+            try:
+                about, s = stress_clip(seed, Path(tmp), seconds=args.seconds)
+            except BadInput as exc:  # a refusal is a figure too: the clip failed
+                print(f"{seed} | refused: {exc}", flush=True)
+                refused += 1
+                continue
             print(
                 f"{seed} | {' '.join(str(v) for v in about.values())} | "
                 + " | ".join(f"{s[k]:.3f}" if isinstance(s[k], float) else str(s[k]) for k in keys),
@@ -57,6 +64,7 @@ def main() -> None:
                 bad = min if k == "measured" else max
                 worst[k] = s[k] if worst[k] is None else bad(worst[k], s[k])
     print("worst | | " + " | ".join(f"{worst[k]:.3f}" for k in keys))
+    print(f"refused: {refused} of {args.clips}")
 
 
 if __name__ == "__main__":

@@ -96,11 +96,18 @@ def cmd_render(args) -> int:
 
 
 def cmd_film(args) -> int:
-    from .film import FilmOptions, film_motion
+    from .film import FilmOptions
     from .motion_io import read_motion
 
     motion = read_motion(args.motion)
     w, h = args.size
+    look = None
+    if args.vary is not None:
+        from .film_variation import random_film
+
+        # another camera, look and subject drawn from the seed (overrides the options)
+        options, look, motion = random_film(args.vary, motion)
+        return _film(motion, args, options, look)
     try:
         options = FilmOptions(
             width=w,
@@ -115,10 +122,17 @@ def cmd_film(args) -> int:
         )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    return _film(motion, args, options, look)
+
+
+def _film(motion, args, options, look) -> int:
+    from .film import film_motion
     from .run import with_progress
 
-    n = int((motion.time_s[-1] - motion.time_s[0]) * (args.fps or motion.fps)) + 1
-    info = with_progress(_progress, "film", n, film_motion, motion, args.output, options=options)
+    n = int((motion.time_s[-1] - motion.time_s[0]) * (options.fps or motion.fps)) + 1
+    info = with_progress(
+        _progress, "film", n, film_motion, motion, args.output, options=options, look=look
+    )
     stem = Path(args.output).with_suffix("")
     print(
         f"{args.output}: {info['frames']} frames, {info['px_per_m']:.1f} px/m; truth in "
@@ -217,6 +231,14 @@ def cmd_batch(args) -> int:
     return 3 if result.failed else 0
 
 
+def _parallax(args) -> tuple[float, float] | None:
+    """``(camera_distance_m, leg_separation_m)``, both or neither given."""
+    d, sep = args.camera_distance_m, args.leg_separation_m
+    if (d is None) != (sep is None):
+        raise BadInput("give both --camera-distance-m and --leg-separation-m, or neither")
+    return None if d is None else (d, sep)
+
+
 def _scale(args) -> tuple[float | None, float | None, dict | None]:
     """``(height_m, px_per_m, calibration)`` from ``--height-m`` / ``--calibration``."""
     import json
@@ -307,6 +329,8 @@ def cmd_track(args) -> int:
         px_per_m=px_per_m,
         lens=cal,
         overlay=not args.no_overlay,
+        parallax=_parallax(args),
+        near_side=args.near_side,
     )
     gaps = sum(len(v) for v in report["gaps_left_open"].values())
     print(
@@ -704,6 +728,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--marker-size", type=_positive, default=0.028, help="marker diameter / subject height"
     )
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--vary",
+        type=int,
+        default=None,
+        metavar="SEED",
+        help="draw camera, colour rendering, backdrop objects, body and pace from SEED",
+    )
     p.set_defaults(func=cmd_film)
 
     p = sub.add_parser("track", help="track coloured markers: markers, motion, overlay")
@@ -713,6 +744,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--calibration", default=None, help="JSON with px_per_m")
     p.add_argument("--config", default=None, help="TOML: marker colours, filter, gaps")
     p.add_argument("--no-overlay", action="store_true", help="skip overlay.mp4")
+    p.add_argument(
+        "--camera-distance-m",
+        type=_positive,
+        default=None,
+        help="camera to the near markers' plane, m (with --leg-separation-m: far-leg parallax)",
+    )
+    p.add_argument(
+        "--leg-separation-m", type=_positive, default=None, help="far leg's markers farther, m"
+    )
+    p.add_argument("--near-side", choices=("l", "r"), default=None, help="leg nearer the camera")
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("calibrate", help="lens and scale from a checkerboard video")

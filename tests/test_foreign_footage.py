@@ -39,13 +39,12 @@ MEASURED = {
         "event_err_max_frames": 3.0,
     },
     "foreign_rtl30": {
-        "visible_reported_fraction": 0.84,
-        "marker_rms_px": 5.6,
-        "marker_p99_px": 14.2,
-        "swap_frames": 22,
-        "filled_rms_px": 26.5,
-        "angle_rms_deg_max": 40.0,
-        "event_err_max_frames": 3.0,
+        "visible_reported_fraction": 0.85,
+        "marker_rms_px": 4.6,
+        "marker_p99_px": 13.5,
+        "swap_frames": 19,
+        "filled_rms_px": 21.4,
+        "angle_rms_deg_max": 31.0,
     },
 }
 

@@ -33,6 +33,7 @@ from .config import TrackConfig
 from .detect import ColourModel, detect_markers
 from .label import label_clip
 from .overlay import write_overlay
+from .parallax import bring_into_near_plane, far_side, leg_length_ratio
 from .postprocess import fill_gaps, ground_line, hampel, to_world
 from .rigid_fill import fill_from_skeleton
 
@@ -143,9 +144,17 @@ def track_video(
     px_per_m: float | None = None,
     lens: dict | None = None,
     overlay: bool = True,
+    parallax: tuple[float, float] | None = None,
+    near_side: str | None = None,
     progress=None,
 ) -> dict:
-    """Track ``video`` into ``out_dir``; returns the report (also ``track_report.json``)."""
+    """Track ``video`` into ``out_dir``; returns the report (also ``track_report.json``).
+
+    ``parallax``: ``(camera_distance_m, leg_separation_m)``, the camera's distance to
+    the near markers' plane and how much farther the far leg's markers stand; the far
+    leg's markers are then brought into the near plane (:mod:`.parallax`) before the
+    angles. ``near_side``: the leg nearer the camera (default: the one hidden less).
+    """
     t_start = time.perf_counter()
     config = config or TrackConfig()
     out = Path(out_dir)
@@ -169,6 +178,24 @@ def track_video(
     status[rigid] = FILLED
     # world geometry uses undistorted pixels (markers.csv keeps the source frame's)
     uv_geo = undistort_pixels(uv, lens) if lens and "camera_matrix" in lens else uv
+    if near_side is None:
+        far = far_side(status == MEASURED)
+    else:
+        far = "r" if near_side == "l" else "l"
+    if parallax is not None:
+        # principal point: the calibration's, else the image centre
+        if lens and "camera_matrix" in lens:
+            principal = (lens["camera_matrix"][0][2], lens["camera_matrix"][1][2])
+        else:
+            meta = info["video"]
+            principal = ((meta["width"] - 1) / 2.0, (meta["height"] - 1) / 2.0)
+        uv_geo = bring_into_near_plane(
+            uv_geo,
+            far=far,
+            camera_distance_m=parallax[0],
+            leg_separation_m=parallax[1],
+            principal_px=principal,
+        )
     pts_px = {m: uv_geo[:, i] for i, m in enumerate(MARKERS)}
     # walking direction from the feet: toe ahead of heel
     feet = [pts_px[f"toe_{s}"][:, 0] - pts_px[f"heel_{s}"][:, 0] for s in "lr"]
@@ -274,6 +301,11 @@ def track_video(
         "direction": "right-to-left (mirrored)" if mirrored else "left-to-right",
         "ground_line_px": {"v_at_u0": ground[0], "slope": ground[1]},
         "segment_lengths_m": dict(skeleton.segment_lengths_m),
+        "far_leg": {
+            "side": far,
+            "length_ratio": leg_length_ratio(skeleton.segment_lengths_m, far),
+            "parallax_corrected": parallax is not None,
+        },
         "events_s": events,
         "knee_flexion_peak_deg": {s: float(clinical[f"knee_flexion_{s}"].max()) for s in "lr"},
         "quality": _quality(labels, status),
