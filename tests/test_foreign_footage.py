@@ -49,6 +49,27 @@ MEASURED = {
 }
 
 
+def test_far_leg_parallax_correction(tmp_path):
+    """The depth film with the far leg brought into the near plane: every angle within
+    the aim. D = 5.1 m comes from the film itself: its far leg measures 0.966 of the
+    near one uncorrected (``track_report.json``, ``far_leg``), with S = 0.18 m,
+    D = S r / (1 - r)."""
+    video = FOOTAGE / "foreign_lens_depth.mp4"
+    if not video.is_file():
+        pytest.skip("../shared/footage not present")
+    out = tmp_path / "depth"
+    args = ["track", str(video), "-o", str(out), "--height-m", "1.75", "--no-overlay"]
+    assert main([*args, "--camera-distance-m", "5.1", "--leg-separation-m", "0.18"]) == 0
+    figures = _scorer()(out, str(video) + ".truth.json")
+    assert figures["angle_rms_deg_max"] <= AIMS["angle_rms_deg_max"]  # measured 0.72
+    assert figures["angle_rms_deg"]["thigh_l"] <= 0.65  # measured 0.62 (4.56 without)
+    assert round(figures["event_err_max_frames"], 6) <= AIMS["event_err_max_frames"]
+    report = json.loads((out / "track_report.json").read_text())
+    assert report["far_leg"]["side"] == "l"
+    assert report["far_leg"]["length_ratio"] == pytest.approx(1.0, abs=0.01)
+    assert main([*args, "--camera-distance-m", "5.1"]) == 2  # both or neither
+
+
 def _scorer():
     spec = importlib.util.spec_from_file_location("score_track", FOOTAGE / "score_track.py")
     module = importlib.util.module_from_spec(spec)
