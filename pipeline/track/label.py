@@ -184,7 +184,7 @@ def label_clip(
     blobs, distractors = {}, {}
     padded = {g: pad_detections(dets[g], width) for g in order}
     # every marker is a disc of one size: the clip's typical blob, over all colours
-    areas = np.concatenate([b[..., 2].ravel() for b in padded.values()])
+    areas = np.concatenate([b[..., 2].ravel() for b in padded.values()] or [np.zeros(0)])
     disc_area = float(np.nanmedian(areas)) if np.isfinite(areas).any() else np.nan
     for g in order:
         b = padded[g]

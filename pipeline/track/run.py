@@ -176,6 +176,13 @@ def track_video(
         if gaps:
             long_gaps[name] = gaps
     status[rigid] = FILLED
+    # a marker found in too few frames to place it anywhere: say which (never zero-fill)
+    lost = [m for i, m in enumerate(MARKERS) if (status[:, i] == MEASURED).sum() < 2]
+    if lost:
+        raise BadInput(
+            f"{video}: marker(s) {', '.join(lost)} found in fewer than 2 of {n} frames "
+            "(check their colours in --config, or the footage)"
+        )
     # world geometry uses undistorted pixels (markers.csv keeps the source frame's)
     uv_geo = undistort_pixels(uv, lens) if lens and "camera_matrix" in lens else uv
     if near_side is None:
