@@ -184,8 +184,9 @@ def label_clip(
     blobs, distractors = {}, {}
     padded = {g: pad_detections(dets[g], width) for g in order}
     # every marker is a disc of one size: the clip's typical blob, over all colours
-    areas = np.concatenate([b[..., 2].ravel() for b in padded.values()] or [np.zeros(0)])
-    disc_area = float(np.nanmedian(areas)) if np.isfinite(areas).any() else np.nan
+    # (the median of each colour's median: a floor in one colour cannot sway it)
+    medians = [np.nanmedian(b[..., 2]) for b in padded.values() if np.isfinite(b[..., 2]).any()]
+    disc_area = float(np.median(medians)) if medians else np.nan
     for g in order:
         b = padded[g]
         area = b[..., 2]
@@ -200,6 +201,17 @@ def label_clip(
     # the trunk's length sets the scale of the first pass
     trunk_px = None
     tg = next((g for g in order if {"shoulder", "hip"} <= set(groups[g])), None)
+    legs = [g for g in order if not {"shoulder", "hip"} & set(groups[g])]
+    if tg is not None and legs:
+        # the shoulder and hip stand above the legs' middle (a floor in the trunk's
+        # colour lies below it)
+        leg_v = np.concatenate([blobs[g][..., 1] for g in legs], axis=1)
+        seen_legs = np.isfinite(leg_v).any(axis=1)
+        middle = np.full(len(leg_v), np.inf)
+        middle[seen_legs] = np.nanmedian(leg_v[seen_legs], axis=1)
+        low = blobs[tg][..., 1] > middle[:, None]
+        distractors[tg] += int(low.sum())
+        blobs[tg] = _drop(blobs[tg], low)
     if tg is not None:
         disc_like = np.abs(np.log(blobs[tg][..., 2] / disc_area)) < DISC_AREA_LOG_TOL
         trunk_px = _trunk_length_px(_drop(blobs[tg], ~disc_like))
