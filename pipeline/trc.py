@@ -52,9 +52,7 @@ def read_trc(path: str | os.PathLike) -> TrcData:
         raise BadInput(f"{path}: cannot read TRC file ({exc.strerror})") from None
     if len(lines) < 6 or not lines[0].startswith("PathFileType"):
         raise BadInput(f"{path}: not a TRC file (no PathFileType header)")
-    keys = lines[1].split("\t")
-    values = lines[2].split("\t")
-    header = dict(zip((k.strip() for k in keys), (v.strip() for v in values), strict=False))
+    header = _header(lines[1], lines[2])
     try:
         rate = float(header["DataRate"])
         n_markers = int(header["NumMarkers"])
@@ -86,14 +84,27 @@ def read_trc(path: str | os.PathLike) -> TrcData:
         raise BadInput(f"{path}: a frame number or time is missing")
     if np.any(np.diff(data[:, 1]) <= 0):
         raise BadInput(f"{path}: times are not strictly increasing")
+    xyz = data[:, 2:].reshape(len(rows), n_markers, 3)
+    # a marker written as 0 0 0 is a gap (how several tools write one), not a position
+    xyz[np.all(xyz == 0.0, axis=-1)] = np.nan
     return TrcData(
         names=names,
         frame=data[:, 0].astype(int),
         time_s=data[:, 1],
-        xyz=data[:, 2:].reshape(len(rows), n_markers, 3),
+        xyz=xyz,
         units=units,
         rate_hz=rate,
     )
+
+
+def _header(keys_line: str, values_line: str) -> dict[str, str]:
+    """The header's keys and values: by whitespace when both lines hold as many words
+    (OpenSim writes its values line with double tabs), else tab by tab."""
+    keys, values = keys_line.split(), values_line.split()
+    if len(keys) == len(values):
+        return dict(zip(keys, values, strict=True))
+    pairs = zip(keys_line.split("\t"), values_line.split("\t"), strict=False)
+    return {k.strip(): v.strip() for k, v in pairs}
 
 
 def write_trc(

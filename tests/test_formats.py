@@ -62,6 +62,28 @@ def test_trc_round_trip_with_gaps(tmp_path):
     assert np.isnan(back.xyz[4, 1]).all()
 
 
+def test_trc_forms_labs_write(tmp_path):
+    """OpenSim's double-tab header line, and gaps written as 0 0 0 (both read as the
+    file means them: the header's values, the gap as missing)."""
+    rows = [
+        "PathFileType  4\t(X/Y/Z)\tlab.trc",
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate",
+        "  100.0\t\t  100.0\t\t    3\t\t     2\t\t mm\t  100.0",
+        "Frame#\tTime\tA\t\t\tB\t\t",
+        "\t\tX1\tY1\tZ1\tX2\tY2\tZ2",
+        "",
+        "1\t0.00\t1.0\t2.0\t3.0\t4.0\t5.0\t6.0",
+        "2\t0.01\t0.000\t0.000\t0.000\t4.5\t5.5\t6.5",
+        "3\t0.02\t1.2\t2.2\t3.2\t\t\t",
+    ]
+    (tmp_path / "lab.trc").write_text("\n".join(rows) + "\n")
+    back = read_trc(tmp_path / "lab.trc")
+    assert back.rate_hz == 100.0 and back.units == "mm" and back.names == ("A", "B")
+    assert np.isnan(back.xyz[1, 0]).all()  # 0 0 0: a gap
+    assert np.isnan(back.xyz[2, 1]).all()  # empty cells: a gap
+    assert back.xyz[1, 1] == pytest.approx([4.5, 5.5, 6.5])
+
+
 @pytest.mark.parametrize(
     "text, match",
     [
