@@ -31,7 +31,14 @@ CLUSTERS = {
 SIDE_PREFIX = {"l": "L.", "r": "R."}
 
 
-def fill_gaps(values: np.ndarray, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def fill_gaps(
+    values: np.ndarray,
+    time_s: np.ndarray,
+    *,
+    names: tuple[str, ...] | None = None,
+    required=None,
+    where: str = "",
+) -> tuple[np.ndarray, np.ndarray]:
     """Fill NaN runs of each column with a cubic spline through the valid samples.
 
     Runs at the start or end of a column hold the nearest valid value.
@@ -41,6 +48,11 @@ def fill_gaps(values: np.ndarray, time_s: np.ndarray) -> tuple[np.ndarray, np.nd
     values : (n_frames, ...) float
     time_s : (n_frames,) float
 
+    names : the marker of each ``values[:, k]`` (``values`` of shape (n, k, 3)): a marker
+        seen in fewer than two frames is left NaN unless it is in ``required``, then
+        refused by name (``where``, the file, leads the message)
+    required : the markers used (default: all)
+
     Returns
     -------
     filled : same shape as ``values``
@@ -48,10 +60,18 @@ def fill_gaps(values: np.ndarray, time_s: np.ndarray) -> tuple[np.ndarray, np.nd
     """
     flat = np.asarray(values, dtype=float).reshape(len(time_s), -1).copy()
     gap = ~np.isfinite(flat)
+    per_marker = flat.shape[1] // len(names) if names else 1
     for j in range(flat.shape[1]):
         ok = ~gap[:, j]
         if ok.sum() < 2:
-            raise BadInput(f"column {j} has fewer than two samples; cannot fill gaps")
+            name = names[j // per_marker] if names else None
+            if name is not None and required is not None and name not in required:
+                continue  # an unused marker: whatever its state
+            what = f"marker {name}" if name is not None else f"column {j}"
+            raise BadInput(
+                f"{where + ': ' if where else ''}{what} is seen in fewer than two frames "
+                f"of {len(time_s)}; cannot fill its gaps"
+            )
         if gap[:, j].any():
             t_ok = time_s[ok]
             t_gap = np.clip(time_s[gap[:, j]], t_ok[0], t_ok[-1])
@@ -155,7 +175,7 @@ def reference_points(trc: TrcData) -> tuple[np.ndarray, dict[str, np.ndarray], d
     missing = [m for m in needed if m not in trc.names]
     if missing:
         raise BadInput(f"TRC lacks the OpenSim gait markers {', '.join(missing[:4])}")
-    xyz, gap = fill_gaps(trc.in_metres(), trc.time_s)
+    xyz, gap = fill_gaps(trc.in_metres(), trc.time_s, names=trc.names, required=set(needed))
     forward, up = sagittal_axes(xyz, trc.names)
     get = {n: xyz[:, i] for i, n in enumerate(trc.names)}
     pelvis = np.stack([get[m] for m in PELVIS], axis=1)

@@ -174,6 +174,29 @@ def test_c3d_with_a_map_in_a_z_up_lab(tmp_path, walk):
     assert got.events.keys() == walk.events.keys()
 
 
+def test_a_marker_never_seen(tmp_path, walk, capsys):
+    """An unused marker never seen changes nothing; a used one is refused by name."""
+    names, xyz = marker_points_m(walk)
+    xyz3 = np.concatenate([xyz, np.full((len(xyz), 1, 3), np.nan)], axis=1)
+    src = tmp_path / "lab.trc"
+    write_trc(src, names=[*names, "EXTRA"], time_s=walk.time_s, xyz_m=xyz3)
+    mapping = dict(zip(names, names, strict=True))
+    (tmp_path / "map.toml").write_text(
+        "[markers]\n" + "\n".join(f'{k} = "{v}"' for k, v in mapping.items()) + "\n"
+    )
+    args = ["import", str(src), "--map", str(tmp_path / "map.toml")]
+    assert main([*args, "-o", str(tmp_path / "ok")]) == 0
+    mapping["toe_l"] = "EXTRA"
+    (tmp_path / "map.toml").write_text(
+        "[markers]\n" + "\n".join(f'{k} = "{v}"' for k, v in mapping.items()) + "\n"
+    )
+    capsys.readouterr()
+    assert main([*args, "-o", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "marker EXTRA" in err[0] and str(src) in err[0]
+    assert not (tmp_path / "bad").exists()
+
+
 def test_bvh_import_of_an_exported_walk(tmp_path, walk):
     bvh = tmp_path / "walk.bvh"
     write_bvh(bvh, walk)

@@ -132,7 +132,10 @@ def mapped_motion(trc: TrcData, mapping: dict, *, up: str | None, source_path: s
         raise BadInput(
             f"{source_path}: the map names markers not in the file: {', '.join(unknown)}"
         )
-    xyz, gap = fill_gaps(trc.in_metres(), trc.time_s)
+    used = {lb for labels in mapping.values() for lb in labels}
+    xyz, gap = fill_gaps(
+        trc.in_metres(), trc.time_s, names=trc.names, required=used, where=source_path
+    )
     index = {n: i for i, n in enumerate(trc.names)}
     points3 = {
         name: np.mean([xyz[:, index[lb]] for lb in labels], axis=0)
