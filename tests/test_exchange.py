@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 import warnings
 
 import numpy as np
@@ -195,6 +197,20 @@ def test_a_marker_never_seen(tmp_path, walk, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "marker EXTRA" in err[0] and str(src) in err[0]
     assert not (tmp_path / "bad").exists()
+
+
+def test_bvh_promising_more_frames_than_it_holds(tmp_path, walk):
+    """``Frames:`` above the rows present: what is there is read (bvhio alone hangs)."""
+    bvh = tmp_path / "walk.bvh"
+    write_bvh(bvh, walk)
+    text = bvh.read_text()
+    count = int(re.search(r"Frames:\s*(\d+)", text).group(1))
+    bvh.write_text(text.replace(f"Frames: {count}", f"Frames: {count + 40}"))
+    assert main(["import", str(bvh), "-o", str(tmp_path / "in")]) == 0
+    got = read_motion(tmp_path / "in" / "motion.csv")
+    assert got.n_frames == count
+    details = json.loads((tmp_path / "in" / "import_report.json").read_text())["details"]
+    assert (details["frames_declared"], details["frames_present"]) == (count + 40, count)
 
 
 def test_bvh_import_of_an_exported_walk(tmp_path, walk):

@@ -10,9 +10,12 @@ quarter of the foot length behind the ankle (the biped's default proportion).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import tempfile
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -83,13 +86,14 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
         warnings.simplefilter("ignore", PendingDeprecationWarning)  # PyGLM's import name
         import bvhio
 
-    try:
-        root = bvhio.readAsHierarchy(str(path))
-        container = bvhio.readAsBvh(str(path), loadKeyFrames=False)
-    except FileNotFoundError:
-        raise BadInput(f"{path}: no such file") from None
-    except Exception as exc:  # the parser raises many kinds on a bad file
-        raise BadInput(f"{path}: not a readable BVH file ({exc})") from None
+    with _consistent_frame_count(path) as (readable, counts):
+        try:
+            root = bvhio.readAsHierarchy(str(readable))
+            container = bvhio.readAsBvh(str(readable), loadKeyFrames=False)
+        except FileNotFoundError:
+            raise BadInput(f"{path}: no such file") from None
+        except Exception as exc:  # the parser raises many kinds on a bad file
+            raise BadInput(f"{path}: not a readable BVH file ({exc})") from None
     joints = {j.Name: j for j, _, _ in root.layout()}
     try:
         chain = _find_joints(list(joints))
@@ -131,5 +135,40 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
         pts,
         np.arange(n) * float(container.FrameTime),
         source={"kind": "bvh", "path": str(path), "mirrored": False},
-        extra={"import": {"joints": chain, "forward": forward.tolist(), "up": up.tolist()}},
+        extra={
+            "import": {
+                "joints": chain,
+                "forward": forward.tolist(),
+                "up": up.tolist(),
+                **({"frames_declared": counts[0], "frames_present": counts[1]} if counts else {}),
+            }
+        },
     )
+
+
+@contextlib.contextmanager
+def _consistent_frame_count(path):
+    """The BVH to read: ``path`` itself, or where its ``Frames:`` line promises more rows
+    than it holds (bvhio then never returns), a temporary copy that declares the rows
+    present. Yields ``(path to read, (declared, present) or None)``."""
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        yield path, None  # the reader says what is wrong
+        return
+    head, sep, motion = text.partition("MOTION")
+    match = re.search(r"Frames:\s*(\d+)", motion)
+    time_line = re.search(r"Frame Time:[^\n]*\n", motion)
+    if not (sep and match and time_line):
+        yield path, None
+        return
+    rows = [r for r in motion[time_line.end() :].splitlines() if r.strip()]
+    declared = int(match.group(1))
+    if declared <= len(rows):
+        yield path, None
+        return
+    fixed = head + sep + motion[: match.start(1)] + str(len(rows)) + motion[match.end(1) :]
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / Path(path).name
+        copy.write_text(fixed, encoding="utf-8")
+        yield copy, (declared, len(rows))
