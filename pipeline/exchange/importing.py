@@ -48,6 +48,14 @@ from ..skeleton import MARKERS, SIDES
 from ..tomlio import read_toml
 from ..trc import TrcData, write_trc
 from .labread import read_marker_file
+from .plugin_gait import (
+    LEGS,
+    SHOULDERS,
+    is_plugin_gait_set,
+    plugin_gait_points_m,
+    upright_shoulder,
+    used_markers,
+)
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -141,17 +149,63 @@ def mapped_motion(trc: TrcData, mapping: dict, *, up: str | None, source_path: s
         name: np.mean([xyz[:, index[lb]] for lb in labels], axis=0)
         for name, labels in mapping.items()
     }
-    forward, up_v = sagittal_plane(points3, up=up)
-    points = {k: np.stack([v @ forward, v @ up_v], axis=-1) for k, v in points3.items()}
     filled = {
         name: int(np.any([gap[:, index[lb], 0] for lb in labels], axis=0).sum())
         for name, labels in mapping.items()
     }
+    return _sagittal_biped(
+        points3, trc.time_s, up=up, source_path=source_path, extra={"filled": filled}
+    )
+
+
+def _sagittal_biped(
+    points3: dict[str, np.ndarray],
+    time_s: np.ndarray,
+    *,
+    up: str | None,
+    source_path: str,
+    extra: dict,
+    upright_trunk: bool = False,
+) -> Motion:
+    """The biped of 3-D points (m): projected onto the walking plane, fitted, grounded.
+
+    ``upright_trunk``: the shoulder is not measured; the trunk is held upright
+    (:func:`.plugin_gait.upright_shoulder`).
+    """
+    forward, up_v = sagittal_plane(points3, up=up)
+    points = {k: np.stack([v @ forward, v @ up_v], axis=-1) for k, v in points3.items()}
+    if upright_trunk:
+        points["shoulder"] = upright_shoulder(points)
     return planar_motion(
         points,
-        trc.time_s,
+        time_s,
         source={"kind": "markers", "path": source_path, "mirrored": False},
-        extra={"import": {"filled": filled, "forward": forward.tolist(), "up": up_v.tolist()}},
+        extra={"import": {**extra, "forward": forward.tolist(), "up": up_v.tolist()}},
+    )
+
+
+def plugin_gait_motion(trc: TrcData, *, source_path: str) -> Motion:
+    """The sagittal biped of a Vicon Plug-in Gait set (:mod:`.plugin_gait`)."""
+    used = used_markers(trc.names)
+    mm = trc.xyz * (1000.0 * {"m": 1.0, "mm": 1e-3, "cm": 1e-2}[trc.units])
+    xyz, gap = fill_gaps(mm, trc.time_s, names=trc.names, required=used, where=source_path)
+    index = {n: i for i, n in enumerate(trc.names)}
+    points3, measured = plugin_gait_points_m(
+        lambda name: xyz[:, index[name]] if name in index and name in used else None
+    )
+    extra = {
+        "marker_set": "Plug-in Gait " + ("full body" if measured else "lower body"),
+        "hip_joint_centre": "Harrington et al. 2007 regression on the pelvis markers",
+        "trunk": "from LSHO, RSHO" if measured else "held upright (no shoulder markers)",
+        "filled": {lb: int(gap[:, index[lb], 0].sum()) for lb in sorted(used)},
+    }
+    return _sagittal_biped(
+        points3,
+        trc.time_s,
+        up=None,
+        source_path=source_path,
+        extra=extra,
+        upright_trunk=not measured,
     )
 
 
@@ -182,6 +236,17 @@ def opensim_sources() -> dict[str, tuple[str, ...]]:
         out[f"knee_{s}"] = cluster[s, "thigh"] + cluster[s, "shank"]
         out[f"ankle_{s}"] = cluster[s, "shank"] + cluster[s, "foot"]
         out[f"heel_{s}"] = out[f"toe_{s}"] = cluster[s, "foot"]
+    return out
+
+
+def plugin_gait_sources(names) -> dict[str, tuple[str, ...]]:
+    """Per biped point, the Plug-in Gait markers it is drawn from."""
+    used = used_markers(names)
+    pelvis = tuple(m for m in ("LASI", "RASI", "LPSI", "RPSI", "SACR") if m in used)
+    out = {"hip": pelvis, "shoulder": tuple(m for m in SHOULDERS if m in used)}
+    for s, p in (("l", "L"), ("r", "R")):
+        for ours, theirs in zip(("knee", "ankle", "heel", "toe"), LEGS, strict=True):
+            out[f"{ours}_{s}"] = (p + theirs,)
     return out
 
 
@@ -229,11 +294,14 @@ def import_markers(
                 time_s=motion.time_s - t0,
                 events={k: [x - t0 for x in v] for k, v in motion.events.items()},
             )
+        elif is_plugin_gait_set(trc.names):
+            motion = plugin_gait_motion(trc, source_path=str(path))
+            sources = plugin_gait_sources(trc.names)
         else:
             shown = ", ".join(trc.names[:5]) + ("…" if len(trc.names) > 5 else "")
             raise BadInput(
                 f"{path}: unknown markers ({shown}) and no --map MAP.toml "
-                "(only the OpenSim gait marker set is built in)"
+                "(built in: the OpenSim gait set and Vicon Plug-in Gait)"
             )
         motion = motion.with_(source={**motion.source, "kind": Path(path).suffix[1:].lower()})
         gaps = _source_gaps(trc, sources, motion.n_frames)
