@@ -87,7 +87,9 @@ def upright_shoulder(points: dict[str, np.ndarray]) -> np.ndarray:
     """A shoulder straight above the hip, ``(n_frames, 2)`` m (sagittal): the trunk at
     Winter's proportion to the measured thighs."""
     thigh = np.median(
-        np.concatenate([np.linalg.norm(points[f"knee_{s}"] - points["hip"], axis=-1) for s in SIDES])
+        np.concatenate(
+            [np.linalg.norm(points[f"knee_{s}"] - points["hip"], axis=-1) for s in SIDES]
+        )
     )
     trunk = LENGTH_FRACTIONS["trunk"] / LENGTH_FRACTIONS["thigh"] * thigh
     return points["hip"] + np.array([0.0, trunk])
