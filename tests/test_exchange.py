@@ -199,6 +199,17 @@ def test_a_marker_never_seen(tmp_path, walk, capsys):
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.parametrize(
+    "leg, unit",
+    [(0.85, "m"), (85.0, "cm"), (45.0, "cm"), (33.5, "in"), (850.0, "mm")],
+)
+def test_bvh_units_from_the_leg(leg, unit):
+    """A hip-to-ankle distance in the file's units tells them (a child in cm stays cm)."""
+    from pipeline.exchange.bvhread import bvh_unit
+
+    assert bvh_unit(leg)[0] == unit
+
+
 def test_bvh_promising_more_frames_than_it_holds(tmp_path, walk):
     """``Frames:`` above the rows present: what is there is read (bvhio alone hangs)."""
     bvh = tmp_path / "walk.bvh"

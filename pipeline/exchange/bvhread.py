@@ -110,9 +110,8 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
         points3["hip"][i] = tuple(root.PositionWorld)
         for ours, theirs in chain.items():
             points3[ours][i] = tuple(joints[theirs].PositionWorld)
-    # BVH files come in metres, centimetres or millimetres: a leg is about 0.8 m
     leg = float(np.median(np.linalg.norm(points3["hip"] - points3["ankle_l"], axis=-1)))
-    unit = 1.0 if leg < 5 else 0.01 if leg < 500 else 0.001
+    unit_name, unit = bvh_unit(leg)
     points3 = {k: v * unit for k, v in points3.items()}
     for side in SIDES:
         points3.setdefault(f"heel_{side}", points3[f"ankle_{side}"])  # for the plane fit
@@ -140,10 +139,25 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
                 "joints": chain,
                 "forward": forward.tolist(),
                 "up": up.tolist(),
+                "units": unit_name,
                 **({"frames_declared": counts[0], "frames_present": counts[1]} if counts else {}),
             }
         },
     )
+
+
+def bvh_unit(leg: float) -> tuple[str, float]:
+    """The BVH's length unit from its hip-to-ankle distance ``leg`` (in file units):
+    ``(name, metres per unit)``. BVH files come in metres, centimetres, millimetres or
+    inches; an adult's leg is about 0.8 m. Inches are taken where centimetres would make
+    the leg shorter than 0.4 m (a toddler's) and inches an adult's."""
+    if leg < 5:
+        return "m", 1.0
+    if leg >= 500:
+        return "mm", 0.001
+    if leg * 0.01 < 0.4 and 0.55 <= leg * 0.0254 <= 1.2:
+        return "in", 0.0254
+    return "cm", 0.01
 
 
 @contextlib.contextmanager
