@@ -252,6 +252,20 @@ def test_bvh_import_of_an_exported_walk(tmp_path, walk):
     got = read_motion(tmp_path / "mx" / "motion.csv")
     # the rest pose's flat feet give the foot angle; the heel sits by proportion
     np.testing.assert_allclose(got.angles_rad, walk.angles_rad, atol=1e-4)
+    # no toe joints either: the ankle's End Site is the toe (as a skeleton that ends at
+    # the foot writes it)
+    stack = [container.Root]
+    while stack:
+        j = stack.pop()
+        toes = [c for c in j.Children if c.Name.endswith("ToeBase")]
+        if toes:
+            j.Children = []
+            j.EndSite = toes[0].Offset
+        stack.extend(j.Children)
+    bvhio.writeBvh(str(tmp_path / "no_toe.bvh"), container)
+    assert main(["import", str(tmp_path / "no_toe.bvh"), "-o", str(tmp_path / "nt")]) == 0
+    got = read_motion(tmp_path / "nt" / "motion.csv")
+    np.testing.assert_allclose(got.angles_rad, walk.angles_rad, atol=1e-4)
     # a BVH without a leg chain
     text = bvh.read_text().replace("knee_l", "elbow_a").replace("knee_r", "elbow_b")
     (tmp_path / "arm.bvh").write_text(text)

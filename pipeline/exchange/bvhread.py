@@ -34,6 +34,8 @@ PARTS = {
 TRUNK_TOP = ("neck", "shoulder", "head", "spine")
 #: The ankle's distance in front of the heel, as a fraction of the heel→toe length.
 HEEL_BACK = 0.25
+#: Prefix of a toe taken from its ankle's End Site (a skeleton without a toe joint).
+END_SITE = "end site of "
 
 
 def _side_of(name: str) -> str | None:
@@ -56,8 +58,12 @@ def _bare(name: str) -> str:
     return re.sub(r"^(left|right)|(left|right)$|[_.\s](l|r)$|^(l|r)[_.\s]", "", name.lower())
 
 
-def _find_joints(names: list[str]) -> dict[str, str]:
-    """Our point name -> BVH joint name; ``BadInput`` when a leg chain is missing."""
+def _find_joints(names: list[str], *, end_sites=frozenset()) -> dict[str, str]:
+    """Our point name -> BVH joint name; ``BadInput`` when a leg chain is missing.
+
+    ``end_sites``: joints ending in an End Site; an ankle among them stands for its
+    toe (``toe_s`` then maps to :data:`END_SITE`) where no toe joint is found.
+    """
     found: dict[str, str] = {}
     for side in SIDES:
         mine = [n for n in names if _side_of(n) == side]
@@ -70,6 +76,10 @@ def _find_joints(names: list[str]) -> dict[str, str]:
                 hits = [n for n in hits if "toe" not in low[n] and "heel" not in low[n]]
             if hits:
                 found[f"{part}_{side}"] = hits[0]
+    for side in SIDES:
+        ankle = found.get(f"ankle_{side}")
+        if f"toe_{side}" not in found and ankle in end_sites:
+            found[f"toe_{side}"] = END_SITE + ankle
     top = [n for key in TRUNK_TOP for n in names if key in n.lower() and _side_of(n) is None]
     if top:
         found["shoulder"] = top[0]
@@ -95,21 +105,36 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
         except Exception as exc:  # the parser raises many kinds on a bad file
             raise BadInput(f"{path}: not a readable BVH file ({exc})") from None
     joints = {j.Name: j for j, _, _ in root.layout()}
+    offsets = _end_sites(container.Root)
     try:
-        chain = _find_joints(list(joints))
+        chain = _find_joints(list(joints), end_sites=frozenset(offsets))
     except BadInput as exc:
         raise BadInput(f"{path}: {exc}") from None
     n = len(root.Keyframes)
     if n < 2:
         raise BadInput(f"{path}: the BVH clip has fewer than two frames")
     root.loadRestPose()
-    rest = {k: np.array(tuple(joints[chain[k]].PositionWorld)) for k in chain}
+    # a toe from its ankle's End Site: the site in the ankle's own frame, found at rest
+    # (where a BVH's offsets are world vectors)
+    virtual = {}
+    for ours, theirs in list(chain.items()):
+        if theirs.startswith(END_SITE):
+            ankle = joints[theirs[len(END_SITE) :]]
+            virtual[ours] = (ankle, ankle.pointToLocal(ankle.PositionWorld + offsets[ankle.Name]))
+
+    def world(ours: str):
+        if ours in virtual:
+            ankle, local = virtual[ours]
+            return tuple(ankle.pointToWorld(local))
+        return tuple(joints[chain[ours]].PositionWorld)
+
+    rest = {k: np.array(world(k)) for k in chain}
     points3 = {k: np.zeros((n, 3)) for k in ("hip", *chain)}
     for i in range(n):
         root.loadPose(i)
         points3["hip"][i] = tuple(root.PositionWorld)
-        for ours, theirs in chain.items():
-            points3[ours][i] = tuple(joints[theirs].PositionWorld)
+        for ours in chain:
+            points3[ours][i] = world(ours)
     leg = float(np.median(np.linalg.norm(points3["hip"] - points3["ankle_l"], axis=-1)))
     unit_name, unit = bvh_unit(leg)
     points3 = {k: v * unit for k, v in points3.items()}
@@ -144,6 +169,18 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
             }
         },
     )
+
+
+def _end_sites(root) -> dict:
+    """Joint name -> its End Site offset (BVH units), for joints without children."""
+    out, stack = {}, [root]
+    while stack:
+        joint = stack.pop()
+        if joint.Children:
+            stack.extend(joint.Children)
+        elif getattr(joint, "EndSite", None) is not None:
+            out[joint.Name] = joint.EndSite
+    return out
 
 
 def bvh_unit(leg: float) -> tuple[str, float]:
