@@ -300,8 +300,14 @@ def _run_options(args, *, overwrite: bool):
 
 
 def cmd_run(args) -> int:
-    from .run import run_pipeline
+    from .run import LAB_SUFFIXES, run_pipeline
 
+    if Path(args.video).suffix.lower() in LAB_SUFFIXES and (args.height_m or args.calibration):
+        # a lab file is in its own units already: a scale would be silently ignored
+        raise BadInput(
+            f"{args.video}: --height-m and --calibration scale a video; a lab file carries "
+            "its own units (leave them out)"
+        )
     options = _run_options(args, overwrite=args.overwrite)
     report = run_pipeline(args.video, args.output, options=options, progress=_progress)
     _print_run(report, Path(args.output), "run")

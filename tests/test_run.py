@@ -123,7 +123,11 @@ def test_run_on_a_lab_file(tmp_path):
     walk = read_motion(SAMPLES / "walk_scuff_motion.csv")
     write_bvh(tmp_path / "walk.bvh", walk)
     out = tmp_path / "run"
-    assert main(["run", str(tmp_path / "walk.bvh"), "-o", str(out), "--size", "320x180"]) == 0
+    args = ["run", str(tmp_path / "walk.bvh"), "-o", str(out), "--size", "320x180"]
+    # a scale for a lab file is refused, not silently ignored (nothing written)
+    assert main([*args, "--height-m", "1.8"]) == 2
+    assert not out.exists()
+    assert main(args) == 0
     report = json.loads((out / "run_report.json").read_text())
     assert "import" in report["stages"] and "track" not in report["stages"]
     for rel in report["outputs"].values():
