@@ -101,7 +101,6 @@ def cmd_film(args) -> int:
 
     motion = read_motion(args.motion)
     w, h = args.size
-    look = None
     if args.vary is not None:
         from .film_variation import random_film
 
@@ -122,7 +121,7 @@ def cmd_film(args) -> int:
         )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
-    return _film(motion, args, options, look)
+    return _film(motion, args, options, None)
 
 
 def _film(motion, args, options, look) -> int:

@@ -49,18 +49,23 @@ class FilmLook:
         fall = 1.0 - self.vignetting * r2 / 2.0
         return fall[..., None] * np.asarray(self.white_balance, np.float32)
 
+    def _placed(self, width: int, height: int):
+        """Each object's ``(kind, rgb, centre, half axes)`` in pixels."""
+        for kind, rgb, u, v, bw, bh in self.objects:
+            centre = (int(u * width), int(v * height))
+            axes = (max(2, int(bw * width / 2)), max(2, int(bh * height / 2)))
+            yield kind, rgb, centre, axes
+
     def object_boxes(self, width: int, height: int) -> list[tuple[int, int, int, int]]:
         """Each background object's pixel box ``(y0, y1, x0, x1)`` (with a margin)."""
         boxes = []
-        for _, _, u, v, bw, bh in self.objects:
-            cu, cv = int(u * width), int(v * height)
-            ax, ay = max(2, int(bw * width / 2)) + 2, max(2, int(bh * height / 2)) + 2
+        for _, _, (cu, cv), (ax, ay) in self._placed(width, height):
             boxes.append(
                 (
-                    max(cv - ay, 0),
-                    min(cv + ay + 1, height),
-                    max(cu - ax, 0),
-                    min(cu + ax + 1, width),
+                    max(cv - ay - 2, 0),
+                    min(cv + ay + 3, height),
+                    max(cu - ax - 2, 0),
+                    min(cu + ax + 3, width),
                 )
             )
         return boxes
@@ -69,10 +74,8 @@ class FilmLook:
         """``img`` with the background objects painted in (before the figure)."""
         h, w = img.shape[:2]
         out = img.copy()
-        for kind, rgb, u, v, bw, bh in self.objects:
+        for kind, rgb, centre, axes in self._placed(w, h):
             c = tuple(float(x) for x in rgb)
-            centre = (int(u * w), int(v * h))
-            axes = (max(2, int(bw * w / 2)), max(2, int(bh * h / 2)))
             if kind == "ellipse":
                 cv2.ellipse(out, centre, axes, 0, 0, 360, c, -1, cv2.LINE_AA)
             else:

@@ -201,16 +201,25 @@ def estimate_skeleton(points: dict[str, np.ndarray]) -> Skeleton:
     for segment in SEGMENTS:
         a, b = SEGMENT_POINTS[segment]
         lengths[segment] = float(np.nanmedian(np.linalg.norm(points[b] - points[a], axis=-1)))
-    local = []
-    for side in SIDES:
-        heel, toe, ankle = (np.asarray(points[f"{p}_{side}"]) for p in ("heel", "toe", "ankle"))
-        axis = toe - heel
-        axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
-        normal = np.stack([-axis[:, 1], axis[:, 0]], axis=-1)
-        rel = ankle - heel
-        local.append(np.stack([np.sum(rel * axis, -1), np.sum(rel * normal, -1)], axis=-1))
+    local = [
+        ankle_in_foot_frame(*(np.asarray(points[f"{p}_{side}"]) for p in ("heel", "toe", "ankle")))
+        for side in SIDES
+    ]
     ankle_in_foot = np.nanmedian(np.concatenate(local), axis=0)
     return Skeleton(lengths, (float(ankle_in_foot[0]), float(ankle_in_foot[1])))
+
+
+def ankle_in_foot_frame(heel: np.ndarray, toe: np.ndarray, ankle: np.ndarray) -> np.ndarray:
+    """The ankle in the foot frame (origin at the heel, x along heel -> toe, y a quarter
+    turn counter-clockwise from it), ``(n_frames, 2)``, in the points' own units.
+
+    ``heel``, ``toe``, ``ankle``: (n_frames, 2) float; NaN where not known.
+    """
+    axis = toe - heel
+    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
+    normal = np.stack([-axis[:, 1], axis[:, 0]], axis=-1)
+    rel = ankle - heel
+    return np.stack([np.sum(rel * axis, -1), np.sum(rel * normal, -1)], axis=-1)
 
 
 def inverse_kinematics(

@@ -187,7 +187,7 @@ def _sagittal_biped(
 def plugin_gait_motion(trc: TrcData, *, source_path: str) -> Motion:
     """The sagittal biped of a Vicon Plug-in Gait set (:mod:`.plugin_gait`)."""
     used = used_markers(trc.names)
-    mm = trc.xyz * (1000.0 * {"m": 1.0, "mm": 1e-3, "cm": 1e-2}[trc.units])
+    mm = 1000.0 * trc.in_metres()
     xyz, gap = fill_gaps(mm, trc.time_s, names=trc.names, required=used, where=source_path)
     index = {n: i for i, n in enumerate(trc.names)}
     points3, measured = plugin_gait_points_m(

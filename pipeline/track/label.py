@@ -3,9 +3,10 @@
 Markers of one colour form a group (default: the yellow trunk pair and one group per
 leg, so the legs can never swap). Each group is labelled over the whole clip from
 the body's rigid structure (:mod:`.structure`): the trunk's group first, the others
-with the hip (and shoulder) as anchors. Before that, blobs unlike the clip's discs
-are set aside as distractors: far larger than the group's usual blob, still while
-other markers move, or out of a leg's reach of the hip.
+with the hip (and shoulder) as anchors. Blobs unlike the clip's discs are set aside
+as distractors: far larger than the clip's disc, still while the group's markers are
+seen moving, out of a leg's reach of the hip, in the trunk's colour below the legs'
+middle, and (before the second pass) off the hue of the discs labelled in the first.
 """
 
 from __future__ import annotations
@@ -229,7 +230,7 @@ def label_clip(
     ambiguous = np.zeros((n, len(markers)), bool)
     margin = np.full((n, len(markers)), np.inf)
     cost = np.zeros((n, len(markers)))
-    for _ in range(2):  # first with body proportions, then with the clip's own lengths
+    for second in (False, True):  # first with body proportions, then the clip's lengths
         out = rows.copy()
         for g in order:
             names = groups[g]
@@ -260,6 +261,8 @@ def label_clip(
             cost[:, cols] = labels.cost[:, None]
         labelled = {m: out[:, i, :2] for i, m in enumerate(markers)}
         model = _refined(model, labelled, fps)
+        if second:
+            break
         # the clip's own rendering of each colour, from the discs labelled so far
         for g in order:
             cols = [markers.index(x) for x in groups[g]]

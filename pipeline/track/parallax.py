@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..skeleton import MARKERS, SEGMENTS
+from ..skeleton import MARKERS
 
 _LEG = ("knee", "ankle", "heel", "toe")
 
@@ -51,5 +51,4 @@ def leg_length_ratio(lengths: dict, far: str) -> float:
     """The far leg's thigh + shank + foot over the near leg's (1 without parallax)."""
     near = "r" if far == "l" else "l"
     total = {s: sum(lengths[f"{k}_{s}"] for k in ("thigh", "shank", "foot")) for s in (far, near)}
-    assert all(f"{k}_{far}" in SEGMENTS for k in ("thigh", "shank", "foot"))
     return float(total[far] / total[near])

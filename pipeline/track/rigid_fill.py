@@ -14,6 +14,7 @@ import itertools
 
 import numpy as np
 
+from ..motion import ankle_in_foot_frame
 from ..skeleton import MARKERS, SIDES
 
 _I = {m: i for i, m in enumerate(MARKERS)}
@@ -21,12 +22,8 @@ _I = {m: i for i, m in enumerate(MARKERS)}
 
 def _foot_shape(h: np.ndarray, t: np.ndarray, a: np.ndarray) -> np.ndarray | None:
     """Median foot triangle, ``(3, 2)`` px: heel at the origin, toe on +x, the ankle."""
-    ht = t - h
-    length = np.linalg.norm(ht, axis=-1)
-    ex = ht / length[:, None]
-    ey = np.stack([-ex[:, 1], ex[:, 0]], axis=-1)
-    rel = a - h
-    local = np.stack([np.sum(rel * ex, -1), np.sum(rel * ey, -1)], axis=-1)
+    length = np.linalg.norm(t - h, axis=-1)
+    local = ankle_in_foot_frame(h, t, a)
     ok = np.isfinite(local[:, 0]) & np.isfinite(length)
     if ok.sum() < 5:
         return None

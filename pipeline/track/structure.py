@@ -38,11 +38,6 @@ LEAST_REACH = 0.65  # of the straight leg: the hip's least distance to a foot ma
 CHUNK_FRAMES = 256
 
 
-def role(name: str) -> str:
-    """``"knee_l"`` -> ``"knee"``."""
-    return name.split("_")[0]
-
-
 def side(name: str) -> str:
     return name.split("_")[1] if "_" in name else ""
 
@@ -117,17 +112,13 @@ def hypotheses(n_blobs: int, n_markers: int) -> np.ndarray:
     rows = []
     options = list(range(n_blobs))
     for n_seen in range(n_markers + 1):
-        for seen in _subsets(n_markers, n_seen):
+        for seen in combinations(range(n_markers), n_seen):
             for blobs in permutations(options, n_seen):
                 row = [-1] * n_markers
                 for j, b in zip(seen, blobs, strict=True):
                     row[j] = b
                 rows.append(row)
     return np.asarray(rows, dtype=np.int64).reshape(-1, n_markers)
-
-
-def _subsets(n: int, k: int):
-    return combinations(range(n), k)
 
 
 LENGTH, LEAST, UPRIGHT, HANDED = 0, 1, 2, 3  # kinds of structure term
