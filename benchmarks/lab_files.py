@@ -1,18 +1,25 @@
 """Real gait-lab files (``../shared/data/lab/``) through ``rotosynth import``.
 
-Per file: whether ``rotosynth import`` takes it (0) or refuses it (2, its line); for the Plug-in Gait C3D
-files, per leg the knee flexion peak and RMS against the file's own ``*KneeAngles``
-and the thigh's sagittal range against ``*HipAngles`` less ``*PelvisAngles`` (the
-biped has no pelvis), degrees.
+Per file: whether ``rotosynth import`` takes it (0) or refuses it (2, its line), the
+turn of its walking direction, the double-support share of its gait cycles and, for a C3D
+with an EVENT group, the largest difference between the events its feet give and the
+file's; for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
+file's own ``*KneeAngles`` and the thigh's sagittal range against ``*HipAngles`` less
+``*PelvisAngles`` (the biped has no pelvis), degrees. With ``--run``, ``rotosynth run``
+with its defaults on every file that imports: its exit and each swing's clearance.
 
-    .venv/bin/python benchmarks/lab_files.py
+    .venv/bin/python benchmarks/lab_files.py [--run]
 """
 
 from __future__ import annotations
 
+import argparse
 import contextlib
+import json
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -48,13 +55,39 @@ def vicon_comparison(path: Path, out: Path) -> list[str]:
     return rows
 
 
+def run_row(path: Path, out: Path) -> str:
+    """``file | exit | swings reaching 2 cm / all | least complete-swing clearance | s``."""
+    t0 = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", "run", str(path), "-o", str(out), "--no-compare"],
+        capture_output=True,
+        text=True,
+        cwd=Path(__file__).resolve().parents[1],
+    )
+    seconds = time.perf_counter() - t0
+    if done.returncode != 0:
+        return f"{path.name} | {done.returncode} | {done.stderr.strip()[:100]} | | {seconds:.0f}"
+    steps = json.loads((out / "edited_report.json").read_text())["steps"]
+    edited = [s for s in steps if s["edited"]]
+    reached = sum(s["clearance_reached"] for s in edited)
+    inside = [s["min_clearance_inside_m"]["after"] for s in steps if s["min_clearance_inside_m"]]
+    least = f"{1000 * min(inside):.1f} mm" if inside else "-"
+    return (
+        f"{path.name} | 0 | {reached} / {len(edited)} edited ({len(steps)} swings) | {least} "
+        f"| {seconds:.0f}"
+    )
+
+
 def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", action="store_true", help="also rotosynth run on each file")
+    args = parser.parse_args()
     if not LAB.is_dir():
         print("../shared/data/lab not present", file=sys.stderr)
         return 2
-    comparisons = []
-    print("file | exit | what import said")
-    print("--- | --- | ---")
+    comparisons, runs = [], []
+    print("file | exit | what import said | turn, deg | double support | events vs file, ms")
+    print("--- | --- | --- | --- | --- | ---")
     with tempfile.TemporaryDirectory() as tmp:
         for path in sorted(
             p for p in LAB.iterdir() if p.suffix.lower() in (".c3d", ".trc", ".bvh")
@@ -66,9 +99,19 @@ def main() -> int:
                     0,
                     f"{report['frames']} frames, events {sum(map(len, report['events'].values()))}",
                 )
+                ds = report["double_support_fraction"]
+                diff = report["events_source"].get("max_abs_difference_ms")
+                extra = (
+                    f"{report['details']['heading']['trial_turn_deg']:.1f} | "
+                    + ("-" if ds is None else f"{100 * ds:.1f} %")
+                    + " | "
+                    + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
+                )
             except BadInput as exc:
-                code, said = 2, str(exc)
-            print(f"{path.name} | {code} | {said[:140]}")
+                code, said, extra = 2, str(exc), "| |"
+            print(f"{path.name} | {code} | {said[:140]} | {extra}")
+            if code == 0 and args.run:
+                runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))
             if code == 0 and path.suffix.lower() == ".c3d":
                 with contextlib.suppress(ValueError):
                     comparisons += vicon_comparison(path, out)
@@ -76,6 +119,11 @@ def main() -> int:
     print("file | leg | knee flexion peak, ours / Vicon | knee RMS | thigh range, ours / Vicon")
     print("--- | --- | --- | --- | ---")
     print("\n".join(comparisons))
+    if args.run:
+        print()
+        print("file | run exit | swings reaching 2 cm | least clearance inside SS | s")
+        print("--- | --- | --- | --- | ---")
+        print("\n".join(runs))
     return 0
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -41,8 +42,8 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (value > 0 and value < 1e6):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
     return value
 
 
@@ -138,6 +139,15 @@ def _film(motion, args, options, look) -> int:
         f"{stem}_truth.csv, {stem}_motion.csv, {stem}_film.json"
     )
     return 0
+
+
+def _warn_shortfalls(command: str, lines: list[str]) -> None:
+    """One stderr line for the swings an edit could not lift to its clearance."""
+    if lines:
+        more = (
+            f" (and {len(lines) - 1} more swing(s); see the edit report)" if len(lines) > 1 else ""
+        )
+        print(f"rotosynth {command}: warning: {lines[0]}{more}", file=sys.stderr)
 
 
 def _print_run(report: dict, out: Path, prefix: str) -> None:
@@ -269,6 +279,7 @@ def _edit_options(args, *, skeleton=None):
             du_max_radps2=args.du_max,
             du_rate_max_radps3=args.du_rate_max,
             plant_feet=args.plant_feet,
+            strict=args.strict,
         )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
@@ -277,6 +288,7 @@ def _edit_options(args, *, skeleton=None):
 def _run_options(args, *, overwrite: bool):
     """The :class:`RunOptions` of ``run`` / ``batch`` arguments (validated here, once)."""
 
+    from .exchange.lab_motion import LabOptions
     from .render.clip import RenderOptions
     from .run import RunOptions
     from .track import read_track_config
@@ -289,6 +301,7 @@ def _run_options(args, *, overwrite: bool):
         px_per_m=px_per_m,
         lens=cal,
         marker_map=args.map,
+        lab=LabOptions(straight_part=args.straight_part),
         track_config=read_track_config(args.config),
         edit=edit,
         render=RenderOptions(width=w, height=h, hud=not args.no_hud),
@@ -310,6 +323,7 @@ def cmd_run(args) -> int:
     options = _run_options(args, overwrite=args.overwrite)
     report = run_pipeline(args.video, args.output, options=options, progress=_progress)
     _print_run(report, Path(args.output), "run")
+    _warn_shortfalls("run", report["stages"]["edit"]["not_reached"])
     return 0
 
 
@@ -530,6 +544,7 @@ def cmd_edit(args) -> int:
 
     out = Path(args.output)
     report = write_edit(motion, result, out)
+    _warn_shortfalls("edit", report["not_reached"])
     report_path, plot_path = report_paths(out)
     clip = report["clip"]
     print(
@@ -551,6 +566,20 @@ def _edit_arguments(p, *, clearance: float | None) -> None:
     p.add_argument(
         "--plant-feet", action="store_true", help="hold stance feet still (stance-leg IK)"
     )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse (exit 2) when a swing cannot reach the clearance within the bounds "
+        "(default: lift it as far as they allow, write the clip, warn)",
+    )
+
+
+def _straight_part_argument(p) -> None:
+    p.add_argument(
+        "--straight-part",
+        action="store_true",
+        help="lab-file input that turns: keep its longest straight part (default: refuse it)",
+    )
 
 
 def _run_arguments(p) -> None:
@@ -561,6 +590,7 @@ def _run_arguments(p) -> None:
     group.add_argument("--calibration", default=None, help="JSON with px_per_m")
     p.add_argument("--config", default=None, help="tracking TOML: marker colours, filter, gaps")
     p.add_argument("--map", default=None, help="lab-file input: MAP.toml of its markers")
+    _straight_part_argument(p)
     _edit_arguments(p, clearance=0.02)
     p.add_argument(
         "--size",
@@ -678,7 +708,10 @@ def cmd_import(args) -> int:
     present = [n for n in ("motion.csv", "markers.csv") if (out / n).exists()]
     if present and not args.overwrite:
         raise BadInput(f"{out}: already holds {', '.join(present)}; pass --overwrite")
-    report = import_markers(args.file, out, map_path=args.map)
+    from .exchange.lab_motion import LabOptions
+
+    options = LabOptions(straight_part=args.straight_part)
+    report = import_markers(args.file, out, map_path=args.map, options=options)
     n_hs = sum(len(v) for k, v in report["events"].items() if k.startswith("heel_strike"))
     print(
         f"{out}: {report['frames']} frames at {report['fps']:g} fps, {n_hs} heel strikes, "
@@ -843,6 +876,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="FILE.trc, FILE.c3d or FILE.bvh")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--map", default=None, help="MAP.toml: biped marker -> source labels")
+    _straight_part_argument(p)
     p.add_argument("--overwrite", action="store_true", help="replace an earlier import in DIR")
     p.set_defaults(func=cmd_import)
 

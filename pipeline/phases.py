@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -60,89 +61,177 @@ def belt_speed_mps(
     return float(np.median(low)) if low.size else 0.0
 
 
-def gait_phases(
+@dataclass(frozen=True)
+class ContactRule:
+    """When a sole point (heel or toe) bears the foot.
+
+    A point touches while it is lower than its threshold above its resting height
+    (``from_rest``; :func:`rest_heights_m`: markers sit at different heights on the
+    shoe, and a far foot seen in perspective rests higher in the image) and, where
+    gated, slides slower than ``max_slip_mps`` over the ground or treadmill belt.
+
+    threshold_m : the toe's threshold (and the heel's without ``heel_threshold_m``)
+    heel_threshold_m : the heel's own threshold: measured from its resting height it
+        can be tight, while a toe marker at the shoe's tip rises as the foot rolls
+        over the toes before it leaves
+    max_slip_mps : the slip a bearing point stays under (the toe always; the heel
+        with ``heel_slip_gated``, for feet whose swing heel skims the floor, its
+        strike then being the frame it stops)
+    min_frames : contact or flight runs shorter than this merge into their neighbours
+    """
+
+    threshold_m: float = 0.02
+    heel_threshold_m: float | None = 0.008
+    max_slip_mps: float = 0.8
+    from_rest: bool = True
+    heel_slip_gated: bool = True
+    min_frames: int = 3
+
+
+#: For figures whose heel and toe points are the sole itself (the rendered samples,
+#: simulated bipeds): height alone, 2 cm, from the ground.
+SOLE_HEIGHT_RULE = ContactRule(heel_threshold_m=None, from_rest=False, heel_slip_gated=False)
+
+
+def sole_contacts(
     points: dict[str, np.ndarray],
     time_s: np.ndarray,
     *,
+    rule: ContactRule,
     ground_m: float = 0.0,
-    threshold_m: float = 0.02,
-    max_slip_mps: float = 0.8,
-    min_frames: int = 3,
-    rest_m: dict[str, float] | None = None,
-    heel_slip_gated: bool = False,
-    heel_threshold_m: float | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per-foot contact and the gait phase of each frame.
+) -> dict[str, np.ndarray]:
+    """Each sole point's contact, ``heel_l`` ... ``toe_r`` -> ``(n_frames,)`` int8.
 
     Parameters
     ----------
     points : dict name -> (n_frames, 2) float, m
         Needs ``heel_l, toe_l, heel_r, toe_r`` (sole points, world frame).
     time_s : (n_frames,) float, s
+    """
+    belt = belt_speed_mps(points, time_s, ground_m=ground_m, threshold_m=rule.threshold_m)
+    rest = rest_heights_m(points, time_s, ground_m=ground_m) if rule.from_rest else {}
+    heel_threshold = rule.threshold_m if rule.heel_threshold_m is None else rule.heel_threshold_m
+    out = {}
+    for side in SIDES:
+        for part, threshold, gated in (
+            ("heel", heel_threshold, rule.heel_slip_gated),
+            ("toe", rule.threshold_m, True),
+        ):
+            name = f"{part}_{side}"
+            slip = _still_speed_mps(points[name][:, 0], time_s, belt) if gated else None
+            out[name] = point_contact(
+                points[name][:, 1] - ground_m - rest.get(name, 0.0),
+                threshold_m=threshold,
+                min_frames=rule.min_frames,
+                slip_mps=slip,
+                max_slip_mps=rule.max_slip_mps,
+            )
+    return out
+
+
+def gait_phases(
+    points: dict[str, np.ndarray],
+    time_s: np.ndarray,
+    *,
+    rule: ContactRule,
+    ground_m: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-foot contact and the gait phase of each frame, from the sole points.
+
+    Parameters
+    ----------
+    points : dict name -> (n_frames, 2) float, m
+        Needs ``heel_l, toe_l, heel_r, toe_r`` (sole points, world frame).
+    time_s : (n_frames,) float, s
+    rule : how a sole point's contact is decided
     ground_m : float
         Ground height.
-    threshold_m : float
-        A sole point lower than this above the ground is in contact; the toe must
-        also slide slower than ``max_slip_mps`` over the ground (or treadmill belt).
-    rest_m : dict sole point name -> float, optional
-        Each sole point's own resting height above ``ground_m`` (from
-        :func:`rest_heights_m`: markers sit at different heights on the shoe, and a
-        far foot seen in perspective rests higher in the image); heights are taken
-        from there.
-    heel_slip_gated : bool
-        The heel too must be still to touch (for footage whose swing heel skims the
-        floor; its strike is then the frame it stops).
-    heel_threshold_m : float, optional
-        The heel's own threshold (default ``threshold_m``): measured from its resting
-        height it can be tight, while a toe marker at the shoe's tip rises as the
-        foot rolls over the toes before it leaves.
 
     Returns
     -------
     contact : (n_frames, 2) int8
         Left / right foot touches the ground (heel or toe).
     phase : (n_frames,) str
-        ``SS`` while one foot is off the ground; with both down, ``L`` while the
-        front foot touches with its heel only, ``TO`` while the rear foot touches
-        with its toe only (landing first), else ``DS``. TO / SS / L name the
-        phase of the leg in swing.
+        See :func:`label_phases`.
     """
-    belt = belt_speed_mps(points, time_s, ground_m=ground_m, threshold_m=threshold_m)
+    soles = sole_contacts(points, time_s, rule=rule, ground_m=ground_m)
+    contact = np.stack([soles[f"heel_{s}"] | soles[f"toe_{s}"] for s in SIDES], axis=-1).astype(
+        np.int8
+    )
+    return contact, label_phases(points, contact, soles)
 
-    rest_m = rest_m or {}
 
-    def contact_of(name: str, *, gated: bool, threshold: float) -> np.ndarray:
-        slip = _still_speed_mps(points[name][:, 0], time_s, belt) if gated else None
-        return point_contact(
-            points[name][:, 1] - ground_m - rest_m.get(name, 0.0),
-            threshold_m=threshold,
-            min_frames=min_frames,
-            slip_mps=slip,
-            max_slip_mps=max_slip_mps,
-        )
+def label_phases(
+    points: dict[str, np.ndarray], contact: np.ndarray, soles: dict[str, np.ndarray]
+) -> np.ndarray:
+    """The phase of each frame, ``(n_frames,)`` str.
 
-    # The heel lands fast (it is still sliding at strike): height alone; the toe
-    # skims the floor in mid-swing: height and slip.
-    heel_threshold = threshold_m if heel_threshold_m is None else heel_threshold_m
-    heel = {
-        s: contact_of(f"heel_{s}", gated=heel_slip_gated, threshold=heel_threshold) for s in SIDES
-    }
-    toe = {s: contact_of(f"toe_{s}", gated=True, threshold=threshold_m) for s in SIDES}
-    contact = np.stack([heel[s] | toe[s] for s in SIDES], axis=-1).astype(np.int8)
+    ``SS`` while one foot is off the ground; with both down, ``L`` while the front foot
+    touches with its heel only, ``TO`` while the rear foot touches with its toe only
+    (landing first), else ``DS``. TO / SS / L name the phase of the leg in swing.
+
+    Parameters
+    ----------
+    points : dict name -> (n_frames, 2) float, m
+    contact : (n_frames, 2) int
+        Left / right foot down.
+    soles : dict ``heel_l`` ... ``toe_r`` -> (n_frames,) int
+        Each sole point's own contact (:func:`sole_contacts`).
+    """
+    contact = np.asarray(contact)
     n = contact.shape[0]
     phase = np.full(n, "DS", dtype="<U2")
-    one_down = contact.sum(axis=1) == 1
-    phase[one_down | (contact.sum(axis=1) == 0)] = "SS"
+    phase[contact.sum(axis=1) <= 1] = "SS"
     mid_x = {s: 0.5 * (points[f"heel_{s}"][:, 0] + points[f"toe_{s}"][:, 0]) for s in SIDES}
     front_is_l = mid_x["l"] >= mid_x["r"]
     both = contact.sum(axis=1) == 2
+    heel = {s: soles[f"heel_{s}"] == 1 for s in SIDES}
+    toe = {s: soles[f"toe_{s}"] == 1 for s in SIDES}
     for front, rear, mask in (("l", "r", front_is_l), ("r", "l", ~front_is_l)):
         sel = both & mask
-        landing = sel & (heel[front] == 1) & (toe[front] == 0)
-        take_off = sel & ~landing & (toe[rear] == 1) & (heel[rear] == 0)
+        landing = sel & heel[front] & ~toe[front]
+        take_off = sel & ~landing & toe[rear] & ~heel[rear]
         phase[landing] = "L"
         phase[take_off] = "TO"
-    return contact, phase
+    return phase
+
+
+def contact_with_events(
+    contact: np.ndarray,
+    events: dict[str, list[float]],
+    time_s: np.ndarray,
+    *,
+    max_shift_s: float,
+) -> tuple[np.ndarray, list[tuple[str, float]]]:
+    """Per-foot contact with its onsets and ends moved to given event times.
+
+    Each given heel strike (toe off) moves the nearest contact onset (end) of its side
+    within ``max_shift_s`` to its frame; the other transitions stay (a lab's files
+    often mark only the events near their force plates). Returns the contact,
+    ``(n_frames, 2)`` int8, and the given events no transition was found near.
+
+    Parameters
+    ----------
+    contact : (n_frames, 2) int
+    events : ``heel_strike_l`` ... ``toe_off_r`` -> times, s
+    time_s : (n_frames,) float, s
+    """
+    t = np.asarray(time_s, float)
+    out = np.asarray(contact).astype(np.int8).copy()
+    unmatched = []
+    for i, side in enumerate(SIDES):
+        for kind, onset in (("heel_strike", 1), ("toe_off", -1)):
+            for when in events.get(f"{kind}_{side}", []):
+                edges = np.flatnonzero(np.diff(out[:, i].astype(int)) == onset) + 1
+                if edges.size == 0 or np.min(np.abs(t[edges] - when)) > max_shift_s:
+                    unmatched.append((f"{kind}_{side}", float(when)))
+                    continue
+                d = int(edges[np.argmin(np.abs(t[edges] - when))])
+                k = int(np.argmin(np.abs(t - when)))
+                lo, hi = min(d, k), max(d, k)
+                # before the event the foot is in the state the event ends
+                out[lo:hi, i] = (1 if onset == 1 else 0) if k < d else (0 if onset == 1 else 1)
+    return out, unmatched
 
 
 def rest_heights_m(
@@ -205,6 +294,27 @@ def gait_events(time_s: np.ndarray, contact: np.ndarray) -> dict[str, list[float
         events[f"heel_strike_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == 1)]
         events[f"toe_off_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == -1)]
     return events
+
+
+def double_support_fraction(
+    contact: np.ndarray, events: dict[str, list[float]], time_s: np.ndarray
+) -> float | None:
+    """The share of whole gait cycles spent with both feet down.
+
+    Over the frames from a side's first heel strike to its last (the side with more
+    cycles); None without two heel strikes of one side.
+
+    Parameters
+    ----------
+    contact : (n_frames, 2) int
+    events : ``heel_strike_l`` ... -> times, s
+    time_s : (n_frames,) float, s
+    """
+    strikes = max((events.get(f"heel_strike_{s}", []) for s in SIDES), key=len)
+    if len(strikes) < 2:
+        return None
+    a, b = np.searchsorted(time_s, [strikes[0] - 1e-9, strikes[-1] - 1e-9])
+    return float(np.mean(np.asarray(contact)[a:b].sum(axis=1) == 2))
 
 
 def surface_height_m(x_m, stairs=(), *, ground_m: float = 0.0) -> np.ndarray:

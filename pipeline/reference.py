@@ -18,7 +18,7 @@ from scipy.interpolate import CubicSpline
 
 from .errors import BadInput
 from .motion import Motion, estimate_skeleton, forward_kinematics, segment_angles
-from .phases import gait_events, gait_phases
+from .phases import ContactRule, gait_events, gait_phases
 from .skeleton import SEGMENTS, SIDES, Skeleton
 from .trc import TrcData
 
@@ -243,7 +243,9 @@ def leg_ik(
     return np.unwrap(thigh), np.unwrap(shank)
 
 
-def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
+def reference_motion(
+    trc: TrcData, *, source_path: str = "", rule: ContactRule | None = None
+) -> Motion:
     """The reference gait as a ``Motion`` (treadmill: the hip stays in place).
 
     Trunk and foot lengths are the medians of their sagittal projections; each leg
@@ -252,7 +254,8 @@ def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
     that puts each ankle where the (common) ankle-in-foot offset places it from the
     measured heel, so the feet move exactly as measured and planted feet stay
     planted. Trunk and foot angles are the directions of their projections.
-    The figure is then lifted so that the stance soles rest on y = 0.
+    The figure is then lifted so that the stance soles rest on y = 0; ``rule``
+    decides its contacts.
     """
     time_s, points, _, info = reference_points(trc)
     measured = estimate_skeleton(points)
@@ -290,6 +293,7 @@ def reference_motion(trc: TrcData, *, source_path: str = "") -> Motion:
         skeleton,
         source={"kind": "trc", "path": source_path, "mirrored": False, "treadmill": True},
         extra={"reference": info},
+        rule=rule or ContactRule(),
     )
 
 
@@ -301,6 +305,7 @@ def grounded_motion(
     *,
     source: dict,
     extra: dict,
+    rule: ContactRule,
 ) -> Motion:
     """The figure lifted so that its stance soles rest on y = 0, with contacts, phases
     and events detected from its feet.
@@ -316,7 +321,7 @@ def grounded_motion(
     soles = np.concatenate([points[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in SIDES])
     hip[:, 1] -= np.quantile(soles, 0.1)
     points = forward_kinematics(angles_rad, hip, skeleton)
-    contact, phase = gait_phases(points, time_s, threshold_m=0.02)
+    contact, phase = gait_phases(points, time_s, rule=rule)
     return Motion(
         time_s=time_s,
         hip_xy_m=hip,

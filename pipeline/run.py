@@ -13,6 +13,7 @@ import numpy as np
 
 from .atomic import write_text_atomic
 from .errors import BadInput
+from .exchange.lab_motion import LabOptions
 from .render.clip import RenderOptions
 
 #: Lab files ``run`` imports instead of tracking a video.
@@ -41,7 +42,8 @@ class RunOptions:
     """How ``rotosynth run`` processes one video.
 
     Scale of a video: ``px_per_m`` (from a calibration, with its ``lens``) or the
-    subject's ``height_m``. ``marker_map``: the mapping TOML of a lab file's markers.
+    subject's ``height_m``. ``marker_map``: the mapping TOML of a lab file's markers,
+    ``lab`` how a lab file is read (:class:`.exchange.lab_motion.LabOptions`).
     ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm swing
     clearance). ``compare``: also write ``compare.mp4``. ``source_size``: draw
     ``clip.mp4`` at the source video's size (at most :data:`MAX_CLIP_SIDE_PX` on its
@@ -53,6 +55,7 @@ class RunOptions:
     px_per_m: float | None = None
     lens: dict | None = None
     marker_map: str | None = None
+    lab: LabOptions = field(default_factory=LabOptions)
     track_config: object | None = None
     edit: object | None = None
     render: RenderOptions = field(default_factory=lambda: RenderOptions(hud=True))
@@ -203,7 +206,7 @@ def run_pipeline(
 
         stage, capture_report = (
             "import",
-            import_markers(video, out / "import", map_path=options.marker_map),
+            import_markers(video, out / "import", map_path=options.marker_map, options=options.lab),
         )
     else:
         stage, capture_report = (
@@ -334,7 +337,9 @@ def run_pipeline(
         "stages": {
             stage: capture_report,
             "identify": _identify_summary(model_doc, est),
-            "edit": {k: edit_report[k] for k in ("edits", "bounds", "clip", "timings_s")},
+            "edit": {
+                k: edit_report[k] for k in ("edits", "bounds", "clip", "not_reached", "timings_s")
+            },
             "render": clip_info,
             "compare": compare_info,
         },

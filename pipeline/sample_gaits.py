@@ -10,7 +10,7 @@ import numpy as np
 from scipy.interpolate import BPoly
 
 from .motion import Motion, forward_kinematics
-from .phases import belt_speed_mps, gait_events, gait_phases
+from .phases import SOLE_HEIGHT_RULE, belt_speed_mps, gait_events, gait_phases
 from .reference import leg_ik
 from .skeleton import SEGMENTS
 
@@ -47,7 +47,7 @@ def looped_gait(motion: Motion, *, seconds: float) -> Motion:
     hip_xy = np.concatenate([hip] * reps)[:n]
     time_s = np.arange(n) * dt
     pts = forward_kinematics(angles, hip_xy, motion.skeleton)
-    contact, phase = gait_phases(pts, time_s)
+    contact, phase = gait_phases(pts, time_s, rule=SOLE_HEIGHT_RULE)
     return Motion(
         time_s=time_s,
         hip_xy_m=hip_xy,
@@ -146,7 +146,7 @@ def excerpt(motion: Motion, *, start_s: float, seconds: float) -> Motion:
 
 def _with_phases(motion: Motion) -> Motion:
     t = motion.time_s
-    contact, phase = gait_phases(motion.points(), t)
+    contact, phase = gait_phases(motion.points(), t, rule=SOLE_HEIGHT_RULE)
     return motion.with_(contact=contact, phase=phase, events=gait_events(t, contact))
 
 

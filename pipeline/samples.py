@@ -24,6 +24,7 @@ from .atomic import write_text_atomic
 from .csvtable import format_rows
 from .film import FilmOptions, film_motion
 from .motion import Motion
+from .phases import SOLE_HEIGHT_RULE
 from .reference import reference_motion
 from .sample_gaits import (
     SCUFF_DEPTH_M,
@@ -201,7 +202,10 @@ def swing_model_doc() -> dict:
 def make_samples(out_dir: Path, trc_path: Path = SHARED_TRC, *, quiet: bool = False) -> dict:
     """Write every sample video with its truth into ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    reference = reference_motion(read_trc(trc_path), source_path="opensim_subject01_walk1.trc")
+    # the samples' stride is cut at the heel strikes of the height-alone rule
+    reference = reference_motion(
+        read_trc(trc_path), source_path="opensim_subject01_walk1.trc", rule=SOLE_HEIGHT_RULE
+    )
     clean, scuff, scuff_report = walk_gaits(reference, seconds=WALK_SECONDS)
     films = {}
     films["walk_scuff"] = film_motion(

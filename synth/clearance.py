@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import minimize
 
 from pipeline import SEGMENTS, Motion, forward_kinematics
 from pipeline.phases import contact_points, runs, swing_side
@@ -60,7 +59,12 @@ def sole_lift_jacobian(angles_rad: np.ndarray, skeleton, side: str) -> dict[str,
 
 @dataclass(frozen=True)
 class SwingEdit:
-    """What one step's clearance edit did."""
+    """What one step's clearance edit did.
+
+    ``reached``: the swing clears ``wanted_m``; if not, it is lifted as far as the
+    bounds allow (``clearance_after_m``), and ``needs`` holds the ``Δu`` bounds the full
+    lift would take (None: not even then, within the angle-change bound).
+    """
 
     side: str
     step: int
@@ -72,6 +76,52 @@ class SwingEdit:
     du_max_radps2: float
     du_rate_max_radps3: float
     solve_time_s: float
+    wanted_m: float = 0.0
+    reached: bool = True
+    needs: dict | None = None
+
+    def shortfall(self, time_s: np.ndarray) -> str:
+        """One line on a swing that does not reach its clearance."""
+        need = (
+            f"it would need |Δu| {self.needs['du_max_radps2']:.0f} rad/s², |Δu̇| "
+            f"{self.needs['du_rate_max_radps3']:.0f} rad/s³"
+            if self.needs
+            else "no Δu bound reaches it within the angle-change bound"
+        )
+        return (
+            f"the {self.side} swing at {time_s[self.frames[0]]:.2f} s (step {self.step}) "
+            f"reaches {1000 * self.clearance_after_m:.1f} mm of the {1000 * self.wanted_m:.0f} "
+            f"mm clearance within the bounds; {need}"
+        )
+
+
+#: The shortest ramp from a swing's edge to the clearance, s: two frames at 60 fps (a toe
+#: leaves the floor at ~0.5 m/s, 2 cm in 40 ms).
+MIN_RAMP_S = 1.0 / 30.0
+
+
+def ramp_times_s(motion: Motion, *, clearance_m: float) -> tuple[float, float]:
+    """How long the clip's own swing soles take to rise to ``clearance_m`` after SS
+    starts and to come down from it before SS ends, s: medians over the swings that
+    reach it and are not cut by the clip (at least :data:`MIN_RAMP_S`)."""
+    side_of = swing_side(motion)
+    t = motion.time_s
+    up, down = [], []
+    for label, a, b in runs(np.asarray(motion.phase)):
+        side = str(side_of[a])
+        if label != "SS" or side not in ("l", "r"):
+            continue
+        frames = np.arange(a, b)
+        heights = (
+            sole_heights_m(motion.angles_rad, motion.hip_xy_m, motion.skeleton, side, frames)
+            - motion.ground_height_m
+        )
+        clear = np.flatnonzero(heights >= clearance_m)
+        if clear.size and a > 0:
+            up.append(t[frames[clear[0]]] - t[a])
+        if clear.size and b < motion.n_frames:
+            down.append(t[b - 1] - t[frames[clear[-1]]])
+    return tuple(max(MIN_RAMP_S, float(np.median(v))) if v else MIN_RAMP_S for v in (up, down))
 
 
 def sole_heights_m(angles_rad, hip_xy_m, skeleton, side: str, frames) -> np.ndarray:
@@ -95,10 +145,11 @@ def clear_swings(
     clearance_m: float,
     shape: PulseShape | None = None,
     bounds: DisplacementBounds | None = None,
-    lift_s: float = 1.0 / 30.0,
+    lift_s: tuple[float, float] | None = None,
     keep_clip_ends: bool = False,
 ) -> tuple[np.ndarray, list[SwingEdit]]:
-    """Displace the swing legs' SS knots until every swing sole clears ``clearance_m``.
+    """Displace the swing legs' SS knots until every swing sole clears ``clearance_m``,
+    or as far as the bounds allow.
 
     Parameters
     ----------
@@ -108,11 +159,12 @@ def clear_swings(
         From :func:`synth.primitives.primitive_movements` of ``motion``.
     clearance_m : float
         Wanted height of the swing toe and heel above the ground through SS.
-    lift_s : float
+    lift_s : (take-off, landing) float, s, optional
         Next to a kept end of the displaced span (the foot still bearing, or an SS
         edge with no TO / L beside it) lower than ``clearance_m``, the wanted clearance
-        ramps from that height to ``clearance_m`` over this time (two frames at 60 fps:
-        a toe leaves the floor at ~0.5 m/s); elsewhere in SS it is ``clearance_m``.
+        ramps from that height to ``clearance_m`` over this time after a take-off and
+        before a landing; elsewhere in SS it is ``clearance_m``. Default: the clip's own
+        (:func:`ramp_times_s`).
     keep_clip_ends : bool
         Keep the states of the clip's first and last frames too (a piece that other
         motion joins at both ends); by default a swing cut by a clip end may move there.
@@ -122,23 +174,15 @@ def clear_swings(
     angles : (n_frames, 7) float, rad
         The edited segment angles.
     edits : list of SwingEdit
-        One per step that needed an edit.
-
-    Raises
-    ------
-    EditInfeasible
-        When no displacement within the bounds gives the clearance.
+        One per step that needed an edit; a swing the bounds cannot lift to
+        ``clearance_m`` is lifted as far as they allow (``reached`` False).
     """
     shape = shape or PulseShape()
     bounds = bounds or DisplacementBounds()
+    lift_s = lift_s or ramp_times_s(motion, clearance_m=clearance_m)
     angles = motion.angles_rad.copy()
-    hip = motion.hip_xy_m
-    t = motion.time_s
-    n = motion.n_frames
-    ground = motion.ground_height_m
     side_of = swing_side(motion)
     edits = []
-    step = -1
     phase_runs = runs(np.asarray(motion.phase))
     bearing = {
         k: np.isfinite(v[:, 0])
@@ -146,59 +190,209 @@ def clear_swings(
             motion.points(), motion.contact, ground_m=motion.ground_height_m
         ).items()
     }
-    for r, (label, a, b) in enumerate(phase_runs):
-        if label != "SS":
-            continue
-        step += 1
-        side = str(side_of[a])
+    ss_runs = [r for r, (label, _, _) in enumerate(phase_runs) if label == "SS"]
+    for step, r in enumerate(ss_runs):
+        side = str(side_of[phase_runs[r][1]])
         if side not in ("l", "r"):
             continue
-        end = min(b, n - 1)
-        ss = np.arange(a, b)
-        before = _sole_clearance(angles, hip, motion.skeleton, side, ss) - ground
-        if before >= clearance_m:
+        swing = _Swing.of(motion, angles, phase_runs, r, bearing[side], side=side, step=step)
+        swing = replace(swing, keep_clip_ends=keep_clip_ends, lift_s=lift_s, shape=shape)
+        swing = replace(swing, before_m=swing.clearance_m(angles, clearance_m))
+        if swing.before_m >= clearance_m:
             continue
         started = time.perf_counter()
-        # the displaced span: the swing leg from the last frame its foot bears on the
-        # ground in TO to the first in L; those keep their states (so no planted foot
-        # moves), the SS start and end move with the lift
-        lo = phase_runs[r - 1][1] if r > 0 and phase_runs[r - 1][0] == "TO" else a
-        hi = (
-            min(phase_runs[r + 1][2], n - 1)
-            if r + 1 < len(phase_runs) and (phase_runs[r + 1][0] == "L")
-            else end
+        solved = swing.solve(movements, clearance_m, bounds)
+        wanted, needs = clearance_m, None
+        if solved is None:
+            solved = swing.highest(movements, clearance_m, bounds)
+            wide = replace(bounds, du_max_radps2=1e3 * bounds.du_max_radps2)
+            wide = replace(wide, du_rate_max_radps3=1e3 * bounds.du_rate_max_radps3)
+            full = swing.solve(movements, clearance_m, wide)
+            needs = (
+                None
+                if full is None
+                else {"du_max_radps2": full.used_u, "du_rate_max_radps3": full.used_rate}
+            )
+        if solved is not None:
+            angles = solved.apply(angles)
+        after = swing.clearance_m(angles, clearance_m)
+        edits.append(
+            SwingEdit(
+                side=side,
+                step=step,
+                frames=(swing.a, swing.b),
+                knots=solved.knot_report() if solved is not None else {},
+                scale=solved.scale if solved is not None else 0.0,
+                clearance_before_m=swing.before_m,
+                clearance_after_m=after,
+                du_max_radps2=solved.used_u if solved is not None else 0.0,
+                du_rate_max_radps3=solved.used_rate if solved is not None else 0.0,
+                solve_time_s=time.perf_counter() - started,
+                wanted_m=wanted,
+                reached=after >= clearance_m - 1e-6,
+                needs=needs,
+            )
         )
-        bears = np.flatnonzero(bearing[side])
+    return angles, edits
+
+
+@dataclass(frozen=True)
+class _Lift:
+    """A solved knot displacement of one swing leg."""
+
+    ops: dict
+    free: dict
+    x: dict
+    scale: float
+    used_u: float
+    used_rate: float
+
+    def full(self, dof: str) -> np.ndarray:
+        out = np.zeros(self.ops[dof].dq.shape[1])
+        out[self.free[dof]] = self.scale * self.x[dof]
+        return out
+
+    def apply(self, angles: np.ndarray) -> np.ndarray:
+        out = angles.copy()
+        for dof, op in self.ops.items():
+            out[:, SEGMENTS.index(dof)] += op.dq @ self.full(dof)
+        return out
+
+    def knot_report(self) -> dict:
+        report = {}
+        for dof, op in self.ops.items():
+            full = self.full(dof)
+            report[dof] = [
+                {
+                    "frame": int(kn),
+                    "free": bool(2 * i in self.free[dof]),
+                    "dq_rad": float(full[2 * i]),
+                    "dv_radps": float(full[2 * i + 1]),
+                }
+                for i, kn in enumerate(op.knots)
+            ]
+        return report
+
+
+#: Bisection steps on the clearance a swing the bounds cannot fully lift reaches.
+PARTIAL_STEPS = 8
+
+
+@dataclass(frozen=True)
+class _Swing:
+    """One swing to lift: the SS run ``[a, b)`` and the span ``frames`` that moves."""
+
+    motion: Motion
+    angles: np.ndarray
+    side: str
+    step: int
+    a: int
+    b: int
+    lo: int
+    hi: int
+    before_m: float
+    keep_clip_ends: bool = False
+    lift_s: tuple[float, float] = (1.0 / 30.0, 1.0 / 30.0)
+    shape: PulseShape | None = None
+
+    @classmethod
+    def of(cls, motion, angles, phase_runs, r, bearing, *, side, step):
+        """The swing of SS run ``r``: from the last frame its foot bears on the ground in
+        TO to the first in L; those keep their states (so no planted foot moves), the SS
+        start and end move with the lift."""
+        _, a, b = phase_runs[r]
+        n = motion.n_frames
+        end = min(b, n - 1)
+        lo = phase_runs[r - 1][1] if r > 0 and phase_runs[r - 1][0] == "TO" else a
+        nxt = phase_runs[r + 1] if r + 1 < len(phase_runs) else None
+        hi = min(nxt[2], n - 1) if nxt is not None and nxt[0] == "L" else end
+        bears = np.flatnonzero(bearing)
         lo = int(max((f for f in bears if lo <= f <= a), default=lo))
         hi = int(min((f for f in bears if end <= f <= hi), default=hi))
-        lo_kept, hi_kept = lo > 0 or keep_clip_ends, hi < n - 1 or keep_clip_ends
-        frames = np.arange(lo + 1 if lo_kept else lo, hi if hi_kept else hi + 1)
-        low_now = sole_heights_m(angles, hip, motion.skeleton, side, frames) - ground
-        in_ss = (frames >= a) & (frames < b)
+        return cls(motion, angles, side, step, int(a), int(b), lo, hi, 0.0)
+
+    @property
+    def kept(self) -> tuple[bool, bool]:
+        n = self.motion.n_frames
+        return self.lo > 0 or self.keep_clip_ends, self.hi < n - 1 or self.keep_clip_ends
+
+    @property
+    def frames(self) -> np.ndarray:
+        lo_kept, hi_kept = self.kept
+        return np.arange(self.lo + 1 if lo_kept else self.lo, self.hi if hi_kept else self.hi + 1)
+
+    def clearance_m(self, angles: np.ndarray, wanted_m: float | None = None) -> float:
+        """The swing sole's least height through SS, m: where ``wanted_m`` is given, over
+        the frames it is wanted at in full (not the ramps from a low edge)."""
+        m = self.motion
+        frames = np.arange(self.a, self.b)
+        if wanted_m is not None:
+            target = self.target_m(wanted_m)
+            full = np.isin(self.frames, frames) & (target >= wanted_m - 1e-9)
+            frames = self.frames[full] if full.any() else frames
+        low = sole_heights_m(angles, m.hip_xy_m, m.skeleton, self.side, frames)
+        return float(low.min() - m.ground_height_m)
+
+    def target_m(self, clearance_m: float) -> np.ndarray:
+        """The wanted sole height of each frame of the span, m."""
+        m, frames, t = self.motion, self.frames, self.motion.time_s
+        low_now = sole_heights_m(self.angles, m.hip_xy_m, m.skeleton, self.side, frames)
+        low_now = low_now - m.ground_height_m
+        in_ss = (frames >= self.a) & (frames < self.b)
         # through SS the wanted clearance; in TO and L no foot point lower than it was
         # (so no frame comes to bear that did not, and the stance skate stays as it was)
         target = np.where(in_ss, clearance_m, low_now)
         # near an end of the span that stays (the foot still bearing, or the SS edge
         # itself when no TO / L is beside it) and is lower than the clearance, the wanted
         # clearance ramps up from its height over ``lift_s``
-        for edge, fixed in ((lo, lo_kept), (hi, hi_kept)):
-            height = _sole_clearance(angles, hip, motion.skeleton, side, [edge]) - ground
+        for edge, fixed, ramp_s in zip((self.lo, self.hi), self.kept, self.lift_s, strict=True):
+            height = float(
+                sole_heights_m(self.angles, m.hip_xy_m, m.skeleton, self.side, [edge])[0]
+                - m.ground_height_m
+            )
             if fixed and height < clearance_m:
-                share = np.minimum(np.abs(t[frames] - t[edge]) / lift_s + 1e-9, 1.0)
+                share = np.minimum(np.abs(t[frames] - t[edge]) / ramp_s + 1e-9, 1.0)
                 ramp = height + (clearance_m - height) * share
                 target = np.where(in_ss, np.minimum(target, ramp), target)
-        # knots: the sub-movement knots inside SS, one at the lowest frame if none is
-        # near it, and more where the lift cannot be met between the knots so far
-        splits = [_lowest_frame(angles, hip, motion.skeleton, side, frames[in_ss])]
+        return target
+
+    def solve(self, movements, clearance_m: float, bounds: DisplacementBounds) -> _Lift | None:
+        """The least knot displacement giving ``clearance_m`` within ``bounds``, or None.
+
+        Knots: the sub-movement knots inside SS, one at the lowest frame if none is
+        near it, and more where the lift cannot be met between the knots so far.
+        """
+        m, frames = self.motion, self.frames
+        in_ss = (frames >= self.a) & (frames < self.b)
+        target = self.target_m(clearance_m)
+        splits = [_lowest_frame(self.angles, m.hip_xy_m, m.skeleton, self.side, frames[in_ss])]
         for refinement in range(REFINEMENTS + 1):
             ops, free = _swing_operators(
-                t, movements, side, lo, hi, n, splits, shape, keep_clip_ends=keep_clip_ends
+                m.time_s,
+                movements,
+                self.side,
+                self.lo,
+                self.hi,
+                m.n_frames,
+                splits,
+                self.shape or PulseShape(),
+                keep_clip_ends=self.keep_clip_ends,
             )
-            x, scale = _design_and_scale(
-                motion, angles, side, frames, ops, free, target_m=target, bounds=bounds
-            )
+            try:
+                x, scale = _design_and_scale(
+                    m, self.angles, self.side, frames, ops, free, target_m=target, bounds=bounds
+                )
+            except EditInfeasible:
+                x = None
             if x is not None:
-                break
+                lift = _Lift(ops, free, x, scale, 0.0, 0.0)
+                used = [op.bounds_used(lift.full(dof)) for dof, op in ops.items()]
+                used_u, used_rate = (max(v) for v in zip(*used, strict=True))
+                if used_u > bounds.du_max_radps2 * (1 + 1e-9) or (
+                    used_rate > bounds.du_rate_max_radps3 * (1 + 1e-9)
+                ):
+                    return None
+                return replace(lift, used_u=used_u, used_rate=used_rate)
             # too stiff: every sub-movement long enough is split in two
             knots = np.unique(np.concatenate([op.knots for op in ops.values()]))
             halves = [
@@ -207,51 +401,22 @@ def clear_swings(
                 if k1 - k0 > 2 * MIN_SPLIT_FRAMES
             ]
             if refinement == REFINEMENTS or not halves:
-                raise EditInfeasible(
-                    f"no swing posture within the bounds gives {clearance_m:g} m clearance "
-                    f"to the {side} foot at {t[a]:.2f} s"
-                )
+                return None
             splits += halves
-        used_u, used_rate = 0.0, 0.0
-        knot_report = {}
-        for dof, op in ops.items():
-            full = np.zeros(op.dq.shape[1])
-            full[free[dof]] = scale * x[dof]
-            angles[:, SEGMENTS.index(dof)] += op.dq @ full
-            u, rate = op.bounds_used(full)
-            used_u, used_rate = max(used_u, u), max(used_rate, rate)
-            knot_report[dof] = [
-                {
-                    "frame": int(kn),
-                    "free": bool(2 * i in free[dof]),
-                    "dq_rad": float(full[2 * i]),
-                    "dv_radps": float(full[2 * i + 1]),
-                }
-                for i, kn in enumerate(op.knots)
-            ]
-        after = _sole_clearance(angles, hip, motion.skeleton, side, frames) - ground
-        if used_u > bounds.du_max_radps2 * (1 + 1e-9) or used_rate > bounds.du_rate_max_radps3 * (
-            1 + 1e-9
-        ):
-            raise EditInfeasible(
-                f"clearance {clearance_m:g} m in the {side} swing at {t[a]:.2f} s needs "
-                f"|Δu| {used_u:.0f} rad/s², |Δu̇| {used_rate:.0f} rad/s³, over the bounds"
-            )
-        edits.append(
-            SwingEdit(
-                side=side,
-                step=step,
-                frames=(int(a), int(b)),
-                knots=knot_report,
-                scale=float(scale),
-                clearance_before_m=before,
-                clearance_after_m=after,
-                du_max_radps2=used_u,
-                du_rate_max_radps3=used_rate,
-                solve_time_s=time.perf_counter() - started,
-            )
-        )
-    return angles, edits
+        return None
+
+    def highest(self, movements, clearance_m: float, bounds: DisplacementBounds) -> _Lift | None:
+        """The lift to the highest clearance below ``clearance_m`` the bounds allow
+        (bisection), or None when none above the swing's own."""
+        lo, hi, best = self.before_m, clearance_m, None
+        for _ in range(PARTIAL_STEPS):
+            mid = 0.5 * (lo + hi)
+            lift = self.solve(movements, mid, bounds)
+            if lift is None:
+                hi = mid
+            else:
+                lo, best = mid, lift
+        return best
 
 
 def _swing_operators(t, movements, side, a, end, n, splits, shape, *, keep_clip_ends):
@@ -278,8 +443,11 @@ def _swing_operators(t, movements, side, a, end, n, splits, shape, *, keep_clip_
 def min_norm_qp(hess: np.ndarray, upper: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, bool]:
     """``min xᵀ H x`` subject to ``upper @ x <= limit``; returns ``(x, feasible)``.
 
-    Solved with SLSQP on a problem scaled to unit diagonal and unit constraint rows.
+    Solved by DAQP's dual active-set method (exact for this small dense QP) on a problem
+    scaled to unit diagonal and unit constraint rows.
     """
+    import daqp
+
     nx = hess.shape[0]
     scale = 1.0 / np.sqrt(np.maximum(np.diag(hess), 1e-12 * max(np.diag(hess).max(), 1e-300)))
     h = hess * scale[:, None] * scale[None, :] + 1e-9 * np.eye(nx)
@@ -289,16 +457,11 @@ def min_norm_qp(hess: np.ndarray, upper: np.ndarray, limit: np.ndarray) -> tuple
     g, lim = g[keep] / norm[keep, None], limit[keep] / norm[keep]
     if np.any(limit[~keep] < 0):
         return np.zeros(nx), False
-    result = minimize(
-        lambda y: y @ h @ y,
-        np.zeros(nx),
-        jac=lambda y: 2 * h @ y,
-        constraints=[{"type": "ineq", "fun": lambda y: lim - g @ y, "jac": lambda y: -g}],
-        method="SLSQP",
-        options={"maxiter": 500, "ftol": 1e-14},
+    y, _, exitflag, _ = daqp.solve(
+        2 * h, np.zeros(nx), np.ascontiguousarray(g), np.ascontiguousarray(lim)
     )
-    y = result.x
-    return scale * y, bool(np.all(g @ y - lim <= 1e-7))
+    y = np.asarray(y)
+    return scale * y, bool(exitflag > 0 and np.all(g @ y - lim <= 1e-6))
 
 
 def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, bounds):

@@ -119,6 +119,8 @@ def edit_report(original: Motion, result: EditResult) -> dict:
                 },
                 "boundary_error_rad": float(np.radians(max(boundary, default=0.0))),
                 "edited": swing is not None,
+                "clearance_reached": swing.reached if swing else True,
+                "bounds_needed": swing.needs if swing and not swing.reached else None,
                 "max_abs_du_radps2": swing.du_max_radps2 if swing else 0.0,
                 "max_abs_du_rate_radps3": swing.du_rate_max_radps3 if swing else 0.0,
                 "displacement_scale": swing.scale if swing else 0.0,
@@ -173,6 +175,7 @@ def edit_report(original: Motion, result: EditResult) -> dict:
             "same_skeleton": bool(same_skeleton),
         },
         "steps": steps,
+        "not_reached": result.shortfalls(),
         "primitive_movements": {dof: len(m) for dof, m in result.movements.items()},
         "timings_s": dict(result.timings_s),
     }

@@ -29,7 +29,9 @@ class EditOptions:
 
     ``du_max_radps2`` / ``du_rate_max_radps3`` declare the bounds of ``Δu`` and ``Δu̇``;
     ``None`` takes the captured motion's own peak ``|q̈|`` / ``|q⃛|`` over the leg DOFs,
-    but at least 200 rad/s² / 20000 rad/s³ (see :func:`captured_bounds`).
+    but at least 200 rad/s² / 20000 rad/s³ (see :func:`captured_bounds`). A swing the
+    bounds cannot lift to ``clearance_m`` is lifted as far as they allow and reported
+    (:meth:`EditResult.shortfalls`); ``strict`` refuses the edit instead.
     """
 
     clearance_m: float | None = None
@@ -41,6 +43,7 @@ class EditOptions:
     du_rate_max_radps3: float | None = None
     max_change_rad: float = 0.2
     plant_feet: bool = False
+    strict: bool = False
 
     def __post_init__(self) -> None:
         if self.clearance_m is not None and not 0.0 <= self.clearance_m < 0.5:
@@ -59,6 +62,11 @@ class EditResult:
     swings: list[SwingEdit]
     bounds: DisplacementBounds
     timings_s: dict
+
+    def shortfalls(self) -> list[str]:
+        """One line per swing that does not reach the wanted clearance."""
+        t = self.displaced.time_s
+        return [s.shortfall(t) for s in self.swings if not s.reached]
 
 
 #: Least default bounds of ``|Δu|`` (rad/s²) and ``|Δu̇|`` (rad/s³): a smoothly tracked
@@ -173,7 +181,12 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
         )
         edited = edited.with_(angles_rad=angles)
         timings["clearance_s"] = time.perf_counter() - t0
-    _check_geometry(edited)
+        short = [s.shortfall(edited.time_s) for s in swings if not s.reached]
+        if options.strict and short:
+            raise EditInfeasible(
+                short[0] + (f" (and {len(short) - 1} more)" if len(short) > 1 else "")
+            )
+    _check_geometry(edited, captured=motion)
     displaced = edited
     if options.rate_scale != 1.0:
         edited = retime(edited, rate_scale=options.rate_scale)
@@ -191,13 +204,18 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
     return EditResult(edited, displaced, movements, swings, bounds, timings)
 
 
-def _check_geometry(motion: Motion) -> None:
-    """A knee bent backwards by more than 5 degrees is not a posture."""
+def _check_geometry(motion: Motion, *, captured: Motion) -> None:
+    """An edit that bends a knee backwards past 5 degrees of hyperextension (further than
+    the capture already does there) makes no posture."""
     for side in SIDES:
         knee = motion.angle(f"thigh_{side}") - motion.angle(f"shank_{side}")
-        if np.degrees(knee.min()) < -5.0:
-            frame = int(np.argmin(knee))
+        was = captured.angle(f"thigh_{side}") - captured.angle(f"shank_{side}")
+        if len(was) != len(knee):
+            was = np.full_like(knee, np.inf)
+        worse = (knee < np.radians(-5.0)) & (knee < was - np.radians(0.5))
+        if worse.any():
+            frame = int(np.flatnonzero(worse)[np.argmin(knee[worse])])
             raise EditInfeasible(
-                f"the edit bends the {side} knee backwards ({np.degrees(knee.min()):.0f} deg) "
+                f"the edit bends the {side} knee backwards ({np.degrees(knee[frame]):.0f} deg) "
                 f"at {motion.time_s[frame]:.2f} s"
             )

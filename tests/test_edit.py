@@ -155,7 +155,7 @@ def test_edit_cli_writes_motion_report_and_plot(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["--clearance", "0.3"], "clearance"),
+        (["--clearance", "0.3", "--strict"], "clearance within the bounds"),
         (["--clearance", "0.9"], "clearance must be"),
         (["--step-length-scale", "3"], "step-length scale"),
         ([], "-o OUT.csv"),
@@ -168,6 +168,23 @@ def test_edit_cli_bad_requests_exit_2_and_write_nothing(tmp_path, capsys, args, 
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1
     assert not list(tmp_path.iterdir())
+
+
+def test_unreachable_clearance_lifts_as_far_as_the_bounds_allow(tmp_path, capsys):
+    """Issue 19: a swing that cannot reach the clearance is lifted as far as the bounds
+    allow, reported (report and one stderr line), the clip written, exit 0."""
+    out = tmp_path / "edited.csv"
+    assert main(["edit", str(SCUFF), "--clearance", "0.3", "-o", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "warning" in err[0] and "of the 300 mm clearance" in err[0]
+    report = json.loads(out.with_name("edited_report.json").read_text())
+    assert report["not_reached"] and report["not_reached"][0] in err[0]
+    steps = [s for s in report["steps"] if s["edited"]]
+    assert steps and not any(s["clearance_reached"] for s in steps)
+    # every swing lifted above where it was (as far as the bounds allow)
+    for s in steps:
+        assert s["min_clearance_m"]["after"] > s["min_clearance_m"]["before"] + 0.005
+    assert read_motion(out).n_frames == read_motion(SCUFF).n_frames
 
 
 def test_edit_cli_motion_without_steps(tmp_path, capsys):

@@ -113,7 +113,7 @@ def test_toe_contact_ends_the_frame_it_starts_to_slide():
     """A toe resting on the ground, then sliding off fast while still low (no lift): its
     contact ends on its last still frame, not a frame before (a central difference would
     already see the next frame's move there)."""
-    from pipeline.phases import gait_phases
+    from pipeline.phases import ContactRule, gait_phases
 
     n, fps = 40, 60.0
     t = np.arange(n) / fps
@@ -122,6 +122,6 @@ def test_toe_contact_ends_the_frame_it_starts_to_slide():
     low = np.stack([x, np.full(n, 0.005)], axis=-1)
     far = np.stack([np.full(n, 5.0), np.full(n, 0.005)], axis=-1)  # the other foot rests
     points = {"heel_l": low + np.array([0.0, 0.05]), "toe_l": low, "heel_r": far, "toe_r": far}
-    contact, _ = gait_phases(points, t)
+    contact, _ = gait_phases(points, t, rule=ContactRule())
     assert contact[still, 0] == 1 and contact[still + 1, 0] == 0
     assert contact[:, 1].all()

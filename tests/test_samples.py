@@ -85,11 +85,13 @@ def test_swing_known_obeys_its_model():
 def test_samples_regenerate_from_the_script():
     if not SHARED_TRC.is_file():
         pytest.skip("../shared/data/opensim_subject01_walk1.trc not present")
+    from pipeline.phases import SOLE_HEIGHT_RULE
     from pipeline.reference import reference_motion
     from pipeline.samples import WALK_SECONDS, swing_motion, walk_gaits
     from pipeline.trc import read_trc
 
-    clean, scuff, _ = walk_gaits(reference_motion(read_trc(SHARED_TRC)), seconds=WALK_SECONDS)
+    reference = reference_motion(read_trc(SHARED_TRC), rule=SOLE_HEIGHT_RULE)
+    clean, scuff, _ = walk_gaits(reference, seconds=WALK_SECONDS)
     for fresh, name in ((clean, "walk_clean"), (scuff, "walk_scuff")):
         committed = read_motion(SAMPLES / f"{name}_motion.csv")
         assert np.max(np.abs(committed.angles_rad - fresh.angles_rad)) < 1e-7

@@ -22,7 +22,8 @@ import numpy as np
 from ..errors import BadInput
 from ..motion import Motion
 from ..skeleton import SIDES
-from .importing import planar_motion, sagittal_plane
+from .lab_motion import LabOptions, planar_motion, sagittal_plane
+from .straight import straight_frames
 
 PARTS = {
     "upleg": ("upleg", "thigh", "hip", "femur"),
@@ -90,8 +91,10 @@ def _find_joints(names: list[str], *, end_sites=frozenset()) -> dict[str, str]:
     return found
 
 
-def bvh_motion(path: str | os.PathLike) -> Motion:
-    """The sagittal biped of a BVH walking clip (Y up, as BVH has it)."""
+def bvh_motion(path: str | os.PathLike, *, options: LabOptions | None = None) -> Motion:
+    """The sagittal biped of a BVH walking clip (Y up, as BVH has it), checked for a
+    straight walk (or cut to its straight part, :mod:`.straight`)."""
+    options = options or LabOptions()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PendingDeprecationWarning)  # PyGLM's import name
         import bvhio
@@ -140,6 +143,17 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
     points3 = {k: v * unit for k, v in points3.items()}
     for side in SIDES:
         points3.setdefault(f"heel_{side}", points3[f"ankle_{side}"])  # for the plane fit
+    frame_s = float(container.FrameTime)
+    _, up = sagittal_plane(points3, up="y")
+    keep, heading = straight_frames(
+        points3,
+        up,
+        fps=1.0 / frame_s,
+        max_turn_deg=options.max_turn_deg,
+        cut=options.straight_part,
+        where=str(path),
+    )
+    points3 = {k: v[keep] for k, v in points3.items()}
     forward, up = sagittal_plane(points3, up="y")
     pts = {k: np.stack([v @ forward, v @ up], axis=-1) for k, v in points3.items()}
     for side in SIDES:
@@ -157,7 +171,7 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
         )
     return planar_motion(
         pts,
-        np.arange(n) * float(container.FrameTime),
+        np.arange(n)[keep] * frame_s,
         source={"kind": "bvh", "path": str(path), "mirrored": False},
         extra={
             "import": {
@@ -165,6 +179,7 @@ def bvh_motion(path: str | os.PathLike) -> Motion:
                 "forward": forward.tolist(),
                 "up": up.tolist(),
                 "units": unit_name,
+                "heading": heading,
                 **({"frames_declared": counts[0], "frames_present": counts[1]} if counts else {}),
             }
         },

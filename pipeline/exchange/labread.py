@@ -52,6 +52,47 @@ def read_c3d(path: str | os.PathLike) -> TrcData:
     )
 
 
+#: C3D event labels (``EVENT:LABELS``) and the gait event each one is.
+_C3D_EVENTS = {"foot strike": "heel_strike", "foot off": "toe_off"}
+
+
+def read_c3d_events(path: str | os.PathLike) -> dict[str, list[float]] | None:
+    """A C3D's foot-strike / foot-off events (``EVENT`` group), or None without any.
+
+    Returns ``heel_strike_l`` ... ``toe_off_r`` -> times, s, from the trial's first
+    frame (the group's times count from frame 1 of the capture; the trial starts at
+    ``first_frame``). Events of other labels or contexts (``General``) are left out.
+    """
+    import c3d
+
+    try:
+        with open(path, "rb") as handle, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            reader = c3d.Reader(handle)
+            used = reader.get("EVENT:USED")
+            if used is None or reader.get("EVENT:TIMES") is None:
+                return None
+            n = int(used.int16_value)
+            contexts = [str(c).strip().lower() for c in reader.get("EVENT:CONTEXTS").string_array]
+            labels = [str(c).strip().lower() for c in reader.get("EVENT:LABELS").string_array]
+            times = np.asarray(reader.get("EVENT:TIMES").float_array, float).reshape(-1, 2)
+            start_s = (reader.first_frame - 1) / reader.point_rate
+    except Exception as exc:  # read_c3d has already accepted the file
+        raise BadInput(f"{path}: unreadable C3D EVENT group ({exc})") from None
+    events: dict[str, list[float]] = {}
+    for context, label, (minutes, seconds) in zip(
+        contexts[:n], labels[:n], times[:n], strict=False
+    ):
+        kind = _C3D_EVENTS.get(label)
+        side = {"left": "l", "right": "r"}.get(context)
+        if kind is None or side is None:
+            continue
+        events.setdefault(f"{kind}_{side}", []).append(60.0 * minutes + seconds - start_s)
+    if not events:
+        return None
+    return {k: sorted(v) for k, v in sorted(events.items())}
+
+
 def read_marker_file(path: str | os.PathLike) -> TrcData:
     """A TRC or C3D file, by its suffix."""
     suffix = Path(path).suffix.lower()

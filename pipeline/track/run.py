@@ -23,7 +23,7 @@ from ..filters import lowpass_record, zero_lag_lowpass
 from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
 from ..motion import Motion, clinical_angles_deg, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
-from ..phases import gait_events, gait_phases, rest_heights_m
+from ..phases import ContactRule, gait_events, gait_phases
 from ..render.video import iter_decoded, probe_video
 from ..skeleton import MARKERS, Skeleton
 from ..trc import write_trc
@@ -238,14 +238,10 @@ def track_video(
     # each sole point's contact from its own resting height (markers sit at different
     # heights on the shoe; the far foot rests higher in the image), and only while still
     pts = motion.points()
-    contact, phase = gait_phases(
-        pts,
-        motion.time_s,
-        threshold_m=config.contact_threshold_m,
-        rest_m=rest_heights_m(pts, motion.time_s),
-        heel_slip_gated=True,
-        heel_threshold_m=config.heel_contact_threshold_m,
+    rule = ContactRule(
+        threshold_m=config.contact_threshold_m, heel_threshold_m=config.heel_contact_threshold_m
     )
+    contact, phase = gait_phases(pts, motion.time_s, rule=rule)
     events = gait_events(motion.time_s, contact)
     source = {"kind": "video", "path": str(video), "mirrored": mirrored}
     calibration = {
