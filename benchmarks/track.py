@@ -6,7 +6,7 @@ post-processing). With ``--long`` a 60 s 960x540 clip is filmed first (looped
 walk_clean gait, no motion blur to save time) and tracked in a child process whose
 peak RSS is reported (streaming: memory must not grow with the video's length).
 
-    .venv/bin/python benchmarks/track.py [--long]
+    .venv/bin/python benchmarks/track.py [--long [--clip PATH]]
 """
 
 from __future__ import annotations
@@ -85,6 +85,9 @@ def long_clip(path: Path, seconds: float = 60.0) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--long", action="store_true", help="also a 60 s clip: fps and RSS")
+    parser.add_argument(
+        "--clip", type=Path, default=None, help="the 60 s clip's path: filmed there if missing"
+    )
     parser.add_argument("--repeats", type=int, default=7, help="runs of each, alternated")
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -108,20 +111,26 @@ def main() -> None:
             f"(medians of {args.repeats}, alternated)"
         )
         if args.long:
-            clip = Path(tmp) / "long.mp4"
-            long_clip(clip)
-            d_long = decode_fps(clip)
-            res = subprocess.run(
-                [sys.executable, __file__, "--child", str(clip)],
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            child = json.loads(res.stdout.strip().splitlines()[-1])
+            clip = args.clip or Path(tmp) / "long.mp4"
+            if not clip.is_file():
+                long_clip(clip)
+            d, t = [], []
+            for _ in range(max(1, args.repeats // 2)):
+                d.append(decode_fps(clip))
+                res = subprocess.run(
+                    [sys.executable, __file__, "--child", str(clip)],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                )
+                t.append(json.loads(res.stdout.strip().splitlines()[-1]))
+            d_long = float(np.median(d))
+            child = sorted(t, key=lambda c: c["fps"])[len(t) // 2]  # the median run
             print(
                 f"60 s clip (960x540, {child['frames']} frames): decode-only {d_long:.0f} fps, "
                 f"tracking {child['fps']:.0f} fps, ratio {child['fps'] / d_long:.2f}, "
-                f"peak RSS of the tracking process {child['peak_rss_mb']:.0f} MB"
+                f"peak RSS of the tracking process {child['peak_rss_mb']:.0f} MB "
+                f"(medians of {len(t)}, alternated)"
             )
 
 

@@ -5,7 +5,8 @@ refined at full resolution (:mod:`.refine`): the disc colour's coverage of each 
 (its chroma along the disc's hue less its chroma across it), the disc's connected core,
 and the centroid weighted by coverage above a floor, so that the faint rim (blur,
 compression) weighs little and background noise nothing. One disc seen as two
-candidates is reported once.
+candidates is reported once. :func:`detect_markers_yuv` does the same on a decoded
+4:2:0 frame, reading RGB only where it looks (:mod:`.yuv`), with identical results.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from . import yuv
 from .refine import refine_blobs
 
 CANDIDATE_FACTOR = 3  # candidates are found on a 1/3-resolution image
@@ -75,42 +77,87 @@ def detect_markers(
     frame_rgb = np.ascontiguousarray(frame_rgb)
     small = cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
     hsv_small = cv2.cvtColor(small, cv2.COLOR_RGB2HSV)
+    masks = [_candidate_mask(hsv_small, model) for model in models]
+    windows, owner = _windows(masks, frame_rgb.shape[:2], max_area)
+    return _refined(
+        frame_rgb, windows, owner, models, threshold, floor, min_area, rim_px, bridge_px
+    )
+
+
+def detect_markers_yuv(
+    reader: yuv.RgbReader,
+    frame,
+    models: list[ColourModel],
+    *,
+    min_area: int = 6,
+    max_area: int = 20000,
+    threshold: float = 0.35,
+    floor: float = 0.2,
+    rim_px: int = RIM_PX,
+    bridge_px: int = BRIDGE_PX,
+) -> dict[str, np.ndarray]:
+    """:func:`detect_markers` of a decoded 4:2:0 ``av.VideoFrame`` whose
+    ``reader`` was made for ``models`` (:func:`candidate_bits`): only the candidates'
+    windows are converted to RGB (:mod:`.yuv`); the same result as
+    ``detect_markers(frame.to_ndarray(format="rgb24"), ...)``."""
+    planes = yuv.planes(frame)
+    windows, owner = _windows(reader.masks(planes), reader.shape, max_area)
+    rgb = reader.boxes(planes, windows)
+    return _refined(rgb, windows, owner, models, threshold, floor, min_area, rim_px, bridge_px)
+
+
+def candidate_bits(frame_rgb: np.ndarray, models: list[ColourModel]) -> np.ndarray:
+    """``(..., 3)`` uint8 RGB -> ``(...)`` uint8: bit ``j`` set where the pixel lies in
+    ``models[j]``'s candidate band (at most 8 models)."""
+    hsv = cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2HSV)
+    bits = np.zeros(frame_rgb.shape[:-1], np.uint8)
+    for j, model in enumerate(models):
+        bits |= _candidate_mask(hsv, model) & np.uint8(1 << j)
+    return bits
+
+
+def _windows(masks, shape: tuple[int, int], max_area: int) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate blobs of each colour's reduced mask (``(h / f, w / f)`` uint8 0/255):
+    their full-resolution windows ``(k, 8)`` int64 (:data:`.refine.WINDOW_COLUMNS`) and
+    colour indices ``(k,)``."""
+    f = CANDIDATE_FACTOR
     # candidate boxes (x, y, w, h) on the small image, with their colour's index
     boxes, owner = [], []
-    for j, model in enumerate(models):
-        contours, _ = cv2.findContours(
-            _candidate_mask(hsv_small, model), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE
-        )
+    for j, mask in enumerate(masks):
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         boxes.extend(cv2.boundingRect(c) for c in contours)
         owner.extend([j] * len(contours))
-    found = np.empty((0, 5))
     owner = np.asarray(owner, dtype=np.int64)
-    if boxes:
-        x, y, bw, bh = np.asarray(boxes, dtype=np.int64).T
-        small_enough = bw * bh <= max_area // (f * f)
-        x, y, bw, bh, owner = (
-            x[small_enough],
-            y[small_enough],
-            bw[small_enough],
-            bh[small_enough],
-            owner[small_enough],
-        )
-        h_full, w_full = frame_rgb.shape[:2]
-        # each blob's window at full resolution, with a margin for the rim
-        pad = 3 + f * np.maximum(bw, bh) // 4
-        windows = np.stack(
-            [
-                np.maximum(0, f * y - pad),
-                np.minimum(h_full, f * (y + bh) + pad),
-                np.maximum(0, f * x - pad),
-                np.minimum(w_full, f * (x + bw) + pad),
-                f * y,
-                f * (y + bh),
-                f * x,
-                f * (x + bw),
-            ],
-            axis=1,
-        )
+    if not boxes:
+        return np.empty((0, 8), np.int64), owner
+    x, y, bw, bh = np.asarray(boxes, dtype=np.int64).T
+    keep = bw * bh <= max_area // (f * f)
+    x, y, bw, bh, owner = x[keep], y[keep], bw[keep], bh[keep], owner[keep]
+    h_full, w_full = shape
+    # each blob's window at full resolution, with a margin for the rim
+    pad = 3 + f * np.maximum(bw, bh) // 4
+    windows = np.stack(
+        [
+            np.maximum(0, f * y - pad),
+            np.minimum(h_full, f * (y + bh) + pad),
+            np.maximum(0, f * x - pad),
+            np.minimum(w_full, f * (x + bw) + pad),
+            f * y,
+            f * (y + bh),
+            f * x,
+            f * (x + bw),
+        ],
+        axis=1,
+    )
+    return windows, owner
+
+
+def _refined(
+    frame_rgb, windows, owner, models, threshold, floor, min_area, rim_px, bridge_px
+) -> dict[str, np.ndarray]:
+    """The refined discs of each colour (see :func:`detect_markers`)."""
+    found = np.empty((0, 5))
+    if len(windows):
         table = np.array([[m.hue, m.hue_tol, m.sat_min, m.val_min] for m in models], dtype=float)
         found = refine_blobs(
             frame_rgb, windows, table[owner], threshold, floor, min_area, rim_px, bridge_px

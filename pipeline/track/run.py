@@ -8,10 +8,7 @@ from __future__ import annotations
 
 import json
 import os
-import threading
 import time
-from collections import deque
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -24,18 +21,18 @@ from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
 from ..motion import Motion, clinical_angles_deg, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
 from ..phases import ContactRule, gait_events, gait_phases
-from ..render.video import iter_decoded, probe_video
+from ..render.video import probe_video
 from ..skeleton import MARKERS, Skeleton
 from ..trc import write_trc
-from .aruco import detect_tags, make_detector
 from .calibrate import undistort_pixels
 from .config import TrackConfig
-from .detect import ColourModel, detect_markers
+from .detect import ColourModel
 from .label import label_clip
 from .overlay import write_overlay
 from .parallax import bring_into_near_plane, far_side, leg_length_ratio
 from .postprocess import fill_gaps, ground_line, hampel, to_world
 from .rigid_fill import fill_from_skeleton
+from .stream import detect_video
 
 
 def _groups(config: TrackConfig) -> dict[tuple, list[str]]:
@@ -76,32 +73,7 @@ def label_video(
         if progress is not None:
             progress(1)
 
-    names_by_id = {tag: name for name, tag in config.aruco_ids.items()}
-    detectors = threading.local()  # one ArUco detector per detection thread
-
-    def detect(frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-        rgb = frame.to_ndarray(format="rgb24")
-        tags = {}
-        if names_by_id:
-            if not hasattr(detectors, "aruco"):
-                detectors.aruco = make_detector(config.aruco_dictionary)
-            tags = detect_tags(rgb, detectors.aruco, names_by_id)
-        colours = detect_markers(rgb, models, min_area=config.min_area_px) if models else {}
-        return colours, tags
-
-    # conversion to RGB and detection (PyAV, OpenCV and the compiled refinement release
-    # the GIL) run in two threads while frames are decoded; results are collected in
-    # frame order, a bounded number in flight
-    pending: deque = deque()
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        for t, frame in iter_decoded(video):
-            pending.append((t, pool.submit(detect, frame)))
-            while len(pending) > 8 or (pending and pending[0][1].done()):
-                t_done, fut = pending.popleft()
-                collect(t_done, fut.result())
-        while pending:
-            t_done, fut = pending.popleft()
-            collect(t_done, fut.result())
+    detect_video(video, config, models, collect)
     t_detect = time.perf_counter() - t0  # decoding and detection together
     if not times:
         raise BadInput(f"{video}: the video has no frames")
