@@ -159,12 +159,12 @@ def collocation(mv: Movement, T: float, n_intervals: int = 50):
 
 
 def _casadi_term(text, env):
-    """Evaluate a checked term on CasADi symbols (same grammar as synth.terms)."""
+    """Evaluate a checked term on CasADi symbols (same grammar as pipeline.terms)."""
     import ast
 
     import casadi as ca
 
-    from synth.terms import parse_term
+    from pipeline.terms import parse_term
 
     funcs = {"sin": ca.sin, "cos": ca.cos, "abs": ca.fabs, "sign": ca.sign}
     ops = {

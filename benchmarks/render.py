@@ -22,8 +22,8 @@ import numpy as np
 from pipeline.motion import Motion
 from pipeline.motion_io import read_motion
 from pipeline.render.clip import RenderOptions, render_motion
-from pipeline.render.video import VideoWriter
 from pipeline.skeleton import SEGMENT_POINTS
+from pipeline.video import VideoWriter
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def decode_fps(video: Path) -> float:
-    from pipeline.render.video import iter_frames
+    from pipeline.video import iter_frames
 
     t0 = time.perf_counter()
     n = sum(1 for _ in iter_frames(video))

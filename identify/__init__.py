@@ -2,22 +2,24 @@
 
 No OpenCV or GL here. The public surface:
 
-* :class:`ReducedModelIdentifier` — the estimator (``fit(motion, control=None)``);
+* :class:`ReducedModelIdentifier` — the estimator (``fit(motion, control=None)``), and
+  :class:`Acceptance`, the bounds a phase model must meet to be written as identified;
 * :func:`differentiate` and :data:`DERIVATIVE_METHODS` — pysindy's derivative methods;
 * :func:`read_control` — ``control.csv`` matched to a motion;
 * :func:`write_model` (``model.json`` + plots), :func:`model_document`,
-  :func:`equations_text`, :func:`plot_dof` — outputs.
+  :func:`equations_text`, :func:`plot_dof`, :func:`refused_phases` — outputs.
 """
 
 from .control_io import read_control
 from .derivatives import DEFAULT_METHOD, differentiate
 from .derivatives import METHODS as DERIVATIVE_METHODS
-from .identifier import PhaseModel, ReducedModelIdentifier
-from .report import equations_text, model_document, plot_dof, write_model
+from .identifier import Acceptance, PhaseModel, ReducedModelIdentifier
+from .report import equations_text, model_document, plot_dof, refused_phases, write_model
 
 __all__ = [
     "DEFAULT_METHOD",
     "DERIVATIVE_METHODS",
+    "Acceptance",
     "PhaseModel",
     "ReducedModelIdentifier",
     "differentiate",
@@ -25,5 +27,6 @@ __all__ = [
     "model_document",
     "plot_dof",
     "read_control",
+    "refused_phases",
     "write_model",
 ]

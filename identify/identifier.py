@@ -43,7 +43,10 @@ from .sparse import THRESHOLDS, sparse_fit
 from .weak import place_test_functions, weak_operators
 
 STILL_RANGE_RAD = np.radians(1.0)
-HIP_STILL_MPS2 = 0.1  # a hip accelerating less than this (std, m/s²) is taken as fixed
+HIP_STILL_MPS2 = 0.1
+# a re-simulated angle more than half a turn from the measured one has diverged: the
+# segment points the other way, and no RMS of that error describes a fit
+DIVERGED_RAD = np.pi  # a hip accelerating less than this (std, m/s²) is taken as fixed
 
 
 @dataclass(frozen=True)
@@ -60,12 +63,104 @@ class PhaseModel:
     inclusion: list
     control: dict
     fit: dict
+    identified: bool = True
+    reason: str | None = None
 
     def rhs(self) -> list:
-        """``[[term, coef], ...]`` with the control term last."""
+        """``[[term, coef], ...]`` with the control term last (for a refused phase: the
+        refused fit's, which ``model.json`` keeps apart as ``refused_rhs``)."""
         out = [[t, c] for t, c in zip(self.terms, self.coef, strict=True)]
         gain = self.control.get("gain", 1.0)
         return [*out, [f"u_{self.dof}", gain]]
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """What a phase model must meet to be written as identified (issue 22).
+
+    Parameters
+    ----------
+    max_resim_to_range : float
+        Largest ratio of the phase's re-simulation RMS (pooled over its movements, each
+        started from its measured state) to the DOF's own range over those movements
+        (peak to peak per movement, RMS-pooled), the range floored at the 1° below which
+        the identifier takes a DOF as still. Above 1 the model's error exceeds the whole
+        excursion: holding any angle of the movement still would do better. A movement
+        whose re-simulation leaves the measured angle by more than half a turn, or is
+        not finite, has diverged and always fails.
+    max_contribution : float
+        Largest contribution of one term, ``|coef| RMS(term)``, against ``RMS(q̈)``,
+        both on the phase's weak-form rows (the test-function averages the fit
+        minimises, so the noise of a pointwise ``q̈`` counts in neither). A term ten
+        times the measured acceleration must be cancelled to 90 % by the others: the
+        motion is then the small difference of large terms, and a 10 % error in one
+        coefficient changes ``q̈`` by its whole size (an exploded, ill-conditioned fit).
+    min_r2_weak : float
+        Smallest R² of the phase's weak-form rows, the measure the fit minimises. Below 0
+        the model explains the test-function averages of ``q̈`` worse than their mean.
+        The pointwise R² of ``q̈`` is reported but not judged: ``q̈`` twice
+        differentiated from 100-Hz markers carries noise the fit never sees (the test
+        functions average it out; lab phases with pointwise R² of -1 to -38 have weak
+        R² of 0.5-1 and re-simulate within a few degrees). Nor is the held-out weak R²
+        (``r2_heldout``): with one unknown control level per movement, a fold that holds
+        most of a movement's rows leaves its level to a few edge rows, and the figure
+        measures that extrapolation (-5e5 on walk_clean's left swing thigh, whose model
+        re-simulates within 1.8° over a 20° range), not the dynamics; the re-simulation
+        is the out-of-sample test.
+    """
+
+    max_resim_to_range: float = 1.0
+    max_contribution: float = 10.0
+    min_r2_weak: float = 0.0
+
+
+def refusal(fit: Mapping, acceptance: Acceptance) -> str | None:
+    """Why a phase model's ``fit`` figures fail ``acceptance``, or None when they pass."""
+    moves = fit.get("movements") or []
+    diverged = fit.get("resim_diverged", 0)
+    if diverged:
+        return f"re-simulation diverged in {diverged} of {len(moves)} movement(s)"
+    ratio = fit.get("resim_to_range")
+    if ratio is not None and ratio > acceptance.max_resim_to_range:
+        return (
+            f"re-simulation RMS {np.degrees(fit['resim_rms_rad']):.2f} deg exceeds "
+            f"{acceptance.max_resim_to_range:g}x the DOF's range over its movements "
+            f"({np.degrees(fit['range_rad']):.2f} deg)"
+        )
+    contribution = fit.get("contribution_max", 0.0)
+    if contribution > acceptance.max_contribution:
+        return (
+            f"term {fit['contribution_term']} contributes {contribution:.1f}x the measured "
+            f"acceleration (bound {acceptance.max_contribution:g}x): exploded coefficients"
+        )
+    r2_w = fit.get("r2_weak", float("nan"))
+    if not r2_w >= acceptance.min_r2_weak:
+        return f"weak-form R2 {r2_w:.2f} < {acceptance.min_r2_weak:g}"
+    return None
+
+
+def _weak_figures(lhs, a_f, a_c, xi_f, xi_c, names) -> dict:
+    """In-sample R² of a phase's weak-form rows and its largest term contribution.
+
+    The contribution of a term is ``|coef| RMS(its weak column)`` over ``RMS(lhs)``, the
+    weak rows of the measured ``q̈``, with the column's part that the control columns
+    span taken out: the fit cannot tell that part from the control (the ground and the
+    muscles hold the stance segments' gravity), so only what the term adds beyond the
+    control counts, as in the threshold (:mod:`identify.sparse`).
+    """
+    pred = a_f @ xi_f + a_c @ xi_c
+    r2 = 1.0 - np.sum((lhs - pred) ** 2) / max(np.sum((lhs - lhs.mean()) ** 2), 1e-300)
+    rest = a_f
+    if a_c.shape[1]:
+        rest = a_f - a_c @ np.linalg.lstsq(a_c, a_f, rcond=None)[0]
+    scale = max(float(np.sqrt(np.mean(lhs**2))), 1e-300)
+    share = np.abs(xi_f) * np.sqrt(np.mean(rest**2, axis=0)) / scale
+    top = int(np.argmax(share)) if share.size and np.any(xi_f != 0) else None
+    return {
+        "r2_weak": float(r2),
+        "contribution_max": float(share[top]) if top is not None else 0.0,
+        "contribution_term": names[top] if top is not None else None,
+    }
 
 
 class ReducedModelIdentifier:
@@ -88,8 +183,12 @@ class ReducedModelIdentifier:
         Primitive movements shorter than this are merged into a neighbour.
     thresholds, n_folds, n_models, seed
         Sparse regression (:func:`identify.sparse.sparse_fit`): the threshold is chosen
-        by cross-validation, then raised, while a higher one is left, as long as the
-        model's re-simulation of a movement diverges (an unstable model is not taken).
+        by cross-validation, then raised, while a higher one is left, for every phase
+        whose model fails ``acceptance``; each phase keeps its first model that passes,
+        and one that passes at no threshold is kept as unidentified (``identified``
+        false, with its ``reason``), never as a model.
+    acceptance : Acceptance
+        The bounds a phase model must meet (:class:`Acceptance`).
     keep_gravity : bool
         Keep the DOF's own gravity term in every model (every segment has weight; the
         data give its coefficient and sign) instead of letting the threshold cut it:
@@ -119,6 +218,7 @@ class ReducedModelIdentifier:
         seed: int = 0,
         keep_gravity: bool = True,
         filter_control: bool = False,
+        acceptance: Acceptance | None = None,
     ) -> None:
         self.derivative = derivative
         self.derivative_params = method_params(derivative, derivative_params)
@@ -138,6 +238,7 @@ class ReducedModelIdentifier:
         self.seed = seed
         self.keep_gravity = keep_gravity
         self.filter_control = filter_control
+        self.acceptance = acceptance or Acceptance()
 
     # -- public ---------------------------------------------------------------------------
     def fit(self, motion: Motion, control: Mapping[str, np.ndarray] | None = None):
@@ -274,6 +375,22 @@ class ReducedModelIdentifier:
             blocks.append((key, frames, lhs_w @ values[dof], a_f, a_c, f_idx, c_idx))
         if not blocks:
             return [], skipped
+        system = self._assemble(blocks, terms, (gravity, f"cos({dof})"))
+        models = self._ladder(
+            dof,
+            system,
+            blocks,
+            (theta, u_cols, terms, movements, labels),
+            known=known,
+            dt_s=dt_s,
+            held=held,
+        )
+        return models, skipped
+
+    def _assemble(self, blocks, terms, gravity):
+        """All phase blocks as one block-diagonal system ``(a, b, exempt, rows, spans)``;
+        ``gravity``: the DOF's own gravity term and the one taken in a block that lacks
+        it, exempt from the threshold with ``keep_gravity``."""
         n_rows = sum(len(blk[2]) for blk in blocks)
         n_cols = sum(blk[3].shape[1] + blk[4].shape[1] for blk in blocks)
         big_a = np.zeros((n_rows, n_cols))
@@ -288,15 +405,23 @@ class ReducedModelIdentifier:
             big_a[r : r + nr, c + nf : c + nf + nc] = a_c
             exempt[c + nf : c + nf + nc] = True
             if self.keep_gravity:
-                own = gravity if any(terms[j] == gravity for j in f_idx) else f"cos({dof})"
+                own = gravity[0] if any(terms[j] == gravity[0] for j in f_idx) else gravity[1]
                 exempt[c : c + nf] = [terms[j] == own for j in f_idx]
             big_b[r : r + nr] = lhs
             block_of_row[r : r + nr] = k
             spans.append((r, r + nr, c, c + nf, c + nf + nc))
             r, c = r + nr, c + nf + nc
-        # a model whose re-simulation diverges is not taken: the threshold steps up
-        # (a sparser model) until every movement's re-simulation stays bounded
+        return big_a, big_b, exempt, block_of_row, spans
+
+    def _ladder(self, dof, system, blocks, data, *, known, dt_s, held):
+        """Fit up the threshold ladder (a sparser model at each step) while a phase's
+        model fails :attr:`acceptance`; every phase takes the last step's model, or a
+        failing one its model of the highest threshold it passed at, or else is kept
+        unidentified. ``data``: ``(theta, u_cols, terms, movements, labels)``."""
+        big_a, big_b, exempt, block_of_row, spans = system
+        theta, u_cols, terms, movements, labels = data
         ladder = self.thresholds
+        passed, refused = {}, {}
         while True:
             fit = sparse_fit(
                 big_a,
@@ -311,12 +436,39 @@ class ReducedModelIdentifier:
             fitted = self._phase_entries(
                 dof, fit, blocks, spans, theta, u_cols, terms, movements, labels, known=known
             )
-            self._validate(dof, fitted, movements, terms, u_cols, dt_s=dt_s, held=held)
-            diverged = any(e["fit"].get("resim_diverged", 0) for e, *_ in fitted.values())
+            sims = self._validate(dof, fitted, movements, terms, u_cols, dt_s=dt_s, held=held)
             ladder = tuple(t for t in ladder if t > fit.threshold)
-            if not diverged or not ladder:
+            failing = {}
+            for key, (entry, *_) in fitted.items():
+                entry["fit"]["refused"] = list(refused.get(key, []))
+                why = refusal(entry["fit"], self.acceptance)
+                if why is None:
+                    passed[key] = (entry, None, sims.get(key, []))
+                else:
+                    refused.setdefault(key, []).append([fit.threshold, why])
+                    failing[key] = why
+            if not failing or not ladder:
                 break
-        return [PhaseModel(**entry) for entry, *_ in fitted.values()], skipped
+        taken = {}
+        for key, (entry, *_) in fitted.items():
+            if key in failing and key in passed:
+                taken[key] = passed[key]  # its sparsest model that passed
+            elif key in failing:
+                lo = refused[key][0][0]
+                why = failing[key] + (
+                    f" at every threshold from {lo:g} to {fit.threshold:g}"
+                    if lo < fit.threshold
+                    else f" at threshold {lo:g}, the ladder's top"
+                )
+                entry["fit"]["refused"] = refused[key]
+                taken[key] = (entry, why, [])
+            else:
+                taken[key] = (entry, None, sims.get(key, []))
+        self.resim_[dof] = sorted((x for v in taken.values() for x in v[2]), key=lambda x: x[0])
+        return [
+            PhaseModel(**taken[key][0], identified=taken[key][1] is None, reason=taken[key][1])
+            for key in (blk[0] for blk in blocks)
+        ]
 
     def _phase_entries(
         self, dof, fit, blocks, spans, theta, u_cols, terms, movements, labels, *, known
@@ -325,7 +477,7 @@ class ReducedModelIdentifier:
         values = self.values_
         time_s = self.time_s_
         fitted = {}
-        for (key, frames, lhs, _, _, f_idx, c_idx), (r0, r1, c0, c1, c2) in zip(
+        for (key, frames, lhs, a_f, a_c, f_idx, c_idx), (r0, r1, c0, c1, c2) in zip(
             blocks, spans, strict=True
         ):
             xi_f, xi_c = fit.coef[c0:c1], fit.coef[c1:c2]
@@ -340,6 +492,7 @@ class ReducedModelIdentifier:
                 else float("nan")
             )
             keep = xi_f != 0
+            weak = _weak_figures(lhs, a_f, a_c, xi_f, xi_c, [terms[j] for j in f_idx])
             phase, _, role = key.partition(":")
             entry = {
                 "dof": dof,
@@ -357,6 +510,7 @@ class ReducedModelIdentifier:
                 "fit": {
                     "r2": float(r2),
                     "r2_heldout": float(r2_h),
+                    **weak,
                     "threshold": fit.threshold,
                     "weak_rows": int(r1 - r0),
                     "candidates": [terms[j] for j in f_idx],
@@ -387,14 +541,17 @@ class ReducedModelIdentifier:
         return t[b] if b < len(t) else t[-1] + (t[-1] - t[-2])
 
     def _validate(self, dof, fitted, movements, terms, u_cols, *, dt_s, held):
-        """Re-simulate every movement of a fitted phase; RMS per movement into ``fit``.
+        """Re-simulate every movement of a fitted phase; RMS per movement into ``fit``,
+        with the RMS of holding still at each movement's start (``still_rms_rad``) and
+        the DOF's range over the movements (``range_rad``, RMS-pooled).
 
-        ``fitted`` maps a phase key to ``(entry, f_idx, xi_f, c_idx, xi_c)``.
+        ``fitted`` maps a phase key to ``(entry, f_idx, xi_f, c_idx, xi_c)``. Returns per
+        key the ``(a, b, simulated angle)`` of its movements.
         """
         values = self.values_
         chosen = [(key, a, b) for key, a, b in movements if key in fitted]
         if not chosen:
-            return
+            return {}
         coef = np.zeros((len(chosen), len(terms)))
         drive = np.zeros((len(chosen), len(values[dof])))
         for row, (key, _, _) in enumerate(chosen):
@@ -414,10 +571,15 @@ class ReducedModelIdentifier:
         )
         for entry, *_ in fitted.values():
             entry["fit"]["movements"] = []
-        self.resim_[dof] = [(a, b, sim) for (_, a, b), sim in zip(chosen, sims, strict=True)]
-        sq = {}
+        out, sq, still, span = {}, {}, {}, {}
         for (key, a, b), sim in zip(chosen, sims, strict=True):
+            out.setdefault(key, []).append((a, b, sim))
             err = sim - values[dof][a:b]
+            with np.errstate(invalid="ignore"):
+                if not np.all(np.abs(err) <= DIVERGED_RAD):  # flipped over, or not finite
+                    err = np.full_like(err, np.inf)
+            still.setdefault(key, []).append((values[dof][a:b] - values[dof][a]) ** 2)
+            span.setdefault(key, []).append(np.full(b - a, np.ptp(values[dof][a:b]) ** 2))
             with np.errstate(all="ignore"):
                 rms = float(np.sqrt(np.mean(err**2)))
                 if not np.isfinite(rms):  # an unstable model diverged: reported, not hidden
@@ -433,3 +595,7 @@ class ReducedModelIdentifier:
             fit["resim_rms_rad"] = total if np.isfinite(total) else float("inf")
             fit["resim_max_movement_rms_rad"] = max(x[2] for x in fit["movements"])
             fit["resim_diverged"] = sum(not np.isfinite(x[2]) for x in fit["movements"])
+            fit["still_rms_rad"] = float(np.sqrt(np.mean(np.concatenate(still[key]))))
+            fit["range_rad"] = float(np.sqrt(np.mean(np.concatenate(span[key]))))
+            fit["resim_to_range"] = fit["resim_rms_rad"] / max(fit["range_rad"], STILL_RANGE_RAD)
+        return out

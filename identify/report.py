@@ -5,6 +5,7 @@ from __future__ import annotations
 import ast
 import json
 import math
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -26,15 +27,34 @@ def _finite(x):
 
 
 def phase_entry(model: PhaseModel) -> dict:
-    """One ``phases`` entry of ``model.json`` (DESIGN.md layout, plus the extras)."""
+    """One ``phases`` entry of ``model.json`` (DESIGN.md layout, plus the extras).
+
+    A refused phase (``identified`` false) keeps its times, its ``reason`` and the fit
+    figures of the last model tried, with that model's terms as ``refused_rhs``; its
+    ``rhs`` is empty, so no reader can take it for a model.
+    """
     std = [*model.coef_std, model.control.get("gain_std", 0.0)]
+    head = {
+        "phase": model.phase,
+        "role": model.role,
+        "identified": model.identified,
+        "t0_s": model.intervals_s[0][0],
+        "t1_s": model.intervals_s[-1][1],
+        "intervals_s": model.intervals_s,
+    }
+    if not model.identified:
+        return _finite(
+            {
+                **head,
+                "reason": model.reason,
+                "rhs": [],
+                "refused_rhs": model.rhs(),
+                "fit": model.fit,
+            }
+        )
     return _finite(
         {
-            "phase": model.phase,
-            "role": model.role,
-            "t0_s": model.intervals_s[0][0],
-            "t1_s": model.intervals_s[-1][1],
-            "intervals_s": model.intervals_s,
+            **head,
             "rhs": model.rhs(),
             "coef_std": std,
             "inclusion": [*model.inclusion, 1.0],
@@ -42,6 +62,16 @@ def phase_entry(model: PhaseModel) -> dict:
             "fit": model.fit,
         }
     )
+
+
+def refused_phases(doc: dict) -> list[tuple[str, str, str]]:
+    """``(dof, phase[:role], reason)`` of every phase ``model.json`` marks unidentified."""
+    return [
+        (dof, p["phase"] + (f":{p['role']}" if p.get("role") else ""), p.get("reason", ""))
+        for dof, table in doc["dofs"].items()
+        for p in table["phases"]
+        if not p.get("identified", True)
+    ]
 
 
 def model_document(est: ReducedModelIdentifier, *, source: dict | None = None) -> dict:
@@ -54,7 +84,8 @@ def model_document(est: ReducedModelIdentifier, *, source: dict | None = None) -
         "regression": {
             "form": f"weak (test functions (1 - s^2)^6, window {est.window_s:.3g} s)",
             "optimizer": "pysindy STLSQ, threshold by 5-fold CV (one-SE rule), raised "
-            "while a re-simulated movement diverges",
+            "for each phase while its model fails the acceptance bounds",
+            "acceptance": asdict(est.acceptance),
             "ensemble": f"pysindy EnsembleOptimizer, bagging, {est.n_models} models",
             "phases": "gait" if est.gait_ else "whole",
         },
@@ -81,6 +112,9 @@ def equations_text(doc: dict) -> str:
     for dof, table in doc["dofs"].items():
         for entry in table["phases"]:
             where = entry["phase"] + (f" ({entry['role']})" if entry.get("role") else "")
+            if not entry.get("identified", True):
+                lines.append(f"{dof} [{where}]: unidentified ({entry.get('reason')})")
+                continue
             rhs = "".join(_fmt(c, t, i == 0) for i, (t, c) in enumerate(entry["rhs"]))
             fit = entry["fit"]
             resim = fit.get("resim_rms_rad")

@@ -1,41 +1,46 @@
-"""Capture and output: biped model, file formats, reference gait, rendering, virtual camera.
+"""The biped model and its file formats: the small public surface of the package.
 
-The small public surface of the stage; the submodules hold the details.
+Names are imported from their submodules on first use (PEP 562), so that importing one
+light submodule (``pipeline.errors``, the CLI's parser) costs no numpy.
 """
 
-from .errors import BadInput
-from .markers_io import MarkerTable, read_markers, write_markers
-from .motion import (
-    Motion,
-    clinical_angles_deg,
-    estimate_skeleton,
-    forward_kinematics,
-    inverse_kinematics,
-    segment_angles,
-)
-from .motion_io import read_motion, write_motion
-from .skeleton import ANTHROPOMETRY, MARKERS, SEGMENTS, SIDES, Skeleton
-from .trc import TrcData, read_trc, write_trc
+from __future__ import annotations
 
-__all__ = [
-    "ANTHROPOMETRY",
-    "MARKERS",
-    "SEGMENTS",
-    "SIDES",
-    "BadInput",
-    "MarkerTable",
-    "Motion",
-    "Skeleton",
-    "TrcData",
-    "clinical_angles_deg",
-    "estimate_skeleton",
-    "forward_kinematics",
-    "inverse_kinematics",
-    "read_markers",
-    "read_motion",
-    "read_trc",
-    "segment_angles",
-    "write_markers",
-    "write_motion",
-    "write_trc",
-]
+import importlib
+
+_SOURCES = {
+    "BadInput": "errors",
+    "MarkerTable": "markers_io",
+    "read_markers": "markers_io",
+    "write_markers": "markers_io",
+    "Motion": "motion",
+    "clinical_angles_deg": "motion",
+    "estimate_skeleton": "motion",
+    "forward_kinematics": "motion",
+    "inverse_kinematics": "motion",
+    "segment_angles": "motion",
+    "read_motion": "motion_io",
+    "write_motion": "motion_io",
+    "ANTHROPOMETRY": "skeleton",
+    "MARKERS": "skeleton",
+    "SEGMENTS": "skeleton",
+    "SIDES": "skeleton",
+    "Skeleton": "skeleton",
+    "TrcData": "trc",
+    "read_trc": "trc",
+    "write_trc": "trc",
+}
+
+__all__ = sorted(_SOURCES)
+
+
+def __getattr__(name: str):
+    if name in _SOURCES:
+        value = getattr(importlib.import_module(f".{_SOURCES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_SOURCES))

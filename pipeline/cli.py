@@ -8,8 +8,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .errors import BadInput
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -35,6 +33,13 @@ def _size(text: str) -> tuple[int, int]:
     if w < 64 or h < 64 or w > 7680 or h > 4320 or w % 2 or h % 2:
         raise argparse.ArgumentTypeError(f"size must be even, 64x64 to 7680x4320, got {text!r}")
     return w, h
+
+
+#: ``identify.derivatives.METHODS``' names, spelled out so that building the parser imports
+#: no PySINDy (``tests/test_cli.py`` holds them equal).
+DERIVATIVE_METHODS = ("finite_difference", "kalman", "savgol", "spline", "trend_filtered")
+#: ``exchange.EXPORT_FORMATS``' names, likewise.
+EXPORT_NAMES = ("bvh", "c3d", "mot", "trc")
 
 
 def _positive(text: str) -> float:
@@ -328,9 +333,9 @@ def cmd_run(args) -> int:
 
 
 def cmd_track(args) -> int:
-    from .render.video import expected_frames, probe_video
     from .run import with_progress
     from .track import read_track_config, track_video
+    from .video import expected_frames, probe_video
 
     config = read_track_config(args.config)
     height_m, px_per_m, cal = _scale(args)
@@ -432,7 +437,13 @@ def _options(text: str) -> dict[str, float]:
 
 
 def cmd_identify(args) -> int:
-    from identify import ReducedModelIdentifier, equations_text, read_control, write_model
+    from identify import (
+        ReducedModelIdentifier,
+        equations_text,
+        read_control,
+        refused_phases,
+        write_model,
+    )
 
     from .motion_io import read_motion
 
@@ -453,11 +464,21 @@ def cmd_identify(args) -> int:
     if args.print:
         sys.stdout.write(equations_text(doc))
     n_phases = sum(len(v) for v in est.models_.values())
+    refused = refused_phases(doc)
     print(
-        f"{args.output}: {len(est.models_)} DOF(s), {n_phases} phase model(s) in "
+        f"{args.output}: {len(est.models_)} DOF(s), {n_phases - len(refused)} phase model(s)"
+        f" identified, {len(refused)} refused, in "
         f"{est.fit_time_s_:.2f} s ({args.derivative} derivatives)"
         + ("" if args.no_plot else f"; plots {Path(args.output).stem}_<dof>.png")
     )
+    for dof, where, why in refused:
+        print(f"  refused {dof} [{where}]: {why}")
+    if refused:
+        print(
+            f"warning: {len(refused)} phase model(s) unidentified (marked in {args.output}; "
+            "later stages use their defaults there)",
+            file=sys.stderr,
+        )
     return 0
 
 
@@ -501,6 +522,8 @@ def _skeleton_file(path: str, current):
 
 
 def _primitives_text(movements) -> str:
+    import numpy as np
+
     lines = ["dof        phase side step part  t0_s   t1_s    q0_deg   qf_deg  v0_dps  vf_dps"]
     for dof, moves in movements.items():
         for m in moves:
@@ -808,13 +831,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=101, help="trajectory samples in OUT.json")
     p.set_defaults(func=cmd_solve)
 
-    from identify.derivatives import DEFAULT_METHOD, METHODS
-
     p = sub.add_parser("identify", help="identify the per-DOF reduced models (PySINDy)")
     p.add_argument("motion", help="motion.csv (with its motion.json)")
     p.add_argument("-o", "--output", required=True, help="MODEL.json (plots beside it)")
     p.add_argument("--control", default=None, help="control.csv with time_s,u_<dof> columns")
-    p.add_argument("--derivative", choices=sorted(METHODS), default=DEFAULT_METHOD)
+    p.add_argument("--derivative", choices=DERIVATIVE_METHODS, default="savgol")
     p.add_argument("--derivative-options", type=_options, default=None, help="e.g. window_s=0.12")
     p.add_argument("--phases", choices=("auto", "gait", "whole"), default="auto")
     p.add_argument("--dofs", default=None, help="comma-separated DOFs (default: all that move)")
@@ -864,11 +885,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
     p.set_defaults(func=cmd_stairs)
 
-    from .exchange import EXPORT_FORMATS
-
     p = sub.add_parser("export", help="a motion as BVH, OpenSim MOT, C3D or TRC")
     p.add_argument("motion", help="motion.csv (with its motion.json)")
-    p.add_argument("--to", required=True, choices=sorted(EXPORT_FORMATS))
+    p.add_argument("--to", required=True, choices=EXPORT_NAMES)
     p.add_argument("-o", "--output", required=True, help="FILE.bvh|.mot|.c3d|.trc")
     p.set_defaults(func=cmd_export)
 

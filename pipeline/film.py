@@ -33,9 +33,9 @@ from .phases import belt_speed_mps
 from .render.clip import resample_motion_arrays, treads_of
 from .render.renderer import MODE_SOFT, Backdrop, Renderer
 from .render.scene import FigureStyle, figure_rows, head_top, marker_layer
-from .render.video import VideoWriter
 from .render.view import View, framing_views
 from .skeleton import MARKERS, SEGMENT_POINTS
+from .video import VideoWriter
 
 
 @dataclass(frozen=True)

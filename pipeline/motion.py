@@ -260,3 +260,23 @@ def clinical_angles_deg(motion: Motion) -> dict[str, np.ndarray]:
 
 def _wrap_deg(a: np.ndarray) -> np.ndarray:
     return (a + 180.0) % 360.0 - 180.0
+
+
+def leg_ik(
+    hip_xy: np.ndarray, ankle_xy: np.ndarray, thigh_m: float, shank_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Thigh and shank angles ``(n_frames,)`` rad placing the ankle at ``ankle_xy``.
+
+    Two-link inverse kinematics with the knee in front of the hip-ankle line
+    (flexion positive, walking towards +x); an ankle out of reach gets a straight
+    leg pointing at it.
+    """
+    d = ankle_xy - hip_xy
+    reach = np.linalg.norm(d, axis=-1)
+    direction = np.arctan2(d[:, 1], d[:, 0])
+    cos_a = (thigh_m**2 + reach**2 - shank_m**2) / (2 * thigh_m * np.maximum(reach, 1e-9))
+    thigh = direction + np.arccos(np.clip(cos_a, -1.0, 1.0))
+    knee = hip_xy + thigh_m * np.stack([np.cos(thigh), np.sin(thigh)], axis=-1)
+    k2a = ankle_xy - knee
+    shank = np.arctan2(k2a[:, 1], k2a[:, 0])
+    return np.unwrap(thigh), np.unwrap(shank)

@@ -175,8 +175,8 @@ def run_pipeline(
     from .motion_io import read_motion
     from .render.clip import output_times, render_motion
     from .render.compare import render_motion_pair, render_side_by_side, render_with_comparison
-    from .render.video import expected_frames, probe_video
     from .track import track_video
+    from .video import expected_frames, probe_video
 
     progress = progress or _no_progress
     out = Path(out_dir)

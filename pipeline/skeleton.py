@@ -12,6 +12,8 @@ from types import MappingProxyType
 
 import numpy as np
 
+#: Standard gravity, m/s².
+GRAVITY_MPS2 = 9.81
 SIDES = ("l", "r")
 SEGMENTS = ("trunk", "thigh_l", "shank_l", "foot_l", "thigh_r", "shank_r", "foot_r")
 MARKERS = (

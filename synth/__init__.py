@@ -1,5 +1,7 @@
 """Learning control: test controls, simulation, shooting, editing, synthesis (no OpenCV/GL)."""
 
+from pipeline.terms import Term, TermError, evaluate_rhs, parse_term
+
 from .anthropometry import gravity_coefficient, gravity_terms
 from .learner import (
     FAMILIES,
@@ -14,7 +16,6 @@ from .learner import (
 )
 from .model import ReducedModel, model_from_json
 from .simulate import Simulator
-from .terms import Term, TermError, evaluate_rhs, parse_term
 
 __all__ = [
     "FAMILIES",

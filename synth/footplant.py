@@ -169,7 +169,7 @@ def plant_feet(motion: Motion, *, fade_frames: int = 6, max_passes: int = 3) -> 
 def _plant_once(motion: Motion, *, fade_frames: int) -> tuple[Motion, bool]:
     """One plant of :func:`plant_feet`: the planted motion, and whether the frames that
     bear in it are the ones it planted."""
-    from pipeline.reference import leg_ik
+    from pipeline.motion import leg_ik
 
     pts = motion.points()
     t = motion.time_s

@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from pipeline.terms import TermError, hip_at_rest, parse_term
+
 from .program import Program, compile_sums
-from .terms import TermError, hip_at_rest, parse_term
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,28 +145,41 @@ class ReducedModel:
         return cls(dofs=dofs, f_terms=tuple(tuple(x) for x in terms), gains=g)
 
 
+def _pick_phase(dof: str, phases: list, phase: str | None):
+    """The identified entry of ``phase`` (default: the first identified one), or None
+    where that phase is marked unidentified (``"identified": false``) or there is no
+    identified phase; raises ``ValueError`` when the DOF lists no such phase at all."""
+    named = [p for p in phases if phase is None or p["phase"] == phase]
+    if not named:
+        raise ValueError(f"DOF {dof} has no phase {phase!r}")
+    return next((p for p in named if p.get("identified", True)), None)
+
+
 def model_from_json(
     path: str | os.PathLike, *, phase: str | None = None, dofs: tuple[str, ...] | None = None
 ) -> ReducedModel:
     """Model (3) from an identification ``model.json``.
 
-    For each DOF the phase ``phase`` (default: the first listed) gives
+    For each DOF the phase ``phase`` (default: the first identified one listed) gives
     ``q_ddot = sum(coef * term)``; the ``u_<dof>`` term's coefficient is the gain and
     the rest, negated, is ``f``; model (3) has no hip, so terms of the hip's frame are
-    taken with the hip at rest (:func:`synth.terms.hip_at_rest`). Raises ``ValueError``
-    for a malformed file.
+    taken with the hip at rest (:func:`pipeline.terms.hip_at_rest`). A phase the
+    identification refused (``"identified": false``) is skipped: where a DOF has no
+    identified model of the phase, it takes the default of model (3), ``f = 0`` with
+    gain 1, and a warning says so. Raises ``ValueError`` for a malformed file.
     """
     with open(path, encoding="utf-8") as fh:
         doc = json.load(fh)
     try:
         table = doc["dofs"]
         names = tuple(dofs or table)
-        f, gains = {}, {}
+        f, gains, defaulted = {}, {}, []
         for dof in names:
-            phases = table[dof]["phases"]
-            entry = next((p for p in phases if phase is None or p["phase"] == phase), None)
+            entry = _pick_phase(dof, table[dof]["phases"], phase)
             if entry is None:
-                raise ValueError(f"DOF {dof} has no phase {phase!r}")
+                f[dof], gains[dof] = [], 1.0
+                defaulted.append(dof)
+                continue
             rest = []
             gains[dof] = 0.0
             for term, coef in entry["rhs"]:
@@ -177,4 +192,10 @@ def model_from_json(
             f[dof] = rest
     except (KeyError, TypeError) as exc:
         raise ValueError(f"{path}: not a model.json ({exc})") from None
+    if defaulted:
+        warnings.warn(
+            f"{path}: no identified model{f' of phase {phase}' if phase else ''} for "
+            f"{', '.join(defaulted)}; the default f = 0, gain 1 is used there",
+            stacklevel=2,
+        )
     return ReducedModel.from_terms(f, gains=gains)

@@ -8,9 +8,10 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from pipeline.terms import TermError, parse_term
+
 from .learner import COSTS, FAMILIES, DofGoal, Movement
 from .model import ReducedModel, model_from_json
-from .terms import TermError, parse_term
 
 if sys.version_info >= (3, 11):
     import tomllib

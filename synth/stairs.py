@@ -29,9 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.motion import Motion
+from pipeline.motion import Motion, leg_ik
 from pipeline.phases import gait_events
-from pipeline.reference import leg_ik
 from pipeline.skeleton import ANTHROPOMETRY, SEGMENTS, Skeleton
 
 from .anthropometry import GRAVITY_MPS2
@@ -148,15 +147,21 @@ def _posture(hip, feet: dict, skeleton: Skeleton, stance: str) -> _Posture:
 
 def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
     """From an identification ``model.json`` document, per DOF the ``f`` terms of its first
-    SS model that model (3) can use: no accelerations (``_ddot``), no controls.
+    SS model that model (3) can use: no accelerations (``_ddot``), no controls. SS models
+    the identification refused (``"identified": false``) are skipped; a DOF left
+    without one takes the Winter gravity default (:func:`_gravity_model`).
 
-    Raises ``ValueError`` when the document holds no SS model.
+    Raises ``ValueError`` when the document holds no identified SS model.
     """
-    from .terms import hip_at_rest, parse_term
+    from pipeline.terms import hip_at_rest, parse_term
 
     out = {}
     for dof, entry in doc.get("dofs", {}).items():
-        phases = [p for p in entry.get("phases", []) if p.get("phase") == "SS"]
+        phases = [
+            p
+            for p in entry.get("phases", [])
+            if p.get("phase") == "SS" and p.get("identified", True)
+        ]
         # the swing leg's model where the legs have roles, else the one SS model
         ss = next((p for p in phases if p.get("role") == "swing"), phases[0] if phases else None)
         if ss is None:
@@ -169,7 +174,7 @@ def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
             terms.append((term.text, -float(coef)))  # q_ddot = u - f
         out[dof] = terms
     if not out:
-        raise ValueError("the model holds no SS (single-support) models")
+        raise ValueError("the model holds no identified SS (single-support) models")
     return out
 
 
@@ -181,7 +186,7 @@ def _gravity_model(
     turning about its lower end, None for none). ``identified``: identified ``f`` terms
     (:func:`identified_swing_terms`) used instead for free segments whose terms read
     only ``dofs``."""
-    from .terms import parse_term
+    from pipeline.terms import parse_term
 
     names = set(dofs) | {f"{d}_dot" for d in dofs}
     f = {}

@@ -10,10 +10,10 @@ import pytest
 
 from pipeline.errors import BadInput
 from pipeline.markers_io import MEASURED, read_markers
-from pipeline.render.video import VideoWriter
 from pipeline.skeleton import MARKERS
 from pipeline.track import read_track_config, track_video
 from pipeline.track.aruco import tag_centre
+from pipeline.video import VideoWriter
 
 from .conftest import SAMPLES
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from pipeline.cli import main
-from pipeline.render.video import VideoWriter
 from pipeline.track.calibrate import board_points, undistort_pixels
+from pipeline.video import VideoWriter
 
 K = np.array([[820.0, 0.0, 478.0], [0.0, 820.0, 272.0], [0.0, 0.0, 1.0]])
 DIST = np.array([-0.18, 0.06, 0.0, 0.0, 0.0])

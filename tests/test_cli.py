@@ -9,7 +9,7 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.motion_io import write_motion
-from pipeline.render.video import probe_video
+from pipeline.video import probe_video
 
 from .conftest import SAMPLES, standing_motion
 
@@ -149,6 +149,29 @@ def test_no_command_and_help():
     _one_line(err)
     code, out, _ = run_cli("--help")
     assert code == 0 and "render" in out and "film" in out
+
+
+def test_help_imports_no_stage():
+    """Issue 20: building the parser imports no stage (no PySINDy, numpy, OpenCV), and
+    the choices it spells out are the stages' own."""
+    import subprocess
+    import sys
+
+    from identify.derivatives import METHODS
+    from pipeline.cli import DERIVATIVE_METHODS, EXPORT_NAMES
+    from pipeline.exchange import EXPORT_FORMATS
+
+    assert DERIVATIVE_METHODS == tuple(sorted(METHODS))
+    assert EXPORT_NAMES == tuple(sorted(EXPORT_FORMATS))
+    probe = (
+        "import sys; from pipeline.cli import build_parser; build_parser(); "
+        "print(' '.join(m for m in ('numpy', 'pysindy', 'cv2', 'av', 'moderngl', 'synth', "
+        "'identify') if m in sys.modules))"
+    )
+    loaded = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert loaded == []
 
 
 def test_demo_renders_the_sample(tmp_path):

@@ -6,8 +6,8 @@ import pytest
 from pipeline.film import FilmOptions, disc_visibility, film_motion
 from pipeline.markers_io import read_markers
 from pipeline.motion_io import read_motion
-from pipeline.render.video import iter_frames
 from pipeline.skeleton import MARKER_COLOURS_RGB
+from pipeline.video import iter_frames
 
 from .conftest import standing_motion, stride_motion
 

@@ -267,7 +267,7 @@ def test_a_thigh_on_an_accelerating_hip_gives_its_apparent_gravity():
 
 def test_hip_frame_terms_are_taken_with_the_hip_at_rest_by_model_3(tmp_path):
     from identify.library import apparent_gravity_term
-    from synth.terms import hip_at_rest, parse_term
+    from pipeline.terms import hip_at_rest, parse_term
 
     text = apparent_gravity_term("trunk")
     rest = hip_at_rest(text)

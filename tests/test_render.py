@@ -7,9 +7,9 @@ from pipeline.motion import forward_kinematics
 from pipeline.render.clip import RenderOptions, render_motion
 from pipeline.render.renderer import Backdrop, Renderer
 from pipeline.render.scene import FigureStyle, figure_rows
-from pipeline.render.video import iter_frames, probe_video
 from pipeline.render.view import View, framing_views
 from pipeline.skeleton import SEGMENT_POINTS
+from pipeline.video import iter_frames, probe_video
 
 from .conftest import standing_motion
 

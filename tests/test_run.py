@@ -12,8 +12,8 @@ from pipeline.batch import find_clips, run_batch
 from pipeline.cli import main
 from pipeline.motion_io import read_motion, write_motion
 from pipeline.render.clip import RenderOptions, render_motion
-from pipeline.render.video import probe_video
 from pipeline.run import RunOptions, source_times
+from pipeline.video import probe_video
 
 from .conftest import SAMPLES, standing_motion
 

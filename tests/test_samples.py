@@ -8,8 +8,8 @@ import pytest
 from pipeline.markers_io import read_markers
 from pipeline.motion_io import read_motion
 from pipeline.phases import stance_skate_m
-from pipeline.render.video import probe_video
-from synth.terms import evaluate_rhs
+from pipeline.terms import evaluate_rhs
+from pipeline.video import probe_video
 
 from .conftest import SAMPLES, SHARED_TRC
 

@@ -9,8 +9,8 @@ from pipeline.cli import main
 from pipeline.film import FilmOptions, film_motion
 from pipeline.markers_io import FILLED, MEASURED, read_markers
 from pipeline.motion_io import read_motion
-from pipeline.render.video import VideoWriter
 from pipeline.track import track_video
+from pipeline.video import VideoWriter
 
 from .conftest import SAMPLES
 

@@ -1,12 +1,12 @@
 """Offscreen rendering (moderngl on EGL) and H.264 video in and out (PyAV)."""
 
+from ..video import PngWriter, VideoWriter, iter_frames, probe_video
 from .clip import RenderOptions, clip_frames, render_motion
 from .compare import render_side_by_side
 from .context import RenderingUnavailable, gl_context
 from .hud import HudLines, draw_hud
 from .renderer import Backdrop, Renderer, capsule_row
 from .scene import FigureStyle, figure_rows, marker_rows, shadow_rows
-from .video import PngWriter, VideoWriter, iter_frames, probe_video
 from .view import View, framing_views
 
 __all__ = [

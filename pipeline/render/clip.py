@@ -13,10 +13,10 @@ import numpy as np
 from ..motion import Motion, forward_kinematics
 from ..phases import surface_height_m
 from ..skeleton import SIDES
+from ..video import PngWriter, VideoWriter
 from .hud import HudLines, draw_hud
 from .renderer import Renderer
 from .scene import GHOST_STYLE, FigureStyle, figure_rows, head_top, shadow_rows
-from .video import PngWriter, VideoWriter
 from .view import framing_views
 
 

@@ -10,8 +10,8 @@ from dataclasses import replace
 import numpy as np
 
 from ..motion import Motion
+from ..video import VideoWriter, iter_frames, probe_video
 from .clip import RenderOptions, clip_frames
-from .video import VideoWriter, iter_frames, probe_video
 
 
 def _source_size(video: str | os.PathLike, fallback_fps: float) -> tuple[int, int, float]:

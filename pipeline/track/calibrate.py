@@ -16,7 +16,7 @@ import numpy as np
 
 from ..atomic import write_text_atomic
 from ..errors import BadInput
-from ..render.video import iter_frames, probe_video
+from ..video import iter_frames, probe_video
 
 
 def board_points(pattern: tuple[int, int], square_m: float) -> np.ndarray:

@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 
 from ..markers_io import FILLED, MEASURED, MarkerTable
-from ..render.video import VideoWriter, iter_frames, probe_video
 from ..skeleton import SEGMENT_POINTS
+from ..video import VideoWriter, iter_frames, probe_video
 
 
 def _marker_rgb(name: str) -> tuple[int, int, int]:

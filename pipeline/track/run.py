@@ -21,9 +21,9 @@ from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
 from ..motion import Motion, clinical_angles_deg, estimate_skeleton, segment_angles
 from ..motion_io import write_motion
 from ..phases import ContactRule, gait_events, gait_phases
-from ..render.video import probe_video
 from ..skeleton import MARKERS, Skeleton
 from ..trc import write_trc
+from ..video import probe_video
 from .calibrate import undistort_pixels
 from .config import TrackConfig
 from .detect import ColourModel
