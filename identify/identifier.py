@@ -415,9 +415,9 @@ class ReducedModelIdentifier:
 
     def _ladder(self, dof, system, blocks, data, *, known, dt_s, held):
         """Fit up the threshold ladder (a sparser model at each step) while a phase's
-        model fails :attr:`acceptance`; every phase takes the last step's model, or a
-        failing one its model of the highest threshold it passed at, or else is kept
-        unidentified. ``data``: ``(theta, u_cols, terms, movements, labels)``."""
+        model fails :attr:`acceptance`; every phase takes its model of the lowest
+        threshold it passed at (the phases of a DOF are separate blocks of one fit, so a
+        failing phase does not make the others sparser), or else is kept unidentified. ``data``: ``(theta, u_cols, terms, movements, labels)``."""
         big_a, big_b, exempt, block_of_row, spans = system
         theta, u_cols, terms, movements, labels = data
         ladder = self.thresholds
@@ -442,8 +442,8 @@ class ReducedModelIdentifier:
             for key, (entry, *_) in fitted.items():
                 entry["fit"]["refused"] = list(refused.get(key, []))
                 why = refusal(entry["fit"], self.acceptance)
-                if why is None:
-                    passed[key] = (entry, None, sims.get(key, []))
+                if why is None:  # its densest model that passes is kept
+                    passed.setdefault(key, (entry, None, sims.get(key, [])))
                 else:
                     refused.setdefault(key, []).append([fit.threshold, why])
                     failing[key] = why
@@ -451,8 +451,8 @@ class ReducedModelIdentifier:
                 break
         taken = {}
         for key, (entry, *_) in fitted.items():
-            if key in failing and key in passed:
-                taken[key] = passed[key]  # its sparsest model that passed
+            if key in passed:
+                taken[key] = passed[key]
             elif key in failing:
                 lo = refused[key][0][0]
                 why = failing[key] + (
