@@ -112,14 +112,16 @@ def with_progress(progress: Progress, desc: str, total: int, stage, *args, **kwa
 
 
 def _identify_summary(doc: dict, est) -> dict:
-    """Per DOF: phases, mean R² on q̈ and worst re-simulation RMS (deg)."""
+    """Per DOF: phases identified and refused, mean R² on q̈ and worst re-simulation RMS
+    (deg) of the identified ones."""
     dofs = {}
     for dof, entry in doc["dofs"].items():
-        fits = [p["fit"] for p in entry["phases"]]
+        fits = [p["fit"] for p in entry["phases"] if p.get("identified", True)]
         r2 = [f["r2"] for f in fits if f.get("r2") is not None]
         rms = [f["resim_rms_rad"] for f in fits if f.get("resim_rms_rad") is not None]
         dofs[dof] = {
             "phases": len(fits),
+            "phases_refused": len(entry["phases"]) - len(fits),
             "r2_mean": float(np.mean(r2)) if r2 else None,
             "resim_rms_deg_max": float(np.degrees(max(rms))) if rms else None,
         }
