@@ -196,7 +196,12 @@ def clear_swings(
         if side not in ("l", "r"):
             continue
         swing = _Swing.of(motion, angles, phase_runs, r, bearing[side], side=side, step=step)
-        swing = replace(swing, keep_clip_ends=keep_clip_ends, lift_s=lift_s, shape=shape)
+        # the ramps end within the swing's first and last quarter: the clearance that
+        # matters is mid-swing's (where the toe passes lowest in normal gait), and a
+        # capture whose swings scuff there cannot lengthen them over it
+        quarter = 0.25 * (motion.time_s[min(swing.b, motion.n_frames - 1)] - motion.time_s[swing.a])
+        ramps = tuple(max(MIN_RAMP_S, min(r, quarter)) for r in lift_s)
+        swing = replace(swing, keep_clip_ends=keep_clip_ends, lift_s=ramps, shape=shape)
         swing = replace(swing, before_m=swing.clearance_m(angles, clearance_m))
         if swing.before_m >= clearance_m:
             continue

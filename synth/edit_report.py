@@ -69,6 +69,7 @@ def edit_report(original: Motion, result: EditResult) -> dict:
     ``Δu`` used against its bounds, the angle change and the solve time. Clearance,
     skate and angle figures compare frame by frame before any re-timing.
     """
+    original = result.captured if result.captured is not None else original
     edited = result.displaced
     same_skeleton = edited.skeleton == original.skeleton
     delta = np.degrees(edited.angles_rad - original.angles_rad)

@@ -14,6 +14,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from pipeline import SEGMENTS, SIDES, Motion, Skeleton
+from pipeline.phases import ContactRule, gait_events, gait_phases
 
 from .clearance import DisplacementBounds, SwingEdit, clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
@@ -62,6 +63,7 @@ class EditResult:
     swings: list[SwingEdit]
     bounds: DisplacementBounds
     timings_s: dict
+    captured: Motion | None = None
 
     def shortfalls(self) -> list[str]:
         """One line per swing that does not reach the wanted clearance."""
@@ -144,6 +146,34 @@ def retime(motion: Motion, *, rate_scale: float) -> Motion:
     return resampled(motion, t0 + new_t * rate_scale, time_s=t0 + new_t).with_(events=events)
 
 
+#: The phase labels of DESIGN.md.
+PHASES = ("DS", "TO", "SS", "L")
+
+
+def with_foot_phases(motion: Motion) -> tuple[Motion, str | None]:
+    """The motion with contacts, phases and events from its feet (the tracker's
+    :class:`~pipeline.phases.ContactRule`) where its own are missing or coarse.
+
+    Missing: no single support, labels other than DS / TO / SS / L, or no foot ever in
+    contact. Coarse: only DS and SS (no TO or L), as a tool that knows no sub-phases
+    writes. Returns the motion and what was derived (None, ``"missing"``, ``"coarse"``);
+    a motion on stairs keeps its own.
+    """
+    labels = set(np.asarray(motion.phase).astype(str))
+    contact = np.asarray(motion.contact)
+    missing = not labels <= set(PHASES) or "SS" not in labels or contact.max(initial=0) == 0
+    coarse = not missing and not labels & {"TO", "L"}
+    if motion.stairs or not (missing or coarse):
+        return motion, None
+    contact, phase = gait_phases(
+        motion.points(), motion.time_s, rule=ContactRule(), ground_m=motion.ground_height_m
+    )
+    events = gait_events(motion.time_s, contact)
+    return motion.with_(contact=contact, phase=phase, events=events), (
+        "missing" if missing else "coarse"
+    )
+
+
 def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
     """Apply the edits of ``options`` to a captured gait.
 
@@ -152,6 +182,7 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
     EditInfeasible
         When the motion has no steps, or an edit cannot be met within the bounds.
     """
+    motion, derived = with_foot_phases(motion)
     contact = np.asarray(motion.contact)
     if not (np.any(np.asarray(motion.phase) == "SS") and contact.min(axis=0).max() == 0):
         raise EditInfeasible("the motion has no detectable steps (no single support phase)")
@@ -196,12 +227,13 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
         "step_length_scale": options.step_length_scale,
         "rate_scale": options.rate_scale,
         "retarget": None if options.skeleton is None else dict(options.skeleton.segment_lengths_m),
+        "phases_from": f"the feet (the motion's own were {derived})" if derived else "the motion",
         "plant_feet": bool(
             options.plant_feet or options.skeleton is not None or options.step_length_scale != 1.0
         ),
     }
     edited = edited.with_(source={**motion.source, "edited": edits})
-    return EditResult(edited, displaced, movements, swings, bounds, timings)
+    return EditResult(edited, displaced, movements, swings, bounds, timings, captured=motion)
 
 
 def _check_geometry(motion: Motion, *, captured: Motion) -> None:

@@ -1,0 +1,77 @@
+"""Edits on the motions users bring (issue 19): phases missing or coarse, swings cut by
+the clip's ends, deep scuffs; known truth from the committed samples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.motion_io import read_motion
+from pipeline.phases import runs
+from pipeline.sample_gaits import scuffing_gait
+from synth.edit_report import edit_report
+from synth.editing import EditOptions, edit_motion
+
+from .conftest import SAMPLES
+
+#: Every swing clears this after a 2 cm edit (README: "every complete swing ≥ 19 mm").
+CLEAR_M = 0.019
+
+
+@pytest.fixture(scope="module")
+def scuff():
+    return read_motion(SAMPLES / "walk_scuff_motion.csv")
+
+
+def _edited(motion):
+    result = edit_motion(motion, EditOptions(clearance_m=0.02))
+    return result, edit_report(motion, result)
+
+
+def _assert_clear(report, *, inside: bool = False):
+    assert report["not_reached"] == []
+    key = "min_clearance_inside_m" if inside else "min_clearance_m"
+    for step in report["steps"]:
+        assert step[key]["after"] >= CLEAR_M, step
+        assert step["boundary_error_rad"] <= 1e-9  # untargeted states unchanged
+
+
+@pytest.mark.parametrize("form", ["coarse", "missing"])
+def test_phases_from_the_feet(scuff, form):
+    """DS/SS only, or no phase and contact columns at all: derived from the feet."""
+    if form == "coarse":
+        phase = np.where(np.isin(scuff.phase, ["TO", "L"]), "DS", scuff.phase)
+        given = scuff.with_(phase=phase)
+    else:
+        given = scuff.with_(
+            phase=np.full(scuff.n_frames, "", dtype="<U2"),
+            contact=np.zeros_like(scuff.contact),
+            events={},
+        )
+    result, report = _edited(given)
+    assert report["edits"]["phases_from"] == f"the feet (the motion's own were {form})"
+    assert len(report["steps"]) >= 6
+    _assert_clear(report)
+    assert set(result.captured.phase) >= {"SS", "TO", "L"}
+
+
+def test_swings_cut_by_the_clip_ends(scuff):
+    ss = [(a, b) for label, a, b in runs(np.asarray(scuff.phase)) if label == "SS"]
+    k0 = (ss[1][0] + ss[1][1]) // 2  # the clip starts and ends in mid-swing
+    k1 = (ss[-2][0] + ss[-2][1]) // 2
+    cut = scuff.frames(k0, k1)
+    cut = cut.with_(time_s=cut.time_s - cut.time_s[0])
+    _, report = _edited(cut)
+    assert report["steps"][0]["t0_s"] == 0.0
+    assert report["steps"][-1]["t1_s"] == pytest.approx(cut.time_s[-1])
+    _assert_clear(report)
+
+
+def test_deep_scuff_lifted_within_12_degrees():
+    """Toes 40 mm into the floor: every swing clear inside SS, angle change ≤ 12°."""
+    clean = read_motion(SAMPLES / "walk_clean_motion.csv")
+    deep, _ = scuffing_gait(clean, depth_m=0.04)
+    _, report = _edited(deep)
+    assert min(s["min_clearance_m"]["before"] for s in report["steps"]) <= -0.038
+    _assert_clear(report, inside=True)
+    assert report["clip"]["angle_change_deg"]["max"] <= 12.0
