@@ -560,7 +560,7 @@ def cmd_edit(args) -> int:
     options = _edit_options(args, skeleton=skeleton)
     try:
         result = edit_motion(motion, options)
-    except (ValueError, EditInfeasible) as exc:
+    except EditInfeasible as exc:  # anything else is ours: exit 1, "internal error"
         raise BadInput(f"{args.motion}: {exc}") from None
     from .motion_io import report_paths
     from .run import write_edit
@@ -636,8 +636,11 @@ def cmd_blend(args) -> int:
     a, b = read_motion(args.a), read_motion(args.b)
     try:
         options = BlendOptions(side=args.side, cycles=args.cycles)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    try:
         result = blend_motions(a, b, options=options)
-    except (ValueError, EditInfeasible) as exc:
+    except EditInfeasible as exc:
         raise BadInput(f"{args.a} -> {args.b}: {exc}") from None
     report = blend_report(a, b, result)
     out = Path(args.output)

@@ -245,7 +245,7 @@ def run_pipeline(
     edit_options = options.edit if options.edit is not None else EditOptions(clearance_m=0.02)
     try:
         edited = edit_motion(captured, edit_options)
-    except (ValueError, EditInfeasible) as exc:
+    except EditInfeasible as exc:
         raise BadInput(f"{video}: edit: {exc}") from None
     edit_report = write_edit(captured, edited, out / "edited.csv")
     timings["edit_s"] = time.perf_counter() - t

@@ -75,3 +75,22 @@ def test_deep_scuff_lifted_within_12_degrees():
     assert min(s["min_clearance_m"]["before"] for s in report["steps"]) <= -0.038
     _assert_clear(report, inside=True)
     assert report["clip"]["angle_change_deg"]["max"] <= 12.0
+
+
+def test_an_internal_error_is_not_blamed_on_the_input(tmp_path, monkeypatch, capsys):
+    """Issue 19: a failure inside the edit that is no refusal exits 1, "internal error",
+    never 2 naming the motion file."""
+    import synth.editing
+    from pipeline.cli import main
+
+    def broken(*args, **kwargs):
+        raise ValueError("operands could not be broadcast together")
+
+    monkeypatch.setattr(synth.editing, "clear_swings", broken)
+    out = tmp_path / "edited.csv"
+    code = main(
+        ["edit", str(SAMPLES / "walk_scuff_motion.csv"), "--clearance", "0.02", "-o", str(out)]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1 and "internal error" in err[0]
+    assert not out.exists()
