@@ -265,9 +265,13 @@ def _scale(args) -> tuple[float | None, float | None, dict | None]:
             raise BadInput(f"{args.calibration}: no such calibration file") from None
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
-        if not px_per_m > 0:
-            raise BadInput(f"{args.calibration}: px_per_m must be positive")
-        return None, px_per_m, cal
+        if not (px_per_m > 0 and math.isfinite(px_per_m)):
+            raise BadInput(f"{args.calibration}: px_per_m must be a positive finite number")
+        if not isinstance(cal, dict):
+            raise BadInput(f"{args.calibration}: expected a JSON object")
+        from .track.calibrate import checked_lens
+
+        return None, px_per_m, checked_lens(cal, where=str(args.calibration))
     return args.height_m, None, None
 
 

@@ -10,6 +10,8 @@ from pipeline.cli import main
 from pipeline.track.calibrate import board_points, undistort_pixels
 from pipeline.video import VideoWriter
 
+from .conftest import SAMPLES
+
 K = np.array([[820.0, 0.0, 478.0], [0.0, 820.0, 272.0], [0.0, 0.0, 1.0]])
 DIST = np.array([-0.18, 0.06, 0.0, 0.0, 0.0])
 PATTERN, SQUARE = (9, 6), 0.03
@@ -79,3 +81,30 @@ def test_no_board_is_one_line(tmp_path, capsys):
     assert main(["calibrate", str(video), "-o", str(tmp_path / "c.json")]) == 2
     assert "checkerboard" in capsys.readouterr().err
     assert not (tmp_path / "c.json").exists()
+
+
+@pytest.mark.parametrize(
+    ("lens", "field"),
+    [
+        ({"camera_matrix": {"fx": 900}}, "camera_matrix"),
+        ({"camera_matrix": [[900, 0, 480], [0, 900, 270], [0, 0, 1]], "dist_coeffs": "x"}, "dist"),
+        ({"camera_matrix": [[-1, 0, 480], [0, 900, 270], [0, 0, 1]]}, "camera_matrix"),
+    ],
+)
+def test_malformed_lens_refused_before_decoding(tmp_path, capsys, lens, field):
+    """Issue 19: a malformed calibration is refused at the edge, in under a second, with
+    one line naming the field, before a frame is decoded; nothing is written."""
+    import time
+
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps({"px_per_m": 300.0, **lens}))
+    out = tmp_path / "out"
+    t0 = time.perf_counter()
+    code = main(
+        ["track", str(SAMPLES / "walk_scuff.mp4"), "--calibration", str(cal), "-o", str(out)]
+    )
+    took = time.perf_counter() - t0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and field in err[0] and str(cal) in err[0]
+    assert took < 1.0
+    assert not out.exists()
