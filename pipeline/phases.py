@@ -228,9 +228,10 @@ def contact_with_events(
                     continue
                 d = int(edges[np.argmin(np.abs(t[edges] - when))])
                 k = int(np.argmin(np.abs(t - when)))
-                lo, hi = min(d, k), max(d, k)
-                # before the event the foot is in the state the event ends
-                out[lo:hi, i] = (1 if onset == 1 else 0) if k < d else (0 if onset == 1 else 1)
+                # the frames between the event (k) and the detected change (d) take the
+                # state after the change if the event comes first, else the one before
+                after = 1 if onset == 1 else 0
+                out[min(d, k) : max(d, k), i] = after if k < d else 1 - after
     return out, unmatched
 
 

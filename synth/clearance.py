@@ -21,7 +21,7 @@ import numpy as np
 from pipeline import SEGMENTS, Motion, forward_kinematics
 from pipeline.phases import contact_points, runs, swing_side
 
-from .displacement import EditInfeasible, PulseShape, displacement_operator
+from .displacement import PulseShape, displacement_operator
 from .primitives import PrimitiveMovement, knots_of
 
 LEG = ("thigh", "shank", "foot")
@@ -134,10 +134,6 @@ def _lowest_frame(angles, hip, skeleton, side, frames) -> int:
     return int(frames[np.argmin(sole_heights_m(angles, hip, skeleton, side, frames))])
 
 
-def _sole_clearance(angles, hip, skeleton, side, frames) -> float:
-    return float(sole_heights_m(angles, hip, skeleton, side, frames).min())
-
-
 def clear_swings(
     motion: Motion,
     movements: dict[str, list[PrimitiveMovement]],
@@ -195,23 +191,31 @@ def clear_swings(
         side = str(side_of[phase_runs[r][1]])
         if side not in ("l", "r"):
             continue
-        swing = _Swing.of(motion, angles, phase_runs, r, bearing[side], side=side, step=step)
-        # the ramps end within the swing's first and last quarter: the clearance that
-        # matters is mid-swing's (where the toe passes lowest in normal gait), and a
-        # capture whose swings scuff there cannot lengthen them over it
-        quarter = 0.25 * (motion.time_s[min(swing.b, motion.n_frames - 1)] - motion.time_s[swing.a])
-        ramps = tuple(max(MIN_RAMP_S, min(r, quarter)) for r in lift_s)
-        swing = replace(swing, keep_clip_ends=keep_clip_ends, lift_s=ramps, shape=shape)
+        swing = _Swing.of(
+            motion,
+            angles,
+            phase_runs,
+            r,
+            bearing[side],
+            side=side,
+            step=step,
+            keep_clip_ends=keep_clip_ends,
+            lift_s=lift_s,
+            shape=shape,
+        )
         swing = replace(swing, before_m=swing.clearance_m(angles, clearance_m))
         if swing.before_m >= clearance_m:
             continue
         started = time.perf_counter()
         solved = swing.solve(movements, clearance_m, bounds)
-        wanted, needs = clearance_m, None
+        needs = None
         if solved is None:
             solved = swing.highest(movements, clearance_m, bounds)
-            wide = replace(bounds, du_max_radps2=1e3 * bounds.du_max_radps2)
-            wide = replace(wide, du_rate_max_radps3=1e3 * bounds.du_rate_max_radps3)
+            wide = replace(
+                bounds,
+                du_max_radps2=1e3 * bounds.du_max_radps2,
+                du_rate_max_radps3=1e3 * bounds.du_rate_max_radps3,
+            )
             full = swing.solve(movements, clearance_m, wide)
             needs = (
                 None
@@ -233,7 +237,7 @@ def clear_swings(
                 du_max_radps2=solved.used_u if solved is not None else 0.0,
                 du_rate_max_radps3=solved.used_rate if solved is not None else 0.0,
                 solve_time_s=time.perf_counter() - started,
-                wanted_m=wanted,
+                wanted_m=clearance_m,
                 reached=after >= clearance_m - 1e-6,
                 needs=needs,
             )
@@ -301,10 +305,15 @@ class _Swing:
     shape: PulseShape | None = None
 
     @classmethod
-    def of(cls, motion, angles, phase_runs, r, bearing, *, side, step):
+    def of(
+        cls, motion, angles, phase_runs, r, bearing, *, side, step, lift_s, keep_clip_ends, shape
+    ):
         """The swing of SS run ``r``: from the last frame its foot bears on the ground in
         TO to the first in L; those keep their states (so no planted foot moves), the SS
-        start and end move with the lift."""
+        start and end move with the lift. Its ramps are ``lift_s`` within the swing's
+        first and last quarter: the clearance that matters is mid-swing's (where the toe
+        passes lowest in normal gait), and a capture whose swings scuff there cannot
+        lengthen them over it."""
         _, a, b = phase_runs[r]
         n = motion.n_frames
         end = min(b, n - 1)
@@ -314,7 +323,22 @@ class _Swing:
         bears = np.flatnonzero(bearing)
         lo = int(max((f for f in bears if lo <= f <= a), default=lo))
         hi = int(min((f for f in bears if end <= f <= hi), default=hi))
-        return cls(motion, angles, side, step, int(a), int(b), lo, hi, 0.0)
+        quarter = 0.25 * (motion.time_s[end] - motion.time_s[a])
+        ramps = tuple(max(MIN_RAMP_S, min(r, quarter)) for r in lift_s)
+        return cls(
+            motion,
+            angles,
+            side,
+            step,
+            int(a),
+            int(b),
+            lo,
+            hi,
+            0.0,
+            keep_clip_ends=keep_clip_ends,
+            lift_s=ramps,
+            shape=shape,
+        )
 
     @property
     def kept(self) -> tuple[bool, bool]:
@@ -383,12 +407,9 @@ class _Swing:
                 self.shape or PulseShape(),
                 keep_clip_ends=self.keep_clip_ends,
             )
-            try:
-                x, scale = _design_and_scale(
-                    m, self.angles, self.side, frames, ops, free, target_m=target, bounds=bounds
-                )
-            except EditInfeasible:
-                x = None
+            x, scale = _design_and_scale(
+                m, self.angles, self.side, frames, ops, free, target_m=target, bounds=bounds
+            )
             if x is not None:
                 lift = _Lift(ops, free, x, scale, 0.0, 0.0)
                 used = [op.bounds_used(lift.full(dof)) for dof, op in ops.items()]
@@ -516,7 +537,6 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
         ]
     )
     x, ok = min_norm_qp(hess, upper, limit)
-    t0 = motion.time_s[frames[0]]
     if not ok:
         return None, 0.0
 
@@ -530,11 +550,8 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
     lo, hi = 0.0, 1.0
     while margin(hi) < 0:
         lo, hi = hi, hi * 1.25
-        if hi > 2.0:
-            raise EditInfeasible(
-                f"clearance {target_m.max():g} m for the {side} foot at {t0:.2f} s is not reached "
-                "by scaling the displacement"
-            )
+        if hi > 2.0:  # the linearised lift falls short: not these knots
+            return None, 0.0
     while hi - lo > 1e-6:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if margin(mid) < 0 else (lo, mid)

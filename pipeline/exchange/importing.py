@@ -56,10 +56,11 @@ def lab_motion(
     """The biped of a marker file: its motion, the markers each point is drawn from, and
     the file's frames it covers."""
     source = {"kind": Path(where).suffix[1:].lower(), "path": where, "mirrored": False}
+    opensim = map_path is None and is_opensim_gait_set(trc.names)
     if map_path is not None:
         mapping, up = read_marker_map(map_path)
         sources = {name: tuple(labels) for name, labels in mapping.items()}
-    elif is_opensim_gait_set(trc.names):
+    elif opensim:
         up, sources = None, opensim_sources()
     elif (markers := landmark_set_of(trc.names)) is not None:
         up, sources = None, markers.sources(trc.names)
@@ -72,7 +73,7 @@ def lab_motion(
     used = {lb for labels in sources.values() for lb in labels}
     trc, trimmed = trim_unseen_ends(trc, used, where=where)
     first = trimmed["start_frames"]
-    if map_path is None and is_opensim_gait_set(trc.names):
+    if opensim:
         _, _, points3, _ = reference_points(trc)
         _, up_v = sagittal_plane(points3, up=None)
         keep, heading = straight_frames(
