@@ -169,13 +169,16 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
     # clearance of the base (at least the ground) by the clearance edit, which keeps
     # the transition's ends and every bearing frame
     floor_m = max(_swing_clearance_m(base), 0.0)
-    lifted, _ = clear_swings(
+    lifted, swings = clear_swings(
         transition,
         primitive_movements(transition),
         clearance_m=floor_m,
         shape=options.shape,
         keep_clip_ends=True,
     )
+    short = [s.shortfall(transition.time_s) for s in swings if not s.reached]
+    if short:  # a transition over the bounds is refused, not blended short
+        raise EditInfeasible(f"the transition cannot keep its swings clear: {short[0]}")
     delta += lifted - transition.angles_rad
     transition = transition.with_(angles_rad=lifted)
     # B continues from where the transition ends
