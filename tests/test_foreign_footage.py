@@ -39,12 +39,12 @@ MEASURED = {
         "event_err_max_frames": 3.0,
     },
     "foreign_rtl30": {
-        "visible_reported_fraction": 0.85,
-        "marker_rms_px": 4.6,
-        "marker_p99_px": 13.5,
-        "swap_frames": 19,
-        "filled_rms_px": 21.4,
-        "angle_rms_deg_max": 31.0,
+        "visible_reported_fraction": 0.845,
+        "marker_rms_px": 4.1,
+        "marker_p99_px": 10.1,
+        "swap_frames": 18,
+        "filled_rms_px": 21.8,
+        "angle_rms_deg_max": 31.5,
     },
 }
 

@@ -109,3 +109,49 @@ def test_track_cli_outputs_and_bad_input(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1, err
     assert not any((tmp_path / d).exists() for d in ("x1", "x2", "x3"))
+
+
+def test_sub_frame_copies_merged_at_mid_exposure():
+    """A fast foot shot in three sub-frames: each disc shows as three faint copies a
+    gap apart (detected as separate blobs); each chain becomes one measurement at the
+    middle copy, within 0.3 px. A still foot's discs (no shared step) stay as they are."""
+    import cv2
+
+    from pipeline.track.copies import merge_copies
+    from pipeline.track.detect import ColourModel, detect_markers
+
+    model = ColourModel.from_rgb("m", (230, 40, 200))
+    centres = np.array([[200.0, 150.0], [224.0, 166.0], [160.0, 178.0]])  # ankle, heel, toe
+    steps = np.array([[16.0, -2.0], [15.0, -3.5], [17.0, -1.0]])  # rotation: each its own
+    # each copy is a third of the exposure, over a dark shoe (grey 40)
+    cover = np.zeros((300, 400))
+    for c, s in zip(centres, steps, strict=True):
+        for j in (-1, 0, 1):
+            copy = np.zeros_like(cover)
+            centre = tuple(np.rint((c + j * s) * 8).astype(int).tolist())
+            cv2.circle(copy, centre, 5 * 8, 1.0, -1, cv2.LINE_AA, shift=3)
+            cover += copy / 3.0
+    colour, grey = np.array([230.0, 40.0, 200.0]), np.full(3, 40.0)
+    frame = (grey * (1 - cover[..., None]) + colour * cover[..., None]).round()
+    rows = detect_markers(frame.astype(np.uint8), [model])["m"]
+    assert len(rows) == 9  # every copy is a blob of its own
+    merged = merge_copies(rows, disc_px=10.0)
+    assert len(merged) == 3
+    d = np.linalg.norm(merged[:, None, :2] - centres[None], axis=-1).min(axis=0)
+    assert d.max() <= 0.3, d
+    # the same discs still (the middle copies only, fully exposed), with the knee
+    sharp = np.zeros_like(cover)
+    for c in [*centres, (190.0, 60.0)]:
+        cv2.circle(
+            sharp,
+            tuple(np.rint(np.asarray(c) * 8).astype(int).tolist()),
+            5 * 8,
+            1.0,
+            -1,
+            cv2.LINE_AA,
+            shift=3,
+        )
+    still = (grey * (1 - sharp[..., None]) + colour * sharp[..., None]).round()
+    rows = detect_markers(still.astype(np.uint8), [model])["m"]
+    assert len(rows) == 4
+    assert np.array_equal(merge_copies(rows, disc_px=10.0), rows)

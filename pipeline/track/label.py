@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import BadInput
+from .copies import merge_copies
 from .structure import (
     MAX_BLOBS,
     StructureModel,
@@ -183,11 +184,24 @@ def label_clip(
         rows[..., : known.shape[-1]] = known
     order = sorted(groups, key=lambda g: not ({"hip", "shoulder"} & set(groups[g])))
     blobs, distractors = {}, {}
-    padded = {g: pad_detections(dets[g], width) for g in order}
     # every marker is a disc of one size: the clip's typical blob, over all colours
     # (the median of each colour's median: a floor in one colour cannot sway it)
-    medians = [np.nanmedian(b[..., 2]) for b in padded.values() if np.isfinite(b[..., 2]).any()]
+    medians = [
+        np.median(np.concatenate([d[:, 2] for d in dets[g]]))
+        for g in order
+        if any(len(d) for d in dets[g])
+    ]
     disc_area = float(np.median(medians)) if medians else np.nan
+    # a fast disc's sub-frame copies, one measurement each (frames with more blobs
+    # than the group has markers: copies add blobs)
+    disc_px = 2.0 * np.sqrt(disc_area / np.pi)
+    padded = {
+        g: pad_detections(
+            [merge_copies(d, disc_px=disc_px) if len(d) > len(groups[g]) else d for d in dets[g]],
+            width,
+        )
+        for g in order
+    }
     for g in order:
         b = padded[g]
         area = b[..., 2]
