@@ -255,20 +255,18 @@ def _parallax(args) -> tuple[float, float] | None:
 
 def _scale(args) -> tuple[float | None, float | None, dict | None]:
     """``(height_m, px_per_m, calibration)`` from ``--height-m`` / ``--calibration``."""
-    import json
+    from .tomlio import read_json
 
     if args.calibration:
+        cal = read_json(args.calibration, what="calibration")
+        if not isinstance(cal, dict):
+            raise BadInput(f"{args.calibration}: expected a JSON object")
         try:
-            cal = json.loads(Path(args.calibration).read_text(encoding="utf-8"))
             px_per_m = float(cal["px_per_m"])
-        except FileNotFoundError:
-            raise BadInput(f"{args.calibration}: no such calibration file") from None
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError) as exc:
             raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
         if not (px_per_m > 0 and math.isfinite(px_per_m)):
             raise BadInput(f"{args.calibration}: px_per_m must be a positive finite number")
-        if not isinstance(cal, dict):
-            raise BadInput(f"{args.calibration}: expected a JSON object")
         from .track.calibrate import checked_lens
 
         return None, px_per_m, checked_lens(cal, where=str(args.calibration))
@@ -488,24 +486,10 @@ def cmd_identify(args) -> int:
 
 def _skeleton_file(path: str, current):
     """A Skeleton from a JSON/TOML file holding ``segment_lengths_m`` (and ``ankle_in_foot_m``)."""
-    import json
-
     from .skeleton import SEGMENTS, Skeleton
+    from .tomlio import read_document
 
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-        if path.lower().endswith(".toml"):
-            try:
-                import tomllib
-            except ModuleNotFoundError:  # Python < 3.11
-                import tomli as tomllib
-            doc = tomllib.loads(text)
-        else:
-            doc = json.loads(text)
-    except FileNotFoundError:
-        raise BadInput(f"{path}: segment-length file not found") from None
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise BadInput(f"{path}: not a readable JSON/TOML file ({exc})") from None
+    doc = read_document(path, what="segment-length")
     lengths = doc.get("segment_lengths_m") if isinstance(doc, dict) else None
     if not isinstance(lengths, dict):
         raise BadInput(f"{path}: needs a segment_lengths_m table")
@@ -665,7 +649,6 @@ STAIRS_MAX_PENETRATION_M = 0.002  # issue 6: no foot point inside the stairs by 
 
 
 def cmd_stairs(args) -> int:
-    import json
 
     from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
     from synth.stairs_report import plot_climb, stairs_report
@@ -681,12 +664,12 @@ def cmd_stairs(args) -> int:
         raise BadInput(str(exc)) from None
     identified = None
     if args.model:
+        from .model_io import read_model
+
+        doc = read_model(args.model)
         try:
-            doc = json.loads(Path(args.model).read_text(encoding="utf-8"))
             identified = identified_swing_terms(doc)
-        except FileNotFoundError:
-            raise BadInput(f"{args.model}: no such model file") from None
-        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        except ValueError as exc:
             raise BadInput(f"{args.model}: not a usable model.json ({exc})") from None
     try:
         motion, stats = climb_stairs(

@@ -1,7 +1,8 @@
-"""TOML files read once at the CLI edge, with one-line errors."""
+"""TOML and JSON documents read once at the edge, with one-line errors."""
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from pathlib import Path
@@ -22,3 +23,23 @@ def read_toml(path: str | os.PathLike, *, what: str) -> dict:
         raise BadInput(f"{path}: no such {what} file") from None
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise BadInput(f"{path}: malformed TOML {what} ({exc})") from None
+
+
+def read_json(path: str | os.PathLike, *, what: str) -> dict:
+    """The document of the JSON file at ``path``; ``BadInput`` naming ``what`` it is."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise BadInput(f"{path}: no such {what} file") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise BadInput(f"{path}: malformed JSON {what} ({exc})") from None
+
+
+def read_document(path: str | os.PathLike, *, what: str) -> dict:
+    """A ``.toml`` file by :func:`read_toml`, any other by :func:`read_json`; the
+    document must be a table (``BadInput`` otherwise)."""
+    read = read_toml if str(path).lower().endswith(".toml") else read_json
+    doc = read(path, what=what)
+    if not isinstance(doc, dict):
+        raise BadInput(f"{path}: a {what} file holds a table (object), got {type(doc).__name__}")
+    return doc

@@ -7,7 +7,6 @@ either terms of the model-term language (compiled, fast) or a Python callable
 
 from __future__ import annotations
 
-import json
 import os
 import warnings
 from collections.abc import Callable, Mapping
@@ -15,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pipeline.model_io import has_phase, pick_phase, read_model
 from pipeline.terms import TermError, hip_at_rest, parse_term
 
 from .program import Program, compile_sums
@@ -145,16 +145,6 @@ class ReducedModel:
         return cls(dofs=dofs, f_terms=tuple(tuple(x) for x in terms), gains=g)
 
 
-def _pick_phase(dof: str, phases: list, phase: str | None):
-    """The identified entry of ``phase`` (default: the first identified one), or None
-    where that phase is marked unidentified (``"identified": false``) or there is no
-    identified phase; raises ``ValueError`` when the DOF lists no such phase at all."""
-    named = [p for p in phases if phase is None or p["phase"] == phase]
-    if not named:
-        raise ValueError(f"DOF {dof} has no phase {phase!r}")
-    return next((p for p in named if p.get("identified", True)), None)
-
-
 def model_from_json(
     path: str | os.PathLike, *, phase: str | None = None, dofs: tuple[str, ...] | None = None
 ) -> ReducedModel:
@@ -168,14 +158,16 @@ def model_from_json(
     identified model of the phase, it takes the default of model (3), ``f = 0`` with
     gain 1, and a warning says so. Raises ``ValueError`` for a malformed file.
     """
-    with open(path, encoding="utf-8") as fh:
-        doc = json.load(fh)
+    doc = read_model(path)
     try:
         table = doc["dofs"]
         names = tuple(dofs or table)
         f, gains, defaulted = {}, {}, []
         for dof in names:
-            entry = _pick_phase(dof, table[dof]["phases"], phase)
+            phases = table[dof]["phases"]
+            if not has_phase(phases, phase):
+                raise ValueError(f"DOF {dof} has no phase {phase!r}")
+            entry = pick_phase(phases, phase=phase)
             if entry is None:
                 f[dof], gains[dof] = [], 1.0
                 defaulted.append(dof)

@@ -4,19 +4,14 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 from pipeline.terms import TermError, parse_term
+from pipeline.tomlio import read_toml
 
 from .learner import COSTS, FAMILIES, DofGoal, Movement
 from .model import ReducedModel, model_from_json
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 _DOF_KEYS = {"q0", "qf", "v0", "vf", "u_max", "du_max", "f"}
 _TOP_KEYS = {"objective", "control", "T_s", "cost", "dof", "model", "phase", "n_steps"}
@@ -50,10 +45,7 @@ def _number(table: dict, key: str, where: str, default: float | None = None) -> 
 
 def read_spec(path: str | os.PathLike) -> SolveSpec:
     """Parse and check a spec; raises :class:`SpecError` (or ``OSError``) when bad."""
-    try:
-        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"malformed TOML ({exc})") from None
+    doc = read_toml(path, what="spec")
     unknown = set(doc) - _TOP_KEYS
     if unknown:
         raise SpecError(f"unknown key(s) {', '.join(sorted(unknown))}")

@@ -153,17 +153,14 @@ def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
 
     Raises ``ValueError`` when the document holds no identified SS model.
     """
+    from pipeline.model_io import check_model, pick_phase
     from pipeline.terms import hip_at_rest, parse_term
 
+    check_model(doc)
     out = {}
-    for dof, entry in doc.get("dofs", {}).items():
-        phases = [
-            p
-            for p in entry.get("phases", [])
-            if p.get("phase") == "SS" and p.get("identified", True)
-        ]
+    for dof, entry in doc["dofs"].items():
         # the swing leg's model where the legs have roles, else the one SS model
-        ss = next((p for p in phases if p.get("role") == "swing"), phases[0] if phases else None)
+        ss = pick_phase(entry["phases"], phase="SS", role="swing")
         if ss is None:
             continue
         terms = []

@@ -126,3 +126,48 @@ def test_failed_write_keeps_old_file(tmp_path, monkeypatch):
         write_motion(path, m.with_(hip_xy_m=m.hip_xy_m + 1))
     assert path.read_text() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["motion.csv", "motion.json"]
+
+
+def test_model_json_one_reader_one_phase_rule(tmp_path, capsys):
+    """``model.json`` is read by one reader that names the bad field, and every reader
+    picks a DOF's model by one rule: the phase asked for, identified, the role asked
+    for first (else the first listed)."""
+    import json
+
+    from pipeline.cli import main
+    from pipeline.model_io import ModelFileError, pick_phase, read_model
+    from synth.model import model_from_json
+    from synth.stairs import identified_swing_terms
+
+    def entry(phase, coef, **kw):
+        return {"phase": phase, "rhs": [["u_shank_r", 1.0], ["cos(shank_r)", coef]], **kw}
+
+    phases = [
+        entry("SS", -1.0, identified=False, role="swing"),
+        entry("SS", -2.0, role="stance"),
+        entry("SS", -3.0, role="swing"),
+        entry("DS", -4.0),
+    ]
+    assert pick_phase(phases, phase="SS", role="swing")["rhs"][1][1] == -3.0
+    assert pick_phase(phases, phase="SS")["rhs"][1][1] == -2.0
+    assert pick_phase(phases)["rhs"][1][1] == -2.0
+    assert pick_phase(phases[:1], phase="SS") is None
+    good = tmp_path / "model.json"
+    good.write_text(json.dumps({"dofs": {"shank_r": {"phases": phases}}}))
+    assert model_from_json(good, phase="SS").f_terms == ((("cos(shank_r)", 2.0),),)
+    assert identified_swing_terms(read_model(good)) == {"shank_r": [("cos(shank_r)", 3.0)]}
+    for doc, field in [
+        ({"dof": {}}, "dofs"),
+        ({"dofs": {"shank_r": {}}}, "phases"),
+        ({"dofs": {"shank_r": {"phases": [{"rhs": []}]}}}, "phase"),
+        ({"dofs": {"shank_r": {"phases": [{"phase": "SS", "rhs": [["x", "1"]]}]}}}, "rhs"),
+    ]:
+        bad = tmp_path / "bad.json"
+        bad.write_text(json.dumps(doc))
+        with pytest.raises(ModelFileError, match=field):
+            read_model(bad)
+        stairs = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "2"]
+        assert main([*stairs, "-o", str(tmp_path / "c.csv"), "--model", str(bad)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and str(bad) in err and field in err
+    assert not (tmp_path / "c.csv").exists()
