@@ -60,7 +60,7 @@ def main() -> None:
         for name, video in clips.items():
             s = score(video, tmp / f"out_{name.replace(' ', '_')}")
             print(
-                f"{name:28s} {s['rms']:7.3f} {s['p99']:7.2f} {s['identity']:8d} "
+                f"{name:28s} {s['rms']:7.3f} {s['p99']:7.2f} {s['identity_frames']:8d} "
                 f"{s['filled']:9.2f} {s['angle']:9.2f} {100 * s['length']:6.2f}% "
                 f"{s['event_frames']:9.1f}"
             )

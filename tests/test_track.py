@@ -117,7 +117,7 @@ def test_sub_frame_copies_merged_at_mid_exposure():
     middle copy, within 0.3 px. A still foot's discs (no shared step) stay as they are."""
     import cv2
 
-    from pipeline.track.copies import merge_copies
+    from pipeline.track.copies import copy_count, merge_copies
     from pipeline.track.detect import ColourModel, detect_markers
 
     model = ColourModel.from_rgb("m", (230, 40, 200))
@@ -137,6 +137,9 @@ def test_sub_frame_copies_merged_at_mid_exposure():
     assert len(rows) == 9  # every copy is a blob of its own
     merged = merge_copies(rows, disc_px=10.0)
     assert len(merged) == 3
+    # a clip of such frames has three copies per disc; chains of four are not merged
+    assert copy_count([rows] * 5, disc_px=10.0) == 3
+    assert len(merge_copies(rows, disc_px=10.0, copies=2)) == len(rows)
     d = np.linalg.norm(merged[:, None, :2] - centres[None], axis=-1).min(axis=0)
     assert d.max() <= 0.3, d
     # the same discs still (the middle copies only, fully exposed), with the knee
@@ -155,3 +158,4 @@ def test_sub_frame_copies_merged_at_mid_exposure():
     rows = detect_markers(still.astype(np.uint8), [model])["m"]
     assert len(rows) == 4
     assert np.array_equal(merge_copies(rows, disc_px=10.0), rows)
+    assert copy_count([rows] * 5, disc_px=10.0) is None

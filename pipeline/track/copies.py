@@ -21,16 +21,46 @@ STEP_TOL = 0.4  # of the step: rotation makes each disc's step differ a little
 AREA_RATIO = 3.0  # copies of one disc have like areas (a copy half hidden: half)
 MIN_SUPPORT = 2  # links that must share a step (two discs, or a disc of three copies)
 DUPLICATE = 0.5  # of the disc diameter: a blob this near a copy is that copy
+MIN_COPIES = 3  # two like blobs a step apart may be two discs; three in a row are copies
+REGULAR_SHARE = 0.3  # of a clip's chains that must have its copy count
+IRREGULAR_SHARE = 0.1  # of a clip's chains that may be longer
 MAX_ROUNDS = 3  # steps looked for per frame (the knee and the foot move differently)
 
 
-def merge_copies(rows: np.ndarray, *, disc_px: float) -> np.ndarray:
+def copy_count(frames: list[np.ndarray], *, disc_px: float) -> int | None:
+    """The clip's number of sub-frame copies per disc, or None where the clip shows no
+    regular copies: the longest chain length (:func:`merge_copies`), at least
+    ``MIN_COPIES``, that ``REGULAR_SHARE`` of the frames' chains have, with at most
+    ``IRREGULAR_SHARE`` longer (chains cut short by a hidden or faint copy are
+    common; copies that overlap, bridged into streaks of any length, or chains that
+    run from one disc's copies into the next disc's, are not regular).
+
+    ``frames``: per frame ``(k, c)`` detections of one colour (or of several colours,
+    one list after the other)."""
+    lengths = []
+    for rows in frames:
+        if len(rows) >= 3 and np.isfinite(disc_px):
+            free = np.ones(len(rows), bool)
+            lengths += [len(c) for c in _chains(np.asarray(rows, float), free, disc_px)]
+    if not lengths:
+        return None
+    lengths = np.asarray(lengths)
+    for n in range(lengths.max(), MIN_COPIES - 1, -1):
+        if (lengths == n).mean() >= REGULAR_SHARE and (lengths > n).mean() <= IRREGULAR_SHARE:
+            return int(n)
+    return None
+
+
+def merge_copies(rows: np.ndarray, *, disc_px: float, copies: int | None = None) -> np.ndarray:
     """One frame's blobs of one colour with each chain of sub-frame copies merged.
 
     Parameters
     ----------
     rows : (k, c) float, the detections (u, v px, core area px, peak membership, hue)
     disc_px : the clip's disc diameter, px
+    copies : merge only chains of at most this many copies (the clip's
+        :func:`copy_count`): a longer one runs into another disc's copies (a shorter
+        one lost a faint copy; its mean is still nearer mid-exposure than an end copy)
 
     Returns
     -------
@@ -48,6 +78,8 @@ def merge_copies(rows: np.ndarray, *, disc_px: float) -> np.ndarray:
         if not chains:
             break
         for chain in chains:
+            if copies is not None and len(chain) > copies:
+                continue
             merged.append(_merged(rows[chain]))
             free[chain] = False
             # a copy seen twice (two candidates of one disc) goes with its chain

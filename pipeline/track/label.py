@@ -16,12 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import BadInput
-from .copies import merge_copies
+from .copies import copy_count, merge_copies
 from .structure import (
     MAX_BLOBS,
     StructureModel,
+    joint_triples,
     label_group,
     prior_lengths_px,
+    signed_angle,
     structure_pairs,
 )
 
@@ -32,6 +34,8 @@ STILL_PX = 1.0  # a blob that stays within this ...
 STILL_OFFSETS_S = (0.4, 0.8)  # ... this long before and after is a fixed object
 HUE_SPREAD_MIN = 8.0  # hue units (OpenCV) a disc may stray from its group's usual hue
 REACH_FACTOR = 1.3  # leg markers lie within this times the leg's length of the hip
+JOINT_SHARE = 0.95  # of a joint's first-pass angles its range holds ...
+JOINT_MARGIN_RAD = np.radians(15.0)  # ... widened by this
 
 
 @dataclass(frozen=True)
@@ -157,7 +161,27 @@ def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float)
         d = np.linalg.norm(np.diff(p, axis=0), axis=-1)
         d = d[np.isfinite(d)]
         step[name] = float(np.percentile(d, 90)) * 1.5 + 2.0 if len(d) >= 10 else np.inf
-    return StructureModel(lengths, sigma, handedness=hand, step_px=step)
+    return StructureModel(
+        lengths, sigma, handedness=hand, step_px=step, joint_ranges_rad=_joint_ranges(labelled)
+    )
+
+
+def _joint_ranges(labelled: dict[str, np.ndarray]) -> dict:
+    """Per joint angle (:func:`.structure.joint_triples`) the range the clip's labels
+    keep: centred on their circular median, wide enough for ``JOINT_SHARE`` of them,
+    plus ``JOINT_MARGIN_RAD`` (a few first-pass labels are wrong)."""
+    out = {}
+    for trio in joint_triples(list(labelled)):
+        ang = signed_angle(*(labelled[x] for x in trio))
+        ang = ang[np.isfinite(ang)]
+        if len(ang) < 10:
+            continue
+        centre = float(np.arctan2(np.median(np.sin(ang)), np.median(np.cos(ang))))
+        off = np.abs((ang - centre + np.pi) % (2 * np.pi) - np.pi)
+        half = float(np.quantile(off, JOINT_SHARE)) + JOINT_MARGIN_RAD
+        if half < np.pi:
+            out[trio] = (centre, half)
+    return out
 
 
 def label_clip(
@@ -195,9 +219,14 @@ def label_clip(
     # a fast disc's sub-frame copies, one measurement each (frames with more blobs
     # than the group has markers: copies add blobs)
     disc_px = 2.0 * np.sqrt(disc_area / np.pi)
+    extra = {g: [d if len(d) > len(groups[g]) else d[:0] for d in dets[g]] for g in order}
+    copies = copy_count([d for g in order for d in extra[g]], disc_px=disc_px)
     padded = {
         g: pad_detections(
-            [merge_copies(d, disc_px=disc_px) if len(d) > len(groups[g]) else d for d in dets[g]],
+            [
+                merge_copies(d, disc_px=disc_px, copies=copies) if copies and len(e) else d
+                for d, e in zip(dets[g], extra[g], strict=True)
+            ],
             width,
         )
         for g in order

@@ -80,7 +80,10 @@ class StructureModel:
     ``lengths_px`` / ``sigma_px``: per marker pair, its distance and tolerance;
     ``handedness``: the sign of ``(toe − heel) × (ankle − heel)`` in image
     coordinates (−1 walking towards +u, +1 towards −u, 0 not yet known);
-    ``step_px``: per marker name, the scale of its frame-to-frame motion.
+    ``step_px``: per marker name, the scale of its frame-to-frame motion;
+    ``joint_ranges_rad``: per ``(vertex, a, b)`` the range ``(centre, half_width)`` of
+    the signed image angle from ``a − vertex`` to ``b − vertex`` that the clip's joints
+    keep (the knee between hip and ankle, the ankle between knee and heel or toe).
     """
 
     lengths_px: dict
@@ -88,6 +91,7 @@ class StructureModel:
     handedness: int = 0
     step_px: dict | None = None
     upright_tol_rad: float = 0.5
+    joint_ranges_rad: dict | None = None
 
     def least_distances_px(self) -> dict[tuple[str, str], float]:
         """Pairs that never come closer than this: the hip and a leg's ankle, heel and
@@ -121,7 +125,28 @@ def hypotheses(n_blobs: int, n_markers: int) -> np.ndarray:
     return np.asarray(rows, dtype=np.int64).reshape(-1, n_markers)
 
 
-LENGTH, LEAST, UPRIGHT, HANDED = 0, 1, 2, 3  # kinds of structure term
+LENGTH, LEAST, UPRIGHT, HANDED, JOINT = 0, 1, 2, 3, 4  # kinds of structure term
+JOINT_SCALE_RAD = np.radians(5.0)  # a joint angle this far out of its range costs 1
+JOINTS = (("knee", "hip", "ankle"), ("ankle", "knee", "heel"), ("ankle", "knee", "toe"))
+
+
+def joint_triples(names) -> list[tuple[str, str, str]]:
+    """The ``(vertex, a, b)`` joint angles among ``names``, per leg."""
+    have = set(names)
+    out = []
+    for s in ("l", "r"):
+        for v, a, b in JOINTS:
+            trio = tuple(x if x == "hip" else f"{x}_{s}" for x in (v, a, b))
+            if set(trio) <= have:
+                out.append(trio)
+    return out
+
+
+def signed_angle(vertex: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(..., 2)`` points -> the signed angle from ``a − vertex`` to ``b − vertex``, rad."""
+    pa, pb = a - vertex, b - vertex
+    cross = pa[..., 0] * pb[..., 1] - pa[..., 1] * pb[..., 0]
+    return np.arctan2(cross, (pa * pb).sum(axis=-1))
 
 
 def structure_terms(
@@ -145,6 +170,10 @@ def structure_terms(
     if {"shoulder", "hip"} <= set(index) and {"shoulder", "hip"} & own:
         terms.append((UPRIGHT, index["shoulder"], index["hip"], -1))
         params.append((0.0, model.upright_tol_rad))
+    for trio, (centre, half) in (model.joint_ranges_rad or {}).items():
+        if set(trio) <= set(index) and set(trio) & own:
+            terms.append((JOINT, *(index[x] for x in trio)))
+            params.append((centre, half))
     if model.handedness:
         for s in ("l", "r"):
             trio = (f"heel_{s}", f"toe_{s}", f"ankle_{s}")
@@ -155,7 +184,7 @@ def structure_terms(
 
 
 @njit(cache=True)
-def _unary_kernel(blobs, anchors, hyp, terms, params, miss_cost, cap, pair_bonus):
+def _unary_kernel(joint_scale, blobs, anchors, hyp, terms, params, miss_cost, cap, pair_bonus):
     """``(f, h)`` structure costs; see :func:`unary_costs` and :func:`structure_terms`."""
     n, h, m = blobs.shape[0], hyp.shape[0], hyp.shape[1]
     out = np.empty((n, h))
@@ -192,6 +221,18 @@ def _unary_kernel(blobs, anchors, hyp, terms, params, miss_cost, cap, pair_bonus
                 elif kind == LEAST:
                     d = np.sqrt((au - bu) ** 2 + (av - bv) ** 2)
                     z = max(params[k, 0] - d, 0.0) / params[k, 1]
+                    cost += min(z * z, cap)
+                elif kind == JOINT:
+                    # p: the vertex, q and r: the two ends; the angle from q to r
+                    r = terms[k, 3]
+                    cu, cv = pts[r, 0], pts[r, 1]
+                    if cu != cu:
+                        continue
+                    qa_u, qa_v, qb_u, qb_v = bu - au, bv - av, cu - au, cv - av
+                    ang = np.arctan2(qa_u * qb_v - qa_v * qb_u, qa_u * qb_u + qa_v * qb_v)
+                    off = (ang - params[k, 0] + np.pi) % (2.0 * np.pi) - np.pi
+                    out_of = max(abs(off) - params[k, 1], 0.0)
+                    z = out_of / joint_scale
                     cost += min(z * z, cap)
                 elif kind == UPRIGHT:
                     # p: shoulder, q: hip; image v grows downwards
@@ -238,6 +279,7 @@ def unary_costs(
         else np.zeros((len(blobs), 0, 2))
     )
     return _unary_kernel(
+        JOINT_SCALE_RAD,
         np.ascontiguousarray(blobs, dtype=float),
         np.ascontiguousarray(stacked, dtype=float),
         np.ascontiguousarray(hyp),
