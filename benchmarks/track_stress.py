@@ -5,7 +5,7 @@ Films ``--clips`` clips (default 40), each drawn from its seed by
 1/2-1 frame with 3-5 sub-frame copies, noise 1-6, crf 18-30, discs of 1.8-3.4 % of the
 height, marker hues +-8 and saturation 0.6-1, white balance, vignetting, clothing,
 background objects in every marker colour, segments +-8 %, pace x0.75-1.3, both
-directions, treadmill or overground) from the first 1.6 s (``--seconds``) of the sample gaits, tracks
+directions, treadmill or overground, lens k1 +-0.1) from the first 1.6 s (``--seconds``) of the sample gaits, tracks
 each with the film's scale and prints per clip the figures of
 ``pipeline.track.truth.score_against_film`` and then the worst of each.
 
@@ -33,7 +33,9 @@ def stress_clip(seed: int, folder: Path, *, seconds: float) -> tuple[dict, dict]
     gait = read_motion(REPO / "sample_videos" / f"{GAITS[seed % len(GAITS)]}_motion.csv")
     video = folder / f"stress{seed}.mp4"
     about = film_random_clip(seed, gait, video, seconds=seconds)
-    track_video(video, folder / f"out{seed}", px_per_m=about.pop("px_per_m"), overlay=False)
+    # the film's scale and lens, as a calibration of that camera gives them
+    lens, px_per_m = about.pop("lens"), about.pop("px_per_m")
+    track_video(video, folder / f"out{seed}", px_per_m=px_per_m, lens=lens, overlay=False)
     return about, score_against_film(video, folder / f"out{seed}")
 
 

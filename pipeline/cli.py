@@ -124,6 +124,7 @@ def cmd_film(args) -> int:
             blur_subframes=args.blur,
             seed=args.seed,
             marker_diameter_frac=args.marker_size,
+            lens_k1=args.lens_k1,
         )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
@@ -780,11 +781,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
+        "--lens-k1",
+        type=float,
+        default=0.0,
+        help="radial lens distortion (OpenCV k1, focal length = image width; "
+        "the _film.json is then also a calibration for track)",
+    )
+    p.add_argument(
         "--vary",
         type=int,
         default=None,
         metavar="SEED",
-        help="draw camera, colour rendering, backdrop objects, body and pace from SEED",
+        help="draw camera, lens, colour rendering, backdrop objects, body and pace from SEED",
     )
     p.set_defaults(func=cmd_film)
 

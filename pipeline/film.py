@@ -21,6 +21,7 @@ import os
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+import cv2
 import numpy as np
 from scipy import ndimage
 
@@ -54,6 +55,7 @@ class FilmOptions:
     lighting: float = 0.35  # depth of the uneven lighting (0: flat)
     crf: int = 22
     seed: int = 0
+    lens_k1: float = 0.0  # radial distortion (OpenCV k1; focal length = image width)
 
     def __post_init__(self) -> None:
         if self.direction not in ("ltr", "rtl"):
@@ -66,6 +68,40 @@ class FilmOptions:
             )
         if self.blur_subframes < 1 or not 0 <= self.shutter <= 1 or self.noise_dn < 0:
             raise ValueError("blur_subframes >= 1, 0 <= shutter <= 1, noise >= 0")
+        if not abs(self.lens_k1) <= 0.3:
+            raise ValueError(f"lens_k1 must lie in [-0.3, 0.3], got {self.lens_k1}")
+
+    def lens(self) -> dict | None:
+        """The lens as a calibration file gives it (``camera_matrix``, ``dist_coeffs``),
+        None for a pinhole without distortion."""
+        if self.lens_k1 == 0.0:
+            return None
+        f, cx, cy = float(self.width), (self.width - 1) / 2.0, (self.height - 1) / 2.0
+        return {
+            "camera_matrix": [[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]],
+            "dist_coeffs": [self.lens_k1, 0.0, 0.0, 0.0, 0.0],
+        }
+
+
+def distort_px(uv: np.ndarray, lens: dict) -> np.ndarray:
+    """Pinhole pixels ``(..., 2)`` as the lens (radial ``k1`` only) shows them."""
+    K = np.asarray(lens["camera_matrix"], float)
+    k1 = float(lens["dist_coeffs"][0])
+    x = (uv[..., 0] - K[0, 2]) / K[0, 0]
+    y = (uv[..., 1] - K[1, 2]) / K[1, 1]
+    g = 1.0 + k1 * (x * x + y * y)
+    return np.stack([K[0, 0] * x * g + K[0, 2], K[1, 1] * y * g + K[1, 2]], axis=-1)
+
+
+def lens_maps(lens: dict, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """``cv2.remap`` maps that turn a pinhole image into the lens's: for every pixel of
+    the distorted image, where it lies in the pinhole image."""
+    v, u = np.mgrid[0:height, 0:width].astype(np.float64)
+    pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
+    K = np.asarray(lens["camera_matrix"], float)
+    dist = np.asarray(lens["dist_coeffs"], float)
+    src = cv2.undistortPoints(pts, K, dist, P=K).reshape(height, width, 2).astype(np.float32)
+    return src[..., 0], src[..., 1]
 
 
 FILM_STYLE = FigureStyle(
@@ -224,6 +260,8 @@ def film_motion(
         * options.shutter
         / fps
     )
+    lens = options.lens()
+    maps = lens_maps(lens, options.width, options.height) if lens else None
     uv = np.zeros((n, len(MARKERS), 2))
     visible = np.zeros((n, len(MARKERS)))
     marker_r = 0.5 * options.marker_diameter_frac * sk.height_m
@@ -253,11 +291,14 @@ def film_motion(
                     if j == len(offsets) // 2:
                         mid_rows = rows
                         mid = frame
-                uv[i] = view.to_px(np.stack([sub_pts[m] for m in MARKERS], 1)).mean(0)
+                sub_uv = view.to_px(np.stack([sub_pts[m] for m in MARKERS], 1))
+                uv[i] = (distort_px(sub_uv, lens) if lens else sub_uv).mean(0)
                 for k, m in enumerate(MARKERS):
                     visible[i, k] = disc_visibility(
                         mid[m], marker_r, marker_layer(m, near_side), mid_rows
                     )
+                if maps is not None:
+                    acc = cv2.remap(acc, *maps, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
                 img = acc / len(offsets) * light
                 img += rng.normal(0.0, options.noise_dn, img.shape).astype(np.float32)
                 writer.write(np.clip(img + 0.5, 0, 255).astype(np.uint8))
@@ -310,6 +351,8 @@ def _write_truth(
         * view.px_per_m,
         "pixel_convention": "integer (u, v) are pixel centres; u right, v down",
         "mirror_note": "u_px = px_per_m * (-x_m if mirrored else x_m) + const",
+        # with a lens, the file is also a calibration (``track --calibration``)
+        **(options.lens() or {}),
     }
     write_text_atomic(f"{stem}_film.json", json.dumps(meta, indent=2) + "\n")
     return {"frames": len(times), "visible_fraction": float((visible >= 0.5).mean()), **meta}

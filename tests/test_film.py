@@ -9,7 +9,7 @@ from pipeline.motion_io import read_motion
 from pipeline.skeleton import MARKER_COLOURS_RGB
 from pipeline.video import iter_frames
 
-from .conftest import standing_motion, stride_motion
+from .conftest import SAMPLES, standing_motion, stride_motion
 
 
 def _nearest_marker_colour(rgb):
@@ -102,3 +102,46 @@ def test_truth_centres_are_subpixel_exact(tmp_path):
     assert len(errors) >= 20
     assert np.abs(errors.mean(axis=0)).max() < 0.1  # no systematic slip
     assert np.sqrt((errors**2).sum(axis=1).mean()) < 0.3
+
+
+def test_film_lens_distortion_matches_its_truth(tmp_path):
+    """A film through a barrel lens (k1 = 0.1): the truth's pixels are where the discs
+    are drawn (tracked with the film's own file as calibration: 0.30 px RMS, bound
+    0.4), and the undistorted positions give the walking-plane angles within the
+    tracker's aim of 1 deg RMS (worst 0.82)."""
+    from pipeline.cli import main
+    from pipeline.film import FilmOptions, distort_px, film_motion
+    from pipeline.markers_io import MEASURED, read_markers
+    from pipeline.motion_io import read_motion
+
+    lens = FilmOptions(width=640, height=360, lens_k1=0.1).lens()
+    corner = distort_px(np.array([[639.0, 359.0]]), lens)[0]
+    assert corner[0] > 639.0 and corner[1] > 359.0  # barrel: corners pushed outwards
+    gait = read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 60)
+    video = tmp_path / "lens.mp4"
+    film_motion(gait, video, options=FilmOptions(width=640, height=360, lens_k1=0.1))
+    cal = tmp_path / "lens_film.json"
+    assert (
+        main(
+            [
+                "track",
+                str(video),
+                "-o",
+                str(tmp_path / "t"),
+                "--calibration",
+                str(cal),
+                "--no-overlay",
+            ]
+        )
+        == 0
+    )
+    truth, got = (
+        read_markers(tmp_path / "lens_truth.csv"),
+        read_markers(tmp_path / "t" / "markers.csv"),
+    )
+    ok = (truth.status == MEASURED) & (got.status == MEASURED)
+    err = np.linalg.norm(got.uv_px - truth.uv_px, axis=-1)[ok]
+    assert np.sqrt(np.mean(err**2)) <= 0.4
+    m, t = read_motion(tmp_path / "t" / "motion.csv"), read_motion(tmp_path / "lens_motion.csv")
+    d = np.degrees(np.angle(np.exp(1j * (m.angles_rad - t.angles_rad))))
+    assert np.sqrt(np.mean(d**2, axis=0)).max() <= 1.0

@@ -19,7 +19,7 @@ from .conftest import SAMPLES
 
 AIMS = {"rms": 0.5, "p99": 1.5, "identity_frames": 0, "filled": 3.0, "angle": 1.0}
 GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed parity
-NOT_MET = {1000: {"angle": 1.3}, 1001: {}, 1002: {"p99": 1.85}}
+NOT_MET = {1000: {}, 1001: {}, 1002: {"p99": 1.6}}
 
 
 @pytest.mark.parametrize("seed", sorted(NOT_MET))
@@ -27,7 +27,9 @@ def test_random_film_against_truth(seed, tmp_path):
     gait = read_motion(SAMPLES / f"{GAITS[seed % 2]}_motion.csv")
     video = tmp_path / f"stress{seed}.mp4"
     about = film_random_clip(seed, gait, video, seconds=1.2)
-    track_video(video, tmp_path / "out", px_per_m=about["px_per_m"], overlay=False)
+    track_video(
+        video, tmp_path / "out", px_per_m=about["px_per_m"], lens=about["lens"], overlay=False
+    )
     s = score_against_film(video, tmp_path / "out")
     bounds = {**AIMS, **NOT_MET[seed]}
     assert s["measured"] >= 0.97
