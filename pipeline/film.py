@@ -56,6 +56,7 @@ class FilmOptions:
     crf: int = 22
     seed: int = 0
     lens_k1: float = 0.0  # radial distortion (OpenCV k1; focal length = image width)
+    roll_deg: float = 0.0  # the camera turned about its axis (the floor tilts in the image)
 
     def __post_init__(self) -> None:
         if self.direction not in ("ltr", "rtl"):
@@ -70,6 +71,24 @@ class FilmOptions:
             raise ValueError("blur_subframes >= 1, 0 <= shutter <= 1, noise >= 0")
         if not abs(self.lens_k1) <= 0.3:
             raise ValueError(f"lens_k1 must lie in [-0.3, 0.3], got {self.lens_k1}")
+        if not abs(self.roll_deg) <= 20:
+            raise ValueError(f"roll_deg must lie in [-20, 20], got {self.roll_deg}")
+
+    def rolled_px(self, uv: np.ndarray) -> np.ndarray:
+        """Pixels ``(..., 2)`` of the level camera as the rolled one sees them (turned
+        about the image centre; positive: clockwise in the image)."""
+        if self.roll_deg == 0.0:
+            return uv
+        a = np.radians(self.roll_deg)
+        c = np.array([(self.width - 1) / 2.0, (self.height - 1) / 2.0])
+        d = uv - c
+        return c + np.stack(
+            [
+                np.cos(a) * d[..., 0] - np.sin(a) * d[..., 1],
+                np.sin(a) * d[..., 0] + np.cos(a) * d[..., 1],
+            ],
+            axis=-1,
+        )
 
     def lens(self) -> dict | None:
         """The lens as a calibration file gives it (``camera_matrix``, ``dist_coeffs``),
@@ -93,15 +112,30 @@ def distort_px(uv: np.ndarray, lens: dict) -> np.ndarray:
     return np.stack([K[0, 0] * x * g + K[0, 2], K[1, 1] * y * g + K[1, 2]], axis=-1)
 
 
-def lens_maps(lens: dict, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
-    """``cv2.remap`` maps that turn a pinhole image into the lens's: for every pixel of
-    the distorted image, where it lies in the pinhole image."""
-    v, u = np.mgrid[0:height, 0:width].astype(np.float64)
-    pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
-    K = np.asarray(lens["camera_matrix"], float)
-    dist = np.asarray(lens["dist_coeffs"], float)
-    src = cv2.undistortPoints(pts, K, dist, P=K).reshape(height, width, 2).astype(np.float32)
+def camera_maps(options: FilmOptions) -> tuple[np.ndarray, np.ndarray] | None:
+    """``cv2.remap`` maps that turn the level pinhole image into what the camera of
+    ``options`` shows (its roll, then its lens): for every pixel of the shown image,
+    where it lies in the level pinhole image; None for a level pinhole."""
+    lens = options.lens()
+    if lens is None and options.roll_deg == 0.0:
+        return None
+    w, h = options.width, options.height
+    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
+    pts = np.stack([u.ravel(), v.ravel()], axis=-1)
+    if lens is not None:
+        K = np.asarray(lens["camera_matrix"], float)
+        dist = np.asarray(lens["dist_coeffs"], float)
+        pts = cv2.undistortPoints(pts.reshape(-1, 1, 2), K, dist, P=K).reshape(-1, 2)
+    pts = replace(options, roll_deg=-options.roll_deg).rolled_px(pts)
+    src = pts.reshape(h, w, 2).astype(np.float32)
     return src[..., 0], src[..., 1]
+
+
+def camera_px(uv: np.ndarray, options: FilmOptions) -> np.ndarray:
+    """Level pinhole pixels ``(..., 2)`` as the camera of ``options`` shows them."""
+    uv = options.rolled_px(uv)
+    lens = options.lens()
+    return distort_px(uv, lens) if lens else uv
 
 
 FILM_STYLE = FigureStyle(
@@ -260,8 +294,7 @@ def film_motion(
         * options.shutter
         / fps
     )
-    lens = options.lens()
-    maps = lens_maps(lens, options.width, options.height) if lens else None
+    maps = camera_maps(options)
     uv = np.zeros((n, len(MARKERS), 2))
     visible = np.zeros((n, len(MARKERS)))
     marker_r = 0.5 * options.marker_diameter_frac * sk.height_m
@@ -292,7 +325,7 @@ def film_motion(
                         mid_rows = rows
                         mid = frame
                 sub_uv = view.to_px(np.stack([sub_pts[m] for m in MARKERS], 1))
-                uv[i] = (distort_px(sub_uv, lens) if lens else sub_uv).mean(0)
+                uv[i] = camera_px(sub_uv, options).mean(0)
                 for k, m in enumerate(MARKERS):
                     visible[i, k] = disc_visibility(
                         mid[m], marker_r, marker_layer(m, near_side), mid_rows

@@ -2,7 +2,7 @@
 
 :func:`random_film` draws, from one seed, a film's settings (:class:`FilmOptions`:
 size, frame rate, shutter and its sub-frame copies, noise, compression, disc size,
-direction, treadmill or overground, lens distortion) and its :class:`FilmLook` (each marker colour's
+direction, treadmill or overground, lens distortion, camera roll) and its :class:`FilmLook` (each marker colour's
 rendering: hue offset, saturation, white balance; vignetting; clothing colours;
 background objects in the marker colours), and the subject (body proportions,
 walking speed). Our own camera otherwise renders discs in exactly the tracker's
@@ -23,6 +23,7 @@ from .skeleton import MARKER_COLOURS_RGB, SEGMENTS
 SIZES = ((640, 360), (960, 540), (1280, 720))
 FRAME_RATES = (25.0, 30.0, 50.0, 60.0, 100.0, 120.0)
 LENS_K1_MAX = 0.1  # radial distortion, both signs (barrel and pincushion)
+ROLL_MAX_DEG = 4.0  # the camera set up not quite level
 
 
 @dataclass(frozen=True)
@@ -165,6 +166,7 @@ def random_film(seed: int, motion: Motion):
     subject = vary_subject(motion, rng)
     # drawn last, so that a seed's other draws stay as they were before lenses
     options = replace(options, lens_k1=float(rng.uniform(-LENS_K1_MAX, LENS_K1_MAX)))
+    options = replace(options, roll_deg=float(rng.uniform(-ROLL_MAX_DEG, ROLL_MAX_DEG)))
     return options, look, subject
 
 
@@ -187,6 +189,7 @@ def film_random_clip(seed: int, gait: Motion, video, *, seconds: float) -> dict:
         "direction": options.direction,
         "walk": options.walk,
         "lens_k1": round(options.lens_k1, 3),
+        "roll_deg": round(options.roll_deg, 1),
         "px_per_m": info["px_per_m"],
         "lens": options.lens(),
     }

@@ -109,6 +109,20 @@ def test_track_cli_outputs_and_bad_input(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1, err
     assert not any((tmp_path / d).exists() for d in ("x1", "x2", "x3"))
+    # the same refusal from a real process: exit 2, not an abort at exit (a short
+    # video ends while its colour tables are still being built in a thread)
+    import subprocess
+    import sys
+
+    cmd = ["track", str(blank), "-o", str(tmp_path / "x4"), "--height-m", "1.7"]
+    run = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", *cmd],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode == 2, run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1, run.stderr
 
 
 def test_sub_frame_copies_merged_at_mid_exposure():
@@ -159,3 +173,36 @@ def test_sub_frame_copies_merged_at_mid_exposure():
     assert len(rows) == 4
     assert np.array_equal(merge_copies(rows, disc_px=10.0), rows)
     assert copy_count([rows] * 5, disc_px=10.0) is None
+
+
+@pytest.mark.parametrize("walk", ["overground", "treadmill"])
+def test_ground_line_of_a_tilted_camera(walk):
+    """The floor's tilt in the image (a camera rolled by 3 deg: slope 0.0524) from the
+    sole markers: heels and toes resting at their own heights, a foot swinging
+    through low, the heel rising before toe-off; within 0.004 of the truth, and a
+    level floor stays level (within 0.002)."""
+    from pipeline.track.postprocess import ground_line
+
+    rng = np.random.default_rng(3)
+    n, fps = 240, 60.0
+    t = np.arange(n) / fps
+    for slope in (np.tan(np.radians(3.0)), 0.0):
+        v_rows, u_rows = [], []
+        for kind_height in (12.0, 4.0):  # heel marker above toe marker on the shoe, px
+            for side in (0.0, 0.5):  # the two feet, half a stride apart
+                phase = (t / 1.1 + side) % 1.0  # stance for the first 60 %
+                stance = phase < 0.6
+                if walk == "treadmill":  # the belt carries the foot back, 4 px/frame
+                    u = 500.0 - 4.0 * fps * 1.1 * np.where(stance, phase, 0.6 - (phase - 0.6) * 1.5)
+                else:  # planted at its step's place, then a stride forward
+                    step = np.floor(t / 1.1 + side)
+                    u = 100.0 + 260.0 * step + np.where(stance, 0.0, 260.0 * (phase - 0.6) / 0.4)
+                lift = np.where(stance, 0.0, 40.0 * np.sin(np.pi * (phase - 0.6) / 0.4))
+                if kind_height > 10:  # the heel rises over the last fifth of stance
+                    lift = lift + np.where(stance & (phase > 0.48), 60.0 * (phase - 0.48), 0.0)
+                v = 400.0 - kind_height - lift + slope * u + rng.normal(0, 0.2, n)
+                v_rows.append(v)
+                u_rows.append(u + rng.normal(0, 0.2, n))
+        a, b = ground_line(np.array(v_rows), np.array(u_rows), kinds=(0, 0, 1, 1))
+        assert abs(b - slope) <= (0.004 if slope else 0.002), (walk, slope, b)
+        assert 400.0 - 12.0 - 0.5 <= a <= 400.0 - 4.0 + 0.5  # between heel and toe rests

@@ -9,6 +9,7 @@ from scipy.ndimage import median_filter
 from ..markers_io import FILLED, MEASURED, MISSING
 
 END_FIT_SAMPLES = 5
+NEAR_FLOOR_PX = (5.0, 2.0, 1.5, 1.5)  # a planted point's height above its kind's rest, by round
 
 
 def hampel(
@@ -69,30 +70,81 @@ def fill_gaps(
 
 
 def ground_line(
-    heel_toe_v: np.ndarray, heel_toe_u: np.ndarray, *, min_span_px: float = 100.0
+    heel_toe_v: np.ndarray,
+    heel_toe_u: np.ndarray,
+    *,
+    kinds=None,
+    min_spread_px: float = 10.0,
 ) -> tuple[float, float]:
     """``v = a + b u`` through the planted sole points, px.
 
-    Inputs are ``(k, n_frames)`` tracks of the heel and toe markers. Planted points
-    are low (the lowest 30 %) and still in height (|dv| < 0.5 px/frame). The tilt
-    ``b`` is fitted only when planted points span at least ``min_span_px``
-    horizontally; otherwise the ground is taken as level.
+    Inputs are ``(k, n_frames)`` tracks of the heel and toe markers; ``kinds[k]``:
+    the kind of row ``k`` (heels rest alike, toes alike: markers sit at different
+    heights on the shoe; default: each row its own). A planted point moves steadily
+    (acceleration under 0.5 px/frame², height change under 0.5 px/frame across the
+    ground: still on the floor, or carried by a treadmill's belt) and, once a first
+    tilt from the lower half of the steady heights is known, lies within
+    ``NEAR_FLOOR_PX`` (narrowing round by round) of its kind's resting height (a
+    heel rising off a belt would tilt the line) and moves as the planted points do
+    (a swinging foot passing low moves otherwise). The tilt ``b`` is the slope
+    common to all kinds, each with its own intercept, found with the planted points
+    in turn (a tilted camera puts one end of the floor higher); it is kept only
+    where planted points spread over ``min_spread_px`` (steps over the floor, a belt
+    carrying them back), otherwise the ground is level. ``a``: the planted points'
+    median height on the line.
     """
-    dv = np.abs(np.gradient(heel_toe_v, axis=1))
-    v, u, d = heel_toe_v.ravel(), heel_toe_u.ravel(), dv.ravel()
-    ok = np.isfinite(v) & np.isfinite(u) & np.isfinite(d)
-    v, u, d = v[ok], u[ok], d[ok]
-    planted = (v >= np.quantile(v, 0.7)) & (d < 0.5)
-    if planted.sum() < 5:
-        planted = v >= np.quantile(v, 0.9)
-    level = float(np.median(v[planted]))
-    if np.ptp(u[planted]) < min_span_px:
-        return level, 0.0
-    b, a = np.polyfit(u[planted], v[planted], 1)
-    near = planted & (np.abs(v - (a + b * u)) < 2.0)
-    if near.sum() >= 5 and np.ptp(u[near]) >= min_span_px:
-        b, a = np.polyfit(u[near], v[near], 1)
-    return float(a), float(b)
+    v, u = heel_toe_v, heel_toe_u
+    dv, du = np.gradient(v, axis=1), np.gradient(u, axis=1)
+    acc = np.maximum(np.abs(np.gradient(du, axis=1)), np.abs(np.gradient(dv, axis=1)))
+    ok = np.isfinite(v) & np.isfinite(u) & np.isfinite(acc)
+    if not ok.any():
+        return float("nan"), 0.0
+    kinds = np.arange(len(v)) if kinds is None else np.asarray(kinds)
+    steady = ok & (acc < 0.5)
+    b, spread, belt = 0.0, 0.0, None
+    planted = ok & (v >= np.quantile(v[ok], 0.9))
+    for near_px in (None, *NEAR_FLOOR_PX):
+        h = v - b * u
+        candidate = steady & (np.abs(dv - b * du) < 0.5)
+        if belt is not None:
+            candidate &= np.abs(du - belt) < 0.5 + 0.1 * abs(belt)
+        # each point's height above its kind's rest (px, up positive)
+        above = np.full(v.shape, np.inf)
+        for kind in np.unique(kinds):
+            rows = kinds == kind
+            if candidate[rows].sum() >= 5:
+                got = h[rows][candidate[rows]]
+                rest = np.median(got) if near_px is None else np.quantile(got, 0.9)
+                above[rows] = np.where(candidate[rows], rest - h[rows], np.inf)
+        low = above <= (0.0 if near_px is None else near_px)
+        if low.sum() < 5:
+            break
+        planted = low
+        spread, b = _common_slope(u, v, planted, kinds)
+        # what the planted points move at: 0 on the floor, the belt's speed on a treadmill
+        belt = float(np.median(du[planted]))
+    if spread < min_spread_px:
+        b = 0.0
+    a = float(np.median((v - b * u)[planted]))
+    return a, float(b)
+
+
+def _common_slope(
+    u: np.ndarray, v: np.ndarray, planted: np.ndarray, kinds: np.ndarray
+) -> tuple[float, float]:
+    """The rms spread of the planted points about their kind's mean ``u``, px, and
+    the slope of ``v`` on ``u`` common to all kinds (each its own intercept)."""
+    du, dv = [], []
+    for kind in np.unique(kinds):
+        uu, vv = u[kinds == kind][planted[kinds == kind]], v[kinds == kind][planted[kinds == kind]]
+        if len(uu) >= 3:
+            du.append(uu - uu.mean())
+            dv.append(vv - vv.mean())
+    if not du:
+        return 0.0, 0.0
+    du, dv = np.concatenate(du), np.concatenate(dv)
+    ss = float(np.sum(du**2))
+    return float(np.sqrt(ss / len(du))), float(np.sum(du * dv) / ss) if ss > 0 else 0.0
 
 
 def to_world(

@@ -80,6 +80,18 @@ def label_video(
     known = np.asarray(tag_rows)
     if not np.isfinite(known[..., 0]).any() and not any(len(d) for f in dets.values() for d in f):
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
+    # colours seen in too few frames to label anything: said before labelling
+    absent = [
+        name
+        for rgb, names in groups.items()
+        if np.mean([len(d) > 0 for d in dets[str(rgb)]]) < 0.2
+        for name in names
+    ]
+    if len(absent) > 4:
+        raise BadInput(
+            f"{video}: no markers of the configured colours found for {', '.join(absent)} "
+            "(in under 20 % of the frames)"
+        )
     fps = 1.0 / np.median(np.diff(times)) if len(times) > 1 else (meta["fps"] or 30.0)
     t1 = time.perf_counter()
     labels = label_clip(
@@ -183,6 +195,7 @@ def track_video(
     ground = ground_line(
         np.stack([pts_px[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in "lr"]),
         np.stack([pts_px[f"{p}_{s}"][:, 0] for p in ("heel", "toe") for s in "lr"]),
+        kinds=(0, 0, 1, 1),  # heels rest alike, and toes
     )
     flat = to_world(uv_geo, px_per_m=1.0, ground=ground, mirrored=mirrored)
     sk_px = estimate_skeleton({m: _fill_nan(flat[:, i]) for i, m in enumerate(MARKERS)})

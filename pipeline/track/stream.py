@@ -70,22 +70,29 @@ def detect_video(
         return colours, tags
 
     pending: deque = deque()
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        for t, frame in iter_decoded(video):
-            if not first:
-                first["frame"] = frame
-                if not names_by_id:
-                    # built while the first frames are converted whole (a short video
-                    # may end first: the tables then serve the process's next one)
-                    args = (frame, models, first)
-                    threading.Thread(target=_tables, args=args, daemon=True).start()
-            pending.append((t, pool.submit(detect, frame)))
-            while len(pending) > IN_FLIGHT or (pending and pending[0][1].done()):
+    builder = None
+    try:
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            for t, frame in iter_decoded(video):
+                if not first:
+                    first["frame"] = frame
+                    if not names_by_id:
+                        # built while the first frames are converted whole (a short
+                        # video may end first: the tables then serve the next video)
+                        args = (frame, models, first)
+                        builder = threading.Thread(target=_tables, args=args, daemon=True)
+                        builder.start()
+                pending.append((t, pool.submit(detect, frame)))
+                while len(pending) > IN_FLIGHT or (pending and pending[0][1].done()):
+                    t_done, fut = pending.popleft()
+                    on_frame(t_done, fut.result())
+            while pending:
                 t_done, fut = pending.popleft()
                 on_frame(t_done, fut.result())
-        while pending:
-            t_done, fut = pending.popleft()
-            on_frame(t_done, fut.result())
+    finally:
+        # native code still running in the build at interpreter exit aborts the process
+        if builder is not None:
+            builder.join()
 
 
 def _tables(frame, models: list[ColourModel], into: dict) -> None:
