@@ -4,10 +4,10 @@ The estimator (scikit-learn style: ``__init__`` stores options, ``fit`` returns 
 learned state ends in ``_``) runs, for every DOF that moves:
 
 1. velocities and accelerations of all angles (:mod:`identify.derivatives`);
-2. the DOF's phases and primitive movements (:mod:`identify.segments`);
+2. the DOF's phases and control intervals (:mod:`identify.segments`);
 3. the candidate library (:mod:`identify.library`) and the control: a given control
    column with a free gain per phase (SINDy with control), or else one unknown level
-   per primitive movement (the paper's piecewise-constant test control);
+   per control interval (the paper's piecewise-constant test control);
 4. weak-form rows inside each phase (:mod:`identify.weak`), all phases of the DOF as
    one block-diagonal system, and the sparse fit (:mod:`identify.sparse`);
 5. fit metrics and the re-simulation of every movement (:mod:`identify.resim`).
@@ -38,7 +38,7 @@ from .library import (
     independent_columns,
 )
 from .resim import resimulate, start_velocity
-from .segments import is_gait, phase_labels, primitive_movements
+from .segments import control_intervals, is_gait, phase_labels
 from .sparse import THRESHOLDS, sparse_fit
 from .weak import place_test_functions, weak_operators
 
@@ -180,7 +180,7 @@ class ReducedModelIdentifier:
     window_s : float
         Width of the weak form's test functions.
     min_movement_s : float
-        Primitive movements shorter than this are merged into a neighbour.
+        Control intervals shorter than this are merged into a neighbour.
     thresholds, n_folds, n_models, seed
         Sparse regression (:func:`identify.sparse.sparse_fit`): the threshold is chosen
         by cross-validation, then raised, while a higher one is left, for every phase
@@ -327,7 +327,7 @@ class ReducedModelIdentifier:
         values = self.values_
         n = len(labels)
         min_frames = max(3, round(self.min_movement_s / dt_s))
-        movements = primitive_movements(
+        movements = control_intervals(
             values[f"{dof}_ddot"], labels, min_frames=min_frames, q=values[dof]
         )
         known = u_given is not None

@@ -1,6 +1,6 @@
 """Validation by re-simulation: each identified DOF model integrated over its movements.
 
-Every primitive movement starts from the measured state ``(q, q̇)`` of its first frame
+Every control interval starts from the measured state ``(q, q̇)`` of its first frame
 and is integrated (RK4, one step per frame) with the identified ``f`` and control,
 while the other DOFs follow their measurements (interpolated linearly inside a step).
 All movements of a DOF are integrated together, as one batch.

@@ -1,4 +1,4 @@
-"""Where each DOF's model holds: its phases, and its primitive movements inside them.
+"""Where each DOF's model holds: its phases, and its control intervals inside them.
 
 A leg DOF is in the gait phase of the frame (``DS``, or ``TO``/``SS``/``L``) and, outside
 double support, in the *swing* or *stance* role (the swing leg is the one off the
@@ -65,10 +65,13 @@ def _mid_jump(second_diff: np.ndarray, cut: int, a: int, b: int) -> int:
     return best
 
 
-def primitive_movements(
+def control_intervals(
     q_ddot: np.ndarray, labels: np.ndarray, *, min_frames: int, q: np.ndarray | None = None
 ) -> list[tuple[str, int, int]]:
-    """Segments ``(label, a, b)`` between sign changes of ``q_ddot`` inside each phase run.
+    """Control intervals ``(label, a, b)``: the segments between sign changes of
+    ``q_ddot`` inside each phase run, over which identification takes a constant
+    control level (not the paper's primitive movements, which split at sign changes
+    of ``q_dot``: :func:`synth.primitives.primitive_movements`).
 
     ``q_ddot`` : (n_frames,) float. With the angle ``q`` : (n_frames,) given, each cut is
     moved (by at most a frame) to the middle of the jump in ``q``'s second difference,

@@ -20,7 +20,20 @@ import math
 import numpy as np
 from numba import njit
 
-from .program import Program
+from .program import (
+    OP_ABS,
+    OP_ADD,
+    OP_CONST,
+    OP_COS,
+    OP_DIV,
+    OP_MUL,
+    OP_NEG,
+    OP_SIGN,
+    OP_SIN,
+    OP_SUB,
+    OP_VAR,
+    Program,
+)
 
 KIND_PULSE, KIND_SLOPE = 0.0, 1.0
 MAX_SPEED_RADPS = 1e6  # a velocity past this (or not finite): the model has diverged
@@ -32,34 +45,34 @@ def _run(ops, args, start, end, x, stack):
     sp = 0
     for k in range(start, end):
         op = ops[k]
-        if op == 0:
+        if op == OP_CONST:
             stack[sp] = args[k]
             sp += 1
-        elif op == 1:
+        elif op == OP_VAR:
             stack[sp] = x[int(args[k])]
             sp += 1
-        elif op == 7:
+        elif op == OP_NEG:
             stack[sp - 1] = -stack[sp - 1]
-        elif op == 8:
+        elif op == OP_SIN:
             stack[sp - 1] = math.sin(stack[sp - 1])
-        elif op == 9:
+        elif op == OP_COS:
             stack[sp - 1] = math.cos(stack[sp - 1])
-        elif op == 10:
+        elif op == OP_ABS:
             stack[sp - 1] = abs(stack[sp - 1])
-        elif op == 11:
+        elif op == OP_SIGN:
             a = stack[sp - 1]
             stack[sp - 1] = 1.0 if a > 0 else (-1.0 if a < 0 else 0.0)
         else:
             b = stack[sp - 1]
             sp -= 1
             a = stack[sp - 1]
-            if op == 2:
+            if op == OP_ADD:
                 stack[sp - 1] = a + b
-            elif op == 3:
+            elif op == OP_SUB:
                 stack[sp - 1] = a - b
-            elif op == 4:
+            elif op == OP_MUL:
                 stack[sp - 1] = a * b
-            elif op == 5:
+            elif op == OP_DIV:
                 stack[sp - 1] = a / b
             else:
                 stack[sp - 1] = a**b
