@@ -40,6 +40,9 @@ from .model import ReducedModel
 TRUNK_UPRIGHT_RAD = np.pi / 2 - 0.08  # a slight forward lean while climbing
 LANDING_DROP_M = 0.015  # the swing foot's last approach to its tread, from above
 POSTURE_RAISE_DEG = 40.0  # key postures raise a trailing heel at most this much
+FIT_MARGIN_M = 0.004  # a foot this much shorter than the going stands on it whole
+TOE_GAP_M = 0.02  # on a shorter going, the toe this far short of the next riser
+MIN_BEARING_FRACTION = 0.7  # of the foot on its tread (the ball of the foot and toes)
 U_MAX_RADPS2 = 4000.0  # bound of every learned control (energy-optimal solves stay below)
 
 
@@ -233,10 +236,14 @@ class StairClimb:
         self.leg_m = skeleton.length("thigh_l") + skeleton.length("shank_l")
         self.reach_m = 0.985 * self.leg_m
         self.foot_m = skeleton.length("foot_l")
-        if self.foot_m > spec.going_m - 0.004:
+        # on a going shorter than the foot the heel stands over the nosing, the toe
+        # TOE_GAP_M short of the next riser; enough of the foot must bear on the tread
+        bearing = min(self.foot_m, spec.going_m - TOE_GAP_M)
+        if bearing < MIN_BEARING_FRACTION * self.foot_m:
             raise StairsInfeasible(
                 f"the foot ({self.foot_m:.3f} m heel to toe) does not fit on a "
-                f"{spec.going_m:.3f} m going"
+                f"{spec.going_m:.3f} m going: {bearing:.3f} m of it would bear on the tread "
+                f"with the heel over the nosing (needs {MIN_BEARING_FRACTION:.0%} of the foot)"
             )
         self.treads = spec.treads()
 
@@ -246,9 +253,14 @@ class StairClimb:
         if j == 0:
             heel = np.array([self.spec.first_riser_x_m - self.foot_m - 0.06, 0.0])
         else:
-            margin = 0.5 * (self.spec.going_m - self.foot_m)
-            tread = self.treads[j - 1]
-            heel = np.array([tread["x0_m"] + margin, tread["height_m"]])
+            # placed as on a tread of one going (the top landing too)
+            tread, going = self.treads[j - 1], self.spec.going_m
+            if going - self.foot_m >= FIT_MARGIN_M:  # the foot fits: centred on the going
+                heel = np.array([tread["x0_m"] + 0.5 * (going - self.foot_m), tread["height_m"]])
+            else:  # the toe short of the next riser, the heel over the nosing
+                heel = np.array(
+                    [tread["x0_m"] + going - TOE_GAP_M - self.foot_m, tread["height_m"]]
+                )
         return heel, heel + np.array([self.foot_m, 0.0])
 
     def flat_ankle(self, j: int) -> np.ndarray:

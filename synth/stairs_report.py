@@ -8,6 +8,8 @@ from pipeline.motion import Motion
 from pipeline.phases import runs, surface_height_m
 from pipeline.skeleton import SIDES
 
+from .stairs import MIN_BEARING_FRACTION
+
 SOLE_SAMPLES = 21
 
 
@@ -28,7 +30,8 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
     for side in SIDES:
         sole = sole_points(pts, side)
         depth = max(depth, float(np.max(surface_height_m(sole[..., 0], treads) - sole[..., 1])))
-    # each landing: heel and toe within the tread they land on, at its height
+    # each landing: the foot on the tread its toe lands on, at its height; on a going
+    # shorter than the foot the heel stands over the nosing, with enough foot bearing
     contacts = []
     phase = np.asarray(motion.phase)
     for label, a, _ in runs(phase):
@@ -37,9 +40,11 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
         side = "l" if motion.contact[a - 1, 0] == 0 else "r"
         heel, toe = pts[f"heel_{side}"][a], pts[f"toe_{side}"][a]
         tread = next(
-            (t for t in treads if t["x0_m"] <= heel[0] <= t["x1_m"]),
+            (t for t in treads if t["x0_m"] <= toe[0] <= t["x1_m"]),
             {"x0_m": -np.inf, "x1_m": treads[0]["x0_m"], "height_m": 0.0},
         )
+        over_m = max(tread["x0_m"] - float(heel[0]), 0.0)
+        bearing = (float(toe[0]) - max(float(heel[0]), tread["x0_m"])) / (toe[0] - heel[0])
         contacts.append(
             {
                 "side": side,
@@ -47,7 +52,9 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
                 "tread_height_m": tread["height_m"],
                 "heel_x_m": float(heel[0]),
                 "toe_x_m": float(toe[0]),
-                "within_tread": bool(tread["x0_m"] <= heel[0] and toe[0] <= tread["x1_m"]),
+                "heel_over_nosing_m": over_m,
+                "bearing_fraction": float(bearing),
+                "within_tread": bool(toe[0] <= tread["x1_m"] and bearing >= MIN_BEARING_FRACTION),
                 "height_error_m": float(
                     max(abs(heel[1] - tread["height_m"]), abs(toe[1] - tread["height_m"]))
                 ),

@@ -51,11 +51,21 @@ def test_issue_stairs_figures(tmp_path):
     assert np.abs(np.diff(motion.hip_xy_m, 2, axis=0)).max() * fps**2 < 40
 
 
-@pytest.mark.parametrize(("rise", "going", "steps"), [(0.15, 0.30, 2), (0.19, 0.27, 3)])
+@pytest.mark.parametrize(
+    ("rise", "going", "steps"), [(0.15, 0.30, 2), (0.19, 0.27, 3), (0.20, 0.25, 3), (0.18, 0.22, 3)]
+)
 def test_other_stairs(rise, going, steps):
     spec = StairSpec(rise_m=rise, going_m=going, steps=steps)
     motion, stats = climb_stairs(spec)
-    _check_climb(stairs_report(motion, stats), spec)
+    report = stairs_report(motion, stats)
+    _check_climb(report, spec)
+    # a going shorter than the foot (0.266 m): the heel over the nosing, the toe 2 cm
+    # short of the next riser, at least 70 % of the foot bearing
+    foot = motion.skeleton.length("foot_l")
+    for c in report["contacts"][:-1]:
+        expected = max(foot + 0.02 - going, 0.0) if going < foot + 0.004 else 0.0
+        assert c["heel_over_nosing_m"] == pytest.approx(expected, abs=0.002)
+        assert c["bearing_fraction"] >= 0.7
 
 
 def test_impossible_stairs_exit_2(tmp_path, capsys):
