@@ -42,7 +42,7 @@ LANDING_DROP_M = 0.015  # the swing foot's last approach to its tread, from abov
 POSTURE_RAISE_DEG = 40.0  # key postures raise a trailing heel at most this much
 FIT_MARGIN_M = 0.004  # a foot this much shorter than the going stands on it whole
 TOE_GAP_M = 0.02  # on a shorter going, the toe this far short of the next riser
-MIN_BEARING_FRACTION = 0.7  # of the foot on its tread (the ball of the foot and toes)
+MIN_BEARING_FRACTION = 0.5  # of the foot on its tread (the ball of the foot, with room)
 U_MAX_RADPS2 = 4000.0  # bound of every learned control (energy-optimal solves stay below)
 
 
@@ -70,8 +70,8 @@ class StairSpec:
     def __post_init__(self) -> None:
         if not 0.05 <= self.rise_m <= 0.25:
             raise ValueError(f"rise must be 0.05 to 0.25 m, got {self.rise_m}")
-        if not 0.18 <= self.going_m <= 0.6:
-            raise ValueError(f"going must be 0.18 to 0.6 m, got {self.going_m}")
+        if not 0.15 <= self.going_m <= 0.6:
+            raise ValueError(f"going must be 0.15 to 0.6 m, got {self.going_m}")
         if not 1 <= self.steps <= 40:
             raise ValueError(f"steps must be 1 to 40, got {self.steps}")
 

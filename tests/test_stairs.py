@@ -52,25 +52,26 @@ def test_issue_stairs_figures(tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("rise", "going", "steps"), [(0.15, 0.30, 2), (0.19, 0.27, 3), (0.20, 0.25, 3), (0.18, 0.22, 3)]
+    ("rise", "going", "steps"),
+    [(0.15, 0.30, 2), (0.19, 0.27, 3), (0.20, 0.25, 3), (0.18, 0.22, 4), (0.17, 0.16, 3)],
 )
 def test_other_stairs(rise, going, steps):
     spec = StairSpec(rise_m=rise, going_m=going, steps=steps)
     motion, stats = climb_stairs(spec)
     report = stairs_report(motion, stats)
     _check_climb(report, spec)
-    # a going shorter than the foot (0.266 m): the heel over the nosing, the toe 2 cm
-    # short of the next riser, at least 70 % of the foot bearing
+    # a going shorter than the foot (0.266 m; down to 0.6 of it): the heel over the
+    # nosing, the toe 2 cm short of the next riser, at least half the foot bearing
     foot = motion.skeleton.length("foot_l")
     for c in report["contacts"][:-1]:
         expected = max(foot + 0.02 - going, 0.0) if going < foot + 0.004 else 0.0
         assert c["heel_over_nosing_m"] == pytest.approx(expected, abs=0.002)
-        assert c["bearing_fraction"] >= 0.7
+        assert c["bearing_fraction"] >= 0.5
 
 
 def test_impossible_stairs_exit_2(tmp_path, capsys):
     for args in (
-        ["--rise", "0.17", "--going", "0.20", "--steps", "3"],  # the foot is longer
+        ["--rise", "0.17", "--going", "0.15", "--steps", "3"],  # under half the foot bears
         ["--rise", "0.25", "--going", "0.6", "--steps", "3"],  # out of reach
         ["--rise", "0.9", "--going", "0.3", "--steps", "3"],  # not a stair
     ):
