@@ -1,6 +1,7 @@
 """Issue-6 figures of ``rotosynth stairs``: ``python benchmarks/stairs.py [--repeats 5]``.
 
-Synthesises ``--rise 0.17 --going 0.28 --steps 4`` (Winter-proportioned 1.75 m figure)
+Synthesises ``--rise 0.17 --going 0.28 --steps 4`` (or the ``--rise``, ``--going``,
+``--steps`` given; Winter-proportioned 1.75 m figure)
 and prints the figures of the issue from ``stairs_report``: every landing within its
 tread and at its height, the deepest foot point inside the stairs, the swing toe's
 clearance over each nosing, the hip's rise, the stance-foot skate, and the time to
@@ -25,26 +26,30 @@ sys.path.append(str(REPO / "benchmarks"))
 import synth.stairs as stairs  # noqa: E402
 from synth.stairs_report import stairs_report  # noqa: E402
 
-SPEC = stairs.StairSpec(rise_m=0.17, going_m=0.28, steps=4)
-
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--rise", type=float, default=0.17)
+    parser.add_argument("--going", type=float, default=0.28)
+    parser.add_argument("--steps", type=int, default=4)
     args = parser.parse_args()
-    stairs.climb_stairs(SPEC)  # warm: numba's compiled integrator is loaded once
+    spec = stairs.StairSpec(rise_m=args.rise, going_m=args.going, steps=args.steps)
+    stairs.climb_stairs(spec)  # warm: numba's compiled integrator is loaded once
     times = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
-        motion, stats = stairs.climb_stairs(SPEC)
+        motion, stats = stairs.climb_stairs(spec)
         times.append(time.perf_counter() - t0)
     report = stairs_report(motion, stats)
-    print("rotosynth stairs --rise 0.17 --going 0.28 --steps 4")
+    print(f"rotosynth stairs --rise {args.rise:g} --going {args.going:g} --steps {args.steps}")
     for c in report["contacts"]:
         print(
             f"  landing {c['side']} at {c['t_s']:.2f} s on the {c['tread_height_m']:.2f} m tread: "
             f"heel {c['heel_x_m']:.3f} .. toe {c['toe_x_m']:.3f} m, within it "
-            f"{c['within_tread']}, height error {1e3 * c['height_error_m']:.3f} mm"
+            f"{c['within_tread']}, height error {1e3 * c['height_error_m']:.3f} mm, heel "
+            f"{100 * c['heel_over_nosing_m']:.1f} cm over the nosing, "
+            f"{100 * c['bearing_fraction']:.0f} % of the foot bearing"
         )
     print(f"  deepest foot point inside the stairs {1e3 * report['max_penetration_m']:.3f} mm")
     print(
@@ -68,7 +73,7 @@ def main() -> None:
         return solve(mv, T, **kw)
 
     stairs.solve_energy_optimal = recording
-    stairs.climb_stairs(SPEC)
+    stairs.climb_stairs(spec)
     stairs.solve_energy_optimal = solve
     from learner import collocation
 

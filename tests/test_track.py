@@ -178,9 +178,10 @@ def test_sub_frame_copies_merged_at_mid_exposure():
 @pytest.mark.parametrize("walk", ["overground", "treadmill"])
 def test_ground_line_of_a_tilted_camera(walk):
     """The floor's tilt in the image (a camera rolled by 3 deg: slope 0.0524) from the
-    sole markers: heels and toes resting at their own heights, a foot swinging
-    through low, the heel rising before toe-off; within 0.004 of the truth, and a
-    level floor stays level (within 0.002)."""
+    sole markers, heels and toes resting at their own heights, a foot swinging
+    through low, the heel rising before toe-off (on a treadmill the tilt comes from
+    the toes the belt carries): within 0.004 of the truth, a level floor level within
+    0.002; the ground's height between the heels' and the toes' rest."""
     from pipeline.track.postprocess import ground_line
 
     rng = np.random.default_rng(3)
@@ -203,6 +204,6 @@ def test_ground_line_of_a_tilted_camera(walk):
                 v = 400.0 - kind_height - lift + slope * u + rng.normal(0, 0.2, n)
                 v_rows.append(v)
                 u_rows.append(u + rng.normal(0, 0.2, n))
-        a, b = ground_line(np.array(v_rows), np.array(u_rows), kinds=(0, 0, 1, 1))
+        a, b = ground_line(np.array(v_rows), np.array(u_rows), kinds=(0, 0, 1, 1), belt_kind=1)
         assert abs(b - slope) <= (0.004 if slope else 0.002), (walk, slope, b)
-        assert 400.0 - 12.0 - 0.5 <= a <= 400.0 - 4.0 + 0.5  # between heel and toe rests
+        assert 400.0 - 12.0 - 0.5 <= a <= 400.0 - 4.0 + 0.5

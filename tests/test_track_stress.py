@@ -27,7 +27,7 @@ AIMS = {
 }
 GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed parity
 NOT_MET = {
-    1000: {"angle": 1.82, "event_frames": 2.01},
+    1000: {"angle": 1.02},
     1001: {"p99": 1.57},
     1002: {"p99": 2.0},
 }

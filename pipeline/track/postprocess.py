@@ -9,7 +9,11 @@ from scipy.ndimage import median_filter
 from ..markers_io import FILLED, MEASURED, MISSING
 
 END_FIT_SAMPLES = 5
-NEAR_FLOOR_PX = (5.0, 2.0, 1.5, 1.5)  # a planted point's height above its kind's rest, by round
+NEAR_FLOOR_PX = (2.0, 1.5, 1.5)  # a planted point's height above its kind's rest, by round
+MAX_TILT = 0.12  # the floor's slope in the image, searched (7 deg)
+TILT_STEP = 0.0025
+STILL_PX_PER_FRAME = 0.5  # a sole point standing on the floor moves less than this
+BELT_PX_PER_FRAME = 1.0  # one carried by a treadmill's belt, more than this
 
 
 def hampel(
@@ -74,6 +78,7 @@ def ground_line(
     heel_toe_u: np.ndarray,
     *,
     kinds=None,
+    belt_kind=None,
     min_spread_px: float = 10.0,
 ) -> tuple[float, float]:
     """``v = a + b u`` through the planted sole points, px.
@@ -82,16 +87,16 @@ def ground_line(
     the kind of row ``k`` (heels rest alike, toes alike: markers sit at different
     heights on the shoe; default: each row its own). A planted point moves steadily
     (acceleration under 0.5 px/frame², height change under 0.5 px/frame across the
-    ground: still on the floor, or carried by a treadmill's belt) and, once a first
-    tilt from the lower half of the steady heights is known, lies within
-    ``NEAR_FLOOR_PX`` (narrowing round by round) of its kind's resting height (a
-    heel rising off a belt would tilt the line) and moves as the planted points do
-    (a swinging foot passing low moves otherwise). The tilt ``b`` is the slope
-    common to all kinds, each with its own intercept, found with the planted points
-    in turn (a tilted camera puts one end of the floor higher); it is kept only
-    where planted points spread over ``min_spread_px`` (steps over the floor, a belt
-    carrying them back), otherwise the ground is level. ``a``: the planted points'
-    median height on the line.
+    ground) and lies within ``NEAR_FLOOR_PX`` of its kind's resting height. The tilt
+    ``b`` comes from the points standing still (under ``STILL_PX_PER_FRAME``): first
+    the tilt up to ``MAX_TILT`` that puts the most of them at rest (a tilted floor
+    puts one end higher), then in turn the least-squares slope common to all kinds,
+    each with its own intercept, where they stand at places spread over
+    ``min_spread_px`` (steps over the floor). On a treadmill, where the belt carries
+    the planted points, from those of ``belt_kind`` alone (the toes: a heel rises
+    off the belt as the foot rolls, which would read as a tilt); otherwise the
+    ground is level. ``a``: the median height on the line of every
+    planted point (on a belt too).
     """
     v, u = heel_toe_v, heel_toe_u
     dv, du = np.gradient(v, axis=1), np.gradient(u, axis=1)
@@ -101,32 +106,53 @@ def ground_line(
         return float("nan"), 0.0
     kinds = np.arange(len(v)) if kinds is None else np.asarray(kinds)
     steady = ok & (acc < 0.5)
-    b, spread, belt = 0.0, 0.0, None
-    planted = ok & (v >= np.quantile(v[ok], 0.9))
-    for near_px in (None, *NEAR_FLOOR_PX):
+
+    def planted_at(b: float, near_px: float, points: np.ndarray) -> np.ndarray:
+        """Of ``points``, those within ``near_px`` of their kind's rest on a floor of
+        tilt ``b`` (height changing under 0.5 px/frame across it)."""
         h = v - b * u
-        candidate = steady & (np.abs(dv - b * du) < 0.5)
-        if belt is not None:
-            candidate &= np.abs(du - belt) < 0.5 + 0.1 * abs(belt)
-        # each point's height above its kind's rest (px, up positive)
-        above = np.full(v.shape, np.inf)
+        candidate = points & (np.abs(dv - b * du) < 0.5)
+        above = np.full(v.shape, np.inf)  # height above the kind's rest, px
         for kind in np.unique(kinds):
             rows = kinds == kind
             if candidate[rows].sum() >= 5:
-                got = h[rows][candidate[rows]]
-                rest = np.median(got) if near_px is None else np.quantile(got, 0.9)
+                rest = np.quantile(h[rows][candidate[rows]], 0.9)
                 above[rows] = np.where(candidate[rows], rest - h[rows], np.inf)
-        low = above <= (0.0 if near_px is None else near_px)
-        if low.sum() < 5:
-            break
-        planted = low
-        spread, b = _common_slope(u, v, planted, kinds)
-        # what the planted points move at: 0 on the floor, the belt's speed on a treadmill
-        belt = float(np.median(du[planted]))
-    if spread < min_spread_px:
+        return above <= near_px
+
+    # the tilt from sole points standing still on the floor: the first, of the tilts
+    # up to MAX_TILT, the one that puts the most at rest; then the least-squares slope
+    # through those at rest, in turn
+    still = steady & (np.abs(du) < STILL_PX_PER_FRAME)
+    tilts = np.arange(-MAX_TILT, MAX_TILT + 1e-9, TILT_STEP)
+    b = float(tilts[np.argmax([planted_at(t, NEAR_FLOOR_PX[-1], still).sum() for t in tilts])])
+    b = _refined_tilt(b, still, planted_at, u, v, kinds, min_spread_px)
+    if b is None:
+        # no steps over the floor: on a treadmill, from the sole points of
+        # ``belt_kind`` the belt carries (the toe, down from foot-flat to toe-off; a
+        # heel rises off the belt as the foot rolls, which would read as a tilt)
         b = 0.0
+        if belt_kind is not None:
+            belt = steady & (np.abs(du) >= BELT_PX_PER_FRAME) & (kinds == belt_kind)[:, None]
+            b = _refined_tilt(0.0, belt, planted_at, u, v, kinds, min_spread_px) or 0.0
+    # the ground's height: every steady sole point at rest (on a treadmill's belt too)
+    planted = planted_at(b, NEAR_FLOOR_PX[-1], steady)
+    if planted.sum() < 5:
+        planted = ok & (v >= np.quantile(v[ok], 0.9))
     a = float(np.median((v - b * u)[planted]))
     return a, float(b)
+
+
+def _refined_tilt(b, points, planted_at, u, v, kinds, min_spread_px) -> float | None:
+    """The least-squares tilt through ``points`` at rest, from ``b``, in turn; None
+    where they stand in one place (or nowhere) or the tilt leaves ``MAX_TILT``."""
+    for near_px in (3.0, *NEAR_FLOOR_PX):
+        planted = planted_at(b, near_px, points)
+        spread, fitted = _common_slope(u, v, planted, kinds) if planted.sum() >= 5 else (0, 0)
+        if spread < min_spread_px or abs(fitted) > MAX_TILT:
+            return None
+        b = fitted
+    return float(b)
 
 
 def _common_slope(

@@ -196,6 +196,7 @@ def track_video(
         np.stack([pts_px[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in "lr"]),
         np.stack([pts_px[f"{p}_{s}"][:, 0] for p in ("heel", "toe") for s in "lr"]),
         kinds=(0, 0, 1, 1),  # heels rest alike, and toes
+        belt_kind=1,  # on a treadmill the toes give the floor's tilt
     )
     flat = to_world(uv_geo, px_per_m=1.0, ground=ground, mirrored=mirrored)
     sk_px = estimate_skeleton({m: _fill_nan(flat[:, i]) for i, m in enumerate(MARKERS)})
