@@ -105,6 +105,11 @@ def read_sidecar(path: str | os.PathLike) -> dict:
     return doc
 
 
+#: the largest magnitude a motion's column may hold, by unit: a week of seconds, a
+#: hundred kilometres, ten thousand radians (1600 turns, unwrapped)
+_MAGNITUDE_LIMITS = {"s": 7 * 86400.0, "m": 1e5, "rad": 1e4}
+
+
 def read_motion(path: str | os.PathLike) -> Motion:
     """Read ``motion.csv`` and its sidecar into a ``Motion``; ``BadInput`` if malformed."""
     table = read_table(path, required=MOTION_COLUMNS, text_columns=("phase",))
@@ -121,6 +126,13 @@ def read_motion(path: str | os.PathLike) -> Motion:
         bad = np.flatnonzero(~np.isfinite(table[name]))
         if bad.size:
             raise BadInput(f"{path}:{bad[0] + 2}: column {name} is empty, NaN or infinite")
+        limit = _MAGNITUDE_LIMITS[name.rsplit("_", 1)[-1]]
+        bad = np.flatnonzero(np.abs(table[name]) > limit)
+        if bad.size:
+            raise BadInput(
+                f"{path}:{bad[0] + 2}: column {name} holds {table[name][bad[0]]:g}, beyond "
+                f"any motion (at most {limit:g} in magnitude)"
+            )
     contact = np.stack([table["contact_l"], table["contact_r"]], axis=-1)
     contact = np.nan_to_num(contact, nan=0.0)
     if not np.all(np.isin(contact, (0, 1))):

@@ -15,7 +15,7 @@ from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import marker_points_m
 from pipeline.markers_io import FILLED, MEASURED, read_markers
 from pipeline.motion import clinical_angles_deg
-from pipeline.motion_io import read_motion
+from pipeline.motion_io import read_motion, write_motion
 from pipeline.skeleton import MARKERS, SEGMENTS
 from pipeline.trc import read_trc, write_trc
 
@@ -357,3 +357,19 @@ def test_bvh_joint_names_of_other_tools():
     assert found["upleg_l"] == "LFemur" and found["knee_r"] == "RTibia"
     assert found["ankle_l"] == "LFoot" and found["toe_r"] == "RToe"
     assert found["heel_l"] == "LHeel" and found["shoulder"] == "Neck"
+
+
+def test_own_trc_imports_back(tmp_path):
+    """``export --to trc`` then ``import``: the biped's own marker names are a built-in
+    map; the angles come back exactly (the markers are the joints), the events within
+    a frame."""
+    motion = tmp_path / "w.csv"
+    write_motion(motion, read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 150))
+    assert main(["export", str(motion), "--to", "trc", "-o", str(tmp_path / "w.trc")]) == 0
+    assert main(["import", str(tmp_path / "w.trc"), "-o", str(tmp_path / "imp")]) == 0
+    a, b = read_motion(motion), read_motion(tmp_path / "imp" / "motion.csv")
+    assert b.n_frames == a.n_frames
+    d = np.angle(np.exp(1j * (a.angles_rad - b.angles_rad)))
+    assert np.abs(d).max() <= 1e-5
+    for key, times in a.events.items():
+        assert np.allclose(times, b.events[key], atol=1.0 / a.fps), key

@@ -138,6 +138,13 @@ def bvh_motion(path: str | os.PathLike, *, options: LabOptions | None = None) ->
         points3["hip"][i] = tuple(root.PositionWorld)
         for ours in chain:
             points3[ours][i] = world(ours)
+    for name, p in points3.items():  # a NaN or infinite channel value poisons its joints
+        bad = np.flatnonzero(~np.isfinite(p).all(axis=-1))
+        if bad.size:
+            raise BadInput(
+                f"{path}: frame {bad[0]} gives the {name} a NaN or infinite position "
+                "(a channel value in the MOTION rows is not a finite number)"
+            )
     leg = float(np.median(np.linalg.norm(points3["hip"] - points3["ankle_l"], axis=-1)))
     unit_name, unit = bvh_unit(leg)
     points3 = {k: v * unit for k, v in points3.items()}

@@ -57,9 +57,13 @@ def lab_motion(
     the file's frames it covers."""
     source = {"kind": Path(where).suffix[1:].lower(), "path": where, "mirrored": False}
     opensim = map_path is None and is_opensim_gait_set(trc.names)
+    mapping = None
     if map_path is not None:
         mapping, up = read_marker_map(map_path)
         sources = {name: tuple(labels) for name, labels in mapping.items()}
+    elif set(MARKERS) <= set(trc.names):  # the biped's own markers (`export --to trc`)
+        mapping, up = {name: [name] for name in MARKERS}, None
+        sources = {name: (name,) for name in MARKERS}
     elif opensim:
         up, sources = None, opensim_sources()
     elif (markers := landmark_set_of(trc.names)) is not None:
@@ -68,7 +72,8 @@ def lab_motion(
         shown = ", ".join(trc.names[:5]) + ("…" if len(trc.names) > 5 else "")
         raise BadInput(
             f"{where}: unknown markers ({shown}) and no --map MAP.toml (built in: the "
-            "OpenSim gait set, Vicon Plug-in Gait, OpenSim's Rajagopal walking set)"
+            "OpenSim gait set, Vicon Plug-in Gait, OpenSim's Rajagopal walking set, "
+            "the biped's own)"
         )
     used = {lb for labels in sources.values() for lb in labels}
     trc, trimmed = trim_unseen_ends(trc, used, where=where)
@@ -96,7 +101,7 @@ def lab_motion(
             extra={"import": {**motion.extra["reference"], "heading": heading}},
         )
     else:
-        if map_path is not None:
+        if mapping is not None:
             points3, filled = mapped_points(trc, mapping, where=where)
             extra, upright = {"filled": filled}, False
         else:

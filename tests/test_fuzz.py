@@ -1,0 +1,275 @@
+"""Fuzzing the readers through the commands that read them (hypothesis, derandomised).
+
+Each case mutates a valid input file (lines dropped, doubled or cut; a field replaced
+by garbage, a non-finite or an out-of-range number; a key renamed; bytes truncated)
+and runs the command in-process. Every case must end in exit 0 or 2, never 1 (an
+internal error) and never a hang; on exit 2 the output is not written and the inputs
+are unchanged. The number of cases per reader is in ``CASES``.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import time
+from contextlib import redirect_stderr, redirect_stdout
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from pipeline.cli import main
+
+from .conftest import SAMPLES
+
+CASES = 400  # per reader; five readers
+SECONDS_PER_CASE = 5.0
+WEIRD = [
+    "",
+    "nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "0",
+    "-1",
+    "abc",
+    '"',
+    "[",
+    "{",
+    "1,2",
+    "\x00",
+    "é",
+    "true",
+    "9" * 40,
+]
+FUZZ = settings(
+    max_examples=CASES,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+
+
+def _mutate_lines(text: str, data) -> str:
+    """``text`` with a few line- or field-level mutations drawn from ``data``."""
+    lines = text.split("\n")
+    for _ in range(data.draw(st.integers(1, 3))):
+        if not lines:
+            break
+        i = data.draw(st.integers(0, len(lines) - 1))
+        kind = data.draw(st.sampled_from(["drop", "double", "cut", "field", "swap", "bytes"]))
+        if kind == "drop":
+            del lines[i]
+        elif kind == "double":
+            lines.insert(i, lines[i])
+        elif kind == "cut":
+            lines[i] = lines[i][: data.draw(st.integers(0, max(len(lines[i]) - 1, 0)))]
+        elif kind == "swap" and len(lines) > 1:
+            j = data.draw(st.integers(0, len(lines) - 1))
+            lines[i], lines[j] = lines[j], lines[i]
+        elif kind == "bytes":
+            lines[i] = data.draw(st.text(max_size=12))
+        else:
+            sep = "," if "," in lines[i] else "="
+            parts = lines[i].split(sep)
+            k = data.draw(st.integers(0, len(parts) - 1))
+            parts[k] = data.draw(st.sampled_from(WEIRD))
+            lines[i] = sep.join(parts)
+    return "\n".join(lines)
+
+
+def _mutate_json(doc, data):
+    """``doc`` with one value somewhere replaced, or one key renamed or dropped."""
+    paths = []
+
+    def walk(node, path):
+        paths.append(path)
+        if isinstance(node, dict):
+            for k, v in node.items():
+                walk(v, (*path, k))
+        elif isinstance(node, list):
+            for k, v in enumerate(node[:6]):
+                walk(v, (*path, k))
+
+    walk(doc, ())
+    path = data.draw(st.sampled_from(paths))
+    value = data.draw(
+        st.sampled_from(
+            [None, "x", -1, 0, 1e308, float("nan"), float("inf"), [], {}, [1, "a"], True]
+        )
+    )
+    if not path:
+        return value
+    node = doc
+    for k in path[:-1]:
+        node = node[k]
+    action = data.draw(st.sampled_from(["set", "drop", "rename"]))
+    last = path[-1]
+    if action == "drop" and isinstance(node, dict):
+        del node[last]
+    elif action == "rename" and isinstance(node, dict):
+        node[f"{last}_x"] = node.pop(last)
+    elif isinstance(node, list) and action == "drop":
+        del node[last]
+    else:
+        node[last] = value
+    return doc
+
+
+def _run(args: list[str], outputs: list[Path], inputs: list[Path]) -> int:
+    """Run the command; check the exit, the time, and what it left on disk."""
+    before = {p: p.read_bytes() for p in inputs}
+    t0 = time.perf_counter()
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()) as err:
+        code = main(args)
+    assert time.perf_counter() - t0 < SECONDS_PER_CASE, args
+    assert code in (0, 2), (args, err.getvalue())
+    if code == 2:
+        assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
+        assert not any(p.exists() for p in outputs), args
+    else:  # what was written holds numbers only
+        for p in outputs:
+            if p.is_file() and p.suffix in (".bvh", ".trc", ".json", ".csv", ".mot"):
+                text = p.read_text(errors="replace").lower()
+                assert not re.search(r"\b(nan|inf|infinity)\b", text), p
+    assert {p: p.read_bytes() for p in inputs} == before
+    return code
+
+
+@pytest.fixture(scope="module")
+def walk_files(tmp_path_factory):
+    """A short valid motion (CSV and its JSON sidecar) to mutate."""
+    from pipeline.motion_io import read_motion, write_motion
+
+    folder = tmp_path_factory.mktemp("walk")
+    write_motion(folder / "walk.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 20))
+    return (folder / "walk.csv").read_text(), json.loads((folder / "walk.json").read_text())
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_motion_csv(walk_files, tmp_path_factory, data):
+    csv_text, sidecar = walk_files
+    folder = tmp_path_factory.mktemp("m")
+    (folder / "m.csv").write_text(_mutate_lines(csv_text, data))
+    (folder / "m.json").write_text(json.dumps(sidecar))
+    out = folder / "out.bvh"
+    _run(
+        ["export", str(folder / "m.csv"), "--to", "bvh", "-o", str(out)], [out], [folder / "m.csv"]
+    )
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_motion_sidecar(walk_files, tmp_path_factory, data):
+    csv_text, sidecar = walk_files
+    folder = tmp_path_factory.mktemp("j")
+    (folder / "m.csv").write_text(csv_text)
+    text = json.dumps(_mutate_json(json.loads(json.dumps(sidecar)), data))
+    if data.draw(st.booleans()):
+        text = text[: data.draw(st.integers(0, len(text)))]
+    (folder / "m.json").write_text(text)
+    out = folder / "out.trc"
+    _run(
+        ["export", str(folder / "m.csv"), "--to", "trc", "-o", str(out)], [out], [folder / "m.json"]
+    )
+
+
+SPEC = """objective = "energy"
+control = "bang-slope-bang"
+T_s = 1.0
+n_steps = 50
+[dof.x]
+q0 = 0.0
+qf = 0.5
+u_max = 4.0
+f = "0"
+"""
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_solve_spec(tmp_path_factory, data):
+    folder = tmp_path_factory.mktemp("s")
+    (folder / "s.toml").write_text(_mutate_lines(SPEC, data))
+    out = folder / "out.json"
+    _run(["solve", str(folder / "s.toml"), "-o", str(out)], [out], [folder / "s.toml"])
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_model_json(tmp_path_factory, data):
+    """A mutated ``model.json`` through the stairs' reader (refused in well under a
+    second, or read: then the climb is not run, only the model checked)."""
+    from pipeline.model_io import read_model
+    from synth.model import model_from_json
+    from synth.stairs import identified_swing_terms
+
+    doc = json.loads((SAMPLES / "swing_known_model.json").read_text())
+    folder = tmp_path_factory.mktemp("mj")
+    path = folder / "model.json"
+    path.write_text(json.dumps(_mutate_json(doc, data)))
+    # every reader either reads it or refuses it as input (BadInput / ValueError,
+    # which the commands turn into exit 2): nothing else escapes
+    for read in (read_model, model_from_json, lambda p: identified_swing_terms(read_model(p))):
+        try:
+            read(path)
+        except ValueError:
+            pass
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_calibration(tmp_path_factory, data):
+    """A mutated calibration file: refused before a frame is decoded, or accepted."""
+    doc = {
+        "camera_matrix": [[900.0, 0.0, 479.5], [0.0, 900.0, 269.5], [0.0, 0.0, 1.0]],
+        "dist_coeffs": [0.01, 0.0, 0.0, 0.0, 0.0],
+        "px_per_m": 400.0,
+    }
+    folder = tmp_path_factory.mktemp("c")
+    cal = folder / "cal.json"
+    cal.write_text(json.dumps(_mutate_json(doc, data)))
+    missing = folder / "no_such_video.mp4"  # a good calibration then fails on the video
+    out = folder / "t"
+    code = _run(
+        ["track", str(missing), "-o", str(out), "--calibration", str(cal), "--no-overlay"],
+        [out],
+        [cal],
+    )
+    assert code == 2
+
+
+@pytest.fixture(scope="module")
+def lab_files(tmp_path_factory):
+    """The short walk as TRC and BVH, written by ``export`` (importable as they are)."""
+    from pipeline.motion_io import read_motion, write_motion
+
+    folder = tmp_path_factory.mktemp("lab")
+    write_motion(folder / "w.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 90))
+    with redirect_stdout(io.StringIO()):
+        for to in ("trc", "bvh"):
+            assert (
+                main(["export", str(folder / "w.csv"), "--to", to, "-o", str(folder / f"w.{to}")])
+                == 0
+            )
+    return {to: folder / f"w.{to}" for to in ("trc", "bvh")}
+
+
+@settings(FUZZ, max_examples=CASES // 2)
+@given(data=st.data(), kind=st.sampled_from(["trc", "bvh"]))
+def test_fuzz_lab_file_import(lab_files, tmp_path_factory, data, kind):
+    """A mutated TRC or BVH (headers and rows alike) through ``import``."""
+    folder = tmp_path_factory.mktemp("l")
+    path = folder / f"f.{kind}"
+    text = lab_files[kind].read_text()
+    if kind == "trc":
+        text = text.replace("\t", ",")  # fields split alike by the mutator, then back
+        path.write_text(_mutate_lines(text, data).replace(",", "\t"))
+    else:
+        path.write_text(_mutate_lines(text.replace(" ", ","), data).replace(",", " "))
+    out = folder / "imp"
+    _run(["import", str(path), "-o", str(out)], [out], [path])
