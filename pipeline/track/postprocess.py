@@ -133,8 +133,13 @@ def ground_line(
         # heel rises off the belt as the foot rolls, which would read as a tilt)
         b = 0.0
         if belt_kind is not None:
-            belt = steady & (np.abs(du) >= BELT_PX_PER_FRAME) & (kinds == belt_kind)[:, None]
-            b = _refined_tilt(0.0, belt, planted_at, u, v, kinds, min_spread_px) or 0.0
+            carried = steady & (np.abs(du) >= BELT_PX_PER_FRAME) & (kinds == belt_kind)[:, None]
+            at_rest = planted_at(0.0, 3.0, carried)
+            if at_rest.sum() >= 5:
+                # at the belt's speed (a toe scuffing forward in swing moves otherwise)
+                speed = float(np.median(du[at_rest]))
+                carried &= np.abs(du - speed) < 0.5 + 0.15 * abs(speed)
+                b = _refined_tilt(0.0, carried, planted_at, u, v, kinds, min_spread_px) or 0.0
     # the ground's height: every steady sole point at rest (on a treadmill's belt too)
     planted = planted_at(b, NEAR_FLOOR_PX[-1], steady)
     if planted.sum() < 5:
