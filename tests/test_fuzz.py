@@ -146,6 +146,14 @@ def walk_files(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("walk")
     write_motion(folder / "walk.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 20))
+    with redirect_stdout(io.StringIO()):  # once untimed, as every command's first run
+        for to in ("bvh", "trc"):
+            assert (
+                main(
+                    ["export", str(folder / "walk.csv"), "--to", to, "-o", str(folder / f"w.{to}")]
+                )
+                == 0
+            )
     return (folder / "walk.csv").read_text(), json.loads((folder / "walk.json").read_text())
 
 
@@ -190,9 +198,19 @@ f = "0"
 """
 
 
+@pytest.fixture(scope="module")
+def warm_solver(tmp_path_factory):
+    """``solve`` run once on the valid spec: the first run compiles the learner's
+    kernels (numba; tens of seconds on a fresh clone), which is not what is timed."""
+    folder = tmp_path_factory.mktemp("warm")
+    (folder / "s.toml").write_text(SPEC)
+    with redirect_stdout(io.StringIO()):
+        assert main(["solve", str(folder / "s.toml"), "-o", str(folder / "out.json")]) == 0
+
+
 @FUZZ
 @given(data=st.data())
-def test_fuzz_solve_spec(tmp_path_factory, data):
+def test_fuzz_solve_spec(warm_solver, tmp_path_factory, data):
     folder = tmp_path_factory.mktemp("s")
     (folder / "s.toml").write_text(_mutate_lines(SPEC, data))
     out = folder / "out.json"
@@ -252,10 +270,10 @@ def lab_files(tmp_path_factory):
     write_motion(folder / "w.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 90))
     with redirect_stdout(io.StringIO()):
         for to in ("trc", "bvh"):
-            assert (
-                main(["export", str(folder / "w.csv"), "--to", to, "-o", str(folder / f"w.{to}")])
-                == 0
-            )
+            path = folder / f"w.{to}"
+            assert main(["export", str(folder / "w.csv"), "--to", to, "-o", str(path)]) == 0
+            # imported once untimed: the first import compiles what it uses (numba)
+            assert main(["import", str(path), "-o", str(folder / f"imported_{to}")]) == 0
     return {to: folder / f"w.{to}" for to in ("trc", "bvh")}
 
 
