@@ -400,10 +400,8 @@ def cmd_solve(args) -> int:
     from .atomic import atomic_paths
 
     try:
-        spec = read_spec(args.spec)
-    except FileNotFoundError:
-        raise BadInput(f"{args.spec}: no such file") from None
-    except (SpecError, OSError, UnicodeDecodeError) as exc:
+        spec = read_spec(args.spec)  # a missing or malformed file: BadInput already
+    except SpecError as exc:
         raise BadInput(f"{args.spec}: {exc}") from None
     try:
         if spec.objective == "time":
@@ -650,7 +648,6 @@ STAIRS_MAX_PENETRATION_M = 0.002  # issue 6: no foot point inside the stairs by 
 
 
 def cmd_stairs(args) -> int:
-
     from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
     from synth.stairs_report import plot_climb, stairs_report
 

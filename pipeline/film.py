@@ -74,22 +74,6 @@ class FilmOptions:
         if not abs(self.roll_deg) <= 20:
             raise ValueError(f"roll_deg must lie in [-20, 20], got {self.roll_deg}")
 
-    def rolled_px(self, uv: np.ndarray) -> np.ndarray:
-        """Pixels ``(..., 2)`` of the level camera as the rolled one sees them (turned
-        about the image centre; positive: clockwise in the image)."""
-        if self.roll_deg == 0.0:
-            return uv
-        a = np.radians(self.roll_deg)
-        c = np.array([(self.width - 1) / 2.0, (self.height - 1) / 2.0])
-        d = uv - c
-        return c + np.stack(
-            [
-                np.cos(a) * d[..., 0] - np.sin(a) * d[..., 1],
-                np.sin(a) * d[..., 0] + np.cos(a) * d[..., 1],
-            ],
-            axis=-1,
-        )
-
     def lens(self) -> dict | None:
         """The lens as a calibration file gives it (``camera_matrix``, ``dist_coeffs``),
         None for a pinhole without distortion."""
@@ -102,14 +86,34 @@ class FilmOptions:
         }
 
 
+def rolled_px(uv: np.ndarray, roll_deg: float, *, width: int, height: int) -> np.ndarray:
+    """Pixels ``(..., 2)`` of a level camera as one rolled by ``roll_deg`` sees them
+    (turned about the image centre; positive: clockwise in the image)."""
+    if roll_deg == 0.0:
+        return uv
+    a = np.radians(roll_deg)
+    c = np.array([(width - 1) / 2.0, (height - 1) / 2.0])
+    d = uv - c
+    return c + np.stack(
+        [
+            np.cos(a) * d[..., 0] - np.sin(a) * d[..., 1],
+            np.sin(a) * d[..., 0] + np.cos(a) * d[..., 1],
+        ],
+        axis=-1,
+    )
+
+
 def distort_px(uv: np.ndarray, lens: dict) -> np.ndarray:
-    """Pinhole pixels ``(..., 2)`` as the lens (radial ``k1`` only) shows them."""
+    """Pinhole pixels ``(..., 2)`` as the lens shows them (``cv2.projectPoints``: the
+    model whose inverse ``track --calibration`` undoes)."""
     K = np.asarray(lens["camera_matrix"], float)
-    k1 = float(lens["dist_coeffs"][0])
-    x = (uv[..., 0] - K[0, 2]) / K[0, 0]
-    y = (uv[..., 1] - K[1, 2]) / K[1, 1]
-    g = 1.0 + k1 * (x * x + y * y)
-    return np.stack([K[0, 0] * x * g + K[0, 2], K[1, 1] * y * g + K[1, 2]], axis=-1)
+    flat = uv.reshape(-1, 2)
+    rays = np.column_stack(
+        [(flat[:, 0] - K[0, 2]) / K[0, 0], (flat[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(flat))]
+    )
+    dist = np.asarray(lens["dist_coeffs"], float)
+    out, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3), K, dist)
+    return out.reshape(uv.shape)
 
 
 def camera_maps(options: FilmOptions) -> tuple[np.ndarray, np.ndarray] | None:
@@ -126,14 +130,14 @@ def camera_maps(options: FilmOptions) -> tuple[np.ndarray, np.ndarray] | None:
         K = np.asarray(lens["camera_matrix"], float)
         dist = np.asarray(lens["dist_coeffs"], float)
         pts = cv2.undistortPoints(pts.reshape(-1, 1, 2), K, dist, P=K).reshape(-1, 2)
-    pts = replace(options, roll_deg=-options.roll_deg).rolled_px(pts)
+    pts = rolled_px(pts, -options.roll_deg, width=w, height=h)
     src = pts.reshape(h, w, 2).astype(np.float32)
     return src[..., 0], src[..., 1]
 
 
 def camera_px(uv: np.ndarray, options: FilmOptions) -> np.ndarray:
     """Level pinhole pixels ``(..., 2)`` as the camera of ``options`` shows them."""
-    uv = options.rolled_px(uv)
+    uv = rolled_px(uv, options.roll_deg, width=options.width, height=options.height)
     lens = options.lens()
     return distort_px(uv, lens) if lens else uv
 

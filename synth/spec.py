@@ -44,7 +44,8 @@ def _number(table: dict, key: str, where: str, default: float | None = None) -> 
 
 
 def read_spec(path: str | os.PathLike) -> SolveSpec:
-    """Parse and check a spec; raises :class:`SpecError` (or ``OSError``) when bad."""
+    """Parse and check a spec; raises :class:`SpecError` when bad (``BadInput`` for a
+    missing or malformed TOML file)."""
     doc = read_toml(path, what="spec")
     unknown = set(doc) - _TOP_KEYS
     if unknown:
@@ -112,7 +113,7 @@ def read_spec(path: str | os.PathLike) -> SolveSpec:
             model = ReducedModel.from_terms(f_terms)
     except TermError as exc:
         raise SpecError(str(exc)) from None
-    except (OSError, ValueError) as exc:
+    except ValueError as exc:  # model_from_json: a bad model.json (read_model's refusals)
         raise SpecError(f"model: {exc}") from None
     return SolveSpec(
         movement=Movement(model, tuple(goals), n_steps=n_steps),

@@ -74,12 +74,10 @@ def merge_copies(rows: np.ndarray, *, disc_px: float, copies: int | None = None)
     free = np.ones(len(rows), bool)
     merged = []
     for _ in range(MAX_ROUNDS):
-        chains = _chains(rows, free, disc_px)
-        if not chains:
+        chains = [c for c in _chains(rows, free, disc_px) if copies is None or len(c) <= copies]
+        if not chains:  # (the chains left as too long would be found again)
             break
         for chain in chains:
-            if copies is not None and len(chain) > copies:
-                continue
             merged.append(_merged(rows[chain]))
             free[chain] = False
             # a copy seen twice (two candidates of one disc) goes with its chain
@@ -114,7 +112,7 @@ def _chains(rows: np.ndarray, free: np.ndarray, disc_px: float) -> list[np.ndarr
     steps = d[a, b]
     tol = np.maximum(STEP_TOL * np.linalg.norm(steps, axis=-1), 1.5)
     near = np.linalg.norm(steps[:, None] - steps[None], axis=-1) <= tol[:, None]
-    # links that share a step must be distinct links of distinct blob pairs
+    # how many links share each link's step (itself included)
     support = near.sum(axis=1)
     best = int(np.argmax(support))
     if support[best] < MIN_SUPPORT:

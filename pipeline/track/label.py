@@ -219,13 +219,15 @@ def label_clip(
     # a fast disc's sub-frame copies, one measurement each (frames with more blobs
     # than the group has markers: copies add blobs)
     disc_px = 2.0 * np.sqrt(disc_area / np.pi)
-    extra = {g: [d if len(d) > len(groups[g]) else d[:0] for d in dets[g]] for g in order}
-    copies = copy_count([d for g in order for d in extra[g]], disc_px=disc_px)
+    crowded = {g: [d for d in dets[g] if len(d) > len(groups[g])] for g in order}
+    copies = copy_count([d for g in order for d in crowded[g]], disc_px=disc_px)
     padded = {
         g: pad_detections(
             [
-                merge_copies(d, disc_px=disc_px, copies=copies) if copies and len(e) else d
-                for d, e in zip(dets[g], extra[g], strict=True)
+                merge_copies(d, disc_px=disc_px, copies=copies)
+                if copies and len(d) > len(groups[g])
+                else d
+                for d in dets[g]
             ],
             width,
         )

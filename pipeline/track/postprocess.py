@@ -9,7 +9,7 @@ from scipy.ndimage import median_filter
 from ..markers_io import FILLED, MEASURED, MISSING
 
 END_FIT_SAMPLES = 5
-NEAR_FLOOR_PX = (2.0, 1.5, 1.5)  # a planted point's height above its kind's rest, by round
+NEAR_FLOOR_PX = (3.0, 2.0, 1.5, 1.5)  # a planted point's height above its kind's rest, by round
 MAX_TILT = 0.12  # the floor's slope in the image, searched (7 deg)
 TILT_STEP = 0.0025
 STILL_PX_PER_FRAME = 0.5  # a sole point standing on the floor moves less than this
@@ -134,7 +134,7 @@ def ground_line(
         b = 0.0
         if belt_kind is not None:
             carried = steady & (np.abs(du) >= BELT_PX_PER_FRAME) & (kinds == belt_kind)[:, None]
-            at_rest = planted_at(0.0, 3.0, carried)
+            at_rest = planted_at(0.0, NEAR_FLOOR_PX[0], carried)
             if at_rest.sum() >= 5:
                 # at the belt's speed (a toe scuffing forward in swing moves otherwise)
                 speed = float(np.median(du[at_rest]))
@@ -151,7 +151,7 @@ def ground_line(
 def _refined_tilt(b, points, planted_at, u, v, kinds, min_spread_px) -> float | None:
     """The least-squares tilt through ``points`` at rest, from ``b``, in turn; None
     where they stand in one place (or nowhere) or the tilt leaves ``MAX_TILT``."""
-    for near_px in (3.0, *NEAR_FLOOR_PX):
+    for near_px in NEAR_FLOOR_PX:
         planted = planted_at(b, near_px, points)
         spread, fitted = _common_slope(u, v, planted, kinds) if planted.sum() >= 5 else (0, 0)
         if spread < min_spread_px or abs(fitted) > MAX_TILT:
@@ -167,7 +167,8 @@ def _common_slope(
     the slope of ``v`` on ``u`` common to all kinds (each its own intercept)."""
     du, dv = [], []
     for kind in np.unique(kinds):
-        uu, vv = u[kinds == kind][planted[kinds == kind]], v[kinds == kind][planted[kinds == kind]]
+        mine = planted & (kinds == kind)[:, None]
+        uu, vv = u[mine], v[mine]
         if len(uu) >= 3:
             du.append(uu - uu.mean())
             dv.append(vv - vv.mean())

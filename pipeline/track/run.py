@@ -81,17 +81,14 @@ def label_video(
     if not np.isfinite(known[..., 0]).any() and not any(len(d) for f in dets.values() for d in f):
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
     # colours seen in too few frames to label anything: said before labelling
-    absent = [
-        name
-        for rgb, names in groups.items()
-        if np.mean([len(d) > 0 for d in dets[str(rgb)]]) < 0.2
-        for name in names
-    ]
-    if len(absent) > 4:
-        raise BadInput(
-            f"{video}: no markers of the configured colours found for {', '.join(absent)} "
-            "(in under 20 % of the frames)"
-        )
+    _refuse_rarely_found(
+        video,
+        {
+            name: np.mean([len(d) > 0 for d in dets[str(rgb)]])
+            for rgb, names in groups.items()
+            for name in names
+        },
+    )
     fps = 1.0 / np.median(np.diff(times)) if len(times) > 1 else (meta["fps"] or 30.0)
     t1 = time.perf_counter()
     labels = label_clip(
@@ -106,17 +103,27 @@ def label_video(
     seen = np.isfinite(uv[..., 0])
     if not seen.any():
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
-    never = [m for i, m in enumerate(MARKERS) if seen[:, i].mean() < 0.2]
-    if len(never) > 4:
-        raise BadInput(
-            f"{video}: no markers of the configured colours found for {', '.join(never)} "
-            "(in under 20 % of the frames)"
-        )
+    _refuse_rarely_found(video, {m: seen[:, i].mean() for i, m in enumerate(MARKERS)})
     return (
         np.asarray(times),
         uv,
         {"detect_s": t_detect, "label_s": t_label, "video": meta, "labels": labels},
     )
+
+
+RARELY_FOUND_SHARE = 0.2  # a marker found in fewer frames than this is not found ...
+MOST_NOT_FOUND = 4  # ... and a clip with more such markers is refused
+
+
+def _refuse_rarely_found(video, found_share: dict[str, float]) -> None:
+    """``BadInput`` naming the markers found in under ``RARELY_FOUND_SHARE`` of the
+    frames, when they are more than ``MOST_NOT_FOUND``."""
+    rare = [m for m, share in found_share.items() if share < RARELY_FOUND_SHARE]
+    if len(rare) > MOST_NOT_FOUND:
+        raise BadInput(
+            f"{video}: no markers of the configured colours found for {', '.join(rare)} "
+            f"(in under {100 * RARELY_FOUND_SHARE:.0f} % of the frames)"
+        )
 
 
 def track_video(

@@ -77,8 +77,8 @@ def detect_video(
                 if not first:
                     first["frame"] = frame
                     if not names_by_id:
-                        # built while the first frames are converted whole (a short
-                        # video may end first: the tables then serve the next video)
+                        # built while the first frames are converted whole (awaited
+                        # at the end, should a short video end first)
                         args = (frame, models, first)
                         builder = threading.Thread(target=_tables, args=args, daemon=True)
                         builder.start()
