@@ -105,10 +105,10 @@ def test_truth_centres_are_subpixel_exact(tmp_path):
 
 
 def test_film_lens_distortion_matches_its_truth(tmp_path):
-    """A film through a barrel lens (k1 = 0.1): the truth's pixels are where the discs
-    are drawn (tracked with the film's own file as calibration: 0.30 px RMS, bound
-    0.4), and the undistorted positions give the walking-plane angles within the
-    tracker's aim of 1 deg RMS (worst 0.82)."""
+    """A film through a lens of k1 = 0.1 (pincushion): the truth's pixels are where the
+    discs are drawn (tracked with the film's own file as calibration: 0.30 px RMS), and
+    the undistorted positions give the walking-plane angles within the tracker's aim
+    of 1 deg RMS (worst 0.82)."""
     from pipeline.cli import main
     from pipeline.film import FilmOptions, distort_px, film_motion
     from pipeline.markers_io import MEASURED, read_markers
@@ -116,7 +116,7 @@ def test_film_lens_distortion_matches_its_truth(tmp_path):
 
     lens = FilmOptions(width=640, height=360, lens_k1=0.1).lens()
     corner = distort_px(np.array([[639.0, 359.0]]), lens)[0]
-    assert corner[0] > 639.0 and corner[1] > 359.0  # barrel: corners pushed outwards
+    assert corner[0] > 639.0 and corner[1] > 359.0  # pincushion: corners pushed outwards
     gait = read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 60)
     video = tmp_path / "lens.mp4"
     film_motion(gait, video, options=FilmOptions(width=640, height=360, lens_k1=0.1))
@@ -141,7 +141,7 @@ def test_film_lens_distortion_matches_its_truth(tmp_path):
     )
     ok = (truth.status == MEASURED) & (got.status == MEASURED)
     err = np.linalg.norm(got.uv_px - truth.uv_px, axis=-1)[ok]
-    assert np.sqrt(np.mean(err**2)) <= 0.4
+    assert np.sqrt(np.mean(err**2)) <= 0.305
     m, t = read_motion(tmp_path / "t" / "motion.csv"), read_motion(tmp_path / "lens_motion.csv")
     d = np.degrees(np.angle(np.exp(1j * (m.angles_rad - t.angles_rad))))
     assert np.sqrt(np.mean(d**2, axis=0)).max() <= 1.0

@@ -28,23 +28,24 @@ AIMS = {
     "angle_rms_deg_max": 1.0,
     "event_err_max_frames": 2.0,
 }
-# where an aim is not met yet: the measured figure (README)
+# where an aim is not met yet: the measured figure as the README and RESULTS print it
+# (the bound is the printed value plus half its last digit)
 MEASURED = {
-    "foreign_walk": {"marker_p99_px": 1.65, "angle_rms_deg_max": 2.0},
+    "foreign_walk": {"marker_p99_px": 1.645, "angle_rms_deg_max": 1.935},
     "foreign_treadmill_clutter": {},
     "foreign_lens_depth": {
-        "marker_rms_px": 0.53,
-        "marker_p99_px": 1.8,
-        "angle_rms_deg_max": 4.7,  # the far thigh's parallax (no correction yet)
+        "marker_rms_px": 0.535,
+        "marker_p99_px": 1.775,
+        "angle_rms_deg_max": 4.555,  # the far thigh's parallax (without --camera-distance-m)
         "event_err_max_frames": 3.0,
     },
     "foreign_rtl30": {
-        "visible_reported_fraction": 0.845,
-        "marker_rms_px": 4.1,
-        "marker_p99_px": 10.1,
+        "visible_reported_fraction": 0.8495,
+        "marker_rms_px": 4.065,
+        "marker_p99_px": 10.035,
         "swap_frames": 18,
-        "filled_rms_px": 21.8,
-        "angle_rms_deg_max": 31.5,
+        "filled_rms_px": 21.785,
+        "angle_rms_deg_max": 31.445,
     },
 }
 

@@ -26,10 +26,10 @@ AIMS = {
     "event_frames": 2.0,
 }
 GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed parity
-NOT_MET = {
-    1000: {"angle": 1.02},
-    1001: {"p99": 1.57},
-    1002: {"p99": 2.0},
+NOT_MET = {  # as benchmarks/RESULTS.md prints them, plus half their last digit
+    1000: {"angle": 1.0125},
+    1001: {"p99": 1.5615},
+    1002: {"p99": 1.9965},
 }
 
 
