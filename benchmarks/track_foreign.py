@@ -3,7 +3,9 @@
 Tracks each film with the defaults (``--height-m 1.75``) and prints per film the
 scorer's figures: the visible markers reported as measured, their RMS / p99 error
 (px), frames with an identity error, gap-filled RMS (px), the worst segment's angle
-RMS (deg) and the worst event error (frames), then the tracker's own warning.
+RMS (deg) and the worst event error (frames), then the tracker's own warning; the depth
+film also with the far-leg parallax correction (``--camera-distance-m 5.1
+--leg-separation-m 0.18``).
 
     .venv/bin/python benchmarks/track_foreign.py
 """
@@ -32,16 +34,21 @@ def main() -> int:
     print(" | ".join("---" for _ in header.split(" | ")))
     with tempfile.TemporaryDirectory() as tmp:
         for video in sorted(FOOTAGE.glob("*.mp4")):
-            out = Path(tmp) / video.stem
-            report = track_video(video, out, height_m=1.75, overlay=False)
-            r = scorer.score(out, str(video) + ".truth.json")
-            worst = max(r["angle_rms_deg"], key=lambda k: r["angle_rms_deg"][k] or 0)
-            print(
-                f"{video.stem} | {r['visible_reported_fraction']:.3f} | {r['marker_rms_px']:.2f} | "
-                f"{r['marker_p99_px']:.2f} | {r['swap_frames']} | {r['filled_rms_px']:.2f} | "
-                f"{r['angle_rms_deg_max']:.2f} ({worst}) | {r['event_err_max_frames']:.0f} | "
-                f"{report['quality']['warning'] or '-'}"
-            )
+            # the depth film also with its far leg brought into the near plane
+            runs = [("", None)]
+            if video.stem == "foreign_lens_depth":
+                runs.append((", `--camera-distance-m 5.1 --leg-separation-m 0.18`", (5.1, 0.18)))
+            for label, parallax in runs:
+                out = Path(tmp) / video.stem
+                report = track_video(video, out, height_m=1.75, overlay=False, parallax=parallax)
+                r = scorer.score(out, str(video) + ".truth.json")
+                worst = max(r["angle_rms_deg"], key=lambda k: r["angle_rms_deg"][k] or 0)
+                print(
+                    f"{video.stem}{label} | {r['visible_reported_fraction']:.3f} | "
+                    f"{r['marker_rms_px']:.3f} | {r['marker_p99_px']:.2f} | {r['swap_frames']} | "
+                    f"{r['filled_rms_px']:.2f} | {r['angle_rms_deg_max']:.2f} ({worst}) | "
+                    f"{r['event_err_max_frames']:.0f} | {report['quality']['warning'] or '-'}"
+                )
     return 0
 
 

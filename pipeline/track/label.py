@@ -78,13 +78,15 @@ def _drop(blobs: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 def still_blobs(blobs: np.ndarray, *, fps: float) -> np.ndarray:
     """``(n, K)`` bool: blobs with a blob at the same place (within ``STILL_PX``) at
-    every available offset of ``STILL_OFFSETS_S`` before and after (three at least)."""
+    every available offset of ``STILL_OFFSETS_S``, one before and one after at least
+    (still over 0.8 s or more: longer than a stance)."""
     n = len(blobs)
     hits = np.zeros(blobs.shape[:2], np.int64)
     tried = np.zeros(n, np.int64)
+    sides = np.zeros((n, 2), bool)
     for off_s in STILL_OFFSETS_S:
         off = max(1, round(off_s * fps))
-        for o in (-off, off):
+        for j, o in enumerate((-off, off)):
             t = np.arange(n)
             ok = (t + o >= 0) & (t + o < n)
             if not ok.any():
@@ -94,7 +96,18 @@ def still_blobs(blobs: np.ndarray, *, fps: float) -> np.ndarray:
             near = np.nanmin(np.where(np.isnan(d), np.inf, d), axis=2) <= STILL_PX
             hits += near & ok[:, None]
             tried += ok
-    return (hits == tried[:, None]) & (tried[:, None] >= 3) & np.isfinite(blobs[..., 0])
+            sides[:, j] |= ok
+    both = sides.all(axis=1)
+    return (hits == tried[:, None]) & both[:, None] & np.isfinite(blobs[..., 0])
+
+
+def at_places(blobs: np.ndarray, places: np.ndarray) -> np.ndarray:
+    """``(n, K)`` bool: blobs within ``STILL_PX`` of any of ``places`` ``(p, 2)`` px."""
+    if not len(places):
+        return np.zeros(blobs.shape[:2], bool)
+    places = np.unique(np.round(places, 1), axis=0)
+    d = np.linalg.norm(blobs[:, :, None, :2] - places[None, None], axis=-1)
+    return (d <= STILL_PX).any(axis=-1)
 
 
 def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
@@ -241,7 +254,8 @@ def label_clip(
         # (a standing leg is still too, with no moving blobs to take its place)
         still = still_blobs(b, fps=fps)
         moving = (np.isfinite(b[..., 0]) & ~still & ~big).sum(axis=1) >= len(groups[g])
-        drop = big | (still & moving[:, None])
+        # ... and at that place in every frame, also where the markers are not seen
+        drop = big | at_places(b, b[still & moving[:, None], :2])
         distractors[g] = int(drop.sum())
         blobs[g] = _drop(b, drop)
     # the trunk's length sets the scale of the first pass

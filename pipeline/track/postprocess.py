@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.ndimage import median_filter
 
 from ..markers_io import FILLED, MEASURED, MISSING
 
@@ -16,21 +15,49 @@ STILL_PX_PER_FRAME = 0.5  # a sole point standing on the floor moves less than t
 BELT_PX_PER_FRAME = 1.0  # one carried by a treadmill's belt, more than this
 
 
-def hampel(
-    track: np.ndarray, *, window: int = 7, n_sigma: float = 4.0, min_px: float = 3.0
+JUMP_NEIGHBOUR_FRAMES = 3  # a sample is judged from measured neighbours this close
+
+
+def drop_jumps(
+    track: np.ndarray,
+    time_s: np.ndarray,
+    *,
+    window: int = 7,
+    n_sigma: float = 4.0,
+    min_px: float = 3.0,
 ) -> np.ndarray:
-    """NaN where a sample jumps away from its running median: ``(n, 2)`` -> ``(n, 2)``."""
+    """NaN where a sample jumps off the path its neighbours give: ``(n, 2)`` -> ``(n, 2)``.
+
+    Each measured sample's residual is its distance from the straight line in time
+    between its nearest measured neighbours (within ``JUMP_NEIGHBOUR_FRAMES`` frames on
+    each side). A sample is dropped when its residual exceeds ``n_sigma`` times the
+    robust scale (1.4826 x median) of the residuals of the ``window`` samples around
+    it (less its two neighbours, whose lines it enters), and ``min_px``. At a low frame
+    rate a fast foot's own residuals are large, and so is its tolerance; a running
+    median of the samples themselves (Hampel's test) drops most samples of a swing's
+    take-off there.
+    """
     out = track.copy()
-    ok = np.isfinite(track[:, 0])
-    if ok.sum() < window:
+    idx = np.flatnonzero(np.isfinite(track[:, 0]))
+    if len(idx) < window:
         return out
-    idx = np.flatnonzero(ok)
-    for c in range(2):
-        values = track[idx, c]
-        med = median_filter(values, size=window, mode="nearest")
-        mad = median_filter(np.abs(values - med), size=window, mode="nearest")
-        bad = np.abs(values - med) > np.maximum(n_sigma * 1.4826 * mad, min_px)
-        out[idx[bad]] = np.nan
+    x, t = track[idx], time_s[idx]
+    reach = JUMP_NEIGHBOUR_FRAMES * float(np.median(np.diff(time_s))) * (1 + 1e-6)
+    before, after = t[1:-1] - t[:-2], t[2:] - t[1:-1]
+    judged = (before <= reach) & (after <= reach)
+    share = (before / (before + after))[:, None]
+    line = x[:-2] + share * (x[2:] - x[:-2])
+    resid = np.full(len(idx), np.nan)
+    resid[1:-1] = np.where(judged, np.linalg.norm(x[1:-1] - line, axis=1), np.nan)
+    half = window // 2
+    for k in np.flatnonzero(np.isfinite(resid)):
+        # the residuals of the samples around, less the neighbours' (they hold x[k])
+        around = np.r_[resid[max(0, k - half - 1) : max(0, k - 1)], resid[k + 2 : k + half + 2]]
+        around = around[np.isfinite(around)]
+        if len(around) >= 2:
+            sigma = 1.4826 * float(np.median(around))
+            if resid[k] > max(n_sigma * sigma, min_px):
+                out[idx[k]] = np.nan
     return out
 
 

@@ -45,6 +45,46 @@ def _place(shape: np.ndarray, seen: list[int], pts: list[np.ndarray], angle: flo
     return world + (pts[0] - world[seen[0]])
 
 
+SHAPE_SIGMAS = 4.0  # a foot marker this many robust sigmas off the foot's shape ...
+SHAPE_MIN_PX = 1.5  # ... and this far, is set aside (and placed from the other two)
+
+
+def drop_off_shape(uv: np.ndarray) -> np.ndarray:
+    """Foot markers measured off their foot's rigid shape, set aside (NaN).
+
+    In each frame with a foot's three markers measured, the clip's median foot
+    triangle is fitted to them (rotation and shift, least squares); the marker
+    farthest from its fitted place is set aside when its distance exceeds
+    ``SHAPE_SIGMAS`` robust standard deviations of the clip's distances and
+    ``SHAPE_MIN_PX`` (a fast disc's streak measured in part: its centre lags or
+    leads along the motion). ``uv``: ``(n_frames, n_markers, 2)`` px, NaN unseen.
+    """
+    out = uv.copy()
+    for side in SIDES:
+        cols = [_I[f"{p}_{side}"] for p in ("heel", "toe", "ankle")]
+        shape = _foot_shape(*(uv[:, c] for c in cols))
+        if shape is None:
+            continue
+        pts = uv[:, cols]
+        full = np.isfinite(pts[..., 0]).all(axis=1)
+        if full.sum() < 5:
+            continue
+        p = pts[full] - pts[full].mean(axis=1, keepdims=True)
+        s = shape - shape.mean(axis=0)
+        cross = (s[None, :, 0] * p[..., 1] - s[None, :, 1] * p[..., 0]).sum(axis=1)
+        dot = (s[None] * p).sum(axis=(1, 2))
+        ang = np.arctan2(cross, dot)
+        c, si = np.cos(ang)[:, None], np.sin(ang)[:, None]
+        fitted = np.stack([c * s[:, 0] - si * s[:, 1], si * s[:, 0] + c * s[:, 1]], axis=-1)
+        resid = np.linalg.norm(p - fitted, axis=-1)  # (f, 3)
+        tol = max(SHAPE_SIGMAS * 1.4826 * float(np.median(resid)), SHAPE_MIN_PX)
+        worst = np.argmax(resid, axis=1)
+        off = resid[np.arange(len(resid)), worst] > tol
+        frames = np.flatnonzero(full)[off]
+        out[frames, np.asarray(cols)[worst[off]]] = np.nan
+    return out
+
+
 def fill_from_skeleton(
     uv: np.ndarray, time_s: np.ndarray, *, max_gap_s: float
 ) -> tuple[np.ndarray, np.ndarray]:

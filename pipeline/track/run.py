@@ -30,8 +30,8 @@ from .detect import ColourModel
 from .label import label_clip
 from .overlay import write_overlay
 from .parallax import bring_into_near_plane, far_side, leg_length_ratio
-from .postprocess import fill_gaps, ground_line, hampel, to_world
-from .rigid_fill import fill_from_skeleton
+from .postprocess import drop_jumps, fill_gaps, ground_line, to_world
+from .rigid_fill import drop_off_shape, fill_from_skeleton
 from .stream import detect_video
 
 
@@ -157,7 +157,8 @@ def track_video(
     typical = np.nanmedian(area, axis=0)
     partial = area < config.min_visible_fraction * typical[None]
     uv_raw = np.where(partial[..., None], np.nan, uv_raw[..., :2])
-    uv = np.stack([hampel(uv_raw[:, i]) for i in range(len(MARKERS))], axis=1)
+    uv = np.stack([drop_jumps(uv_raw[:, i], time_s) for i in range(len(MARKERS))], axis=1)
+    uv = drop_off_shape(uv)
     # what the skeleton places first (rigid foot, two-link leg), then splines
     uv, rigid = fill_from_skeleton(uv, time_s, max_gap_s=config.max_gap_s)
     status = np.empty((n, len(MARKERS)), np.int8)

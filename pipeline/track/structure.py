@@ -33,6 +33,8 @@ MISS_COST = 6.0  # a marker reported "not seen" (in squared standard deviations)
 PAIR_BONUS = 2.0  # what a segment length that holds is worth against one unchecked
 TERM_CAP = 16.0  # a violated length costs at most this (robust to one bad blob)
 STEP_CAP = 9.0  # a jump between frames costs at most this
+GAP_COST = STEP_CAP / 2  # a marker seen in one of two frames: its track starts or ends
+# there unchecked, so appearing for one frame costs as one capped jump
 AMBIGUOUS_MARGIN = 4.0
 LEAST_REACH = 0.65  # of the straight leg: the hip's least distance to a foot marker
 CHUNK_FRAMES = 256
@@ -296,7 +298,7 @@ def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray):
     """Best path and min-marginals over ``(n, M)`` states with ``(n, M, m, 2)`` positions.
 
     The step cost of a marker seen in both frames is its squared move over
-    ``step_px`` (capped at ``STEP_CAP``). Returns the path ``(n,)`` and the
+    ``step_px`` (capped at ``STEP_CAP``); seen in one of them, ``GAP_COST``. Returns the path ``(n,)`` and the
     min-marginal cost of every state ``(n, M)`` (best total through it).
     """
     n, n_states, m = pos.shape[0], pos.shape[1], pos.shape[2]
@@ -317,6 +319,10 @@ def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray):
                     z2 = (du * du + dv * dv) * inv2[j]
                     if z2 == z2:  # both seen
                         c += min(z2, STEP_CAP)
+                    elif inv2[j] > 0.0 and (pos[t, b, j, 0] == pos[t, b, j, 0]) != (
+                        pos[t - 1, a, j, 0] == pos[t - 1, a, j, 0]
+                    ):
+                        c += GAP_COST
                 trans[t - 1, a, b] = c
                 c += alpha[t - 1, a]
                 if c < best:

@@ -1,0 +1,85 @@
+"""What the tracker keeps of its detections: jumps, fixed objects, tracks that break."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from pipeline.markers_io import read_markers
+from pipeline.track.label import at_places, still_blobs
+from pipeline.track.postprocess import drop_jumps
+from pipeline.track.structure import StructureModel, label_group
+
+from .conftest import SAMPLES
+
+
+def _gait_tracks(fps: float, *, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """The committed sample's true marker tracks at ``fps``, ``scale`` times larger
+    in the image: ``(n,)`` s, ``(n, 10, 2)`` px."""
+    truth = read_markers(SAMPLES / "walk_clean_truth.csv")
+    t = np.arange(0.0, truth.time_s[-1], 1.0 / fps)
+    return t, CubicSpline(truth.time_s, truth.uv_px, axis=0)(t) * scale
+
+
+@pytest.mark.parametrize(("fps", "false_drops", "caught"), [(25.0, 9, 22), (60.0, 4, 40)])
+def test_drop_jumps_on_a_real_gait(fps, false_drops, caught):
+    """A real gait's ten tracks, filmed twice as large as the sample (a 1280-wide
+    view), 0.3 px noise: at 25 fps a fast foot's own path leaves the line between its
+    neighbours by several px, and at most 9 of its 1130 samples are dropped; at 60 fps
+    4 of 2700. Of 40 jumps of 10 px, each
+    to a random side, 22 are dropped at 25 fps (in a fast swing the test cannot tell
+    them from the motion; the labels' structure must) and all 40 at 60 fps."""
+    t, uv = _gait_tracks(fps, scale=2.0)
+    rng = np.random.default_rng(0)
+    dropped = found = 0
+    for j in range(uv.shape[1]):
+        track = uv[:, j] + rng.normal(0.0, 0.3, uv[:, j].shape)
+        dropped += int(np.isnan(drop_jumps(track, t)[:, 0]).sum())
+        at = rng.choice(np.arange(5, len(t) - 5), 4, replace=False)
+        side = rng.uniform(0.0, 2 * np.pi, 4)
+        track[at] += 10.0 * np.stack([np.cos(side), np.sin(side)], axis=1)
+        found += int(np.isnan(drop_jumps(track, t)[at, 0]).sum())
+    assert dropped <= false_drops
+    assert found >= caught
+
+
+def test_fixed_object_set_aside_in_a_short_clip():
+    """A blob that stays put through a 1.2 s clip while the group's four markers move
+    is a fixed object, also in the frames where the markers are not seen; a foot
+    standing for 0.6 s (a stance) is not."""
+    fps, n = 30.0, 36
+    blobs = np.full((n, 6, 2), np.nan)
+    blobs[:, 0] = (229.4, 69.7)  # the object
+    for j in range(4):  # the markers, moving
+        blobs[:, 1 + j] = np.stack([300.0 + 5 * np.arange(n) + 30 * j, np.full(n, 400.0)], 1)
+    blobs[25:31, 1:5] = np.nan  # not seen for six frames
+    blobs[5:23, 5] = (500.0, 450.0)  # a heel standing for 0.6 s
+    still = still_blobs(blobs, fps=fps)
+    assert still[12:24, 0].all() and not still[:, 1:].any()
+    moving = (np.isfinite(blobs[..., 0]) & ~still).sum(axis=1) >= 4
+    fixed = at_places(blobs, blobs[still & moving[:, None]])
+    assert fixed[:, 0].all() and not fixed[:, 1:].any()
+
+
+def test_a_lone_blob_continues_one_track():
+    """Two markers of a group seen together, then one blob only, moving on. Every lone
+    blob goes to the same marker: a marker seen in one frame of two costs as much as
+    half a capped jump, so the two markers cannot take turns at the blob (which would
+    check no step at all)."""
+    names = ["heel_l", "toe_l"]
+    model = StructureModel(
+        {("heel_l", "toe_l"): 40.0},
+        {("heel_l", "toe_l"): 3.0},
+        step_px={"heel_l": 8.0, "toe_l": 8.0},
+    )
+    n = 12
+    toe = np.stack([200.0 + 10.0 * np.arange(n), np.full(n, 300.0)], axis=1)
+    blobs = np.full((n, 2, 2), np.nan)
+    blobs[:, 0] = toe
+    blobs[:4, 1] = toe[:4] - (40.0, 0.0)  # the heel, seen at first only
+    index = label_group(blobs, names, model).index
+    taker = index[:4, 0] != 0  # the marker that took blob 0 while both were seen
+    assert (index[:4, :] >= 0).all() and len(set(taker.tolist())) == 1
+    j = int(taker[0])
+    assert (index[4:, j] == 0).all() and (index[4:, 1 - j] == -1).all()
