@@ -49,15 +49,18 @@ def drop_jumps(
     line = x[:-2] + share * (x[2:] - x[:-2])
     resid = np.full(len(idx), np.nan)
     resid[1:-1] = np.where(judged, np.linalg.norm(x[1:-1] - line, axis=1), np.nan)
+    # per sample, the residuals of the ``window`` samples around it less the two
+    # neighbours' (their lines hold it) and its own
     half = window // 2
-    for k in np.flatnonzero(np.isfinite(resid)):
-        # the residuals of the samples around, less the neighbours' (they hold x[k])
-        around = np.r_[resid[max(0, k - half - 1) : max(0, k - 1)], resid[k + 2 : k + half + 2]]
-        around = around[np.isfinite(around)]
-        if len(around) >= 2:
-            sigma = 1.4826 * float(np.median(around))
-            if resid[k] > max(n_sigma * sigma, min_px):
-                out[idx[k]] = np.nan
+    padded = np.pad(resid, half + 1, constant_values=np.nan)
+    around = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 3)
+    around = np.delete(around, [half, half + 1, half + 2], axis=1)
+    counted = np.isfinite(around).sum(axis=1) >= 2
+    sigma = np.full(len(idx), np.inf)
+    with np.errstate(all="ignore"):
+        sigma[counted] = 1.4826 * np.nanmedian(around[counted], axis=1)
+    jump = np.isfinite(resid) & (resid > np.maximum(n_sigma * sigma, min_px))
+    out[idx[jump]] = np.nan
     return out
 
 
