@@ -1,9 +1,9 @@
 """Real gait-lab files (``../shared/data/lab/``) through ``rotosynth import``.
 
 Per file: whether ``rotosynth import`` takes it (0) or refuses it (2, its line), the
-turn of its walking direction, the double-support share of its gait cycles and, for a C3D
-with an EVENT group, the largest difference between the events its feet give and the
-file's; for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
+turn of its walking direction, the double-support share of its gait cycles, for a C3D
+with an EVENT group the largest difference between the events its feet give and the
+file's, and the agreement of Zeni et al.'s detector (``events_check``) with both; for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
 file's own ``*KneeAngles`` and the thigh's sagittal range against ``*HipAngles`` less
 ``*PelvisAngles`` (the biped has no pelvis), degrees. With ``--run``, ``rotosynth run``
 with its defaults on every file that imports: its exit and each swing's clearance.
@@ -26,6 +26,7 @@ import numpy as np
 
 from pipeline.errors import BadInput
 from pipeline.exchange.importing import import_markers
+from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_marker_file
 from pipeline.motion import clinical_angles_deg
 from pipeline.motion_io import read_motion
@@ -34,9 +35,22 @@ LAB = Path(__file__).resolve().parents[2] / "shared" / "data" / "lab"
 
 
 def vicon_comparison(path: Path, out: Path) -> list[str]:
-    """Rows ``file | side | knee peak ours / Vicon | knee RMS | thigh range ours / Vicon``."""
+    """Rows ``file | centres | side | knee peak ours / Vicon | knee RMS | thigh range ours /
+    Vicon``: with the import's defaults (the file's own joint centres) and with the
+    centres built from the markers (``LabOptions(file_centres=False)``)."""
+    rows = []
+    for options in (LabOptions(), LabOptions(file_centres=False)):
+        report = import_markers(path, out / "centres", options=options)
+        centres = report["details"]["joint_centres"]
+        rows += [
+            f"{path.name} | {centres} | {row}"
+            for row in _knee_rows(path, read_motion(out / "centres" / "motion.csv"))
+        ]
+    return rows
+
+
+def _knee_rows(path: Path, motion) -> list[str]:
     lab = read_marker_file(path)
-    motion = read_motion(out / "motion.csv")
     ours = clinical_angles_deg(motion)
     rows = []
     for s, p in (("l", "L"), ("r", "R")):
@@ -48,11 +62,22 @@ def vicon_comparison(path: Path, out: Path) -> list[str]:
         n = min(len(knee), motion.n_frames)
         rms = float(np.sqrt(np.nanmean((ours[f"knee_flexion_{s}"][:n] - knee[:n]) ** 2)))
         rows.append(
-            f"{path.name} | {s} | {np.nanmax(ours[f'knee_flexion_{s}']):.1f} / "
+            f"{s} | {np.nanmax(ours[f'knee_flexion_{s}']):.1f} / "
             f"{np.nanmax(knee):.1f} | {rms:.1f} | {np.ptp(ours[f'hip_flexion_{s}']):.1f} / "
             f"{np.nanmax(thigh) - np.nanmin(thigh):.1f}"
         )
     return rows
+
+
+def _agreement(figures: dict | None) -> str:
+    """``median / max`` ms of an ``events_check`` agreement, and the events left
+    unmatched."""
+    if figures is None:
+        return "-"
+    if figures["matched"] == 0:
+        return f"none matched ({figures['unmatched']})"
+    text = f"{figures['median_abs_ms']:.0f} / {figures['max_abs_ms']:.0f}"
+    return text + (f", {figures['unmatched']} unmatched" if figures["unmatched"] else "")
 
 
 def run_row(path: Path, out: Path) -> str:
@@ -86,8 +111,11 @@ def main() -> int:
         print("../shared/data/lab not present", file=sys.stderr)
         return 2
     comparisons, runs = [], []
-    print("file | exit | what import said | turn, deg | double support | events vs file, ms")
-    print("--- | --- | --- | --- | --- | ---")
+    print(
+        "file | exit | what import said | turn, deg | double support | events vs file, ms | "
+        "Zeni vs ours, ms | Zeni vs file, ms"
+    )
+    print("--- | --- | --- | --- | --- | --- | --- | ---")
     with tempfile.TemporaryDirectory() as tmp:
         for path in sorted(
             p for p in LAB.iterdir() if p.suffix.lower() in (".c3d", ".trc", ".bvh")
@@ -106,9 +134,13 @@ def main() -> int:
                     + ("-" if ds is None else f"{100 * ds:.1f} %")
                     + " | "
                     + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
+                    + " | "
+                    + _agreement(report["events_check"]["feet_vs_zeni"])
+                    + " | "
+                    + _agreement(report["events_check"]["zeni_vs_file"])
                 )
             except BadInput as exc:
-                code, said, extra = 2, str(exc), "| |"
+                code, said, extra = 2, str(exc), "| | | |"
             print(f"{path.name} | {code} | {said[:140]} | {extra}")
             if code == 0 and args.run:
                 runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))
@@ -116,8 +148,11 @@ def main() -> int:
                 with contextlib.suppress(ValueError):
                     comparisons += vicon_comparison(path, out)
     print()
-    print("file | leg | knee flexion peak, ours / Vicon | knee RMS | thigh range, ours / Vicon")
-    print("--- | --- | --- | --- | ---")
+    print(
+        "file | joint centres | leg | knee flexion peak, ours / Vicon | knee RMS | "
+        "thigh range, ours / Vicon"
+    )
+    print("--- | --- | --- | --- | --- | ---")
     print("\n".join(comparisons))
     if args.run:
         print()

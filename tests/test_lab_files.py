@@ -1,5 +1,5 @@
 """Real gait-lab files of ``../shared/data/lab/`` (skipped when absent): the Vicon
-Plug-in Gait trials against the file's own model outputs."""
+Plug-in Gait trials against the file's own model outputs and force plates."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from pipeline.exchange.importing import import_markers
-from pipeline.exchange.labread import read_marker_file
+from pipeline.exchange.lab_motion import LabOptions
+from pipeline.exchange.labread import read_c3d_events, read_marker_file
 from pipeline.motion import clinical_angles_deg
 from pipeline.motion_io import read_motion
 
@@ -15,30 +16,65 @@ from .conftest import REPO
 
 LAB = REPO.parent / "shared" / "data" / "lab"
 
+#: Per file and joint-centre source: the largest knee RMS, knee-peak and thigh-range
+#: differences against Vicon over both legs, degrees (README / RESULTS).
+AGAINST_VICON = {
+    ("pig_lower_walk.c3d", "model"): (1.0, 1.9, 1.1),
+    ("pig_walk_HC055A09.c3d", "model"): (0.7, 0.9, 1.4),
+    ("pig_walk_HC055A09.c3d", "chord"): (2.9, 2.1, 0.9),
+}
 
-@pytest.mark.parametrize("name", ["pig_walk_HC055A09.c3d", "pig_lower_walk.c3d"])
-def test_plugin_gait_against_vicon(name, tmp_path):
+
+@pytest.mark.parametrize(("name", "centres"), sorted(AGAINST_VICON))
+def test_plugin_gait_against_vicon(name, centres, tmp_path):
     path = LAB / name
     if not path.is_file():
         pytest.skip("../shared/data/lab not present")
-    report = import_markers(path, tmp_path)
+    report = import_markers(path, tmp_path, options=LabOptions(file_centres=centres == "model"))
     details = report["details"]
     assert details["marker_set"].startswith("Plug-in Gait")
+    assert details["joint_centres"] == centres
     lower = name == "pig_lower_walk.c3d"
     assert ("upright" in details["trunk"]) == lower
     lab = read_marker_file(path)
     motion = read_motion(tmp_path / "motion.csv")
     ours = clinical_angles_deg(motion)
+    rms_max, peak_max, range_max = (x + 0.05 for x in AGAINST_VICON[name, centres])
     for s, p in (("l", "L"), ("r", "R")):
         knee = lab.xyz[:, lab.names.index(f"{p}KneeAngles"), 0]
         thigh = (
             lab.xyz[:, lab.names.index(f"{p}HipAngles"), 0]
             - lab.xyz[:, lab.names.index(f"{p}PelvisAngles"), 0]
         )
-        # measured: knee peaks within 1.4 deg, thigh ranges within 1.9 deg (README)
-        assert np.nanmax(ours[f"knee_flexion_{s}"]) == pytest.approx(np.nanmax(knee), abs=1.5)
+        assert motion.n_frames == len(knee)  # the trial is not cut: frame k is frame k
+        rms = np.sqrt(np.nanmean((ours[f"knee_flexion_{s}"] - knee) ** 2))
+        assert rms <= rms_max
+        assert np.max(ours[f"knee_flexion_{s}"]) == pytest.approx(np.nanmax(knee), abs=peak_max)
         assert np.ptp(ours[f"hip_flexion_{s}"]) == pytest.approx(
-            np.ptp(thigh[np.isfinite(thigh)]), abs=2.0
+            np.nanmax(thigh) - np.nanmin(thigh), abs=range_max
         )
     if lower:
         np.testing.assert_allclose(motion.angle("trunk"), np.pi / 2, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["pig_walk_HC055A09.c3d", "pig_lower_walk.c3d"])
+def test_c3d_event_times_count_from_the_captures_frame_one(name):
+    """The EVENT group's times, less (first_frame - 1) / rate, fall in the first frame
+    of the trial where Vicon's own ground reaction force on that foot is non-zero (its
+    force plates), which the other reading (less first_frame / rate) misses by a frame."""
+    path = LAB / name
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    lab = read_marker_file(path)
+    events = read_c3d_events(path)
+    checked = 0
+    for s, p in (("l", "L"), ("r", "R")):
+        force = lab.xyz[:, lab.names.index(f"{p}GroundReactionForce")]
+        loaded = np.flatnonzero(np.isfinite(force).all(1) & (np.linalg.norm(force, axis=1) > 0))
+        for t in events[f"heel_strike_{s}"]:
+            first = loaded[loaded >= round(t * lab.rate_hz) - 5]
+            if first.size == 0 or first[0] > t * lab.rate_hz + 5:
+                continue  # a strike off the force plates
+            assert first[0] / lab.rate_hz <= t + 1e-4 < (first[0] + 1) / lab.rate_hz
+            checked += 1
+    assert checked >= 2

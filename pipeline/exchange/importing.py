@@ -33,6 +33,7 @@ from ..phases import (
 from ..reference import reference_motion, reference_points
 from ..skeleton import MARKERS, SIDES
 from ..trc import TrcData, write_trc
+from .event_check import agreement, zeni_events
 from .lab_motion import (
     LabOptions,
     is_opensim_gait_set,
@@ -45,16 +46,22 @@ from .lab_motion import (
     source_gaps,
     trim_unseen_ends,
 )
-from .labread import read_c3d_events, read_marker_file
-from .marker_sets import landmark_set_of
+from .labread import read_c3d_events, read_c3d_measures, read_marker_file
+from .marker_sets import SubjectMeasures, landmark_set_of
 from .straight import straight_frames
 
 
 def lab_motion(
-    trc: TrcData, *, map_path, options: LabOptions, where: str
+    trc: TrcData,
+    *,
+    map_path,
+    options: LabOptions,
+    where: str,
+    measures: SubjectMeasures | None = None,
 ) -> tuple[Motion, dict, slice]:
     """The biped of a marker file: its motion, the markers each point is drawn from, and
-    the file's frames it covers."""
+    the file's frames it covers. ``measures``: the subject's (a C3D's), for the knee
+    and ankle centres of an anatomical set (:mod:`.marker_sets`)."""
     source = {"kind": Path(where).suffix[1:].lower(), "path": where, "mirrored": False}
     opensim = map_path is None and is_opensim_gait_set(trc.names)
     mapping = None
@@ -67,7 +74,8 @@ def lab_motion(
     elif opensim:
         up, sources = None, opensim_sources()
     elif (markers := landmark_set_of(trc.names)) is not None:
-        up, sources = None, markers.sources(trc.names)
+        centres = markers.centres(trc.names, measures, file_centres=options.file_centres)
+        up, sources = None, markers.sources(trc.names, centres)
     else:
         shown = ", ".join(trc.names[:5]) + ("…" if len(trc.names) > 5 else "")
         raise BadInput(
@@ -105,7 +113,9 @@ def lab_motion(
             points3, filled = mapped_points(trc, mapping, where=where)
             extra, upright = {"filled": filled}, False
         else:
-            points3, measured, extra = landmark_points(trc, markers, where=where)
+            points3, measured, extra = landmark_points(
+                trc, markers, where=where, measures=measures, file_centres=options.file_centres
+            )
             upright = not measured
         motion = sagittal_biped(
             points3,
@@ -177,6 +187,27 @@ def with_file_events(motion: Motion, events: dict[str, list[float]]) -> tuple[Mo
     return motion, summary
 
 
+def events_check(motion: Motion, events_report: dict, file_events: dict | None) -> dict:
+    """The report's ``events_check``: Zeni et al.'s detector (:mod:`.event_check`) on the
+    motion, and its agreement with the events the feet give and with the file's."""
+    zeni = zeni_events(motion.points(), motion.time_s)
+    feet = events_report.get("detected_events", motion.events)
+    t = motion.time_s
+    given = (
+        None
+        if file_events is None
+        else {k: [x for x in v if t[0] <= x <= t[-1]] for k, v in file_events.items()}
+    )
+    return {
+        "detector": "Zeni et al. 2008: heel strike where the heel is furthest ahead of "
+        "the pelvis, toe off where the toe is furthest behind it",
+        "events": zeni,
+        "feet_vs_zeni": agreement(feet, zeni, within_s=MATCH_S),
+        "zeni_vs_file": None if given is None else agreement(zeni, given, within_s=MATCH_S),
+        "feet_vs_file": None if given is None else agreement(feet, given, within_s=MATCH_S),
+    }
+
+
 def import_markers(
     path: str | os.PathLike,
     out_dir: str | os.PathLike,
@@ -192,22 +223,29 @@ def import_markers(
     options = options or LabOptions()
     out = Path(out_dir)
     events_report = {"phases_from": "the feet (no events in the file)"}
+    file_events = None
     if Path(path).suffix.lower() == ".bvh":
         from .bvhread import bvh_motion
 
         motion, gaps = bvh_motion(path, options=options), None
     else:
         trc = read_marker_file(path)
+        c3d = Path(path).suffix.lower() == ".c3d"
         motion, sources, frames = lab_motion(
-            trc, map_path=map_path, options=options, where=str(path)
+            trc,
+            map_path=map_path,
+            options=options,
+            where=str(path),
+            measures=read_c3d_measures(path) if c3d else None,
         )
         gaps = source_gaps(trc, sources, frames)
-        if Path(path).suffix.lower() == ".c3d":
+        if c3d:
             events = read_c3d_events(path)
             if events is not None:
                 start_s = frames.start / trc.rate_hz
                 events = {k: [x - start_s for x in v] for k, v in events.items()}
                 motion, events_report = with_file_events(motion, events)
+                file_events = events
     pts = motion.points()
     n = motion.n_frames
     xy = np.stack([pts[m] for m in MARKERS], axis=1)
@@ -238,6 +276,7 @@ def import_markers(
         "segment_lengths_m": dict(motion.skeleton.segment_lengths_m),
         "events": motion.events,
         "events_source": events_report,
+        "events_check": events_check(motion, events_report, file_events),
         "double_support_fraction": double_support_fraction(
             motion.contact, motion.events, motion.time_s
         ),

@@ -40,7 +40,7 @@ from ..reference import CLUSTERS, PELVIS, SIDE_PREFIX, fill_gaps, grounded_motio
 from ..skeleton import MARKERS, SIDES
 from ..tomlio import read_toml
 from ..trc import TrcData
-from .marker_sets import LandmarkSet, upright_shoulder
+from .marker_sets import LandmarkSet, SubjectMeasures, upright_shoulder
 from .straight import straight_frames
 
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -53,10 +53,14 @@ class LabOptions:
     straight_part : cut a trial that turns to its longest straight part instead of
         refusing it
     max_turn_deg : the change of walking direction a straight walk stays within
+    file_centres : take the joint centres the lab's own model wrote into the file
+        (Plug-in Gait's segment outputs) where it has them; False: build them from the
+        markers (:mod:`.marker_sets`)
     """
 
     straight_part: bool = False
     max_turn_deg: float = 20.0
+    file_centres: bool = True
 
 
 def read_marker_map(path: str | os.PathLike) -> tuple[dict[str, tuple[str, ...]], str | None]:
@@ -213,22 +217,56 @@ def mapped_points(trc: TrcData, mapping: dict, *, where: str) -> tuple[dict, dic
     return points3, filled
 
 
-def landmark_points(trc: TrcData, markers: LandmarkSet, *, where: str) -> tuple[dict, bool, dict]:
+def landmark_points(
+    trc: TrcData,
+    markers: LandmarkSet,
+    *,
+    where: str,
+    measures: SubjectMeasures | None = None,
+    file_centres: bool = True,
+) -> tuple[dict, bool, dict]:
     """The biped's 3-D points (m) of an anatomical set (:mod:`.marker_sets`), whether
-    the shoulder was measured, and what the import report says of them."""
-    used = markers.used(trc.names)
+    the shoulder was measured, and what the import report says of them.
+
+    ``measures``: the subject's knee and ankle widths (a C3D's ``PROCESSING`` group),
+    for the chord function where the file lacks its model's joint centres (or
+    ``file_centres`` is False).
+    """
+    centres = markers.centres(trc.names, measures, file_centres=file_centres)
+    used = markers.used(trc.names, centres)
     mm = 1000.0 * trc.in_metres()
     xyz, gap = fill_gaps(mm, trc.time_s, names=trc.names, required=used, where=where)
     index = {n: i for i, n in enumerate(trc.names)}
-    points3, measured = markers.points_m(lambda name: xyz[:, index[name]] if name in used else None)
+    points3, measured = markers.points_m(
+        lambda name: xyz[:, index[name]] if name in used else None,
+        centres=centres,
+        measures=measures,
+    )
     shoulders = ", ".join(markers.pair("shoulder"))
     extra = {
         "marker_set": markers.name + (" full body" if measured else " lower body"),
-        "hip_joint_centre": "Harrington et al. 2007 regression on the pelvis markers",
+        "joint_centres": centres,
+        "hip_joint_centre": _HIP_CENTRE[centres],
+        "knee_ankle_centres": _KNEE_ANKLE_CENTRES[centres].format(
+            d=measures.marker_diameter_mm if measures else None
+        ),
         "trunk": f"from {shoulders}" if measured else "held upright (no shoulder markers)",
         "filled": {lb: int(gap[:, index[lb], 0].sum()) for lb in sorted(used)},
     }
     return points3, measured, extra
+
+
+_HIP_CENTRE = {
+    "model": "the file's own Plug-in Gait hip centres (femur segments' proximal ends)",
+    "chord": "Harrington et al. 2007 regression on the pelvis markers",
+    "markers": "Harrington et al. 2007 regression on the pelvis markers",
+}
+_KNEE_ANKLE_CENTRES = {
+    "model": "the file's own Plug-in Gait joint centres (femur and tibia segment origins)",
+    "chord": "Plug-in Gait's chord function: the subject's knee and ankle widths, "
+    "marker diameter {d} mm, the thigh and tibia wands",
+    "markers": "the lateral knee and ankle markers",
+}
 
 
 #: Each biped marker and the markers above it in the chain its position is drawn from.

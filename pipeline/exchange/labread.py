@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import BadInput
 from ..trc import TrcData, read_trc
+from .marker_sets import MARKER_DIAMETER_MM, SubjectMeasures
 
 _C3D_UNITS = {"mm": "mm", "m": "m", "cm": "cm"}
 
@@ -49,6 +50,36 @@ def read_c3d(path: str | os.PathLike) -> TrcData:
         xyz=xyz,
         units=_C3D_UNITS[units],
         rate_hz=rate,
+    )
+
+
+def read_c3d_measures(path: str | os.PathLike) -> SubjectMeasures:
+    """The subject's knee and ankle widths and marker diameter, mm, from a C3D's
+    ``PROCESSING`` group (Vicon's subject parameters ``LKneeWidth`` ... ``MarkerDiameter``);
+    a width the file does not give is None, the diameter then Vicon's default."""
+    import c3d
+
+    try:
+        with open(path, "rb") as handle, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            group = c3d.Reader(handle).get("PROCESSING")
+            given = (
+                {}
+                if group is None
+                else {k.upper(): p for k, p in group.param_items() if p.bytes_per_element == 4}
+            )
+            value = {k: float(p.float_value) for k, p in given.items() if p.total_bytes == 4}
+    except Exception as exc:  # read_c3d has already accepted the file
+        raise BadInput(f"{path}: unreadable C3D PROCESSING group ({exc})") from None
+
+    def pair(name: str) -> tuple[float, float] | None:
+        both = value.get("L" + name), value.get("R" + name)
+        return None if None in both else (both[0], both[1])
+
+    return SubjectMeasures(
+        knee_width_mm=pair("KNEEWIDTH"),
+        ankle_width_mm=pair("ANKLEWIDTH"),
+        marker_diameter_mm=value.get("MARKERDIAMETER", MARKER_DIAMETER_MM),
     )
 
 

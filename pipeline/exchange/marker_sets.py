@@ -9,11 +9,25 @@ to mid-PSIS, or to the sacral marker), in mm::
 
     x = -0.24 PD - 9.9     y = -0.30 PW - 10.9     z = +-(0.33 PW + 7.3)
 
-The biped's hip is the midpoint of the two. Knee, ankle, heel and toe are the lateral
-knee and ankle markers and the heel and toe markers (a lateral marker projects onto the
-sagittal plane at its joint). The shoulder is the mean of the two shoulder markers; a
-lower-body set has none, and its trunk is held upright at Winter's trunk-to-thigh
-proportion (said in the import report).
+The biped's hip is the midpoint of the two. The knee and ankle are, best first
+(:meth:`LandmarkSet.centres`):
+
+* ``model``: the joint centres the lab's own Plug-in Gait model wrote into the file
+  (its femur and tibia segment origins ``{S}FEO``, ``{S}TIO`` and the femur's proximal
+  end ``{S}FEP``, which is then the hip): they carry the lab's static calibration (KAD,
+  thigh offsets), which the walking trial's markers alone do not;
+* ``chord``: Plug-in Gait's chord function (Davis et al., Hum. Mov. Sci. 10, 1991;
+  Vicon's Plug-in Gait reference): the knee centre lies in the plane of the hip centre,
+  the lateral knee marker and the thigh wand, ``(knee width + marker diameter) / 2``
+  from the marker, the marker -> centre line perpendicular to the thigh; the ankle
+  likewise from the knee centre, the ankle marker, the tibia wand and the ankle width.
+  The widths and the marker diameter are the subject's (a C3D's ``PROCESSING`` group,
+  :class:`SubjectMeasures`);
+* ``markers``: the lateral knee and ankle markers themselves.
+
+Heel and toe are the heel and toe markers. The shoulder is the mean of the two shoulder
+markers; a lower-body set has none, and its trunk is held upright at Winter's
+trunk-to-thigh proportion (said in the import report).
 """
 
 from __future__ import annotations
@@ -25,6 +39,30 @@ import numpy as np
 from ..skeleton import LENGTH_FRACTIONS, SIDES
 
 _PARTS = ("knee", "ankle", "heel", "toe")
+_MODEL = ("model_hip", "model_knee", "model_ankle")
+#: Vicon's default marker diameter, mm (Plug-in Gait's ``MarkerDiameter`` subject
+#: parameter when the file does not give it).
+MARKER_DIAMETER_MM = 14.0
+
+
+@dataclass(frozen=True)
+class SubjectMeasures:
+    """The subject's measurements Plug-in Gait places the knee and ankle centres with
+    (a C3D's ``PROCESSING`` group), mm; None where the file does not give them.
+
+    knee_width_mm, ankle_width_mm : (left, right)
+    marker_diameter_mm : the markers' diameter (Vicon's default without one)
+    """
+
+    knee_width_mm: tuple[float, float] | None = None
+    ankle_width_mm: tuple[float, float] | None = None
+    marker_diameter_mm: float = MARKER_DIAMETER_MM
+
+    @property
+    def complete(self) -> bool:
+        """Whether both widths of both sides are given (and positive)."""
+        widths = (*(self.knee_width_mm or ()), *(self.ankle_width_mm or ()))
+        return len(widths) == 4 and all(w > 0 for w in widths)
 
 
 @dataclass(frozen=True)
@@ -40,6 +78,11 @@ class LandmarkSet:
     heel: str
     toe: str
     shoulder: str
+    thigh_wand: str = ""
+    tibia_wand: str = ""
+    model_hip: str = ""
+    model_knee: str = ""
+    model_ankle: str = ""
 
     def label(self, part: str, side: str) -> str:
         """The label of ``part`` (a field name) on ``side`` (``l`` / ``r``)."""
@@ -56,43 +99,94 @@ class LandmarkSet:
         )
         return pelvis and all(set(self.pair(p)) <= have for p in _PARTS)
 
-    def used(self, names) -> set[str]:
-        """The markers this set reads from a file with ``names``."""
+    def centres(self, names, measures: SubjectMeasures | None, *, file_centres: bool = True) -> str:
+        """How the knee and ankle centres are found in a file with ``names``: ``model``
+        (unless not ``file_centres``), ``chord`` or ``markers`` (the module's docstring)."""
         have = set(names)
-        used = {*self.pair("asis"), *(lb for p in _PARTS for lb in self.pair(p))}
-        used |= set(self.pair("psis")) if set(self.pair("psis")) <= have else {self.sacrum}
-        if set(self.pair("shoulder")) <= have:
-            used |= set(self.pair("shoulder"))
-        return used
+        model = (self.model_hip, self.model_knee, self.model_ankle)
+        if file_centres and all(model) and all(set(self.pair(p)) <= have for p in _MODEL):
+            return "model"
+        wands = self.thigh_wand and self.tibia_wand
+        if wands and measures is not None and measures.complete:
+            if set(self.pair("thigh_wand")) | set(self.pair("tibia_wand")) <= have:
+                return "chord"
+        return "markers"
 
-    def sources(self, names) -> dict[str, tuple[str, ...]]:
+    def used(self, names, centres: str = "markers") -> set[str]:
+        """The markers this set reads from a file with ``names``, its centres found by
+        ``centres`` (:meth:`centres`)."""
+        return {lb for labels in self.sources(names, centres).values() for lb in labels}
+
+    def sources(self, names, centres: str = "markers") -> dict[str, tuple[str, ...]]:
         """Per biped point, the markers it is drawn from."""
-        used = self.used(names)
-        pelvis = (*self.pair("asis"), *self.pair("psis"), self.sacrum)
+        have = set(names)
+        psis = self.pair("psis") if set(self.pair("psis")) <= have else (self.sacrum,)
+        pelvis = (*self.pair("asis"), *psis)
         out = {
-            "hip": tuple(m for m in pelvis if m in used),
-            "shoulder": tuple(m for m in self.pair("shoulder") if m in used),
+            "hip": self.pair("model_hip") if centres == "model" else pelvis,
+            "shoulder": self.pair("shoulder") if set(self.pair("shoulder")) <= have else (),
         }
         for s in SIDES:
-            for part in _PARTS:
+            for part in ("heel", "toe"):
                 out[f"{part}_{s}"] = (self.label(part, s),)
+            if centres == "model":
+                out[f"knee_{s}"] = (self.label("model_knee", s),)
+                out[f"ankle_{s}"] = (self.label("model_ankle", s),)
+            elif centres == "chord":
+                out[f"knee_{s}"] = (*pelvis, self.label("knee", s), self.label("thigh_wand", s))
+                out[f"ankle_{s}"] = (
+                    *out[f"knee_{s}"],
+                    self.label("ankle", s),
+                    self.label("tibia_wand", s),
+                )
+            else:
+                out[f"knee_{s}"] = (self.label("knee", s),)
+                out[f"ankle_{s}"] = (self.label("ankle", s),)
         return out
 
-    def points_m(self, get) -> tuple[dict[str, np.ndarray], bool]:
+    def points_m(
+        self, get, *, centres: str = "markers", measures: SubjectMeasures | None = None
+    ) -> tuple[dict[str, np.ndarray], bool]:
         """The biped's points in the lab's 3-D frame, m, from marker trajectories in mm.
 
         ``get``: marker label -> (n_frames, 3) mm (gaps filled), None for a marker not
-        used. Returns the points (``shoulder``, ``hip`` and per side ``knee``,
-        ``ankle``, ``heel``, ``toe``) and whether the shoulder was measured (False: a
-        lower-body set, the shoulder to be placed by :func:`upright_shoulder`).
+        used; ``centres``: how the joint centres are found (:meth:`centres`), the
+        chord function with the subject's ``measures``. Returns the points
+        (``shoulder``, ``hip`` and per side ``knee``, ``ankle``, ``heel``, ``toe``) and
+        whether the shoulder was measured (False: a lower-body set, the shoulder to be
+        placed by :func:`upright_shoulder`).
         """
-        lpsi, rpsi = (get(lb) for lb in self.pair("psis"))
-        psis = 0.5 * (lpsi + rpsi) if lpsi is not None and rpsi is not None else get(self.sacrum)
-        left, right = hip_joint_centres_mm(*(get(lb) for lb in self.pair("asis")), psis)
-        out = {"hip": 0.5 * (left + right)}
-        for s in SIDES:
-            for part in _PARTS:
+        if centres == "model":
+            hips = tuple(get(lb) for lb in self.pair("model_hip"))
+        else:
+            lpsi, rpsi = (get(lb) for lb in self.pair("psis"))
+            psis = (
+                0.5 * (lpsi + rpsi) if lpsi is not None and rpsi is not None else get(self.sacrum)
+            )
+            hips = hip_joint_centres_mm(*(get(lb) for lb in self.pair("asis")), psis)
+        out = {"hip": 0.5 * (hips[0] + hips[1])}
+        for k, s in enumerate(SIDES):
+            for part in ("heel", "toe"):
                 out[f"{part}_{s}"] = get(self.label(part, s))
+            if centres == "model":
+                knee, ankle = get(self.label("model_knee", s)), get(self.label("model_ankle", s))
+            elif centres == "chord":
+                radius = 0.5 * measures.marker_diameter_mm
+                knee = chord_centre_mm(
+                    hips[k],
+                    get(self.label("knee", s)),
+                    get(self.label("thigh_wand", s)),
+                    offset_mm=0.5 * measures.knee_width_mm[k] + radius,
+                )
+                ankle = chord_centre_mm(
+                    knee,
+                    get(self.label("ankle", s)),
+                    get(self.label("tibia_wand", s)),
+                    offset_mm=0.5 * measures.ankle_width_mm[k] + radius,
+                )
+            else:
+                knee, ankle = get(self.label("knee", s)), get(self.label("ankle", s))
+            out[f"knee_{s}"], out[f"ankle_{s}"] = knee, ankle
         shoulders = [get(lb) for lb in self.pair("shoulder")]
         measured = all(x is not None for x in shoulders)
         out["shoulder"] = 0.5 * (shoulders[0] + shoulders[1]) if measured else out["hip"].copy()
@@ -109,6 +203,11 @@ PLUG_IN_GAIT = LandmarkSet(
     heel="{S}HEE",
     toe="{S}TOE",
     shoulder="{S}SHO",
+    thigh_wand="{S}THI",
+    tibia_wand="{S}TIB",
+    model_hip="{S}FEP",
+    model_knee="{S}FEO",
+    model_ankle="{S}TIO",
 )
 #: OpenSim's Rajagopal-2015 walking markers (the Moco ``example3DWalking`` set).
 OPENSIM_RAJAGOPAL = LandmarkSet(
@@ -150,6 +249,28 @@ def hip_joint_centres_mm(
     right = origin + ax * x + ay * y + az * z
     left = origin + ax * x + ay * y - az * z
     return left, right
+
+
+def chord_centre_mm(
+    proximal: np.ndarray, marker: np.ndarray, wand: np.ndarray, *, offset_mm: float
+) -> np.ndarray:
+    """A joint centre by Plug-in Gait's chord function, ``(n_frames, 3)`` mm.
+
+    The centre lies in the plane of ``proximal`` (the joint centre above), ``marker``
+    (the lateral joint marker) and ``wand`` (the segment's wand marker), ``offset_mm``
+    from the marker, the marker -> centre line perpendicular to the centre -> proximal
+    line, on the side of the proximal -> marker line away from the wand (medial).
+    All inputs ``(n_frames, 3)`` mm in the lab frame.
+    """
+    reach = proximal - marker
+    length = np.linalg.norm(reach, axis=-1, keepdims=True)
+    along = reach / length
+    side = wand - marker
+    side = side - np.sum(side * along, -1, keepdims=True) * along
+    medial = -side / np.linalg.norm(side, axis=-1, keepdims=True)
+    # the angle at the marker between the proximal centre and the joint centre
+    cos = np.clip(offset_mm / length, -1.0, 1.0)
+    return marker + offset_mm * (cos * along + np.sqrt(1.0 - cos**2) * medial)
 
 
 def upright_shoulder(points: dict[str, np.ndarray]) -> np.ndarray:
