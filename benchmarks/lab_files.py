@@ -112,10 +112,10 @@ def main() -> int:
         return 2
     comparisons, runs = [], []
     print(
-        "file | exit | what import said | turn, deg | double support | events vs file, ms | "
-        "Zeni vs ours, ms | Zeni vs file, ms"
+        "file | exit | what import said | turn, deg | double support | the feet's alone | "
+        "events vs file, ms | Zeni vs ours, ms | Zeni vs file, ms"
     )
-    print("--- | --- | --- | --- | --- | --- | --- | ---")
+    print("--- | --- | --- | --- | --- | --- | --- | --- | ---")
     with tempfile.TemporaryDirectory() as tmp:
         for path in sorted(
             p for p in LAB.iterdir() if p.suffix.lower() in (".c3d", ".trc", ".bvh")
@@ -128,10 +128,13 @@ def main() -> int:
                     f"{report['frames']} frames, events {sum(map(len, report['events'].values()))}",
                 )
                 ds = report["double_support_fraction"]
+                ds_feet = report["events_source"].get("double_support_fraction_detected", ds)
                 diff = report["events_source"].get("max_abs_difference_ms")
                 extra = (
                     f"{report['details']['heading']['trial_turn_deg']:.1f} | "
                     + ("-" if ds is None else f"{100 * ds:.1f} %")
+                    + " | "
+                    + ("-" if ds_feet is None else f"{100 * ds_feet:.1f} %")
                     + " | "
                     + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
                     + " | "
@@ -140,7 +143,7 @@ def main() -> int:
                     + _agreement(report["events_check"]["zeni_vs_file"])
                 )
             except BadInput as exc:
-                code, said, extra = 2, str(exc), "| | | |"
+                code, said, extra = 2, str(exc), "| | | | |"
             print(f"{path.name} | {code} | {said[:140]} | {extra}")
             if code == 0 and args.run:
                 runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))

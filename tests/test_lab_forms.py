@@ -14,6 +14,7 @@ from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import marker_points_m
 from pipeline.exchange.labread import read_c3d_events
 from pipeline.motion_io import read_motion
+from pipeline.phases import double_support_fraction
 from pipeline.trc import write_trc
 
 from .conftest import REPO, SAMPLES
@@ -94,6 +95,10 @@ def test_c3d_events_set_the_phases_and_are_compared(tmp_path, walk):
     assert np.min(np.abs(np.asarray(motion.events["heel_strike_r"]) - later)) < 3 * dt
     assert report["double_support_fraction"] == pytest.approx(
         np.mean(motion.contact.sum(axis=1) == 2), abs=0.06
+    )
+    # the feet alone find the walk's own double support (its phases from its soles)
+    assert source["double_support_fraction_detected"] == pytest.approx(
+        double_support_fraction(walk.contact, walk.events, walk.time_s), abs=0.01
     )
 
 

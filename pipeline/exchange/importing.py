@@ -174,6 +174,7 @@ def with_file_events(motion: Motion, events: dict[str, list[float]]) -> tuple[Mo
     diffs = [abs(r["difference_ms"]) for r in per_event if r["difference_ms"] is not None]
     summary = {
         "phases_from": "the feet, events moved to the file's EVENT group",
+        "double_support_fraction_detected": double_support_fraction(motion.contact, detected, t),
         "per_event": per_event,
         "max_abs_difference_ms": max(diffs) if diffs else None,
         "not_detected": [k for k, _ in unmatched],
