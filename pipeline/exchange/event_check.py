@@ -3,10 +3,11 @@
 Zeni, Richards and Higginson's coordinate-based detector (Gait & Posture 27, 2008:
 710-714): a heel strikes when the heel is furthest in front of the pelvis and a toe
 leaves when the toe is furthest behind it, the positions taken along the walking
-direction. It needs no contact threshold, so it does not share the errors of
-:class:`pipeline.phases.ContactRule`; it is known to place heel strikes a frame or two
-from force-plate contact on normal walks. The pelvis here is the biped's hip (Zeni's
-sacral marker lies a near-constant distance behind it, which moves no extremum much).
+direction. It needs no contact threshold or speed, so its errors differ in kind from
+those of :class:`pipeline.phases.ContactRule` (on the lab files its strikes come 3–4
+frames at 100 Hz before the file's, ``benchmarks/RESULTS.md``). The pelvis here is the
+biped's hip (Zeni's sacral marker lies a near-constant distance behind it, which moves
+no extremum much).
 """
 
 from __future__ import annotations

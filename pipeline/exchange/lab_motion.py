@@ -217,6 +217,20 @@ def mapped_points(trc: TrcData, mapping: dict, *, where: str) -> tuple[dict, dic
     return points3, filled
 
 
+#: What the import report says of each way to the joint centres (:meth:`LandmarkSet.centres`).
+_HIP_CENTRE = {
+    "model": "the file's own Plug-in Gait hip centres (femur segments' proximal ends)",
+    "chord": "Harrington et al. 2007 regression on the pelvis markers",
+    "markers": "Harrington et al. 2007 regression on the pelvis markers",
+}
+_KNEE_ANKLE_CENTRES = {
+    "model": "the file's own Plug-in Gait joint centres (femur and tibia segment origins)",
+    "chord": "Plug-in Gait's chord function: the subject's knee and ankle widths, "
+    "marker diameter {d} mm, the thigh and tibia wands",
+    "markers": "the lateral knee and ankle markers",
+}
+
+
 def landmark_points(
     trc: TrcData,
     markers: LandmarkSet,
@@ -254,19 +268,6 @@ def landmark_points(
         "filled": {lb: int(gap[:, index[lb], 0].sum()) for lb in sorted(used)},
     }
     return points3, measured, extra
-
-
-_HIP_CENTRE = {
-    "model": "the file's own Plug-in Gait hip centres (femur segments' proximal ends)",
-    "chord": "Harrington et al. 2007 regression on the pelvis markers",
-    "markers": "Harrington et al. 2007 regression on the pelvis markers",
-}
-_KNEE_ANKLE_CENTRES = {
-    "model": "the file's own Plug-in Gait joint centres (femur and tibia segment origins)",
-    "chord": "Plug-in Gait's chord function: the subject's knee and ankle widths, "
-    "marker diameter {d} mm, the thigh and tibia wands",
-    "markers": "the lateral knee and ankle markers",
-}
 
 
 #: Each biped marker and the markers above it in the chain its position is drawn from.
