@@ -177,7 +177,7 @@ def run_pipeline(
     from .motion_io import read_motion
     from .render.clip import output_times, render_motion
     from .render.compare import render_motion_pair, render_side_by_side, render_with_comparison
-    from .track import track_video
+    from .track import track, write_track
     from .video import expected_frames, probe_video
 
     progress = progress or _no_progress
@@ -211,22 +211,21 @@ def run_pipeline(
             import_markers(video, out / "import", map_path=options.marker_map, options=options.lab),
         )
     else:
-        stage, capture_report = (
+        tracked = with_progress(
+            progress,
             "track",
-            with_progress(
-                progress,
-                "track",
-                expected_frames(meta),
-                track_video,
-                video,
-                out / "track",
-                config=options.track_config,
-                height_m=options.height_m,
-                px_per_m=options.px_per_m,
-                lens=options.lens,
-            ),
+            expected_frames(meta),
+            track,
+            video,
+            config=options.track_config,
+            height_m=options.height_m,
+            px_per_m=options.px_per_m,
+            lens=options.lens,
         )
-    captured = read_motion(out / stage / "motion.csv")
+        stage = "track"
+        capture_report = write_track(tracked, video, out / stage, overlay=True, t_start=t)
+    # the stages after it take the motion in memory (a lab import's from its files)
+    captured = read_motion(out / stage / "motion.csv") if lab else tracked.motion
     timings[f"{stage}_s"] = time.perf_counter() - t
 
     # 2. per-DOF reduced models
