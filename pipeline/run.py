@@ -170,15 +170,7 @@ def run_pipeline(
         When the video is unusable, ``out_dir`` already holds results (unless
         ``options.overwrite``), or an edit cannot be met.
     """
-    from identify import ReducedModelIdentifier, write_model
-    from synth.displacement import EditInfeasible
-    from synth.editing import EditOptions, edit_motion
-
-    from .motion_io import read_motion
-    from .render.clip import output_times, render_motion
-    from .render.compare import render_motion_pair, render_side_by_side, render_with_comparison
-    from .track import track, write_track
-    from .video import expected_frames, probe_video
+    from .video import probe_video
 
     progress = progress or _no_progress
     out = Path(out_dir)
@@ -203,119 +195,47 @@ def run_pipeline(
 
     # 1. markers, angles and phases: tracked from the video, or imported from a lab file
     t = time.perf_counter()
-    if lab:
-        from .exchange.importing import import_markers
-
-        stage, capture_report = (
-            "import",
-            import_markers(video, out / "import", map_path=options.marker_map, options=options.lab),
-        )
-    else:
-        tracked = with_progress(
-            progress,
-            "track",
-            expected_frames(meta),
-            track,
-            video,
-            config=options.track_config,
-            height_m=options.height_m,
-            px_per_m=options.px_per_m,
-            lens=options.lens,
-        )
-        stage = "track"
-        capture_report = write_track(tracked, video, out / stage, overlay=True, t_start=t)
-    # the stages after it take the motion in memory (a lab import's from its files)
-    captured = read_motion(out / stage / "motion.csv") if lab else tracked.motion
+    stage, captured, capture_report = _capture(video, out, meta, options, progress)
     timings[f"{stage}_s"] = time.perf_counter() - t
 
     # 2. per-DOF reduced models
     t = time.perf_counter()
-    try:
-        est = ReducedModelIdentifier().fit(captured)
-    except ValueError as exc:
-        raise BadInput(f"{video}: identification failed: {exc}") from None
-    model_doc = write_model(
-        est, out / "model.json", source={"motion": str(out / stage / "motion.csv")}
-    )
+    est, model_doc = _identify(video, captured, out, stage)
     timings["identify_s"] = time.perf_counter() - t
 
     # 3. the edits (default: 2 cm swing clearance)
     t = time.perf_counter()
-    edit_options = options.edit if options.edit is not None else EditOptions(clearance_m=0.02)
-    try:
-        edited = edit_motion(captured, edit_options)
-    except EditInfeasible as exc:
-        raise BadInput(f"{video}: edit: {exc}") from None
-    edit_report = write_edit(captured, edited, out / "edited.csv")
+    edited, edit_report = _edit(video, captured, out, options)
     timings["edit_s"] = time.perf_counter() - t
 
     # 4. the corrected biped with the captured motion as a ghost, and 5. the source
-    # overlay | that render, frame for frame (from the same drawn frames when they match)
+    # overlay | that render, frame for frame
     t = time.perf_counter()
-    render = options.render.facing(captured)
-    if meta is not None and options.source_size:
-        w, h = clip_size(meta)
-        render = replace(render, width=w, height=h)
-    overlay = out / "track" / "overlay.mp4"
-    n_clip = len(output_times(edited.motion, render.fps))
-    compare_info = None
-    if (
-        options.compare
-        and not lab
-        and _same_frames(edited.motion, captured, render, probe_video(overlay))
-    ):
-        clip_info, compare_info = with_progress(
-            progress,
-            "render",
-            captured.n_frames,
-            render_with_comparison,
-            edited.motion,
-            out / "clip.mp4",
-            overlay,
-            out / "compare.mp4",
-            options=render,
-            ghost=captured,
-        )
-    else:
-        clip_info = with_progress(
-            progress,
-            "render",
-            n_clip,
-            render_motion,
-            edited.motion,
-            out / "clip.mp4",
-            options=render,
-            ghost=captured,
-        )
-        if options.compare and lab:  # no source video: the captured motion | the corrected
-            compare_info = with_progress(
-                progress,
-                "compare",
-                captured.n_frames,
-                render_motion_pair,
-                captured,
-                edited.motion,
-                out / "compare.mp4",
-                right_time_s=source_times(edited.motion, captured),
-                options=render,
-            )
-        elif options.compare:
-            compare_info = with_progress(
-                progress,
-                "compare",
-                captured.n_frames,
-                render_side_by_side,
-                overlay,
-                edited.motion,
-                out / "compare.mp4",
-                time_s=source_times(edited.motion, captured),
-                options=render,
-                ghost=captured,
-                ghost_time_s=captured.time_s,
-            )
+    clip_info, compare_info = _render(captured, edited.motion, out, meta, options, progress)
     timings["render_s"] = time.perf_counter() - t
     timings["total_s"] = time.perf_counter() - t_run
 
+    report = _run_report(
+        video,
+        stage,
+        est=est,
+        stages={
+            stage: capture_report,
+            "identify": _identify_summary(model_doc, est),
+            "edit": {
+                k: edit_report[k] for k in ("edits", "bounds", "clip", "not_reached", "timings_s")
+            },
+            "render": clip_info,
+            "compare": compare_info,
+        },
+        timings=timings,
+    )
+    write_text_atomic(out / "run_report.json", json.dumps(report, indent=2, default=dict) + "\n")
+    return report
+
+
+def _run_report(video, stage: str, *, est, stages: dict, timings: dict) -> dict:
+    """``run_report.json``: the input, every output file, each stage's report, timings."""
     outputs = {
         "markers": f"{stage}/markers.csv",
         "markers_trc": f"{stage}/markers.trc",
@@ -328,23 +248,143 @@ def run_pipeline(
         "edit_plot": "edited.png",
         "clip": "clip.mp4",
     }
-    if not lab:
+    if stage == "track":
         outputs["overlay"] = "track/overlay.mp4"
-    if compare_info is not None:
+    if stages["compare"] is not None:
         outputs["compare"] = "compare.mp4"
-    report = {
-        "input": str(video),
-        "outputs": outputs,
-        "stages": {
-            stage: capture_report,
-            "identify": _identify_summary(model_doc, est),
-            "edit": {
-                k: edit_report[k] for k in ("edits", "bounds", "clip", "not_reached", "timings_s")
-            },
-            "render": clip_info,
-            "compare": compare_info,
-        },
-        "timings_s": timings,
-    }
-    write_text_atomic(out / "run_report.json", json.dumps(report, indent=2, default=dict) + "\n")
-    return report
+    return {"input": str(video), "outputs": outputs, "stages": stages, "timings_s": timings}
+
+
+def _capture(video, out: Path, meta, options: RunOptions, progress):
+    """Stage 1: ``(stage name, the captured motion, the stage's report)``; the stage's
+    files in ``out / stage``."""
+    if meta is None:  # a lab file: imported, and read back from the files written
+        from .exchange.importing import import_markers
+        from .motion_io import read_motion
+
+        report = import_markers(
+            video, out / "import", map_path=options.marker_map, options=options.lab
+        )
+        return "import", read_motion(out / "import" / "motion.csv"), report
+    from .track import track, write_track
+    from .video import expected_frames
+
+    t = time.perf_counter()
+    tracked = with_progress(
+        progress,
+        "track",
+        expected_frames(meta),
+        track,
+        video,
+        config=options.track_config,
+        height_m=options.height_m,
+        px_per_m=options.px_per_m,
+        lens=options.lens,
+    )
+    report = write_track(tracked, video, out / "track", overlay=True, t_start=t)
+    return "track", tracked.motion, report
+
+
+def _identify(video, captured, out: Path, stage: str):
+    """Stage 2: the fitted identifier and the ``model.json`` it wrote."""
+    from identify import ReducedModelIdentifier, write_model
+
+    try:
+        est = ReducedModelIdentifier().fit(captured)
+    except ValueError as exc:
+        raise BadInput(f"{video}: identification failed: {exc}") from None
+    doc = write_model(est, out / "model.json", source={"motion": str(out / stage / "motion.csv")})
+    return est, doc
+
+
+def _edit(video, captured, out: Path, options: RunOptions):
+    """Stage 3: the edit's result and report (``edited.csv`` and its files)."""
+    from synth.displacement import EditInfeasible
+    from synth.editing import EditOptions, edit_motion
+
+    edit_options = options.edit if options.edit is not None else EditOptions(clearance_m=0.02)
+    try:
+        edited = edit_motion(captured, edit_options)
+    except EditInfeasible as exc:
+        raise BadInput(f"{video}: edit: {exc}") from None
+    return edited, write_edit(captured, edited, out / "edited.csv")
+
+
+def _render(captured, edited, out: Path, meta, options: RunOptions, progress):
+    """Stages 4 and 5: ``clip.mp4`` (the edited biped, the capture as a ghost) and
+    ``compare.mp4`` (the source overlay beside it: from the same drawn frames when
+    they match; a lab file's captured motion beside it); their reports (None where
+    not drawn)."""
+    from .render.clip import output_times, render_motion
+    from .render.compare import render_motion_pair, render_side_by_side, render_with_comparison
+    from .video import probe_video
+
+    render = options.render.facing(captured)
+    if meta is not None and options.source_size:
+        w, h = clip_size(meta)
+        render = replace(render, width=w, height=h)
+    overlay = out / "track" / "overlay.mp4"
+    if not options.compare:
+        n_clip = len(output_times(edited, render.fps))
+        clip = with_progress(
+            progress,
+            "render",
+            n_clip,
+            render_motion,
+            edited,
+            out / "clip.mp4",
+            options=render,
+            ghost=captured,
+        )
+        return clip, None
+    if meta is not None and _same_frames(edited, captured, render, probe_video(overlay)):
+        return with_progress(
+            progress,
+            "render",
+            captured.n_frames,
+            render_with_comparison,
+            edited,
+            out / "clip.mp4",
+            overlay,
+            out / "compare.mp4",
+            options=render,
+            ghost=captured,
+        )
+    n_clip = len(output_times(edited, render.fps))
+    clip = with_progress(
+        progress,
+        "render",
+        n_clip,
+        render_motion,
+        edited,
+        out / "clip.mp4",
+        options=render,
+        ghost=captured,
+    )
+    if meta is None:  # no source video: the captured motion | the corrected
+        compare = with_progress(
+            progress,
+            "compare",
+            captured.n_frames,
+            render_motion_pair,
+            captured,
+            edited,
+            out / "compare.mp4",
+            right_time_s=source_times(edited, captured),
+            options=render,
+        )
+    else:
+        compare = with_progress(
+            progress,
+            "compare",
+            captured.n_frames,
+            render_side_by_side,
+            overlay,
+            edited,
+            out / "compare.mp4",
+            time_s=source_times(edited, captured),
+            options=render,
+            ghost=captured,
+            ghost_time_s=captured.time_s,
+        )
+    return clip, compare
