@@ -28,15 +28,17 @@ from scipy import ndimage
 from .atomic import write_text_atomic
 from .film_variation import FilmLook
 from .markers_io import FILLED, MEASURED, MarkerTable, write_markers
-from .motion import Motion, forward_kinematics
+from .motion import Motion, forward_kinematics, inverse_kinematics
 from .motion_io import write_motion
 from .phases import belt_speed_mps
 from .render.clip import resample_motion_arrays, treads_of
 from .render.renderer import MODE_SOFT, Backdrop, Renderer
 from .render.scene import FigureStyle, figure_rows, head_top, marker_layer
 from .render.view import View, framing_views
-from .skeleton import MARKERS, SEGMENT_POINTS
+from .skeleton import MARKER_PLACEMENT, MARKERS, SEGMENT_POINTS
 from .video import VideoWriter
+
+MAX_OFFSET_M = 0.05  # a disc stuck this far off its point, at most
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,8 @@ class FilmOptions:
     seed: int = 0
     lens_k1: float = 0.0  # radial distortion (OpenCV k1; focal length = image width)
     roll_deg: float = 0.0  # the camera turned about its axis (the floor tilts in the image)
+    # discs stuck off their points: (marker, along_m, across_m) in its segment's frame
+    marker_offsets_m: tuple = ()
 
     def __post_init__(self) -> None:
         if self.direction not in ("ltr", "rtl"):
@@ -73,6 +77,11 @@ class FilmOptions:
             raise ValueError(f"lens_k1 must lie in [-0.3, 0.3], got {self.lens_k1}")
         if not abs(self.roll_deg) <= 20:
             raise ValueError(f"roll_deg must lie in [-20, 20], got {self.roll_deg}")
+        for name, *off in self.marker_offsets_m:
+            if name not in MARKERS or not all(abs(float(x)) <= MAX_OFFSET_M for x in off):
+                raise ValueError(
+                    f"marker offsets: a marker name and two offsets within {MAX_OFFSET_M} m"
+                )
 
     def lens(self) -> dict | None:
         """The lens as a calibration file gives it (``camera_matrix``, ``dist_coeffs``),
@@ -203,6 +212,20 @@ def prepare_motion(motion: Motion, walk: str) -> Motion:
     return motion.with_(hip_xy_m=hip, source=source)
 
 
+def placed_discs(points: dict[str, np.ndarray], offsets_m) -> dict[str, np.ndarray]:
+    """The marker discs' centres, name -> ``(..., 2)`` m: each marker's point moved by
+    its ``(name, along_m, across_m)`` of ``offsets_m`` in the frame of the segment it
+    sits on (``MARKER_PLACEMENT``; along: proximal to distal, across: a quarter turn
+    counter-clockwise), as markers stuck a little off the joint."""
+    out = {m: points[m] for m in MARKERS}
+    for name, along_m, across_m in offsets_m:
+        p0, p1 = (points[k] for k in SEGMENT_POINTS[MARKER_PLACEMENT[name][0]])
+        d = (p1 - p0) / np.linalg.norm(p1 - p0, axis=-1, keepdims=True)
+        normal = np.stack([-d[..., 1], d[..., 0]], axis=-1)
+        out[name] = points[name] + float(along_m) * d + float(across_m) * normal
+    return out
+
+
 def mirror_points(points: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: v * np.array([-1.0, 1.0]) for k, v in points.items()}
 
@@ -310,12 +333,17 @@ def film_motion(
                 acc = np.zeros((options.height, options.width, 3), np.float32)
                 sub_h, sub_a = resample_motion_arrays(motion, t + offsets)
                 sub_pts = forward_kinematics(sub_a, sub_h, sk)
+                sub_discs = placed_discs(sub_pts, options.marker_offsets_m)
                 if mirrored:
-                    sub_pts = mirror_points(sub_pts)
+                    sub_pts, sub_discs = mirror_points(sub_pts), mirror_points(sub_discs)
                 for j in range(len(offsets)):
                     frame = {k: v[j] for k, v in sub_pts.items()}
+                    discs = {k: v[j] for k, v in sub_discs.items()}
                     rows = np.asarray(
-                        figure_rows(frame, sk, near_side=near_side, style=style), "f4"
+                        figure_rows(
+                            frame, sk, near_side=near_side, style=style, marker_points=discs
+                        ),
+                        "f4",
                     )
                     sub = renderer.render(
                         view, rows, ground_y_m=motion.ground_height_m, treads=treads
@@ -327,8 +355,8 @@ def film_motion(
                     acc += sub
                     if j == len(offsets) // 2:
                         mid_rows = rows
-                        mid = frame
-                sub_uv = view.to_px(np.stack([sub_pts[m] for m in MARKERS], 1))
+                        mid = discs
+                sub_uv = view.to_px(np.stack([sub_discs[m] for m in MARKERS], 1))
                 uv[i] = camera_px(sub_uv, options).mean(0)
                 for k, m in enumerate(MARKERS):
                     visible[i, k] = disc_visibility(
@@ -350,8 +378,13 @@ def _write_truth(
     video_path, motion: Motion, times, hip, ang, uv, visible, view: View, options: FilmOptions
 ) -> dict:
     stem = Path(video_path).with_suffix("")
-    world = forward_kinematics(ang, hip, motion.skeleton)
+    world = placed_discs(forward_kinematics(ang, hip, motion.skeleton), options.marker_offsets_m)
     xy = np.stack([world[m] for m in MARKERS], 1)
+    skeleton = motion.skeleton
+    if options.marker_offsets_m:
+        # discs off their points: the truth is the motion they show (what a perfect
+        # tracker reports), not the joints' (its difference is the markers' placement)
+        hip, ang, skeleton = inverse_kinematics(world)
     status = np.where(visible >= 0.5, MEASURED, FILLED).astype(np.int8)
     write_markers(
         f"{stem}_truth.csv",
@@ -368,6 +401,7 @@ def _write_truth(
         time_s=times - times[0],
         hip_xy_m=hip,
         angles_rad=ang,
+        skeleton=skeleton,
         contact=_resample_nearest(motion.contact, motion.time_s, times),
         phase=_resample_nearest(motion.phase, motion.time_s, times),
         source={**motion.source, "filmed_as": Path(video_path).name},

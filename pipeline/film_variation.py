@@ -2,12 +2,13 @@
 
 :func:`random_film` draws, from one seed, a film's settings (:class:`FilmOptions`:
 size, frame rate, shutter and its sub-frame copies, noise, compression, disc size,
-direction, treadmill or overground, lens distortion, camera roll) and its :class:`FilmLook` (each marker colour's
+direction, treadmill or overground, lens distortion, camera roll, each disc's offset
+from its point) and its :class:`FilmLook` (each marker colour's
 rendering: hue offset, saturation, white balance; vignetting; clothing colours;
-background objects in the marker colours), and the subject (body proportions,
-walking speed). Our own camera otherwise renders discs in exactly the tracker's
-default colours; the stress suite (``benchmarks/track_stress.py``) films clips drawn
-here.
+background objects in the marker colours), and the subject (body proportions, the
+ankle's height above the sole, walking speed). Our own camera otherwise renders discs
+in exactly the tracker's default colours; the stress suite
+(``benchmarks/track_stress.py``) films clips drawn here.
 """
 
 from __future__ import annotations
@@ -18,12 +19,15 @@ import cv2
 import numpy as np
 
 from .motion import Motion
-from .skeleton import MARKER_COLOURS_RGB, SEGMENTS
+from .skeleton import MARKER_COLOURS_RGB, MARKERS, SEGMENTS
 
 SIZES = ((640, 360), (960, 540), (1280, 720))
 FRAME_RATES = (25.0, 30.0, 50.0, 60.0, 100.0, 120.0)
 LENS_K1_MAX = 0.1  # radial distortion, both signs (barrel and pincushion)
 ROLL_MAX_DEG = 4.0  # the camera set up not quite level
+ALONG_MAX_M = 0.02  # a disc stuck off its joint along its segment ...
+ACROSS_MAX_M = 0.015  # ... and across it
+ANKLE_HEIGHT_SPREAD = 0.25  # the ankle's height above the sole, +- this fraction
 
 
 @dataclass(frozen=True)
@@ -167,6 +171,22 @@ def random_film(seed: int, motion: Motion):
     # drawn last, so that a seed's other draws stay as they were before lenses
     options = replace(options, lens_k1=float(rng.uniform(-LENS_K1_MAX, LENS_K1_MAX)))
     options = replace(options, roll_deg=float(rng.uniform(-ROLL_MAX_DEG, ROLL_MAX_DEG)))
+    # then each disc stuck a little off its point, and the ankle's height above the sole
+    offsets = tuple(
+        (
+            name,
+            float(rng.uniform(-ALONG_MAX_M, ALONG_MAX_M)),
+            float(rng.uniform(-ACROSS_MAX_M, ACROSS_MAX_M)),
+        )
+        for name in MARKERS
+    )
+    options = replace(options, marker_offsets_m=offsets)
+    along, height = subject.skeleton.ankle_in_foot_m
+    spread = float(rng.uniform(1 - ANKLE_HEIGHT_SPREAD, 1 + ANKLE_HEIGHT_SPREAD))
+    skeleton = type(subject.skeleton)(subject.skeleton.segment_lengths_m, (along, height * spread))
+    # the hip rises or sinks with the ankle, so the feet keep to the floor
+    lift = np.array([0.0, skeleton.leg_length_m - subject.skeleton.leg_length_m])
+    subject = subject.with_(skeleton=skeleton, hip_xy_m=subject.hip_xy_m + lift)
     return options, look, subject
 
 

@@ -145,3 +145,36 @@ def test_film_lens_distortion_matches_its_truth(tmp_path):
     m, t = read_motion(tmp_path / "t" / "motion.csv"), read_motion(tmp_path / "lens_motion.csv")
     d = np.degrees(np.angle(np.exp(1j * (m.angles_rad - t.angles_rad))))
     assert np.sqrt(np.mean(d**2, axis=0)).max() <= 1.0
+
+
+def test_film_discs_off_their_points(tmp_path):
+    """Discs stuck off their joints (the knee 3 cm across the thigh, the ankle 2 cm up
+    the shank): the truth's pixels are the discs' (tracked within 0.5 px RMS), the
+    knee's truth lies 3 cm from the joint's, and the truth motion is the one the discs
+    show (its shank angle off the joints' by the offsets' turn, the tracker's angles
+    within 1 deg RMS of it)."""
+    from pipeline.film import FilmOptions, film_motion
+    from pipeline.markers_io import MEASURED, read_markers
+    from pipeline.motion import forward_kinematics
+    from pipeline.motion_io import read_motion
+    from pipeline.track import track
+
+    gait = read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 60)
+    offsets = (("knee_l", 0.0, 0.03), ("ankle_l", -0.02, 0.0))
+    video = tmp_path / "off.mp4"
+    options = FilmOptions(width=640, height=360, marker_offsets_m=offsets)
+    info = film_motion(gait, video, options=options)
+    truth = read_markers(tmp_path / "off_truth.csv")
+    walked = forward_kinematics(gait.angles_rad, gait.hip_xy_m, gait.skeleton)
+    knee = truth.xy_m[:, truth.names.index("knee_l")]
+    off = np.linalg.norm(knee - walked["knee_l"][: len(knee)], axis=-1)
+    assert np.allclose(off, 0.03, atol=1e-6)  # the truth file holds micrometres
+    result = track(video, px_per_m=info["px_per_m"])
+    ok = (truth.status == MEASURED) & (result.markers.status == MEASURED)
+    err = np.linalg.norm(result.markers.uv_px - truth.uv_px, axis=-1)[ok]
+    assert np.sqrt(np.mean(err**2)) <= 0.5
+    shown = read_motion(tmp_path / "off_motion.csv")
+    turn = np.degrees(np.abs(shown.angle("shank_l") - gait.angle("shank_l")[: shown.n_frames]))
+    assert turn.min() > 1.5  # the knee across the thigh turns the shank's disc line 1.9-4 deg
+    d = np.degrees(np.angle(np.exp(1j * (result.motion.angles_rad - shown.angles_rad))))
+    assert np.sqrt(np.mean(d**2, axis=0)).max() <= 1.0

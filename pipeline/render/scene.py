@@ -53,6 +53,7 @@ def figure_rows(
     near_side: str = "r",
     style: FigureStyle = FigureStyle(),
     depth_bias: float = 0.0,
+    marker_points: dict[str, np.ndarray] | None = None,
 ) -> list[list[float]]:
     """Capsule rows for one frame of the figure.
 
@@ -62,6 +63,8 @@ def figure_rows(
         One frame of :func:`forward_kinematics`.
     near_side : ``"l"`` or ``"r"``
         The leg nearer the camera (drawn in front of the trunk; the other behind).
+    marker_points : dict name -> (2,) float, m
+        Where the marker discs are drawn (default: at ``points``).
     """
     h = skeleton.height_m
     a = style.alpha
@@ -128,7 +131,11 @@ def figure_rows(
     if style.marker_diameter_frac > 0:
         rows.extend(
             marker_rows(
-                points, skeleton, near_side=near_side, style=style, colours=style.marker_colours
+                marker_points or points,
+                skeleton,
+                near_side=near_side,
+                style=style,
+                colours=style.marker_colours,
             )
         )
     return rows
