@@ -7,7 +7,9 @@ Controls are rows ``[kind, A, k, t_c, w]`` per DOF:
   the pause ``[t_1, t_1 + w)`` (``w = row[4]``), ``-A`` after it (``w = 0``: bang-bang
   switching at ``t_1``);
 * ``KIND_SLOPE`` (bang-slope-bang): ``u = clip(c + s t, -A, A)`` with ``c = row[3]``,
-  ``s = row[2]``: a ramp of slope ``s`` clipped at the levels ``+-A``.
+  ``s = row[2]``: a ramp of slope ``s`` clipped at the levels ``+-A``;
+* ``KIND_EXTREMAL`` (extremal controls): ``[kind, u_max, lam_q(0), lam_v(0), 0]``, a
+  control fed back from costates; integrated by :mod:`synth.costate`, not here.
 
 Every switch of every DOF is a step boundary, so each RK4 step sees a smooth control
 (RK4 is then exact for the double integrator). Steps are at most ``T / n_steps``.
@@ -35,7 +37,7 @@ from .program import (
     Program,
 )
 
-KIND_PULSE, KIND_SLOPE = 0.0, 1.0
+KIND_PULSE, KIND_SLOPE, KIND_EXTREMAL = 0.0, 1.0, 2.0
 MAX_SPEED_RADPS = 1e6  # a velocity past this (or not finite): the model has diverged
 _STACK = 64
 

@@ -12,7 +12,9 @@ control functions* with few parameters, learned by repeated forward simulation:
    ``q_dot(T) = vf`` (a safeguarded Newton step on the paired system, all DOFs
    together, so they finish together); bang-pause-bang chooses the pause length
    that minimises the cost, bang-slope-bang uses the slope (the double
-   integrator's optimum, a saturated ramp, is in that family).
+   integrator's optimum, a saturated ramp, is in that family); ``extremal`` learns the
+   two initial costates per DOF of the energy optimum's own shape
+   (:mod:`synth.extremal`) and ``auto`` keeps the least-cost family that converges.
 """
 
 from __future__ import annotations
@@ -23,12 +25,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .integrate import KIND_PULSE, KIND_SLOPE
+from .costate import extremal_path
+from .integrate import KIND_EXTREMAL, KIND_PULSE, KIND_SLOPE
 from .model import ReducedModel
 from .shooting import ShootingError, bisect, check_monotonic, expand_bracket, newton
 from .simulate import Simulator, control_values
 
 FAMILIES = ("bang-bang", "bang-pause-bang", "bang-slope-bang")
+CONTROLS = (*FAMILIES, "extremal", "auto")  # what fixed_time / solve_energy_optimal take
 MIN_MOVEMENT_S = 0.01  # the time scale of the shortest movement searched for
 COSTS = ("u2", "work")  # sum of int u^2 dt, or of int |u q_dot| dt
 
@@ -98,6 +102,8 @@ class Solution:
     def sample(self, n: int = 201) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``t (n,)``, ``q (n, n_dof)``, ``q_dot (n, n_dof)``, ``u (n, n_dof)``."""
         mv = self.movement
+        if np.any(self.controls[:, 0] == KIND_EXTREMAL):
+            return self._sample_groups(n)
         sim = Simulator(mv.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
         t = np.linspace(0.0, self.T_s, n)
         states = sim.path(self.controls, self.T_s, t)
@@ -105,11 +111,41 @@ class Solution:
         u = np.array([control_values(self.controls, ti) for ti in t])
         return t, states[:, :k], states[:, k : 2 * k], u
 
+    def _sample_groups(self, n: int):
+        """Each coupling group with its own integrator (extremal rows: the costates')."""
+        mv = self.movement
+        k = mv.model.n_dof
+        t = np.linspace(0.0, self.T_s, n)
+        q, v, u = np.zeros((n, k)), np.zeros((n, k)), np.zeros((n, k))
+        groups = mv.model.coupling_groups()
+        for index in groups:
+            idx = list(index)
+            model = mv.model if len(groups) == 1 else mv.model.subset(index)
+            q0, v0, rows = mv.column("q0")[idx], mv.column("v0")[idx], self.controls[idx]
+            if rows[0, 0] == KIND_EXTREMAL:
+                q[:, idx], v[:, idx], u[:, idx] = extremal_path(
+                    model, q0, v0, rows, self.T_s, n, n_steps=mv.n_steps
+                )
+                continue
+            states = Simulator(model, q0, v0, n_steps=mv.n_steps).path(rows, self.T_s, t)
+            q[:, idx], v[:, idx] = states[:, : len(idx)], states[:, len(idx) : 2 * len(idx)]
+            u[:, idx] = np.array([control_values(rows, ti) for ti in t])
+        return t, q, v, u
+
     def params(self) -> dict[str, dict]:
         """The learned parameters per DOF, in words."""
         out = {}
-        for name, row in zip(self.movement.model.dofs, self.controls, strict=True):
-            if row[0] == KIND_PULSE:
+        families = self.extra.get("families", {})
+        model = self.movement.model
+        for name, row, gain in zip(model.dofs, self.controls, model.gains, strict=True):
+            if row[0] == KIND_EXTREMAL:
+                p = {
+                    "u_max": float(row[1]),
+                    "costate_q0": float(row[2]),
+                    "costate_v0": float(row[3]),
+                    "u_start": float(np.clip(-0.5 * gain * row[3], -row[1], row[1])),
+                }
+            elif row[0] == KIND_PULSE:
                 a, b = row[3], row[3] + row[4]
                 p = {
                     "magnitude": float(row[1]),
@@ -135,7 +171,7 @@ class Solution:
                     "u_end": ends[1],
                     "switch_times_s": clip_times,
                 }
-            out[name] = {"family": self.family, **p}
+            out[name] = {"family": families.get(name, self.family), **p}
         return out
 
 
@@ -292,29 +328,39 @@ def fixed_time(
     cost: str = "u2",
     pause_ratio: float | None = None,
 ) -> Solution:
-    """Energy-efficient controls of ``family`` reaching every goal at time ``T``.
+    """Energy-efficient controls of ``family`` (one of :data:`CONTROLS`) reaching every
+    goal at time ``T``.
 
     DOFs that no ``f`` term links are learned separately (the cost is a sum, so the
-    parts' optima make the whole's); see :func:`_fixed_time_group`.
+    parts' optima make the whole's); see :func:`_fixed_time_group` and, for
+    ``extremal`` and ``auto``, :mod:`synth.extremal`. With ``auto`` each group keeps
+    its own least-cost family (``extra["families"]`` per DOF when they differ).
     """
+    solve_group = _group_solver(family, cost, pause_ratio)
     groups = mv.model.coupling_groups()
     if len(groups) == 1:
-        return _fixed_time_group(mv, T, family=family, cost=cost, pause_ratio=pause_ratio)
+        return solve_group(mv, T)
     t0 = time.perf_counter()
     parts = []
     for index in groups:
         sub = Movement(mv.model.subset(index), tuple(mv.goals[i] for i in index), mv.n_steps)
-        parts.append(
-            (index, _fixed_time_group(sub, T, family=family, cost=cost, pause_ratio=pause_ratio))
-        )
+        parts.append((index, solve_group(sub, T)))
     rows = np.zeros((mv.model.n_dof, 5))
     for index, sol in parts:
         rows[list(index)] = sol.controls
     extra = {}
-    if family == "bang-pause-bang":
+    if any("pause_ratio" in sol.extra for _, sol in parts):
         extra["pause_ratio"] = {
-            mv.model.dofs[i]: sol.extra["pause_ratio"] for index, sol in parts for i in index
+            mv.model.dofs[i]: sol.extra["pause_ratio"]
+            for index, sol in parts
+            if "pause_ratio" in sol.extra
+            for i in index
         }
+    if family == "auto":
+        chosen = {mv.model.dofs[i]: sol.family for index, sol in parts for i in index}
+        extra["families"] = chosen
+        kinds = set(chosen.values())
+        family = kinds.pop() if len(kinds) == 1 else "auto"
     return Solution(
         movement=mv,
         family=family,
@@ -328,6 +374,25 @@ def fixed_time(
         evaluations=sum(s.evaluations for _, s in parts),
         extra=extra,
     )
+
+
+def _group_solver(family: str, cost: str, pause_ratio: float | None):
+    """``(movement, T) -> Solution`` for one coupling group learned with ``family``."""
+    if family not in CONTROLS:
+        raise ValueError(f"control must be one of {', '.join(CONTROLS)}")
+    if family in ("extremal", "auto"):
+        from .extremal import auto_group, learned_extremal  # they build on this module
+
+        if family == "auto":
+            return lambda mv, T: auto_group(mv, T, cost=cost)
+        if cost != "u2":
+            raise ValueError("extremal controls minimise int u^2 dt (cost 'u2')")
+        return learned_extremal
+
+    def solve(mv: Movement, T: float) -> Solution:
+        return _fixed_time_group(mv, T, family=family, cost=cost, pause_ratio=pause_ratio)
+
+    return solve
 
 
 def _fixed_time_group(

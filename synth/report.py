@@ -20,6 +20,7 @@ def solution_document(sol: Solution, *, samples: int = 101) -> dict:
         "T_min_s": sol.T_min_s,
         "simulations": sol.evaluations,
         **({"pause_ratio": sol.extra["pause_ratio"]} if "pause_ratio" in sol.extra else {}),
+        **({"candidates": sol.extra["candidates"]} if "candidates" in sol.extra else {}),
         "dofs": {
             name: {
                 "params": params[name],

@@ -10,7 +10,8 @@ from pathlib import Path
 from pipeline.terms import TermError, parse_term
 from pipeline.tomlio import read_toml
 
-from .learner import COSTS, FAMILIES, DofGoal, Movement
+from .derivative import jacobian_program
+from .learner import CONTROLS, COSTS, FAMILIES, DofGoal, Movement
 from .model import ReducedModel, model_from_json
 
 _DOF_KEYS = {"q0", "qf", "v0", "vf", "u_max", "du_max", "f"}
@@ -54,11 +55,19 @@ def read_spec(path: str | os.PathLike) -> SolveSpec:
     if objective not in ("energy", "time"):
         raise SpecError(f"objective must be 'energy' or 'time', got {objective!r}")
     control = doc.get("control", "bang-slope-bang" if objective == "energy" else "bang-bang")
-    if control not in FAMILIES:
-        raise SpecError(f"control must be one of {', '.join(FAMILIES)}, got {control!r}")
+    # the time objective synchronises DOFs with a test-control family; extremal
+    # controls are energy extremals, learned at a prescribed time
+    allowed = CONTROLS if objective == "energy" else FAMILIES
+    if control not in allowed:
+        raise SpecError(
+            f"control must be one of {', '.join(allowed)} for objective = {objective!r}, "
+            f"got {control!r}"
+        )
     cost = doc.get("cost", "u2")
     if cost not in COSTS:
         raise SpecError(f"cost must be one of {', '.join(COSTS)}, got {cost!r}")
+    if control == "extremal" and cost != "u2":
+        raise SpecError("control = 'extremal' minimises int u^2 dt: cost must be 'u2'")
     T = _number(doc, "T_s", "spec", default=math.nan)
     if objective == "energy":
         if not T > 0:
@@ -83,8 +92,10 @@ def read_spec(path: str | os.PathLike) -> SolveSpec:
         du_max = table.get("du_max")
         if du_max is not None:
             du_max = _number(table, "du_max", where)
-            if control != "bang-slope-bang":
-                raise SpecError(f"{where}.du_max: a slope bound needs control = 'bang-slope-bang'")
+            if control not in ("bang-slope-bang", "auto"):
+                raise SpecError(
+                    f"{where}.du_max: a slope bound needs control = 'bang-slope-bang' or 'auto'"
+                )
         if u_max <= 0 or (du_max is not None and du_max <= 0):
             raise SpecError(f"{where}: u_max and du_max must be positive")
         goals.append(
@@ -115,6 +126,11 @@ def read_spec(path: str | os.PathLike) -> SolveSpec:
         raise SpecError(str(exc)) from None
     except ValueError as exc:  # model_from_json: a bad model.json (read_model's refusals)
         raise SpecError(f"model: {exc}") from None
+    if control == "extremal":
+        try:
+            jacobian_program(model.f_terms, model.dofs)
+        except ValueError as exc:
+            raise SpecError(f"control = 'extremal': {exc}") from None
     return SolveSpec(
         movement=Movement(model, tuple(goals), n_steps=n_steps),
         objective=objective,

@@ -1,0 +1,175 @@
+"""Compiled (numba) RK4 of the state and costates of the energy-optimal movement.
+
+For ``min sum_i int u_i^2 dt`` under ``q_ddot = g u + a(q, q_dot)`` (``a = -f``,
+``|u_i| <= u_max_i``) Pontryagin's principle gives, with the Hamiltonian
+``H = |u|^2 + lam_q . q_dot + lam_v . (g u + a)``:
+
+* the control ``u_i = clip(-g_i lam_v_i / 2, -u_max_i, u_max_i)`` (``H`` is convex in u);
+* the costates ``lam_q_dot_j = -sum_i lam_v_i da_i/dq_j`` and
+  ``lam_v_dot_j = -lam_q_j - sum_i lam_v_i da_i/dq_dot_j``, the partial derivatives
+  exact (:mod:`synth.derivative`), coupling the DOFs through ``da_i/dq_j``.
+
+State per DOF: ``q, q_dot, lam_q, lam_v`` and the running integrals ``u^2``, ``|u q_dot|``
+(layout ``[q (n), q_dot (n), lam_q (n), lam_v (n), int u^2 (n), int |u q_dot| (n)]``).
+A candidate is the initial costates ``[lam_q (n), lam_v (n)]``; steps are ``T / n_steps``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .derivative import JacobianProgram, jacobian_program
+from .integrate import _STACK, _run
+from .model import ReducedModel
+
+
+@njit(cache=True, inline="always")
+def _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, dy):
+    for i in range(n):
+        u = -0.5 * gain[i] * y[3 * n + i]
+        u = min(max(u, -u_max[i]), u_max[i])
+        x[i] = y[i]
+        x[n + i] = y[n + i]
+        x[2 * n + i] = u
+    for i in range(n):
+        u = x[2 * n + i]
+        v = y[n + i]
+        dy[i] = v
+        dy[n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
+        dy[2 * n + i] = 0.0
+        dy[3 * n + i] = -y[2 * n + i]
+        dy[4 * n + i] = u * u
+        dy[5 * n + i] = abs(u * v)
+    # -lam_v . da/dx: positions into lam_q_dot, velocities into lam_v_dot
+    for e in range(pairs.shape[0]):
+        i, j = pairs[e, 0], pairs[e, 1]
+        dy[2 * n + j] -= y[3 * n + i] * _run(dops, dargs, dstarts[e], dstarts[e + 1], x, stack)
+
+
+@njit(cache=True)
+def _integrate(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps):
+    """RK4 from ``y`` (overwritten) over ``[0, t_end]``; returns the states at the nodes."""
+    n = gain.shape[0]
+    m = y.shape[0]
+    x = np.zeros(3 * n)
+    stack = np.zeros(_STACK)
+    k1, k2, k3, k4, tmp = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
+    nodes = np.zeros((n_steps + 1, m))
+    nodes[0] = y
+    h = t_end / n_steps
+    for s in range(n_steps):
+        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, k1)
+        for j in range(m):
+            tmp[j] = y[j] + 0.5 * h * k1[j]
+        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k2)
+        for j in range(m):
+            tmp[j] = y[j] + 0.5 * h * k2[j]
+        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k3)
+        for j in range(m):
+            tmp[j] = y[j] + h * k3[j]
+        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k4)
+        for j in range(m):
+            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        nodes[s + 1] = y
+    return nodes
+
+
+@njit(cache=True)
+def final_states(
+    ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, q0, v0, lam0, t_end, n_steps
+):
+    """Final ``[q, q_dot, lam_q, lam_v, int u^2, int |u q_dot|]`` per candidate, ``(m, 6 n)``."""
+    cands, n = lam0.shape[0], q0.shape[0]
+    res = np.zeros((cands, 6 * n))
+    y = np.zeros(6 * n)
+    for c in range(cands):
+        y[:] = 0.0
+        y[:n] = q0
+        y[n : 2 * n] = v0
+        y[2 * n : 4 * n] = lam0[c]
+        nodes = _integrate(
+            ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps
+        )
+        res[c] = nodes[n_steps]
+    return res
+
+
+class CostateSimulator:
+    """Forward simulation of state and costates for ``model`` from ``(q0, v0)``.
+
+    ``u_max : (n_dof,)`` bounds the controls; ``n_steps`` RK4 steps span the movement.
+    """
+
+    def __init__(
+        self,
+        model: ReducedModel,
+        q0: np.ndarray,
+        v0: np.ndarray,
+        u_max: np.ndarray,
+        *,
+        n_steps: int = 200,
+        jacobian: JacobianProgram | None = None,
+    ) -> None:
+        if not model.compiled:
+            raise ValueError("extremal controls need f in the term language (not a callable)")
+        jac = jacobian or jacobian_program(model.f_terms, model.dofs)
+        p, d = model.program, jac.program
+        self._args = (
+            p.ops,
+            p.args,
+            p.starts,
+            d.ops,
+            d.args,
+            d.starts,
+            jac.pairs,
+            np.ascontiguousarray(model.gains, np.float64),
+            np.ascontiguousarray(u_max, np.float64),
+        )
+        self.jacobian = jac
+        self.q0 = np.ascontiguousarray(q0, dtype=float)
+        self.v0 = np.ascontiguousarray(v0, dtype=float)
+        self.n = model.n_dof
+        self.n_steps = int(n_steps)
+        self.evaluations = 0
+
+    def final(self, lam0: np.ndarray, t_end: float) -> np.ndarray:
+        """Final states of every candidate ``lam0 : (m, 2 n)``: ``(m, 6 n)``."""
+        lam0 = np.ascontiguousarray(lam0, dtype=float)
+        self.evaluations += lam0.shape[0]
+        return final_states(*self._args, self.q0, self.v0, lam0, float(t_end), self.n_steps)
+
+    def nodes(self, lam0: np.ndarray, t_end: float) -> np.ndarray:
+        """States at the ``n_steps + 1`` RK4 nodes of ``[0, t_end]``, ``(n_steps + 1, 6 n)``."""
+        n = self.n
+        y = np.zeros(6 * n)
+        y[:n], y[n : 2 * n], y[2 * n : 4 * n] = self.q0, self.v0, lam0
+        return _integrate(*self._args, y, float(t_end), self.n_steps)
+
+    def controls(self, states: np.ndarray) -> np.ndarray:
+        """The extremal control ``(m, n)`` of states ``(m, 6 n)``."""
+        n = self.n
+        gain, u_max = self._args[7], self._args[8]
+        return np.clip(-0.5 * gain * states[:, 3 * n : 4 * n], -u_max, u_max)
+
+
+def extremal_path(
+    model: ReducedModel,
+    q0: np.ndarray,
+    v0: np.ndarray,
+    rows: np.ndarray,
+    t_end: float,
+    n: int,
+    *,
+    n_steps: int = 200,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``q, q_dot, u`` ``(n, n_dof)`` at ``n`` even times over ``[0, t_end]`` of extremal rows.
+
+    ``rows : (n_dof, 5)`` hold ``[kind, u_max, lam_q(0), lam_v(0), 0]``; the RK4 takes
+    at least ``n_steps`` steps, a whole number between samples.
+    """
+    per = max(1, -(-n_steps // max(n - 1, 1)))
+    sim = CostateSimulator(model, q0, v0, rows[:, 1], n_steps=per * max(n - 1, 1))
+    states = sim.nodes(np.concatenate([rows[:, 2], rows[:, 3]]), t_end)[::per][:n]
+    k = model.n_dof
+    return states[:, :k], states[:, k : 2 * k], sim.controls(states)
