@@ -1,17 +1,29 @@
 """Learning control vs direct collocation (CasADi + IPOPT), the same problems, same run.
 
 Energy-optimal point-to-point movements (``sum int u^2 dt`` at a prescribed time,
-``|u| <= u_max``): a double integrator, a gravity pendulum, a coupled 3-DOF chain, and
-a 7-DOF swing phase (trunk, both legs) with Winter's anthropometric gravity terms and
-boundary states taken from the walk_clean sample's right swing. The learner uses
-bang-slope-bang test controls; the baseline is trapezoidal collocation with 50
-intervals solved by IPOPT: "colloc ms" times the solve alone (NLP built once, warm),
-"colloc+build ms" building the NLP for the movement and solving it once.
+``|u| <= u_max``), a suite drawn by seed (issue 17):
 
-Prints per problem: median solve times, both energies and their ratio, the final-state
-errors (the collocation's control re-simulated with the same RK4 integrator).
+* gravity pendulums ``q_ddot = u - (g/l) cos q - c q_dot``: strokes 0.2-1.2 rad up or
+  down from starts between hanging and horizontal, ``g/l`` 5-30 1/s^2, drag ``c`` 0-2
+  1/s, ``u_max`` 1.5-3 times the largest gravity torque, ``T`` 1.1-3 x ``T_min``;
+* coupled 2- and 3-DOF chains (gravity, ``sin(q_i - q_j) q_dot_j^2`` coupling, drag);
+* the 7-DOF swing (trunk and both legs, Winter's gravity terms, the walk_clean sample's
+  right swing), and the pendulum of issue 17 (``q_ddot = u - 15 cos q``, up 0.6 rad from
+  hanging in 1 s, ``|u| <= 40``).
 
-    .venv/bin/python benchmarks/learner.py [--repeats 9]
+The learner runs ``control="auto"`` (bang-slope-bang and the extremal, the lesser
+energy). The baseline is trapezoidal collocation (states and controls at ``N + 1``
+nodes, the cost by the trapezoid rule) solved by IPOPT: "ipopt ms" times the solve on
+the pre-built NLP from straight-line states, "warm ms" from the learner's solution,
+"build ms" building the NLP and solving it once. Energies: the learner's is the RK4
+integral of its own control; "E fine" re-integrates the learned control with 8 x the
+steps. Errors: the learner's final state under its integrator and under the 8 x finer
+one; the collocation's control (piecewise linear) re-simulated by RK4, 16 steps per
+interval. A second table checks time-optimal movements: the learner's ``T_min`` against
+minimum-time collocation (free ``T``, same scheme).
+
+    .venv/bin/python benchmarks/learner.py [--seed 17] [--pendulums 12] [--chains 3]
+        [--intervals 200] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -26,49 +38,74 @@ import numpy as np
 
 from pipeline.motion_io import read_motion
 from pipeline.skeleton import SEGMENTS
+from pipeline.terms import parse_term
 from synth.anthropometry import gravity_terms
-from synth.learner import DofGoal, Movement, solve_energy_optimal
+from synth.costate import CostateSimulator
+from synth.integrate import KIND_EXTREMAL
+from synth.learner import (
+    DofGoal,
+    Infeasible,
+    Movement,
+    Solution,
+    solve_energy_optimal,
+    solve_time_optimal,
+    time_optimal,
+)
 from synth.model import ReducedModel
+from synth.simulate import Simulator
 
 REPO = Path(__file__).resolve().parents[1]
 HANG = -math.pi / 2
+FINE = 8  # the re-integration's step refinement
 
 
-def problems() -> dict[str, tuple[Movement, float]]:
-    chain = ReducedModel.from_terms(
-        {
-            "a": [("cos(a)", 5.0), ("sin(a - b)*b_dot**2", 0.2), ("a_dot", 0.1)],
-            "b": [("cos(b)", 4.0), ("sin(b - a)*a_dot**2", 0.2), ("sin(b - c)*c_dot**2", 0.1)],
-            "c": [("cos(c)", 3.0), ("sin(c - b)*b_dot**2", 0.1)],
-        }
-    )
-    out = {
-        "double integrator": (
-            Movement(ReducedModel.from_terms({"x": "0"}), (DofGoal(0.0, 1.0, u_max=4.0),)),
-            1.5,
-        ),
-        "gravity pendulum": (
-            Movement(
-                ReducedModel.from_terms(
-                    {"thigh_r": [("cos(thigh_r)", 9.81), ("thigh_r_dot", 0.3)]}
-                ),
-                (DofGoal(HANG, HANG + 0.8, u_max=40.0),),
-            ),
-            0.8,
-        ),
-        "coupled 3-DOF chain": (
-            Movement(
-                chain,
-                tuple(
-                    DofGoal(HANG + a, HANG + b, u_max=40.0)
-                    for a, b in ((0.0, 0.5), (0.1, -0.4), (-0.2, 0.3))
-                ),
-            ),
-            0.6,
-        ),
-    }
-    out["7-DOF swing (anthropometric gravity)"] = swing_problem()
-    return out
+# -- the suite ---------------------------------------------------------------------------
+
+
+def _pendulum(rng: np.random.Generator) -> tuple[str, Movement, float]:
+    k = rng.uniform(5.0, 30.0)
+    drag = rng.uniform(0.0, 2.0)
+    while True:
+        q0 = rng.uniform(HANG, 0.0)
+        stroke = rng.uniform(0.2, 1.2) * rng.choice([-1.0, 1.0])
+        if HANG - 0.3 <= q0 + stroke <= 0.3:  # ends near the hanging..horizontal range
+            break
+    # enough torque to hold the pendulum anywhere on its way, with a drawn margin
+    hold = k * max(abs(math.cos(q)) for q in np.linspace(q0, q0 + stroke, 50))
+    u_max = rng.uniform(1.5, 3.0) * max(hold, 0.2 * k)
+    model = ReducedModel.from_terms({"x": [("cos(x)", k), ("x_dot", drag)]})
+    mv = Movement(model, (DofGoal(q0, q0 + stroke, u_max=u_max),))
+    T_min = time_optimal(mv)[0]
+    stretch = rng.uniform(1.1, 3.0)
+    name = f"pendulum k={k:.1f} c={drag:.2f} q0={q0:+.2f} d={stroke:+.2f} {stretch:.2f}Tmin"
+    return name, mv, stretch * T_min
+
+
+def _chain(rng: np.random.Generator, k: int) -> tuple[str, Movement, float]:
+    names = "abc"[:k]
+    while True:
+        grav = rng.uniform(3.0, 15.0, k)
+        terms = {}
+        for i, a in enumerate(names):
+            t = [(f"cos({a})", grav[i]), (f"{a}_dot", rng.uniform(0.0, 1.0))]
+            for j in (i - 1, i + 1):
+                if 0 <= j < k:
+                    t.append((f"sin({a} - {names[j]})*{names[j]}_dot**2", rng.uniform(0.05, 0.3)))
+            terms[a] = t
+        model = ReducedModel.from_terms(terms)
+        q0 = rng.uniform(HANG - 0.2, HANG + 0.6, k)
+        stroke = rng.uniform(0.2, 0.8, k) * rng.choice([-1.0, 1.0], k)
+        goals = tuple(
+            DofGoal(q0[i], q0[i] + stroke[i], u_max=rng.uniform(1.5, 3.0) * grav[i])
+            for i in range(k)
+        )
+        mv = Movement(model, goals)
+        try:
+            T_min = time_optimal(mv)[0]
+        except Infeasible:
+            continue
+        stretch = rng.uniform(1.1, 3.0)
+        return f"{k}-DOF chain {stretch:.2f}Tmin", mv, stretch * T_min
 
 
 def swing_problem() -> tuple[Movement, float]:
@@ -92,35 +129,63 @@ def swing_problem() -> tuple[Movement, float]:
     return Movement(model, goals), float(motion.time_s[i1] - motion.time_s[i0])
 
 
-def collocation(mv: Movement, T: float, n_intervals: int = 50):
-    """Trapezoidal collocation NLP; returns ``solve() -> (energy, u_nodes (N+1, n))``."""
+def issue_pendulum() -> tuple[Movement, float]:
+    """Issue 17's pendulum: up 0.6 rad from hanging in 1 s against 15 cos q, |u| <= 40."""
+    model = ReducedModel.from_terms({"x": "15*cos(x)"})
+    return Movement(model, (DofGoal(HANG, HANG + 0.6, u_max=40.0),)), 1.0
+
+
+def suite(seed: int, *, pendulums: int = 12, chains: int = 3) -> list[tuple[str, Movement, float]]:
+    """The problems ``(name, movement, T)`` drawn by ``seed``."""
+    rng = np.random.default_rng(seed)
+    out = [("issue-17 pendulum", *issue_pendulum())]
+    out += [_pendulum(rng) for _ in range(pendulums)]
+    out += [_chain(rng, 2) for _ in range(chains)]
+    out += [_chain(rng, 3) for _ in range(chains)]
+    out.append(("7-DOF swing", *swing_problem()))
+    return out
+
+
+# -- the collocation baseline ------------------------------------------------------------
+
+
+def _accel(mv: Movement, q, v, u):
+    """``g u - f(q, q_dot)`` on CasADi symbols."""
     import casadi as ca
 
-    n = mv.model.n_dof
-    N = n_intervals
-    h = T / N
+    env = {}
+    for i, d in enumerate(mv.model.dofs):
+        env[d], env[f"{d}_dot"] = q[i], v[i]
+    rows = []
+    for i, terms in enumerate(mv.model.f_terms):
+        f = 0
+        for text, coef in terms:
+            f += coef * _casadi_term(text, env)
+        rows.append(mv.model.gains[i] * u[i] - f)
+    return ca.vertcat(*rows)
+
+
+def collocation(mv: Movement, T: float | None, n_intervals: int):
+    """Trapezoidal collocation NLP, built once.
+
+    ``T`` given: minimum energy at that time; ``None``: minimum time (``T`` a variable).
+    Returns ``solve(x0) -> (cost, T, u_nodes (N + 1, n), x, success)``; ``x0=None``
+    starts from straight lines.
+    """
+    import casadi as ca
+
+    n, N = mv.model.n_dof, n_intervals
     q = ca.SX.sym("q", n, N + 1)
     v = ca.SX.sym("v", n, N + 1)
     u = ca.SX.sym("u", n, N + 1)
-
-    def accel(qk, vk, uk):
-        env = {}
-        for i, d in enumerate(mv.model.dofs):
-            env[d], env[f"{d}_dot"] = qk[i], vk[i]
-        rows = []
-        for i, terms in enumerate(mv.model.f_terms):
-            f = 0
-            for text, coef in terms:
-                f += coef * _casadi_term(text, env)
-            rows.append(mv.model.gains[i] * uk[i] - f)
-        return ca.vertcat(*rows)
-
+    tf = ca.SX.sym("T") if T is None else T
+    h = tf / N
+    acc = [_accel(mv, q[:, k], v[:, k], u[:, k]) for k in range(N + 1)]
     g = []
     for k in range(N):
-        ak, ak1 = accel(q[:, k], v[:, k], u[:, k]), accel(q[:, k + 1], v[:, k + 1], u[:, k + 1])
         g += [
             q[:, k + 1] - q[:, k] - h / 2 * (v[:, k] + v[:, k + 1]),
-            v[:, k + 1] - v[:, k] - h / 2 * (ak + ak1),
+            v[:, k + 1] - v[:, k] - h / 2 * (acc[k] + acc[k + 1]),
         ]
     g += [
         q[:, 0] - mv.column("q0"),
@@ -128,34 +193,46 @@ def collocation(mv: Movement, T: float, n_intervals: int = 50):
         q[:, N] - mv.column("qf"),
         v[:, N] - mv.column("vf"),
     ]
-    w = ca.vertcat(ca.vec(q), ca.vec(v), ca.vec(u))
-    energy = sum(h / 2 * (u[:, k] ** 2 + u[:, k + 1] ** 2) for k in range(N))
-    energy = ca.sum1(energy)
+    w = ca.vertcat(ca.vec(q), ca.vec(v), ca.vec(u), *([] if T is not None else [tf]))
+    if T is None:
+        cost = tf
+    else:
+        cost = ca.sum1(sum(h / 2 * (u[:, k] ** 2 + u[:, k + 1] ** 2) for k in range(N)))
     solver = ca.nlpsol(
         "s",
         "ipopt",
-        {"x": w, "f": energy, "g": ca.vertcat(*g)},
-        {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes"},
+        {"x": w, "f": cost, "g": ca.vertcat(*g)},
+        {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.tol": 1e-10},
     )
     size = n * (N + 1)
     big = 1e6
     lbx = np.concatenate([-big * np.ones(2 * size), -np.repeat(mv.column("u_max"), N + 1)])
     ubx = -lbx
-    ubx[: 2 * size] = big
-    # initial guess: straight lines
+    if T is None:
+        lbx, ubx = np.append(lbx, 1e-3), np.append(ubx, big)
     s = np.linspace(0, 1, N + 1)
-    q_init = mv.column("q0")[:, None] + (mv.column("qf") - mv.column("q0"))[:, None] * s
-    v_init = np.repeat(((mv.column("qf") - mv.column("q0")) / T)[:, None], N + 1, axis=1)
-    x0 = np.concatenate([q_init.T.ravel(), v_init.T.ravel(), np.zeros(size)])
-    ng = int(ca.vertcat(*g).shape[0])
+    q_line = mv.column("q0")[:, None] + (mv.column("qf") - mv.column("q0"))[:, None] * s
+    T_line = T if T is not None else 1.0
+    v_line = np.repeat(((mv.column("qf") - mv.column("q0")) / T_line)[:, None], N + 1, axis=1)
+    line = np.concatenate([q_line.T.ravel(), v_line.T.ravel(), np.zeros(size)])
+    if T is None:
+        line = np.append(line, T_line)
 
-    def solve():
-        res = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.zeros(ng), ubg=np.zeros(ng))
+    def solve(x0=None):
+        res = solver(x0=line if x0 is None else x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0)
         x = np.asarray(res["x"]).ravel()
-        u_nodes = x[2 * size :].reshape(N + 1, n)
-        return float(res["f"]), u_nodes, solver.stats()["success"]
+        T_opt = float(x[-1]) if T is None else T
+        u_nodes = x[2 * size : 3 * size].reshape(N + 1, n)
+        return float(res["f"]), T_opt, u_nodes, x, bool(solver.stats()["success"])
 
     return solve
+
+
+def guess_from(sol: Solution, n_intervals: int) -> np.ndarray:
+    """Collocation variables from a learned solution (its samples at the nodes)."""
+    _, q, v, u = sol.sample(n_intervals + 1)
+    x = np.concatenate([q.ravel(), v.ravel(), u.ravel()])
+    return x if sol.objective == "energy" else np.append(x, sol.T_s)
 
 
 def _casadi_term(text, env):
@@ -163,8 +240,6 @@ def _casadi_term(text, env):
     import ast
 
     import casadi as ca
-
-    from pipeline.terms import parse_term
 
     funcs = {"sin": ca.sin, "cos": ca.cos, "abs": ca.fabs, "sign": ca.sign}
     ops = {
@@ -191,21 +266,28 @@ def _casadi_term(text, env):
     return ev(parse_term(text)._tree)
 
 
-def resimulate_collocation(mv: Movement, T: float, u_nodes: np.ndarray) -> float:
+# -- independent checks ------------------------------------------------------------------
+
+
+def resimulate_collocation(mv: Movement, T: float, u_nodes: np.ndarray, *, per: int = 16):
     """Final-state error of the collocation's (piecewise-linear) control under RK4."""
-    n = mv.model.n_dof
-    N = u_nodes.shape[0] - 1
+    n, N = mv.model.n_dof, u_nodes.shape[0] - 1
+    terms = [[(parse_term(t), c) for t, c in dof] for dof in mv.model.f_terms]
+    names = mv.model.dofs
+
+    def acc(q, v, u):
+        env = {d: q[i] for i, d in enumerate(names)} | {
+            f"{d}_dot": v[i] for i, d in enumerate(names)
+        }
+        f = np.array([sum(c * float(t(env)) for t, c in dof) for dof in terms])
+        return mv.model.gains * u - f
+
     t_nodes = np.linspace(0, T, N + 1)
-    # piecewise-linear u as a fine piecewise-constant sequence: 20 steps per interval
-    fine = np.linspace(0, T, 20 * N + 1)
+    fine = np.linspace(0, T, per * N + 1)
     u_fine = np.stack([np.interp(fine, t_nodes, u_nodes[:, i]) for i in range(n)], -1)
     q, v = mv.column("q0"), mv.column("v0")
     h = T / (len(fine) - 1)
     for k in range(len(fine) - 1):
-
-        def acc(qq, vv, uu):
-            return mv.model.gains * uu - mv.model.f(qq, vv)
-
         u0, u1 = u_fine[k], u_fine[k + 1]
         um = 0.5 * (u0 + u1)
         k1q, k1v = v, acc(q, v, u0)
@@ -217,44 +299,141 @@ def resimulate_collocation(mv: Movement, T: float, u_nodes: np.ndarray) -> float
     return float(max(np.max(np.abs(q - mv.column("qf"))), np.max(np.abs(v - mv.column("vf")))))
 
 
+def refined(sol: Solution) -> tuple[float, float]:
+    """``(energy, final-state error)`` of the learned control re-integrated with ``FINE`` x
+    the steps (each coupling group with its family's integrator)."""
+    mv = sol.movement
+    groups = mv.model.coupling_groups()
+    energy, err = 0.0, 0.0
+    for index in groups:
+        idx = list(index)
+        model = mv.model if len(groups) == 1 else mv.model.subset(index)
+        q0, v0, rows = mv.column("q0")[idx], mv.column("v0")[idx], sol.controls[idx]
+        k = len(idx)
+        steps = FINE * mv.n_steps
+        if rows[0, 0] == KIND_EXTREMAL:
+            sim = CostateSimulator(model, q0, v0, rows[:, 1], n_steps=steps)
+            final = sim.final(np.concatenate([rows[:, 2], rows[:, 3]])[None], sol.T_s)[0]
+            e = final[4 * k : 5 * k].sum()
+        else:
+            final = Simulator(model, q0, v0, n_steps=steps).final(rows[None], sol.T_s)[0]
+            e = final[2 * k : 3 * k].sum()
+        energy += e
+        miss = np.concatenate(
+            [final[:k] - mv.column("qf")[idx], final[k : 2 * k] - mv.column("vf")[idx]]
+        )
+        err = max(err, float(np.max(np.abs(miss))))
+    return energy, err
+
+
+# -- the run -----------------------------------------------------------------------------
+
+
+def _median_time(fn, repeats: int):
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
+    rows = []
+    print(
+        f"{'problem':44s} {'family':15s} {'learn ms':>8s} {'ipopt ms':>8s} {'warm ms':>8s} "
+        f"{'build ms':>8s} {'speed-up':>8s} {'E learner':>10s} {'E fine':>10s} "
+        f"{'E colloc':>10s} {'ratio':>7s} {'err':>8s} {'err fine':>8s} {'err coll':>8s}"
+    )
+    for name, mv, T in problems:
+        solve_energy_optimal(mv, T, family="auto")  # compile / warm up
+        ml, sol = _median_time(
+            lambda mv=mv, T=T: solve_energy_optimal(mv, T, family="auto"), repeats
+        )
+        e_fine, err_fine = refined(sol)
+        t0 = time.perf_counter()
+        colloc = collocation(mv, T, intervals)
+        colloc()
+        build = time.perf_counter() - t0
+        mc, (e_c, _, u_nodes, _, ok) = _median_time(colloc, repeats)
+        x_warm = guess_from(sol, intervals)
+        mw, (e_w, _, u_w, _, ok_w) = _median_time(lambda x=x_warm, c=colloc: c(x), repeats)
+        if ok_w and (not ok or e_w < e_c):
+            e_c, u_nodes, ok = e_w, u_w, True
+        err_c = resimulate_collocation(mv, T, u_nodes)
+        row = dict(
+            problem=name,
+            family=sol.family,
+            learn_ms=1e3 * ml,
+            ipopt_ms=1e3 * mc,
+            warm_ms=1e3 * mw,
+            build_ms=1e3 * build,
+            energy=sol.energy,
+            energy_fine=e_fine,
+            energy_colloc=e_c,
+            ratio=sol.energy / e_c,
+            err=sol.final_state_error,
+            err_fine=err_fine,
+            err_colloc=err_c,
+            ok=ok,
+        )
+        rows.append(row)
+        print(
+            f"{name:44s} {sol.family:15s} {row['learn_ms']:8.2f} {row['ipopt_ms']:8.1f} "
+            f"{row['warm_ms']:8.1f} {row['build_ms']:8.0f} {mc / ml:7.1f}x {sol.energy:10.5g} "
+            f"{e_fine:10.5g} {e_c:10.5g} {row['ratio']:7.4f} {sol.final_state_error:8.1e} "
+            f"{err_fine:8.1e} {err_c:8.1e}{'' if ok else '  (IPOPT failed)'}",
+            flush=True,
+        )
+    ratios = [r["ratio"] for r in rows]
+    worst = max(rows, key=lambda r: r["ratio"])
+    print(
+        f"energy ratio: median {statistics.median(ratios):.5f}, worst {worst['ratio']:.5f} "
+        f"({worst['problem']}); largest final-state error "
+        f"{max(r['err'] for r in rows):.1e} (own RK4), {max(r['err_fine'] for r in rows):.1e} "
+        f"({FINE}x steps)"
+    )
+    return rows
+
+
+def time_table(problems, *, intervals: int, repeats: int) -> None:
+    print(
+        f"\n{'time-optimal':44s} {'T learner':>10s} {'T colloc':>10s} {'rel diff':>9s} "
+        f"{'learn ms':>8s} {'err':>8s}"
+    )
+    diffs = []
+    for name, mv, _ in problems:
+        solve_time_optimal(mv)
+        ml, sol = _median_time(lambda mv=mv: solve_time_optimal(mv), repeats)
+        colloc = collocation(mv, None, intervals)
+        _, T_c, _, _, ok = colloc(guess_from(sol, intervals))
+        diff = sol.T_s / T_c - 1.0
+        diffs.append(abs(diff))
+        print(
+            f"{name:44s} {sol.T_s:10.6f} {T_c:10.6f} {100 * diff:+8.3f}% {1e3 * ml:8.2f} "
+            f"{sol.final_state_error:8.1e}{'' if ok else '  (IPOPT failed)'}",
+            flush=True,
+        )
+    print(f"time-optimal T: largest |learner / collocation - 1| = {100 * max(diffs):.3f} %")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--seed", type=int, default=17)
+    parser.add_argument("--pendulums", type=int, default=12)
+    parser.add_argument("--chains", type=int, default=3, help="of each of 2 and 3 DOFs")
+    parser.add_argument("--intervals", type=int, default=200)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
+    problems = suite(args.seed, pendulums=args.pendulums, chains=args.chains)
     print(
-        "learner (bang-slope-bang, RK4 200 steps) vs CasADi/IPOPT trapezoidal collocation "
-        f"(50 intervals), median of {args.repeats}"
+        f"learner (auto: bang-slope-bang | extremal, RK4 200 steps) vs CasADi/IPOPT "
+        f"trapezoidal collocation ({args.intervals} intervals), seed {args.seed}, "
+        f"median of {args.repeats}"
     )
-    header = (
-        f"{'problem':38s} {'learner ms':>10s} {'colloc ms':>10s} {'speed-up':>9s} "
-        f"{'colloc+build ms':>15s} {'E learner':>11s} {'E colloc':>11s} {'ratio':>7s} "
-        f"{'err learner':>12s} {'err colloc':>11s}"
-    )
-    print(header)
-    for name, (mv, T) in problems().items():
-        solve_energy_optimal(mv, T)  # compile / warm up
-        times, sol = [], None
-        for _ in range(args.repeats):
-            t0 = time.perf_counter()
-            sol = solve_energy_optimal(mv, T)
-            times.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        colloc = collocation(mv, T)
-        colloc()  # also the warm-up
-        build_and_solve = time.perf_counter() - t0
-        c_times, c_res = [], None
-        for _ in range(args.repeats):
-            t0 = time.perf_counter()
-            c_res = colloc()
-            c_times.append(time.perf_counter() - t0)
-        e_c, u_nodes, ok = c_res
-        err_c = resimulate_collocation(mv, T, u_nodes)
-        ml, mc = statistics.median(times), statistics.median(c_times)
-        print(
-            f"{name:38s} {1e3 * ml:10.2f} {1e3 * mc:10.1f} {mc / ml:8.1f}x "
-            f"{1e3 * build_and_solve:15.1f} {sol.energy:11.5g} {e_c:11.5g} {sol.energy / e_c:7.4f} "
-            f"{sol.final_state_error:12.1e} {err_c:11.1e}{'' if ok else '  (IPOPT failed)'}"
-        )
+    energy_table(problems, intervals=args.intervals, repeats=args.repeats)
+    pendulums = [p for p in problems if p[1].model.n_dof == 1]
+    time_table(pendulums, intervals=args.intervals, repeats=args.repeats)
 
 
 if __name__ == "__main__":
