@@ -47,30 +47,79 @@ def _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x,
         dy[2 * n + j] -= y[3 * n + i] * _run(dops, dargs, dstarts[e], dstarts[e + 1], x, stack)
 
 
-@njit(cache=True)
-def _integrate(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps):
-    """RK4 from ``y`` (overwritten) over ``[0, t_end]``; returns the states at the nodes."""
+@njit(cache=True, inline="always")
+def _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, h, work):
+    """One RK4 step of length ``h`` from ``y`` (overwritten)."""
     n = gain.shape[0]
     m = y.shape[0]
-    x = np.zeros(3 * n)
-    stack = np.zeros(_STACK)
-    k1, k2, k3, k4, tmp = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
+    x, stack, k1, k2, k3, k4, tmp = work
+    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, k1)
+    for j in range(m):
+        tmp[j] = y[j] + 0.5 * h * k1[j]
+    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k2)
+    for j in range(m):
+        tmp[j] = y[j] + 0.5 * h * k2[j]
+    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k3)
+    for j in range(m):
+        tmp[j] = y[j] + h * k3[j]
+    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k4)
+    for j in range(m):
+        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@njit(cache=True, inline="always")
+def _mode(w, bound):
+    return 1 if w > bound else (-1 if w < -bound else 0)
+
+
+@njit(cache=True)
+def _saturation_crossing(y0, y1, gain, u_max):
+    """The fraction of a step where the first control enters or leaves its bound (the
+    unclipped control ``-g lam_v / 2`` interpolated linearly), or 1 when none does."""
+    n = gain.shape[0]
+    first = 1.0
+    for i in range(n):
+        w0 = -0.5 * gain[i] * y0[3 * n + i]
+        w1 = -0.5 * gain[i] * y1[3 * n + i]
+        if _mode(w0, u_max[i]) == _mode(w1, u_max[i]):
+            continue
+        for bound in (u_max[i], -u_max[i]):
+            if (w0 - bound) * (w1 - bound) < 0.0:
+                first = min(first, (bound - w0) / (w1 - w0))
+    return first
+
+
+@njit(cache=True)
+def _integrate(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps):
+    """RK4 from ``y`` (overwritten) over ``[0, t_end]``; returns the states at the nodes.
+
+    A step in which a control enters or leaves its bound is taken again as two, split
+    where it does, so that no step straddles the control's kink.
+    """
+    n = gain.shape[0]
+    m = y.shape[0]
+    work = (
+        np.zeros(3 * n),
+        np.zeros(_STACK),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros(m),
+    )
+    y0 = np.zeros(m)
     nodes = np.zeros((n_steps + 1, m))
     nodes[0] = y
     h = t_end / n_steps
     for s in range(n_steps):
-        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, k1)
-        for j in range(m):
-            tmp[j] = y[j] + 0.5 * h * k1[j]
-        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k2)
-        for j in range(m):
-            tmp[j] = y[j] + 0.5 * h * k2[j]
-        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k3)
-        for j in range(m):
-            tmp[j] = y[j] + h * k3[j]
-        _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k4)
-        for j in range(m):
-            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        y0[:] = y
+        _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, h, work)
+        theta = _saturation_crossing(y0, y, gain, u_max)
+        if 0.0 < theta < 1.0:
+            y[:] = y0
+            _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, theta * h, work)
+            rest = (1.0 - theta) * h
+            _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, rest, work)
         nodes[s + 1] = y
     return nodes
 

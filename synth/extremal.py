@@ -56,13 +56,22 @@ def _ramp_guess(mv: Movement, T: float) -> np.ndarray:
 
 
 def _learn(sim: CostateSimulator, mv: Movement, T: float, lam0: np.ndarray):
+    """Initial costates meeting the goals (Newton with Broyden updates), and the final
+    states there."""
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
+    seen: list[tuple[np.ndarray, np.ndarray]] = []  # the last batches, to reuse a final
 
     def residual_many(lams: np.ndarray) -> np.ndarray:
-        return sim.final(lams, T)[:, : 2 * n] - target[None]
+        out = sim.final(lams, T)
+        seen[:] = [*seen[-2:], (lams.copy(), out)]
+        return out[:, : 2 * n] - target[None]
 
-    lam, _, _ = newton(residual_many, lam0)
+    lam, _, _ = newton(residual_many, lam0, broyden=True)
+    for lams, out in reversed(seen):
+        hit = np.flatnonzero(np.all(lams == lam[None], axis=1))
+        if hit.size:
+            return lam, out[hit[0]]
     return lam, sim.final(lam[None], T)[0]
 
 

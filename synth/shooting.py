@@ -104,24 +104,31 @@ def newton(
     tol: float = 1e-11,
     max_iter: int = 40,
     rel_step: float = 1e-7,
+    broyden: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Safeguarded Newton for ``r(p) = 0``, ``p : (k,)``, ``r : (k,)``.
 
     ``residual_many`` evaluates a batch ``(m, k) -> (m, k)`` in one simulation call:
     the point and its ``k`` forward-difference neighbours. Each step backtracks until
-    ``max |r|`` decreases. Returns ``(p, r(p), iterations)``.
+    ``max |r|`` decreases. ``broyden``: after a full step is accepted the Jacobian is
+    updated by Broyden's rank-one formula instead of differenced again (one simulation
+    per step); a step it fails to make re-differences the Jacobian. Returns ``(p, r(p),
+    iterations)``.
     """
     p = np.asarray(p0, dtype=float).copy()
     k = p.size
     r = residual_many(p[None])[0]
+    jac = None
     for it in range(1, max_iter + 1):
         if not np.all(np.isfinite(r)):
             raise ShootingError("the simulation diverged")
         if np.max(np.abs(r)) <= tol:
             return p, r, it - 1
-        steps = rel_step * np.maximum(1.0, np.abs(p))
-        batch = np.repeat(p[None], k, axis=0) + np.diag(steps)
-        jac = (residual_many(batch) - r[None]).T / steps[None]
+        fresh = jac is None
+        if fresh:
+            steps = rel_step * np.maximum(1.0, np.abs(p))
+            batch = np.repeat(p[None], k, axis=0) + np.diag(steps)
+            jac = (residual_many(batch) - r[None]).T / steps[None]
         try:
             delta = np.linalg.solve(jac, -r)
         except np.linalg.LinAlgError:
@@ -131,8 +138,16 @@ def newton(
         trial = p + delta
         r_trial = residual_many(trial[None])[0]
         if np.all(np.isfinite(r_trial)) and np.max(np.abs(r_trial)) < current:
+            if broyden:
+                # the secant condition J delta = r_trial - r, least change to J
+                jac = jac + np.outer(r_trial - r - jac @ delta, delta) / (delta @ delta)
+            else:
+                jac = None
             p, r = trial, r_trial
             continue
+        jac = None
+        if not fresh:
+            continue  # an updated Jacobian failed: difference it at the same point
         alphas = 0.5 ** np.arange(1, 9)
         trials = p[None] + alphas[:, None] * delta[None]
         rs = residual_many(trials)
