@@ -12,7 +12,8 @@ Energy-optimal point-to-point movements (``sum int u^2 dt`` at a prescribed time
   hanging in 1 s, ``|u| <= 40``).
 
 The learner runs ``control="auto"`` (bang-slope-bang and the extremal, the lesser
-energy). The baseline is trapezoidal collocation (states and controls at ``N + 1``
+energy); "bsb" is bang-slope-bang alone (the default family), timed in the same run. The
+baseline is trapezoidal collocation (states and controls at ``N + 1``
 nodes, the cost by the trapezoid rule) solved by IPOPT: "ipopt ms" times the solve on
 the pre-built NLP from straight-line states, "warm ms" from the learner's solution,
 "build ms" building the NLP and solving it once. Energies: the learner's is the RK4
@@ -342,7 +343,8 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
     rows = []
     print(
         f"{'problem':44s} {'family':15s} {'learn ms':>8s} {'ipopt ms':>8s} {'warm ms':>8s} "
-        f"{'build ms':>8s} {'speed-up':>8s} {'E learner':>10s} {'E fine':>10s} "
+        f"{'build ms':>8s} {'speed-up':>8s} {'bsb ms':>7s} {'E bsb':>10s} {'E learner':>10s} "
+        f"{'E fine':>10s} "
         f"{'E colloc':>10s} {'ratio':>7s} {'err':>8s} {'err fine':>8s} {'err coll':>8s}"
     )
     for name, mv, T in problems:
@@ -351,6 +353,7 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
             lambda mv=mv, T=T: solve_energy_optimal(mv, T, family="auto"), repeats
         )
         e_fine, err_fine = refined(sol)
+        mb, bsb = _median_time(lambda mv=mv, T=T: solve_energy_optimal(mv, T), repeats)
         t0 = time.perf_counter()
         colloc = collocation(mv, T, intervals)
         colloc()
@@ -365,6 +368,8 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
             problem=name,
             family=sol.family,
             learn_ms=1e3 * ml,
+            bsb_ms=1e3 * mb,
+            energy_bsb=bsb.energy,
             ipopt_ms=1e3 * mc,
             warm_ms=1e3 * mw,
             build_ms=1e3 * build,
@@ -380,7 +385,8 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
         rows.append(row)
         print(
             f"{name:44s} {sol.family:15s} {row['learn_ms']:8.2f} {row['ipopt_ms']:8.1f} "
-            f"{row['warm_ms']:8.1f} {row['build_ms']:8.0f} {mc / ml:7.1f}x {sol.energy:10.5g} "
+            f"{row['warm_ms']:8.1f} {row['build_ms']:8.0f} {mc / ml:7.1f}x {1e3 * mb:7.2f} "
+            f"{bsb.energy:10.5g} {sol.energy:10.5g} "
             f"{e_fine:10.5g} {e_c:10.5g} {row['ratio']:7.4f} {sol.final_state_error:8.1e} "
             f"{err_fine:8.1e} {err_c:8.1e}{'' if ok else '  (IPOPT failed)'}",
             flush=True,

@@ -12,6 +12,7 @@ integrator (:mod:`synth.costate`) evaluates.
 from __future__ import annotations
 
 import ast
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -157,7 +158,17 @@ class JacobianProgram:
 
 
 def jacobian_program(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
-    """Compile the exact Jacobian of ``a = -f`` (``f_i = sum(coef * term)``)."""
+    """Compile the exact Jacobian of ``a = -f`` (``f_i = sum(coef * term)``).
+
+    Programs are kept per ``(f_terms, dofs)``: a movement's groups are compiled once
+    across solves.
+    """
+    key = (tuple(tuple((str(t), float(c)) for t, c in dof) for dof in f_terms), tuple(dofs))
+    return _compiled(*key)
+
+
+@functools.lru_cache(maxsize=256)
+def _compiled(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
     n = len(dofs)
     ops: list[int] = []
     args: list[float] = []
