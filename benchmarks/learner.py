@@ -207,7 +207,8 @@ def collocation(mv: Movement, T: float | None, n_intervals: int):
     )
     size = n * (N + 1)
     big = 1e6
-    lbx = np.concatenate([-big * np.ones(2 * size), -np.repeat(mv.column("u_max"), N + 1)])
+    # the variables are node-major (every DOF of node 0, then of node 1, ...)
+    lbx = np.concatenate([-big * np.ones(2 * size), -np.tile(mv.column("u_max"), N + 1)])
     ubx = -lbx
     if T is None:
         lbx, ubx = np.append(lbx, 1e-3), np.append(ubx, big)
@@ -438,8 +439,8 @@ def main() -> None:
         f"median of {args.repeats}"
     )
     energy_table(problems, intervals=args.intervals, repeats=args.repeats)
-    pendulums = [p for p in problems if p[1].model.n_dof == 1]
-    time_table(pendulums, intervals=args.intervals, repeats=args.repeats)
+    chains = [p for p in problems if p[1].model.n_dof <= 3]
+    time_table(chains, intervals=args.intervals, repeats=args.repeats)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,12 @@ def write(tmp_path, text):
 
 @pytest.mark.parametrize(
     "objective, control",
-    [("energy", "bang-slope-bang"), ("energy", "bang-pause-bang"), ("time", "bang-bang")],
+    [
+        ("energy", "bang-slope-bang"),
+        ("energy", "bang-pause-bang"),
+        ("energy", "auto"),
+        ("time", "bang-bang"),
+    ],
 )
 def test_solve_writes_the_documented_json(tmp_path, objective, control):
     spec = write(tmp_path, SPEC.format(objective=objective, control=control, T=1.5))
@@ -54,6 +59,8 @@ def test_solve_writes_the_documented_json(tmp_path, objective, control):
     else:
         assert doc["T_s"] == 1.5
     assert (tmp_path / "p.png").stat().st_size > 1000
+    if control == "auto":  # the pendulum's optimum is an extremal, below its ramp's energy
+        assert doc["dofs"]["thigh_r"]["params"]["family"] == "extremal"
 
 
 @pytest.mark.parametrize(
