@@ -4,6 +4,7 @@ from pipeline.terms import Term, TermError, evaluate_rhs, parse_term
 
 from .anthropometry import gravity_coefficient, gravity_terms
 from .learner import (
+    CONTROLS,
     FAMILIES,
     DofGoal,
     Infeasible,
@@ -18,6 +19,7 @@ from .model import ReducedModel, model_from_json
 from .simulate import Simulator
 
 __all__ = [
+    "CONTROLS",
     "FAMILIES",
     "DofGoal",
     "Infeasible",
