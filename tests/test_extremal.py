@@ -169,3 +169,25 @@ def test_variable_exponent_is_refused(tmp_path):
     )
     with pytest.raises(SpecError, match="objective = 'time'"):
         read_spec(spec)
+
+
+def test_control_gain_scales_the_energy():
+    """q_ddot = g u - f: with g = 2 and half the bound, u is halved and E quartered."""
+    model = ReducedModel.from_terms({"x": "15*cos(x)"}, gains={"x": 2.0})
+    mv = Movement(model, (DofGoal(HANG, HANG + 0.6, u_max=20.0),))
+    one, _ = problem("issue-17 pendulum")
+    full = solve_energy_optimal(one, 1.0, family="extremal")
+    half = solve_energy_optimal(mv, 1.0, family="extremal")
+    assert half.energy == pytest.approx(full.energy / 4, rel=1e-8)
+    assert half.final_state_error <= 1e-8
+
+
+def test_auto_without_term_language_keeps_the_ramp():
+    """A Python callable f has no exact derivative: auto falls back to bang-slope-bang."""
+    model = ReducedModel(dofs=("x",), f_callable=lambda q, qd: 15 * np.cos(q))
+    mv = Movement(model, (DofGoal(HANG, HANG + 0.6, u_max=40.0),), n_steps=60)
+    sol = solve_energy_optimal(mv, 1.0, family="auto")
+    assert sol.family == "bang-slope-bang"
+    assert sol.extra["candidates"]["extremal"] is None
+    with pytest.raises(ValueError, match="term language"):
+        solve_energy_optimal(mv, 1.0, family="extremal")
