@@ -409,8 +409,14 @@ def time_table(problems, *, intervals: int, repeats: int) -> None:
         f"{'learn ms':>8s} {'err':>8s}"
     )
     diffs = []
+    failed = []
     for name, mv, _ in problems:
-        solve_time_optimal(mv)
+        try:
+            solve_time_optimal(mv)
+        except Infeasible as exc:  # the synchronisation found no T near T_min
+            failed.append(name)
+            print(f"{name:44s} learner failed: {exc}", flush=True)
+            continue
         ml, sol = _median_time(lambda mv=mv: solve_time_optimal(mv), repeats)
         colloc = collocation(mv, None, intervals)
         _, T_c, _, _, ok = colloc(guess_from(sol, intervals))
@@ -421,7 +427,10 @@ def time_table(problems, *, intervals: int, repeats: int) -> None:
             f"{sol.final_state_error:8.1e}{'' if ok else '  (IPOPT failed)'}",
             flush=True,
         )
-    print(f"time-optimal T: largest |learner / collocation - 1| = {100 * max(diffs):.3f} %")
+    print(
+        f"time-optimal T: largest |learner / collocation - 1| = {100 * max(diffs):.3f} %"
+        + (f"; the learner failed on {len(failed)}" if failed else "")
+    )
 
 
 def main() -> None:
