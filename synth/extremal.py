@@ -137,7 +137,7 @@ def learned_extremal(mv: Movement, T: float) -> Solution:
     (from the double integrator's ramp when bang-slope-bang does not converge)."""
     t0 = time.perf_counter()
     try:
-        bsb = _fixed_time_group(mv, T, family="bang-slope-bang")
+        bsb = _fixed_time_group(mv, T, family="bang-slope-bang", broyden=True)
     except Infeasible:
         bsb = None
     sol = extremal_group(mv, T, start=None if bsb is None else bsb.controls)
@@ -168,7 +168,7 @@ def auto_group(mv: Movement, T: float, *, cost: str = "u2") -> Solution:
                 bsb = found.get("bang-slope-bang")
                 found[family] = extremal_group(mv, T, start=bsb.controls if bsb else None)
             else:
-                found[family] = _fixed_time_group(mv, T, family=family, cost=cost)
+                found[family] = _fixed_time_group(mv, T, family=family, cost=cost, broyden=True)
         except Infeasible as exc:
             found[family] = None
             errors.append(str(exc))

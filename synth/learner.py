@@ -306,16 +306,30 @@ def _rows(
 
 
 def _solve_at(
-    mv: Movement, sim: Simulator, T: float, family: str, pause_ratio: float, p0: np.ndarray
+    mv: Movement,
+    sim: Simulator,
+    T: float,
+    family: str,
+    pause_ratio: float,
+    p0: np.ndarray,
+    *,
+    broyden: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
+    last: list[tuple[np.ndarray, np.ndarray]] = []  # Broyden: the last batch, to reuse
 
     def residual_many(params: np.ndarray) -> np.ndarray:
         out = sim.final(_rows(params, mv, T, family, pause_ratio), np.full(len(params), T))
+        if broyden:
+            last[:] = [(params.copy(), out)]
         return out[:, : 2 * n] - target[None]
 
-    p, _, _ = newton(residual_many, p0)
+    p, _, _ = newton(residual_many, p0, broyden=broyden)
+    if last:
+        hit = np.flatnonzero(np.all(last[0][0] == p[None], axis=1))
+        if hit.size:
+            return p, last[0][1][hit[0]]
     final = sim.final(_rows(p[None], mv, T, family, pause_ratio), np.array([T]))[0]
     return p, final
 
@@ -334,7 +348,7 @@ def fixed_time(
     DOFs that no ``f`` term links are learned separately (the cost is a sum, so the
     parts' optima make the whole's); see :func:`_fixed_time_group` and, for
     ``extremal`` and ``auto``, :mod:`synth.extremal`. With ``auto`` each group keeps
-    its own least-cost family (``extra["families"]`` per DOF when they differ).
+    its own least-cost family (``extra["families"]`` per DOF).
     """
     solve_group = _group_solver(family, cost, pause_ratio)
     groups = mv.model.coupling_groups()
@@ -402,12 +416,15 @@ def _fixed_time_group(
     family: str = "bang-slope-bang",
     cost: str = "u2",
     pause_ratio: float | None = None,
+    broyden: bool = False,
 ) -> Solution:
     """Energy-efficient controls of ``family`` reaching every goal at time ``T``.
 
     ``bang-pause-bang`` chooses the (shared) pause ratio minimising ``cost`` by a
     golden-section search unless ``pause_ratio`` is given; the others have no free
-    shape parameter. Raises :class:`Infeasible` when a bound cannot be met.
+    shape parameter. ``broyden``: Newton with Broyden updates after accepted steps
+    (fewer simulations; the same solution to the tolerance). Raises :class:`Infeasible`
+    when a bound cannot be met.
     """
     if family not in FAMILIES:
         raise ValueError(f"control must be one of {', '.join(FAMILIES)}")
@@ -424,7 +441,7 @@ def _fixed_time_group(
     def solve(ratio: float, p0: np.ndarray | None = None):
         for start in ([p0] if p0 is not None else []) + [guess(ratio)]:
             try:
-                return _solve_at(mv, sim, T, family, ratio, start)
+                return _solve_at(mv, sim, T, family, ratio, start, broyden=broyden)
             except ShootingError:
                 continue
         # continuation: from the double integrator (f = 0) to the full model
@@ -435,14 +452,14 @@ def _fixed_time_group(
                 s_sim = Simulator(
                     scaled.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps
                 )
-                p, _ = _solve_at(scaled, s_sim, T, family, ratio, p)
+                p, _ = _solve_at(scaled, s_sim, T, family, ratio, p, broyden=broyden)
                 sim.evaluations += s_sim.evaluations
-            return _solve_at(mv, sim, T, family, ratio, p)
+            return _solve_at(mv, sim, T, family, ratio, p, broyden=broyden)
         except ShootingError:
             pass
         # last resort: a coarse grid of each DOF's two parameters picks the basin
         start = _grid_start(mv, sim, T, family, ratio, guess(ratio))
-        return _solve_at(mv, sim, T, family, ratio, start)
+        return _solve_at(mv, sim, T, family, ratio, start, broyden=broyden)
 
     try:
         if family == "bang-pause-bang" and pause_ratio is None:
