@@ -5,7 +5,9 @@ Films ``--clips`` clips (default 40), each drawn from its seed by
 1/2-1 frame with 3-5 sub-frame copies, noise 1-6, crf 18-30, discs of 1.8-3.4 % of the
 height, marker hues +-8 and saturation 0.6-1, white balance, vignetting, clothing,
 background objects in every marker colour, segments +-8 %, pace x0.75-1.3, both
-directions, treadmill or overground, lens k1 +-0.1) from the first 1.6 s (``--seconds``) of the sample gaits, tracks
+directions, treadmill or overground, lens k1 +-0.1, camera roll +-4 deg, discs off their
+points by +-2 cm along / +-1.5 cm across their segments, the ankle's height +-25 %) from
+the first 1.6 s (``--seconds``) of the sample gaits, tracks
 each with the film's scale and prints per clip the figures of
 ``pipeline.track.truth.score_against_film`` and then the worst of each.
 

@@ -324,20 +324,8 @@ def _render(captured, edited, out: Path, meta, options: RunOptions, progress):
         w, h = clip_size(meta)
         render = replace(render, width=w, height=h)
     overlay = out / "track" / "overlay.mp4"
-    if not options.compare:
-        n_clip = len(output_times(edited, render.fps))
-        clip = with_progress(
-            progress,
-            "render",
-            n_clip,
-            render_motion,
-            edited,
-            out / "clip.mp4",
-            options=render,
-            ghost=captured,
-        )
-        return clip, None
-    if meta is not None and _same_frames(edited, captured, render, probe_video(overlay)):
+    same = options.compare and meta is not None
+    if same and _same_frames(edited, captured, render, probe_video(overlay)):
         return with_progress(
             progress,
             "render",
@@ -350,17 +338,18 @@ def _render(captured, edited, out: Path, meta, options: RunOptions, progress):
             options=render,
             ghost=captured,
         )
-    n_clip = len(output_times(edited, render.fps))
     clip = with_progress(
         progress,
         "render",
-        n_clip,
+        len(output_times(edited, render.fps)),
         render_motion,
         edited,
         out / "clip.mp4",
         options=render,
         ghost=captured,
     )
+    if not options.compare:
+        return clip, None
     if meta is None:  # no source video: the captured motion | the corrected
         compare = with_progress(
             progress,

@@ -83,3 +83,30 @@ def test_a_lone_blob_continues_one_track():
     assert (index[:4, :] >= 0).all() and len(set(taker.tolist())) == 1
     j = int(taker[0])
     assert (index[4:, j] == 0).all() and (index[4:, 1 - j] == -1).all()
+
+
+def test_walking_direction_from_the_feet_and_swapped_feet():
+    """The feet's horizontal velocities are skewed towards the walking direction,
+    overground (stance still, swing fast forward) and on a treadmill (stance carried
+    back slowly, swing fast forward), either way, so the foot triangle's handedness is
+    known before its labels; a leg labelled heel-for-toe throughout is turned back."""
+    from pipeline.track.label import _swapped_feet, walking_handedness
+
+    fps, n = 60.0, 132
+    phase = (np.arange(n) / fps / 1.1) % 1.0
+    swing = phase >= 0.6
+    for belt in (False, True):
+        for sign in (1.0, -1.0):
+            stance_u = -1.5 if belt else 0.0
+            du = np.where(swing, 6.0, stance_u) * sign  # px per frame
+            u = 300.0 + np.concatenate([[0.0], np.cumsum(du[1:])])
+            heel = np.stack([u, np.full(n, 400.0)], 1)
+            toe = heel + np.array([60.0 * sign, 0.0])
+            ankle = heel + np.array([15.0 * sign, -25.0])
+            labelled = {"heel_l": heel, "toe_l": toe, "ankle_l": ankle}
+            hand = walking_handedness(labelled)
+            assert hand == (-1 if sign > 0 else 1), (belt, sign)
+            swapped = {"heel_l": toe, "toe_l": heel, "ankle_l": ankle}
+            fixed = _swapped_feet(swapped, hand)
+            assert fixed["heel_l"] is heel and fixed["toe_l"] is toe
+            assert _swapped_feet(labelled, hand)["heel_l"] is heel

@@ -27,9 +27,9 @@ AIMS = {
 }
 GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed parity
 NOT_MET = {  # as benchmarks/RESULTS.md prints them, plus half their last digit
-    1000: {"angle": 1.0195},
-    1001: {"p99": 1.5565, "rms": 0.5005},  # RMS 0.50005: over the aim, printed 0.500
-    1002: {"p99": 1.9955},
+    1000: {"angle": 1.2035},
+    1001: {"rms": 0.5515},
+    1002: {"angle": 1.1215},
 }
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import BadInput
+from ..skeleton import LENGTH_FRACTIONS
 from .copies import copy_count, merge_copies
 from .structure import (
     MAX_BLOBS,
@@ -36,6 +37,8 @@ HUE_SPREAD_MIN = 8.0  # hue units (OpenCV) a disc may stray from its group's usu
 REACH_FACTOR = 1.3  # leg markers lie within this times the leg's length of the hip
 JOINT_SHARE = 0.95  # of a joint's first-pass angles its range holds ...
 JOINT_MARGIN_RAD = np.radians(15.0)  # ... widened by this
+PLACEMENT_FRACTION = 0.015  # of the body's height: how far a disc may sit off its landmark
+SKEW_SHARE = 0.2  # the feet's velocities skewed by this share of their cubed size or more
 
 
 @dataclass(frozen=True)
@@ -148,8 +151,50 @@ def _trunk_length_px(blobs: np.ndarray) -> float | None:
     return float(np.median(d[near]))
 
 
+def walking_handedness(labelled: dict[str, np.ndarray]) -> int:
+    """The foot triangle's handedness (:class:`.structure.StructureModel`) the walking
+    direction gives: a swinging foot moves forward fast, a standing one stays or goes
+    back slowly with a belt, so the feet's horizontal velocities are skewed towards the
+    walking direction (heel and toe swapped or not). 0 when they are not."""
+    du = [
+        np.diff(labelled[f"{p}_{s}"][:, 0])
+        for p in ("ankle", "heel", "toe")
+        for s in ("l", "r")
+        if f"{p}_{s}" in labelled
+    ]
+    du = np.concatenate(du) if du else np.zeros(0)
+    du = du[np.isfinite(du)]
+    if len(du) < 10:
+        return 0
+    third = float(np.mean(du**3))
+    scale = float(np.mean(np.abs(du) ** 3))
+    if scale <= 0 or abs(third) < SKEW_SHARE * scale:
+        return 0
+    return -1 if third > 0 else 1  # towards +u: -1
+
+
+def _swapped_feet(labelled: dict[str, np.ndarray], hand: int) -> dict[str, np.ndarray]:
+    """``labelled`` with heel and toe exchanged on a leg whose labels mostly have the
+    other handedness than ``hand`` (a first pass that took the toe for the heel
+    throughout would teach the second its lengths)."""
+    out = dict(labelled)
+    for s in ("l", "r"):
+        names = (f"heel_{s}", f"toe_{s}", f"ankle_{s}")
+        if not hand or not set(names) <= set(labelled):
+            continue
+        h, t, k = (labelled[n] for n in names)
+        ht, hk = t - h, k - h
+        votes = np.sign(ht[:, 0] * hk[:, 1] - ht[:, 1] * hk[:, 0])
+        votes = votes[np.isfinite(votes)]
+        if len(votes) and np.mean(votes) * hand < -0.5:
+            out[f"heel_{s}"], out[f"toe_{s}"] = t, h
+    return out
+
+
 def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float):
     """Lengths, tolerances, handedness and step scales from the clip's own labels."""
+    walking = walking_handedness(labelled)
+    labelled = _swapped_feet(labelled, walking)
     lengths, sigma = dict(model.lengths_px), dict(model.sigma_px)
     for a, b in structure_pairs(list(labelled)):
         d = np.linalg.norm(labelled[a] - labelled[b], axis=-1)
@@ -169,6 +214,7 @@ def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float)
     votes = np.concatenate(votes) if votes else np.zeros(0)
     votes = votes[np.isfinite(votes)]
     hand = int(np.sign(votes.sum())) if len(votes) and abs(votes.mean()) > 0.5 else 0
+    hand = walking or hand
     step = {}
     for name, p in labelled.items():
         d = np.linalg.norm(np.diff(p, axis=0), axis=-1)
@@ -282,7 +328,9 @@ def label_clip(
     if trunk_px is None:
         raise BadInput("the trunk's markers (shoulder above hip) are not found in the clip")
     prior = prior_lengths_px(trunk_px)
-    model = StructureModel(prior, {p: 0.2 * v + 2.0 for p, v in prior.items()})
+    # wide first tolerances: body proportions vary, and markers sit off their landmarks
+    placement_px = PLACEMENT_FRACTION * trunk_px / LENGTH_FRACTIONS["trunk"]
+    model = StructureModel(prior, {p: 0.2 * v + 2.0 + placement_px for p, v in prior.items()})
     reach = REACH_FACTOR * sum(
         prior[p] for p in (("hip", "knee_l"), ("knee_l", "ankle_l"), ("heel_l", "toe_l"))
     )
