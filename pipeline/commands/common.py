@@ -1,0 +1,128 @@
+"""What several ``rotosynth`` commands share: the progress bar, the scale and edit
+options read from their arguments, the run's printed summary."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from ..errors import BadInput
+
+
+def progress_bar(desc: str, total: int):
+    """A tqdm progress bar on a terminal, nothing otherwise; returns (update, close)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit="frame", disable=not sys.stderr.isatty(), leave=False)
+    return bar.update, bar.close
+
+
+def warn_shortfalls(command: str, lines: list[str]) -> None:
+    """One stderr line for the swings an edit could not lift to its clearance."""
+    if lines:
+        more = (
+            f" (and {len(lines) - 1} more swing(s); see the edit report)" if len(lines) > 1 else ""
+        )
+        print(f"rotosynth {command}: warning: {lines[0]}{more}", file=sys.stderr)
+
+
+def print_run(report: dict, out: Path, prefix: str) -> None:
+    """Where a run put everything, one line per stage."""
+    st, t = report["stages"], report["timings_s"]
+    stage = "track" if "track" in st else "import"
+    tr, ident, ed = st[stage], st["identify"], st["edit"]["clip"]
+    c = ed["min_swing_clearance_m"]
+    fmt = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
+    lines = [
+        f"{stage}ed {Path(report['input']).name} ({tr['frames']} frames) in "
+        f"{t[stage + '_s']:.1f} s -> {out / stage}/ (markers.csv, markers.trc, motion.csv/json, "
+        + ("overlay.mp4, " if stage == "track" else "")
+        + f"{stage}_report.json)",
+        f"identified {len(ident['dofs'])} DOFs in {ident['fit_time_s']:.2f} s -> "
+        f"{out / 'model.json'} (+ model_<dof>.png)",
+        f"edited: lowest swing sole {fmt(c['before'])} -> {fmt(c['after'])} m, angle change "
+        f"max {ed['angle_change_deg']['max']:.1f} deg -> {out / 'edited.csv'} (+ edited.json, "
+        "edited_report.json, edited.png)",
+        f"rendered the corrected gait with the captured one as a ghost -> {out / 'clip.mp4'} "
+        f"({st['render']['frames']} frames, {st['render']['fps']:.0f} fps)",
+    ]
+    if st["compare"] is not None:
+        left = "source overlay" if stage == "track" else "captured"
+        lines.append(f"{left} | corrected render, in sync -> {out / 'compare.mp4'}")
+    lines.append(f"whole run {t['total_s']:.1f} s; report {out / 'run_report.json'}")
+    for line in lines:
+        print(f"{prefix}: {line}")
+
+
+def parallax_of(args) -> tuple[float, float] | None:
+    """``(camera_distance_m, leg_separation_m)``, both or neither given."""
+    d, sep = args.camera_distance_m, args.leg_separation_m
+    if (d is None) != (sep is None):
+        raise BadInput("give both --camera-distance-m and --leg-separation-m, or neither")
+    return None if d is None else (d, sep)
+
+
+def scale_of(args) -> tuple[float | None, float | None, dict | None]:
+    """``(height_m, px_per_m, calibration)`` from ``--height-m`` / ``--calibration``."""
+    from ..tomlio import read_json
+
+    if args.calibration:
+        cal = read_json(args.calibration, what="calibration")
+        if not isinstance(cal, dict):
+            raise BadInput(f"{args.calibration}: expected a JSON object")
+        try:
+            px_per_m = float(cal["px_per_m"])
+        except (ValueError, KeyError, TypeError) as exc:
+            raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
+        if not (px_per_m > 0 and math.isfinite(px_per_m)):
+            raise BadInput(f"{args.calibration}: px_per_m must be a positive finite number")
+        from ..track.calibrate import checked_lens
+
+        return None, px_per_m, checked_lens(cal, where=str(args.calibration))
+    return args.height_m, None, None
+
+
+def edit_options_of(args, *, skeleton=None):
+    """The :class:`synth.editing.EditOptions` of the edit arguments."""
+    from synth.editing import EditOptions
+
+    try:
+        return EditOptions(
+            clearance_m=args.clearance,
+            step_length_scale=args.step_length_scale,
+            rate_scale=args.rate_scale,
+            skeleton=skeleton,
+            du_max_radps2=args.du_max,
+            du_rate_max_radps3=args.du_rate_max,
+            plant_feet=args.plant_feet,
+            strict=args.strict,
+        )
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+
+
+def run_options_of(args, *, overwrite: bool):
+    """The :class:`RunOptions` of ``run`` / ``batch`` arguments (validated here, once)."""
+
+    from ..exchange.lab_motion import LabOptions
+    from ..render.clip import RenderOptions
+    from ..run import RunOptions
+    from ..track import read_track_config
+
+    height_m, px_per_m, cal = scale_of(args)
+    w, h = args.size or (1280, 720)
+    edit = edit_options_of(args)
+    return RunOptions(
+        height_m=height_m,
+        px_per_m=px_per_m,
+        lens=cal,
+        marker_map=args.map,
+        lab=LabOptions(straight_part=args.straight_part),
+        track_config=read_track_config(args.config),
+        edit=edit,
+        render=RenderOptions(width=w, height=h, hud=not args.no_hud),
+        compare=not args.no_compare,
+        overwrite=overwrite,
+        source_size=args.size is None,
+    )

@@ -1,0 +1,261 @@
+"""The ``rotosynth`` commands on motions and models: solve, identify, edit, blend, stairs."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..errors import BadInput
+from .common import edit_options_of, warn_shortfalls
+
+
+def cmd_solve(args) -> int:
+    import json
+
+    from synth.learner import Infeasible, solve_energy_optimal, solve_time_optimal
+    from synth.report import plot_solution, solution_document
+    from synth.shooting import ShootingError
+    from synth.spec import SpecError, read_spec
+
+    from ..atomic import atomic_paths
+
+    try:
+        spec = read_spec(args.spec)  # a missing or malformed file: BadInput already
+    except SpecError as exc:
+        raise BadInput(f"{args.spec}: {exc}") from None
+    try:
+        if spec.objective == "time":
+            sol = solve_time_optimal(spec.movement, family=spec.control)
+        else:
+            sol = solve_energy_optimal(spec.movement, spec.T_s, family=spec.control, cost=spec.cost)
+    except (Infeasible, ShootingError) as exc:
+        raise BadInput(f"{args.spec}: infeasible: {exc}") from None
+    doc = solution_document(sol, samples=args.samples)
+    targets = [args.output] + ([args.plot] if args.plot else [])
+    with atomic_paths(*targets) as tmps:
+        tmps[0].write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        if args.plot:
+            plot_solution(sol, tmps[1])
+    print(
+        f"{spec.objective}-optimal {sol.family}: T = {sol.T_s:.6g} s, energy = {sol.energy:.6g}, "
+        f"final-state error = {sol.final_state_error:.2e}, {1e3 * sol.solve_time_s:.1f} ms "
+        f"({sol.evaluations} simulations) -> {args.output}"
+    )
+    return 0
+
+
+def cmd_identify(args) -> int:
+    from identify import (
+        ReducedModelIdentifier,
+        equations_text,
+        read_control,
+        refused_phases,
+        write_model,
+    )
+
+    from ..motion_io import read_motion
+
+    motion = read_motion(args.motion)
+    control = read_control(args.control, motion.time_s) if args.control else None
+    dofs = tuple(d.strip() for d in args.dofs.split(",") if d.strip()) if args.dofs else None
+    try:
+        est = ReducedModelIdentifier(
+            derivative=args.derivative,
+            derivative_params=args.derivative_options,
+            phases=args.phases,
+            dofs=dofs,
+        ).fit(motion, control)
+    except ValueError as exc:
+        raise BadInput(f"{args.motion}: {exc}") from None
+    source = {"motion": str(args.motion), "control": str(args.control) if args.control else None}
+    doc = write_model(est, args.output, source=source, plots=not args.no_plot)
+    if args.print:
+        sys.stdout.write(equations_text(doc))
+    n_phases = sum(len(v) for v in est.models_.values())
+    refused = refused_phases(doc)
+    print(
+        f"{args.output}: {len(est.models_)} DOF(s), {n_phases - len(refused)} phase model(s)"
+        f" identified, {len(refused)} refused, in "
+        f"{est.fit_time_s_:.2f} s ({args.derivative} derivatives)"
+        + ("" if args.no_plot else f"; plots {Path(args.output).stem}_<dof>.png")
+    )
+    for dof, where, why in refused:
+        print(f"  refused {dof} [{where}]: {why}")
+    if refused:
+        print(
+            f"warning: {len(refused)} phase model(s) unidentified (marked in {args.output}; "
+            "later stages use their defaults there)",
+            file=sys.stderr,
+        )
+    return 0
+
+
+def _skeleton_file(path: str, current):
+    """A Skeleton from a JSON/TOML file holding ``segment_lengths_m`` (and ``ankle_in_foot_m``)."""
+    from ..skeleton import SEGMENTS, Skeleton
+    from ..tomlio import read_document
+
+    doc = read_document(path, what="segment-length")
+    lengths = doc.get("segment_lengths_m") if isinstance(doc, dict) else None
+    if not isinstance(lengths, dict):
+        raise BadInput(f"{path}: needs a segment_lengths_m table")
+    missing = [s for s in SEGMENTS if s not in lengths]
+    if missing:
+        raise BadInput(f"{path}: segment_lengths_m lacks {', '.join(missing)}")
+    try:
+        values = {s: float(lengths[s]) for s in SEGMENTS}
+        ankle = doc.get("ankle_in_foot_m")
+        if ankle is None:
+            ratio = (values["foot_l"] + values["foot_r"]) / (
+                current.length("foot_l") + current.length("foot_r")
+            )
+            ankle = [v * ratio for v in current.ankle_in_foot_m]
+        return Skeleton(values, (float(ankle[0]), float(ankle[1])))
+    except (TypeError, ValueError, IndexError) as exc:
+        raise BadInput(f"{path}: bad segment lengths ({exc})") from None
+
+
+def _primitives_text(movements) -> str:
+    import numpy as np
+
+    lines = ["dof        phase side step part  t0_s   t1_s    q0_deg   qf_deg  v0_dps  vf_dps"]
+    for dof, moves in movements.items():
+        for m in moves:
+            lines.append(
+                f"{dof:<10} {m.phase or '-':<5} {m.side or '-':<4} {m.step:>4} {m.part:>4} "
+                f"{m.t0_s:6.3f} {m.t1_s:6.3f} {np.degrees(m.q0_rad):8.1f} "
+                f"{np.degrees(m.qf_rad):8.1f} {np.degrees(m.v0_radps):7.0f} "
+                f"{np.degrees(m.vf_radps):7.0f}"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def cmd_edit(args) -> int:
+    from synth.displacement import EditInfeasible
+    from synth.editing import edit_motion
+    from synth.primitives import primitive_movements
+
+    from ..motion_io import read_motion
+
+    motion = read_motion(args.motion)
+    if args.show_primitives:
+        sys.stdout.write(_primitives_text(primitive_movements(motion)))
+    if args.output is None:
+        if not args.show_primitives:
+            raise BadInput("give -o OUT.csv (or --show-primitives alone)")
+        return 0
+    if not str(args.output).lower().endswith(".csv"):
+        raise BadInput(f"{args.output}: the edited motion is written as a .csv (with its .json)")
+    skeleton = None
+    if args.segment_lengths:
+        skeleton = _skeleton_file(args.segment_lengths, motion.skeleton)
+    elif args.height_m:
+        skeleton = motion.skeleton.scaled(args.height_m / motion.skeleton.height_m)
+    options = edit_options_of(args, skeleton=skeleton)
+    try:
+        result = edit_motion(motion, options)
+    except EditInfeasible as exc:  # anything else is ours: exit 1, "internal error"
+        raise BadInput(f"{args.motion}: {exc}") from None
+    from ..motion_io import report_paths
+    from ..run import write_edit
+
+    out = Path(args.output)
+    report = write_edit(motion, result, out)
+    warn_shortfalls("edit", report["not_reached"])
+    report_path, plot_path = report_paths(out)
+    clip = report["clip"]
+    print(
+        f"{out}: {clip['frames_out']} frames; {len(result.swings)} swing(s) edited; "
+        f"min swing clearance {clip['min_swing_clearance_m']['after']:.3f} m "
+        f"(was {clip['min_swing_clearance_m']['before']:.3f}); "
+        f"angle change max {clip['angle_change_deg']['max']:.1f} deg; "
+        f"{result.timings_s['total_s']:.2f} s; report {report_path.name}, plot {plot_path.name}"
+    )
+    return 0
+
+
+def cmd_blend(args) -> int:
+    from synth.blend import BlendOptions, blend_motions, blend_report, plot_blend
+    from synth.displacement import EditInfeasible
+
+    from ..motion_io import read_motion, report_paths, write_motion_outputs
+
+    if not str(args.output).lower().endswith(".csv"):
+        raise BadInput(f"{args.output}: the blend is written as a .csv (with its .json)")
+    a, b = read_motion(args.a), read_motion(args.b)
+    try:
+        options = BlendOptions(side=args.side, cycles=args.cycles)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    try:
+        result = blend_motions(a, b, options=options)
+    except EditInfeasible as exc:
+        raise BadInput(f"{args.a} -> {args.b}: {exc}") from None
+    report = blend_report(a, b, result)
+    out = Path(args.output)
+    write_motion_outputs(
+        out, result.motion, report=report, plot=lambda png: plot_blend(a, b, result, png)
+    )
+    report_path, _ = report_paths(out)
+    t0, t1 = report["transition"]["t_s"]
+    print(
+        f"{out}: {result.motion.n_frames} frames; transition {t0:.2f}-{t1:.2f} s from the "
+        f"{report['side']} heel strike, max |Δu| {report['max_abs_du_radps2']:.0f} rad/s²; "
+        f"report {report_path.name}"
+    )
+    return 0
+
+
+STAIRS_MAX_PENETRATION_M = 0.002  # issue 6: no foot point inside the stairs by more
+
+
+def cmd_stairs(args) -> int:
+    from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
+    from synth.stairs_report import plot_climb, stairs_report
+
+    from ..motion_io import report_paths, write_motion_outputs
+    from ..skeleton import Skeleton
+
+    if not str(args.output).lower().endswith(".csv"):
+        raise BadInput(f"{args.output}: the climb is written as a .csv (with its .json)")
+    try:
+        spec = StairSpec(rise_m=args.rise, going_m=args.going, steps=args.steps)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    identified = None
+    if args.model:
+        from ..model_io import read_model
+
+        doc = read_model(args.model)
+        try:
+            identified = identified_swing_terms(doc)
+        except ValueError as exc:
+            raise BadInput(f"{args.model}: not a usable model.json ({exc})") from None
+    try:
+        motion, stats = climb_stairs(
+            spec, skeleton=Skeleton.from_height(args.height_m), identified=identified
+        )
+    except StairsInfeasible as exc:
+        raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {exc}") from None
+    report = stairs_report(motion, stats)
+    # a climb that goes through the stairs is no climb: said, nothing written
+    depth_m, nosing_m = report["max_penetration_m"], report["min_nosing_clearance_m"]
+    if depth_m > STAIRS_MAX_PENETRATION_M or (nosing_m is not None and nosing_m < 0):
+        raise BadInput(
+            f"stairs {args.rise:g} x {args.going:g} m: the climb "
+            + ("the model gives " if identified else "")
+            + f"goes {1e3 * depth_m:.0f} mm into the stairs (toe over the nosings >= "
+            f"{nosing_m:.3f} m)"
+            + ("; without --model the anthropometric gravity is used" if identified else "")
+        )
+    out = Path(args.output)
+    write_motion_outputs(out, motion, report=report, plot=lambda png: plot_climb(motion, png))
+    report_path, _ = report_paths(out)
+    print(
+        f"{out}: {spec.steps} steps up {spec.steps * spec.rise_m:.2f} m in "
+        f"{report['duration_s']:.2f} s ({motion.n_frames} frames), solved in "
+        f"{stats['solve_time_s']:.2f} s; toe over the nosings >= "
+        f"{report['min_nosing_clearance_m']:.3f} m, penetration "
+        f"{1e3 * report['max_penetration_m']:.2f} mm; report {report_path.name}"
+    )
+    return 0
