@@ -216,7 +216,8 @@ def ankle_in_foot_frame(heel: np.ndarray, toe: np.ndarray, ankle: np.ndarray) ->
     ``heel``, ``toe``, ``ankle``: (n_frames, 2) float; NaN where not known.
     """
     axis = toe - heel
-    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a foot of no length: NaN
+        axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
     normal = np.stack([-axis[:, 1], axis[:, 0]], axis=-1)
     rel = ankle - heel
     return np.stack([np.sum(rel * axis, -1), np.sum(rel * normal, -1)], axis=-1)

@@ -21,10 +21,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pipeline.cli import main
+from pipeline.skeleton import MARKERS as MARKER_NAMES
 
 from .conftest import SAMPLES
 
-CASES = 400  # per reader; five readers
+CASES = 400  # per reader (the lab files, C3D and maps take a half or a quarter)
 SECONDS_PER_CASE = 5.0
 WEIRD = [
     "",
@@ -291,3 +292,59 @@ def test_fuzz_lab_file_import(lab_files, tmp_path_factory, data, kind):
         path.write_text(_mutate_lines(text.replace(" ", ","), data).replace(",", " "))
     out = folder / "imp"
     _run(["import", str(path), "-o", str(out)], [out], [path])
+
+
+MAP = "\n".join(["[markers]"] + [f'{m} = "{m}"' for m in MARKER_NAMES] + ["[plane]", 'up = "y"'])
+
+
+@pytest.fixture(scope="module")
+def c3d_file(tmp_path_factory):
+    """The short walk as a C3D written by ``export`` (importable as it is)."""
+    from pipeline.motion_io import read_motion, write_motion
+
+    folder = tmp_path_factory.mktemp("c3d")
+    write_motion(folder / "w.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 90))
+    path = folder / "w.c3d"
+    with redirect_stdout(io.StringIO()):
+        assert main(["export", str(folder / "w.csv"), "--to", "c3d", "-o", str(path)]) == 0
+        assert main(["import", str(path), "-o", str(folder / "imported")]) == 0
+    return path
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # a warning would reach stderr
+@settings(FUZZ, max_examples=CASES // 2)
+@given(data=st.data())
+def test_fuzz_c3d_import(c3d_file, tmp_path_factory, data):
+    """A C3D with bytes overwritten, dropped or cut (header, parameters, points)."""
+    raw = bytearray(c3d_file.read_bytes())
+    for _ in range(data.draw(st.integers(1, 3))):
+        kind = data.draw(st.sampled_from(["cut", "overwrite", "drop", "header"]))
+        at = data.draw(st.integers(0, len(raw) - 1))
+        if kind == "cut":
+            del raw[at:]
+        elif kind == "drop":
+            del raw[at : at + data.draw(st.integers(1, 64))]
+        else:  # random bytes, anywhere or in the header and parameter blocks
+            at = at % 1024 if kind == "header" else at
+            chunk = data.draw(st.binary(min_size=1, max_size=8))
+            raw[at : at + len(chunk)] = chunk
+        if not raw:
+            break
+    folder = tmp_path_factory.mktemp("c")
+    path = folder / "f.c3d"
+    path.write_bytes(bytes(raw))
+    out = folder / "imp"
+    _run(["import", str(path), "-o", str(out)], [out], [path])
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@settings(FUZZ, max_examples=CASES // 4)
+@given(data=st.data())
+def test_fuzz_marker_map(lab_files, tmp_path_factory, data):
+    """A mutated marker map (labels, keys, sections, values) for the TRC's import."""
+    folder = tmp_path_factory.mktemp("m")
+    path = folder / "map.toml"
+    path.write_text(_mutate_lines(MAP, data))
+    out = folder / "imp"
+    args = ["import", str(lab_files["trc"]), "-o", str(out), "--map", str(path)]
+    _run(args, [out], [path, lab_files["trc"]])

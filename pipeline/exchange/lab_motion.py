@@ -75,11 +75,18 @@ def read_marker_map(path: str | os.PathLike) -> tuple[dict[str, tuple[str, ...]]
     mapping = {}
     for name in MARKERS:
         labels = table[name]
-        labels = (labels,) if isinstance(labels, str) else tuple(labels)
-        if not labels or not all(isinstance(x, str) and x for x in labels):
+        labels = (labels,) if isinstance(labels, str) else labels
+        if (
+            not isinstance(labels, tuple | list)
+            or not labels
+            or not all(isinstance(x, str) and x for x in labels)
+        ):
             raise BadInput(f"{path}: [markers] {name} must be a label or a list of labels")
-        mapping[name] = labels
-    up = doc.get("plane", {}).get("up")
+        mapping[name] = tuple(labels)
+    plane = doc.get("plane", {})
+    if not isinstance(plane, dict):
+        raise BadInput(f"{path}: [plane] must be a table")
+    up = plane.get("up")
     if up is not None and up not in _AXES:
         raise BadInput(f"{path}: [plane] up must be x, y or z, got {up!r}")
     return mapping, up
