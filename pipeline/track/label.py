@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..errors import BadInput
 from ..skeleton import LENGTH_FRACTIONS
@@ -108,9 +109,12 @@ def at_places(blobs: np.ndarray, places: np.ndarray) -> np.ndarray:
     """``(n, K)`` bool: blobs within ``STILL_PX`` of any of ``places`` ``(p, 2)`` px."""
     if not len(places):
         return np.zeros(blobs.shape[:2], bool)
-    places = np.unique(np.round(places, 1), axis=0)
-    d = np.linalg.norm(blobs[:, :, None, :2] - places[None, None], axis=-1)
-    return (d <= STILL_PX).any(axis=-1)
+    flat = blobs[..., :2].reshape(-1, 2)
+    seen = np.isfinite(flat[:, 0])
+    near = np.zeros(len(flat), bool)
+    d, _ = cKDTree(places).query(flat[seen], distance_upper_bound=STILL_PX * (1 + 1e-9))
+    near[seen] = np.isfinite(d)
+    return near.reshape(blobs.shape[:2])
 
 
 def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
@@ -173,21 +177,29 @@ def walking_handedness(labelled: dict[str, np.ndarray]) -> int:
     return -1 if third > 0 else 1  # towards +u: -1
 
 
+def _foot_votes(labelled: dict[str, np.ndarray], side: str) -> np.ndarray:
+    """The handedness of each frame's labelled foot triangle on ``side``: ``(k,)`` of
+    ±1 (frames with all three markers; empty without them)."""
+    names = (f"heel_{side}", f"toe_{side}", f"ankle_{side}")
+    if not set(names) <= set(labelled):
+        return np.zeros(0)
+    h, t, k = (labelled[n] for n in names)
+    ht, hk = t - h, k - h
+    votes = np.sign(ht[:, 0] * hk[:, 1] - ht[:, 1] * hk[:, 0])
+    return votes[np.isfinite(votes)]
+
+
 def _swapped_feet(labelled: dict[str, np.ndarray], hand: int) -> dict[str, np.ndarray]:
     """``labelled`` with heel and toe exchanged on a leg whose labels mostly have the
     other handedness than ``hand`` (a first pass that took the toe for the heel
     throughout would teach the second its lengths)."""
     out = dict(labelled)
+    if not hand:
+        return out
     for s in ("l", "r"):
-        names = (f"heel_{s}", f"toe_{s}", f"ankle_{s}")
-        if not hand or not set(names) <= set(labelled):
-            continue
-        h, t, k = (labelled[n] for n in names)
-        ht, hk = t - h, k - h
-        votes = np.sign(ht[:, 0] * hk[:, 1] - ht[:, 1] * hk[:, 0])
-        votes = votes[np.isfinite(votes)]
+        votes = _foot_votes(labelled, s)
         if len(votes) and np.mean(votes) * hand < -0.5:
-            out[f"heel_{s}"], out[f"toe_{s}"] = t, h
+            out[f"heel_{s}"], out[f"toe_{s}"] = labelled[f"toe_{s}"], labelled[f"heel_{s}"]
     return out
 
 
@@ -205,14 +217,7 @@ def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float)
         mad = float(np.median(np.abs(d - med))) * 1.4826
         lengths[(a, b)] = med
         sigma[(a, b)] = max(1.5 * mad, 0.04 * med, 1.5)
-    votes = []
-    for s in ("l", "r"):
-        if {f"heel_{s}", f"toe_{s}", f"ankle_{s}"} <= set(labelled):
-            h, t, k = (labelled[f"{p}_{s}"] for p in ("heel", "toe", "ankle"))
-            ht, hk = t - h, k - h
-            votes.append(np.sign(ht[:, 0] * hk[:, 1] - ht[:, 1] * hk[:, 0]))
-    votes = np.concatenate(votes) if votes else np.zeros(0)
-    votes = votes[np.isfinite(votes)]
+    votes = np.concatenate([_foot_votes(labelled, s) for s in ("l", "r")])
     hand = int(np.sign(votes.sum())) if len(votes) and abs(votes.mean()) > 0.5 else 0
     hand = walking or hand
     step = {}

@@ -162,7 +162,10 @@ def track(
     uv, status, long_gaps = _cleaned_tracks(video, uv_raw, time_s, config)
     # world geometry uses undistorted pixels (markers.csv keeps the source frame's)
     uv_geo = undistort_pixels(uv, lens) if lens and "camera_matrix" in lens else uv
-    far = far_side(status == MEASURED) if near_side is None else "lr"[near_side == "l"]
+    if near_side is None:
+        far = far_side(status == MEASURED)
+    else:
+        far = "r" if near_side == "l" else "l"
     if parallax is not None:
         # principal point: the calibration's, else the image centre
         if lens and "camera_matrix" in lens:
