@@ -36,16 +36,16 @@ MEASURED = {
     "foreign_lens_depth": {
         "marker_rms_px": 0.5045,
         "marker_p99_px": 1.595,
-        "angle_rms_deg_max": 4.555,  # the far thigh's parallax (without --camera-distance-m)
+        "angle_rms_deg_max": 4.575,  # the far thigh's parallax (without --camera-distance-m)
         "event_err_max_frames": 3.0,
     },
     "foreign_rtl30": {
-        "visible_reported_fraction": 0.8755,
-        "marker_rms_px": 5.3445,
-        "marker_p99_px": 15.595,
-        "swap_frames": 16,
-        "filled_rms_px": 22.725,
-        "angle_rms_deg_max": 27.425,
+        "visible_reported_fraction": 0.9095,
+        "marker_rms_px": 1.9875,
+        "marker_p99_px": 9.5225,
+        "swap_frames": 4,
+        "filled_rms_px": 7.6625,
+        "angle_rms_deg_max": 3.5625,
     },
 }
 
@@ -63,7 +63,7 @@ def test_far_leg_parallax_correction(tmp_path):
     assert main([*args, "--camera-distance-m", "5.1", "--leg-separation-m", "0.18"]) == 0
     figures = _scorer()(out, str(video) + ".truth.json")
     assert figures["angle_rms_deg_max"] <= AIMS["angle_rms_deg_max"]  # measured 0.61
-    assert figures["angle_rms_deg"]["thigh_l"] <= 0.65  # measured 0.61 (4.55 without)
+    assert figures["angle_rms_deg"]["thigh_l"] <= 0.65  # measured 0.61 (4.57 without)
     assert round(figures["event_err_max_frames"], 6) <= AIMS["event_err_max_frames"]
     report = json.loads((out / "track_report.json").read_text())
     assert report["far_leg"]["side"] == "l"

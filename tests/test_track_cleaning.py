@@ -86,26 +86,36 @@ def test_a_lone_blob_continues_one_track():
 
 
 def test_walking_direction_from_the_feet_and_swapped_feet():
-    """The feet's horizontal velocities are skewed towards the walking direction,
-    overground (stance still, swing fast forward) and on a treadmill (stance carried
-    back slowly, swing fast forward), either way, so the foot triangle's handedness is
-    known before its labels; a leg labelled heel-for-toe throughout is turned back."""
+    """Relative to the hip, the feet move backwards for most of a stride, overground
+    (stance still, the hip passing) and on a treadmill (stance carried back by the
+    belt, the hip in place), either way, so the foot triangle's handedness is known
+    before its labels, also through a first pass's label jumps (here the heel taken
+    for the toe in every fourth frame: jumps that leave the velocities' skew
+    undecided); without the hip, the skew of the feet's velocities; a leg labelled
+    heel-for-toe throughout is turned back."""
     from pipeline.track.label import _swapped_feet, walking_handedness
 
-    fps, n = 60.0, 132
+    fps, n = 25.0, 30
     phase = (np.arange(n) / fps / 1.1) % 1.0
     swing = phase >= 0.6
     for belt in (False, True):
         for sign in (1.0, -1.0):
-            stance_u = -1.5 if belt else 0.0
-            du = np.where(swing, 6.0, stance_u) * sign  # px per frame
+            walk = 0.0 if belt else 2.0  # the hip's px per frame
+            du = np.where(swing, 5.0 + walk, walk - 2.0 if belt else 0.0) * sign
             u = 300.0 + np.concatenate([[0.0], np.cumsum(du[1:])])
             heel = np.stack([u, np.full(n, 400.0)], 1)
             toe = heel + np.array([60.0 * sign, 0.0])
             ankle = heel + np.array([15.0 * sign, -25.0])
+            hip = np.stack([300.0 + walk * sign * np.arange(n), np.full(n, 100.0)], 1)
             labelled = {"heel_l": heel, "toe_l": toe, "ankle_l": ankle}
-            hand = walking_handedness(labelled)
-            assert hand == (-1 if sign > 0 else 1), (belt, sign)
+            expected = -1 if sign > 0 else 1
+            assert walking_handedness(labelled) == expected, (belt, sign)
+            hand = walking_handedness({**labelled, "hip": hip})
+            assert hand == expected, (belt, sign)
+            jumpy = heel.copy()
+            jumpy[::4] = toe[::4] + np.array([40.0 * sign, 0.0])
+            assert walking_handedness({**labelled, "heel_l": jumpy, "hip": hip}) == expected
+            assert walking_handedness({**labelled, "heel_l": jumpy}) == 0
             swapped = {"heel_l": toe, "toe_l": heel, "ankle_l": ankle}
             fixed = _swapped_feet(swapped, hand)
             assert fixed["heel_l"] is heel and fixed["toe_l"] is toe

@@ -40,6 +40,8 @@ JOINT_SHARE = 0.95  # of a joint's first-pass angles its range holds ...
 JOINT_MARGIN_RAD = np.radians(15.0)  # ... widened by this
 PLACEMENT_FRACTION = 0.015  # of the body's height: how far a disc may sit off its landmark
 SKEW_SHARE = 0.2  # the feet's velocities skewed by this share of their cubed size or more
+STANCE_SHARE = 0.55  # of the feet's velocities relative to the hip: the stance's backwards
+STANCE_MIN_PX = 0.3  # px per frame: the least backwards median that tells a direction
 
 
 @dataclass(frozen=True)
@@ -119,7 +121,9 @@ def at_places(blobs: np.ndarray, places: np.ndarray) -> np.ndarray:
 
 def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
     """``(n, K)`` bool: blobs whose hue (column 4) is far from the clip's own rendering
-    of the marker colour: the median over the group's labelled discs ``(n, m, c)``."""
+    of every marker of the group: per marker, the median over its labelled discs
+    ``(n, m, c)`` (a disc on dark trousers renders another hue than one on a white
+    shoe), with a tolerance from their spread."""
     if blobs.shape[-1] < 5 or not np.isfinite(labelled[..., 4]).any():
         return np.zeros(blobs.shape[:2], bool)
 
@@ -127,10 +131,17 @@ def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
         a = np.radians(2.0 * h)
         return np.degrees(np.abs(np.angle(np.exp(1j * (a - centre))))) / 2.0
 
-    ref = np.radians(2.0 * labelled[..., 4])
-    centre = np.arctan2(np.nanmedian(np.sin(ref)), np.nanmedian(np.cos(ref)))
-    mad = 1.4826 * np.nanmedian(offset(labelled[..., 4], centre))
-    return offset(blobs[..., 4], centre) > max(HUE_SPREAD_MIN, 4.0 * mad)
+    near_any = np.zeros(blobs.shape[:2], bool)
+    for m in range(labelled.shape[1]):
+        hue = labelled[:, m, 4]
+        hue = hue[np.isfinite(hue)]
+        if not len(hue):
+            continue
+        ref = np.radians(2.0 * hue)
+        centre = np.arctan2(np.median(np.sin(ref)), np.median(np.cos(ref)))
+        mad = 1.4826 * np.median(offset(hue, centre))
+        near_any |= offset(blobs[..., 4], centre) <= max(HUE_SPREAD_MIN, 4.0 * mad)
+    return np.isfinite(blobs[..., 4]) & ~near_any
 
 
 def _keep_most_plausible(blobs: np.ndarray, score: np.ndarray) -> np.ndarray:
@@ -141,10 +152,16 @@ def _keep_most_plausible(blobs: np.ndarray, score: np.ndarray) -> np.ndarray:
 
 
 def _trunk_length_px(blobs: np.ndarray) -> float | None:
-    """The most common distance of near-vertical blob pairs of the trunk's group."""
+    """The most common distance of near-vertical blob pairs of the trunk's group, of
+    like hue (the two discs are one colour, rendered alike: a head, hair or a shirt in
+    a near colour pairs with the hip at other hues)."""
     a, b = blobs[:, :, None, :2], blobs[:, None, :, :2]
     du, dv = a[..., 0] - b[..., 0], b[..., 1] - a[..., 1]  # a above b: dv > 0
     upright = (dv > 0) & (np.abs(du) < 0.6 * dv)
+    if blobs.shape[-1] >= 5:
+        h = np.radians(2.0 * blobs[..., 4])
+        apart = np.degrees(np.abs(np.angle(np.exp(1j * (h[:, :, None] - h[:, None, :]))))) / 2
+        upright &= ~(apart > HUE_SPREAD_MIN)
     d = np.hypot(du, dv)[upright]
     d = d[np.isfinite(d) & (d > 4)]
     if len(d) < 3:
@@ -157,16 +174,33 @@ def _trunk_length_px(blobs: np.ndarray) -> float | None:
 
 def walking_handedness(labelled: dict[str, np.ndarray]) -> int:
     """The foot triangle's handedness (:class:`.structure.StructureModel`) the walking
-    direction gives: a swinging foot moves forward fast, a standing one stays or goes
-    back slowly with a belt, so the feet's horizontal velocities are skewed towards the
-    walking direction (heel and toe swapped or not). 0 when they are not."""
+    direction gives, 0 when it is unclear.
+
+    Relative to the hip, a standing foot moves backwards (overground the body passes
+    it, on a treadmill the belt carries it) for most of a stride, and a swinging one
+    forward, fast, for the rest; so the median of the feet's horizontal velocities
+    relative to the hip points against the walking direction. The median holds
+    against the first pass's wrong labels, whose jumps weigh no more than any sample.
+    Without the hip, the feet's velocities are skewed towards the walking direction
+    (the swing's fast samples), a weaker cue."""
     du = [
         np.diff(labelled[f"{p}_{s}"][:, 0])
         for p in ("ankle", "heel", "toe")
         for s in ("l", "r")
         if f"{p}_{s}" in labelled
     ]
-    du = np.concatenate(du) if du else np.zeros(0)
+    if not du:
+        return 0
+    du = np.stack(du)
+    if "hip" in labelled:
+        rel = du - np.diff(labelled["hip"][:, 0])[None]
+        rel = rel[np.isfinite(rel)]
+        if len(rel) >= 10:
+            med = float(np.median(rel))
+            backwards = np.mean(np.sign(rel) == np.sign(med))
+            if abs(med) < STANCE_MIN_PX or backwards < STANCE_SHARE:
+                return 0
+            return 1 if med > 0 else -1  # feet carried towards +u: walking to -u, +1
     du = du[np.isfinite(du)]
     if len(du) < 10:
         return 0
