@@ -62,6 +62,35 @@ def test_fixed_object_set_aside_in_a_short_clip():
     assert fixed[:, 0].all() and not fixed[:, 1:].any()
 
 
+def test_a_blob_after_a_gap_goes_to_the_marker_its_motion_predicts():
+    """A swinging foot's heel and toe move on fast; after a frame with neither seen,
+    one blob appears where the heel's motion carries it, nearer the toe's last place
+    than the heel's. Predicted one step ahead (last place moved on by the velocity for
+    the frames since), it goes to the marker that followed the heel, and stays with it
+    while the foot moves on (which of the two is called heel, only the foot's other
+    markers tell)."""
+    names = ["heel_l", "toe_l"]
+    model = StructureModel(
+        {("heel_l", "toe_l"): 40.0},
+        {("heel_l", "toe_l"): 3.0},
+        step_px={"heel_l": 40.0, "toe_l": 40.0},
+        accel_px={"heel_l": 4.0, "toe_l": 4.0},
+    )
+    n = 10
+    heel = np.stack([200.0 + 30.0 * np.arange(n), np.full(n, 300.0)], axis=1)
+    blobs = np.full((n, 2, 2), np.nan)
+    blobs[:5, 0] = heel[:5]
+    blobs[:5, 1] = heel[:5] + np.array([40.0, 0.0])  # the toe, seen until frame 4
+    blobs[6:, 0] = heel[6:]  # frame 5: nothing seen; then the heel alone
+    # the lone blob lies 20 px from the toe's last place, 60 px from the heel's
+    assert np.linalg.norm(heel[6] - blobs[4, 1]) < np.linalg.norm(heel[6] - heel[4])
+    index = label_group(blobs, names, model).index
+    j = int(index[0, 1] == 0)  # the marker that followed the heel
+    assert (index[:5, j] == 0).all() and (index[:5, 1 - j] == 1).all()
+    assert (index[5] == -1).all()
+    assert (index[6:, j] == 0).all() and (index[6:, 1 - j] == -1).all()
+
+
 def test_a_lone_blob_continues_one_track():
     """Two markers of a group seen together, then one blob only, moving on. Every lone
     blob goes to the same marker: a marker seen in one frame of two costs as much as

@@ -254,13 +254,21 @@ def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float)
     votes = np.concatenate([_foot_votes(labelled, s) for s in ("l", "r")])
     hand = int(np.sign(votes.sum())) if len(votes) and abs(votes.mean()) > 0.5 else 0
     hand = walking or hand
-    step = {}
+    # the scales of each marker's moves and of its changes of velocity (the miss of a
+    # one-step-ahead prediction), from the labels' consecutive frames
+    step, accel = {}, {}
     for name, p in labelled.items():
-        d = np.linalg.norm(np.diff(p, axis=0), axis=-1)
-        d = d[np.isfinite(d)]
-        step[name] = float(np.percentile(d, 90)) * 1.5 + 2.0 if len(d) >= 10 else np.inf
+        for scale, order in ((step, 1), (accel, 2)):
+            d = np.linalg.norm(np.diff(p, n=order, axis=0), axis=-1)
+            d = d[np.isfinite(d)]
+            scale[name] = float(np.percentile(d, 90)) * 1.5 + 2.0 if len(d) >= 10 else np.inf
     return StructureModel(
-        lengths, sigma, handedness=hand, step_px=step, joint_ranges_rad=_joint_ranges(labelled)
+        lengths,
+        sigma,
+        handedness=hand,
+        step_px=step,
+        accel_px=accel,
+        joint_ranges_rad=_joint_ranges(labelled),
     )
 
 

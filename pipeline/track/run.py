@@ -236,7 +236,9 @@ def _cleaned_tracks(video, uv_raw: np.ndarray, time_s: np.ndarray, config: Track
     # a disc much smaller than usual is partly hidden: its centroid is biased, so it
     # is dropped and filled from its neighbours like any short gap
     area = uv_raw[..., 2]
-    typical = np.nanmedian(area, axis=0)
+    seen = np.isfinite(area)
+    typical = np.full(area.shape[1], np.nan)
+    typical[seen.any(axis=0)] = np.nanmedian(area[:, seen.any(axis=0)], axis=0)
     partial = area < config.min_visible_fraction * typical[None]
     uv_raw = np.where(partial[..., None], np.nan, uv_raw[..., :2])
     uv = np.stack([drop_jumps(uv_raw[:, i], time_s) for i in range(len(MARKERS))], axis=1)

@@ -83,6 +83,8 @@ class StructureModel:
     ``handedness``: the sign of ``(toe − heel) × (ankle − heel)`` in image
     coordinates (−1 walking towards +u, +1 towards −u, 0 not yet known);
     ``step_px``: per marker name, the scale of its frame-to-frame motion;
+    ``accel_px``: per marker name, the scale of its miss from a one-step-ahead
+    prediction (its frame-to-frame change of velocity);
     ``joint_ranges_rad``: per ``(vertex, a, b)`` the range ``(centre, half_width)`` of
     the signed image angle from ``a − vertex`` to ``b − vertex`` that the clip's joints
     keep (the knee between hip and ankle, the ankle between knee and heel or toe).
@@ -92,6 +94,7 @@ class StructureModel:
     sigma_px: dict
     handedness: int = 0
     step_px: dict | None = None
+    accel_px: dict | None = None
     upright_tol_rad: float = 0.5
     joint_ranges_rad: dict | None = None
 
@@ -294,19 +297,32 @@ def unary_costs(
 
 
 @njit(cache=True)
-def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray):
+def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray, accel_px: np.ndarray):
     """Best path and min-marginals over ``(n, M)`` states with ``(n, M, m, 2)`` positions.
 
-    The step cost of a marker seen in both frames is its squared move over
-    ``step_px`` (capped at ``STEP_CAP``); seen in one of them, ``GAP_COST``. Returns the path ``(n,)`` and the
-    min-marginal cost of every state ``(n, M)`` (best total through it).
+    Each state carries, from the best path into it, each marker's last seen position,
+    its velocity there and how many frames ago (the path's memory). A marker seen now
+    is predicted from that memory one step ahead, at its last position moved on by its
+    velocity for the ``e`` frames since, with the squared miss over ``accel_px`` times
+    ``e (e + 1) / 2`` as its cost; where that scale is wider than ``step_px`` times
+    ``e`` (long gaps) or there is no velocity yet, its move over the latter (each
+    capped at ``STEP_CAP``); back after a gap, no less than ``GAP_COST``. A marker
+    that appears with no memory, or leaves, costs ``GAP_COST``. The costs of the forward pass serve the backward one. Returns
+    the path ``(n,)`` and the min-marginal cost of every state ``(n, M)`` (best total
+    through it).
     """
     n, n_states, m = pos.shape[0], pos.shape[1], pos.shape[2]
     alpha = np.empty((n, n_states))
     beta = np.zeros((n, n_states))
     back = np.zeros((n, n_states), np.int64)
     trans = np.empty((max(n - 1, 1), n_states, n_states), np.float32)
-    inv2 = 1.0 / (step_px * step_px)
+    inv_step, inv_accel = 1.0 / step_px, 1.0 / accel_px
+    # the memory of the best path into each state: last position, velocity, age
+    last = pos[0].copy()
+    vel = np.full((n_states, m, 2), np.nan)
+    age = np.zeros((n_states, m), np.int64)
+    new_last, new_vel = np.empty_like(last), np.empty_like(vel)
+    new_age = np.empty_like(age)
     alpha[0] = unary[0]
     for t in range(1, n):
         for b in range(n_states):
@@ -314,21 +330,52 @@ def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray):
             for a in range(n_states):
                 c = 0.0
                 for j in range(m):
-                    du = pos[t, b, j, 0] - pos[t - 1, a, j, 0]
-                    dv = pos[t, b, j, 1] - pos[t - 1, a, j, 1]
-                    z2 = (du * du + dv * dv) * inv2[j]
-                    if z2 == z2:  # both seen
-                        c += min(z2, STEP_CAP)
-                    elif inv2[j] > 0.0 and (pos[t, b, j, 0] == pos[t, b, j, 0]) != (
-                        pos[t - 1, a, j, 0] == pos[t - 1, a, j, 0]
-                    ):
-                        c += GAP_COST
+                    u, v = pos[t, b, j, 0], pos[t, b, j, 1]
+                    now, before = u == u, pos[t - 1, a, j, 0] == pos[t - 1, a, j, 0]
+                    if inv_step[j] == 0.0 or not (now or before):
+                        continue
+                    if not now or last[a, j, 0] != last[a, j, 0]:
+                        c += GAP_COST  # leaves, or appears with no memory
+                        continue
+                    # frames since last seen; a constant velocity's miss grows with
+                    # the change of velocity over each of them (e (e + 1) / 2 steps)
+                    e = age[a, j] + 1.0
+                    z = inv_step[j] / e
+                    ahead = inv_accel[j] * 2.0 / (e * (e + 1.0))
+                    if vel[a, j, 0] == vel[a, j, 0] and ahead > z:
+                        du = u - (last[a, j, 0] + vel[a, j, 0] * e)
+                        dv = v - (last[a, j, 1] + vel[a, j, 1] * e)
+                        z = ahead
+                    else:
+                        du, dv = u - last[a, j, 0], v - last[a, j, 1]
+                    miss = min((du * du + dv * dv) * z * z, STEP_CAP)
+                    # back after a gap: as a new track at the least, more where its
+                    # memory says it cannot be there
+                    c += miss if e == 1.0 else max(miss, GAP_COST)
                 trans[t - 1, a, b] = c
                 c += alpha[t - 1, a]
                 if c < best:
                     best, arg = c, a
             alpha[t, b] = unary[t, b] + best
             back[t, b] = arg
+            for j in range(m):
+                u = pos[t, b, j, 0]
+                if u == u:
+                    new_last[b, j] = pos[t, b, j]
+                    new_age[b, j] = 0
+                    if last[arg, j, 0] == last[arg, j, 0]:
+                        e = age[arg, j] + 1.0
+                        new_vel[b, j, 0] = (u - last[arg, j, 0]) / e
+                        new_vel[b, j, 1] = (pos[t, b, j, 1] - last[arg, j, 1]) / e
+                    else:
+                        new_vel[b, j] = np.nan
+                else:
+                    new_last[b, j] = last[arg, j]
+                    new_vel[b, j] = vel[arg, j]
+                    new_age[b, j] = age[arg, j] + 1
+        last, new_last = new_last, last
+        vel, new_vel = new_vel, vel
+        age, new_age = new_age, age
     for t in range(n - 2, -1, -1):
         for a in range(n_states):
             best = np.inf
@@ -407,11 +454,12 @@ def label_group(
             states[fr, :keep] = rows[top]
             unary[fr, :keep] = np.take_along_axis(costs, top, axis=1)
     step = np.asarray([(model.step_px or {}).get(x, np.inf) for x in names], dtype=float)
+    accel = np.asarray([(model.accel_px or {}).get(x, np.inf) for x in names], dtype=float)
     padded = np.concatenate([blobs, np.full((n, 1, 2), np.nan)], axis=1)
     chosen = np.where(hyp < 0, k, hyp)[states]  # (n, M, m)
     pos = np.take_along_axis(padded[:, None, :, :], chosen[..., None], axis=2)
     # unused state slots (fewer hypotheses than slots) are never chosen
-    path, marginal = _viterbi(np.where(np.isfinite(unary), unary, 1e12), pos, step)
+    path, marginal = _viterbi(np.where(np.isfinite(unary), unary, 1e12), pos, step, accel)
     best = states[np.arange(n), path]
     index = hyp[best]
     best_total = marginal[np.arange(n), path]
