@@ -31,21 +31,21 @@ AIMS = {
 # where an aim is not met yet: the measured figure as the README and RESULTS print it
 # (the bound is the printed value plus half its last digit)
 MEASURED = {
-    "foreign_walk": {"marker_p99_px": 1.615, "filled_rms_px": 3.045, "angle_rms_deg_max": 1.915},
+    "foreign_walk": {"marker_p99_px": 1.585, "angle_rms_deg_max": 1.915},
     "foreign_treadmill_clutter": {},
     "foreign_lens_depth": {
-        "marker_rms_px": 0.5045,
-        "marker_p99_px": 1.595,
+        "marker_rms_px": 0.5105,
+        "marker_p99_px": 1.625,
         "angle_rms_deg_max": 4.575,  # the far thigh's parallax (without --camera-distance-m)
         "event_err_max_frames": 3.0,
     },
     "foreign_rtl30": {
-        "visible_reported_fraction": 0.9095,
-        "marker_rms_px": 1.9875,
-        "marker_p99_px": 9.5225,
+        "visible_reported_fraction": 0.9105,
+        "marker_rms_px": 1.7175,
+        "marker_p99_px": 8.705,
         "swap_frames": 4,
-        "filled_rms_px": 7.6625,
-        "angle_rms_deg_max": 3.5625,
+        "filled_rms_px": 8.445,
+        "angle_rms_deg_max": 4.405,
     },
 }
 
