@@ -19,7 +19,14 @@ from .commands.capture import (
     cmd_run,
     cmd_track,
 )
-from .commands.control import cmd_blend, cmd_edit, cmd_identify, cmd_solve, cmd_stairs
+from .commands.control import (
+    cmd_blend,
+    cmd_edit,
+    cmd_identify,
+    cmd_solve,
+    cmd_stairs,
+    cmd_synth,
+)
 from .errors import BadInput
 
 
@@ -95,6 +102,44 @@ def _edit_arguments(p, *, clearance: float | None) -> None:
         action="store_true",
         help="refuse (exit 2) when a swing cannot reach the clearance within the bounds "
         "(default: lift it as far as they allow, write the clip, warn)",
+    )
+
+
+#: ``synth.learner.CONTROLS``, spelled out so that building the parser imports no stage.
+CONTROL_NAMES = ("bang-bang", "bang-pause-bang", "bang-slope-bang", "extremal", "auto")
+
+
+def _steps(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 1 <= value <= 200:
+        raise argparse.ArgumentTypeError(f"steps must be 1 to 200, got {value}")
+    return value
+
+
+def _task_arguments(p, *, prefix: str = "") -> None:
+    """``synth``'s task (``run`` spells them ``--task-...``)."""
+    p.add_argument(
+        f"--{prefix}step-length-scale", type=_positive, default=1.0, help="stride x S (1)"
+    )
+    p.add_argument(f"--{prefix}rate-scale", type=_positive, default=1.0, help="cadence x R (1)")
+    p.add_argument(
+        f"--{prefix}steps", type=_steps, default=None, help="steps (default: as captured)"
+    )
+    p.add_argument(
+        "--control",
+        choices=CONTROL_NAMES,
+        default="bang-slope-bang",
+        help="the learner's test controls (default bang-slope-bang)",
+    )
+    p.add_argument(
+        "--envelope-margin",
+        type=float,
+        default=0.5,
+        help="controls bounded by each DOF's and phase's envelope widened by this share "
+        "of its range on each side (0.5)",
     )
 
 
@@ -273,6 +318,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default=None, help="model.json: identified swing dynamics")
     p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
     p.set_defaults(func=cmd_stairs)
+
+    p = sub.add_parser("synth", help="re-synthesise a gait from its identified model")
+    p.add_argument("motion", help="captured motion.csv (with its .json)")
+    p.add_argument("--model", required=True, help="model.json of the subject (identify, run)")
+    p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
+    _task_arguments(p)
+    p.set_defaults(func=cmd_synth)
 
     p = sub.add_parser("export", help="a motion as BVH, OpenSim MOT, C3D or TRC")
     p.add_argument("motion", help="motion.csv (with its motion.json)")

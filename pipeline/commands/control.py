@@ -259,3 +259,53 @@ def cmd_stairs(args) -> int:
         f"{1e3 * report['max_penetration_m']:.2f} mm; report {report_path.name}"
     )
     return 0
+
+
+def cmd_synth(args) -> int:
+    from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait
+    from synth.synth_report import plot_synth, synth_report
+
+    from ..model_io import read_model
+    from ..motion_io import read_motion, report_paths, write_motion_outputs
+
+    if not str(args.output).lower().endswith(".csv"):
+        raise BadInput(f"{args.output}: the synthesis is written as a .csv (with its .json)")
+    try:
+        options = SynthOptions(
+            step_length_scale=args.step_length_scale,
+            rate_scale=args.rate_scale,
+            steps=args.steps,
+            control=args.control,
+            envelope_margin=args.envelope_margin,
+        )
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+    motion = read_motion(args.motion)
+    doc = read_model(args.model)
+    try:
+        result = synthesise_gait(motion, doc, options)
+    except SynthInfeasible as exc:
+        raise BadInput(f"{args.motion} on {args.model}: {exc}") from None
+    report = synth_report(result)
+    report["model"] = str(args.model)
+    out = Path(args.output)
+    write_motion_outputs(
+        out, result.motion, report=report, plot=lambda png: plot_synth(result, png)
+    )
+    f = report["figures"]
+    rms = f.get("angle_rms_vs_capture_deg") or f["angle_rms_vs_task_deg"]
+    clear = f["swing_clearance_m"]["min"]
+    strides = f["stride_m"]["strides"]
+    stride = sum(strides) / len(strides) if strides else float("nan")
+    print(
+        f"{out}: {report['frames_out']} frames, {report['movements_solved']} movements "
+        f"solved on {args.model} ({report['models_from']['identified']} identified, "
+        f"{report['models_from']['default']} default DOF-phase models) in "
+        f"{report['timings_s']['total_s']:.2f} s; stride {stride:.3f} m "
+        f"(target {f['stride_m']['target']:.3f}); angle RMS max {max(rms.values()):.2f} deg "
+        f"({'capture' if 'angle_rms_vs_capture_deg' in f else 'task'}); swing clearance "
+        + ("-" if clear is None else f"{1e3 * clear:.1f} mm")
+        + f"; controls within the envelope: {'yes' if f['controls_within_envelope'] else 'no'}; "
+        f"report {report_paths(out)[0].name}"
+    )
+    return 0
