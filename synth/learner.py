@@ -341,9 +341,14 @@ def fixed_time(
     family: str = "bang-slope-bang",
     cost: str = "u2",
     pause_ratio: float | None = None,
+    start_u: np.ndarray | None = None,
 ) -> Solution:
     """Energy-efficient controls of ``family`` (one of :data:`CONTROLS`) reaching every
     goal at time ``T``.
+
+    ``start_u`` : (n_dof, 2) float, optional
+        For ``bang-slope-bang``: the ramp's values at 0 and ``T`` that Newton starts from
+        before the double integrator's (e.g. the inverse dynamics of a planned path).
 
     DOFs that no ``f`` term links are learned separately (the cost is a sum, so the
     parts' optima make the whole's); see :func:`_fixed_time_group` and, for
@@ -353,12 +358,13 @@ def fixed_time(
     solve_group = _group_solver(family, cost, pause_ratio)
     groups = mv.model.coupling_groups()
     if len(groups) == 1:
-        return solve_group(mv, T)
+        return solve_group(mv, T, start_u)
     t0 = time.perf_counter()
     parts = []
     for index in groups:
         sub = Movement(mv.model.subset(index), tuple(mv.goals[i] for i in index), mv.n_steps)
-        parts.append((index, solve_group(sub, T)))
+        start = None if start_u is None else np.asarray(start_u)[list(index)]
+        parts.append((index, solve_group(sub, T, start)))
     rows = np.zeros((mv.model.n_dof, 5))
     for index, sol in parts:
         rows[list(index)] = sol.controls
@@ -398,13 +404,15 @@ def _group_solver(family: str, cost: str, pause_ratio: float | None):
         from .extremal import auto_group, learned_extremal  # they build on this module
 
         if family == "auto":
-            return lambda mv, T: auto_group(mv, T, cost=cost)
+            return lambda mv, T, start=None: auto_group(mv, T, cost=cost)
         if cost != "u2":
             raise ValueError("extremal controls minimise int u^2 dt (cost 'u2')")
-        return learned_extremal
+        return lambda mv, T, start=None: learned_extremal(mv, T)
 
-    def solve(mv: Movement, T: float) -> Solution:
-        return _fixed_time_group(mv, T, family=family, cost=cost, pause_ratio=pause_ratio)
+    def solve(mv: Movement, T: float, start=None) -> Solution:
+        return _fixed_time_group(
+            mv, T, family=family, cost=cost, pause_ratio=pause_ratio, start_u=start
+        )
 
     return solve
 
@@ -417,6 +425,7 @@ def _fixed_time_group(
     cost: str = "u2",
     pause_ratio: float | None = None,
     broyden: bool = False,
+    start_u: np.ndarray | None = None,
 ) -> Solution:
     """Energy-efficient controls of ``family`` reaching every goal at time ``T``.
 
@@ -438,8 +447,14 @@ def _fixed_time_group(
     def guess(ratio: float) -> np.ndarray:
         return np.concatenate([_guess(g, T, family, ratio) for g in mv.goals])
 
+    planned = (
+        [np.asarray(start_u, dtype=float).ravel()]
+        if start_u is not None and family == "bang-slope-bang"
+        else []
+    )
+
     def solve(ratio: float, p0: np.ndarray | None = None):
-        for start in ([p0] if p0 is not None else []) + [guess(ratio)]:
+        for start in ([p0] if p0 is not None else []) + planned + [guess(ratio)]:
             try:
                 return _solve_at(mv, sim, T, family, ratio, start, broyden=broyden)
             except ShootingError:

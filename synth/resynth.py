@@ -45,7 +45,7 @@ SAMPLES_PER_MOVEMENT = 41
 #: so that each part lasts at most this many time constants of its model's fastest
 #: unstable mode (``lambda = sqrt(-df_i/dq_i)`` where positive): the shooting's
 #: sensitivity to its parameters grows like ``exp(lambda T)``.
-MAX_UNSTABLE_LAMBDA_T = 1.0
+MAX_UNSTABLE_LAMBDA_T = 0.5
 #: Integrator steps per second of movement (at least ``MIN_STEPS`` per movement).
 STEPS_PER_S = 400.0
 MIN_STEPS = 12
@@ -206,7 +206,7 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         raise SynthInfeasible(str(exc)) from None
     rate = options.rate_scale
     q_t = template.angles_rad
-    v_t, _ = _derivatives(template)
+    v_t, a_t = _derivatives(template)
     knots = shared_knots(template)
     phase, side = np.asarray(template.phase), swing_side(template)
     keys = sorted({(str(p), str(s)) for p, s in zip(phase, side, strict=True)})
@@ -222,46 +222,50 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
     duration = (template.time_s[-1] - t0) / rate
     n_out = int(np.floor(duration * fps + 1e-3)) + 1
     t_out = np.arange(n_out) / fps
-    knot_t = (template.time_s[knots] - t0) / rate
     angles = np.zeros((n_out, len(SEGMENTS)))
     controls = np.zeros((n_out, len(SEGMENTS)))
     intervals = []
-    for m, (a, b) in enumerate(itertools.pairwise(knots)):
+    knots = [int(k) for k in knots]
+    m = 0
+    while m < len(knots) - 1:
+        a, b = knots[m], knots[m + 1]
         key = (str(phase[a]), str(side[a]))
-        goals = []
-        for j, dof in enumerate(SEGMENTS):
-            lo, hi, _ = envelopes[(*key, dof)]
-            goals.append(
-                DofGoal(
-                    q0=float(q_t[a, j]),
-                    qf=float(q_t[b, j]),
-                    v0=float(rate * v_t[a, j]),
-                    vf=float(rate * v_t[b, j]),
-                    u_max=max(abs(lo), abs(hi)),
-                )
+        goals = tuple(
+            DofGoal(
+                q0=float(q_t[a, j]),
+                qf=float(q_t[b, j]),
+                v0=float(rate * v_t[a, j]),
+                vf=float(rate * v_t[b, j]),
+                u_max=max(abs(envelopes[(*key, dof)][0]), abs(envelopes[(*key, dof)][1])),
             )
-        T = float(knot_t[m + 1] - knot_t[m])
-        n_steps = max(MIN_STEPS, int(np.ceil(STEPS_PER_S * T)))
-        try:
-            sol = fixed_time(
-                Movement(models[key], tuple(goals), n_steps=n_steps),
-                T,
-                family=options.control,
-            )
-        except Infeasible as exc:
-            where = (
-                f"{key[0]}{f' ({key[1]} swing)' if key[1] else ''} movement at "
-                f"{t0 + knot_t[m]:.3f}-{t0 + knot_t[m + 1]:.3f} s"
-            )
-            raise SynthInfeasible(
-                f"{where}: {_needed(models[key], goals, T, options.control, n_steps, exc)}"
-            ) from None
-        last = m == len(knots) - 2
-        sel = (t_out >= knot_t[m] - 1e-9) & (
-            (t_out <= knot_t[m + 1] + 0.5 / fps) if last else (t_out < knot_t[m + 1] - 1e-9)
+            for j, dof in enumerate(SEGMENTS)
         )
-        angles[sel], controls[sel] = _sample(sol, t_out[sel] - knot_t[m])
-        intervals.append(Interval(int(a), int(b), *key, T, sol))
+        ta, tb = (template.time_s[a] - t0) / rate, (template.time_s[b] - t0) / rate
+        where = (
+            f"{key[0]}{f' ({key[1]} swing)' if key[1] else ''} movement at "
+            f"{t0 + ta:.3f}-{t0 + tb:.3f} s"
+        )
+        # Newton starts from the control the model needs to follow the task's path
+        ends = np.array([a, b])
+        start = np.stack(
+            [
+                (rate**2 * a_t[ends, j] + model_f(dyn, q_t[ends], rate * v_t[ends])) / dyn.gain
+                for j, dyn in enumerate(dynamics[key][d] for d in SEGMENTS)
+            ]
+        )
+        sol = _solve(
+            models[key], goals, float(tb - ta), options.control, where=where, start_u=start
+        )
+        if sol is None:  # the shooting found no solution, whatever the bounds: halve it
+            if b - a < 2:
+                raise SynthInfeasible(f"{where}: the learner does not converge on this model")
+            knots.insert(m + 1, (a + b) // 2)
+            continue
+        last = m == len(knots) - 2
+        sel = (t_out >= ta - 1e-9) & ((t_out <= tb + 0.5 / fps) if last else (t_out < tb - 1e-9))
+        angles[sel], controls[sel] = _sample(sol, t_out[sel] - ta)
+        intervals.append(Interval(int(a), int(b), *key, float(tb - ta), sol))
+        m += 1
     t_solve = time.perf_counter()
     motion = _planted(template, angles, t0 + t_out, rate)
     motion = motion.with_(
@@ -287,14 +291,22 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
     )
 
 
-def _needed(model, goals, T: float, control: str, n_steps: int, exc: Exception) -> str:
-    """Why a movement failed: the DOFs whose control would leave their envelope bound,
-    from the same movement solved with the bounds lifted (x 100)."""
+def _solve(model, goals, T: float, control: str, *, where: str, start_u=None) -> Solution | None:
+    """The movement's energy-optimal controls within the envelope bounds; None when the
+    shooting does not converge even with the bounds lifted (x 100); ``SynthInfeasible``
+    naming the DOFs and the bounds they would need when only the bounds stop it."""
+    n_steps = max(MIN_STEPS, int(np.ceil(STEPS_PER_S * T)))
+    try:
+        return fixed_time(
+            Movement(model, goals, n_steps=n_steps), T, family=control, start_u=start_u
+        )
+    except Infeasible as exc:
+        first = exc
     wide = tuple(DofGoal(g.q0, g.qf, g.v0, g.vf, u_max=100 * g.u_max) for g in goals)
     try:
-        sol = fixed_time(Movement(model, wide, n_steps=n_steps), T, family=control)
+        sol = fixed_time(Movement(model, wide, n_steps=n_steps), T, family=control, start_u=start_u)
     except Infeasible:
-        return f"{exc} (not reached with 100 x the envelope either)"
+        return None
     _, _, _, u = sol.sample(SAMPLES_PER_MOVEMENT)
     peak = np.abs(u).max(axis=0)
     over = [
@@ -302,7 +314,9 @@ def _needed(model, goals, T: float, control: str, n_steps: int, exc: Exception) 
         for dof, p, g in zip(model.dofs, peak, goals, strict=True)
         if p > g.u_max
     ]
-    return "; ".join(over) or str(exc)
+    if not over:  # within the bounds once solved: the bounded start failed, not the bound
+        return sol
+    raise SynthInfeasible(f"{where}: {'; '.join(over)} ({first})")
 
 
 def _planted(template: Motion, angles: np.ndarray, time_s: np.ndarray, rate: float) -> Motion:

@@ -1,0 +1,128 @@
+"""``rotosynth synth``: a gait re-synthesised on its own identified model (issue 18).
+
+The capture is walk_clean's true motion low-passed as the tracker does (zero-lag 6 Hz
+Butterworth: a tracked clip's angles, without the 30 s of tracking), identified once.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pipeline.cli import main
+from pipeline.filters import zero_lag_lowpass
+from pipeline.motion_io import read_motion, write_motion
+from pipeline.phases import runs
+from pipeline.skeleton import SEGMENTS
+from synth.gait_task import strides_m, with_steps
+from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait
+from synth.synth_report import synth_report
+
+from .conftest import SAMPLES
+
+
+@pytest.fixture(scope="module")
+def subject(tmp_path_factory):
+    """``(motion path, motion, model.json path, model document)``."""
+    from identify import ReducedModelIdentifier, write_model
+
+    raw = read_motion(SAMPLES / "walk_clean_motion.csv")
+    motion = raw.with_(
+        angles_rad=zero_lag_lowpass(raw.angles_rad, fps=raw.fps, cutoff_hz=6.0),
+        hip_xy_m=zero_lag_lowpass(raw.hip_xy_m, fps=raw.fps, cutoff_hz=6.0),
+    )
+    folder = tmp_path_factory.mktemp("subject")
+    write_motion(folder / "motion.csv", motion)
+    est = ReducedModelIdentifier().fit(motion)
+    doc = write_model(est, folder / "model.json", source={}, plots=False)
+    return folder / "motion.csv", motion, folder / "model.json", doc
+
+
+def test_resynthesis_reproduces_the_capture(subject):
+    """S = R = 1: every angle within 2 deg RMS of the capture, the events the feet give
+    within 1 frame, the solved controls inside their envelopes."""
+    _, motion, _, doc = subject
+    result = synthesise_gait(motion, doc, SynthOptions())
+    report = synth_report(result)
+    f = report["figures"]
+    assert result.motion.n_frames == motion.n_frames
+    assert max(f["angle_rms_vs_capture_deg"].values()) <= 2.0
+    assert f["event_shift_frames"] is not None and f["event_shift_frames"] <= 1
+    assert f["controls_within_envelope"]
+    assert f["penetration_m"] <= 0.002
+    # the identified SS models drive single support; the phases the identification
+    # could not fit (TO, L: too short for the weak form) take Winter's gravity
+    ss = [m for m in report["models"] if m["phase"] == "SS"]
+    assert ss and all(m["source"] == "identified" for m in ss)
+    assert all(
+        m["source"] == "default" and m["reason"] for m in report["models"] if m["phase"] != "SS"
+    )
+    # every movement is met to the learner's tolerance at its knots
+    assert max(iv.solution.final_state_error for iv in result.intervals) < 1e-6
+
+
+def test_longer_strides(subject):
+    """Step length x 1.15 over 3 steps: strides within 2 % of 1.15 x the captured mean,
+    no penetration over 2 mm, stance skate <= 1 mm/frame mean and 3 mm at worst."""
+    _, motion, _, doc = subject
+    result = synthesise_gait(motion, doc, SynthOptions(step_length_scale=1.15, steps=3))
+    f = synth_report(result)["figures"]
+    target = 1.15 * np.mean(strides_m(motion))
+    got = strides_m(result.motion)
+    assert got and max(abs(s / target - 1) for s in got) <= 0.02
+    assert f["penetration_m"] <= 0.002
+    assert f["stance_skate_mm_per_frame"]["mean"] <= 1.0
+    assert f["stance_skate_mm_per_frame"]["max"] <= 3.0
+
+
+def test_more_steps_continue_the_cycle(subject):
+    """Two steps more than the clip holds: the cycle continues, smoothly (no frame-to-frame
+    jump beyond the capture's own largest), and the steps are counted."""
+    _, motion, _, doc = subject
+    have = sum(1 for label, _, _ in runs(motion.phase) if label == "SS")
+    steps = have + 2
+    assert (
+        sum(
+            1
+            for label, a, b in runs(with_steps(motion, steps).phase)
+            if label == "SS" and b - a > 1
+        )
+        == steps
+    )
+    result = synthesise_gait(motion, doc, SynthOptions(steps=steps))
+    ss = [(a, b) for label, a, b in runs(result.motion.phase) if label == "SS" and b - a > 1]
+    assert len(ss) == steps
+    jump = np.abs(np.diff(result.motion.angles_rad, axis=0)).max(axis=0)
+    own = np.abs(np.diff(motion.angles_rad, axis=0)).max(axis=0)
+    assert np.all(jump <= 1.5 * own + 1e-3), dict(zip(SEGMENTS, np.degrees(jump), strict=True))
+    assert result.motion.time_s[-1] > motion.time_s[-1]
+
+
+def test_faster_than_the_envelope_is_refused_by_name(subject, tmp_path, capsys):
+    """Rate x 1.2 needs more control than the capture's envelopes hold (walk_clean): exit
+    2, one line naming the phase, the DOF and the bound it would need; nothing written."""
+    motion_path, motion, model_path, doc = subject
+    with pytest.raises(SynthInfeasible, match=r"needs \|u\| \d+ rad/s\^2 > its envelope bound"):
+        synthesise_gait(motion, doc, SynthOptions(rate_scale=1.2, steps=3))
+    out = tmp_path / "fast.csv"
+    args = ["synth", str(motion_path), "--model", str(model_path), "--rate-scale", "1.2"]
+    assert main([*args, "--steps", "3", "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "envelope bound" in err[0] and "swing) movement at" in err[0]
+    assert not out.exists()
+
+
+def test_cli_writes_the_synthesis(subject, tmp_path, capsys):
+    motion_path, _, model_path, _ = subject
+    out = tmp_path / "syn" / "walk.csv"
+    args = ["synth", str(motion_path), "--model", str(model_path), "--steps", "2"]
+    assert main([*args, "-o", str(out)]) == 0
+    written = read_motion(out)
+    report = json.loads((tmp_path / "syn" / "walk_report.json").read_text())
+    assert written.n_frames == report["frames_out"]
+    assert report["model"] == str(model_path)
+    assert written.source["synthesised"]["steps"] == 2
+    assert (tmp_path / "syn" / "walk.png").is_file()
+    assert main([*args, "--rate-scale", "9", "-o", str(tmp_path / "x.csv")]) == 2
