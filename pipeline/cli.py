@@ -161,6 +161,7 @@ def _run_arguments(p) -> None:
     p.add_argument("--map", default=None, help="lab-file input: MAP.toml of its markers")
     _straight_part_argument(p)
     _edit_arguments(p, clearance=0.02)
+    _task_arguments(p, prefix="task-")
     p.add_argument(
         "--size",
         type=_size,

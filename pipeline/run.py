@@ -29,6 +29,10 @@ RUN_OUTPUTS = (
     "edited.json",
     "edited_report.json",
     "edited.png",
+    "synth.csv",
+    "synth.json",
+    "synth_report.json",
+    "synth.png",
     "clip.mp4",
     "compare.mp4",
     "run_report.json",
@@ -45,7 +49,8 @@ class RunOptions:
     subject's ``height_m``. ``marker_map``: the mapping TOML of a lab file's markers,
     ``lab`` how a lab file is read (:class:`.exchange.lab_motion.LabOptions`).
     ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm swing
-    clearance). ``compare``: also write ``compare.mp4``. ``source_size``: draw
+    clearance). ``synth``: a gait task (a ``synth.resynth.SynthOptions``) synthesised on
+    the identified model into ``synth.csv`` (None: none). ``compare``: also write ``compare.mp4``. ``source_size``: draw
     ``clip.mp4`` at the source video's size (at most :data:`MAX_CLIP_SIDE_PX` on its
     longer side), pixel for pixel with the footage, instead of ``render``'s size (which
     lab-file inputs always use).
@@ -58,6 +63,7 @@ class RunOptions:
     lab: LabOptions = field(default_factory=LabOptions)
     track_config: object | None = None
     edit: object | None = None
+    synth: object | None = None
     render: RenderOptions = field(default_factory=lambda: RenderOptions(hud=True))
     compare: bool = True
     overwrite: bool = False
@@ -208,6 +214,13 @@ def run_pipeline(
     edited, edit_report = _edit(video, captured, out, options)
     timings["edit_s"] = time.perf_counter() - t
 
+    # 3b. a new gait task on the identified model (--task-* options)
+    synth_info = None
+    if options.synth is not None:
+        t = time.perf_counter()
+        synth_info = _synth(video, captured, model_doc, out, options)
+        timings["synth_s"] = time.perf_counter() - t
+
     # 4. the corrected biped with the captured motion as a ghost, and 5. the source
     # overlay | that render, frame for frame
     t = time.perf_counter()
@@ -225,11 +238,18 @@ def run_pipeline(
             "edit": {
                 k: edit_report[k] for k in ("edits", "bounds", "clip", "not_reached", "timings_s")
             },
+            **({"synth": synth_info} if synth_info is not None else {}),
             "render": clip_info,
             "compare": compare_info,
         },
         timings=timings,
     )
+    # which model drove which stage
+    report["models"] = {
+        "identify": "model.json (written)",
+        "edit": None,  # the edit's bounds come from the capture (synth.editing)
+        "synth": "model.json" if synth_info is not None else None,
+    }
     write_text_atomic(out / "run_report.json", json.dumps(report, indent=2, default=dict) + "\n")
     return report
 
@@ -252,6 +272,8 @@ def _run_report(video, stage: str, *, est, stages: dict, timings: dict) -> dict:
         outputs["overlay"] = "track/overlay.mp4"
     if stages["compare"] is not None:
         outputs["compare"] = "compare.mp4"
+    if "synth" in stages:
+        outputs.update(synth="synth.csv", synth_report="synth_report.json", synth_plot="synth.png")
     return {"input": str(video), "outputs": outputs, "stages": stages, "timings_s": timings}
 
 
@@ -308,6 +330,26 @@ def _edit(video, captured, out: Path, options: RunOptions):
     except EditInfeasible as exc:
         raise BadInput(f"{video}: edit: {exc}") from None
     return edited, write_edit(captured, edited, out / "edited.csv")
+
+
+def _synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> dict:
+    """Stage 3b: the task of ``options.synth`` on the identified model (``synth.csv`` and
+    its files); returns the figures of its report."""
+    from synth.resynth import SynthInfeasible, synthesise_gait
+    from synth.synth_report import plot_synth, synth_report
+
+    from .motion_io import write_motion_outputs
+
+    try:
+        result = synthesise_gait(captured, model_doc, options.synth)
+    except SynthInfeasible as exc:
+        raise BadInput(f"{video}: synth: {exc}") from None
+    report = synth_report(result)
+    report["model"] = "model.json"
+    write_motion_outputs(
+        out / "synth.csv", result.motion, report=report, plot=lambda png: plot_synth(result, png)
+    )
+    return {k: report[k] for k in ("task", "figures", "models_from", "timings_s")}
 
 
 def _render(captured, edited, out: Path, meta, options: RunOptions, progress):

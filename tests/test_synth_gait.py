@@ -126,3 +126,26 @@ def test_cli_writes_the_synthesis(subject, tmp_path, capsys):
     assert written.source["synthesised"]["steps"] == 2
     assert (tmp_path / "syn" / "walk.png").is_file()
     assert main([*args, "--rate-scale", "9", "-o", str(tmp_path / "x.csv")]) == 2
+
+
+def test_run_with_a_task_records_its_model(subject, tmp_path):
+    """``run --task-steps`` synthesises the task on the model it identified, and
+    ``run_report.json`` says which model drove which stage."""
+    from pipeline.exchange import write_bvh
+
+    _, motion, _, _ = subject
+    write_bvh(tmp_path / "walk.bvh", motion)
+    out = tmp_path / "run"
+    args = ["run", str(tmp_path / "walk.bvh"), "-o", str(out), "--size", "320x180"]
+    assert main([*args, "--no-compare", "--task-steps", "2"]) == 0
+    report = json.loads((out / "run_report.json").read_text())
+    assert report["models"] == {
+        "identify": "model.json (written)",
+        "edit": None,
+        "synth": "model.json",
+    }
+    assert report["outputs"]["synth"] == "synth.csv"
+    synth = json.loads((out / "synth_report.json").read_text())
+    assert synth["model"] == "model.json" and synth["task"]["steps"] == 2
+    ss = [m for m in synth["models"] if m["phase"] == "SS"]
+    assert ss and all(m["source"] == "identified" for m in ss)

@@ -113,6 +113,24 @@ def run_options_of(args, *, overwrite: bool):
     height_m, px_per_m, cal = scale_of(args)
     w, h = args.size or (1280, 720)
     edit = edit_options_of(args)
+    synth = None
+    if (
+        args.task_step_length_scale != 1.0
+        or args.task_rate_scale != 1.0
+        or args.task_steps is not None
+    ):
+        from synth.resynth import SynthOptions
+
+        try:
+            synth = SynthOptions(
+                step_length_scale=args.task_step_length_scale,
+                rate_scale=args.task_rate_scale,
+                steps=args.task_steps,
+                control=args.control,
+                envelope_margin=args.envelope_margin,
+            )
+        except ValueError as exc:
+            raise BadInput(str(exc)) from None
     return RunOptions(
         height_m=height_m,
         px_per_m=px_per_m,
@@ -121,6 +139,7 @@ def run_options_of(args, *, overwrite: bool):
         lab=LabOptions(straight_part=args.straight_part),
         track_config=read_track_config(args.config),
         edit=edit,
+        synth=synth,
         render=RenderOptions(width=w, height=h, hud=not args.no_hud),
         compare=not args.no_compare,
         overwrite=overwrite,
