@@ -1,0 +1,102 @@
+"""Issue-18 figures of ``rotosynth synth``: a gait re-synthesised from its own model.
+
+    PYTHONPATH=. .venv/bin/python benchmarks/synth.py MOTION.csv MODEL.json [--margin 0.5]
+
+MOTION and MODEL: walk_clean tracked and identified (``rotosynth track
+sample_videos/walk_clean.mp4 -o T --calibration sample_videos/walk_clean_film.json``,
+``rotosynth identify T/motion.csv -o MODEL.json``). Prints, for S = R = 1, step length x
+1.15, rate x 1.2 and both: angle RMS against the capture (S = R = 1) or the task, the
+event shift, stride error, penetration, stance skate, the least mid-swing clearance,
+whether the controls stayed inside their envelopes, compute time (second of two runs:
+numba's integrator compiled); a task the envelopes refuse is printed with its reason, and
+then solved again with the envelopes lifted (margin 10) for its kinematic figures.
+Beside the learner, the same TPBVPs (the first 30 movements of the S = R = 1 run, as the
+learner posed them) by trapezoidal collocation with CasADi + IPOPT (50 intervals).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
+sys.path.append(str(REPO / "benchmarks"))
+
+from pipeline.model_io import read_model  # noqa: E402
+from pipeline.motion_io import read_motion  # noqa: E402
+from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait  # noqa: E402
+from synth.synth_report import synth_report  # noqa: E402
+
+TASKS = [(1.0, 1.0), (1.15, 1.0), (1.0, 1.2), (1.15, 1.2)]
+
+
+def _line(S, R, report) -> str:
+    f = report["figures"]
+    rms = f.get("angle_rms_vs_capture_deg") or f["angle_rms_vs_task_deg"]
+    what = "capture" if "angle_rms_vs_capture_deg" in f else "task"
+    skate = f["stance_skate_mm_per_frame"]
+    clear = f["swing_clearance_m"]["min"]
+    ev = f.get("event_shift_frames")
+    return (
+        f"  S={S:g} R={R:g}: angle RMS max {max(rms.values()):.2f} deg ({what}; "
+        + ", ".join(f"{k} {v:.2f}" for k, v in rms.items())
+        + f"), events {'-' if ev is None else f'within {ev} frame(s)'}, stride error "
+        f"{100 * f['stride_m']['max_error_fraction']:.2f} %, penetration "
+        f"{1e3 * f['penetration_m']:.2f} mm, skate {skate['mean']:.3f} mm/frame mean, "
+        f"{skate['max']:.2f} worst, mid-swing clearance "
+        + ("-" if clear is None else f"{1e3 * clear:.1f} mm")
+        + f", controls within envelope {f['controls_within_envelope']}, "
+        f"{report['movements_solved']} TPBVPs in {report['timings_s']['total_s']:.2f} s"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("motion")
+    parser.add_argument("model")
+    parser.add_argument("--margin", type=float, default=0.5)
+    parser.add_argument("--collocation", type=int, default=30, help="TPBVPs compared")
+    args = parser.parse_args()
+    motion, doc = read_motion(args.motion), read_model(args.model)
+    print(f"rotosynth synth {args.motion} --model {args.model} (envelope margin {args.margin})")
+    base = None
+    for S, R in TASKS:
+        opts = SynthOptions(step_length_scale=S, rate_scale=R, envelope_margin=args.margin)
+        try:
+            synthesise_gait(motion, doc, opts)
+            result = synthesise_gait(motion, doc, opts)
+        except SynthInfeasible as exc:
+            print(f"  S={S:g} R={R:g}: refused: {exc}")
+            opts = SynthOptions(step_length_scale=S, rate_scale=R, envelope_margin=10.0)
+            result = synthesise_gait(motion, doc, opts)
+            print("    with the envelopes lifted (margin 10):")
+        print(_line(S, R, synth_report(result)))
+        base = base or result
+    # the learner against collocation on the same TPBVPs
+    from learner import collocation
+
+    from synth.learner import Movement
+
+    learner_e, ipopt_e, t_learn, t_ipopt, ok = 0.0, 0.0, 0.0, 0.0, 0
+    for iv in base.intervals[: args.collocation]:
+        mv: Movement = iv.solution.movement
+        t0 = time.perf_counter()
+        cost, _, _, _, success = collocation(mv, iv.T_s, 50)()
+        t_ipopt += time.perf_counter() - t0
+        learner_e += iv.solution.energy
+        t_learn += iv.solution.solve_time_s
+        ipopt_e += cost
+        ok += bool(success)
+    print(
+        f"  learner vs CasADi/IPOPT collocation on {args.collocation} identified-model TPBVPs "
+        f"({ok} converged): energy {learner_e:.1f} vs {ipopt_e:.1f} (ratio "
+        f"{learner_e / ipopt_e:.4f}); learner {1e3 * t_learn:.0f} ms, IPOPT build + solve "
+        f"{1e3 * t_ipopt:.0f} ms"
+    )
+
+
+if __name__ == "__main__":
+    main()
