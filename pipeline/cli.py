@@ -20,6 +20,7 @@ from .commands.capture import (
     cmd_track,
 )
 from .commands.control import cmd_blend, cmd_edit, cmd_identify, cmd_solve, cmd_stairs
+from .commands.studio import cmd_studio
 from .errors import BadInput
 
 
@@ -52,7 +53,7 @@ DERIVATIVE_METHODS = ("finite_difference", "kalman", "savgol", "spline", "trend_
 EXPORT_NAMES = ("bvh", "c3d", "mot", "trc")
 
 
-def _positive(text: str) -> float:
+def positive_number(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
@@ -83,10 +84,12 @@ def _options(text: str) -> dict[str, float]:
 
 def _edit_arguments(p, *, clearance: float | None) -> None:
     p.add_argument("--clearance", type=float, default=clearance, help="swing toe/heel clearance, m")
-    p.add_argument("--step-length-scale", type=_positive, default=1.0)
-    p.add_argument("--rate-scale", type=_positive, default=1.0, help=">1 plays faster")
-    p.add_argument("--du-max", type=_positive, default=None, help="bound on |Δu|, rad/s²")
-    p.add_argument("--du-rate-max", type=_positive, default=None, help="bound on |Δu̇|, rad/s³")
+    p.add_argument("--step-length-scale", type=positive_number, default=1.0)
+    p.add_argument("--rate-scale", type=positive_number, default=1.0, help=">1 plays faster")
+    p.add_argument("--du-max", type=positive_number, default=None, help="bound on |Δu|, rad/s²")
+    p.add_argument(
+        "--du-rate-max", type=positive_number, default=None, help="bound on |Δu̇|, rad/s³"
+    )
     p.add_argument(
         "--plant-feet", action="store_true", help="hold stance feet still (stance-leg IK)"
     )
@@ -110,7 +113,7 @@ def _run_arguments(p) -> None:
     """Options shared by ``run`` and ``batch``: scale, tracking, edits, rendering."""
     p.add_argument("-o", "--output", required=True, help="output folder")
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--height-m", type=_positive, default=None, help="subject's height, m")
+    group.add_argument("--height-m", type=positive_number, default=None, help="subject's height, m")
     group.add_argument("--calibration", default=None, help="JSON with px_per_m")
     p.add_argument("--config", default=None, help="tracking TOML: marker colours, filter, gaps")
     p.add_argument("--map", default=None, help="lab-file input: MAP.toml of its markers")
@@ -139,7 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("motion", help="motion.csv (with its .json sidecar)")
     p.add_argument("-o", "--output", required=True, type=_mp4, help="clip .mp4")
     p.add_argument("--size", type=_size, default=(1280, 720), help="WxH (default 1280x720)")
-    p.add_argument("--fps", type=_positive, default=None, help="frame rate (default: motion's)")
+    p.add_argument(
+        "--fps", type=positive_number, default=None, help="frame rate (default: motion's)"
+    )
     p.add_argument("--ghost", default=None, help="second motion drawn translucent")
     p.add_argument("--static", action="store_true", help="fixed camera framing the whole motion")
     p.add_argument(
@@ -157,7 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("motion", help="motion.csv (with its .json sidecar)")
     p.add_argument("-o", "--output", required=True, type=_mp4, help="video .mp4")
     p.add_argument("--size", type=_size, default=(960, 540), help="WxH (default 960x540)")
-    p.add_argument("--fps", type=_positive, default=None, help="frame rate (default: motion's)")
+    p.add_argument(
+        "--fps", type=positive_number, default=None, help="frame rate (default: motion's)"
+    )
     p.add_argument(
         "--direction",
         choices=("ltr", "rtl"),
@@ -168,7 +175,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--noise", type=float, default=2.5, help="sensor noise, 8-bit levels (std)")
     p.add_argument("--blur", type=int, default=3, help="sub-frames per frame (motion blur)")
     p.add_argument(
-        "--marker-size", type=_positive, default=0.028, help="marker diameter / subject height"
+        "--marker-size",
+        type=positive_number,
+        default=0.028,
+        help="marker diameter / subject height",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
@@ -190,18 +200,21 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("track", help="track coloured markers: markers, motion, overlay")
     p.add_argument("video", help="side-view video (H.264 MP4 or anything FFmpeg reads)")
     p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument("--height-m", type=_positive, default=None, help="subject's height, m")
+    p.add_argument("--height-m", type=positive_number, default=None, help="subject's height, m")
     p.add_argument("--calibration", default=None, help="JSON with px_per_m")
     p.add_argument("--config", default=None, help="TOML: marker colours, filter, gaps")
     p.add_argument("--no-overlay", action="store_true", help="skip overlay.mp4")
     p.add_argument(
         "--camera-distance-m",
-        type=_positive,
+        type=positive_number,
         default=None,
         help="camera to the near markers' plane, m (with --leg-separation-m: far-leg parallax)",
     )
     p.add_argument(
-        "--leg-separation-m", type=_positive, default=None, help="far leg's markers farther, m"
+        "--leg-separation-m",
+        type=positive_number,
+        default=None,
+        help="far leg's markers farther, m",
     )
     p.add_argument("--near-side", choices=("l", "r"), default=None, help="leg nearer the camera")
     p.set_defaults(func=cmd_track)
@@ -210,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("video", help="video of a checkerboard shown in several poses")
     p.add_argument("-o", "--output", required=True, help="CAL.json")
     p.add_argument("--pattern", default="9x6", help="inner corners, columns x rows")
-    p.add_argument("--square-m", type=_positive, default=0.025, help="square size, m")
+    p.add_argument("--square-m", type=positive_number, default=0.025, help="square size, m")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("solve", help="learn the controls of one point-to-point movement")
@@ -237,7 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default=None, help="OUT.csv (+ .json, _report.json, .png)")
     _edit_arguments(p, clearance=None)
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--height-m", type=_positive, default=None, help="retarget to a height")
+    group.add_argument(
+        "--height-m", type=positive_number, default=None, help="retarget to a height"
+    )
     group.add_argument("--segment-lengths", default=None, help="retarget: JSON/TOML lengths")
     p.add_argument("--show-primitives", action="store_true", help="print primitive movements")
     p.set_defaults(func=cmd_edit)
@@ -266,10 +281,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_blend)
 
     p = sub.add_parser("stairs", help="synthesise climbing stairs (learning control)")
-    p.add_argument("--rise", type=_positive, required=True, help="riser height, m")
-    p.add_argument("--going", type=_positive, required=True, help="tread depth, m")
+    p.add_argument("--rise", type=positive_number, required=True, help="riser height, m")
+    p.add_argument("--going", type=positive_number, required=True, help="tread depth, m")
     p.add_argument("--steps", type=int, required=True, help="number of steps")
-    p.add_argument("--height-m", type=_positive, default=1.75, help="figure's height (1.75)")
+    p.add_argument("--height-m", type=positive_number, default=1.75, help="figure's height (1.75)")
     p.add_argument("--model", default=None, help="model.json: identified swing dynamics")
     p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
     p.set_defaults(func=cmd_stairs)
@@ -287,6 +302,27 @@ def build_parser() -> argparse.ArgumentParser:
     _straight_part_argument(p)
     p.add_argument("--overwrite", action="store_true", help="replace an earlier import in DIR")
     p.set_defaults(func=cmd_import)
+
+    p = sub.add_parser("studio", help="a window to scrub, edit and re-solve a gait live")
+    p.add_argument("source", help="run folder (rotosynth run), video, or motion.csv")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a setting as its slider sets it (clearance=0.03, rate_scale=1.1, "
+        "step_length_scale, du_max, du_rate_max, height_m, plant_feet, ghost, hud, ...)",
+    )
+    p.add_argument("--frame", type=int, default=None, help="frame shown (source frames, from 0)")
+    p.add_argument("--screenshot", default=None, metavar="PNG", help="headless: write the view")
+    p.add_argument("--save", default=None, metavar="CSV", help="headless: write the edited motion")
+    p.add_argument(
+        "--size", type=_size, default=(1280, 720), help="render WxH without footage (1280x720)"
+    )
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--height-m", type=positive_number, default=None, help="video: height, m")
+    group.add_argument("--calibration", default=None, help="video: JSON with px_per_m")
+    p.set_defaults(func=cmd_studio)
 
     p = sub.add_parser("demo", help="run the pipeline on the committed sample video")
     p.add_argument("-o", "--output", default="demo_out", help="folder (default ./demo_out)")

@@ -130,9 +130,31 @@ def _primitives_text(movements) -> str:
     return "\n".join(lines) + "\n"
 
 
-def cmd_edit(args) -> int:
+def edit_options_for(motion, args):
+    """The edit options of ``rotosynth edit``'s arguments on ``motion`` (a retarget's
+    skeleton from ``--segment-lengths`` or ``--height-m``), validated as the command does."""
+    skeleton = None
+    if getattr(args, "segment_lengths", None):
+        skeleton = _skeleton_file(args.segment_lengths, motion.skeleton)
+    elif args.height_m:
+        skeleton = motion.skeleton.scaled(args.height_m / motion.skeleton.height_m)
+    return edit_options_of(args, skeleton=skeleton)
+
+
+def edit_of(motion, args, *, where):
+    """``rotosynth edit``'s result on ``motion``; an infeasible edit is bad input, its one
+    line starting with ``where``."""
     from synth.displacement import EditInfeasible
     from synth.editing import edit_motion
+
+    options = edit_options_for(motion, args)
+    try:
+        return edit_motion(motion, options)
+    except EditInfeasible as exc:  # anything else is ours: exit 1, "internal error"
+        raise BadInput(f"{where}: {exc}") from None
+
+
+def cmd_edit(args) -> int:
     from synth.primitives import primitive_movements
 
     from ..motion_io import read_motion
@@ -146,16 +168,7 @@ def cmd_edit(args) -> int:
         return 0
     if not str(args.output).lower().endswith(".csv"):
         raise BadInput(f"{args.output}: the edited motion is written as a .csv (with its .json)")
-    skeleton = None
-    if args.segment_lengths:
-        skeleton = _skeleton_file(args.segment_lengths, motion.skeleton)
-    elif args.height_m:
-        skeleton = motion.skeleton.scaled(args.height_m / motion.skeleton.height_m)
-    options = edit_options_of(args, skeleton=skeleton)
-    try:
-        result = edit_motion(motion, options)
-    except EditInfeasible as exc:  # anything else is ours: exit 1, "internal error"
-        raise BadInput(f"{args.motion}: {exc}") from None
+    result = edit_of(motion, args, where=args.motion)
     from ..motion_io import report_paths
     from ..run import write_edit
 

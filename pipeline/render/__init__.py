@@ -1,7 +1,7 @@
 """Offscreen rendering (moderngl on EGL) and H.264 video in and out (PyAV)."""
 
 from ..video import PngWriter, VideoWriter, iter_frames, probe_video
-from .clip import RenderOptions, clip_frames, render_motion
+from .clip import ClipScene, RenderOptions, clip_frames, render_motion
 from .compare import render_side_by_side
 from .context import RenderingUnavailable, gl_context
 from .hud import HudLines, draw_hud
@@ -11,6 +11,7 @@ from .view import View, framing_views
 
 __all__ = [
     "Backdrop",
+    "ClipScene",
     "FigureStyle",
     "HudLines",
     "PngWriter",

@@ -102,6 +102,85 @@ def hud_lines(motion: Motion, time_s: np.ndarray, pts: dict[str, np.ndarray]) ->
     return lines
 
 
+class ClipScene:
+    """``motion`` (and a ghost) at given times, ready to draw one frame at a time.
+
+    The figure's points, the camera of every frame and (with ``options.hud``) the HUD
+    text are computed once; :meth:`draw` lays frame ``i`` into a :class:`Renderer`.
+
+    Parameters
+    ----------
+    time_s : (n,) float, s, optional
+        Times of ``motion`` to draw (default: :func:`output_times`).
+    ghost_time_s : (n,) float, s, optional
+        Times of ``ghost`` drawn beside them (default: ``time_s``).
+    """
+
+    def __init__(
+        self,
+        motion: Motion,
+        *,
+        options: RenderOptions = RenderOptions(),
+        ghost: Motion | None = None,
+        time_s: np.ndarray | None = None,
+        ghost_time_s: np.ndarray | None = None,
+    ) -> None:
+        self.motion, self.ghost, self.options = motion, ghost, options
+        times = output_times(motion, options.fps) if time_s is None else np.asarray(time_s, float)
+        self.time_s = times
+        hip, ang = resample_motion_arrays(motion, times)
+        pts = self.points = forward_kinematics(ang, hip, motion.skeleton)
+        ghost_pts = None
+        if ghost is not None:
+            g_hip, g_ang = resample_motion_arrays(
+                ghost, times if ghost_time_s is None else np.asarray(ghost_time_s, float)
+            )
+            ghost_pts = forward_kinematics(g_ang, g_hip, ghost.skeleton)
+        self.ghost_points = ghost_pts
+        frame_pts = {**pts, "head_top": head_top(pts, motion.skeleton)}
+        if ghost_pts is not None:
+            frame_pts.update({f"ghost_{k}": v for k, v in ghost_pts.items()})
+            frame_pts["ghost_head_top"] = head_top(ghost_pts, ghost.skeleton)
+        self.views = framing_views(
+            frame_pts | {"hip": pts["hip"]},
+            width=options.width,
+            height=options.height,
+            follow=options.follow,
+            time_s=times,
+        )
+        self.hud = hud_lines(motion, times, pts) if options.hud else None
+        self.treads = treads_of(motion)
+        self.style = FigureStyle()
+
+    def __len__(self) -> int:
+        return len(self.time_s)
+
+    def draw(self, renderer: Renderer, i: int, *, ghost: bool = True) -> None:
+        """Draw frame ``i`` (the ghost too, when there is one and ``ghost``)."""
+        options, motion = self.options, self.motion
+        frame = {k: v[i] for k, v in self.points.items()}
+        rows = figure_rows(frame, motion.skeleton, near_side=options.near_side, style=self.style)
+        translucent = []
+        if options.shadows:
+            translucent += shadow_rows(frame, motion.skeleton, ground_y_m=motion.ground_height_m)
+        if ghost and self.ghost_points is not None:
+            g = {k: v[i] for k, v in self.ghost_points.items()}
+            translucent += figure_rows(
+                g,
+                self.ghost.skeleton,
+                near_side=options.near_side,
+                style=GHOST_STYLE,
+                depth_bias=-0.05,
+            )
+        renderer.draw(
+            self.views[i],
+            np.asarray(rows, "f4"),
+            translucent=np.asarray(translucent, "f4"),
+            ground_y_m=motion.ground_height_m,
+            treads=self.treads,
+        )
+
+
 def clip_frames(
     motion: Motion,
     *,
@@ -119,57 +198,15 @@ def clip_frames(
     ghost_time_s : (n,) float, s, optional
         Times of ``ghost`` drawn beside them (default: ``time_s``).
     """
-    times = output_times(motion, options.fps) if time_s is None else np.asarray(time_s, float)
-    hip, ang = resample_motion_arrays(motion, times)
-    pts = forward_kinematics(ang, hip, motion.skeleton)
-    ghost_pts = None
-    if ghost is not None:
-        g_hip, g_ang = resample_motion_arrays(
-            ghost, times if ghost_time_s is None else np.asarray(ghost_time_s, float)
-        )
-        ghost_pts = forward_kinematics(g_ang, g_hip, ghost.skeleton)
-    frame_pts = {**pts, "head_top": head_top(pts, motion.skeleton)}
-    if ghost_pts is not None:
-        frame_pts.update({f"ghost_{k}": v for k, v in ghost_pts.items()})
-        frame_pts["ghost_head_top"] = head_top(ghost_pts, ghost.skeleton)
-    views = framing_views(
-        frame_pts | {"hip": pts["hip"]},
-        width=options.width,
-        height=options.height,
-        follow=options.follow,
-        time_s=times,
+    scene = ClipScene(
+        motion, options=options, ghost=ghost, time_s=time_s, ghost_time_s=ghost_time_s
     )
-    hud = hud_lines(motion, times, pts) if options.hud else None
     renderer = Renderer(options.width, options.height, samples=options.samples)
-    treads = treads_of(motion)
-    style = FigureStyle()
     try:
-        for i in range(len(times)):
-            frame = {k: v[i] for k, v in pts.items()}
-            rows = figure_rows(frame, motion.skeleton, near_side=options.near_side, style=style)
-            translucent = []
-            if options.shadows:
-                translucent += shadow_rows(
-                    frame, motion.skeleton, ground_y_m=motion.ground_height_m
-                )
-            if ghost_pts is not None:
-                g = {k: v[i] for k, v in ghost_pts.items()}
-                translucent += figure_rows(
-                    g,
-                    ghost.skeleton,
-                    near_side=options.near_side,
-                    style=GHOST_STYLE,
-                    depth_bias=-0.05,
-                )
-            renderer.draw(
-                views[i],
-                np.asarray(rows, "f4"),
-                translucent=np.asarray(translucent, "f4"),
-                ground_y_m=motion.ground_height_m,
-                treads=treads,
-            )
+        for i in range(len(scene)):
+            scene.draw(renderer, i)
             image = renderer.read()
-            yield image if hud is None else draw_hud(image, hud[i])
+            yield image if scene.hud is None else draw_hud(image, scene.hud[i])
     finally:
         renderer.release()
 

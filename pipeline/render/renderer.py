@@ -63,16 +63,24 @@ class Renderer:
         Frame size in pixels.
     samples : int
         MSAA samples (clamped to what the driver offers).
+    ctx : moderngl.Context, optional
+        Where to draw (a window's context); default the headless EGL one.
     """
 
     def __init__(
-        self, width: int, height: int, *, samples: int = 4, backdrop: Backdrop | None = None
+        self,
+        width: int,
+        height: int,
+        *,
+        samples: int = 4,
+        backdrop: Backdrop | None = None,
+        ctx=None,
     ) -> None:
         if width < 16 or height < 16:
             raise ValueError(f"frame size {width}x{height} is too small")
         self.width, self.height = int(width), int(height)
         self.backdrop = backdrop or Backdrop()
-        ctx = self.ctx = gl_context()
+        ctx = self.ctx = ctx if ctx is not None else gl_context()
         self.samples = int(min(samples, ctx.max_samples)) if samples > 1 else 0
         # the whole frame at one sample; with MSAA the figure's bounding box is drawn
         # again, multisampled, and pasted in (a full-frame MSAA target costs ~2x here)
@@ -338,6 +346,11 @@ class Renderer:
         data = self._plain.read(components=4, alignment=1)
         rgba = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 4)
         return cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
+
+    def copy_to(self, texture) -> None:
+        """The last drawn frame into ``texture`` (``width`` x ``height``, same context);
+        its texel row 0 is the image's top row."""
+        self.ctx.copy_framebuffer(texture, self._plain)
 
     def render(self, view: View, opaque: np.ndarray, **kwargs) -> np.ndarray:
         """:meth:`draw` then :meth:`read`."""

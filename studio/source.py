@@ -1,0 +1,211 @@
+"""What the studio opens: a run folder, a video (tracked on opening) or a motion CSV."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import BadInput
+from pipeline.markers_io import MarkerTable, read_markers
+from pipeline.motion import Motion
+from pipeline.motion_io import read_motion
+
+from .state import EDIT_KEYS, Settings
+
+#: Suffixes opened as videos (as ``rotosynth batch`` finds them).
+VIDEO_SUFFIXES = (".mp4", ".mov", ".avi", ".mkv", ".m4v", ".webm")
+
+
+@dataclass(frozen=True, eq=False)
+class Source:
+    """An opened source.
+
+    ``motion`` is the captured motion the edits start from; ``motion_path`` the file it
+    was read from (what ``rotosynth edit`` would take; None for a video tracked in
+    memory); ``video`` the source footage and ``markers`` its tracked markers (in the
+    video's pixels), each None when there is none; ``settings`` the edit a run folder
+    was made with (defaults otherwise).
+    """
+
+    path: Path
+    kind: str
+    motion: Motion
+    motion_path: Path | None = None
+    video: Path | None = None
+    markers: MarkerTable | None = None
+    settings: Settings = field(default_factory=Settings)
+
+    @property
+    def n_frames(self) -> int:
+        return self.motion.n_frames
+
+
+def _run_video(folder: Path) -> Path | None:
+    """The footage a run folder was made from (``run_report.json``'s input), if it is a
+    video that is still there (as given, or beside the folder)."""
+    report = folder / "run_report.json"
+    if not report.is_file():
+        return None
+    try:
+        given = Path(json.loads(report.read_text(encoding="utf-8"))["input"])
+    except (ValueError, KeyError, TypeError):
+        raise BadInput(f"{report}: not a run report (no input)") from None
+    if given.suffix.lower() not in VIDEO_SUFFIXES:
+        return None
+    for path in (given, folder.parent / given.name, folder / given.name):
+        if path.is_file():
+            return path
+    return None
+
+
+def _run_settings(motion_csv: Path) -> Settings:
+    """The edit recorded in a run's ``edited.json`` (``source.edited``), else defaults."""
+    sidecar = motion_csv.parent.parent / "edited.json"
+    if not sidecar.is_file():
+        return Settings()
+    try:
+        edits = json.loads(sidecar.read_text(encoding="utf-8"))["source"]["edited"]
+    except (ValueError, KeyError, TypeError):
+        return Settings()
+    keep = {"clearance_m": "clearance", "step_length_scale": "step_length_scale"}
+    keep["rate_scale"] = "rate_scale"
+    values = {ours: edits[theirs] for theirs, ours in keep.items() if edits.get(theirs) is not None}
+    if edits.get("plant_feet") and edits.get("step_length_scale", 1.0) == 1.0:
+        values["plant_feet"] = True
+    return Settings(**{k: v for k, v in values.items() if k in EDIT_KEYS})
+
+
+def _open_run(folder: Path) -> Source:
+    for stage in ("track", "import"):
+        motion_csv = folder / stage / "motion.csv"
+        if motion_csv.is_file():
+            break
+    else:
+        raise BadInput(f"{folder}: not a run folder (no track/motion.csv or import/motion.csv)")
+    markers_csv = folder / stage / "markers.csv"
+    video = _run_video(folder) if stage == "track" else None
+    markers = read_markers(markers_csv) if video is not None and markers_csv.is_file() else None
+    return Source(
+        path=folder,
+        kind="run",
+        motion=read_motion(motion_csv),
+        motion_path=motion_csv,
+        video=video,
+        markers=markers,
+        settings=_run_settings(motion_csv),
+    )
+
+
+def open_source(
+    path: str | Path,
+    *,
+    height_m: float | None = None,
+    px_per_m: float | None = None,
+    lens: dict | None = None,
+) -> Source:
+    """Open ``path``: a run folder (``rotosynth run``'s output), a video or a motion CSV.
+
+    A video is tracked on opening (in memory), scaled by the subject's ``height_m`` or a
+    calibration's ``px_per_m`` (and ``lens``), as ``rotosynth track`` does.
+
+    Raises
+    ------
+    BadInput
+        A missing or unreadable source, or a video without a scale.
+    """
+    path = Path(path)
+    if path.is_dir():
+        return _open_run(path)
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        return Source(path=path, kind="motion", motion=read_motion(path), motion_path=path)
+    if suffix in VIDEO_SUFFIXES:
+        if height_m is None and px_per_m is None:
+            raise BadInput(
+                f"{path}: a video is tracked on opening: give the subject's height "
+                "(--height-m H) or --calibration FILE"
+            )
+        from pipeline.track import track
+
+        tracked = track(path, height_m=height_m, px_per_m=px_per_m, lens=lens)
+        return Source(
+            path=path, kind="video", motion=tracked.motion, video=path, markers=tracked.markers
+        )
+    if not path.exists():
+        raise BadInput(f"{path}: no such file or folder")
+    raise BadInput(
+        f"{path}: not a run folder, a video ({' '.join(VIDEO_SUFFIXES)}) or a motion .csv"
+    )
+
+
+class VideoFrames:
+    """The source video's frames by index, decoded once in order and kept (RGB uint8),
+    scaled down to at most ``max_width`` px (None: as decoded) and, for a long clip,
+    further so that all of them fit in ``budget_bytes``.
+
+    ``scale`` is the factor from the video's pixels to the kept frames' pixels.
+    """
+
+    def __init__(
+        self, path: str | Path, *, max_width: int | None = None, budget_bytes: int = 400 << 20
+    ) -> None:
+        from pipeline.video import expected_frames, probe_video
+
+        meta = probe_video(path)
+        self.path = Path(path)
+        w, h = meta["width"] // 2 * 2, meta["height"] // 2 * 2
+        n = max(1, expected_frames(meta))
+        scale = 1.0 if max_width is None else min(1.0, max_width / w)
+        scale = min(scale, np.sqrt(budget_bytes / (3.0 * w * h * n)))
+        self.scale = float(scale)
+        self.size = (max(2, int(w * scale) // 2 * 2), max(2, int(h * scale) // 2 * 2))
+        self._crop = (w, h)
+        self._frames: list[np.ndarray] = []
+        self._decoder = None
+        self.exhausted = False
+
+    def __getitem__(self, k: int) -> np.ndarray:
+        """Frame ``k`` (the last one for ``k`` past the end), ``(h, w, 3)`` uint8 RGB."""
+        import cv2
+
+        from pipeline.video import iter_frames
+
+        if self._decoder is None and not self.exhausted:
+            self._decoder = iter_frames(self.path)
+        while len(self._frames) <= k and not self.exhausted:
+            try:
+                _, frame = next(self._decoder)
+            except StopIteration:
+                self.exhausted, self._decoder = True, None
+                break
+            w, h = self._crop
+            frame = np.ascontiguousarray(frame[:h, :w])
+            if self.size != (w, h):
+                frame = cv2.resize(frame, self.size, interpolation=cv2.INTER_AREA)
+            self._frames.append(frame)
+        if not self._frames:
+            raise BadInput(f"{self.path}: the video has no frames")
+        return self._frames[min(k, len(self._frames) - 1)]
+
+
+def source_frame(source: Source, frames: VideoFrames, k: int) -> np.ndarray | None:
+    """Frame ``k`` of the source footage with the tracked markers drawn on (a new
+    array), or None without footage."""
+    if source.video is None:
+        return None
+    image = np.array(frames[k])
+    if source.markers is not None and k < len(source.markers.time_s):
+        from pipeline.track.overlay import draw_overlay
+
+        s = frames.scale
+        draw_overlay(
+            image,
+            source.markers.uv_px[k] * s + 0.5 * (s - 1),
+            source.markers.status[k],
+            source.markers.names,
+            scale=max(frames.size) / 960.0,
+        )
+    return image

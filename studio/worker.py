@@ -1,0 +1,148 @@
+"""Re-solving edits off the UI thread: the latest request wins, stale results are dropped."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+
+from pipeline.errors import BadInput
+from pipeline.motion import Motion
+
+from .state import Settings
+
+
+@dataclass(frozen=True, eq=False)
+class Solved:
+    """One finished request: ``result`` (a ``synth.editing.EditResult``) or ``error``,
+    the one line ``rotosynth edit`` would refuse it with (after ``rotosynth edit:``).
+
+    ``generation`` numbers the requests (1, 2, …); ``seconds`` the solve's wall time
+    (0 for a result kept from an earlier request with the same settings).
+    """
+
+    generation: int
+    settings: Settings
+    result: object | None
+    error: str | None
+    seconds: float
+
+
+def solve_edit(motion: Motion, settings: Settings, *, where: str):
+    """What ``rotosynth edit`` computes for ``settings`` on ``motion`` (an
+    ``EditResult``); a refusal raises :class:`BadInput` with the command's line."""
+    from pipeline.commands.control import edit_of
+
+    return edit_of(motion, settings.namespace(), where=where)
+
+
+class Worker:
+    """A thread that solves the latest submitted edit of ``motion``.
+
+    :meth:`submit` never blocks: it replaces any request not yet started. A result that
+    a newer request has overtaken is dropped (never published), so what :meth:`poll`
+    returns is always for the newest settings solved. The last ``keep`` distinct
+    settings' results are kept, so going back to one is immediate.
+
+    Parameters
+    ----------
+    where : str
+        What refusals name (the motion's path, as ``rotosynth edit`` names it).
+    """
+
+    def __init__(self, motion: Motion, *, where: str, keep: int = 8) -> None:
+        self.motion, self.where, self.keep = motion, where, keep
+        self._lock = threading.Condition()
+        self._pending: tuple[int, Settings] | None = None
+        self._generation = 0
+        self._running: int | None = None
+        self._done: Solved | None = None
+        self._unread = False
+        self._cache: OrderedDict[Settings, tuple[object, str | None]] = OrderedDict()
+        self._closed = False
+        self.dropped = 0  # results overtaken by a newer request
+        self._thread = threading.Thread(target=self._loop, name="studio-solve", daemon=True)
+        self._thread.start()
+
+    def submit(self, settings: Settings) -> int:
+        """Ask for ``settings``; returns the request's generation."""
+        with self._lock:
+            self._generation += 1
+            self._pending = (self._generation, settings)
+            self._lock.notify_all()
+            return self._generation
+
+    @property
+    def busy(self) -> bool:
+        """Whether a request is waiting or being solved."""
+        with self._lock:
+            return self._pending is not None or self._running is not None
+
+    @property
+    def latest(self) -> Solved | None:
+        """The newest published result (read or not)."""
+        with self._lock:
+            return self._done
+
+    def poll(self) -> Solved | None:
+        """The newest result not returned before, or None."""
+        with self._lock:
+            if not self._unread:
+                return None
+            self._unread = False
+            return self._done
+
+    def wait(self, generation: int, *, timeout_s: float = 60.0) -> Solved:
+        """Block until request ``generation`` (or a newer one) is published."""
+        deadline = time.monotonic() + timeout_s
+        with self._lock:
+            while self._done is None or self._done.generation < generation:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError(f"no solve within {timeout_s} s")
+                self._lock.wait(left)
+            self._unread = False
+            return self._done
+
+    def close(self) -> None:
+        with self._lock:
+            self._closed = True
+            self._pending = None
+            self._lock.notify_all()
+        self._thread.join(timeout=30)
+
+    def _loop(self) -> None:
+        while True:
+            with self._lock:
+                while self._pending is None and not self._closed:
+                    self._lock.wait()
+                if self._closed:
+                    return
+                generation, settings = self._pending
+                self._pending, self._running = None, generation
+                cached = self._cache.get(settings)
+            t0 = time.perf_counter()
+            if cached is None:
+                cached = self._solve(settings)
+            seconds = time.perf_counter() - t0
+            with self._lock:
+                self._running = None
+                self._cache[settings] = cached
+                self._cache.move_to_end(settings)
+                while len(self._cache) > self.keep:
+                    self._cache.popitem(last=False)
+                if generation < self._generation:  # overtaken: never shown
+                    self.dropped += 1
+                    continue
+                self._done = Solved(generation, settings, cached[0], cached[1], seconds)
+                self._unread = True
+                self._lock.notify_all()
+
+    def _solve(self, settings: Settings) -> tuple[object | None, str | None]:
+        try:
+            return solve_edit(self.motion, settings, where=self.where), None
+        except BadInput as exc:
+            return None, str(exc)
+        except Exception as exc:  # an internal fault: said as such, never as the user's
+            return None, f"internal error: {type(exc).__name__}: {exc}"
