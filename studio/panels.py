@@ -1,0 +1,270 @@
+"""The studio window's ImGui panels: view, timeline, edit, plots. Every widget change is
+a ``"key=value"`` handed to :meth:`StudioApp.set` (so to :func:`studio.state.apply`)."""
+
+from __future__ import annotations
+
+import numpy as np
+from imgui_bundle import imgui, implot
+
+from pipeline.errors import BadInput
+from pipeline.skeleton import SEGMENTS
+
+from .plots import LEG_DOFS
+from .state import command_line
+
+FIXED = (
+    imgui.WindowFlags_.no_move
+    | imgui.WindowFlags_.no_resize
+    | imgui.WindowFlags_.no_collapse
+    | imgui.WindowFlags_.no_saved_settings
+)
+RED = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
+AMBER = imgui.ImVec4(1.0, 0.8, 0.3, 1.0)
+DOF_NAMES = ("trunk", *LEG_DOFS)
+FIT = implot.AxisFlags_.auto_fit
+
+
+def _window(name: str, x: float, y: float, w: float, h: float) -> None:
+    imgui.set_next_window_pos(imgui.ImVec2(x, y))
+    imgui.set_next_window_size(imgui.ImVec2(w, h))
+    imgui.begin(name, None, FIXED)
+
+
+def _mark(app, name: str, label: str = "") -> None:
+    """Remember the last widget's screen rectangle under ``name`` (less its ``label``,
+    drawn to its right: the rectangle of the slider's frame alone)."""
+    lo, hi = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+    if label:
+        hi.x -= imgui.calc_text_size(label).x + imgui.get_style().item_inner_spacing.x
+    app.rects[name] = (lo.x, lo.y, hi.x, hi.y)
+
+
+def ascii_text(text: str) -> str:
+    """``text`` in the glyphs of ImGui's built-in font (no Greek, no ellipsis)."""
+    for a, b in (("Δu̇", "du'"), ("Δu", "du"), ("Δq", "dq"), ("²", "^2"), ("³", "^3")):
+        text = text.replace(a, b)
+    return text.replace("…", "...")
+
+
+def draw_all(app) -> None:
+    W, H = imgui.get_io().display_size
+    side = max(300.0, 0.3 * W)
+    top = 0.5 * H
+    timeline = 92.0
+    view_panel(app, 0, 0, W - side, top)
+    plots_panel(app, 0, top, W - side, H - top - timeline)
+    timeline_panel(app, 0, H - timeline, W - side, timeline)
+    edit_panel(app, W - side, 0, side, H)
+
+
+def _fit(tex_w: int, tex_h: int, box_w: float, box_h: float) -> imgui.ImVec2:
+    k = min(box_w / tex_w, box_h / tex_h)
+    return imgui.ImVec2(tex_w * k, tex_h * k)
+
+
+def view_panel(app, x, y, w, h) -> None:
+    _window("view", x, y, w, h)
+    panels = [t for t in (app.video_tex, app.view_tex) if t is not None]
+    avail = imgui.get_content_region_avail()
+    box_w = (avail.x - 8 * (len(panels) - 1)) / len(panels)
+    for i, tex in enumerate(panels):
+        if i:
+            imgui.same_line()
+        size = _fit(*tex.size, box_w, avail.y)
+        imgui.image(tex.glo, size)
+        _mark(app, "video" if tex is app.video_tex else "render")
+    if app.state.hud:
+        x0, y0, _, _ = app.rects["render"]
+        draw = imgui.get_window_draw_list()
+        lines = app.picture.hud(app.state.frame).lines
+        draw.add_rect_filled(
+            imgui.ImVec2(x0 + 6, y0 + 6),
+            imgui.ImVec2(x0 + 190, y0 + 12 + 16 * len(lines)),
+            imgui.IM_COL32(20, 20, 20, 150),
+        )
+        for k, text in enumerate(lines):
+            draw.add_text(imgui.ImVec2(x0 + 12, y0 + 9 + 16 * k), 0xFFEBF0F0, text)
+    imgui.end()
+
+
+def timeline_panel(app, x, y, w, h) -> None:
+    s = app.state
+    _window("timeline", x, y, w, h)
+    if imgui.button("pause" if s.playing else "play"):
+        app.set(f"playing={not s.playing}")
+    _mark(app, "play")
+    imgui.same_line()
+    if imgui.button("<"):
+        app.set(f"frame={max(s.frame - 1, 0)}")
+    imgui.same_line()
+    if imgui.button(">"):
+        app.set(f"frame={min(s.frame + 1, s.n_frames - 1)}")
+    imgui.same_line()
+    changed, loop = imgui.checkbox("loop", s.loop)
+    if changed:
+        app.set(f"loop={loop}")
+    imgui.same_line()
+    changed, ghost = imgui.checkbox("ghost", s.ghost)
+    if changed:
+        app.set(f"ghost={ghost}")
+    imgui.same_line()
+    changed, hud = imgui.checkbox("HUD", s.hud)
+    if changed:
+        app.set(f"hud={hud}")
+    imgui.same_line()
+    imgui.set_next_item_width(140)
+    changed, speed = imgui.slider_float("speed", s.speed, 0.1, 2.0, "%.2fx")
+    if changed:
+        app.set(f"speed={speed:.3f}")
+    imgui.set_next_item_width(-1)
+    t = app.source.motion.time_s[s.frame] - app.source.motion.time_s[0]
+    changed, frame = imgui.slider_int("##frame", s.frame, 0, s.n_frames - 1, f"frame %d  {t:.2f} s")
+    if changed:
+        app.set(f"frame={frame}")
+    _mark(app, "frame")
+    imgui.end()
+
+
+def _optional_slider(app, key, label, value, lo, hi, fmt, *, default):
+    """A checkbox that turns the setting on (at ``default``) or off, and its slider."""
+    on, changed_on = value is not None, False
+    changed_on, on = imgui.checkbox(f"##{key}_on", on)
+    if changed_on:
+        app.set(f"{key}={default if on else 'none'}")
+    imgui.same_line()
+    if value is None:
+        imgui.text_disabled(f"{label}: off (auto)" if key.startswith("du") else f"{label}: off")
+        return
+    imgui.set_next_item_width(-110)
+    changed, new = imgui.slider_float(label, value, lo, hi, fmt)
+    _mark(app, key, label)
+    if changed:
+        app.set(f"{key}={new:.6g}")
+
+
+def edit_panel(app, x, y, w, h) -> None:
+    st = app.state.settings
+    _window("edit", x, y, w, h)
+    imgui.text("edit (rotosynth edit's options)")
+    _optional_slider(app, "clearance", "clearance m", st.clearance, 0.0, 0.06, "%.3f", default=0.02)
+    for key, label, lo, hi in (
+        ("step_length_scale", "step length x", 0.5, 1.6),
+        ("rate_scale", "rate x", 0.5, 2.0),
+    ):
+        imgui.set_next_item_width(-110)
+        changed, new = imgui.slider_float(label, getattr(st, key), lo, hi, "%.3f")
+        _mark(app, key, label)
+        if changed:
+            app.set(f"{key}={new:.6g}")
+    bounds = app.solved.result.bounds if app.solved and app.solved.result else None
+    _optional_slider(
+        app, "du_max", "|du| rad/s2", st.du_max, 20.0, 2000.0, "%.0f",
+        default=round(bounds.du_max_radps2) if bounds else 200,
+    )  # fmt: skip
+    _optional_slider(
+        app, "du_rate_max", "|du'| rad/s3", st.du_rate_max, 2e3, 2e5, "%.0f",
+        default=round(bounds.du_rate_max_radps3) if bounds else 20000,
+    )  # fmt: skip
+    height = app.source.motion.skeleton.height_m
+    _optional_slider(
+        app, "height_m", "height m", st.height_m, 1.0, 2.2, "%.2f", default=round(height, 2)
+    )
+    for key, label in (("plant_feet", "plant feet"), ("strict", "strict (refuse shortfalls)")):
+        changed, on = imgui.checkbox(label, getattr(st, key))
+        if changed:
+            app.set(f"{key}={on}")
+    imgui.separator()
+    if app.worker.busy:
+        app.solving_frames += 1
+        imgui.text_colored(AMBER, "solving...")
+    elif app.solved is not None:
+        imgui.text(f"solved in {app.solved.seconds:.2f} s (request {app.solved.generation})")
+    if app.error:
+        imgui.push_text_wrap_pos(0.0)
+        imgui.text_colored(RED, ascii_text(app.error))
+        imgui.pop_text_wrap_pos()
+    if app.solved is not None and app.solved.result is not None:
+        for line in app.solved.result.shortfalls()[:2]:
+            imgui.push_text_wrap_pos(0.0)
+            imgui.text_colored(AMBER, ascii_text(line))
+            imgui.pop_text_wrap_pos()
+    imgui.separator()
+    imgui.text("command line")
+    motion_path = str(app.source.motion_path) if app.source.motion_path else None
+    line = command_line(app.state, motion_path=motion_path)
+    imgui.push_text_wrap_pos(0.0)
+    imgui.text_wrapped(line)
+    imgui.pop_text_wrap_pos()
+    if imgui.button("copy"):
+        imgui.set_clipboard_text(line)
+    imgui.separator()
+    if not hasattr(app, "save_path"):
+        app.save_path = str(app.source.path.parent / "studio_edited.csv")
+    imgui.set_next_item_width(-1)
+    _, app.save_path = imgui.input_text("##save", app.save_path)
+    for i, kind in enumerate(("csv", "mp4", "bvh", "mot")):
+        if i:
+            imgui.same_line()
+        if imgui.button("save" if kind == "csv" else kind):
+            try:
+                app.notice = app.save(app.save_path)
+                if kind != "csv":
+                    app.notice = app.export(app.save_path, kind)
+            except BadInput as exc:
+                app.error = str(exc)
+    if app.notice:
+        imgui.text_wrapped(app.notice)
+    imgui.end()
+
+
+def _finite_runs(values: np.ndarray) -> list[tuple[int, int]]:
+    """``[a, b)`` index ranges where ``values`` is finite."""
+    ok = np.concatenate([[False], np.isfinite(values), [False]])
+    edges = np.flatnonzero(np.diff(ok.astype(np.int8)))
+    return list(zip(edges[0::2], edges[1::2], strict=True))
+
+
+def plots_panel(app, x, y, w, h) -> None:
+    p = app.plots
+    _window("plots", x, y, w, h)
+    if not hasattr(app, "plot_dof"):
+        app.plot_dof = DOF_NAMES.index("shank_r")
+    imgui.set_next_item_width(120)
+    _, app.plot_dof = imgui.combo("angle", app.plot_dof, list(DOF_NAMES))
+    avail = imgui.get_content_region_avail()
+    size = imgui.ImVec2((avail.x - 16) / 3, avail.y)
+    now = np.array([p.time_s[min(app.state.frame, len(p.time_s) - 1)]])
+    dof = DOF_NAMES[app.plot_dof]
+    j = SEGMENTS.index(dof)
+    if implot.begin_plot("angles", size):
+        implot.setup_axes("t s", "deg", FIT, FIT)
+        implot.plot_line("before", p.time_s, np.ascontiguousarray(p.before_deg[:, j]))
+        implot.plot_line("after", p.time_s, np.ascontiguousarray(p.after_deg[:, j]))
+        implot.plot_inf_lines("##now", now)
+        implot.end_plot()
+    imgui.same_line()
+    if implot.begin_plot("swing clearance", size):
+        implot.setup_axes("t s", "m", FIT, FIT)
+        for side, c in p.clearance_m.items():
+            for a, b in _finite_runs(c):  # one line per swing, same item (colour)
+                implot.plot_line(f"sole {side}", p.time_s[a:b], np.ascontiguousarray(c[a:b]))
+        if app.state.settings.clearance is not None:
+            implot.plot_inf_lines(
+                "target", np.array([app.state.settings.clearance]), implot.InfLinesFlags_.horizontal
+            )
+        implot.plot_inf_lines("##now", now)
+        implot.end_plot()
+    imgui.same_line()
+    if implot.begin_plot("du vs bounds", size):
+        implot.setup_axes("t s", "rad/s2", FIT, 0 if p.du_max_radps2 else FIT)
+        if p.du_max_radps2:
+            lim = 1.15 * p.du_max_radps2
+            implot.setup_axis_limits(implot.ImAxis_.y1, -lim, lim, implot.Cond_.always)
+        if p.du_radps2 is not None:
+            for k, name in enumerate(LEG_DOFS):
+                implot.plot_line(name, p.time_s, np.ascontiguousarray(p.du_radps2[:, k]))
+        if p.du_max_radps2 is not None:
+            b = p.du_max_radps2
+            implot.plot_inf_lines("bound", np.array([-b, b]), implot.InfLinesFlags_.horizontal)
+        implot.end_plot()
+    imgui.end()

@@ -1,0 +1,87 @@
+"""Drives the studio window under a display (``tests/test_studio_window.py`` runs it under
+Xvfb): open, move the clearance slider by mouse events, wait for the solve, screenshot,
+close. Writes ``OUT/result.json`` and ``OUT/window.png``.
+
+Usage: python tests/studio_window_driver.py SOURCE OUT
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+
+def main(source_path: str, out: str) -> int:
+    import cv2
+    import pyglet
+
+    from studio import StudioState, apply, open_source
+    from studio.window import StudioApp, create_window
+
+    out_dir = Path(out)
+    source = open_source(source_path)
+    state = apply(StudioState(source=source_path, n_frames=source.n_frames), "clearance=0.02")
+    state = apply(state, "frame=120")
+    wnd = create_window((1280, 720))
+    app = StudioApp(wnd, source, state)
+    try:
+        first = _until(app, lambda: app.solved is not None)
+        x0, y0, x1, y1 = app.rects["clearance"]
+        # press at 25 % of the slider, drag to 75 %, release: pyglet's events (y up),
+        # through moderngl-window's handlers into ImGui's input
+        y = 0.5 * (y0 + y1)
+        h = wnd.height
+        win = wnd._window
+        xa, xb = x0 + 0.25 * (x1 - x0), x0 + 0.6 * (x1 - x0)
+        win.dispatch_event("on_mouse_motion", xa, h - y, 0, 0)
+        app.step()
+        win.dispatch_event("on_mouse_press", xa, h - y, pyglet.window.mouse.LEFT, 0)
+        app.step()
+        for k in range(1, 6):
+            x = xa + (xb - xa) * k / 5
+            win.dispatch_event(
+                "on_mouse_drag", x, h - y, (xb - xa) / 5, 0, pyglet.window.mouse.LEFT, 0
+            )
+            app.step()
+        win.dispatch_event("on_mouse_release", xb, h - y, pyglet.window.mouse.LEFT, 0)
+        t_release = time.perf_counter()
+        app.step()
+        requested = app.requested
+        _until(app, lambda: app.solved.generation >= requested and not app.worker.busy)
+        for _ in range(2):
+            app.step()
+        image = app.screenshot()
+        cv2.imwrite(str(out_dir / "window.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+        result = {
+            "first_generation": first,
+            "slider": [x0, y0, x1, y1],
+            "clearance": app.state.settings.clearance,
+            "solved_clearance": app.solved.settings.clearance,
+            "edited_clearance_m": app.solved.result.motion.source["edited"]["clearance_m"],
+            "generation": app.solved.generation,
+            "requested": requested,
+            "error": app.error,
+            "solving_frames": app.solving_frames,
+            "solve_to_screen_s": app.shown_at[app.solved.generation] - t_release,
+            "rects": app.rects,
+            "size": list(image.shape),
+        }
+    finally:
+        app.close()
+    (out_dir / "result.json").write_text(json.dumps(result, indent=1), encoding="utf-8")
+    return 0
+
+
+def _until(app, done, timeout_s: float = 60.0):
+    deadline = time.monotonic() + timeout_s
+    while not done():
+        if time.monotonic() > deadline:
+            raise TimeoutError("the window did not get there in time")
+        app.step()
+    return app.solved.generation
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:]))

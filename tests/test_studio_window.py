@@ -1,0 +1,75 @@
+"""The studio window itself, under Xvfb (``.ci/run`` installs it when absent): opened,
+its clearance slider moved by mouse events through moderngl-window and ImGui, the
+solve waited for, a screenshot taken, closed (``tests/studio_window_driver.py``)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from tests.test_studio import run_dir  # noqa: F401  (the fixture)
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def xvfb():
+    """A private X display: ``DISPLAY`` value of an Xvfb started for this module."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        pytest.fail("Xvfb is not installed (Debian: apt-get install xvfb; .ci/run does it)")
+    read, write = os.pipe()
+    proc = subprocess.Popen(
+        [exe, "-displayfd", str(write), "-screen", "0", "1280x720x24", "-nolisten", "tcp"],
+        pass_fds=(write,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    os.close(write)
+    with os.fdopen(read) as f:
+        number = f.readline().strip()
+    assert number, "Xvfb gave no display number"
+    yield f":{number}"
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F811
+    env = {**os.environ, "DISPLAY": xvfb, "PYTHONPATH": str(REPO)}
+    env.pop("WAYLAND_DISPLAY", None)
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "tests" / "studio_window_driver.py"), str(run_dir), tmp_path],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    res = json.loads((tmp_path / "result.json").read_text())
+    # dragged from 25 % to 60 % of the 0..0.06 m slider: ImGui's value at the release
+    assert abs(res["clearance"] - 0.036) <= 0.002, res["clearance"]
+    assert res["clearance"] != 0.02  # the state started at 0.02: the drag changed it
+    # what was solved and shown is the newest request, the edit with that clearance
+    assert res["generation"] == res["requested"] > res["first_generation"]
+    assert res["solved_clearance"] == res["edited_clearance_m"] == res["clearance"]
+    assert res["error"] is None and res["solving_frames"] >= 1
+    image = cv2.cvtColor(cv2.imread(str(tmp_path / "window.png")), cv2.COLOR_BGR2RGB)
+    assert image.shape == (720, 1280, 3) and res["size"] == [720, 1280, 3]
+    x0, y0, x1, y1 = (round(v) for v in res["rects"]["render"])
+    render = image[y0:y1, x0:x1].astype(int)
+    blue = (render[..., 2] > render[..., 0] + 60) & (render[..., 2] > 120)
+    assert blue.sum() > 500  # the shaded trunk
+    sky = np.abs(render - np.array((0.88, 0.90, 0.93)) * 255).max(axis=-1) <= 3
+    assert sky.mean() > 0.3  # the render's plain wall fills much of its panel
+    x0, y0, x1, y1 = (round(v) for v in res["rects"]["video"])
+    video = image[y0:y1, x0:x1].astype(int)
+    yellow = np.abs(video - (255, 230, 0)).max(axis=-1) <= 40
+    assert yellow.sum() >= 4  # the tracked overlay's yellow hip / shoulder dots
