@@ -24,6 +24,12 @@ from .worker import Worker
 
 #: Largest width the footage is kept at in the window (its frames are all kept).
 FOOTAGE_MAX_WIDTH = 640
+#: MSAA samples of the window's view (the headless screenshot keeps the renderer's 4).
+VIEW_MSAA = 2
+#: While the worker solves, each frame yields this long to it (the solve and llvmpipe
+#: share the CPU with the UI thread); idle, the window redraws no faster than 200 Hz.
+SOLVING_YIELD_S = 0.03
+IDLE_S = 0.005
 
 
 def display_missing() -> str | None:
@@ -65,6 +71,9 @@ class StudioApp:
         imgui.create_context()
         implot.create_context()
         imgui.get_io().set_ini_filename("")
+        # on llvmpipe every anti-aliasing fringe is paid in fill: plain lines and fills
+        style = imgui.get_style()
+        style.anti_aliased_lines = style.anti_aliased_fill = False
         self.gui = ModernglWindowRenderer(wnd)
         for name in (
             "resize",
@@ -82,7 +91,7 @@ class StudioApp:
             VideoFrames(source.video, max_width=FOOTAGE_MAX_WIDTH) if source.video else None
         )
         size = self.frames.size if self.frames else (640, 360)
-        self.picture = Picture(source, size=size, ctx=ctx)
+        self.picture = Picture(source, size=size, ctx=ctx, samples=VIEW_MSAA)
         self.view_tex = ctx.texture(size, 4)
         self.gui.register_texture(self.view_tex)
         self.video_tex = None
@@ -145,6 +154,15 @@ class StudioApp:
         self.wnd.swap_buffers()
         self.frame_times_s.append(time.perf_counter() - now)
         del self.frame_times_s[:-1000]
+
+    def run_frame(self) -> None:
+        """:meth:`step`, then give the CPU away: to the solve while one runs, or a
+        moment when nothing plays."""
+        self.step()
+        if self.worker.busy:
+            time.sleep(SOLVING_YIELD_S)
+        elif not self.state.playing:
+            time.sleep(IDLE_S)
 
     def _take_result(self) -> None:
         solved = self.worker.poll()
@@ -242,9 +260,7 @@ def run_window(source: Source, state: StudioState) -> int:
     app = StudioApp(wnd, source, state)
     try:
         while not wnd.is_closing:
-            app.step()
-            if not app.state.playing and not app.worker.busy:
-                time.sleep(0.005)  # idle: no need to redraw at full speed
+            app.run_frame()
     finally:
         app.close()
     return 0
