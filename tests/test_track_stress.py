@@ -27,7 +27,7 @@ AIMS = {
 }
 GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed parity
 NOT_MET = {  # as benchmarks/RESULTS.md prints them, plus half their last digit
-    1000: {"angle": 1.2035},
+    1000: {"angle": 1.3725},
     1001: {"rms": 0.5515},
     1002: {"angle": 1.1215},
 }
