@@ -16,7 +16,7 @@ demo: $(STAMP)
 	$(BIN)/rotosynth demo
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile  # both cores; a module's tests on one
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check . && $(BIN)/lint-imports
