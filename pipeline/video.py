@@ -38,8 +38,11 @@ def rgb_to_i420(frame_rgb: np.ndarray) -> np.ndarray:
     out = cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2YUV_I420)  # its luma; chroma replaced
     block = cv2.resize(frame_rgb, (w // 2, h // 2), interpolation=cv2.INTER_AREA)
     ycrcb = cv2.LUT(cv2.cvtColor(block, cv2.COLOR_RGB2YCrCb), _CHROMA_TO_VIDEO)
-    out[h : h + h // 4] = ycrcb[..., 2].reshape(h // 4, w)
-    out[h + h // 4 :] = ycrcb[..., 1].reshape(h // 4, w)
+    # the planes follow each other in memory (a frame height not a multiple of 4 starts
+    # a chroma plane inside a row of ``w``)
+    flat, quarter = out.reshape(-1), (h // 2) * (w // 2)
+    flat[h * w : h * w + quarter] = ycrcb[..., 2].reshape(-1)
+    flat[h * w + quarter :] = ycrcb[..., 1].reshape(-1)
     return out
 
 

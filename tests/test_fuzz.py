@@ -1,7 +1,8 @@
 """Fuzzing the readers through the commands that read them (hypothesis, derandomised).
 
 Each case mutates a valid input file (lines dropped, doubled or cut; a field replaced
-by garbage, a non-finite or an out-of-range number; a key renamed; bytes truncated)
+by garbage, a non-finite or an out-of-range number; a key renamed; bytes truncated,
+overwritten, zeroed, dropped or repeated in a C3D or an H.264 video)
 and runs the command in-process. Every case must end in exit 0 or 2, never 1 (an
 internal error) and never a hang; on exit 2 the output is not written and the inputs
 are unchanged. The number of cases per reader is in ``CASES``.
@@ -348,3 +349,57 @@ def test_fuzz_marker_map(lab_files, tmp_path_factory, data):
     out = folder / "imp"
     args = ["import", str(lab_files["trc"]), "-o", str(out), "--map", str(path)]
     _run(args, [out], [path, lab_files["trc"]])
+
+
+@pytest.fixture(scope="module")
+def short_video(tmp_path_factory):
+    """The sample walk's first 40 frames at half size, an H.264 MP4 (tracked once untimed)."""
+    import cv2
+
+    from pipeline.video import VideoWriter, iter_frames
+
+    folder = tmp_path_factory.mktemp("video")
+    path = folder / "walk.mp4"
+    writer = None
+    for i, (_, rgb) in enumerate(iter_frames(SAMPLES / "walk_clean.mp4")):
+        if i == 40:
+            break
+        small = cv2.resize(rgb, (rgb.shape[1] // 2 // 2 * 2, rgb.shape[0] // 2 // 2 * 2))
+        if writer is None:
+            writer = VideoWriter(path, width=small.shape[1], height=small.shape[0], fps=60.0)
+        writer.write(small)
+    writer.close()
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+        args = ["track", str(path), "-o", str(folder / "t"), "--height-m", "1.75"]
+        assert main([*args, "--no-overlay"]) == 0
+    return path
+
+
+@settings(FUZZ, max_examples=CASES // 4)
+@given(data=st.data())
+def test_fuzz_video_track(short_video, tmp_path_factory, data):
+    """A video cut short, with bytes overwritten, zeroed, dropped or repeated (its
+    container and its coded frames alike), through ``track``."""
+    raw = bytearray(short_video.read_bytes())
+    for _ in range(data.draw(st.integers(1, 3))):
+        kind = data.draw(st.sampled_from(["cut", "overwrite", "zero", "drop", "repeat"]))
+        at = data.draw(st.integers(0, len(raw) - 1))
+        size = data.draw(st.integers(1, 4096))
+        if kind == "cut":
+            del raw[at:]
+        elif kind == "drop":
+            del raw[at : at + size]
+        elif kind == "repeat":
+            raw[at:at] = raw[at : at + size]
+        elif kind == "zero":
+            raw[at : at + size] = bytes(len(raw[at : at + size]))
+        else:
+            chunk = data.draw(st.binary(min_size=1, max_size=16))
+            raw[at : at + len(chunk)] = chunk
+        if not raw:
+            break
+    folder = tmp_path_factory.mktemp("v")
+    path = folder / "f.mp4"
+    path.write_bytes(bytes(raw))
+    out = folder / "t"
+    _run(["track", str(path), "-o", str(out), "--height-m", "1.75", "--no-overlay"], [out], [path])

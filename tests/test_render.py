@@ -119,3 +119,23 @@ def test_interrupted_render_leaves_nothing_half_written(tmp_path):
     assert out.read_bytes() == b"earlier clip"
     assert [p.name for p in pngs.iterdir()] == ["frame_00000.png"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.mp4", "frames"]
+
+
+@pytest.mark.parametrize("size", [(480, 270), (962, 542)])
+def test_h264_frame_sizes_not_a_multiple_of_four(tmp_path, size):
+    """Frame heights of 2 mod 4 (480×270, half of 960×540): the I420 planes follow each
+    other in memory, a chroma plane starting inside a row; the colours come back."""
+    from pipeline.video import VideoWriter, iter_frames
+
+    w, h = size
+    frame = np.zeros((h, w, 3), np.uint8)
+    frame[:, : w // 2] = (200, 40, 40)
+    frame[:, w // 2 :] = (40, 40, 200)
+    path = tmp_path / "odd.mp4"
+    with VideoWriter(path, width=w, height=h, fps=10) as writer:
+        for _ in range(3):
+            writer.write(frame)
+    (_, back), *_ = list(iter_frames(path))
+    assert back.shape == frame.shape
+    for u in (w // 4, 3 * w // 4):
+        assert np.abs(back[h // 2, u].astype(int) - frame[h // 2, u]).max() <= 6

@@ -149,3 +149,19 @@ def test_walking_direction_from_the_feet_and_swapped_feet():
             fixed = _swapped_feet(swapped, hand)
             assert fixed["heel_l"] is heel and fixed["toe_l"] is toe
             assert _swapped_feet(labelled, hand)["heel_l"] is heel
+
+
+def test_frame_times_that_do_not_increase_are_rebuilt_from_the_rate():
+    """A damaged container's repeated or backward timestamps: the frames are timed by
+    the stream's frame rate (else their median step); good times are kept."""
+    from pipeline.track.run import _increasing_times
+
+    good = np.arange(6) / 30.0
+    times, rebuilt = _increasing_times(good, 30.0)
+    assert times is good and not rebuilt
+    broken = good.copy()
+    broken[3] = broken[2]
+    times, rebuilt = _increasing_times(broken, 25.0)
+    assert rebuilt and np.allclose(times, np.arange(6) / 25.0)
+    times, rebuilt = _increasing_times(broken, None)
+    assert rebuilt and np.allclose(times, np.arange(6) / 30.0)

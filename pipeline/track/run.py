@@ -85,6 +85,7 @@ def label_video(
             for name in names
         },
     )
+    times, rebuilt = _increasing_times(np.asarray(times), meta["fps"])
     fps = 1.0 / np.median(np.diff(times)) if len(times) > 1 else (meta["fps"] or 30.0)
     t1 = time.perf_counter()
     labels = label_clip(
@@ -103,8 +104,26 @@ def label_video(
     return (
         np.asarray(times),
         uv,
-        {"detect_s": t_detect, "label_s": t_label, "video": meta, "labels": labels},
+        {
+            "detect_s": t_detect,
+            "label_s": t_label,
+            "video": meta,
+            "labels": labels,
+            "times_rebuilt_fps": fps if rebuilt else None,
+        },
     )
+
+
+def _increasing_times(times: np.ndarray, nominal_fps: float | None) -> tuple[np.ndarray, bool]:
+    """The frames' times ``(n,)`` s, and whether they were rebuilt: a file whose
+    timestamps do not increase (a damaged or badly muxed container) is timed by its
+    frame rate (the stream's nominal one, else its frames' median step)."""
+    if len(times) < 2 or (np.diff(times) > 0).all():
+        return times, False
+    steps = np.diff(times)
+    steps = steps[steps > 0]
+    fps = nominal_fps or (1.0 / float(np.median(steps)) if len(steps) else 30.0)
+    return np.arange(len(times)) / fps, True
 
 
 RARELY_FOUND_SHARE = 0.2  # a marker found in fewer frames than this is not found ...
@@ -210,6 +229,10 @@ def track(
             "total": time.perf_counter() - t_start,
         },
     )
+    if info["times_rebuilt_fps"]:
+        note = f"frame times not increasing in the file: timed at {info['times_rebuilt_fps']:g} fps"
+        quality = report["quality"]
+        quality["warning"] = "; ".join(w for w in (quality["warning"], note) if w)
     return TrackResult(markers=table, motion=motion, confidence=confidence, report=report)
 
 
