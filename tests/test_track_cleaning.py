@@ -7,9 +7,10 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from pipeline.markers_io import read_markers
-from pipeline.track.label import at_places, still_blobs
+from pipeline.track.chain import label_group
+from pipeline.track.distractors import at_places, still_blobs
 from pipeline.track.postprocess import drop_jumps
-from pipeline.track.structure import StructureModel, label_group
+from pipeline.track.structure import StructureModel
 
 from .conftest import SAMPLES
 
