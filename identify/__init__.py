@@ -10,10 +10,11 @@ No OpenCV or GL here. The public surface:
   :func:`equations_text`, :func:`plot_dof`, :func:`refused_phases` — outputs.
 """
 
+from .acceptance import Acceptance
 from .control_io import read_control
 from .derivatives import DEFAULT_METHOD, differentiate
 from .derivatives import METHODS as DERIVATIVE_METHODS
-from .identifier import Acceptance, PhaseModel, ReducedModelIdentifier
+from .identifier import PhaseModel, ReducedModelIdentifier
 from .report import equations_text, model_document, plot_dof, refused_phases, write_model
 
 __all__ = [
