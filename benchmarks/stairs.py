@@ -26,6 +26,8 @@ sys.path.append(str(REPO / "benchmarks"))
 import synth.stairs as stairs  # noqa: E402
 from synth.stairs_report import stairs_report  # noqa: E402
 
+COLLOCATION_INTERVALS = 50  # the project's optimal-control baseline (DESIGN.md)
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -80,7 +82,7 @@ def main() -> None:
     t0 = time.perf_counter()
     energy, solved = 0.0, 0
     for mv, T in captured:
-        e, _, ok = collocation(mv, T)()
+        e, _, _, _, ok = collocation(mv, T, COLLOCATION_INTERVALS)()
         energy += e
         solved += bool(ok)
     colloc_s = time.perf_counter() - t0
