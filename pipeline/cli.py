@@ -328,10 +328,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cycles", type=int, default=1, help="gait cycles of transition (1)")
     p.set_defaults(func=cmd_blend)
 
-    p = sub.add_parser("stairs", help="synthesise climbing stairs (learning control)")
+    p = sub.add_parser("stairs", help="synthesise climbing (or descending) stairs")
     p.add_argument("--rise", type=positive_number, required=True, help="riser height, m")
     p.add_argument("--going", type=positive_number, required=True, help="tread depth, m")
     p.add_argument("--steps", type=int, required=True, help="number of steps")
+    p.add_argument("--down", action="store_true", help="descend (from the top landing)")
+    p.add_argument(
+        "--landing-after",
+        type=int,
+        default=None,
+        metavar="K",
+        help="a flat landing after K steps (1 .. steps - 1)",
+    )
     p.add_argument("--height-m", type=positive_number, default=1.75, help="figure's height (1.75)")
     p.add_argument("--model", default=None, help="model.json: identified swing dynamics")
     p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")

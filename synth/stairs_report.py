@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from pipeline.motion import Motion
 from pipeline.phases import runs, surface_height_m
-from pipeline.skeleton import SIDES
+from pipeline.skeleton import SEGMENTS, SIDES
 
-from .stairs import MIN_BEARING_FRACTION
+from .stairs_geometry import MIN_BEARING_FRACTION
 
 SOLE_SAMPLES = 21
 
@@ -20,8 +22,76 @@ def sole_points(pts: dict, side: str) -> np.ndarray:
     return heel + s * (toe - heel)
 
 
+def _nosings(treads: list[dict]) -> list[tuple[float, float]]:
+    """Each edge where the surface steps, ``(x_m, height_m)`` at the upper side's height."""
+    out = [(float(treads[0]["x0_m"]), float(treads[0]["height_m"]))]
+    for lower, upper in itertools.pairwise(treads):
+        if upper["height_m"] != lower["height_m"]:
+            out.append((float(upper["x0_m"]), float(max(lower["height_m"], upper["height_m"]))))
+    return out
+
+
+def _tread_at(treads: list[dict], x: float) -> dict:
+    """The tread under ``x`` (the ground before the first one when none)."""
+    under = [t for t in treads if t["x0_m"] <= x]
+    if under:
+        return under[-1]
+    return {"x0_m": -np.inf, "x1_m": treads[0]["x0_m"], "height_m": 0.0}
+
+
+def _landing(motion: Motion, pts: dict, treads: list[dict], side: str, a: int, b: int) -> dict:
+    """One landing, the double support run ``[a, b)`` after ``side``'s swing."""
+    fine = np.linspace(0.0, 1.0, 201)[:, None]
+    heel, toe = pts[f"heel_{side}"][a], pts[f"toe_{side}"][a]
+    sole = heel + fine * (toe - heel)
+    gap = sole[:, 1] - surface_height_m(sole[:, 0], treads)
+    touch = int(np.argmin(gap))
+    tread = _tread_at(treads, float(sole[touch, 0]))
+    # where the foot settles: the first frame of the run with the foot flat
+    foot = motion.angles_rad[a:b, SEGMENTS.index(f"foot_{side}")]
+    flat = np.flatnonzero(np.abs(foot) <= np.radians(0.05))
+    f = a + (int(flat[0]) if flat.size else int(np.argmin(np.abs(foot))))
+    heel, toe = pts[f"heel_{side}"][f], pts[f"toe_{side}"][f]
+    over_m = max(tread["x0_m"] - float(heel[0]), 0.0)
+    toes_over_m = max(float(toe[0]) - tread["x1_m"], 0.0)
+    lo, hi = max(float(heel[0]), tread["x0_m"]), min(float(toe[0]), tread["x1_m"])
+    bearing = max(hi - lo, 0.0) / float(toe[0] - heel[0])
+    # the parts of the foot off the tread are over lower ones (the penetration says more)
+    off_ok = all(
+        float(surface_height_m(x, treads)) <= tread["height_m"] + 1e-9
+        for x in (float(heel[0]), float(toe[0]))
+    )
+    return {
+        "side": side,
+        "t_s": float(motion.time_s[a]),
+        "tread_height_m": tread["height_m"],
+        "touchdown_along_fraction": float(fine[touch, 0]),
+        "touchdown_foot_deg": float(np.degrees(foot[0])),
+        "touchdown_gap_m": float(gap[touch]),
+        "settled_t_s": float(motion.time_s[f]),
+        "heel_x_m": float(heel[0]),
+        "toe_x_m": float(toe[0]),
+        "heel_over_nosing_m": over_m,
+        "toes_over_edge_m": toes_over_m,
+        "bearing_fraction": float(bearing),
+        "within_tread": bool(
+            tread["x0_m"] <= sole[touch, 0] <= tread["x1_m"]
+            and off_ok
+            and bearing >= MIN_BEARING_FRACTION
+        ),
+        "height_error_m": float(
+            max(
+                abs(gap[touch]),
+                abs(heel[1] - tread["height_m"]),
+                abs(toe[1] - tread["height_m"]),
+            )
+        ),
+    }
+
+
 def stairs_report(motion: Motion, stats: dict) -> dict:
-    """Contacts on treads, penetration, nosing clearance, hip rise, skate, timing."""
+    """Contacts on treads, penetration, nosing clearance, hip rise (< 0 down), skate,
+    timing."""
     treads = list(motion.stairs)
     pts = motion.points()
     n = motion.n_frames
@@ -30,63 +100,45 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
     for side in SIDES:
         sole = sole_points(pts, side)
         depth = max(depth, float(np.max(surface_height_m(sole[..., 0], treads) - sole[..., 1])))
-    # each landing: the foot on the tread its toe lands on, at its height; on a going
-    # shorter than the foot the heel stands over the nosing, with enough foot bearing
+    # each landing: the sole point that touches first and the tread it touches, then
+    # the foot where it settles (flat): on the tread, at its height; on a going shorter
+    # than the foot the heel stands over the nosing (up) or the toes over the edge (down)
     contacts = []
     phase = np.asarray(motion.phase)
-    for label, a, _ in runs(phase):
+    for label, a, b in runs(phase):
         if label != "DS" or a == 0:
             continue
         side = "l" if motion.contact[a - 1, 0] == 0 else "r"
-        heel, toe = pts[f"heel_{side}"][a], pts[f"toe_{side}"][a]
-        tread = next(
-            (t for t in treads if t["x0_m"] <= toe[0] <= t["x1_m"]),
-            {"x0_m": -np.inf, "x1_m": treads[0]["x0_m"], "height_m": 0.0},
-        )
-        over_m = max(tread["x0_m"] - float(heel[0]), 0.0)
-        bearing = (float(toe[0]) - max(float(heel[0]), tread["x0_m"])) / (toe[0] - heel[0])
-        contacts.append(
-            {
-                "side": side,
-                "t_s": float(motion.time_s[a]),
-                "tread_height_m": tread["height_m"],
-                "heel_x_m": float(heel[0]),
-                "toe_x_m": float(toe[0]),
-                "heel_over_nosing_m": over_m,
-                "bearing_fraction": float(bearing),
-                "within_tread": bool(toe[0] <= tread["x1_m"] and bearing >= MIN_BEARING_FRACTION),
-                "height_error_m": float(
-                    max(abs(heel[1] - tread["height_m"]), abs(toe[1] - tread["height_m"]))
-                ),
-            }
-        )
-    # swing toe over each nosing it passes: its height when it crosses the nosing's x
-    clearances = []
+        contacts.append(_landing(motion, pts, treads, side, a, b))
+    # swing toe (and heel) over each nosing it passes: its height when it crosses the
+    # nosing's x, above the nosing
+    clearances, heel_clearances = [], []
+    edges = _nosings(treads)
     for label, a, b in runs(phase):
         if label != "SS":
             continue
         side = "l" if motion.contact[a, 0] == 0 else "r"
-        toe = pts[f"toe_{side}"][a : b + 1]
-        for tr in treads:
-            x = tr["x0_m"]
-            cross = np.flatnonzero((toe[:-1, 0] < x) & (toe[1:, 0] >= x))
-            for k in cross:
-                w = (x - toe[k, 0]) / (toe[k + 1, 0] - toe[k, 0])
-                y = toe[k, 1] + w * (toe[k + 1, 1] - toe[k, 1])
-                clearances.append(
-                    {
-                        "side": side,
-                        "t_s": float(motion.time_s[a + k]),
-                        "nosing_height_m": tr["height_m"],
-                        "clearance_m": float(y - tr["height_m"]),
-                    }
-                )
-    # skate: how far a planted toe (and a flat planted heel) moves per frame
+        for point, out in (("toe", clearances), ("heel", heel_clearances)):
+            xy = pts[f"{point}_{side}"][a : b + 1]
+            for x, h in edges:
+                cross = np.flatnonzero((xy[:-1, 0] < x) & (xy[1:, 0] >= x))
+                for k in cross:
+                    w = (x - xy[k, 0]) / (xy[k + 1, 0] - xy[k, 0])
+                    y = xy[k, 1] + w * (xy[k + 1, 1] - xy[k, 1])
+                    out.append(
+                        {
+                            "side": side,
+                            "t_s": float(motion.time_s[a + k]),
+                            "nosing_height_m": h,
+                            "clearance_m": float(y - h),
+                        }
+                    )
+    # skate: how far a planted toe (and a flat planted heel) slides per frame
     skate = []
     for i, side in enumerate(SIDES):
         on = (motion.contact[1:, i] == 1) & (motion.contact[:-1, i] == 1)
         for p in ("toe", "heel"):
-            step = np.linalg.norm(np.diff(pts[f"{p}_{side}"], axis=0), axis=-1)
+            step = np.abs(np.diff(pts[f"{p}_{side}"][:, 0]))  # sliding along the tread
             height = pts[f"{p}_{side}"][1:, 1] - surface_height_m(pts[f"{p}_{side}"][1:, 0], treads)
             planted = on & (height < 0.002)
             skate.extend(step[planted])
@@ -99,6 +151,10 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
         "max_penetration_m": max(depth, 0.0),
         "nosing_clearance": clearances,
         "min_nosing_clearance_m": min((c["clearance_m"] for c in clearances), default=None),
+        "heel_nosing_clearance": heel_clearances,
+        "min_heel_nosing_clearance_m": min(
+            (c["clearance_m"] for c in heel_clearances), default=None
+        ),
         "hip_rise_m": float(motion.hip_xy_m[-1, 1] - motion.hip_xy_m[0, 1]),
         "stairs_rise_m": float(treads[-1]["height_m"]),
         "stance_skate_mm_per_frame": {
@@ -115,8 +171,6 @@ def plot_climb(motion: Motion, path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from pipeline.skeleton import SEGMENTS
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 8))
     for k, seg in enumerate(SEGMENTS):

@@ -232,7 +232,13 @@ def cmd_stairs(args) -> int:
     if not str(args.output).lower().endswith(".csv"):
         raise BadInput(f"{args.output}: the climb is written as a .csv (with its .json)")
     try:
-        spec = StairSpec(rise_m=args.rise, going_m=args.going, steps=args.steps)
+        spec = StairSpec(
+            rise_m=args.rise,
+            going_m=args.going,
+            steps=args.steps,
+            down=args.down,
+            landing_after=args.landing_after,
+        )
     except ValueError as exc:
         raise BadInput(str(exc)) from None
     identified = None
@@ -255,20 +261,25 @@ def cmd_stairs(args) -> int:
     depth_m, nosing_m = report["max_penetration_m"], report["min_nosing_clearance_m"]
     if depth_m > STAIRS_MAX_PENETRATION_M or (nosing_m is not None and nosing_m < 0):
         raise BadInput(
-            f"stairs {args.rise:g} x {args.going:g} m: the climb "
+            f"stairs {args.rise:g} x {args.going:g} m: the "
+            + ("descent " if args.down else "climb ")
             + ("the model gives " if identified else "")
             + f"goes {1e3 * depth_m:.0f} mm into the stairs (toe over the nosings >= "
-            f"{nosing_m:.3f} m)"
+            + (f"{nosing_m:.3f} m)" if nosing_m is not None else "-)")
             + ("; without --model the anthropometric gravity is used" if identified else "")
         )
     out = Path(args.output)
     write_motion_outputs(out, motion, report=report, plot=lambda png: plot_climb(motion, png))
     report_path, _ = report_paths(out)
     print(
-        f"{out}: {spec.steps} steps up {spec.steps * spec.rise_m:.2f} m in "
+        f"{out}: {spec.steps} steps {'down' if spec.down else 'up'} "
+        f"{spec.steps * spec.rise_m:.2f} m in "
         f"{report['duration_s']:.2f} s ({motion.n_frames} frames), solved in "
         f"{stats['solve_time_s']:.2f} s; toe over the nosings >= "
-        f"{report['min_nosing_clearance_m']:.3f} m, penetration "
+        + (f"{nosing_m:.3f} m" if nosing_m is not None else "- (none crossed)")
+        + ", heel >= "
+        + (f"{heel_m:.3f} m" if (heel_m := report["min_heel_nosing_clearance_m"]) else "-")
+        + f", penetration "
         f"{1e3 * report['max_penetration_m']:.2f} mm; report {report_path.name}"
     )
     return 0
