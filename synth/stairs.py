@@ -243,10 +243,16 @@ class StairClimb:
         """The over-the-nosing postures of the swing from place ``a`` to ``b``; on a level
         stretch one over a point halfway, as over a nosing there."""
         found = nosings_between(self.spec, self.places[a], self.places[b])
+        pa, pb = self.places[a], self.places[b]
+        down, g = self.spec.down, self.spec.going_m
         if not found:
-            pa, pb = self.places[a], self.places[b]
-            mid = 0.5 * (pa.heel + pb.heel) if self.spec.down else 0.5 * (pa.toe + pb.toe)
-            found = [mid + np.array([0.0 if self.spec.down else 0.02, 0.0])]
+            mid = 0.5 * (pa.heel + pb.heel) if down else 0.5 * (pa.toe + pb.toe)
+            found = [mid + np.array([0.0 if down else 0.02, 0.0])]
+        elif (pb.heel[0] if down else pb.toe[0]) - found[-1][0] > g:
+            # onto a landing, more than a going past its nosing: over a point a going
+            # short of the place too, as over a nosing there
+            lead = (pb.heel if down else pb.toe) - np.array([g - (0.0 if down else 0.02), 0.0])
+            found = [found[-1], lead]
         vias = [self.over(st, sslot, sw, found[-1], hip_dx_m=0.06)]
         if len(found) >= 2:  # the nosing passed first, the hip halfway up
             half = 0.5 * (lift.hip + vias[0].hip)

@@ -132,3 +132,82 @@ def test_climb_with_an_identified_model(tmp_path, capsys):
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and err[0].startswith("rotosynth stairs:")
     assert not (tmp_path / "bad").exists()
+
+
+def _check_continuity(motion) -> None:
+    fps = motion.fps
+    assert np.abs(np.diff(motion.angles_rad, axis=0)).max() < np.radians(10)
+    assert np.abs(np.diff(motion.angles_rad, 2, axis=0)).max() * fps**2 < 400
+
+
+@pytest.mark.parametrize(("rise", "going", "steps"), [(0.20, 0.25, 3), (0.18, 0.22, 4)])
+def test_descent_figures(tmp_path, rise, going, steps):
+    """Issue 19's descents (`--down`): each foot lands toe-first on the tread below, then
+    settles on it within 5 mm; toe and heel >= 2 cm over every nosing they pass; nothing
+    more than 2 mm inside the stairs."""
+    out = tmp_path / "down.csv"
+    args = ["stairs", "--rise", str(rise), "--going", str(going), "--steps", str(steps)]
+    assert main([*args, "--down", "-o", str(out)]) == 0
+    report = json.loads((tmp_path / "down_report.json").read_text())
+    motion = read_motion(out)
+    # the top landing, the treads below it, the ground after the last riser
+    heights = [t["height_m"] for t in motion.stairs]
+    assert heights == pytest.approx([rise * (steps - k) for k in range(steps + 1)])
+    assert len(report["contacts"]) == steps + 1
+    foot = motion.skeleton.length("foot_l")
+    for c in report["contacts"]:
+        assert c["within_tread"], c
+        assert c["height_error_m"] <= 0.005
+        assert c["touchdown_foot_deg"] < -10  # toe first (plantarflexed)
+        assert c["touchdown_along_fraction"] >= 0.6  # on the ball or the toe
+        assert c["bearing_fraction"] >= 0.5
+    # on these goings (shorter than the foot) the toes stand over the edge of every tread
+    # above the ground, the heel 2 cm in front of the riser behind
+    for c in report["contacts"][:-2]:
+        assert c["toes_over_edge_m"] == pytest.approx(foot + 0.02 - going, abs=0.002)
+    assert report["max_penetration_m"] <= 0.002
+    assert len(report["nosing_clearance"]) >= steps - 1
+    assert report["min_nosing_clearance_m"] >= 0.02
+    assert len(report["heel_nosing_clearance"]) >= steps + 1
+    assert report["min_heel_nosing_clearance_m"] >= 0.02
+    assert report["hip_rise_m"] == pytest.approx(-steps * rise, abs=0.02)
+    assert report["stance_skate_mm_per_frame"]["max"] <= 1.0
+    _check_continuity(motion)
+
+
+def test_flat_landing_between_flights(tmp_path):
+    """`--landing-after K`: a level stretch at K rises, crossed in steps of the flight's
+    rhythm; the figures of a climb hold on it."""
+    out = tmp_path / "landing.csv"
+    args = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "3", "--landing-after", "1"]
+    assert main([*args, "-o", str(out)]) == 0
+    report = json.loads((tmp_path / "landing_report.json").read_text())
+    treads = report["treads"]
+    assert [t["height_m"] for t in treads] == pytest.approx([0.17, 0.34, 0.51])
+    depth = treads[0]["x1_m"] - treads[0]["x0_m"]
+    assert depth >= 0.8 and depth / 0.28 == pytest.approx(round(depth / 0.28))
+    on_landing = [c for c in report["contacts"] if c["tread_height_m"] == pytest.approx(0.17)]
+    assert len(on_landing) == round(depth / 0.28)
+    for c in report["contacts"]:
+        assert c["within_tread"] and c["height_error_m"] <= 0.005, c
+    assert report["max_penetration_m"] <= 0.002
+    assert report["min_nosing_clearance_m"] >= 0.02
+    assert report["hip_rise_m"] == pytest.approx(0.51, abs=0.02)
+    _check_continuity(read_motion(out))
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--going", "0.155"], "does not fit"),  # below 0.6 of the 0.266 m foot
+        (["--going", "0.155", "--down"], "does not fit"),
+        (["--going", "0.25", "--landing-after", "0"], "--landing-after must be 1 to 2"),
+        (["--going", "0.25", "--landing-after", "3"], "--landing-after must be 1 to 2"),
+    ],
+)
+def test_bad_stairs_input_exit_2(tmp_path, capsys, args, says):
+    out = tmp_path / "out" / "x.csv"
+    assert main(["stairs", "--rise", "0.17", "--steps", "3", *args, "-o", str(out)]) == 2
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and says in err[0], err
+    assert list(tmp_path.iterdir()) == []
