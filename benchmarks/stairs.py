@@ -1,4 +1,7 @@
-"""Issue-6 figures of ``rotosynth stairs``: ``python benchmarks/stairs.py [--repeats 5]``.
+"""Issue-6 and issue-19 figures of ``rotosynth stairs``:
+``python benchmarks/stairs.py [--repeats 5] [--down] [--landing-after K]``, or
+``python benchmarks/stairs.py --issue19`` for the issue's four walks (0.20 x 0.25 m,
+3 steps, and 0.18 x 0.22 m, 4 steps, up and down; one repeat each, no baseline).
 
 Synthesises ``--rise 0.17 --going 0.28 --steps 4`` (or the ``--rise``, ``--going``,
 ``--steps`` given; Winter-proportioned 1.75 m figure)
@@ -35,22 +38,48 @@ def main() -> None:
     parser.add_argument("--rise", type=float, default=0.17)
     parser.add_argument("--going", type=float, default=0.28)
     parser.add_argument("--steps", type=int, default=4)
+    parser.add_argument("--down", action="store_true")
+    parser.add_argument("--landing-after", type=int, default=None)
+    parser.add_argument("--issue19", action="store_true")
     args = parser.parse_args()
-    spec = stairs.StairSpec(rise_m=args.rise, going_m=args.going, steps=args.steps)
+    if args.issue19:
+        for rise, going, steps in ((0.20, 0.25, 3), (0.18, 0.22, 4)):
+            for down in (False, True):
+                spec = stairs.StairSpec(rise_m=rise, going_m=going, steps=steps, down=down)
+                figures(spec, repeats=1, baseline=False)
+        return
+    spec = stairs.StairSpec(
+        rise_m=args.rise,
+        going_m=args.going,
+        steps=args.steps,
+        down=args.down,
+        landing_after=args.landing_after,
+    )
+    figures(spec, repeats=args.repeats, baseline=True)
+
+
+def figures(spec, *, repeats: int, baseline: bool) -> None:
+    """Print ``spec``'s figures (and, ``baseline``, the collocation of its TPBVPs)."""
     stairs.climb_stairs(spec)  # warm: numba's compiled integrator is loaded once
     times = []
-    for _ in range(args.repeats):
+    for _ in range(repeats):
         t0 = time.perf_counter()
         motion, stats = stairs.climb_stairs(spec)
         times.append(time.perf_counter() - t0)
     report = stairs_report(motion, stats)
-    print(f"rotosynth stairs --rise {args.rise:g} --going {args.going:g} --steps {args.steps}")
+    print(
+        f"rotosynth stairs --rise {spec.rise_m:g} --going {spec.going_m:g} --steps {spec.steps}"
+        + (" --down" if spec.down else "")
+        + (f" --landing-after {spec.landing_after}" if spec.landing_after else "")
+    )
     for c in report["contacts"]:
         print(
-            f"  landing {c['side']} at {c['t_s']:.2f} s on the {c['tread_height_m']:.2f} m tread: "
-            f"heel {c['heel_x_m']:.3f} .. toe {c['toe_x_m']:.3f} m, within it "
-            f"{c['within_tread']}, height error {1e3 * c['height_error_m']:.3f} mm, heel "
-            f"{100 * c['heel_over_nosing_m']:.1f} cm over the nosing, "
+            f"  landing {c['side']} at {c['t_s']:.2f} s on the {c['tread_height_m']:.2f} m tread "
+            f"(first touch {100 * c['touchdown_along_fraction']:.0f} % heel->toe, foot "
+            f"{c['touchdown_foot_deg']:.0f} deg): heel {c['heel_x_m']:.3f} .. toe "
+            f"{c['toe_x_m']:.3f} m, within it {c['within_tread']}, height error "
+            f"{1e3 * c['height_error_m']:.3f} mm, heel {100 * c['heel_over_nosing_m']:.1f} cm "
+            f"over the nosing, toes {100 * c['toes_over_edge_m']:.1f} cm over the edge, "
             f"{100 * c['bearing_fraction']:.0f} % of the foot bearing"
         )
     print(f"  deepest foot point inside the stairs {1e3 * report['max_penetration_m']:.3f} mm")
@@ -59,13 +88,20 @@ def main() -> None:
         + ", ".join(f"{100 * c['clearance_m']:.1f}" for c in report["nosing_clearance"])
         + " cm"
     )
+    print(
+        "  swing heel over the nosings: "
+        + ", ".join(f"{100 * c['clearance_m']:.1f}" for c in report["heel_nosing_clearance"])
+        + " cm"
+    )
     print(f"  hip rise {report['hip_rise_m']:.4f} m (stairs {report['stairs_rise_m']:.2f} m)")
     skate = report["stance_skate_mm_per_frame"]
     print(f"  stance skate mean {skate['mean']:.2e}, max {skate['max']:.2e} mm/frame")
     print(
-        f"  compute (median of {args.repeats}): {1e3 * statistics.median(times):.0f} ms for "
+        f"  compute (median of {repeats}): {1e3 * statistics.median(times):.0f} ms for "
         f"{stats['phases_solved']} phase TPBVPs, learner energy {stats['energy']:.0f}"
     )
+    if not baseline:
+        return
     # the baseline: the same TPBVPs by collocation
     captured = []
     solve = stairs.solve_energy_optimal

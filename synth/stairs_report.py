@@ -156,7 +156,8 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
             (c["clearance_m"] for c in heel_clearances), default=None
         ),
         "hip_rise_m": float(motion.hip_xy_m[-1, 1] - motion.hip_xy_m[0, 1]),
-        "stairs_rise_m": float(treads[-1]["height_m"]),
+        # up: the top landing's height; down (ending on the ground), minus the top's
+        "stairs_rise_m": float(treads[-1]["height_m"] or -treads[0]["height_m"]),
         "stance_skate_mm_per_frame": {
             "mean": float(skate.mean()) if skate.size else 0.0,
             "max": float(skate.max()) if skate.size else 0.0,
