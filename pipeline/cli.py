@@ -98,6 +98,13 @@ def _edit_arguments(p, *, clearance: float | None) -> None:
         "--du-rate-max", type=positive_number, default=None, help="bound on |Δu̇|, rad/s³"
     )
     p.add_argument(
+        "--model-fraction",
+        type=positive_number,
+        default=None,
+        help="with a model: |Δu|, |Δu̇| of each DOF within this share of the range of its "
+        "identified swing control and of that control's rate (0.5)",
+    )
+    p.add_argument(
         "--plant-feet", action="store_true", help="hold stance feet still (stance-leg IK)"
     )
     p.add_argument(
@@ -166,6 +173,13 @@ def _run_arguments(p) -> None:
     p.add_argument("--map", default=None, help="lab-file input: MAP.toml of its markers")
     _straight_part_argument(p)
     _edit_arguments(p, clearance=0.02)
+    p.add_argument(
+        "--edit-bounds",
+        choices=("model", "capture"),
+        default="model",
+        help="the edit's Δu bounds from the model the run identifies (default) or from "
+        "the capture's own |q̈|, |q⃛|",
+    )
     _task_arguments(p, prefix="task-")
     p.add_argument(
         "--size",
@@ -297,6 +311,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("motion", help="motion.csv (with its motion.json)")
     p.add_argument("-o", "--output", default=None, help="OUT.csv (+ .json, _report.json, .png)")
     _edit_arguments(p, clearance=None)
+    p.add_argument(
+        "--model",
+        default=None,
+        help="model.json of the subject (identify, run): Δu bounded by its identified controls",
+    )
     group = p.add_mutually_exclusive_group()
     group.add_argument(
         "--height-m", type=positive_number, default=None, help="retarget to a height"

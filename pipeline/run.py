@@ -49,7 +49,8 @@ class RunOptions:
     subject's ``height_m``. ``marker_map``: the mapping TOML of a lab file's markers,
     ``lab`` how a lab file is read (:class:`.exchange.lab_motion.LabOptions`).
     ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm swing
-    clearance). ``synth``: a gait task (a ``synth.resynth.SynthOptions``) synthesised on
+    clearance); ``edit_bounds``: its ``Δu`` bounds from the identified model
+    (``"model"``, as ``edit --model``) or from the capture (``"capture"``). ``synth``: a gait task (a ``synth.resynth.SynthOptions``) synthesised on
     the identified model into ``synth.csv`` (None: none). ``compare``: also write ``compare.mp4``. ``source_size``: draw
     ``clip.mp4`` at the source video's size (at most :data:`MAX_CLIP_SIDE_PX` on its
     longer side), pixel for pixel with the footage, instead of ``render``'s size (which
@@ -63,6 +64,7 @@ class RunOptions:
     lab: LabOptions = field(default_factory=LabOptions)
     track_config: object | None = None
     edit: object | None = None
+    edit_bounds: str = "model"
     synth: object | None = None
     render: RenderOptions = field(default_factory=lambda: RenderOptions(hud=True))
     compare: bool = True
@@ -211,7 +213,8 @@ def run_pipeline(
 
     # 3. the edits (default: 2 cm swing clearance)
     t = time.perf_counter()
-    edited, edit_report = _edit(video, captured, out, options)
+    model_for_edit = model_doc if options.edit_bounds == "model" else None
+    edited, edit_report = _edit(video, captured, out, options, model=model_for_edit)
     timings["edit_s"] = time.perf_counter() - t
 
     # 3b. a new gait task on the identified model (--task-* options)
@@ -247,7 +250,8 @@ def run_pipeline(
     # which model drove which stage
     report["models"] = {
         "identify": "model.json (written)",
-        "edit": None,  # the edit's bounds come from the capture (synth.editing)
+        # the edit's Δu bounds: the model's where it identifies a DOF's swing
+        "edit": _edit_model_record(edit_report["bounds"], model_for_edit is not None),
         "synth": "model.json" if synth_info is not None else None,
     }
     write_text_atomic(out / "run_report.json", json.dumps(report, indent=2, default=dict) + "\n")
@@ -319,17 +323,33 @@ def _identify(video, captured, out: Path, stage: str):
     return est, doc
 
 
-def _edit(video, captured, out: Path, options: RunOptions):
-    """Stage 3: the edit's result and report (``edited.csv`` and its files)."""
+def _edit(video, captured, out: Path, options: RunOptions, *, model: dict | None):
+    """Stage 3: the edit's result and report (``edited.csv`` and its files); ``model``:
+    the identified ``model.json`` document that bounds ``Δu`` (None: the capture)."""
     from synth.displacement import EditInfeasible
+    from synth.edit_bounds import ModelUnusable
     from synth.editing import EditOptions, edit_motion
 
     edit_options = options.edit if options.edit is not None else EditOptions(clearance_m=0.02)
     try:
-        edited = edit_motion(captured, edit_options)
-    except EditInfeasible as exc:
+        edited = edit_motion(captured, edit_options, model=model)
+    except (EditInfeasible, ModelUnusable) as exc:
         raise BadInput(f"{video}: edit: {exc}") from None
     return edited, write_edit(captured, edited, out / "edited.csv")
+
+
+def _edit_model_record(bounds: dict, with_model: bool) -> dict | None:
+    """``run_report.json``'s ``models.edit``: which model bounded the edit's ``Δu``, per
+    DOF where the bounds came from (None: the capture bounded it, as asked)."""
+    if not with_model:
+        return None
+    per_dof = {d: b["from"] for d, b in bounds.get("per_dof", {}).items()}
+    return {
+        "model": "model.json",
+        "bounds_from": bounds.get("source"),
+        "dofs_from_model": [d for d, src in per_dof.items() if src.startswith("model")],
+        "per_dof": per_dof,
+    }
 
 
 def _synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> dict:

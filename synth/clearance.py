@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from pipeline import SEGMENTS, Motion, forward_kinematics
 from pipeline.phases import contact_points, runs, swing_side
 
 from .displacement import PulseShape, displacement_operator
+from .edit_bounds import DisplacementBounds, edit_bounds
 from .primitives import PrimitiveMovement, knots_of
 
 LEG = ("thigh", "shank", "foot")
@@ -33,15 +34,6 @@ REFINEMENTS = 2
 #: then from the hip, least from the ankle.
 HIP_WEIGHT = 2.0
 ANKLE_WEIGHT = 3.0
-
-
-@dataclass(frozen=True)
-class DisplacementBounds:
-    """Declared bounds of the control change: ``|Δu| ≤ du_max``, ``|Δu̇| ≤ du_rate_max``."""
-
-    du_max_radps2: float = 400.0
-    du_rate_max_radps3: float = 40000.0
-    max_change_rad: float = 0.2
 
 
 def sole_lift_jacobian(angles_rad: np.ndarray, skeleton, side: str) -> dict[str, np.ndarray]:
@@ -63,7 +55,9 @@ class SwingEdit:
 
     ``reached``: the swing clears ``wanted_m``; if not, it is lifted as far as the
     bounds allow (``clearance_after_m``), and ``needs`` holds the ``Δu`` bounds the full
-    lift would take (None: not even then, within the angle-change bound).
+    lift (its least angle change) would use: the largest (``du_max_radps2``,
+    ``du_rate_max_radps3``) and ``per_dof``, each DOF's use and its bound (None: no lift
+    reaches it within the angle-change bound).
     """
 
     side: str
@@ -79,20 +73,40 @@ class SwingEdit:
     wanted_m: float = 0.0
     reached: bool = True
     needs: dict | None = None
+    used: dict | None = None  # per DOF (|Δu|, |Δu̇|) of the lift made
 
     def shortfall(self, time_s: np.ndarray) -> str:
-        """One line on a swing that does not reach its clearance."""
-        need = (
-            f"it would need |Δu| {self.needs['du_max_radps2']:.0f} rad/s², |Δu̇| "
-            f"{self.needs['du_rate_max_radps3']:.0f} rad/s³"
-            if self.needs
-            else "no Δu bound reaches it within the angle-change bound"
-        )
+        """One line on a swing that does not reach its clearance: per DOF the bound the
+        full lift would need where it is over the DOF's bound."""
         return (
             f"the {self.side} swing at {time_s[self.frames[0]]:.2f} s (step {self.step}) "
             f"reaches {1000 * self.clearance_after_m:.1f} mm of the {1000 * self.wanted_m:.0f} "
-            f"mm clearance within the bounds; {need}"
+            f"mm clearance within the bounds; {needs_text(self.needs)}"
         )
+
+
+def needs_text(needs: dict | None) -> str:
+    """What a full lift would need, per DOF over its bound: ``it would need |Δu| shank_l
+    212 (bound 99) rad/s², |Δu̇| ...``."""
+    if not needs:
+        return "no Δu bound reaches it within the angle-change bound"
+    parts = []
+    for key, sym, unit in (
+        ("du_max_radps2", "|Δu|", "rad/s²"),
+        ("du_rate_max_radps3", "|Δu̇|", "rad/s³"),
+    ):
+        over = [
+            f"{dof} {n[key]:.0f} (bound {n['bound_' + key]:.0f})"
+            for dof, n in needs.get("per_dof", {}).items()
+            if n[key] > n["bound_" + key] * (1 + 1e-9)
+        ]
+        if over:
+            parts.append(f"{sym} {', '.join(over)} {unit}")
+    if not parts:  # over no single bound (the lift fell between the bisection's steps)
+        parts.append(
+            f"|Δu| {needs['du_max_radps2']:.0f} rad/s², |Δu̇| {needs['du_rate_max_radps3']:.0f} rad/s³"
+        )
+    return "it would need " + "; ".join(parts)
 
 
 #: The shortest ramp from a swing's edge to the clearance, s: two frames at 60 fps (a toe
@@ -155,6 +169,9 @@ def clear_swings(
         From :func:`synth.primitives.primitive_movements` of ``motion``.
     clearance_m : float
         Wanted height of the swing toe and heel above the ground through SS.
+    bounds : DisplacementBounds, optional
+        Per DOF ``|Δu|``, ``|Δu̇|`` bounds; default the capture's own peaks
+        (:func:`synth.edit_bounds.edit_bounds` without a model).
     lift_s : (take-off, landing) float, s, optional
         Next to a kept end of the displaced span (the foot still bearing, or an SS
         edge with no TO / L beside it) lower than ``clearance_m``, the wanted clearance
@@ -174,7 +191,7 @@ def clear_swings(
         ``clearance_m`` is lifted as far as they allow (``reached`` False).
     """
     shape = shape or PulseShape()
-    bounds = bounds or DisplacementBounds()
+    bounds = bounds or edit_bounds(motion)
     lift_s = lift_s or ramp_times_s(motion, clearance_m=clearance_m)
     angles = motion.angles_rad.copy()
     side_of = swing_side(motion)
@@ -211,17 +228,7 @@ def clear_swings(
         needs = None
         if solved is None:
             solved = swing.highest(movements, clearance_m, bounds)
-            wide = replace(
-                bounds,
-                du_max_radps2=1e3 * bounds.du_max_radps2,
-                du_rate_max_radps3=1e3 * bounds.du_rate_max_radps3,
-            )
-            full = swing.solve(movements, clearance_m, wide)
-            needs = (
-                None
-                if full is None
-                else {"du_max_radps2": full.used_u, "du_rate_max_radps3": full.used_rate}
-            )
+            needs = swing.least_needs(movements, clearance_m, bounds)
         if solved is not None:
             angles = solved.apply(angles)
         after = swing.clearance_m(angles, clearance_m)
@@ -240,6 +247,7 @@ def clear_swings(
                 wanted_m=clearance_m,
                 reached=after >= clearance_m - 1e-6,
                 needs=needs,
+                used={d: (u, r) for d, u, r in solved.used} if solved is not None else None,
             )
         )
     return angles, edits
@@ -255,6 +263,23 @@ class _Lift:
     scale: float
     used_u: float
     used_rate: float
+    used: tuple = ()  # ((dof, |Δu|, |Δu̇|), ...)
+
+    def needs(self, bounds: DisplacementBounds) -> dict:
+        """This lift's use of the bounds: the largest and, per DOF, its use and bound."""
+        return {
+            "du_max_radps2": self.used_u,
+            "du_rate_max_radps3": self.used_rate,
+            "per_dof": {
+                d: {
+                    "du_max_radps2": u,
+                    "du_rate_max_radps3": r,
+                    "bound_du_max_radps2": bounds.of(d)[0],
+                    "bound_du_rate_max_radps3": bounds.of(d)[1],
+                }
+                for d, u, r in self.used
+            },
+        }
 
     def full(self, dof: str) -> np.ndarray:
         out = np.zeros(self.ops[dof].dq.shape[1])
@@ -285,6 +310,10 @@ class _Lift:
 
 #: Bisection steps on the clearance a swing the bounds cannot fully lift reaches.
 PARTIAL_STEPS = 8
+#: Bisection steps on the common scale of the bounds a full lift needs (log scale), and
+#: the largest scale tried.
+NEED_STEPS = 6
+MAX_NEED_SCALE = 1e3
 
 
 @dataclass(frozen=True)
@@ -303,6 +332,8 @@ class _Swing:
     keep_clip_ends: bool = False
     lift_s: tuple[float, float] = (1.0 / 30.0, 1.0 / 30.0)
     shape: PulseShape | None = None
+    #: the displacement operators of each knot set solved so far (filled by :meth:`solve`)
+    operators: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def of(
@@ -396,29 +427,33 @@ class _Swing:
         target = self.target_m(clearance_m)
         splits = [_lowest_frame(self.angles, m.hip_xy_m, m.skeleton, self.side, frames[in_ss])]
         for refinement in range(REFINEMENTS + 1):
-            ops, free = _swing_operators(
-                m.time_s,
-                movements,
-                self.side,
-                self.lo,
-                self.hi,
-                m.n_frames,
-                splits,
-                self.shape or PulseShape(),
-                keep_clip_ends=self.keep_clip_ends,
-            )
+            key = (id(movements), tuple(splits))  # the operators depend on the knots only
+            if key not in self.operators:
+                self.operators[key] = _swing_operators(
+                    m.time_s,
+                    movements,
+                    self.side,
+                    self.lo,
+                    self.hi,
+                    m.n_frames,
+                    splits,
+                    self.shape or PulseShape(),
+                    keep_clip_ends=self.keep_clip_ends,
+                )
+            ops, free = self.operators[key]
             x, scale = _design_and_scale(
                 m, self.angles, self.side, frames, ops, free, target_m=target, bounds=bounds
             )
             if x is not None:
                 lift = _Lift(ops, free, x, scale, 0.0, 0.0)
-                used = [op.bounds_used(lift.full(dof)) for dof, op in ops.items()]
-                used_u, used_rate = (max(v) for v in zip(*used, strict=True))
-                if used_u > bounds.du_max_radps2 * (1 + 1e-9) or (
-                    used_rate > bounds.du_rate_max_radps3 * (1 + 1e-9)
+                used = [(dof, *op.bounds_used(lift.full(dof))) for dof, op in ops.items()]
+                if any(
+                    u > bounds.of(d)[0] * (1 + 1e-9) or r > bounds.of(d)[1] * (1 + 1e-9)
+                    for d, u, r in used
                 ):
                     return None
-                return replace(lift, used_u=used_u, used_rate=used_rate)
+                used_u, used_rate = max(u[1] for u in used), max(u[2] for u in used)
+                return replace(lift, used_u=used_u, used_rate=used_rate, used=tuple(used))
             # too stiff: every sub-movement long enough is split in two
             knots = np.unique(np.concatenate([op.knots for op in ops.values()]))
             halves = [
@@ -430,6 +465,23 @@ class _Swing:
                 return None
             splits += halves
         return None
+
+    def least_needs(self, movements, clearance_m: float, bounds: DisplacementBounds):
+        """What the full lift needs (:meth:`_Lift.needs`) at the least common scale of
+        ``bounds`` that gives it (bisected, :data:`NEED_STEPS` steps in log scale), or
+        None when no scale up to :data:`MAX_NEED_SCALE` does."""
+        best = self.solve(movements, clearance_m, bounds.scaled(MAX_NEED_SCALE))
+        if best is None:
+            return None
+        lo = 1.0
+        hi = max(max(u / bounds.of(d)[0], r / bounds.of(d)[1]) for d, u, r in best.used)
+        for _ in range(NEED_STEPS):
+            if hi <= lo * (1 + 1e-3):
+                break
+            mid = float(np.sqrt(lo * hi))
+            lift = self.solve(movements, clearance_m, bounds.scaled(mid))
+            lo, hi, best = (lo, mid, lift) if lift is not None else (mid, hi, best)
+        return best.needs(bounds)
 
     def highest(self, movements, clearance_m: float, bounds: DisplacementBounds) -> _Lift | None:
         """The lift to the highest clearance below ``clearance_m`` the bounds allow
@@ -504,7 +556,7 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
     span = slice(int(ops[dofs[0]].knots[0]), int(ops[dofs[0]].knots[-1]) + 1)
     lift_rows, need = [], []
     q_rows = np.zeros((0, nx))
-    amp_rows, rate_rows = [], []
+    amp_rows, rate_rows, amp_lim, rate_lim = [], [], [], []
     blocks = {}
     for i, d in enumerate(dofs):
         block = np.zeros((ops[d].dq.shape[0], nx))
@@ -515,6 +567,9 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
         amp[:, offsets[i] : offsets[i + 1]] = ops[d].amplitudes[:, free[d]]
         amp_rows.append(amp)
         rate_rows.append(amp / ops[d].ramp_s[:, None])
+        du_max, rate_max = bounds.of(d)
+        amp_lim.append(np.full(len(amp), du_max))
+        rate_lim.append(np.full(len(amp), rate_max))
     for p in ("toe", "heel"):
         lift = sum(jac[p][:, i, None] * blocks[d][frames] for i, d in enumerate(dofs))
         lift_rows.append(lift)
@@ -531,8 +586,8 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
     limit = np.concatenate(
         [
             -need,
-            np.full(2 * len(amp), bounds.du_max_radps2),
-            np.full(2 * len(rate), bounds.du_rate_max_radps3),
+            np.tile(np.concatenate(amp_lim), 2),
+            np.tile(np.concatenate(rate_lim), 2),
             np.full(2 * len(q_rows), bounds.max_change_rad),
         ]
     )

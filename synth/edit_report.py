@@ -124,6 +124,11 @@ def edit_report(original: Motion, result: EditResult) -> dict:
                 "bounds_needed": swing.needs if swing and not swing.reached else None,
                 "max_abs_du_radps2": swing.du_max_radps2 if swing else 0.0,
                 "max_abs_du_rate_radps3": swing.du_rate_max_radps3 if swing else 0.0,
+                "du_used_per_dof": {
+                    d: {"du_radps2": u, "du_rate_radps3": r} for d, (u, r) in swing.used.items()
+                }
+                if swing and swing.used
+                else None,
                 "displacement_scale": swing.scale if swing else 0.0,
                 "angle_change_deg": {
                     "rms": float(np.sqrt(np.mean(moved**2))) if moved.size else 0.0,
@@ -136,11 +141,7 @@ def edit_report(original: Motion, result: EditResult) -> dict:
     n = original.n_frames
     return {
         "edits": dict(result.motion.source.get("edited", {})),
-        "bounds": {
-            "du_max_radps2": result.bounds.du_max_radps2,
-            "du_rate_max_radps3": result.bounds.du_rate_max_radps3,
-            "max_change_rad": result.bounds.max_change_rad,
-        },
+        "bounds": result.bounds.describe(),
         "clip": {
             "frames_in": n,
             "frames_out": result.motion.n_frames,

@@ -16,8 +16,9 @@ from scipy.interpolate import CubicSpline
 from pipeline import SEGMENTS, SIDES, Motion, Skeleton
 from pipeline.phases import ContactRule, gait_events, gait_phases
 
-from .clearance import DisplacementBounds, SwingEdit, clear_swings
+from .clearance import SwingEdit, clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
+from .edit_bounds import MODEL_FRACTION, DisplacementBounds, edit_bounds
 from .footplant import plant_feet, replant
 from .primitives import PrimitiveMovement, knots_of, primitive_movements
 
@@ -28,11 +29,12 @@ LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
 class EditOptions:
     """What to change; ``None`` / 1.0 leave a quantity as captured.
 
-    ``du_max_radps2`` / ``du_rate_max_radps3`` declare the bounds of ``Δu`` and ``Δu̇``;
-    ``None`` takes the captured motion's own peak ``|q̈|`` / ``|q⃛|`` over the leg DOFs,
-    but at least 200 rad/s² / 20000 rad/s³ (see :func:`captured_bounds`). A swing the
-    bounds cannot lift to ``clearance_m`` is lifted as far as they allow and reported
-    (:meth:`EditResult.shortfalls`); ``strict`` refuses the edit instead.
+    ``du_max_radps2`` / ``du_rate_max_radps3`` declare the bounds of ``Δu`` and ``Δu̇``
+    for every DOF; ``None`` takes each leg DOF's own: with a model (``edit_motion``'s
+    ``model``) ``model_fraction`` of the range of its identified swing control, else its
+    own peak ``|q̈|`` / ``|q⃛|`` in the capture (:func:`synth.edit_bounds.edit_bounds`).
+    A swing the bounds cannot lift to ``clearance_m`` is lifted as far as they allow
+    and reported (:meth:`EditResult.shortfalls`); ``strict`` refuses the edit instead.
     """
 
     clearance_m: float | None = None
@@ -43,6 +45,7 @@ class EditOptions:
     du_max_radps2: float | None = None
     du_rate_max_radps3: float | None = None
     max_change_rad: float = 0.2
+    model_fraction: float = MODEL_FRACTION
     plant_feet: bool = False
     strict: bool = False
 
@@ -53,6 +56,10 @@ class EditOptions:
             raise ValueError(f"step-length scale must be 0.5 to 1.6, got {self.step_length_scale}")
         if not 0.25 <= self.rate_scale <= 4.0:
             raise ValueError(f"rate scale must be 0.25 to 4, got {self.rate_scale}")
+        if not 0.0 < self.model_fraction <= 10.0:
+            raise ValueError(
+                f"model fraction must be over 0, at most 10, got {self.model_fraction}"
+            )
 
 
 @dataclass(frozen=True)
@@ -71,23 +78,18 @@ class EditResult:
         return [s.shortfall(t) for s in self.swings if not s.reached]
 
 
-#: Least default bounds of ``|Δu|`` (rad/s²) and ``|Δu̇|`` (rad/s³): a smoothly tracked
-#: capture's own peaks can be far below what a 2 cm lift late in swing needs.
-MIN_DEFAULT_DU_RADPS2 = 200.0
-MIN_DEFAULT_DU_RATE_RADPS3 = 20000.0
-
-
-def captured_bounds(motion: Motion, options: EditOptions) -> DisplacementBounds:
-    """The declared ``Δu`` bounds: given, or the capture's own peaks over the legs, but
-    at least :data:`MIN_DEFAULT_DU_RADPS2` / :data:`MIN_DEFAULT_DU_RATE_RADPS3`."""
-    legs = [SEGMENTS.index(d) for d in LEG_DOFS]
-    vel = np.gradient(motion.angles_rad[:, legs], motion.time_s, axis=0)
-    acc = np.gradient(vel, motion.time_s, axis=0)
-    jerk = np.gradient(acc, motion.time_s, axis=0)
-    return DisplacementBounds(
-        du_max_radps2=options.du_max_radps2 or max(float(np.abs(acc).max()), MIN_DEFAULT_DU_RADPS2),
-        du_rate_max_radps3=options.du_rate_max_radps3
-        or max(float(np.abs(jerk).max()), MIN_DEFAULT_DU_RATE_RADPS3),
+def captured_bounds(
+    motion: Motion, options: EditOptions, *, model: dict | None = None
+) -> DisplacementBounds:
+    """The declared ``Δu`` bounds per leg DOF: given, or from ``model`` (a checked
+    ``model.json`` document) where it identifies the DOF's swing, else the capture's own
+    peaks (:func:`synth.edit_bounds.edit_bounds`; no floors)."""
+    return edit_bounds(
+        motion,
+        model=model,
+        fraction=options.model_fraction,
+        du_max_radps2=options.du_max_radps2,
+        du_rate_max_radps3=options.du_rate_max_radps3,
         max_change_rad=options.max_change_rad,
     )
 
@@ -174,8 +176,9 @@ def with_foot_phases(motion: Motion) -> tuple[Motion, str | None]:
     )
 
 
-def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
-    """Apply the edits of ``options`` to a captured gait.
+def edit_motion(motion: Motion, options: EditOptions, *, model: dict | None = None) -> EditResult:
+    """Apply the edits of ``options`` to a captured gait; ``model``: the subject's
+    identified ``model.json`` document, which bounds ``Δu`` (:func:`captured_bounds`).
 
     Raises
     ------
@@ -190,7 +193,7 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
     started = time.perf_counter()
     movements = primitive_movements(motion)
     timings["primitives_s"] = time.perf_counter() - started
-    bounds = captured_bounds(motion, options)
+    bounds = captured_bounds(motion, options, model=model)
     edited = motion
     if options.skeleton is not None:
         edited = replant(edited.with_(skeleton=options.skeleton), reference=motion)
@@ -227,6 +230,7 @@ def edit_motion(motion: Motion, options: EditOptions) -> EditResult:
         "step_length_scale": options.step_length_scale,
         "rate_scale": options.rate_scale,
         "retarget": None if options.skeleton is None else dict(options.skeleton.segment_lengths_m),
+        "bounds_from": bounds.source,
         "phases_from": f"the feet (the motion's own were {derived})" if derived else "the motion",
         "plant_feet": bool(
             options.plant_feet or options.skeleton is not None or options.step_length_scale != 1.0

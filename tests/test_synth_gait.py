@@ -139,11 +139,12 @@ def test_run_with_a_task_records_its_model(subject, tmp_path):
     args = ["run", str(tmp_path / "walk.bvh"), "-o", str(out), "--size", "320x180"]
     assert main([*args, "--no-compare", "--task-steps", "2"]) == 0
     report = json.loads((out / "run_report.json").read_text())
-    assert report["models"] == {
-        "identify": "model.json (written)",
-        "edit": None,
-        "synth": "model.json",
-    }
+    models = report["models"]
+    assert models["identify"] == "model.json (written)" and models["synth"] == "model.json"
+    # the edit's Δu bounds came from the identified model (issue 18, item 4)
+    assert models["edit"]["model"] == "model.json" and models["edit"]["bounds_from"] == "model"
+    assert models["edit"]["dofs_from_model"]
+    assert report["stages"]["edit"]["bounds"]["source"] == "model"
     assert report["outputs"]["synth"] == "synth.csv"
     synth = json.loads((out / "synth_report.json").read_text())
     assert synth["model"] == "model.json" and synth["task"]["steps"] == 2

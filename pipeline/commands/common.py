@@ -42,8 +42,14 @@ def print_run(report: dict, out: Path, prefix: str) -> None:
         f"identified {len(ident['dofs'])} DOFs in {ident['fit_time_s']:.2f} s -> "
         f"{out / 'model.json'} (+ model_<dof>.png)",
         f"edited: lowest swing sole {fmt(c['before'])} -> {fmt(c['after'])} m, angle change "
-        f"max {ed['angle_change_deg']['max']:.1f} deg -> {out / 'edited.csv'} (+ edited.json, "
-        "edited_report.json, edited.png)",
+        f"max {ed['angle_change_deg']['max']:.1f} deg, Δu bounds from "
+        f"{st['edit']['bounds'].get('source', 'the capture')}"
+        + (
+            f", {len(st['edit']['not_reached'])} swing(s) short"
+            if st["edit"]["not_reached"]
+            else ""
+        )
+        + f" -> {out / 'edited.csv'} (+ edited.json, edited_report.json, edited.png)",
         f"rendered the corrected gait with the captured one as a ghost -> {out / 'clip.mp4'} "
         f"({st['render']['frames']} frames, {st['render']['fps']:.0f} fps)",
     ]
@@ -95,6 +101,11 @@ def edit_options_of(args, *, skeleton=None):
             skeleton=skeleton,
             du_max_radps2=args.du_max,
             du_rate_max_radps3=args.du_rate_max,
+            **(
+                {"model_fraction": args.model_fraction}
+                if getattr(args, "model_fraction", None) is not None
+                else {}
+            ),
             plant_feet=args.plant_feet,
             strict=args.strict,
         )
@@ -139,6 +150,7 @@ def run_options_of(args, *, overwrite: bool):
         lab=LabOptions(straight_part=args.straight_part),
         track_config=read_track_config(args.config),
         edit=edit,
+        edit_bounds=args.edit_bounds,
         synth=synth,
         render=RenderOptions(width=w, height=h, hud=not args.no_hud),
         compare=not args.no_compare,

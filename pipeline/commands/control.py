@@ -141,17 +141,32 @@ def edit_options_for(motion, args):
     return edit_options_of(args, skeleton=skeleton)
 
 
-def edit_of(motion, args, *, where):
-    """``rotosynth edit``'s result on ``motion``; an infeasible edit is bad input, its one
-    line starting with ``where``."""
+def edit_model_of(args) -> dict | None:
+    """The checked ``model.json`` document of ``--model`` (None without one)."""
+    path = getattr(args, "model", None)
+    if not path:
+        return None
+    from ..model_io import read_model
+
+    return read_model(path)
+
+
+def edit_of(motion, args, *, where, model: dict | None = None):
+    """``rotosynth edit``'s result on ``motion`` (``model``: the ``--model`` document,
+    read from ``args`` when not given); an infeasible edit is bad input, its one line
+    starting with ``where``."""
     from synth.displacement import EditInfeasible
+    from synth.edit_bounds import ModelUnusable
     from synth.editing import edit_motion
 
     options = edit_options_for(motion, args)
+    model = model if model is not None else edit_model_of(args)
     try:
-        return edit_motion(motion, options)
+        return edit_motion(motion, options, model=model)
     except EditInfeasible as exc:  # anything else is ours: exit 1, "internal error"
         raise BadInput(f"{where}: {exc}") from None
+    except ModelUnusable as exc:  # a model.json whose terms model (3) cannot use
+        raise BadInput(f"{getattr(args, 'model', None) or 'model.json'}: {exc}") from None
 
 
 def cmd_edit(args) -> int:
@@ -168,7 +183,8 @@ def cmd_edit(args) -> int:
         return 0
     if not str(args.output).lower().endswith(".csv"):
         raise BadInput(f"{args.output}: the edited motion is written as a .csv (with its .json)")
-    result = edit_of(motion, args, where=args.motion)
+    model = edit_model_of(args)  # a bad model file is refused before any work
+    result = edit_of(motion, args, where=args.motion, model=model)
     from ..motion_io import report_paths
     from ..run import write_edit
 
@@ -181,7 +197,8 @@ def cmd_edit(args) -> int:
         f"{out}: {clip['frames_out']} frames; {len(result.swings)} swing(s) edited; "
         f"min swing clearance {clip['min_swing_clearance_m']['after']:.3f} m "
         f"(was {clip['min_swing_clearance_m']['before']:.3f}); "
-        f"angle change max {clip['angle_change_deg']['max']:.1f} deg; "
+        f"angle change max {clip['angle_change_deg']['max']:.1f} deg; Δu bounds from "
+        f"{report['bounds']['source']}; "
         f"{result.timings_s['total_s']:.2f} s; report {report_path.name}, plot {plot_path.name}"
     )
     return 0
