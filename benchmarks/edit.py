@@ -4,8 +4,10 @@ Edits ``walk_scuff``'s true motion and its tracked motion (tracked here from
 ``sample_videos/walk_scuff.mp4``) with ``--clearance 0.02`` and prints, per input:
 the swing-sole clearance (whole SS, and SS without its three kept edge frames),
 the stance skate before/after, the angle change, the boundary-state error at
-untargeted knots, the Δu used against its declared bounds, the RMS angle distance
-to walk_clean's true motion before/after, and the edit time (median of 7).
+untargeted knots, the Δu used against its declared bounds (per DOF: the capture's own
+peaks, or with the tracked motion's own identified model its controls' ranges), the
+swings left short, the RMS angle distance to walk_clean's true motion before/after, and
+the edit time (median of 7).
 """
 
 from __future__ import annotations
@@ -29,12 +31,12 @@ from synth.editing import EditOptions, edit_motion  # noqa: E402
 SAMPLES = REPO / "sample_videos"
 
 
-def figures(label: str, motion, clean) -> None:
+def figures(label: str, motion, clean, *, model: dict | None = None) -> None:
     options = EditOptions(clearance_m=0.02)
     times = []
     for _ in range(7):
         t0 = time.perf_counter()
-        result = edit_motion(motion, options)
+        result = edit_motion(motion, options, model=model)
         times.append(time.perf_counter() - t0)
     report = edit_report(motion, result)
     clip, bounds = report["clip"], report["bounds"]
@@ -48,7 +50,11 @@ def figures(label: str, motion, clean) -> None:
 
     c = clip["min_swing_clearance_m"]
     s = clip["stance_skate_mm_per_frame"]
-    print(f"{label}: {len(result.swings)} swings edited")
+    reached = sum(sw.reached for sw in result.swings)
+    print(
+        f"{label}: {len(result.swings)} swings edited, {reached} reach 2 cm; "
+        f"bounds from {bounds['source']}"
+    )
     print(f"  min swing clearance {c['before']:.4f} -> {c['after']:.4f} m (inside SS {inside:.4f})")
     print(f"  stance skate {s['before']:.2f} -> {s['after']:.2f} mm/frame")
     print(
@@ -60,6 +66,16 @@ def figures(label: str, motion, clean) -> None:
         f"  |du| {clip['max_abs_du_radps2']:.0f} <= {bounds['du_max_radps2']:.0f} rad/s^2, "
         f"|du/dt| {clip['max_abs_du_rate_radps3']:.0f} <= {bounds['du_rate_max_radps3']:.0f} rad/s^3"
     )
+    per_dof = bounds.get("per_dof", {})
+    print(
+        "  bounds per DOF |du| / |du/dt|: "
+        + ", ".join(
+            f"{d} {b['du_max_radps2']:.0f} / {b['du_rate_max_radps3']:.0f}"
+            for d, b in per_dof.items()
+        )
+    )
+    for line in report["not_reached"]:
+        print(f"  short: {line}")
     print(f"  rms to walk_clean truth {to_clean(motion):.2f} -> {to_clean(result.motion):.2f} deg")
     print(f"  edit time median {statistics.median(times) * 1000:.0f} ms (aim <= 500 ms)")
 
@@ -92,7 +108,15 @@ def main() -> None:
     feet_figures("walk_clean --plant-feet", clean, EditOptions(plant_feet=True))
     with tempfile.TemporaryDirectory() as tmp:
         track_video(SAMPLES / "walk_scuff.mp4", Path(tmp), height_m=1.8, overlay=False)
-        figures("walk_scuff tracked", read_motion(Path(tmp) / "motion.csv"), clean)
+        tracked = read_motion(Path(tmp) / "motion.csv")
+        figures("walk_scuff tracked", tracked, clean)
+        # bounded by the model identified from the tracked motion (as `rotosynth run` does)
+        from identify import ReducedModelIdentifier, write_model
+
+        doc = write_model(
+            ReducedModelIdentifier().fit(tracked), Path(tmp) / "model.json", source={}, plots=False
+        )
+        figures("walk_scuff tracked, --model (its own identified model)", tracked, clean, model=doc)
 
 
 if __name__ == "__main__":

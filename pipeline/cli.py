@@ -345,6 +345,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
     p.add_argument("--side", choices=("l", "r"), default=None, help="heel strike to start at")
     p.add_argument("--cycles", type=int, default=1, help="gait cycles of transition (1)")
+    p.add_argument(
+        "--model",
+        default=None,
+        help="model.json of A's subject: the displacement solved on it, its control change "
+        "within the model's capacity (as edit --model)",
+    )
     p.set_defaults(func=cmd_blend)
 
     p = sub.add_parser("stairs", help="synthesise climbing stairs (learning control)")

@@ -21,6 +21,7 @@ from pipeline.motion import Motion
 from pipeline.phases import gait_events, runs, swing_side
 from pipeline.skeleton import SEGMENTS, SIDES
 
+from .blend_model import model_displacement
 from .clearance import clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
 from .editing import EditOptions, captured_bounds, resampled
@@ -91,8 +92,13 @@ def _state(motion: Motion, frame: int) -> tuple[np.ndarray, np.ndarray]:
     return motion.angles_rad[frame], v[frame]
 
 
-def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) -> BlendResult:
-    """The transition from ``a`` into ``b``; see the module doc.
+def blend_motions(
+    a: Motion, b: Motion, *, options: BlendOptions | None = None, model: dict | None = None
+) -> BlendResult:
+    """The transition from ``a`` into ``b``; see the module doc. ``model``: the subject's
+    identified ``model.json`` document (A's subject): the displacement is then solved on
+    it (:func:`synth.blend_model.model_displacement`) and its control change bounded per
+    DOF by the model's capacity (:func:`synth.edit_bounds.edit_bounds`).
 
     Raises
     ------
@@ -139,26 +145,50 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
     j0 = int(window[np.argmin(cost)])
     q_b, v_b = q_all[j0], v_all[j0]
     movements = primitive_movements(base)
-    bounds = captured_bounds(a, EditOptions())
+    bounds = captured_bounds(a, EditOptions(), model=model)
     delta = np.zeros_like(angles)
     used_u, used_rate = 0.0, 0.0
     v_arrive = v_end.copy()
+    ops, xs = [], []
     for k, dof in enumerate(SEGMENTS):
         knots = np.unique(np.r_[0, knots_of(movements[dof]), n - 1])
         op = displacement_operator(base.time_s, knots, shape=options.shape)
         x = np.zeros(2 * len(knots))
         x[-2], x[-1] = q_b[k] - q_end[k], v_b[k] - v_end[k]
         free = np.arange(2, 2 * len(knots) - 2)
-        if free.size:
+        if free.size and model is None:
             # ∫Δu² = Σ c_j² w_j over the pulses (c: amplitudes, w ∝ each pulse's ramp time)
             rows = op.amplitudes * np.sqrt(op.ramp_s)[:, None]
             fixed = np.r_[0, 1, 2 * len(knots) - 2, 2 * len(knots) - 1]
             x[free] = -np.linalg.lstsq(rows[:, free], rows[:, fixed] @ x[fixed], rcond=None)[0]
+        ops.append(op)
+        xs.append(x)
+    per_dof = {}
+    if model is not None:  # all DOFs at once, on the model: min Σ ∫ (g Δu)² with Δf
+        knots = [op.knots for op in ops]
+        xs, control, rate = model_displacement(base, knots, xs, model, shape=options.shape)
+        rate = np.abs(rate)
+        for k, dof in enumerate(SEGMENTS):
+            per_dof[dof] = (float(np.abs(control[:, k]).max()), float(rate[:, k].max()))
+    for k, (op, x) in enumerate(zip(ops, xs, strict=True)):
         delta[:, k] = op.dq @ x
         v_arrive[k] += (op.dv @ x)[-1]
-        u, rate = op.bounds_used(x)
-        used_u, used_rate = max(used_u, u), max(used_rate, rate)
-    if used_u > bounds.du_max_radps2 or used_rate > bounds.du_rate_max_radps3:
+        u, r = per_dof.get(SEGMENTS[k]) or op.bounds_used(x)
+        used_u, used_rate = max(used_u, u), max(used_rate, r)
+    if model is not None:  # each DOF within its own capacity
+        over = [
+            f"{d} |Δu| {u:.0f} (bound {bounds.of(d)[0]:.0f}) rad/s², |Δu̇| {r:.0f} "
+            f"(bound {bounds.of(d)[1]:.0f}) rad/s³"
+            for d, (u, r) in per_dof.items()
+            if u > bounds.of(d)[0] or r > bounds.of(d)[1]
+        ]
+        if over:
+            raise EditInfeasible(
+                f"on the model the transition needs {'; '.join(over[:3])}"
+                + (f" (and {len(over) - 3} more DOFs)" if len(over) > 3 else "")
+                + "; try more --cycles"
+            )
+    elif used_u > bounds.du_max_radps2 or used_rate > bounds.du_rate_max_radps3:
         raise EditInfeasible(
             f"the transition needs |Δu| {used_u:.0f} rad/s², |Δu̇| {used_rate:.0f} rad/s³, "
             f"over the bounds ({bounds.du_max_radps2:.0f}, {bounds.du_rate_max_radps3:.0f}); "
@@ -174,6 +204,7 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
         primitive_movements(transition),
         clearance_m=floor_m,
         shape=options.shape,
+        bounds=bounds,
         keep_clip_ends=True,
     )
     short = [s.shortfall(transition.time_s) for s in swings if not s.reached]
@@ -203,10 +234,12 @@ def blend_motions(a: Motion, b: Motion, *, options: BlendOptions | None = None) 
         "cycle_s": {"a": float(cycle_a), "b": float(cycle_b)},
         "max_abs_du_radps2": used_u,
         "max_abs_du_rate_radps3": used_rate,
-        "bounds": {
-            "du_max_radps2": bounds.du_max_radps2,
-            "du_rate_max_radps3": bounds.du_rate_max_radps3,
-        },
+        "bounds": bounds.describe(),
+        "solved_on": "model" if model is not None else "displacement (Δq̈ = Δu)",
+        "du_used_per_dof": {
+            d: {"du_radps2": u, "du_rate_radps3": r} for d, (u, r) in per_dof.items()
+        }
+        or None,
         "end_state_error": {
             "angle_rad": float(np.abs(angles[-1] + delta[-1] - q_b).max()),
             "velocity_radps": float(np.abs(v_arrive - v_b).max()),
@@ -251,6 +284,8 @@ def blend_report(a: Motion, b: Motion, result: BlendResult) -> dict:
         "max_abs_du_radps2": result.info["max_abs_du_radps2"],
         "max_abs_du_rate_radps3": result.info["max_abs_du_rate_radps3"],
         "bounds": result.info["bounds"],
+        "solved_on": result.info["solved_on"],
+        "du_used_per_dof": result.info["du_used_per_dof"],
         "angle_change_deg": {
             "rms": float(np.sqrt(np.mean(delta**2))),
             "max": float(np.abs(delta).max()),

@@ -139,9 +139,19 @@ def ramp_times_s(motion: Motion, *, clearance_m: float) -> tuple[float, float]:
 
 
 def sole_heights_m(angles_rad, hip_xy_m, skeleton, side: str, frames) -> np.ndarray:
-    """Height of the lower of heel and toe of ``side`` on ``frames``, ``(len(frames),)`` m."""
-    pts = forward_kinematics(angles_rad[frames], hip_xy_m[frames], skeleton)
-    return np.minimum(pts[f"toe_{side}"][:, 1], pts[f"heel_{side}"][:, 1])
+    """Height of the lower of heel and toe of ``side`` on ``frames``, ``(len(frames),)`` m
+    (the heights of :func:`pipeline.forward_kinematics`, that side's alone)."""
+    q = np.asarray(angles_rad, dtype=float)[frames]
+    th, sh, ft = (q[:, SEGMENTS.index(f"{k}_{side}")] for k in LEG)
+    ax, ay = skeleton.ankle_in_foot_m
+    ankle = (
+        np.asarray(hip_xy_m, dtype=float)[frames, 1]
+        + skeleton.length(f"thigh_{side}") * np.sin(th)
+        + skeleton.length(f"shank_{side}") * np.sin(sh)
+    )
+    heel = ankle - (np.sin(ft) * ax + np.cos(ft) * ay)
+    toe = heel + skeleton.length(f"foot_{side}") * np.sin(ft)
+    return np.minimum(toe, heel)
 
 
 def _lowest_frame(angles, hip, skeleton, side, frames) -> int:
@@ -312,7 +322,7 @@ class _Lift:
 PARTIAL_STEPS = 8
 #: Bisection steps on the common scale of the bounds a full lift needs (log scale), and
 #: the largest scale tried.
-NEED_STEPS = 6
+NEED_STEPS = 4
 MAX_NEED_SCALE = 1e3
 
 
@@ -595,11 +605,15 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
     if not ok:
         return None, 0.0
 
+    base = angles[frames]
+    step = np.zeros_like(base)
+    for d in dofs:
+        step[:, SEGMENTS.index(d)] = (blocks[d] @ x)[frames]
+    hip = motion.hip_xy_m[frames]
+    rows = np.arange(len(frames))
+
     def margin(scale: float) -> float:
-        trial = angles.copy()
-        for d in dofs:
-            trial[:, SEGMENTS.index(d)] += scale * (blocks[d] @ x)
-        low = sole_heights_m(trial, motion.hip_xy_m, motion.skeleton, side, frames)
+        low = sole_heights_m(base + scale * step, hip, motion.skeleton, side, rows)
         return float(np.min(low - motion.ground_height_m - target_m))
 
     lo, hi = 0.0, 1.0

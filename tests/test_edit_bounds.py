@@ -161,3 +161,54 @@ def test_edit_cli_with_a_model(subject, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "bad.json" in err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_blend_on_the_model(subject):
+    """Issue 18, item 5: with a model the transition's displacement is solved on it; a
+    model with no dynamics (f = 0) gives the kinematic blend's minimum ∫Δq̈² one."""
+    from synth.blend import blend_motions
+    from synth.blend_model import model_displacement
+    from synth.displacement import PulseShape, displacement_operator
+    from synth.editing import retime
+    from synth.primitives import knots_of
+
+    _, motion, _, doc = subject
+    a = with_foot_phases(motion)[0]
+    part = a.frames(0, 70)
+    moves = primitive_movements(part)
+    zero = {
+        "dofs": {
+            d: {"phases": [{"phase": p, "rhs": [[f"u_{d}", 1.0]]} for p in ("DS", "TO", "SS", "L")]}
+            for d in SEGMENTS
+        }
+    }
+    knots, fixed = [], []
+    for dof in SEGMENTS:
+        knots.append(np.unique(np.r_[0, knots_of(moves[dof]), part.n_frames - 1]))
+        x = np.zeros(2 * len(knots[-1]))
+        x[-2:] = (0.1, 0.5)
+        fixed.append(x)
+    xs, _, _ = model_displacement(part, knots, fixed, zero, shape=PulseShape())
+    for k, x in zip(knots, fixed, strict=True):  # the kinematic blend's closed form
+        op = displacement_operator(part.time_s, k, shape=PulseShape())
+        rows = op.amplitudes * np.sqrt(op.ramp_s)[:, None]
+        free, ends = np.arange(2, len(x) - 2), np.r_[0, 1, len(x) - 2, len(x) - 1]
+        x[free] = -np.linalg.lstsq(rows[:, free], rows[:, ends] @ x[ends], rcond=None)[0]
+    for k, x, xm in zip(knots, fixed, xs, strict=True):
+        op = displacement_operator(part.time_s, k, shape=PulseShape())
+        assert np.abs(op.dq @ xm - op.dq @ x).max() <= 0.03 * 0.1  # sampled vs closed form
+    # on the subject's model: B's state reached, each DOF's control change within its
+    # model bound (gravity and couplings of the moved posture included)
+    b = retime(a, rate_scale=1.1)
+    b = b.frames(20, b.n_frames)
+    plain = blend_motions(a, b)
+    on_model = blend_motions(a, b, model=doc)
+    assert on_model.info["solved_on"] == "model"
+    assert plain.info["solved_on"].startswith("displacement")
+    assert on_model.info["end_state_error"]["angle_rad"] < 1e-9
+    bounds = on_model.info["bounds"]["per_dof"]
+    for dof, used in on_model.info["du_used_per_dof"].items():
+        if dof in bounds:
+            assert used["du_radps2"] <= bounds[dof]["du_max_radps2"]
+            assert used["du_rate_radps3"] <= bounds[dof]["du_rate_max_radps3"]
+    assert not np.allclose(on_model.motion.angles_rad, plain.motion.angles_rad, atol=1e-4)

@@ -207,6 +207,7 @@ def cmd_edit(args) -> int:
 def cmd_blend(args) -> int:
     from synth.blend import BlendOptions, blend_motions, blend_report, plot_blend
     from synth.displacement import EditInfeasible
+    from synth.edit_bounds import ModelUnusable
 
     from ..motion_io import read_motion, report_paths, write_motion_outputs
 
@@ -217,10 +218,13 @@ def cmd_blend(args) -> int:
         options = BlendOptions(side=args.side, cycles=args.cycles)
     except ValueError as exc:
         raise BadInput(str(exc)) from None
+    model = edit_model_of(args)
     try:
-        result = blend_motions(a, b, options=options)
+        result = blend_motions(a, b, options=options, model=model)
     except EditInfeasible as exc:
         raise BadInput(f"{args.a} -> {args.b}: {exc}") from None
+    except ModelUnusable as exc:
+        raise BadInput(f"{args.model}: {exc}") from None
     report = blend_report(a, b, result)
     out = Path(args.output)
     write_motion_outputs(
@@ -230,8 +234,9 @@ def cmd_blend(args) -> int:
     t0, t1 = report["transition"]["t_s"]
     print(
         f"{out}: {result.motion.n_frames} frames; transition {t0:.2f}-{t1:.2f} s from the "
-        f"{report['side']} heel strike, max |Δu| {report['max_abs_du_radps2']:.0f} rad/s²; "
-        f"report {report_path.name}"
+        f"{report['side']} heel strike, max |Δu| {report['max_abs_du_radps2']:.0f} rad/s²"
+        + (" on the model" if model is not None else "")
+        + f"; report {report_path.name}"
     )
     return 0
 
