@@ -34,6 +34,10 @@ REFINEMENTS = 2
 #: then from the hip, least from the ankle.
 HIP_WEIGHT = 2.0
 ANKLE_WEIGHT = 3.0
+#: The lift keeps the knee above this hyperextension (deg), or within ``KNEE_SLACK_DEG``
+#: of the motion's own where that is lower (inside the edit's check of 5 / 0.5 deg).
+KNEE_LIMIT_DEG = 4.9
+KNEE_SLACK_DEG = 0.4
 
 
 def sole_lift_jacobian(angles_rad: np.ndarray, skeleton, side: str) -> dict[str, np.ndarray]:
@@ -592,13 +596,18 @@ def _design_and_scale(motion, angles, side, frames, ops, free, *, target_m, boun
     th, sh, ft = (blocks[d][span] for d in dofs)
     joints = np.vstack([HIP_WEIGHT * th, th - sh, ANKLE_WEIGHT * (ft - sh)])
     hess = joints.T @ joints
-    upper = np.vstack([-lift, amp, -amp, rate, -rate, q_rows, -q_rows])
+    # no knee bent backwards past the edit's geometry check (editing._check_geometry:
+    # 5 deg of hyperextension, or 0.5 deg past the motion's own), with a small margin
+    knee_now = angles[span, SEGMENTS.index(dofs[0])] - angles[span, SEGMENTS.index(dofs[1])]
+    knee_low = np.minimum(np.radians(-KNEE_LIMIT_DEG), knee_now - np.radians(KNEE_SLACK_DEG))
+    upper = np.vstack([-lift, amp, -amp, rate, -rate, q_rows, -q_rows, -(th - sh)])
     limit = np.concatenate(
         [
             -need,
             np.tile(np.concatenate(amp_lim), 2),
             np.tile(np.concatenate(rate_lim), 2),
             np.full(2 * len(q_rows), bounds.max_change_rad),
+            knee_now - knee_low,
         ]
     )
     x, ok = min_norm_qp(hess, upper, limit)
