@@ -119,6 +119,7 @@ def cmd_demo(args) -> int:
     options = RunOptions(px_per_m=px_per_m, overwrite=True)
     report = run_pipeline(video, out, options=options, progress=progress_bar)
     print_run(report, out, "demo")
+    warn_shortfalls("demo", report["stages"]["edit"]["not_reached"])
     return 0
 
 
