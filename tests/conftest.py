@@ -64,3 +64,21 @@ def stride_motion(n: int = 8, *, fps: float = 60.0) -> Motion:
     ang[:, SEGMENTS.index("shank_r")] = -np.pi / 2 - 0.75
     ang[:, SEGMENTS.index("foot_r")] = -0.35
     return m.with_(angles_rad=ang)
+
+
+def identified_subject(folder: Path, sample: str):
+    """A sample's true motion low-passed at 6 Hz (as the tracker smooths) and its
+    identified model: ``(motion path, motion, model.json path, model document)``."""
+    from identify import ReducedModelIdentifier, write_model
+    from pipeline.filters import zero_lag_lowpass
+    from pipeline.motion_io import read_motion, write_motion
+
+    raw = read_motion(SAMPLES / f"{sample}_motion.csv")
+    motion = raw.with_(
+        angles_rad=zero_lag_lowpass(raw.angles_rad, fps=raw.fps, cutoff_hz=6.0),
+        hip_xy_m=zero_lag_lowpass(raw.hip_xy_m, fps=raw.fps, cutoff_hz=6.0),
+    )
+    write_motion(folder / "motion.csv", motion)
+    est = ReducedModelIdentifier().fit(motion)
+    doc = write_model(est, folder / "model.json", source={}, plots=False)
+    return folder / "motion.csv", motion, folder / "model.json", doc

@@ -13,8 +13,6 @@ import numpy as np
 import pytest
 
 from pipeline.cli import main
-from pipeline.filters import zero_lag_lowpass
-from pipeline.motion_io import read_motion, write_motion
 from pipeline.phases import swing_side
 from pipeline.skeleton import SEGMENTS
 from synth.clearance import clear_swings
@@ -23,27 +21,15 @@ from synth.editing import EditOptions, edit_motion, with_foot_phases
 from synth.gait_models import capture_envelope, phase_dynamics
 from synth.primitives import primitive_movements
 
-from .conftest import SAMPLES
+from .conftest import identified_subject
 
 LEGS = [d for d in SEGMENTS if d != "trunk"]
 
 
 @pytest.fixture(scope="module")
 def subject(tmp_path_factory):
-    """``(motion path, motion, model.json path, model document)``."""
-    from identify import ReducedModelIdentifier, write_model
-
-    raw = read_motion(SAMPLES / "walk_scuff_motion.csv")
-    motion = raw.with_(
-        angles_rad=zero_lag_lowpass(raw.angles_rad, fps=raw.fps, cutoff_hz=6.0),
-        hip_xy_m=zero_lag_lowpass(raw.hip_xy_m, fps=raw.fps, cutoff_hz=6.0),
-    )
-    folder = tmp_path_factory.mktemp("subject")
-    write_motion(folder / "motion.csv", motion)
-    doc = write_model(
-        ReducedModelIdentifier().fit(motion), folder / "model.json", source={}, plots=False
-    )
-    return folder / "motion.csv", motion, folder / "model.json", doc
+    """``(motion path, motion, model.json path, model document)`` of walk_scuff."""
+    return identified_subject(tmp_path_factory.mktemp("subject"), "walk_scuff")
 
 
 def test_the_fraction_is_the_synthesis_envelope_margin():

@@ -12,32 +12,20 @@ import numpy as np
 import pytest
 
 from pipeline.cli import main
-from pipeline.filters import zero_lag_lowpass
-from pipeline.motion_io import read_motion, write_motion
+from pipeline.motion_io import read_motion
 from pipeline.phases import runs
 from pipeline.skeleton import SEGMENTS
 from synth.gait_task import strides_m, with_steps
 from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait
 from synth.synth_report import synth_report
 
-from .conftest import SAMPLES
+from .conftest import identified_subject
 
 
 @pytest.fixture(scope="module")
 def subject(tmp_path_factory):
-    """``(motion path, motion, model.json path, model document)``."""
-    from identify import ReducedModelIdentifier, write_model
-
-    raw = read_motion(SAMPLES / "walk_clean_motion.csv")
-    motion = raw.with_(
-        angles_rad=zero_lag_lowpass(raw.angles_rad, fps=raw.fps, cutoff_hz=6.0),
-        hip_xy_m=zero_lag_lowpass(raw.hip_xy_m, fps=raw.fps, cutoff_hz=6.0),
-    )
-    folder = tmp_path_factory.mktemp("subject")
-    write_motion(folder / "motion.csv", motion)
-    est = ReducedModelIdentifier().fit(motion)
-    doc = write_model(est, folder / "model.json", source={}, plots=False)
-    return folder / "motion.csv", motion, folder / "model.json", doc
+    """``(motion path, motion, model.json path, model document)`` of walk_clean."""
+    return identified_subject(tmp_path_factory.mktemp("subject"), "walk_clean")
 
 
 def test_resynthesis_reproduces_the_capture(subject):

@@ -10,6 +10,35 @@ from pathlib import Path
 from ..errors import BadInput
 
 
+def at_the_edge(make, **options):
+    """``make(**options)``: a configuration (a frozen dataclass that checks itself),
+    built where the command line is read; its ``ValueError`` is the user's input."""
+    try:
+        return make(**options)
+    except ValueError as exc:
+        raise BadInput(str(exc)) from None
+
+
+def synth_options_of(args, *, prefix: str = ""):
+    """``synth``'s task from its arguments (``run`` spells them ``--task-...``)."""
+    from synth.resynth import SynthOptions
+
+    return at_the_edge(
+        SynthOptions,
+        step_length_scale=getattr(args, f"{prefix}step_length_scale"),
+        rate_scale=getattr(args, f"{prefix}rate_scale"),
+        steps=getattr(args, f"{prefix}steps"),
+        control=args.control,
+        envelope_margin=args.envelope_margin,
+    )
+
+
+def csv_output(path, what: str) -> None:
+    """A motion is written as a ``.csv`` beside its ``.json``: else refused, naming ``what``."""
+    if not str(path).lower().endswith(".csv"):
+        raise BadInput(f"{path}: {what} is written as a .csv (with its .json)")
+
+
 def progress_bar(desc: str, total: int):
     """A tqdm progress bar on a terminal, nothing otherwise; returns (update, close)."""
     from tqdm import tqdm
@@ -130,18 +159,7 @@ def run_options_of(args, *, overwrite: bool):
         or args.task_rate_scale != 1.0
         or args.task_steps is not None
     ):
-        from synth.resynth import SynthOptions
-
-        try:
-            synth = SynthOptions(
-                step_length_scale=args.task_step_length_scale,
-                rate_scale=args.task_rate_scale,
-                steps=args.task_steps,
-                control=args.control,
-                envelope_margin=args.envelope_margin,
-            )
-        except ValueError as exc:
-            raise BadInput(str(exc)) from None
+        synth = synth_options_of(args, prefix="task_")
     return RunOptions(
         height_m=height_m,
         px_per_m=px_per_m,

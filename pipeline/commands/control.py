@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import BadInput
-from .common import edit_options_of, warn_shortfalls
+from .common import at_the_edge, csv_output, edit_options_of, synth_options_of, warn_shortfalls
 
 
 def cmd_solve(args) -> int:
@@ -181,8 +181,7 @@ def cmd_edit(args) -> int:
         if not args.show_primitives:
             raise BadInput("give -o OUT.csv (or --show-primitives alone)")
         return 0
-    if not str(args.output).lower().endswith(".csv"):
-        raise BadInput(f"{args.output}: the edited motion is written as a .csv (with its .json)")
+    csv_output(args.output, "the edited motion")
     model = edit_model_of(args)  # a bad model file is refused before any work
     result = edit_of(motion, args, where=args.motion, model=model)
     from ..motion_io import report_paths
@@ -211,13 +210,9 @@ def cmd_blend(args) -> int:
 
     from ..motion_io import read_motion, report_paths, write_motion_outputs
 
-    if not str(args.output).lower().endswith(".csv"):
-        raise BadInput(f"{args.output}: the blend is written as a .csv (with its .json)")
+    csv_output(args.output, "the blend")
     a, b = read_motion(args.a), read_motion(args.b)
-    try:
-        options = BlendOptions(side=args.side, cycles=args.cycles)
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    options = at_the_edge(BlendOptions, side=args.side, cycles=args.cycles)
     model = edit_model_of(args)
     try:
         result = blend_motions(a, b, options=options, model=model)
@@ -251,18 +246,15 @@ def cmd_stairs(args) -> int:
     from ..motion_io import report_paths, write_motion_outputs
     from ..skeleton import Skeleton
 
-    if not str(args.output).lower().endswith(".csv"):
-        raise BadInput(f"{args.output}: the climb is written as a .csv (with its .json)")
-    try:
-        spec = StairSpec(
-            rise_m=args.rise,
-            going_m=args.going,
-            steps=args.steps,
-            down=args.down,
-            landing_after=args.landing_after,
-        )
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    csv_output(args.output, "the climb")
+    spec = at_the_edge(
+        StairSpec,
+        rise_m=args.rise,
+        going_m=args.going,
+        steps=args.steps,
+        down=args.down,
+        landing_after=args.landing_after,
+    )
     identified = None
     if args.model:
         from ..model_io import read_model
@@ -308,24 +300,14 @@ def cmd_stairs(args) -> int:
 
 
 def cmd_synth(args) -> int:
-    from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait
+    from synth.resynth import SynthInfeasible, synthesise_gait
     from synth.synth_report import plot_synth, synth_report
 
     from ..model_io import read_model
     from ..motion_io import read_motion, report_paths, write_motion_outputs
 
-    if not str(args.output).lower().endswith(".csv"):
-        raise BadInput(f"{args.output}: the synthesis is written as a .csv (with its .json)")
-    try:
-        options = SynthOptions(
-            step_length_scale=args.step_length_scale,
-            rate_scale=args.rate_scale,
-            steps=args.steps,
-            control=args.control,
-            envelope_margin=args.envelope_margin,
-        )
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    csv_output(args.output, "the synthesis")
+    options = synth_options_of(args)
     motion = read_motion(args.motion)
     doc = read_model(args.model)
     try:
