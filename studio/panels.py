@@ -39,6 +39,15 @@ def _mark(app, name: str, label: str = "") -> None:
     app.rects[name] = (lo.x, lo.y, hi.x, hi.y)
 
 
+def _own_clip() -> None:
+    """Push a clip rectangle from the cursor to the window's bottom right: what is
+    drawn until :func:`imgui.pop_clip_rect` gets a draw command of its own, so that
+    its changing (every frame while playing) redraws its box alone (studio.damage)."""
+    lo = imgui.get_cursor_screen_pos()
+    pos, size = imgui.get_window_pos(), imgui.get_window_size()
+    imgui.push_clip_rect(imgui.ImVec2(lo.x - 1, lo.y - 1), pos + size, True)
+
+
 def ascii_text(text: str) -> str:
     """``text`` in the glyphs of ImGui's built-in font (no Greek, no ellipsis)."""
     for a, b in (("Δu̇", "du'"), ("Δu", "du"), ("Δq", "dq"), ("²", "^2"), ("³", "^3")):
@@ -70,20 +79,24 @@ def view_panel(app, x, y, w, h) -> None:
     for i, tex in enumerate(panels):
         if i:
             imgui.same_line()
-        size = _fit(*tex.size, box_w, avail.y)
+        # both are drawn at the size shown (from the next frame: studio.window)
+        size = _fit(*app.view_aspect, box_w, avail.y)
+        size = imgui.ImVec2(int(size.x), int(size.y))
+        app.view_shown = (int(size.x), int(size.y))
         imgui.image(tex.glo, size)
         _mark(app, "video" if tex is app.video_tex else "render")
     if app.state.hud:
+        # on the foreground list, in a clip rectangle of its own: a new frame's text
+        # changes this box alone, not the view window's draw list (studio.damage)
         x0, y0, _, _ = app.rects["render"]
-        draw = imgui.get_window_draw_list()
+        draw = imgui.get_foreground_draw_list()
         lines = app.picture.hud(app.state.frame).lines
-        draw.add_rect_filled(
-            imgui.ImVec2(x0 + 6, y0 + 6),
-            imgui.ImVec2(x0 + 190, y0 + 12 + 16 * len(lines)),
-            imgui.IM_COL32(20, 20, 20, 150),
-        )
+        lo, hi = imgui.ImVec2(x0 + 6, y0 + 6), imgui.ImVec2(x0 + 190, y0 + 12 + 16 * len(lines))
+        draw.push_clip_rect(lo, hi)
+        draw.add_rect_filled(lo, hi, imgui.IM_COL32(20, 20, 20, 150))
         for k, text in enumerate(lines):
             draw.add_text(imgui.ImVec2(x0 + 12, y0 + 9 + 16 * k), 0xFFEBF0F0, text)
+        draw.pop_clip_rect()
     imgui.end()
 
 
@@ -118,7 +131,9 @@ def timeline_panel(app, x, y, w, h) -> None:
         app.set(f"speed={speed:.3f}")
     imgui.set_next_item_width(-1)
     t = app.source.motion.time_s[s.frame] - app.source.motion.time_s[0]
+    _own_clip()
     changed, frame = imgui.slider_int("##frame", s.frame, 0, s.n_frames - 1, f"frame %d  {t:.2f} s")
+    imgui.pop_clip_rect()
     if changed:
         app.set(f"frame={frame}")
     _mark(app, "frame")
@@ -193,7 +208,9 @@ def edit_panel(app, x, y, w, h) -> None:
     motion_path = str(app.source.motion_path) if app.source.motion_path else None
     line = command_line(app.state, motion_path=motion_path)
     imgui.push_text_wrap_pos(0.0)
+    _own_clip()  # it names the frame shown
     imgui.text_wrapped(line)
+    imgui.pop_clip_rect()
     imgui.pop_text_wrap_pos()
     if imgui.button("copy"):
         imgui.set_clipboard_text(line)
@@ -224,6 +241,27 @@ def _finite_runs(values: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[0::2], edges[1::2], strict=True))
 
 
+NOW_COLOUR = imgui.IM_COL32(255, 205, 80, 220)
+
+
+def _now_line(t: float) -> tuple[float, float, float] | None:
+    """Inside a plot: the pixel column of time ``t`` and the plot area's top and
+    bottom, or None when ``t`` is outside it."""
+    x = implot.plot_to_pixels(t, 0.0).x
+    pos, size = implot.get_plot_pos(), implot.get_plot_size()
+    return (x, pos.y, pos.y + size.y) if pos.x <= x <= pos.x + size.x else None
+
+
+def _draw_now_lines(columns) -> None:
+    """The playback time in each plot, on the foreground list, each line in a clip
+    rectangle of its own: playing moves these thin boxes alone (not the plots)."""
+    draw = imgui.get_foreground_draw_list()
+    for x, top, bottom in columns:
+        draw.push_clip_rect(imgui.ImVec2(x - 2, top), imgui.ImVec2(x + 2, bottom))
+        draw.add_line(imgui.ImVec2(x, top), imgui.ImVec2(x, bottom), NOW_COLOUR, 1.0)
+        draw.pop_clip_rect()
+
+
 def plots_panel(app, x, y, w, h) -> None:
     p = app.plots
     _window("plots", x, y, w, h)
@@ -233,14 +271,15 @@ def plots_panel(app, x, y, w, h) -> None:
     _, app.plot_dof = imgui.combo("angle", app.plot_dof, list(DOF_NAMES))
     avail = imgui.get_content_region_avail()
     size = imgui.ImVec2((avail.x - 16) / 3, avail.y)
-    now = np.array([p.time_s[min(app.state.frame, len(p.time_s) - 1)]])
+    now = float(p.time_s[min(app.state.frame, len(p.time_s) - 1)])
+    columns = []
     dof = DOF_NAMES[app.plot_dof]
     j = SEGMENTS.index(dof)
     if implot.begin_plot("angles", size):
         implot.setup_axes("t s", "deg", FIT, FIT)
         implot.plot_line("before", p.time_s, np.ascontiguousarray(p.before_deg[:, j]))
         implot.plot_line("after", p.time_s, np.ascontiguousarray(p.after_deg[:, j]))
-        implot.plot_inf_lines("##now", now)
+        columns.append(_now_line(now))
         implot.end_plot()
     imgui.same_line()
     if implot.begin_plot("swing clearance", size):
@@ -252,7 +291,7 @@ def plots_panel(app, x, y, w, h) -> None:
             implot.plot_inf_lines(
                 "target", np.array([app.state.settings.clearance]), implot.InfLinesFlags_.horizontal
             )
-        implot.plot_inf_lines("##now", now)
+        columns.append(_now_line(now))
         implot.end_plot()
     imgui.same_line()
     if implot.begin_plot("du vs bounds", size):
@@ -266,5 +305,7 @@ def plots_panel(app, x, y, w, h) -> None:
         if p.du_max_radps2 is not None:
             b = p.du_max_radps2
             implot.plot_inf_lines("bound", np.array([-b, b]), implot.InfLinesFlags_.horizontal)
+        columns.append(_now_line(now))
         implot.end_plot()
     imgui.end()
+    _draw_now_lines(c for c in columns if c is not None)

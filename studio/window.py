@@ -24,10 +24,14 @@ from .worker import Worker
 
 #: Largest width the footage is kept at in the window (its frames are all kept).
 FOOTAGE_MAX_WIDTH = 640
-#: MSAA samples of the window's view (the headless screenshot keeps the renderer's 4).
-VIEW_MSAA = 2
-#: While the worker solves, each frame yields this long to it (the solve and llvmpipe
-#: share the CPU with the UI thread); idle, the window redraws no faster than 200 Hz.
+#: MSAA samples of the window's view (the headless screenshot keeps the renderer's 4):
+#: none, the capsules' own edge anti-aliasing leaves it within 2/255 of 4 samples, and on
+#: llvmpipe resolving the samples costs a wait and a pass each frame.
+VIEW_MSAA = 0
+#: Frames are drawn no faster than this: the rest of the CPU is left to the solve.
+MAX_FPS = 60.0
+#: While the worker solves, each frame yields at least this long to it (the solve and
+#: llvmpipe share the CPU with the UI thread); idle, no faster than 200 Hz.
 SOLVING_YIELD_S = 0.03
 IDLE_S = 0.005
 
@@ -63,9 +67,18 @@ class StudioApp:
     y down) of every named widget, so scripts can aim events at them.
     """
 
-    def __init__(self, wnd, source: Source, state: StudioState) -> None:
+    def __init__(
+        self,
+        wnd,
+        source: Source,
+        state: StudioState,
+        *,
+        partial: bool | None = None,
+        process: bool = True,
+    ) -> None:
         from imgui_bundle import imgui, implot
-        from moderngl_window.integrations.imgui_bundle import ModernglWindowRenderer
+
+        from .gui import PanelRenderer, back_buffer_kept
 
         self.wnd, self.source, self.state = wnd, source, state
         imgui.create_context()
@@ -74,7 +87,7 @@ class StudioApp:
         # on llvmpipe every anti-aliasing fringe is paid in fill: plain lines and fills
         style = imgui.get_style()
         style.anti_aliased_lines = style.anti_aliased_fill = False
-        self.gui = ModernglWindowRenderer(wnd)
+        self.gui = PanelRenderer(wnd, partial=back_buffer_kept(wnd) if partial is None else partial)
         for name in (
             "resize",
             "key_event",
@@ -90,15 +103,17 @@ class StudioApp:
         self.frames = (
             VideoFrames(source.video, max_width=FOOTAGE_MAX_WIDTH) if source.video else None
         )
-        size = self.frames.size if self.frames else (640, 360)
-        self.picture = Picture(source, size=size, ctx=ctx, samples=VIEW_MSAA)
-        self.view_tex = ctx.texture(size, 4)
-        self.gui.register_texture(self.view_tex)
-        self.video_tex = None
-        if self.frames is not None:
-            self.video_tex = ctx.texture(self.frames.size, 3)
-            self.gui.register_texture(self.video_tex)
-        self.worker = Worker(source.motion, where=str(source.motion_path or source.path))
+        #: the pictures' aspect; they are drawn at the size they are shown at
+        #: (``view_size``, following the panel's ``view_shown``)
+        self.view_aspect = self.frames.size if self.frames else (640, 360)
+        self.view_size = self.view_aspect
+        self.picture = Picture(source, size=self.view_size, ctx=ctx, samples=VIEW_MSAA)
+        self.view_tex = self.video_tex = None
+        self._make_textures()
+        self._written: set[int] = set()  # textures rewritten since the panels were drawn
+        self.worker = Worker(
+            source.motion, where=str(source.motion_path or source.path), process=process
+        )
         self.requested = self.worker.submit(state.settings)
         self.solved = None
         self.error: str | None = None
@@ -140,15 +155,17 @@ class StudioApp:
         dt, self._last = now - self._last, now
         self._take_result()
         self._advance(dt)
-        self._draw_view()
-        self.wnd.use()
-        self.wnd.clear(0.12, 0.12, 0.13)
+        drawn = self._draw_view()
         io = imgui.get_io()
         io.delta_time = max(dt, 1e-4)
         imgui.new_frame()
         self._panels.draw_all(self)
         imgui.render()
-        self.gui.render(imgui.get_draw_data())
+        if drawn:
+            self._copy_view()
+        self.wnd.use()
+        self.gui.render(imgui.get_draw_data(), changed_textures=self._written)
+        self._written = set()
         if self.solved is not None and self.solved.generation not in self.shown_at:
             self.shown_at[self.solved.generation] = time.perf_counter()
         self.wnd.swap_buffers()
@@ -156,13 +173,17 @@ class StudioApp:
         del self.frame_times_s[:-1000]
 
     def run_frame(self) -> None:
-        """:meth:`step`, then give the CPU away: to the solve while one runs, or a
-        moment when nothing plays."""
+        """:meth:`step`, then give the CPU away: the rest of the frame at
+        :data:`MAX_FPS`, longer to a running solve, a moment when nothing plays."""
+        t0 = time.perf_counter()
         self.step()
+        rest = 1.0 / MAX_FPS - (time.perf_counter() - t0)
         if self.worker.busy:
-            time.sleep(SOLVING_YIELD_S)
+            rest = max(rest, SOLVING_YIELD_S)
         elif not self.state.playing:
-            time.sleep(IDLE_S)
+            rest = max(rest, IDLE_S)
+        if rest > 0:
+            time.sleep(rest)
 
     def _take_result(self) -> None:
         solved = self.worker.poll()
@@ -193,19 +214,69 @@ class StudioApp:
                     self.set("playing=false")
             self.set(f"frame={k}")
 
-    def _draw_view(self) -> None:
+    def _draw_view(self) -> bool:
+        """Start drawing the render of the frame shown (and upload the footage's);
+        returns whether the render is to be copied into its texture (:meth:`_copy_view`),
+        later: llvmpipe rasterises it meanwhile."""
         state = self.state
-        generation = None if self.solved is None else self.solved.generation
-        key = (state.frame, generation, state.ghost)
-        if key != self._drawn:
-            self.picture.draw(state.frame, ghost=state.ghost)
-            self.picture.renderer.copy_to(self.view_tex)
-            self._drawn = key
+        self._fit_view()
         if self.frames is not None and self._video_frame != state.frame:
             from .source import source_frame
 
-            self.video_tex.write(source_frame(self.source, self.frames, state.frame).tobytes())
+            image = source_frame(self.source, self.frames, state.frame)
+            if image.shape[1::-1] != self.view_size:
+                import cv2
+
+                image = cv2.resize(image, self.view_size, interpolation=cv2.INTER_LINEAR)
+            self.video_tex.write(image.tobytes())
+            self._written.add(self.video_tex.glo)
             self._video_frame = state.frame
+        generation = None if self.solved is None else self.solved.generation
+        key = (state.frame, generation, state.ghost, self.view_size)
+        if key == self._drawn:
+            return False
+        self.picture.draw(state.frame, ghost=state.ghost)
+        self._drawn = key
+        return True
+
+    def _copy_view(self) -> None:
+        self.picture.renderer.copy_to(self.view_tex)
+        self._written.add(self.view_tex.glo)
+
+    def _make_textures(self) -> None:
+        """The pictures' textures at ``view_size``, shown pixel for pixel: nearest
+        texels, opaque (no blending, what they cover is not drawn)."""
+        import moderngl
+
+        ctx = self.wnd.ctx
+        for tex in (self.view_tex, self.video_tex):
+            if tex is not None:
+                self.gui.remove_texture(tex)
+                self.gui.opaque.discard(tex.glo)
+                tex.release()
+        self.view_tex = ctx.texture(self.view_size, 4)
+        self.video_tex = ctx.texture(self.view_size, 3) if self.frames is not None else None
+        for tex in (self.view_tex, self.video_tex):
+            if tex is not None:
+                tex.filter = moderngl.NEAREST, moderngl.NEAREST
+                self.gui.register_texture(tex)
+                self.gui.opaque.add(tex.glo)
+        self._video_frame = self._drawn = None
+
+    def _fit_view(self) -> None:
+        """Draw the pictures at the size the panel shows them (``view_shown``, set by
+        the panel each frame): on llvmpipe a pixel drawn and scaled away is paid for."""
+        want = getattr(self, "view_shown", None)
+        if want is None or max(abs(a - b) for a, b in zip(want, self.view_size, strict=True)) < 2:
+            return
+        self.view_size = (max(16, want[0]), max(16, want[1]))
+        self.picture.release()
+        self.picture = Picture(
+            self.source, size=self.view_size, ctx=self.wnd.ctx, samples=VIEW_MSAA
+        )
+        if self.solved is not None and self.solved.result is not None:
+            self.picture.show(self.solved.result.motion)
+        self._make_textures()
 
     # --- output ------------------------------------------------------------------------
     def screenshot(self) -> np.ndarray:

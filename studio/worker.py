@@ -1,9 +1,18 @@
-"""Re-solving edits off the UI thread: the latest request wins, stale results are dropped."""
+"""Re-solving edits off the UI thread: the latest request wins, stale results are dropped.
+
+The solve runs in the worker's thread, or (``process=True``) in a process of its own
+that the thread waits on: the window's thread then never shares the interpreter's lock
+with a solve.
+"""
 
 from __future__ import annotations
 
+import copyreg
+import io
+import pickle
 import threading
 import time
+import types
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -37,6 +46,69 @@ def solve_edit(motion: Motion, settings: Settings, *, where: str):
     return edit_of(motion, settings.namespace(), where=where)
 
 
+def _mapping_proxy(items: dict) -> types.MappingProxyType:
+    return types.MappingProxyType(items)
+
+
+def dumps(obj) -> bytes:
+    """``obj`` pickled, read-only mappings (a motion's ``source``) included."""
+    buf = io.BytesIO()
+    pickler = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
+    pickler.dispatch_table = copyreg.dispatch_table | {
+        types.MappingProxyType: lambda m: (_mapping_proxy, (dict(m),))
+    }
+    pickler.dump(obj)
+    return buf.getvalue()
+
+
+def _attempt(motion: Motion, settings: Settings, where: str) -> tuple[object | None, str | None]:
+    """``(result, None)``, or ``(None, the refusal)``."""
+    try:
+        return solve_edit(motion, settings, where=where), None
+    except BadInput as exc:
+        return None, str(exc)
+    except Exception as exc:  # an internal fault: said as such, never as the user's
+        return None, f"internal error: {type(exc).__name__}: {exc}"
+
+
+def _serve(conn, motion: bytes, where: str) -> None:
+    """The solving process: one pickled :class:`Settings` in, ``(result, error)`` out,
+    until an empty message."""
+    motion = pickle.loads(motion)
+    while message := conn.recv_bytes():
+        conn.send_bytes(dumps(_attempt(motion, pickle.loads(message), where)))
+
+
+class _Process:
+    """A spawned process that solves edits of one motion (see :func:`_serve`)."""
+
+    def __init__(self, motion: Motion, where: str) -> None:
+        import multiprocessing
+
+        context = multiprocessing.get_context("spawn")  # never fork a GL/X process
+        self._conn, child = context.Pipe()
+        self._proc = context.Process(
+            target=_serve, args=(child, dumps(motion), where), name="studio-solve", daemon=True
+        )
+        self._proc.start()
+        child.close()
+
+    def solve(self, settings: Settings) -> tuple[object | None, str | None]:
+        self._conn.send_bytes(pickle.dumps(settings))
+        return pickle.loads(self._conn.recv_bytes())
+
+    def close(self) -> None:
+        try:
+            self._conn.send_bytes(b"")
+        except OSError:
+            pass
+        self._proc.join(timeout=10)
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(timeout=10)
+        self._conn.close()
+
+
 class Worker:
     """A thread that solves the latest submitted edit of ``motion``.
 
@@ -49,10 +121,14 @@ class Worker:
     ----------
     where : str
         What refusals name (the motion's path, as ``rotosynth edit`` names it).
+    process : bool
+        Solve in a process of its own (started here; its first solve waits for it)
+        rather than in the thread.
     """
 
-    def __init__(self, motion: Motion, *, where: str, keep: int = 8) -> None:
+    def __init__(self, motion: Motion, *, where: str, keep: int = 8, process: bool = False) -> None:
         self.motion, self.where, self.keep = motion, where, keep
+        self._process = _Process(motion, where) if process else None
         self._lock = threading.Condition()
         self._pending: tuple[int, Settings] | None = None
         self._generation = 0
@@ -111,6 +187,8 @@ class Worker:
             self._pending = None
             self._lock.notify_all()
         self._thread.join(timeout=30)
+        if self._process is not None:
+            self._process.close()
 
     def _loop(self) -> None:
         while True:
@@ -140,9 +218,9 @@ class Worker:
                 self._lock.notify_all()
 
     def _solve(self, settings: Settings) -> tuple[object | None, str | None]:
+        if self._process is None:
+            return _attempt(self.motion, settings, self.where)
         try:
-            return solve_edit(self.motion, settings, where=self.where), None
-        except BadInput as exc:
-            return None, str(exc)
-        except Exception as exc:  # an internal fault: said as such, never as the user's
-            return None, f"internal error: {type(exc).__name__}: {exc}"
+            return self._process.solve(settings)
+        except (EOFError, OSError) as exc:
+            return None, f"internal error: the solving process ended ({exc!r})"
