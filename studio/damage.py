@@ -106,9 +106,21 @@ def _fills(tris: np.ndarray, lo, hi) -> bool:
     return x0 != x1 and y0 != y1
 
 
-def _boxes(shot: ListShot, keep=None) -> list[tuple[float, float, float, float]]:
-    rows = shot.boxes if keep is None else shot.boxes[keep]
-    return [tuple(r) for r in rows if r[2] > r[0] and r[3] > r[1]]
+def _live(rows: np.ndarray) -> np.ndarray:
+    return rows[(rows[:, 2] > rows[:, 0]) & (rows[:, 3] > rows[:, 1])]
+
+
+def _changed(old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """The pixels that commands drawn at ``old`` boxes and now at ``new`` ones (row for
+    row) may have changed: each pair's union where they overlap (a line that moved, a
+    text that changed), both boxes where they do not."""
+    old, new = np.asarray(old).reshape(-1, 4), np.asarray(new).reshape(-1, 4)
+    lo, hi = np.maximum(old[:, :2], new[:, :2]), np.minimum(old[:, 2:], new[:, 2:])
+    touch = (lo < hi).all(axis=1)
+    union = np.concatenate(
+        [np.minimum(old[:, :2], new[:, :2]), np.maximum(old[:, 2:], new[:, 2:])], 1
+    )
+    return np.concatenate([union[touch], _live(old[~touch]), _live(new[~touch])])
 
 
 def damage(prev, cur, *, size, changed_textures=()) -> list[tuple[int, int, int, int]]:
@@ -122,18 +134,19 @@ def damage(prev, cur, *, size, changed_textures=()) -> list[tuple[int, int, int,
     w, h = size
     if prev is None or len(prev) != len(cur):
         return [(0, 0, int(w), int(h))]
-    rects = []
+    rects = [np.zeros((0, 4))]
     changed = set(changed_textures)
     for old, new in zip(prev, cur, strict=True):
         if len(old.keys) != len(new.keys):
-            rects += _boxes(old) + _boxes(new)
+            rects += [_live(old.boxes), _live(new.boxes)]
             continue
         moved = np.array([a != b for a, b in zip(old.keys, new.keys, strict=True)], bool)
         if moved.any():
-            rects += _boxes(old, moved) + _boxes(new, moved)
+            rects.append(_changed(old.boxes[moved], new.boxes[moved]))
         if changed:
-            rects += _boxes(new, np.array([t in changed for t in new.textures], bool) & ~moved)
-    return merge_rects(rects, size=size)
+            rewritten = np.array([t in changed for t in new.textures], bool) & ~moved
+            rects.append(_live(new.boxes[rewritten]))
+    return merge_rects(np.concatenate(rects), size=size)
 
 
 def _areas(r: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ from .picture import Picture
 from .plots import plot_data
 from .source import Source, VideoFrames
 from .state import StudioState, apply
+from .viewcache import ViewCache
 from .worker import Worker
 
 #: Largest width the footage is kept at in the window (its frames are all kept).
@@ -108,7 +109,7 @@ class StudioApp:
         self.view_aspect = self.frames.size if self.frames else (640, 360)
         self.view_size = self.view_aspect
         self.picture = Picture(source, size=self.view_size, ctx=ctx, samples=VIEW_MSAA)
-        self.view_tex = self.video_tex = None
+        self.view_tex = self.video_tex = self._scratch = self.view_cache = None
         self._make_textures()
         self._written: set[int] = set()  # textures rewritten since the panels were drawn
         self.worker = Worker(
@@ -121,7 +122,7 @@ class StudioApp:
         self.rects: dict[str, tuple[float, float, float, float]] = {}
         self.notice = ""
         self.solving_frames = 0  # frames drawn with the "solving…" indicator
-        self._drawn = None  # (frame, result generation, ghost) last drawn into the view
+        self._drawn = None  # (frame, result generation, ghost) last shown in the view
         self._video_frame = None
         self._play_clock = 0.0
         self._last = time.perf_counter()
@@ -195,6 +196,7 @@ class StudioApp:
             return
         self.error = None
         self.picture.show(solved.result.motion)
+        self.view_cache.clear()  # frames of the motion shown before
         self.plots = plot_data(self.source.motion, solved.result)
 
     def _advance(self, dt: float) -> None:
@@ -232,11 +234,16 @@ class StudioApp:
             self._written.add(self.video_tex.glo)
             self._video_frame = state.frame
         generation = None if self.solved is None else self.solved.generation
-        key = (state.frame, generation, state.ghost, self.view_size)
+        key = (state.frame, generation, state.ghost)
         if key == self._drawn:
             return False
-        self.picture.draw(state.frame, ghost=state.ghost)
         self._drawn = key
+        kept = self.view_cache.get(key)
+        if kept is not None:  # drawn before (an earlier loop): shown as it was
+            self.view_tex = kept
+            return False
+        self.picture.draw(state.frame, ghost=state.ghost)
+        self.view_tex = self.view_cache.slot(key) or self._scratch
         return True
 
     def _copy_view(self) -> None:
@@ -245,22 +252,32 @@ class StudioApp:
 
     def _make_textures(self) -> None:
         """The pictures' textures at ``view_size``, shown pixel for pixel: nearest
-        texels, opaque (no blending, what they cover is not drawn)."""
+        texels, opaque (no blending, what they cover is not drawn); the render's kept
+        frames (:class:`ViewCache`) and a spare one past its budget."""
         import moderngl
 
+        def register(tex) -> None:
+            tex.filter = moderngl.NEAREST, moderngl.NEAREST
+            self.gui.register_texture(tex)
+            self.gui.opaque.add(tex.glo)
+
+        def unregister(tex) -> None:
+            self.gui.remove_texture(tex)
+            self.gui.opaque.discard(tex.glo)
+
         ctx = self.wnd.ctx
-        for tex in (self.view_tex, self.video_tex):
+        if self.view_cache is not None:
+            self.view_cache.release()
+        for tex in (self._scratch, self.video_tex):
             if tex is not None:
-                self.gui.remove_texture(tex)
-                self.gui.opaque.discard(tex.glo)
+                unregister(tex)
                 tex.release()
-        self.view_tex = ctx.texture(self.view_size, 4)
+        self.view_cache = ViewCache(ctx, self.view_size, on_new=register, on_release=unregister)
+        self._scratch = self.view_tex = ctx.texture(self.view_size, 4)
         self.video_tex = ctx.texture(self.view_size, 3) if self.frames is not None else None
-        for tex in (self.view_tex, self.video_tex):
+        for tex in (self._scratch, self.video_tex):
             if tex is not None:
-                tex.filter = moderngl.NEAREST, moderngl.NEAREST
-                self.gui.register_texture(tex)
-                self.gui.opaque.add(tex.glo)
+                register(tex)
         self._video_frame = self._drawn = None
 
     def _fit_view(self) -> None:
@@ -317,6 +334,7 @@ class StudioApp:
         from imgui_bundle import imgui, implot
 
         self.worker.close()
+        self.view_cache.release()
         self.picture.release()
         self.gui.shutdown()
         implot.destroy_context()

@@ -15,6 +15,7 @@ from pathlib import Path
 
 def main(source_path: str, out: str) -> int:
     import cv2
+    import numpy as np
     import pyglet
 
     from studio import StudioState, apply, open_source
@@ -54,6 +55,17 @@ def main(source_path: str, out: str) -> int:
             app.step()
         image = app.screenshot()
         cv2.imwrite(str(out_dir / "window.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+        # play a few frames (the view, HUD, timeline and plot cursors redrawn in part),
+        # stop, then the same frame drawn whole: the two must be the same pixels
+        app.set("playing=true")
+        for _ in range(12):
+            app.step()
+        app.set("playing=false")
+        app.step()
+        in_part = app.screenshot()
+        app.gui.full_next = True
+        app.step()
+        whole = app.screenshot()
         result = {
             "first_generation": first,
             "slider": [x0, y0, x1, y1],
@@ -67,6 +79,9 @@ def main(source_path: str, out: str) -> int:
             "solve_to_screen_s": app.shown_at[app.solved.generation] - t_release,
             "rects": app.rects,
             "size": list(image.shape),
+            "partial": app.gui.partial,
+            "partial_vs_full_max_diff": int(np.abs(in_part.astype(int) - whole).max()),
+            "partial_px_last_frame": app.gui.drawn_px,
         }
     finally:
         app.close()

@@ -61,6 +61,10 @@ def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F81
     assert res["generation"] == res["requested"] > res["first_generation"]
     assert res["solved_clearance"] == res["edited_clearance_m"] == res["clearance"]
     assert res["error"] is None and res["solving_frames"] >= 1
+    # Xvfb's software GL keeps the back buffer: the panels are redrawn in part, and what
+    # the partial redraws built is what a whole redraw draws
+    assert res["partial"] is True
+    assert res["partial_vs_full_max_diff"] == 0
     image = cv2.cvtColor(cv2.imread(str(tmp_path / "window.png")), cv2.COLOR_BGR2RGB)
     assert image.shape == (720, 1280, 3) and res["size"] == [720, 1280, 3]
     x0, y0, x1, y1 = (round(v) for v in res["rects"]["render"])
