@@ -4,11 +4,18 @@ Opens the window (1280x720, under its own Xvfb, Mesa llvmpipe) on a run folder o
 ``walk_scuff`` (its footage, its true markers as the tracked overlay, its true motion),
 and prints:
 
-* frame time while playing, ghost, HUD and the three plots on (median, p90 of 300);
+* frame time while playing, ghost, HUD and the three plots on: the time of
+  ``StudioApp.step`` (one frame's work, the pauses between frames left out) over two
+  loops of the clip after a solve, median and p90: all frames, those that drew the
+  render anew (the first loop after a solve) and those shown from the kept frames
+  (later loops); and the process's CPU time per frame (every thread, llvmpipe's
+  included);
 * re-solve latency, from a slider's change (``StudioApp.set``) to the first frame
   drawn with the new motion, while playing: clearance, step length, rate (median of 7
   distinct values each, none served from the worker's cache);
-* resident memory over ``N`` (default 500) clearance re-solves, every one a new value.
+* resident memory over ``N`` (default 500) clearance re-solves, every one a new value;
+* the load average (1 min) before and after each part: other work on the machine
+  slows every figure here.
 """
 
 from __future__ import annotations
@@ -62,6 +69,10 @@ def _rss_mb() -> float:
     return float("nan")
 
 
+def _load() -> str:
+    return f"load average {os.getloadavg()[0]:.2f} (1 min, {os.cpu_count()} CPUs)"
+
+
 def _until_shown(app, generation: int, timeout_s: float = 60.0) -> float:
     deadline = time.monotonic() + timeout_s
     while generation not in app.shown_at:
@@ -71,8 +82,9 @@ def _until_shown(app, generation: int, timeout_s: float = 60.0) -> float:
     return app.shown_at[generation]
 
 
-def latency_s(app, key: str, values) -> list[float]:
-    out = []
+def latency_s(app, key: str, values) -> tuple[list[float], list[float]]:
+    """Per value: from the change to its motion on screen, and the solve's own time."""
+    out, solves = [], []
     for v in values:
         t0 = time.perf_counter()
         assert app.set(f"{key}={v}"), app.error
@@ -80,7 +92,8 @@ def latency_s(app, key: str, values) -> list[float]:
         if app.error:
             raise RuntimeError(app.error)
         out.append(shown - t0)
-    return out
+        solves.append(app.solved.seconds)
+    return out, solves
 
 
 def main() -> int:
@@ -101,23 +114,40 @@ def main() -> int:
             try:
                 _until_shown(app, app.requested)
                 print(f"renderer: {wnd.ctx.info['GL_RENDERER']}, window {wnd.buffer_size}")
+                print(f"partial redraw: {app.gui.partial}; {_load()}")
                 app.frame_times_s.clear()
-                for _ in range(300):
+                app.frames_rendered.clear()
+                cpu0, n0 = time.process_time(), 0
+                loops_s = 2 * source.n_frames / source.motion.fps
+                t_end = time.perf_counter() + loops_s
+                while time.perf_counter() < t_end:
                     app.run_frame()
+                    n0 += 1
+                cpu_ms = (time.process_time() - cpu0) / n0 * 1e3
                 ft = np.array(app.frame_times_s) * 1e3
-                print(
-                    f"frame time playing (ghost, HUD, plots): median {np.median(ft):.1f} ms, "
-                    f"p90 {np.percentile(ft, 90):.1f} ms ({1e3 / np.median(ft):.0f} fps)"
-                )
+                drew = np.array(app.frames_rendered)
+                for name, sel in (
+                    ("all", slice(None)),
+                    ("render drawn", drew),
+                    ("render kept", ~drew),
+                ):
+                    f = ft[sel]
+                    print(
+                        f"frame time playing (ghost, HUD, plots), {name}: median "
+                        f"{np.median(f):.1f} ms, p90 {np.percentile(f, 90):.1f} ms "
+                        f"({1e3 / np.median(f):.0f} fps, {len(f)} frames)"
+                    )
+                print(f"CPU per frame (all threads, pauses included): {cpu_ms:.1f} ms; {_load()}")
                 for key, values in (
                     ("clearance", [0.021, 0.022, 0.023, 0.024, 0.025, 0.026, 0.027]),
                     ("step_length_scale", [1.05, 1.1, 1.15, 1.2, 0.95, 0.9, 0.85]),
                     ("rate_scale", [1.05, 1.1, 1.15, 1.2, 0.95, 0.9, 0.85]),
                 ):
-                    lat = latency_s(app, key, values)
+                    lat, solves = latency_s(app, key, values)
                     print(
                         f"re-solve latency {key}: median {statistics.median(lat):.3f} s, "
-                        f"max {max(lat):.3f} s"
+                        f"max {max(lat):.3f} s (the solve alone, in its process: median "
+                        f"{statistics.median(solves):.3f} s); {_load()}"
                     )
                     app.set(f"{key}={1.0 if key != 'clearance' else 0.02}")
                     _until_shown(app, app.requested)
@@ -133,7 +163,8 @@ def main() -> int:
                 first = rss[min(k for k in rss if k >= 100)] if len(rss) > 2 else rss[10]
                 print(
                     f"memory over {args.resolves} clearance re-solves ({spent:.0f} s): RSS MB "
-                    f"{marks}; growth after the first 100: {rss[max(rss)] - first:+.0f} MB"
+                    f"{marks}; growth after the first 100: {rss[max(rss)] - first:+.0f} MB; "
+                    f"{_load()}"
                 )
             finally:
                 app.close()

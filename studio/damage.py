@@ -48,11 +48,13 @@ class ListShot:
     counts: tuple[int, ...]
 
 
-def list_shot(vtx: bytes, idx: np.ndarray, cmds, *, scale=(1.0, 1.0)) -> ListShot:
+def list_shot(vtx: bytes, idx: np.ndarray, cmds, *, scale=(1.0, 1.0), opaque=None) -> ListShot:
     """Snapshot of a draw list: ``vtx`` its vertex bytes (:data:`VERTEX`), ``idx`` its
     indices, ``cmds`` ``(clip_rect, texture_id, idx_offset, elem_count)`` per command,
-    in index order; ``scale`` display to framebuffer pixels."""
+    in index order; ``scale`` display to framebuffer pixels. ``covers`` is worked out
+    for the commands drawing a texture of ``opaque`` (default: any)."""
     cmds = [c for c in cmds if c[3] > 0]
+    opaque = _Every() if opaque is None else opaque
     k = np.asarray(scale, float)
     clips = np.array([c[0] for c in cmds], float).reshape(-1, 4) * np.tile(k, 2)
     boxes = clips.copy()
@@ -70,7 +72,7 @@ def list_shot(vtx: bytes, idx: np.ndarray, cmds, *, scale=(1.0, 1.0)) -> ListSho
         boxes[:, :2] = np.maximum(clips[:, :2], np.floor(lo))
         boxes[:, 2:] = np.minimum(clips[:, 2:], np.ceil(hi))
         for n, c in enumerate(cmds):
-            if c[3] == 6 and _fills(corners[c[2] : c[2] + 6], lo[n], hi[n]):
+            if c[3] == 6 and c[1] in opaque and _fills(corners[c[2] : c[2] + 6], lo[n], hi[n]):
                 covers[n, :2] = np.maximum(np.ceil(lo[n] - 0.5), np.ceil(clips[n, :2]))
                 covers[n, 2:] = np.minimum(np.ceil(hi[n] - 0.5), np.floor(clips[n, 2:]))
         first = np.minimum.reduceat(idx, starts)
@@ -89,6 +91,11 @@ def list_shot(vtx: bytes, idx: np.ndarray, cmds, *, scale=(1.0, 1.0)) -> ListSho
         offsets=tuple(int(c[2]) for c in cmds),
         counts=tuple(int(c[3]) for c in cmds),
     )
+
+
+class _Every:
+    def __contains__(self, item) -> bool:
+        return True
 
 
 def _fills(tris: np.ndarray, lo, hi) -> bool:

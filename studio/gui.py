@@ -98,7 +98,9 @@ class PanelRenderer(ModernglWindowRenderer):
             whole = (v, i.tobytes(), tuple(cmds), (sx, sy))
             k, prev = len(shots), self._prev_whole or ()
             same = k < len(prev) and prev[k] == whole  # the list as it was: its snapshot too
-            shots.append(self._prev[k] if same else list_shot(v, i, cmds, scale=(sx, sy)))
+            shots.append(
+                self._prev[k] if same else list_shot(v, i, cmds, scale=(sx, sy), opaque=self.opaque)
+            )
             wholes.append(whole)
             vtx.append(v)
             idx.append(i.astype(np.uint32) + base)
@@ -120,40 +122,36 @@ class PanelRenderer(ModernglWindowRenderer):
         ctx.blend_equation = moderngl.FUNC_ADD
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         firsts = np.cumsum([0] + [len(i) for i in idx])
+        # every command of the frame, in drawing order, as flat arrays
+        boxes = np.concatenate([sh.boxes for sh in shots] + [np.zeros((0, 4))])
+        clips = np.concatenate([sh.clips for sh in shots] + [np.zeros((0, 4))])
+        covers = np.concatenate([sh.covers for sh in shots] + [np.zeros((0, 4))])
+        textures = [t for sh in shots for t in sh.textures]
+        starts = [int(f) + o for sh, f in zip(shots, firsts, strict=False) for o in sh.offsets]
+        counts = [c for sh in shots for c in sh.counts]
+        opaque = np.array([t in self.opaque for t in textures], bool)
         for rect in rects:
-            todo = [
-                (shot, int(first), k)
-                for shot, first in zip(shots, firsts, strict=False)
-                for k in np.flatnonzero(_touches(shot.boxes, rect))
-            ]
+            hit = np.flatnonzero(_touches(boxes, rect))
             # an opaque image that fills the rectangle hides what is drawn before it
-            start = max(
-                (n for n, (shot, _, k) in enumerate(todo) if self._fills(shot, k, rect)),
-                default=None,
-            )
-            if start is None:
+            c = covers[hit]
+            fill = opaque[hit] & (c[:, 0] <= rect[0]) & (c[:, 1] <= rect[1])
+            fill &= (c[:, 2] >= rect[2]) & (c[:, 3] >= rect[3])
+            if fill.any():
+                hit = hit[np.flatnonzero(fill)[-1] :]
+            else:
                 ctx.scissor = None
                 ctx.clear(*self.clear_colour, 1.0, viewport=_gl_box(rect, fb[1]))
-            for shot, first, k in todo[start or 0 :]:
-                tex = shot.textures[k]
-                clip = intersect(shot.clips[k], rect)
+            for k in hit.tolist():
+                clip = intersect(clips[k], rect)
                 ctx.scissor = _gl_box(tuple(round(v) for v in clip), fb[1])
-                if tex in self.opaque:
+                if opaque[k]:
                     ctx.disable(moderngl.BLEND)
-                self._textures[tex].use(0)
-                self._vao32.render(
-                    moderngl.TRIANGLES, vertices=shot.counts[k], first=first + shot.offsets[k]
-                )
-                if tex in self.opaque:
+                self._textures[textures[k]].use(0)
+                self._vao32.render(moderngl.TRIANGLES, vertices=counts[k], first=starts[k])
+                if opaque[k]:
                     ctx.enable(moderngl.BLEND)
         ctx.scissor = None
         return rects
-
-    def _fills(self, shot, k: int, rect) -> bool:
-        c = shot.covers[k]
-        return shot.textures[k] in self.opaque and bool(
-            c[0] <= rect[0] and c[1] <= rect[1] and c[2] >= rect[2] and c[3] >= rect[3]
-        )
 
     def _upload(self, vtx: bytes, idx: np.ndarray) -> None:
         # a fresh store each frame: llvmpipe need not wait for the last frame's draws

@@ -15,7 +15,7 @@ class ViewCache:
     released (the window registers them with its ImGui renderer).
     """
 
-    def __init__(self, ctx, size, *, budget_bytes: int = 160 << 20, on_new, on_release) -> None:
+    def __init__(self, ctx, size, *, budget_bytes: int = 128 << 20, on_new, on_release) -> None:
         self.ctx, self.size = ctx, tuple(size)
         self.capacity = max(1, budget_bytes // (4 * self.size[0] * self.size[1]))
         self._on_new, self._on_release = on_new, on_release

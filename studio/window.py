@@ -109,7 +109,8 @@ class StudioApp:
         self.view_aspect = self.frames.size if self.frames else (640, 360)
         self.view_size = self.view_aspect
         self.picture = Picture(source, size=self.view_size, ctx=ctx, samples=VIEW_MSAA)
-        self.view_tex = self.video_tex = self._scratch = self.view_cache = None
+        self.view_tex = self.video_tex = self._scratch = self._scratch_video = None
+        self.view_cache = self.footage_cache = None
         self._make_textures()
         self._written: set[int] = set()  # textures rewritten since the panels were drawn
         self.worker = Worker(
@@ -126,7 +127,8 @@ class StudioApp:
         self._video_frame = None
         self._play_clock = 0.0
         self._last = time.perf_counter()
-        self.frame_times_s: list[float] = []
+        self.frame_times_s: list[float] = []  # the last 1000 frames' step() times
+        self.frames_rendered: list[bool] = []  # and whether each drew the render anew
         self.shown_at: dict[int, float] = {}  # generation -> when its motion was first drawn
         from . import panels
 
@@ -171,7 +173,8 @@ class StudioApp:
             self.shown_at[self.solved.generation] = time.perf_counter()
         self.wnd.swap_buffers()
         self.frame_times_s.append(time.perf_counter() - now)
-        del self.frame_times_s[:-1000]
+        self.frames_rendered.append(drawn)
+        del self.frame_times_s[:-1000], self.frames_rendered[:-1000]
 
     def run_frame(self) -> None:
         """:meth:`step`, then give the CPU away: the rest of the frame at
@@ -223,15 +226,7 @@ class StudioApp:
         state = self.state
         self._fit_view()
         if self.frames is not None and self._video_frame != state.frame:
-            from .source import source_frame
-
-            image = source_frame(self.source, self.frames, state.frame)
-            if image.shape[1::-1] != self.view_size:
-                import cv2
-
-                image = cv2.resize(image, self.view_size, interpolation=cv2.INTER_LINEAR)
-            self.video_tex.write(image.tobytes())
-            self._written.add(self.video_tex.glo)
+            self.video_tex = self._footage(state.frame)
             self._video_frame = state.frame
         generation = None if self.solved is None else self.solved.generation
         key = (state.frame, generation, state.ghost)
@@ -245,6 +240,24 @@ class StudioApp:
         self.picture.draw(state.frame, ghost=state.ghost)
         self.view_tex = self.view_cache.slot(key) or self._scratch
         return True
+
+    def _footage(self, k: int):
+        """The texture showing footage frame ``k`` with the tracked overlay (kept: the
+        footage does not change with the edit)."""
+        kept = self.footage_cache.get(k)
+        if kept is not None:
+            return kept
+        from .source import source_frame
+
+        image = source_frame(self.source, self.frames, k)
+        if image.shape[1::-1] != self.view_size:
+            import cv2
+
+            image = cv2.resize(image, self.view_size, interpolation=cv2.INTER_LINEAR)
+        tex = self.footage_cache.slot(k) or self._scratch_video
+        tex.write(np.dstack([image, np.full(image.shape[:2], 255, np.uint8)]).tobytes())
+        self._written.add(tex.glo)
+        return tex
 
     def _copy_view(self) -> None:
         self.picture.renderer.copy_to(self.view_tex)
@@ -266,16 +279,21 @@ class StudioApp:
             self.gui.opaque.discard(tex.glo)
 
         ctx = self.wnd.ctx
-        if self.view_cache is not None:
-            self.view_cache.release()
-        for tex in (self._scratch, self.video_tex):
+        for cache in (self.view_cache, self.footage_cache):
+            if cache is not None:
+                cache.release()
+        for tex in (self._scratch, self._scratch_video):
             if tex is not None:
                 unregister(tex)
                 tex.release()
-        self.view_cache = ViewCache(ctx, self.view_size, on_new=register, on_release=unregister)
+        self.view_cache, self.footage_cache = (
+            ViewCache(ctx, self.view_size, on_new=register, on_release=unregister) for _ in range(2)
+        )
         self._scratch = self.view_tex = ctx.texture(self.view_size, 4)
-        self.video_tex = ctx.texture(self.view_size, 3) if self.frames is not None else None
-        for tex in (self._scratch, self.video_tex):
+        self._scratch_video = self.video_tex = None
+        if self.frames is not None:
+            self._scratch_video = self.video_tex = ctx.texture(self.view_size, 4)
+        for tex in (self._scratch, self._scratch_video):
             if tex is not None:
                 register(tex)
         self._video_frame = self._drawn = None
@@ -335,6 +353,7 @@ class StudioApp:
 
         self.worker.close()
         self.view_cache.release()
+        self.footage_cache.release()
         self.picture.release()
         self.gui.shutdown()
         implot.destroy_context()
