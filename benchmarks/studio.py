@@ -11,8 +11,9 @@ and prints:
   (later loops); and the process's CPU time per frame (every thread, llvmpipe's
   included);
 * re-solve latency, from a slider's change (``StudioApp.set``) to the first frame
-  drawn with the new motion, while playing: clearance, step length, rate (median of 7
-  distinct values each, none served from the worker's cache);
+  drawn with the new motion, while playing: clearance (from 0.02 m), step length and
+  rate alone, and each with the clearance edit on (median of 7 distinct values each,
+  none served from the worker's cache);
 * resident memory over ``N`` (default 500) clearance re-solves, every one a new value;
 * the load average (1 min) before and after each part: other work on the machine
   slows every figure here.
@@ -138,19 +139,28 @@ def main() -> int:
                         f"({1e3 / np.median(f):.0f} fps, {len(f)} frames)"
                     )
                 print(f"CPU per frame (all threads, pauses included): {cpu_ms:.1f} ms; {_load()}")
-                for key, values in (
-                    ("clearance", [0.021, 0.022, 0.023, 0.024, 0.025, 0.026, 0.027]),
-                    ("step_length_scale", [1.05, 1.1, 1.15, 1.2, 0.95, 0.9, 0.85]),
-                    ("rate_scale", [1.05, 1.1, 1.15, 1.2, 0.95, 0.9, 0.85]),
+                scales = [1.05, 1.1, 1.15, 1.2, 0.95, 0.9, 0.85]
+                for clearance, key, values in (
+                    (0.02, "clearance", [0.021, 0.022, 0.023, 0.024, 0.025, 0.026, 0.027]),
+                    (None, "step_length_scale", scales),
+                    (None, "rate_scale", scales),
+                    (0.02, "step_length_scale", scales),
+                    (0.02, "rate_scale", scales),
                 ):
+                    app.set(f"clearance={clearance or 'none'}")
+                    _until_shown(app, app.requested)
                     lat, solves = latency_s(app, key, values)
+                    alone = "alone" if clearance is None else f"with clearance {clearance}"
                     print(
-                        f"re-solve latency {key}: median {statistics.median(lat):.3f} s, "
-                        f"max {max(lat):.3f} s (the solve alone, in its process: median "
-                        f"{statistics.median(solves):.3f} s); {_load()}"
+                        f"re-solve latency {key} ({alone}): median "
+                        f"{statistics.median(lat):.3f} s, max {max(lat):.3f} s (the solve "
+                        f"itself, in its process: median {statistics.median(solves):.3f} s); "
+                        f"{_load()}"
                     )
                     app.set(f"{key}={1.0 if key != 'clearance' else 0.02}")
                     _until_shown(app, app.requested)
+                app.set("clearance=0.02")
+                _until_shown(app, app.requested)
                 values = np.round(np.linspace(0.015, 0.03, 31), 4)  # > the worker's 8 kept
                 rss = {}
                 t0 = time.perf_counter()

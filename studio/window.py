@@ -182,9 +182,10 @@ class StudioApp:
         t0 = time.perf_counter()
         self.step()
         rest = 1.0 / MAX_FPS - (time.perf_counter() - t0)
-        if self.worker.busy:
-            rest = max(rest, SOLVING_YIELD_S)
-        elif not self.state.playing:
+        if self.worker.busy:  # woken as soon as the solve is done
+            self.worker.wait_news(max(rest, SOLVING_YIELD_S))
+            return
+        if not self.state.playing:
             rest = max(rest, IDLE_S)
         if rest > 0:
             time.sleep(rest)

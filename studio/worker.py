@@ -75,6 +75,7 @@ def _serve(conn, motion: bytes, where: str) -> None:
     """The solving process: one pickled :class:`Settings` in, ``(result, error)`` out,
     until an empty message."""
     motion = pickle.loads(motion)
+    conn.send_bytes(b"ready")
     while message := conn.recv_bytes():
         conn.send_bytes(dumps(_attempt(motion, pickle.loads(message), where)))
 
@@ -92,6 +93,14 @@ class _Process:
         )
         self._proc.start()
         child.close()
+        self._ready = False
+
+    @property
+    def ready(self) -> bool:
+        """Whether the process has started (its imports take seconds)."""
+        if not self._ready and self._conn.poll(0):
+            self._ready = self._conn.recv_bytes() == b"ready"
+        return self._ready
 
     def solve(self, settings: Settings) -> tuple[object | None, str | None]:
         self._conn.send_bytes(pickle.dumps(settings))
@@ -122,7 +131,7 @@ class Worker:
     where : str
         What refusals name (the motion's path, as ``rotosynth edit`` names it).
     process : bool
-        Solve in a process of its own (started here; its first solve waits for it)
+        Solve in a process of its own (started here; until it has, in the thread)
         rather than in the thread.
     """
 
@@ -168,6 +177,12 @@ class Worker:
                 return None
             self._unread = False
             return self._done
+
+    def wait_news(self, timeout_s: float) -> bool:
+        """Block until a result not yet read is published (or ``timeout_s``); returns
+        whether there is one."""
+        with self._lock:
+            return self._lock.wait_for(lambda: self._unread or self._closed, timeout_s)
 
     def wait(self, generation: int, *, timeout_s: float = 60.0) -> Solved:
         """Block until request ``generation`` (or a newer one) is published."""
@@ -218,7 +233,8 @@ class Worker:
                 self._lock.notify_all()
 
     def _solve(self, settings: Settings) -> tuple[object | None, str | None]:
-        if self._process is None:
+        # until the process has started, here (the window's first motion is not held up)
+        if self._process is None or not self._process.ready:
             return _attempt(self.motion, settings, self.where)
         try:
             return self._process.solve(settings)
