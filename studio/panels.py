@@ -79,11 +79,11 @@ def view_panel(app, x, y, w, h) -> None:
     for i, tex in enumerate(panels):
         if i:
             imgui.same_line()
-        # both are drawn at the size shown (from the next frame: studio.window)
-        size = _fit(*app.view_aspect, box_w, avail.y)
-        size = imgui.ImVec2(int(size.x), int(size.y))
-        app.view_shown = (int(size.x), int(size.y))
-        imgui.image(tex.glo, size)
+        # both are drawn at the size shown (from the next frame: studio.window), and
+        # shown at their own size, pixel for pixel
+        fit = _fit(*app.view_aspect, box_w, avail.y)
+        app.view_shown = (int(fit.x), int(fit.y))
+        imgui.image(tex.glo, imgui.ImVec2(*tex.size))
         _mark(app, "video" if tex is app.video_tex else "render")
     if app.state.hud:
         # on the foreground list, in a clip rectangle of its own: a new frame's text

@@ -15,6 +15,8 @@ from pipeline.motion_io import read_motion
 
 from .state import EDIT_KEYS, Settings
 
+#: Smallest size of the tracked overlay's dots, lines and names (1: a 960-px frame's).
+MIN_OVERLAY_SCALE = 0.6
 #: Suffixes opened as videos (as ``rotosynth batch`` finds them).
 VIDEO_SUFFIXES = (".mp4", ".mov", ".avi", ".mkv", ".m4v", ".webm")
 
@@ -169,7 +171,6 @@ class VideoFrames:
 
     def __getitem__(self, k: int) -> np.ndarray:
         """Frame ``k`` (the last one for ``k`` past the end), ``(h, w, 3)`` uint8 RGB."""
-        import cv2
 
         from pipeline.video import iter_frames
 
@@ -184,11 +185,26 @@ class VideoFrames:
             w, h = self._crop
             frame = np.ascontiguousarray(frame[:h, :w])
             if self.size != (w, h):
-                frame = cv2.resize(frame, self.size, interpolation=cv2.INTER_AREA)
+                frame = shrink(frame, self.size)
             self._frames.append(frame)
         if not self._frames:
             raise BadInput(f"{self.path}: the video has no frames")
         return self._frames[min(k, len(self._frames) - 1)]
+
+
+def shrink(image: np.ndarray, size) -> np.ndarray:
+    """``image`` scaled down to ``size`` (w, h): by the whole factor first as block means
+    (OpenCV's area filter, fast at a whole factor, slow at any other), then bilinear."""
+    import cv2
+
+    h, w = image.shape[:2]
+    k = int(min(w / size[0], h / size[1]))
+    if k >= 2:
+        block = np.ascontiguousarray(image[: h // k * k, : w // k * k])
+        image = cv2.resize(block, (w // k, h // k), interpolation=cv2.INTER_AREA)
+    if image.shape[1::-1] != tuple(size):
+        image = cv2.resize(image, tuple(size), interpolation=cv2.INTER_LINEAR)
+    return image
 
 
 def source_frame(source: Source, frames: VideoFrames, k: int) -> np.ndarray | None:
@@ -206,6 +222,7 @@ def source_frame(source: Source, frames: VideoFrames, k: int) -> np.ndarray | No
             source.markers.uv_px[k] * s + 0.5 * (s - 1),
             source.markers.status[k],
             source.markers.names,
-            scale=max(frames.size) / 960.0,
+            # drawn at least at 0.6 of its 960-px size: small frames keep legible dots
+            scale=max(max(frames.size) / 960.0, MIN_OVERLAY_SCALE),
         )
     return image

@@ -8,15 +8,19 @@ from collections.abc import Hashable
 
 
 class ViewCache:
-    """Textures of ``size`` (RGBA, nearest texels) keyed by what they show, at most
-    ``budget_bytes`` of them; a texture freed by :meth:`clear` is reused.
+    """Textures of ``size`` (``components`` 8-bit channels, nearest texels) keyed by
+    what they show, at most ``budget_bytes`` of them; a texture freed by :meth:`clear`
+    is reused.
 
     ``on_new(texture)`` and ``on_release(texture)`` are called as textures are made and
     released (the window registers them with its ImGui renderer).
     """
 
-    def __init__(self, ctx, size, *, budget_bytes: int = 128 << 20, on_new, on_release) -> None:
-        self.ctx, self.size = ctx, tuple(size)
+    def __init__(
+        self, ctx, size, *, components: int = 4, budget_bytes: int = 128 << 20, on_new, on_release
+    ) -> None:
+        self.ctx, self.size, self.components = ctx, tuple(size), components
+        # (llvmpipe keeps 3 channels in 4 bytes)
         self.capacity = max(1, budget_bytes // (4 * self.size[0] * self.size[1]))
         self._on_new, self._on_release = on_new, on_release
         self._kept: dict[Hashable, object] = {}
@@ -39,7 +43,7 @@ class ViewCache:
         elif len(self._kept) < self.capacity:
             import moderngl
 
-            tex = self.ctx.texture(self.size, 4)
+            tex = self.ctx.texture(self.size, self.components)
             tex.filter = moderngl.NEAREST, moderngl.NEAREST
             self._on_new(tex)
         else:

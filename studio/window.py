@@ -18,7 +18,7 @@ from pipeline.errors import BadInput
 
 from .picture import Picture
 from .plots import plot_data
-from .source import Source, VideoFrames
+from .source import Source, VideoFrames, shrink
 from .state import StudioState, apply
 from .viewcache import ViewCache
 from .worker import Worker
@@ -109,6 +109,7 @@ class StudioApp:
         self.view_aspect = self.frames.size if self.frames else (640, 360)
         self.view_size = self.view_aspect
         self.picture = Picture(source, size=self.view_size, ctx=ctx, samples=VIEW_MSAA)
+        self._fitted_for = None  # the panel's size the pictures were last fitted to
         self.view_tex = self.video_tex = self._scratch = self._scratch_video = None
         self.view_cache = self.footage_cache = None
         self._make_textures()
@@ -252,11 +253,9 @@ class StudioApp:
 
         image = source_frame(self.source, self.frames, k)
         if image.shape[1::-1] != self.view_size:
-            import cv2
-
-            image = cv2.resize(image, self.view_size, interpolation=cv2.INTER_LINEAR)
+            image = shrink(image, self.view_size)
         tex = self.footage_cache.slot(k) or self._scratch_video
-        tex.write(np.dstack([image, np.full(image.shape[:2], 255, np.uint8)]).tobytes())
+        tex.write(image.tobytes())
         self._written.add(tex.glo)
         return tex
 
@@ -288,12 +287,13 @@ class StudioApp:
                 unregister(tex)
                 tex.release()
         self.view_cache, self.footage_cache = (
-            ViewCache(ctx, self.view_size, on_new=register, on_release=unregister) for _ in range(2)
+            ViewCache(ctx, self.view_size, components=n, on_new=register, on_release=unregister)
+            for n in (4, 3)
         )
         self._scratch = self.view_tex = ctx.texture(self.view_size, 4)
         self._scratch_video = self.video_tex = None
         if self.frames is not None:
-            self._scratch_video = self.video_tex = ctx.texture(self.view_size, 4)
+            self._scratch_video = self.video_tex = ctx.texture(self.view_size, 3)
         for tex in (self._scratch, self._scratch_video):
             if tex is not None:
                 register(tex)
@@ -301,11 +301,17 @@ class StudioApp:
 
     def _fit_view(self) -> None:
         """Draw the pictures at the size the panel shows them (``view_shown``, set by
-        the panel each frame): on llvmpipe a pixel drawn and scaled away is paid for."""
+        the panel each frame): on llvmpipe a pixel drawn and scaled away is paid for.
+        The footage is then kept at that size (decoded again, once)."""
         want = getattr(self, "view_shown", None)
-        if want is None or max(abs(a - b) for a, b in zip(want, self.view_size, strict=True)) < 2:
+        if want is None or want == self._fitted_for:
             return
-        self.view_size = (max(16, want[0]), max(16, want[1]))
+        self._fitted_for = want
+        size = (max(16, want[0]), max(16, want[1]))
+        if self.frames is not None:
+            self.frames = VideoFrames(self.source.video, max_width=size[0])
+            size = self.frames.size  # even sides: within a pixel or two of the wish
+        self.view_size = size
         self.picture.release()
         self.picture = Picture(
             self.source, size=self.view_size, ctx=self.wnd.ctx, samples=VIEW_MSAA
