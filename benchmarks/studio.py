@@ -5,10 +5,11 @@ Opens the window (1280x720, under its own Xvfb, Mesa llvmpipe) on a run folder o
 and prints:
 
 * frame time while playing, ghost, HUD and the three plots on: the time of
-  ``StudioApp.step`` (one frame's work, the pauses between frames left out) over two
+  ``StudioApp.step`` (one frame's work, the pauses between frames left out) over four
   loops of the clip after a solve, median and p90: all frames, those that drew the
   render anew (the first loop after a solve) and those shown from the kept frames
-  (later loops); and the process's CPU time per frame (every thread, llvmpipe's
+  (later loops; a frame the first loop skipped is drawn in a later one); and the
+  process's CPU time per frame (every thread, llvmpipe's
   included);
 * re-solve latency, from a slider's change (``StudioApp.set``) to the first frame
   drawn with the new motion, while playing: clearance (from 0.02 m), step length and
@@ -119,7 +120,7 @@ def main() -> int:
                 app.frame_times_s.clear()
                 app.frames_rendered.clear()
                 cpu0, n0 = time.process_time(), 0
-                loops_s = 2 * source.n_frames / source.motion.fps
+                loops_s = 4 * source.n_frames / source.motion.fps
                 t_end = time.perf_counter() + loops_s
                 while time.perf_counter() < t_end:
                     app.run_frame()
@@ -162,12 +163,13 @@ def main() -> int:
                 app.set("clearance=0.02")
                 _until_shown(app, app.requested)
                 values = np.round(np.linspace(0.015, 0.03, 31), 4)  # > the worker's 8 kept
-                rss = {}
+                rss, kept = {}, {}
                 t0 = time.perf_counter()
                 for k in range(1, args.resolves + 1):
                     latency_s(app, "clearance", [values[k % len(values)]])
                     if k % 50 == 0 or k == 10:
                         rss[k] = _rss_mb()
+                        kept[k] = (len(app.view_cache), len(app.footage_cache))
                 spent = time.perf_counter() - t0
                 marks = ", ".join(f"{k}: {v:.0f}" for k, v in rss.items())
                 first = rss[min(k for k in rss if k >= 100)] if len(rss) > 2 else rss[10]
@@ -175,6 +177,10 @@ def main() -> int:
                     f"memory over {args.resolves} clearance re-solves ({spent:.0f} s): RSS MB "
                     f"{marks}; growth after the first 100: {rss[max(rss)] - first:+.0f} MB; "
                     f"{_load()}"
+                )
+                print(
+                    "frames kept then (render, footage; "
+                    f"of {source.n_frames}): " + ", ".join(f"{k}: {v}" for k, v in kept.items())
                 )
             finally:
                 app.close()

@@ -172,6 +172,8 @@ class StudioApp:
         self._written = set()
         if self.solved is not None and self.solved.generation not in self.shown_at:
             self.shown_at[self.solved.generation] = time.perf_counter()
+            for g in [g for g in self.shown_at if g < self.solved.generation - 64]:
+                del self.shown_at[g]  # (a session's thousands of solves)
         self.wnd.swap_buffers()
         self.frame_times_s.append(time.perf_counter() - now)
         self.frames_rendered.append(drawn)
