@@ -64,19 +64,29 @@ def _run_video(folder: Path) -> Path | None:
 
 
 def _run_settings(motion_csv: Path) -> Settings:
-    """The edit recorded in a run's ``edited.json`` (``source.edited``), else defaults."""
-    sidecar = motion_csv.parent.parent / "edited.json"
-    if not sidecar.is_file():
-        return Settings()
+    """The edit recorded in a run's ``edited.json`` (``source.edited``), else defaults;
+    bounded by the run's ``model.json`` where the run's edit was (``run_report.json``)."""
+    run = motion_csv.parent.parent
+    values = {}
     try:
-        edits = json.loads(sidecar.read_text(encoding="utf-8"))["source"]["edited"]
-    except (ValueError, KeyError, TypeError):
-        return Settings()
+        edits = json.loads((run / "edited.json").read_text(encoding="utf-8"))["source"]["edited"]
+    except (OSError, ValueError, KeyError, TypeError):
+        edits = {}
     keep = {"clearance_m": "clearance", "step_length_scale": "step_length_scale"}
     keep["rate_scale"] = "rate_scale"
-    values = {ours: edits[theirs] for theirs, ours in keep.items() if edits.get(theirs) is not None}
-    if edits.get("plant_feet") and edits.get("step_length_scale", 1.0) == 1.0:
-        values["plant_feet"] = True
+    if isinstance(edits, dict):
+        values = {ours: edits[key] for key, ours in keep.items() if edits.get(key) is not None}
+        if edits.get("plant_feet") and edits.get("step_length_scale", 1.0) == 1.0:
+            values["plant_feet"] = True
+    try:
+        bounded = json.loads((run / "run_report.json").read_text(encoding="utf-8"))["models"]
+        bounded = bounded["edit"]
+    except (OSError, ValueError, KeyError, TypeError):
+        bounded = None
+    if isinstance(bounded, dict) and bounded.get("bounds_from") == "model":
+        model = run / str(bounded.get("model", "model.json"))
+        if model.is_file():
+            values["model"] = str(model)
     return Settings(**{k: v for k, v in values.items() if k in EDIT_KEYS})
 
 

@@ -34,6 +34,11 @@ def _flag(text: str) -> bool:
     raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
 
 
+def _text(value) -> str:
+    """A setting as the command line spells it."""
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def _number(text: str) -> float:
     try:
         return float(text)
@@ -52,6 +57,8 @@ EDIT_KEYS = {
     "height_m": ("--height-m", _optional(positive_number)),
     "plant_feet": ("--plant-feet", _flag),
     "strict": ("--strict", _flag),
+    "model": ("--model", _optional(str)),
+    "model_fraction": ("--model-fraction", _optional(positive_number)),
 }
 
 #: What is shown: ``key -> argument type``.
@@ -70,7 +77,9 @@ class Settings:
     """The edit asked for, in ``rotosynth edit``'s terms (None / 1.0: as captured).
 
     ``clearance`` m, ``du_max`` rad/s², ``du_rate_max`` rad/s³, ``height_m`` m (a
-    retarget); the scales are factors.
+    retarget); the scales are factors; ``model``: a ``model.json`` whose identified
+    controls bound ``Δu`` (``model_fraction`` of their range; a run folder's own model
+    when its edit was so bounded).
     """
 
     clearance: float | None = None
@@ -81,6 +90,8 @@ class Settings:
     height_m: float | None = None
     plant_feet: bool = False
     strict: bool = False
+    model: str | None = None
+    model_fraction: float | None = None
 
     def namespace(self) -> argparse.Namespace:
         """As ``rotosynth edit``'s parsed arguments (no ``--segment-lengths``)."""
@@ -94,7 +105,7 @@ class Settings:
             if isinstance(value, bool):
                 out += [flag] if value else []
             elif value is not None and value != f.default:
-                out += [flag, f"{value:g}"]
+                out += [flag, _text(value)]
         return out
 
     def assignments(self) -> list[str]:
@@ -103,7 +114,7 @@ class Settings:
         for f in fields(self):
             value = getattr(self, f.name)
             if value != f.default:
-                text = str(value).lower() if isinstance(value, bool) else f"{value:g}"
+                text = str(value).lower() if isinstance(value, bool) else _text(value)
                 out.append(f"{f.name}={text}")
         return out
 

@@ -219,3 +219,23 @@ def test_no_display_says_so_in_one_line(monkeypatch, capsys):
     code, err = _cli_stderr(capsys, ["studio", str(SAMPLES / "walk_scuff_motion.csv")])
     assert code == 2 and len(err.splitlines()) == 1
     assert err.startswith("rotosynth studio: no display") and "--screenshot" in err
+
+
+def test_a_run_folder_bounded_by_its_model_is_re_solved_with_it(run_dir, tmp_path):
+    """A run whose edit its identified model bounded (``run_report.json``'s
+    ``models.edit``): the studio re-solves with that model (``--model``), as the run
+    did, and its edit options say so; without that record, with the capture's bounds."""
+    import shutil
+
+    from studio.source import open_source
+
+    run = tmp_path / "run"
+    shutil.copytree(run_dir, run)
+    assert open_source(run).settings.model is None
+    (run / "model.json").write_text("{}", encoding="utf-8")
+    report = json.loads((run / "run_report.json").read_text(encoding="utf-8"))
+    report["models"] = {"edit": {"model": "model.json", "bounds_from": "model"}}
+    (run / "run_report.json").write_text(json.dumps(report), encoding="utf-8")
+    source = open_source(run)
+    assert source.settings.model == str(run / "model.json")
+    assert "--model" in source.settings.edit_arguments()
