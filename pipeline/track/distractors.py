@@ -53,6 +53,13 @@ def at_places(blobs: np.ndarray, places: np.ndarray) -> np.ndarray:
     return near.reshape(blobs.shape[:2])
 
 
+def hue_apart(a, b) -> np.ndarray:
+    """How far apart hues ``a`` and ``b`` are around the colour circle, OpenCV units
+    (0..90; hue runs 0..180)."""
+    turn = np.radians(2.0 * (np.asarray(a) - np.asarray(b)))
+    return np.degrees(np.abs(np.angle(np.exp(1j * turn)))) / 2.0
+
+
 def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
     """``(n, K)`` bool: blobs whose hue (column 4) is far from the clip's own rendering
     of every marker of the group: per marker, the median over its labelled discs
@@ -60,11 +67,6 @@ def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
     shoe), with a tolerance from their spread."""
     if blobs.shape[-1] < 5 or not np.isfinite(labelled[..., 4]).any():
         return np.zeros(blobs.shape[:2], bool)
-
-    def offset(h, centre):
-        a = np.radians(2.0 * h)
-        return np.degrees(np.abs(np.angle(np.exp(1j * (a - centre))))) / 2.0
-
     near_any = np.zeros(blobs.shape[:2], bool)
     for m in range(labelled.shape[1]):
         hue = labelled[:, m, 4]
@@ -72,7 +74,7 @@ def off_colour(blobs: np.ndarray, labelled: np.ndarray) -> np.ndarray:
         if not len(hue):
             continue
         ref = np.radians(2.0 * hue)
-        centre = np.arctan2(np.median(np.sin(ref)), np.median(np.cos(ref)))
-        mad = 1.4826 * np.median(offset(hue, centre))
-        near_any |= offset(blobs[..., 4], centre) <= max(HUE_SPREAD_MIN, 4.0 * mad)
+        centre = np.degrees(np.arctan2(np.median(np.sin(ref)), np.median(np.cos(ref)))) / 2.0
+        mad = 1.4826 * np.median(hue_apart(hue, centre))
+        near_any |= hue_apart(blobs[..., 4], centre) <= max(HUE_SPREAD_MIN, 4.0 * mad)
     return np.isfinite(blobs[..., 4]) & ~near_any

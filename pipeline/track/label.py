@@ -19,7 +19,7 @@ from ..errors import BadInput
 from ..skeleton import LENGTH_FRACTIONS
 from .chain import label_group
 from .copies import copy_count, merge_copies
-from .distractors import HUE_SPREAD_MIN, at_places, off_colour, still_blobs
+from .distractors import HUE_SPREAD_MIN, at_places, hue_apart, off_colour, still_blobs
 from .structure import (
     MAX_BLOBS,
     StructureModel,
@@ -94,9 +94,8 @@ def _trunk_length_px(blobs: np.ndarray) -> float | None:
     du, dv = a[..., 0] - b[..., 0], b[..., 1] - a[..., 1]  # a above b: dv > 0
     upright = (dv > 0) & (np.abs(du) < 0.6 * dv)
     if blobs.shape[-1] >= 5:
-        h = np.radians(2.0 * blobs[..., 4])
-        apart = np.degrees(np.abs(np.angle(np.exp(1j * (h[:, :, None] - h[:, None, :]))))) / 2
-        upright &= ~(apart > HUE_SPREAD_MIN)
+        hue = blobs[..., 4]
+        upright &= ~(hue_apart(hue[:, :, None], hue[:, None, :]) > HUE_SPREAD_MIN)
     d = np.hypot(du, dv)[upright]
     d = d[np.isfinite(d) & (d > 4)]
     if len(d) < 3:

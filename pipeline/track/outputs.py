@@ -71,9 +71,11 @@ def track_report(
     parallax: bool,
     long_gaps: dict,
     timings: dict,
+    notes: tuple[str, ...] = (),
 ) -> dict:
     """``track_report.json``: per marker how it was found, the scale, direction, floor,
-    skeleton, far leg, events, knee peaks and what the labelling is sure of."""
+    skeleton, far leg, events, knee peaks and what the labelling is sure of (``notes``:
+    more for the quality's warning, such as the file's own faults)."""
     status, time_s = table.status, table.time_s
     clinical = clinical_angles_deg(motion)
     lengths = motion.skeleton.segment_lengths_m
@@ -103,7 +105,7 @@ def track_report(
         },
         "events_s": {k: list(v) for k, v in motion.events.items()},
         "knee_flexion_peak_deg": {s: float(clinical[f"knee_flexion_{s}"].max()) for s in "lr"},
-        "quality": _quality(labels, status),
+        "quality": _quality(labels, status, notes),
         "timings_s": timings,
     }
 
@@ -112,7 +114,7 @@ AMBIGUOUS_WARN_FRACTION = 0.05
 LOW_MEASURED_FRACTION = 0.8
 
 
-def _quality(labels, status: np.ndarray) -> dict:
+def _quality(labels, status: np.ndarray, notes: tuple[str, ...] = ()) -> dict:
     """What the labelling is sure of: ambiguous frames per marker, the measured
     fraction of each marker over the frames it was found in at all, the structure's
     fitted lengths and residual tolerances (px), and the distractors set aside."""
@@ -129,6 +131,7 @@ def _quality(labels, status: np.ndarray) -> dict:
             "measured in under 80 % of frames: "
             + ", ".join(f"{m} ({100 * frac[m]:.0f} %)" for m in low)
         )
+    warning += notes
     return {
         "warning": "; ".join(warning),
         "ambiguous_frames": {m: int(amb[:, i].sum()) for i, m in enumerate(MARKERS)},

@@ -31,6 +31,16 @@ def _foot_shape(h: np.ndarray, t: np.ndarray, a: np.ndarray) -> np.ndarray | Non
     return np.array([[0.0, 0.0], [float(np.median(length[ok])), 0.0], [ax, ay]])
 
 
+def _feet(uv: np.ndarray):
+    """Per foot with a shape in the clip: its ``[heel, toe, ankle]`` columns of ``uv``
+    and its median triangle (:func:`_foot_shape`)."""
+    for side in SIDES:
+        cols = [_I[f"{p}_{side}"] for p in ("heel", "toe", "ankle")]
+        shape = _foot_shape(*(uv[:, c] for c in cols))
+        if shape is not None:
+            yield cols, shape
+
+
 def _place(shape: np.ndarray, seen: list[int], pts: list[np.ndarray], angle: float | None):
     """The foot's three points from the seen ones (two: rotation from them; one: the
     given image angle of heel -> toe)."""
@@ -60,11 +70,7 @@ def drop_off_shape(uv: np.ndarray) -> np.ndarray:
     leads along the motion). ``uv``: ``(n_frames, n_markers, 2)`` px, NaN unseen.
     """
     out = uv.copy()
-    for side in SIDES:
-        cols = [_I[f"{p}_{side}"] for p in ("heel", "toe", "ankle")]
-        shape = _foot_shape(*(uv[:, c] for c in cols))
-        if shape is None:
-            continue
+    for cols, shape in _feet(uv):
         pts = uv[:, cols]
         full = np.isfinite(pts[..., 0]).all(axis=1)
         if full.sum() < 5:
@@ -103,11 +109,7 @@ def fill_from_skeleton(
     """
     out = uv.copy()
     seen0 = np.isfinite(uv[..., 0])
-    for side in SIDES:
-        cols = [_I[f"{p}_{side}"] for p in ("heel", "toe", "ankle")]
-        shape = _foot_shape(*(uv[:, c] for c in cols))
-        if shape is None:
-            continue
+    for cols, shape in _feet(uv):
         seen = seen0[:, cols]
         # the heel -> toe image angle where the foot is fixed by two or more markers
         angle = np.full(len(uv), np.nan)

@@ -102,7 +102,7 @@ def label_video(
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
     _refuse_rarely_found(video, {m: seen[:, i].mean() for i, m in enumerate(MARKERS)})
     return (
-        np.asarray(times),
+        times,
         uv,
         {
             "detect_s": t_detect,
@@ -209,7 +209,7 @@ def track(
         xy_m=np.where(status[..., None] == MISSING, np.nan, xy),
         status=status,
     )
-    labels = info["labels"]
+    labels, rebuilt = info["labels"], info["times_rebuilt_fps"]
     confidence = np.where(
         status == MEASURED, 1.0 - np.exp(-np.nan_to_num(labels.margin, posinf=1e9) / 4.0), 0.0
     )
@@ -228,11 +228,10 @@ def track(
             "label": info["label_s"],
             "total": time.perf_counter() - t_start,
         },
+        notes=(f"frame times not increasing in the file: timed at {rebuilt:g} fps",)
+        if rebuilt
+        else (),
     )
-    if info["times_rebuilt_fps"]:
-        note = f"frame times not increasing in the file: timed at {info['times_rebuilt_fps']:g} fps"
-        quality = report["quality"]
-        quality["warning"] = "; ".join(w for w in (quality["warning"], note) if w)
     return TrackResult(markers=table, motion=motion, confidence=confidence, report=report)
 
 
@@ -259,9 +258,9 @@ def _cleaned_tracks(video, uv_raw: np.ndarray, time_s: np.ndarray, config: Track
     # a disc much smaller than usual is partly hidden: its centroid is biased, so it
     # is dropped and filled from its neighbours like any short gap
     area = uv_raw[..., 2]
-    seen = np.isfinite(area)
+    found = np.isfinite(area).any(axis=0)  # (a marker never found has no usual area)
     typical = np.full(area.shape[1], np.nan)
-    typical[seen.any(axis=0)] = np.nanmedian(area[:, seen.any(axis=0)], axis=0)
+    typical[found] = np.nanmedian(area[:, found], axis=0)
     partial = area < config.min_visible_fraction * typical[None]
     uv_raw = np.where(partial[..., None], np.nan, uv_raw[..., :2])
     uv = np.stack([drop_jumps(uv_raw[:, i], time_s) for i in range(len(MARKERS))], axis=1)
