@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import BadInput
 from .common import (
+    at_the_edge,
     parallax_of,
     print_run,
     progress_bar,
@@ -66,21 +67,19 @@ def cmd_film(args) -> int:
         # another camera, look and subject drawn from the seed (overrides the options)
         options, look, motion = random_film(args.vary, motion)
         return _film(motion, args, options, look)
-    try:
-        options = FilmOptions(
-            width=w,
-            height=h,
-            fps=args.fps,
-            direction=args.direction,
-            walk=args.walk,
-            noise_dn=args.noise,
-            blur_subframes=args.blur,
-            seed=args.seed,
-            marker_diameter_frac=args.marker_size,
-            lens_k1=args.lens_k1,
-        )
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    options = at_the_edge(
+        FilmOptions,
+        width=w,
+        height=h,
+        fps=args.fps,
+        direction=args.direction,
+        walk=args.walk,
+        noise_dn=args.noise,
+        blur_subframes=args.blur,
+        seed=args.seed,
+        marker_diameter_frac=args.marker_size,
+        lens_k1=args.lens_k1,
+    )
     return _film(motion, args, options, None)
 
 

@@ -122,24 +122,22 @@ def edit_options_of(args, *, skeleton=None):
     """The :class:`synth.editing.EditOptions` of the edit arguments."""
     from synth.editing import EditOptions
 
-    try:
-        return EditOptions(
-            clearance_m=args.clearance,
-            step_length_scale=args.step_length_scale,
-            rate_scale=args.rate_scale,
-            skeleton=skeleton,
-            du_max_radps2=args.du_max,
-            du_rate_max_radps3=args.du_rate_max,
-            **(
-                {"model_fraction": args.model_fraction}
-                if getattr(args, "model_fraction", None) is not None
-                else {}
-            ),
-            plant_feet=args.plant_feet,
-            strict=args.strict,
-        )
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+    return at_the_edge(
+        EditOptions,
+        clearance_m=args.clearance,
+        step_length_scale=args.step_length_scale,
+        rate_scale=args.rate_scale,
+        skeleton=skeleton,
+        du_max_radps2=args.du_max,
+        du_rate_max_radps3=args.du_rate_max,
+        **(
+            {"model_fraction": args.model_fraction}
+            if getattr(args, "model_fraction", None) is not None
+            else {}
+        ),
+        plant_feet=args.plant_feet,
+        strict=args.strict,
+    )
 
 
 def run_options_of(args, *, overwrite: bool):
