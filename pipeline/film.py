@@ -59,6 +59,11 @@ class FilmOptions:
     seed: int = 0
     lens_k1: float = 0.0  # radial distortion (OpenCV k1; focal length = image width)
     roll_deg: float = 0.0  # the camera turned about its axis (the floor tilts in the image)
+    # the camera nearer than the framing of the whole walk (1: all of it in view; more:
+    # the subject walks into the picture and out of it), and raised (+) or lowered (-)
+    # by this fraction of the picture's height (the figure lower or higher in it)
+    zoom: float = 1.0
+    camera_raise_frac: float = 0.0
     # discs stuck off their points: (marker, along_m, across_m) in its segment's frame
     marker_offsets_m: tuple = ()
 
@@ -77,6 +82,8 @@ class FilmOptions:
             raise ValueError(f"lens_k1 must lie in [-0.3, 0.3], got {self.lens_k1}")
         if not abs(self.roll_deg) <= 20:
             raise ValueError(f"roll_deg must lie in [-20, 20], got {self.roll_deg}")
+        if not 1.0 <= self.zoom <= 4.0 or not abs(self.camera_raise_frac) <= 0.3:
+            raise ValueError("zoom must lie in [1, 4] and camera_raise_frac in [-0.3, 0.3]")
         for name, *off in self.marker_offsets_m:
             if name not in MARKERS or not all(abs(float(x)) <= MAX_OFFSET_M for x in off):
                 raise ValueError(
@@ -283,6 +290,7 @@ def film_motion(
     view = framing_views(
         framed, width=options.width, height=options.height, follow=False, margin=0.06
     )[0]
+    view = _nearer(view, options, figure_top_m=float(np.nanmax(framed["head_top"][:, 1])))
     treads = treads_of(motion)
     if mirrored:
         treads = [(-x1, -x0, h) for x0, x1, h in treads]
@@ -358,8 +366,14 @@ def film_motion(
                         mid = discs
                 sub_uv = view.to_px(np.stack([sub_discs[m] for m in MARKERS], 1))
                 uv[i] = camera_px(sub_uv, options).mean(0)
+                inside = (
+                    (uv[i, :, 0] >= 0)
+                    & (uv[i, :, 0] <= options.width - 1)
+                    & (uv[i, :, 1] >= 0)
+                    & (uv[i, :, 1] <= options.height - 1)
+                )
                 for k, m in enumerate(MARKERS):
-                    visible[i, k] = disc_visibility(
+                    visible[i, k] = inside[k] * disc_visibility(
                         mid[m], marker_r, marker_layer(m, near_side), mid_rows
                     )
                 if maps is not None:
@@ -372,6 +386,24 @@ def film_motion(
     finally:
         renderer.release()
     return _write_truth(video_path, motion, times, hip, ang, uv, visible, view, options)
+
+
+def _nearer(view: View, options: FilmOptions, *, figure_top_m: float) -> View:
+    """``view`` zoomed by ``options.zoom`` about the walk's middle (the figure's height
+    still within the picture, the floor at the same depth below it) and raised."""
+    if options.zoom == 1.0 and options.camera_raise_frac == 0.0:
+        return view
+    zoom = min(options.zoom, 0.94 * view.height / max(figure_top_m * view.px_per_m, 1e-9))
+    zoom = max(zoom, 1.0)
+    scale = view.px_per_m * zoom
+    # the floor stays where it was in the picture, then the camera is raised
+    floor_v = view.to_px(np.array([view.centre_xy_m[0], 0.0]))[1]
+    below_px = floor_v - (view.height / 2 - 0.5)
+    centre_y = below_px / scale + options.camera_raise_frac * view.height / scale
+    # the head and the floor kept in the picture
+    centre_y = max(centre_y, figure_top_m - 0.47 * view.height / scale)
+    centre_y = min(centre_y, 0.45 * view.height / scale)
+    return replace(view, centre_xy_m=(view.centre_xy_m[0], float(centre_y)), px_per_m=scale)
 
 
 def _write_truth(

@@ -2,8 +2,9 @@
 
 :func:`random_film` draws, from one seed, a film's settings (:class:`FilmOptions`:
 size, frame rate, shutter and its sub-frame copies, noise, compression, disc size,
-direction, treadmill or overground, lens distortion, camera roll, each disc's offset
-from its point) and its :class:`FilmLook` (each marker colour's
+direction, treadmill or overground, lens distortion, camera roll, distance (the
+subject walking into the picture and out of it) and height, each disc's offset from
+its point) and its :class:`FilmLook` (each marker colour's
 rendering: hue offset, saturation, white balance; vignetting; clothing colours;
 background objects in the marker colours), and the subject (body proportions, the
 ankle's height above the sole, walking speed). Our own camera otherwise renders discs
@@ -28,6 +29,8 @@ ROLL_MAX_DEG = 4.0  # the camera set up not quite level
 ALONG_MAX_M = 0.02  # a disc stuck off its joint along its segment ...
 ACROSS_MAX_M = 0.015  # ... and across it
 ANKLE_HEIGHT_SPREAD = 0.25  # the ankle's height above the sole, +- this fraction
+ZOOM_MAX = 1.8  # the camera nearer than the whole walk's framing: the subject walks in, out
+RAISE_MAX_FRAC = 0.15  # the camera higher or lower: the figure lower or higher in the picture
 
 
 @dataclass(frozen=True)
@@ -187,6 +190,12 @@ def random_film(seed: int, motion: Motion):
     # the hip rises or sinks with the ankle, so the feet keep to the floor
     lift = np.array([0.0, skeleton.leg_length_m - subject.skeleton.leg_length_m])
     subject = subject.with_(skeleton=skeleton, hip_xy_m=subject.hip_xy_m + lift)
+    # last, the camera's distance and height
+    options = replace(
+        options,
+        zoom=float(rng.uniform(1.0, ZOOM_MAX)),
+        camera_raise_frac=float(rng.uniform(-RAISE_MAX_FRAC, RAISE_MAX_FRAC)),
+    )
     return options, look, subject
 
 

@@ -57,16 +57,27 @@ def motion_sidecar(motion: Motion) -> dict:
     return doc
 
 
-def write_motion(path: str | os.PathLike, motion: Motion) -> None:
-    """Write ``path`` (CSV) and its sidecar JSON together, atomically."""
+def write_motion(path: str | os.PathLike, motion: Motion, *, blank_times_s=()) -> None:
+    """Write ``path`` (CSV) and its sidecar JSON together, atomically.
+
+    ``blank_times_s``: times before the motion's first frame or after its last, written
+    as rows of time alone (a video's frames without the whole body in view)."""
+    blank = np.asarray(blank_times_s, dtype=float).reshape(-1)
+    if blank.size and np.any((blank >= motion.time_s[0]) & (blank <= motion.time_s[-1])):
+        raise ValueError("blank rows only before or after the motion's frames")
+    before, after = blank[blank < motion.time_s[0]], blank[blank > motion.time_s[-1]]
+
+    def padded(values, fill):
+        return np.concatenate([np.full(before.size, fill), values, np.full(after.size, fill)])
+
     columns = [
-        motion.time_s,
-        motion.hip_xy_m[:, 0],
-        motion.hip_xy_m[:, 1],
-        *motion.angles_rad.T,
-        motion.contact[:, 0].astype(float),
-        motion.contact[:, 1].astype(float),
-        motion.phase,
+        np.concatenate([np.sort(before), motion.time_s, np.sort(after)]),
+        padded(motion.hip_xy_m[:, 0], np.nan),
+        padded(motion.hip_xy_m[:, 1], np.nan),
+        *(padded(a, np.nan) for a in motion.angles_rad.T),
+        padded(motion.contact[:, 0].astype(float), np.nan),
+        padded(motion.contact[:, 1].astype(float), np.nan),
+        padded(motion.phase.astype(object), ""),
     ]
     fmt = [".9f", ".6f", ".6f", *[".9f"] * len(SEGMENTS), ".0f", ".0f", ""]
     text = format_rows(list(MOTION_COLUMNS), columns, fmt)
@@ -105,6 +116,21 @@ def read_sidecar(path: str | os.PathLike) -> dict:
     return doc
 
 
+def _without_blank_ends(table: dict, values: list[str]) -> tuple[dict, int]:
+    """The table less its leading and trailing rows of time alone (a tracked video's
+    frames before the whole body is in view, and after); rows inside stay as read.
+    Also returns how many rows were dropped at the start."""
+    n = len(table["time_s"])
+    blank = np.ones(n, dtype=bool)
+    for name in values:
+        blank &= np.isnan(table[name])
+    kept = np.flatnonzero(~blank)
+    if kept.size == 0 or (kept[0] == 0 and kept[-1] == n - 1):
+        return table, 0
+    a, b = int(kept[0]), int(kept[-1]) + 1
+    return {k: v[a:b] for k, v in table.items()}, a
+
+
 #: the largest magnitude a motion's column may hold, by unit: a week of seconds, a
 #: hundred kilometres, ten thousand radians (1600 turns, unwrapped)
 _MAGNITUDE_LIMITS = {"s": 7 * 86400.0, "m": 1e5, "rad": 1e4}
@@ -122,15 +148,16 @@ def read_motion(path: str | os.PathLike) -> Motion:
     except (KeyError, TypeError, ValueError) as exc:
         raise BadInput(f"{json_path}: bad segment_lengths_m / ankle_in_foot_m ({exc})") from None
     numeric = ["time_s", "hip_x_m", "hip_y_m", *(f"{s}_rad" for s in SEGMENTS)]
+    table, first = _without_blank_ends(table, numeric[1:])
     for name in numeric:
         bad = np.flatnonzero(~np.isfinite(table[name]))
         if bad.size:
-            raise BadInput(f"{path}:{bad[0] + 2}: column {name} is empty, NaN or infinite")
+            raise BadInput(f"{path}:{bad[0] + first + 2}: column {name} is empty, NaN or infinite")
         limit = _MAGNITUDE_LIMITS[name.rsplit("_", 1)[-1]]
         bad = np.flatnonzero(np.abs(table[name]) > limit)
         if bad.size:
             raise BadInput(
-                f"{path}:{bad[0] + 2}: column {name} holds {table[name][bad[0]]:g}, beyond "
+                f"{path}:{bad[0] + first + 2}: column {name} holds {table[name][bad[0]]:g}, beyond "
                 f"any motion (at most {limit:g} in magnitude)"
             )
     contact = np.stack([table["contact_l"], table["contact_r"]], axis=-1)

@@ -15,7 +15,7 @@ from pipeline.motion import (
 )
 from pipeline.skeleton import ANTHROPOMETRY, MARKERS, SEGMENTS, Skeleton, segment_masses_kg
 
-from .conftest import standing_motion
+from .conftest import SAMPLES, standing_motion
 
 
 @settings(max_examples=60, deadline=None)
@@ -125,3 +125,29 @@ def test_toe_contact_ends_the_frame_it_starts_to_slide():
     contact, _ = gait_phases(points, t, rule=ContactRule())
     assert contact[still, 0] == 1 and contact[still + 1, 0] == 0
     assert contact[:, 1].all()
+
+
+def test_motion_file_rows_of_time_alone_at_its_ends(tmp_path):
+    """A tracked video's frames without the whole body in view are rows of time alone
+    before and after the motion; the reader takes the rows between, and a blank row
+    inside a motion is bad input naming its line."""
+    from pipeline.errors import BadInput
+    from pipeline.motion_io import read_motion, write_motion
+
+    m = read_motion(SAMPLES / "walk_clean_motion.csv").frames(10, 40)
+    dt = 1.0 / m.fps
+    before = m.time_s[0] - dt * np.arange(3, 0, -1)
+    after = m.time_s[-1] + dt * np.arange(1, 3)
+    write_motion(tmp_path / "m.csv", m, blank_times_s=np.r_[after, before])
+    lines = (tmp_path / "m.csv").read_text().splitlines()
+    assert len(lines) == 1 + 3 + m.n_frames + 2
+    assert lines[1].split(",")[1:] == [""] * 12 and lines[-1].split(",")[1:] == [""] * 12
+    back = read_motion(tmp_path / "m.csv")
+    np.testing.assert_allclose(back.time_s, m.time_s, atol=1e-9)
+    np.testing.assert_allclose(back.angles_rad, m.angles_rad, atol=1e-8)
+    with pytest.raises(ValueError):
+        write_motion(tmp_path / "x.csv", m, blank_times_s=[m.time_s[5]])
+    lines[10] = lines[10].split(",")[0] + "," * 12
+    (tmp_path / "m.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(BadInput, match=r"m\.csv:11: column hip_x_m is empty"):
+        read_motion(tmp_path / "m.csv")

@@ -166,3 +166,26 @@ def test_frame_times_that_do_not_increase_are_rebuilt_from_the_rate():
     assert rebuilt and np.allclose(times, np.arange(6) / 25.0)
     times, rebuilt = _increasing_times(broken, None)
     assert rebuilt and np.allclose(times, np.arange(6) / 30.0)
+
+
+def test_a_disc_on_a_body_that_barely_moves_is_no_fixed_object():
+    """A treadmill walker's hip filmed small bobs 1.7 px up and down and never across:
+    within ``STILL_PX`` of itself at most offsets, but not at nearly all, as a poster
+    is (hidden for a moment and passed by a disc, still every time it is seen)."""
+    from pipeline.track.distractors import fixed_places
+
+    fps, n = 60.0, 300
+    t = np.arange(n) / fps
+    rng = np.random.default_rng(3)
+    blobs = np.full((n, 3, 2), np.nan)
+    blobs[:, 0] = np.stack([np.full(n, 240.0), 137.7 + 0.85 * np.sin(2 * np.pi * 1.8 * t)], 1)
+    blobs[:, 1] = (60.0, 40.0) + rng.normal(0.0, 0.1, (n, 2))  # the poster
+    blobs[100:120, 1] = np.nan  # hidden by the walker
+    blobs[:, 2] = np.stack([300.0 - 2.0 * np.arange(n), np.full(n, 45.0)], 1)  # passing
+    still = still_blobs(blobs, fps=fps)
+    moving = np.isfinite(blobs[..., 0]).sum(axis=1) >= 1
+    dropped = at_places(blobs, fixed_places(blobs, still & moving[:, None]))
+    assert not dropped[:, 0].any()  # the hip is kept in every frame
+    seen = np.isfinite(blobs[:, 1, 0])
+    assert dropped[seen, 1].all()  # the poster set aside wherever it is seen
+    assert not dropped[:, 2].any()

@@ -1,7 +1,7 @@
 """Blobs that are no marker disc: fixed objects and blobs off the clip's own colours.
 
 A blob at the same place (within :data:`STILL_PX`) before and after, over longer than
-a stance, is a fixed object (a poster, a plant); a blob whose hue is far from every
+a stance, whenever anything is there, is a fixed object (a poster, a plant); a blob whose hue is far from every
 marker's own rendering of the group's colour in the clip is a shirt stripe or a skin
 tone, not a disc.
 """
@@ -13,32 +13,67 @@ from scipy.spatial import cKDTree
 
 STILL_PX = 1.0  # a blob that stays within this ...
 STILL_OFFSETS_S = (0.4, 0.8)  # ... this long before and after is a fixed object
+STILL_STEP_S = 1.0 / 30.0  # the offsets looked at, one frame in this
+STILL_SHARE = 0.9  # of the offsets where anything is near, at least this share within
+REACH_PX = 4.0  # how far a blob counts as the same thing moved (or its radius if more)
+FIXED_SHARE = 0.5  # a fixed object's place: most blobs there are still
 HUE_SPREAD_MIN = 8.0  # hue units (OpenCV) a disc may stray from its group's usual hue
 
 
 def still_blobs(blobs: np.ndarray, *, fps: float) -> np.ndarray:
-    """``(n, K)`` bool: blobs with a blob at the same place (within ``STILL_PX``) at
-    every available offset of ``STILL_OFFSETS_S``, one before and one after at least
-    (still over 0.8 s or more: longer than a stance)."""
-    n = len(blobs)
-    hits = np.zeros(blobs.shape[:2], np.int64)
-    tried = np.zeros(n, np.int64)
-    sides = np.zeros((n, 2), bool)
-    for off_s in STILL_OFFSETS_S:
-        off = max(1, round(off_s * fps))
-        for j, o in enumerate((-off, off)):
-            t = np.arange(n)
-            ok = (t + o >= 0) & (t + o < n)
+    """``(n, K)`` bool: blobs that stay put over ``STILL_OFFSETS_S[-1]`` before and
+    after (longer than a stance).
+
+    At every offset up to that span (one frame in :data:`STILL_STEP_S`) the nearest
+    blob within a disc's reach (:data:`REACH_PX`, or the blob's own radius) is looked
+    for: a fixed object is there, within ``STILL_PX``, at :data:`STILL_SHARE` of the
+    offsets where anything is (it may be hidden, or passed, for a moment), and on both
+    sides over ``STILL_OFFSETS_S[0]`` at least. A disc on a body that barely moves (a
+    treadmill walker's hip, filmed small) strays past ``STILL_PX`` at the others.
+    """
+    n, k = blobs.shape[:2]
+    step = max(1, round(STILL_STEP_S * fps))
+    far = max(1, round(STILL_OFFSETS_S[-1] * fps))
+    near_span = max(1, round(STILL_OFFSETS_S[0] * fps))
+    radius = np.sqrt(np.nan_to_num(blobs[..., 2], nan=0.0) / np.pi) if blobs.shape[-1] > 2 else 0
+    reach = np.maximum(REACH_PX, radius)
+    present = np.zeros((n, k), np.int64)
+    put = np.zeros((n, k), np.int64)
+    reached = np.zeros((n, k, 2), np.int64)  # the farthest offset with the blob there
+    t = np.arange(n)
+    for o in range(step, far + 1, step):
+        for side, off in enumerate((-o, o)):
+            ok = (t + off >= 0) & (t + off < n)
             if not ok.any():
                 continue
-            other = blobs[np.clip(t + o, 0, n - 1)]
-            d = np.linalg.norm(blobs[:, :, None, :2] - other[:, None, :, :2], axis=-1)
-            near = np.nanmin(np.where(np.isnan(d), np.inf, d), axis=2) <= STILL_PX
-            hits += near & ok[:, None]
-            tried += ok
-            sides[:, j] |= ok
-    both = sides.all(axis=1)
-    return (hits == tried[:, None]) & both[:, None] & np.isfinite(blobs[..., 0])
+            other = blobs[np.clip(t + off, 0, n - 1), :, :2]
+            d = np.linalg.norm(blobs[:, :, None, :2] - other[:, None], axis=-1)
+            nearest = np.nanmin(np.where(np.isnan(d), np.inf, d), axis=2)
+            here = ok[:, None] & (nearest <= reach)
+            present += here
+            put += here & (nearest <= STILL_PX)
+            reached[..., side] = np.where(here & (nearest <= STILL_PX), o, reached[..., side])
+    both = (reached >= near_span).all(axis=-1)
+    share = put >= STILL_SHARE * np.maximum(present, 1)
+    return both & share & (present > 0) & np.isfinite(blobs[..., 0])
+
+
+def fixed_places(blobs: np.ndarray, still: np.ndarray) -> np.ndarray:
+    """The places ``(p, 2)`` px of the ``still`` blobs where most blobs (at least
+    :data:`FIXED_SHARE` of those within ``STILL_PX`` in all frames) are still: a fixed
+    object is still whenever it is seen; a disc on a body that barely moves is still
+    only now and then, at the turns of its small excursions."""
+    flat = blobs[..., :2].reshape(-1, 2)
+    seen = np.isfinite(flat[:, 0])
+    candidates = blobs[still, :2]
+    if not len(candidates):
+        return candidates
+    tree = cKDTree(flat[seen])
+    still_seen = still.reshape(-1)[seen]
+    keep = np.zeros(len(candidates), bool)
+    for i, near in enumerate(tree.query_ball_point(candidates, STILL_PX * (1 + 1e-9))):
+        keep[i] = still_seen[near].mean() >= FIXED_SHARE
+    return candidates[keep]
 
 
 def at_places(blobs: np.ndarray, places: np.ndarray) -> np.ndarray:

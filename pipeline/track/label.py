@@ -19,7 +19,14 @@ from ..errors import BadInput
 from ..skeleton import LENGTH_FRACTIONS
 from .chain import label_group
 from .copies import copy_count, merge_copies
-from .distractors import HUE_SPREAD_MIN, at_places, hue_apart, off_colour, still_blobs
+from .distractors import (
+    HUE_SPREAD_MIN,
+    at_places,
+    fixed_places,
+    hue_apart,
+    off_colour,
+    still_blobs,
+)
 from .structure import (
     MAX_BLOBS,
     StructureModel,
@@ -282,7 +289,7 @@ def label_clip(
         still = still_blobs(b, fps=fps)
         moving = (np.isfinite(b[..., 0]) & ~still & ~big).sum(axis=1) >= len(groups[g])
         # ... and at that place in every frame, also where the markers are not seen
-        drop = big | at_places(b, b[still & moving[:, None], :2])
+        drop = big | at_places(b, fixed_places(b, still & moving[:, None]))
         distractors[g] = int(drop.sum())
         blobs[g] = _drop(b, drop)
     # the trunk's length sets the scale of the first pass

@@ -37,12 +37,15 @@ def write_track(
         out / "track_quality.csv",
         format_rows(
             ["frame", "time_s", *(f"{m}_conf" for m in MARKERS)],
-            [np.arange(n), motion.time_s, *result.confidence.T],
+            [np.arange(n), table.time_s, *result.confidence.T],
             [".0f", ".6f", *([".3f"] * len(MARKERS))],
         ),
     )
-    write_trc(out / "markers.trc", names=MARKERS, time_s=motion.time_s, xyz_m=table.xy_m)
-    write_motion(out / "motion.csv", motion)
+    write_trc(out / "markers.trc", names=MARKERS, time_s=table.time_s, xyz_m=table.xy_m)
+    # the frames before the subject is wholly in view, and after, as rows of time alone
+    t0, t1 = motion.time_s[0], motion.time_s[-1]
+    outside = table.time_s[(table.time_s < t0 - 1e-9) | (table.time_s > t1 + 1e-9)]
+    write_motion(out / "motion.csv", motion, blank_times_s=outside)
     t_overlay = 0.0
     if overlay:
         t0 = time.perf_counter()
@@ -67,6 +70,7 @@ def track_report(
     *,
     frame: dict,
     time_span_s: tuple[float, float],
+    in_view: tuple[int, int],
     far: str,
     parallax: bool,
     long_gaps: dict,
@@ -83,6 +87,9 @@ def track_report(
         "video": str(video),
         "frames": len(time_s),
         "time_span_s": [float(t) for t in time_span_s],
+        # the frames of motion.csv with the whole body in view (the others: time alone)
+        "in_view_frames": [int(in_view[0]), int(in_view[1])],
+        "in_view_s": [float(motion.time_s[0]), float(motion.time_s[-1])],
         "fps": motion.fps,
         "markers": {
             m: {
@@ -120,7 +127,7 @@ def _quality(labels, status: np.ndarray, notes: tuple[str, ...] = ()) -> dict:
     fitted lengths and residual tolerances (px), and the distractors set aside."""
     n = len(status)
     amb = labels.ambiguous & (status == MEASURED)
-    frac = {m: float((status[:, i] == MEASURED).mean()) for i, m in enumerate(MARKERS)}
+    frac = {m: _measured_share(status[:, i]) for i, m in enumerate(MARKERS)}
     amb_frac = float(amb.any(axis=1).mean()) if n else 0.0
     low = [m for m, f in frac.items() if f < LOW_MEASURED_FRACTION]
     warning = []
@@ -144,6 +151,16 @@ def _quality(labels, status: np.ndarray, notes: tuple[str, ...] = ()) -> dict:
         "foot_handedness": labels.model.handedness,
         "distractor_blobs": labels.distractors,
     }
+
+
+def _measured_share(status: np.ndarray) -> float:
+    """The share of frames a marker was measured in, from the first frame it was
+    placed in to the last (a subject walking into the picture, or out of it, has no
+    marker to find before or after)."""
+    placed = np.flatnonzero(status != MISSING)
+    if not placed.size:
+        return 0.0
+    return float((status[placed[0] : placed[-1] + 1] == MEASURED).mean())
 
 
 def _longest_gap(status: np.ndarray, time_s: np.ndarray) -> float:

@@ -200,11 +200,14 @@ def track(
             principal_px=principal,
         )
     xy, frame = _world(uv_geo, height_m=height_m, px_per_m=px_per_m)
-    motion = _motion(video, xy, time_s, config, frame)
+    # the motion spans the frames with the whole body in view (a subject walking into
+    # the picture, or out of it, is not extrapolated); markers.csv keeps every frame
+    a, b = in_view_span(video, status, time_s)
+    motion = _motion(video, xy[a:b], time_s[a:b] - time_s[0], config, frame)
     table = MarkerTable(
         names=MARKERS,
         frame=np.arange(len(time_s)),
-        time_s=motion.time_s,
+        time_s=time_s - time_s[0],
         uv_px=np.where(status[..., None] == MISSING, np.nan, uv),
         xy_m=np.where(status[..., None] == MISSING, np.nan, xy),
         status=status,
@@ -220,6 +223,7 @@ def track(
         labels,
         frame=frame,
         time_span_s=(time_s[0], time_s[-1]),
+        in_view=(a, b),
         far=far,
         parallax=parallax is not None,
         long_gaps=long_gaps,
@@ -284,6 +288,28 @@ def _cleaned_tracks(video, uv_raw: np.ndarray, time_s: np.ndarray, config: Track
     return uv, status, long_gaps
 
 
+#: the scale of the project's sample films (px per m), at which the floor's pixel
+#: figures (:func:`.postprocess.ground_line`) were set
+SAMPLE_PX_PER_M = 144.0
+
+#: the fewest frames of a whole body in view that make a motion (a stride's tenth)
+MIN_IN_VIEW_FRAMES = 8
+
+
+def in_view_span(video, status: np.ndarray, time_s: np.ndarray) -> tuple[int, int]:
+    """The frames ``a:b`` from the first with every marker placed (seen, or filled
+    between sightings) to the last: before them the subject has not yet wholly walked
+    into the picture, after them it has left. ``BadInput`` when they are too few."""
+    placed = np.flatnonzero((status != MISSING).all(axis=1))
+    if placed.size == 0 or placed[-1] + 1 - placed[0] < MIN_IN_VIEW_FRAMES:
+        n_in = 0 if placed.size == 0 else int(placed[-1] + 1 - placed[0])
+        raise BadInput(
+            f"{video}: the whole body (all {len(MARKERS)} markers) is in view in only "
+            f"{n_in} of {len(time_s)} frames (at least {MIN_IN_VIEW_FRAMES} needed)"
+        )
+    return int(placed[0]), int(placed[-1] + 1)
+
+
 def _world(uv_geo: np.ndarray, *, height_m, px_per_m) -> tuple[np.ndarray, dict]:
     """Undistorted marker pixels ``(n, 10, 2)`` -> world points ``(n, 10, 2)`` m and the
     frame they were put in: ``px_per_m``, ``mirrored`` (walking right to left),
@@ -292,18 +318,26 @@ def _world(uv_geo: np.ndarray, *, height_m, px_per_m) -> tuple[np.ndarray, dict]
     # walking direction from the feet: toe ahead of heel
     feet = [pts_px[f"toe_{s}"][:, 0] - pts_px[f"heel_{s}"][:, 0] for s in "lr"]
     mirrored = bool(np.nanmedian(np.concatenate(feet)) < 0)
+    if px_per_m is None and height_m is None:
+        raise BadInput("give the subject's height (--height-m) or a calibration file")
+    # the figure's size, for the floor's pixel figures: a level floor serves for lengths
+    level = to_world(uv_geo, px_per_m=1.0, ground=(0.0, 0.0), mirrored=mirrored)
+    size_px_per_m = px_per_m or (
+        estimate_skeleton({m: _fill_nan(level[:, i]) for i, m in enumerate(MARKERS)}).height_m
+        / height_m
+    )
     ground = ground_line(
         np.stack([pts_px[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in "lr"]),
         np.stack([pts_px[f"{p}_{s}"][:, 0] for p in ("heel", "toe") for s in "lr"]),
         kinds=(0, 0, 1, 1),  # heels rest alike, and toes
         belt_kind=1,  # on a treadmill the toes give the floor's tilt
+        # a figure smaller than the sample films' moves fewer pixels a frame
+        scale=min(1.0, size_px_per_m / SAMPLE_PX_PER_M),
     )
     flat = to_world(uv_geo, px_per_m=1.0, ground=ground, mirrored=mirrored)
     sk_px = estimate_skeleton({m: _fill_nan(flat[:, i]) for i, m in enumerate(MARKERS)})
     # scale: given, or from the subject's height and the segments' median lengths in px
     if px_per_m is None:
-        if height_m is None:
-            raise BadInput("give the subject's height (--height-m) or a calibration file")
         px_per_m = sk_px.height_m / height_m
     frame = {
         "px_per_m": px_per_m,
@@ -333,7 +367,7 @@ def _motion(video, xy: np.ndarray, time_s: np.ndarray, config: TrackConfig, fram
         {k: v / px_per_m for k, v in sk_px.segment_lengths_m.items()},
         tuple(v / px_per_m for v in sk_px.ankle_in_foot_m),
     )
-    motion = Motion(time_s=time_s - time_s[0], hip_xy_m=hip, angles_rad=angles, skeleton=skeleton)
+    motion = Motion(time_s=time_s, hip_xy_m=hip, angles_rad=angles, skeleton=skeleton)
     # each sole point's contact from its own resting height (markers sit at different
     # heights on the shoe; the far foot rests higher in the image), and only while still
     rule = ContactRule(

@@ -21,7 +21,8 @@ def score_against_film(video: str | os.PathLike, out_dir: str | os.PathLike) -> 
     marker lies nearer another marker's truth than its own (by ``IDENTITY_MARGIN_PX``);
     ``filled``: gap-filled RMS, px; ``angle``: the worst segment's RMS, deg;
     ``length``: the worst relative segment-length error; ``event_frames``: the worst
-    heel-strike / toe-off error, frames (events over 0.1 s inside the clip).
+    heel-strike / toe-off error, frames (events over 0.1 s inside the tracked motion's
+    span, the frames with the whole body in view).
     """
     stem = str(video)[:-4]
     out = Path(out_dir)
@@ -36,13 +37,15 @@ def score_against_film(video: str | os.PathLike, out_dir: str | os.PathLike) -> 
     d_all[:, np.arange(n_m), np.arange(n_m)] = np.inf
     swapped = np.nanmin(d_all, axis=2) + IDENTITY_MARGIN_PX < own
     m, t = read_motion(out / "motion.csv"), read_motion(f"{stem}_motion.csv")
-    d = (np.degrees(m.angles_rad - t.angles_rad) + 180) % 360 - 180
+    # the tracked motion spans the frames with the whole body in view: the truth's same
+    same = np.clip(np.searchsorted(t.time_s, m.time_s - 1e-6), 0, t.n_frames - 1)
+    d = (np.degrees(m.angles_rad - t.angles_rad[same]) + 180) % 360 - 180
     lengths = max(
         abs(m.skeleton.length(s) / t.skeleton.length(s) - 1) for s in m.skeleton.segment_lengths_m
     )
     worst_event = 0.0
     for key, times in t.events.items():
-        inside = [x for x in times if 0.1 < x < m.time_s[-1] - 0.1]
+        inside = [x for x in times if m.time_s[0] + 0.1 < x < m.time_s[-1] - 0.1]
         found = np.asarray(m.events.get(key, []))
         for x in inside:
             worst_event = max(

@@ -1,0 +1,76 @@
+"""A subject that walks into the picture and out of it: the sample film seen by a
+camera 1.8 times nearer (its middle enlarged, the floor kept where it was).
+
+The motion covers the frames with the whole body in view, never extrapolated past
+them; ``motion.csv`` keeps every video frame, the others as rows of time alone; the
+quality's measured share counts the frames each marker is in the picture.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+
+import cv2
+import numpy as np
+
+from pipeline.markers_io import FILLED, MarkerTable, read_markers, write_markers
+from pipeline.motion_io import read_motion
+from pipeline.track import track_video
+from pipeline.track.truth import score_against_film
+from pipeline.video import VideoWriter, iter_frames, probe_video
+
+from .conftest import SAMPLES
+
+ZOOM = 1.8
+
+
+def _nearer_copy(stem: str, folder) -> tuple:
+    """The sample film ``stem`` enlarged ``ZOOM`` times about its middle, with its
+    truth moved alike (discs out of the picture not visible); returns the video and
+    the film's scale."""
+    film = json.loads((SAMPLES / f"{stem}_film.json").read_text())
+    w, h = film["width"], film["height"]
+    truth = read_markers(SAMPLES / f"{stem}_truth.csv")
+    floor_v = float(np.nanmax(truth.uv_px[..., 1]))  # the lowest sole point
+    x0, y0 = (w - w / ZOOM) / 2, floor_v - (floor_v) / ZOOM
+    affine = np.array([[ZOOM, 0.0, -x0 * ZOOM], [0.0, ZOOM, -y0 * ZOOM]])
+    video = folder / f"{stem}.mp4"
+    fps = probe_video(SAMPLES / f"{stem}.mp4")["fps"]
+    with VideoWriter(video, width=w, height=h, fps=fps, crf=20) as writer:
+        for _, frame in iter_frames(SAMPLES / f"{stem}.mp4"):
+            writer.write(cv2.warpAffine(frame, affine, (w, h), flags=cv2.INTER_LINEAR))
+    uv = (truth.uv_px - (x0, y0)) * ZOOM
+    inside = (uv[..., 0] >= 0) & (uv[..., 0] <= w - 1) & (uv[..., 1] >= 0) & (uv[..., 1] <= h - 1)
+    status = np.where(inside, truth.status, FILLED).astype(np.int8)
+    moved = MarkerTable(truth.names, truth.frame, truth.time_s, uv, truth.xy_m, status)
+    write_markers(folder / f"{stem}_truth.csv", moved)
+    for suffix in ("_motion.csv", "_motion.json"):
+        shutil.copy(SAMPLES / f"{stem}{suffix}", folder / f"{stem}{suffix}")
+    return video, film["px_per_m"] * ZOOM, inside
+
+
+def test_a_subject_walking_into_and_out_of_the_picture(tmp_path):
+    video, px_per_m, inside = _nearer_copy("walk_clean", tmp_path)
+    report = track_video(video, tmp_path / "out", px_per_m=px_per_m, overlay=False)
+    n = report["frames"]
+    a, b = report["in_view_frames"]
+    whole = inside.all(axis=1)
+    # the span: the first to the last frame with every disc in the picture, or up to
+    # 0.05 s (three frames) before and after them (an end gap that short is filled)
+    first, last = np.flatnonzero(whole)[[0, -1]]
+    assert first - 3 <= a <= first and last + 1 <= b <= last + 4
+    assert 0 < a and b < n
+    rows = list(csv.reader(open(tmp_path / "out" / "motion.csv")))[1:]
+    assert len(rows) == n
+    assert all(set(r[1:]) == {""} for r in rows[:a] + rows[b:])
+    motion = read_motion(tmp_path / "out" / "motion.csv")
+    assert motion.n_frames == b - a
+    s = score_against_film(video, tmp_path / "out")
+    # the aims of issue 16 on the frames in view
+    assert s["measured"] >= 0.97
+    assert s["rms"] <= 0.5 and s["p99"] <= 1.5 and s["identity_frames"] == 0
+    assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0
+    # every marker measured in nearly all the frames it is in the picture: no warning
+    assert report["quality"]["warning"] == ""
