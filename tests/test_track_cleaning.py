@@ -179,7 +179,7 @@ def test_a_disc_on_a_body_that_barely_moves_is_no_fixed_object():
     rng = np.random.default_rng(3)
     blobs = np.full((n, 3, 2), np.nan)
     blobs[:, 0] = np.stack([np.full(n, 240.0), 137.7 + 0.85 * np.sin(2 * np.pi * 1.8 * t)], 1)
-    blobs[:, 1] = (60.0, 40.0) + rng.normal(0.0, 0.1, (n, 2))  # the poster
+    blobs[:, 1] = np.array([60.0, 40.0]) + rng.normal(0.0, 0.1, (n, 2))  # the poster
     blobs[100:120, 1] = np.nan  # hidden by the walker
     blobs[:, 2] = np.stack([300.0 - 2.0 * np.arange(n), np.full(n, 45.0)], 1)  # passing
     still = still_blobs(blobs, fps=fps)
