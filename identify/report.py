@@ -12,6 +12,7 @@ import numpy as np
 
 from pipeline.atomic import atomic_paths
 
+from .extent import mark_terms
 from .identifier import PhaseModel, ReducedModelIdentifier
 
 
@@ -29,6 +30,7 @@ def _finite(x):
 def phase_entry(model: PhaseModel) -> dict:
     """One ``phases`` entry of ``model.json`` (DESIGN.md layout, plus the extras).
 
+    An identified phase marks each ``rhs`` term in ``extent`` (:mod:`identify.extent`).
     A refused phase (``identified`` false) keeps its times, its ``reason`` and the fit
     figures of the last model tried, with that model's terms as ``refused_rhs``; its
     ``rhs`` is empty, so no reader can take it for a model.
@@ -52,16 +54,17 @@ def phase_entry(model: PhaseModel) -> dict:
                 "fit": model.fit,
             }
         )
-    return _finite(
-        {
-            **head,
-            "rhs": model.rhs(),
-            "coef_std": std,
-            "inclusion": [*model.inclusion, 1.0],
-            "control": {k: v for k, v in model.control.items() if k != "gain_std"},
-            "fit": model.fit,
-        }
-    )
+    entry = {
+        **head,
+        "rhs": model.rhs(),
+        "coef_std": std,
+        "inclusion": [*model.inclusion, 1.0],
+        "control": {k: v for k, v in model.control.items() if k != "gain_std"},
+        "fit": model.fit,
+    }
+    # which terms carry to new postures (identify.extent), aligned with rhs
+    entry["extent"] = [m.as_json() for m in mark_terms(model.dof, _finite(entry))]
+    return _finite(entry)
 
 
 def refused_phases(doc: dict) -> list[tuple[str, str, str]]:

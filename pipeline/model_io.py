@@ -51,6 +51,15 @@ def check_model(doc, *, where: str = "model.json") -> None:
             rhs = p.get("rhs")
             if not isinstance(rhs, list) or not all(_is_term(t) for t in rhs):
                 raise ModelFileError(f"{at}: 'rhs' must be a list of [term, coefficient]")
+            extent = p.get("extent")
+            if extent is not None and not (
+                isinstance(extent, list)
+                and len(extent) == len(rhs)
+                and all(_is_mark(m) for m in extent)
+            ):
+                raise ModelFileError(
+                    f"{at}: 'extent' must list one {{kind, extends, why}} per rhs term"
+                )
 
 
 def _is_term(item) -> bool:
@@ -61,6 +70,21 @@ def _is_term(item) -> bool:
         and isinstance(item[1], int | float)
         and not isinstance(item[1], bool)
     )
+
+
+def _is_mark(item) -> bool:
+    return (
+        isinstance(item, dict)
+        and isinstance(item.get("kind"), str)
+        and isinstance(item.get("extends"), bool)
+        and isinstance(item.get("why"), str)
+    )
+
+
+def term_extent(entry: dict) -> list[dict] | None:
+    """The ``extent`` marks of a phase entry, aligned with its ``rhs`` (whether each term
+    carries to new postures, ``identify.extent``); None for a file written before them."""
+    return entry.get("extent")
 
 
 def pick_phase(

@@ -82,18 +82,23 @@ def test_impossible_stairs_exit_2(tmp_path, capsys):
 
 
 def test_climb_with_an_identified_model(tmp_path, capsys):
-    """--model: identified SS gravity as Winter's climbs like the default; a model whose
-    climb goes through the stairs is refused (exit 2, one line, nothing written)."""
+    """--model: the subject's terms that extend (marked by the identification, within a
+    rigid segment's bound) drive the free segments, Winter's gravity the rest; phase-local
+    fits are listed as unused, with why, and the climb stays a climb."""
+    from identify.extent import mark_terms
     from pipeline.skeleton import Skeleton
     from synth.anthropometry import gravity_terms
 
     lengths = dict(Skeleton.from_height(1.75).segment_lengths_m)
 
-    def model(name, f_terms):
+    def model(name, f_terms, std=0.0):
         doc = {"dofs": {}}
         for dof, terms in f_terms.items():
             rhs = [[t, -c] for t, c in terms] + [[f"u_{dof}", 1.0]]
-            doc["dofs"][dof] = {"phases": [{"phase": "SS", "role": "swing", "rhs": rhs}]}
+            entry = {"phase": "SS", "role": "swing", "rhs": rhs}
+            entry |= {"coef_std": [std * abs(c) for _, c in rhs], "inclusion": [1.0] * len(rhs)}
+            entry["extent"] = [m.as_json() for m in mark_terms(dof, entry)]
+            doc["dofs"][dof] = {"phases": [entry]}
         path = tmp_path / f"{name}.json"
         path.write_text(json.dumps(doc))
         return path
@@ -107,31 +112,59 @@ def test_climb_with_an_identified_model(tmp_path, capsys):
         "shank_l": [
             ("cos(shank_l)", -78.17),
             ("shank_l_dot", -19.73),
-            ("shank_l_dot*abs(shank_l_dot)", 10.86),
             ("sin(shank_l - thigh_l)*thigh_l_dot**2", 9.35),
             ("sin(shank_l - foot_l)*foot_l_dot**2", -22.8),
         ],
-        "foot_l": [],
         "thigh_r": [("cos(thigh_r)", 11.2)],
-        "shank_r": [("cos(shank_r)", 127.89)],
-        "foot_r": [
-            ("cos(foot_r)", -377.14),
-            ("sin(foot_r)", 224.21),
-            ("foot_r_dot", 58.34),
-            ("foot_r_dot*abs(foot_r_dot)", -5.52),
-        ],
+        "foot_r": [("cos(foot_r)", -377.14), ("sin(foot_r)", 224.21), ("foot_r_dot", 58.34)],
     }
-
     args = ["--rise", "0.17", "--going", "0.28", "--steps", "4", "--height-m", "1.75"]
-    out = tmp_path / "ok" / "climb.csv"
-    assert main(["stairs", *args, "--model", str(model("winter", winter)), "-o", str(out)]) == 0
-    report = json.loads((tmp_path / "ok" / "climb_report.json").read_text())
-    assert report["max_penetration_m"] <= 0.002 and report["min_nosing_clearance_m"] >= 0.02
-    bad = tmp_path / "bad" / "climb.csv"
-    assert main(["stairs", *args, "--model", str(model("wrong", wrong)), "-o", str(bad)]) == 2
-    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
-    assert len(err) == 1 and err[0].startswith("rotosynth stairs:")
-    assert not (tmp_path / "bad").exists()
+    reports = {}
+    for name, terms in (("winter", winter), ("wrong", wrong)):
+        out = tmp_path / name / "climb.csv"
+        assert main(["stairs", *args, "--model", str(model(name, terms)), "-o", str(out)]) == 0
+        reports[name] = json.loads((tmp_path / name / "climb_report.json").read_text())
+        _check_climb(reports[name], StairSpec(rise_m=0.17, going_m=0.28, steps=4))
+    # Winter's own gravity, marked physical: every free segment's term from the subject
+    used = {t["dof"]: t for t in reports["winter"]["model_terms"]["subject"]}
+    assert set(used) == set(winter)
+    assert used["thigh_l"]["coef"] == pytest.approx(winter["thigh_l"][0][1])
+    terms = reports["wrong"]["model_terms"]
+    by = {(t["dof"], t["term"]): t for t in terms["unused"]}
+    # the right sign within a rigid trunk's bound: the subject's; 46 > a thigh's 35.6
+    assert [t["dof"] for t in terms["subject"]] == ["trunk", "thigh_r"]
+    assert "beyond a rigid thigh_l" in by[("thigh_l", "cos(thigh_l)")]["why"]
+    assert "sign contradicts" in by[("shank_l", "cos(shank_l)")]["why"]
+    assert "damping" in by[("shank_l", "shank_l_dot")]["why"]
+    assert "no rigid-body coupling" in by[("shank_l", "sin(shank_l - foot_l)*foot_l_dot**2")]["why"]
+    assert "stiffness" in by[("foot_r", "sin(foot_r)")]["why"]
+    defaults = {t["dof"] for t in terms["default"]}
+    assert {"thigh_l", "shank_l", "foot_l", "shank_r", "foot_r"} <= defaults
+    out_lines = capsys.readouterr().out
+    assert "the subject's terms: trunk cos(trunk), thigh_r cos(thigh_r);" in out_lines
+    # an ensemble that cannot tell the sign: nothing from the subject
+    vague = tmp_path / "vague" / "climb.csv"
+    assert (
+        main(["stairs", *args, "--model", str(model("vague", winter, 0.6)), "-o", str(vague)]) == 0
+    )
+    report = json.loads((tmp_path / "vague" / "climb_report.json").read_text())
+    assert report["model_terms"]["subject"] == []
+
+
+def test_impossible_task_names_phase_dof_and_bound():
+    """Steps out of the figure's reach are refused from the key postures, before any
+    TPBVP is solved: the message names the phase, the DOFs and the bound."""
+    import time
+
+    from synth.stairs import StairsInfeasible
+
+    t0 = time.perf_counter()
+    with pytest.raises(StairsInfeasible) as info:
+        climb_stairs(StairSpec(rise_m=0.25, going_m=0.6, steps=3))
+    assert time.perf_counter() - t0 <= 1.0
+    msg = str(info.value)
+    assert msg.startswith("lift-off of step 3 (the l swing)")
+    assert "thigh_l, shank_l reach at most 0.846 m" in msg and "40 deg" in msg
 
 
 def _check_continuity(motion) -> None:
@@ -194,6 +227,20 @@ def test_flat_landing_between_flights(tmp_path):
     assert report["min_nosing_clearance_m"] >= 0.02
     assert report["hip_rise_m"] == pytest.approx(0.51, abs=0.02)
     _check_continuity(read_motion(out))
+
+
+def test_descent_across_a_landing_clears_its_edge():
+    """Issue 19: down across a landing (0.18 x 0.22 m, 4 steps, after 2), the swing from
+    the landing onto its edge place (the toes over the edge) passes the edge >= 2 cm."""
+    spec = StairSpec(rise_m=0.18, going_m=0.22, steps=4, down=True, landing_after=2)
+    motion, stats = climb_stairs(spec)
+    report = stairs_report(motion, stats)
+    assert report["min_nosing_clearance_m"] >= 0.02
+    assert report["min_heel_nosing_clearance_m"] >= 0.02
+    assert report["max_penetration_m"] <= 0.002
+    for c in report["contacts"]:
+        assert c["within_tread"] and c["height_error_m"] <= 0.005, c
+    assert report["hip_rise_m"] == pytest.approx(-0.72, abs=0.02)
 
 
 @pytest.mark.parametrize(

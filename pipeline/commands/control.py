@@ -255,7 +255,7 @@ def cmd_stairs(args) -> int:
         down=args.down,
         landing_after=args.landing_after,
     )
-    identified = None
+    identified = doc = None
     if args.model:
         from ..model_io import read_model
 
@@ -265,9 +265,7 @@ def cmd_stairs(args) -> int:
         except ValueError as exc:
             raise BadInput(f"{args.model}: not a usable model.json ({exc})") from None
     try:
-        motion, stats = climb_stairs(
-            spec, skeleton=Skeleton.from_height(args.height_m), identified=identified
-        )
+        motion, stats = climb_stairs(spec, skeleton=Skeleton.from_height(args.height_m), model=doc)
     except StairsInfeasible as exc:
         raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {exc}") from None
     report = stairs_report(motion, stats)
@@ -296,6 +294,10 @@ def cmd_stairs(args) -> int:
         + f", penetration "
         f"{1e3 * report['max_penetration_m']:.2f} mm; report {report_path.name}"
     )
+    if doc is not None:  # which terms came from the subject (the report lists why)
+        used = stats["model_terms"]["subject"]
+        subject = ", ".join(f"{t['dof']} {t['term']}" for t in used) or "none"
+        print(f"{out}: the subject's terms: {subject}; Winter's gravity elsewhere")
     return 0
 
 
