@@ -2,6 +2,9 @@
 ``python benchmarks/stairs.py [--repeats 5] [--down] [--landing-after K]``, or
 ``python benchmarks/stairs.py --issue19`` for the issue's four walks (0.20 x 0.25 m,
 3 steps, and 0.18 x 0.22 m, 4 steps, up and down; one repeat each, no baseline).
+``--model MODEL.json`` climbs on a subject's identified model (issue 18: its terms that
+extend, Winter's elsewhere; the listing printed); ``--infeasible`` times the refusal of
+steps out of the figure's reach (0.25 x 0.60 m) and prints its message.
 
 Synthesises ``--rise 0.17 --going 0.28 --steps 4`` (or the ``--rise``, ``--going``,
 ``--steps`` given; Winter-proportioned 1.75 m figure)
@@ -41,7 +44,12 @@ def main() -> None:
     parser.add_argument("--down", action="store_true")
     parser.add_argument("--landing-after", type=int, default=None)
     parser.add_argument("--issue19", action="store_true")
+    parser.add_argument("--model", default=None, help="a model.json (rotosynth identify)")
+    parser.add_argument("--infeasible", action="store_true")
     args = parser.parse_args()
+    if args.infeasible:
+        infeasible()
+        return
     if args.issue19:
         for rise, going, steps in ((0.20, 0.25, 3), (0.18, 0.22, 4)):
             for down in (False, True):
@@ -55,23 +63,53 @@ def main() -> None:
         down=args.down,
         landing_after=args.landing_after,
     )
-    figures(spec, repeats=args.repeats, baseline=True)
+    model = None
+    if args.model:
+        from pipeline.model_io import read_model
+
+        model = read_model(args.model)
+    figures(spec, repeats=args.repeats, baseline=True, model=model)
 
 
-def figures(spec, *, repeats: int, baseline: bool) -> None:
+def infeasible() -> None:
+    """Time the refusal of stairs out of the 1.75 m figure's reach (median of 5)."""
+    spec = stairs.StairSpec(rise_m=0.25, going_m=0.6, steps=3)
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        try:
+            stairs.climb_stairs(spec)
+        except stairs.StairsInfeasible as exc:
+            message = str(exc)
+        times.append(time.perf_counter() - t0)
+    print("rotosynth stairs --rise 0.25 --going 0.6 --steps 3")
+    print(f"  refused in {1e3 * statistics.median(times):.0f} ms (median of 5): {message}")
+
+
+def _print_model(terms: dict) -> None:
+    for key in ("subject", "default", "unused"):
+        for t in terms.get(key, []):
+            coef = f" {t['coef']:.4g}" if "coef" in t else ""
+            print(f"  {key}: {t['dof']} {t.get('term', '')}{coef} ({t['why']})")
+
+
+def figures(spec, *, repeats: int, baseline: bool, model: dict | None = None) -> None:
     """Print ``spec``'s figures (and, ``baseline``, the collocation of its TPBVPs)."""
-    stairs.climb_stairs(spec)  # warm: numba's compiled integrator is loaded once
+    stairs.climb_stairs(spec, model=model)  # warm: numba's compiled integrator loaded once
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        motion, stats = stairs.climb_stairs(spec)
+        motion, stats = stairs.climb_stairs(spec, model=model)
         times.append(time.perf_counter() - t0)
     report = stairs_report(motion, stats)
     print(
         f"rotosynth stairs --rise {spec.rise_m:g} --going {spec.going_m:g} --steps {spec.steps}"
         + (" --down" if spec.down else "")
         + (f" --landing-after {spec.landing_after}" if spec.landing_after else "")
+        + (" --model MODEL.json" if model is not None else "")
     )
+    if model is not None:
+        _print_model(stats["model_terms"])
     for c in report["contacts"]:
         print(
             f"  landing {c['side']} at {c['t_s']:.2f} s on the {c['tread_height_m']:.2f} m tread "
@@ -111,7 +149,7 @@ def figures(spec, *, repeats: int, baseline: bool) -> None:
         return solve(mv, T, **kw)
 
     stairs.solve_energy_optimal = recording
-    stairs.climb_stairs(spec)
+    stairs.climb_stairs(spec, model=model)
     stairs.solve_energy_optimal = solve
     from learner import collocation
 
