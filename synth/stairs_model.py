@@ -29,8 +29,7 @@ PARENT = {"shank": "thigh", "foot": "shank"}  # the segment each hangs from
 ACCELERATION = {
     "kind": "coupling",
     "extends": False,
-    "why": "an acceleration coupling: model (3) is in (q, q_dot); the learned control "
-    "carries it",
+    "why": "an acceleration coupling: model (3) is in (q, q_dot); the learned control carries it",
 }
 
 
