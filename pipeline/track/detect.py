@@ -19,7 +19,9 @@ import numpy as np
 from . import yuv
 from .refine import refine_blobs
 
-CANDIDATE_FACTOR = 3  # candidates are found on a 1/3-resolution image
+CANDIDATE_FACTOR = 3  # candidates are found on a 1/3-resolution image at most ...
+BLUR_RIM_PX = 1.5  # ... so that a disc's vivid core, this much less than its measured
+CORE_SAMPLES = 2  # diameter, holds this many samples of the reduced image across
 RIM_PX = 2  # pixels around a disc's core that still weigh in its centre
 BRIDGE_PX = 2  # gaps inside one smeared disc (its sub-frame copies) bridged
 
@@ -62,23 +64,29 @@ def detect_markers(
     floor: float = 0.2,
     rim_px: int = RIM_PX,
     bridge_px: int = BRIDGE_PX,
+    factor: int = CANDIDATE_FACTOR,
 ) -> dict[str, np.ndarray]:
     """Discs of every colour in one frame.
 
-    Candidate blobs come from a fast hue/saturation/value band (``cv2.inRange``) on a
-    reduced image; each is refined at full resolution by :func:`refine_blobs`.
+    Candidate blobs come from a fast hue/saturation/value band (``cv2.inRange``) on an
+    image reduced ``factor`` times (:func:`candidate_factor`); each is refined at full
+    resolution by :func:`refine_blobs`.
 
     Returns
     -------
     dict colour name -> (k, 5) float: ``u, v`` (px, pixel centres at integers), core
     area (px), the peak membership and the core's hue (OpenCV units) of each blob.
     """
-    f = CANDIDATE_FACTOR
+    f = factor
     frame_rgb = np.ascontiguousarray(frame_rgb)
-    small = cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
+    small = (
+        frame_rgb
+        if f == 1
+        else cv2.resize(frame_rgb, None, fx=1 / f, fy=1 / f, interpolation=cv2.INTER_NEAREST)
+    )
     hsv_small = cv2.cvtColor(small, cv2.COLOR_RGB2HSV)
     masks = [_candidate_mask(hsv_small, model) for model in models]
-    windows, owner = _windows(masks, frame_rgb.shape[:2], max_area)
+    windows, owner = _windows(masks, frame_rgb.shape[:2], max_area, f)
     return _refined(
         frame_rgb, windows, owner, models, threshold, floor, min_area, rim_px, bridge_px
     )
@@ -97,11 +105,11 @@ def detect_markers_yuv(
     bridge_px: int = BRIDGE_PX,
 ) -> dict[str, np.ndarray]:
     """:func:`detect_markers` of a decoded 4:2:0 ``av.VideoFrame`` whose
-    ``reader`` was made for ``models`` (:func:`candidate_bits`): only the candidates'
-    windows are converted to RGB (:mod:`.yuv`); the same result as
-    ``detect_markers(frame.to_ndarray(format="rgb24"), ...)``."""
+    ``reader`` was made for ``models`` (:func:`candidate_bits`) and its reduction:
+    only the candidates' windows are converted to RGB (:mod:`.yuv`); the same result as
+    ``detect_markers(frame.to_ndarray(format="rgb24"), ..., factor=reader.factor)``."""
     planes = yuv.planes(frame)
-    windows, owner = _windows(reader.masks(planes), reader.shape, max_area)
+    windows, owner = _windows(reader.masks(planes), reader.shape, max_area, reader.factor)
     rgb = reader.boxes(planes, windows)
     return _refined(rgb, windows, owner, models, threshold, floor, min_area, rim_px, bridge_px)
 
@@ -116,11 +124,23 @@ def candidate_bits(frame_rgb: np.ndarray, models: list[ColourModel]) -> np.ndarr
     return bits
 
 
-def _windows(masks, shape: tuple[int, int], max_area: int) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate blobs of each colour's reduced mask (``(h / f, w / f)`` uint8 0/255):
-    their full-resolution windows ``(k, 8)`` int64 (:data:`.refine.WINDOW_COLUMNS`) and
-    colour indices ``(k,)``."""
-    f = CANDIDATE_FACTOR
+def candidate_factor(core_areas_px) -> int:
+    """The reduction of the candidate search for discs of these core areas (px, the
+    first frames' blobs found at full resolution): at most :data:`CANDIDATE_FACTOR`,
+    with a disc's vivid core (its median diameter less :data:`BLUR_RIM_PX`) holding
+    :data:`CORE_SAMPLES` samples across (small discs, a far or small figure, are
+    sought at full resolution)."""
+    areas = np.asarray(core_areas_px, dtype=float)
+    if not areas.size:
+        return 1
+    diameter = 2.0 * np.sqrt(np.median(areas) / np.pi)
+    return int(np.clip((diameter - BLUR_RIM_PX) // CORE_SAMPLES, 1, CANDIDATE_FACTOR))
+
+
+def _windows(masks, shape: tuple[int, int], max_area: int, f: int) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate blobs of each colour's mask reduced ``f`` times (``(h / f, w / f)``
+    uint8 0/255): their full-resolution windows ``(k, 8)`` int64
+    (:data:`.refine.WINDOW_COLUMNS`) and colour indices ``(k,)``."""
     # candidate boxes (x, y, w, h) on the small image, with their colour's index
     boxes, owner = [], []
     for j, mask in enumerate(masks):

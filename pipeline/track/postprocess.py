@@ -110,7 +110,6 @@ def ground_line(
     kinds=None,
     belt_kind=None,
     min_spread_px: float = 10.0,
-    scale: float = 1.0,
 ) -> tuple[float, float]:
     """``v = a + b u`` through the planted sole points, px.
 
@@ -127,11 +126,9 @@ def ground_line(
     the planted points, from those of ``belt_kind`` alone (the toes: a heel rises
     off the belt as the foot rolls, which would read as a tilt); otherwise the
     ground is level. ``a``: the median height on the line of every
-    planted point (on a belt too). ``scale``: the subject's size in the picture
-    against that of the sample films these pixel figures were set at (a smaller
-    figure moves fewer pixels a frame): every pixel figure here is multiplied by it.
+    planted point (on a belt too).
     """
-    v, u = heel_toe_v / scale, heel_toe_u / scale  # in the sample films' pixels
+    v, u = heel_toe_v, heel_toe_u
     dv, du = np.gradient(v, axis=1), np.gradient(u, axis=1)
     acc = np.maximum(np.abs(np.gradient(du, axis=1)), np.abs(np.gradient(dv, axis=1)))
     ok = np.isfinite(v) & np.isfinite(u) & np.isfinite(acc)
@@ -178,7 +175,7 @@ def ground_line(
     if planted.sum() < 5:
         planted = ok & (v >= np.quantile(v[ok], 0.9))
     a = float(np.median((v - b * u)[planted]))
-    return a * scale, float(b)
+    return a, float(b)
 
 
 def _refined_tilt(b, points, planted_at, u, v, kinds, min_spread_px) -> float | None:

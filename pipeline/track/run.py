@@ -69,7 +69,8 @@ def label_video(
         if progress is not None:
             progress(1)
 
-    detect_video(video, config, models, collect)
+    per_colour = {str(rgb): len(names) for rgb, names in groups.items()}
+    detect_video(video, config, models, collect, discs_per_colour=per_colour)
     t_detect = time.perf_counter() - t0  # decoding and detection together
     if not times:
         raise BadInput(f"{video}: the video has no frames")
@@ -288,10 +289,6 @@ def _cleaned_tracks(video, uv_raw: np.ndarray, time_s: np.ndarray, config: Track
     return uv, status, long_gaps
 
 
-#: the scale of the project's sample films (px per m), at which the floor's pixel
-#: figures (:func:`.postprocess.ground_line`) were set
-SAMPLE_PX_PER_M = 144.0
-
 #: the fewest frames of a whole body in view that make a motion (a stride's tenth)
 MIN_IN_VIEW_FRAMES = 8
 
@@ -318,26 +315,18 @@ def _world(uv_geo: np.ndarray, *, height_m, px_per_m) -> tuple[np.ndarray, dict]
     # walking direction from the feet: toe ahead of heel
     feet = [pts_px[f"toe_{s}"][:, 0] - pts_px[f"heel_{s}"][:, 0] for s in "lr"]
     mirrored = bool(np.nanmedian(np.concatenate(feet)) < 0)
-    if px_per_m is None and height_m is None:
-        raise BadInput("give the subject's height (--height-m) or a calibration file")
-    # the figure's size, for the floor's pixel figures: a level floor serves for lengths
-    level = to_world(uv_geo, px_per_m=1.0, ground=(0.0, 0.0), mirrored=mirrored)
-    size_px_per_m = px_per_m or (
-        estimate_skeleton({m: _fill_nan(level[:, i]) for i, m in enumerate(MARKERS)}).height_m
-        / height_m
-    )
     ground = ground_line(
         np.stack([pts_px[f"{p}_{s}"][:, 1] for p in ("heel", "toe") for s in "lr"]),
         np.stack([pts_px[f"{p}_{s}"][:, 0] for p in ("heel", "toe") for s in "lr"]),
         kinds=(0, 0, 1, 1),  # heels rest alike, and toes
         belt_kind=1,  # on a treadmill the toes give the floor's tilt
-        # a figure smaller than the sample films' moves fewer pixels a frame
-        scale=min(1.0, size_px_per_m / SAMPLE_PX_PER_M),
     )
     flat = to_world(uv_geo, px_per_m=1.0, ground=ground, mirrored=mirrored)
     sk_px = estimate_skeleton({m: _fill_nan(flat[:, i]) for i, m in enumerate(MARKERS)})
     # scale: given, or from the subject's height and the segments' median lengths in px
     if px_per_m is None:
+        if height_m is None:
+            raise BadInput("give the subject's height (--height-m) or a calibration file")
         px_per_m = sk_px.height_m / height_m
     frame = {
         "px_per_m": px_per_m,

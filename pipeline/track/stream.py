@@ -22,15 +22,50 @@ from . import yuv
 from .aruco import detect_tags, make_detector
 from .config import TrackConfig
 from .detect import (
-    CANDIDATE_FACTOR,
     ColourModel,
     candidate_bits,
+    candidate_factor,
     detect_markers,
     detect_markers_yuv,
 )
 
 #: frames decoded ahead of the oldest one still being detected
 IN_FLIGHT = 8
+#: the first frames with the figure in view (:class:`_Pilot`), searched at full
+#: resolution: their discs' size sets the reduction of the candidate search for the
+#: others (:func:`.detect.candidate_factor`); looked for among the first PILOT_MAX
+PILOT_FRAMES = 5
+PILOT_MAX = 120
+
+
+class _Pilot:
+    """The first :data:`PILOT_FRAMES` frames (in frame order, among the first
+    :data:`PILOT_MAX`) that show a blob of every colour and half the discs: the
+    largest blobs of each colour, as many as it has discs, are the discs whose core
+    areas decide the reduction."""
+
+    def __init__(self, discs_per_colour: dict[str, int]) -> None:
+        self.per_colour = discs_per_colour
+        self.frames: dict[int, list | None] = {}  # frame -> its disc areas, or None
+        self.lock = threading.Lock()
+
+    def add(self, i: int, colours: dict[str, np.ndarray]) -> int | None:
+        """Record frame ``i``'s blobs; the reduction once it is decided, else None."""
+        areas, shown = [], 0
+        for name, blobs in colours.items():
+            largest = np.sort(blobs[:, 2])[::-1][: self.per_colour.get(name, 0)]
+            areas.extend(largest.tolist())
+            shown += len(largest) > 0
+        whole = shown == len(colours) and len(areas) >= sum(self.per_colour.values()) / 2
+        with self.lock:
+            self.frames[i] = areas if whole else None
+            done = 0
+            while done in self.frames:  # the frames done in order from the first
+                done += 1
+            usable = [self.frames[j] for j in range(done) if self.frames[j] is not None]
+            if len(usable) < PILOT_FRAMES and done < PILOT_MAX:
+                return None
+            return candidate_factor([a for f in usable[:PILOT_FRAMES] for a in f])
 
 
 def detect_video(
@@ -38,30 +73,48 @@ def detect_video(
     config: TrackConfig,
     models: list[ColourModel],
     on_frame: Callable[[float, tuple[dict[str, np.ndarray], dict[str, np.ndarray]]], None],
+    *,
+    discs_per_colour: dict[str, int] | None = None,
 ) -> None:
     """Detect in every frame of ``video``; ``on_frame(t, (colours, tags))`` in frame order.
 
     ``colours``: colour name -> ``(k, 5)`` blobs (:func:`.detect.detect_markers`);
     ``tags``: marker name -> ``(3,)`` u, v, area of its ArUco tag (:func:`.aruco.detect_tags`).
+    ``discs_per_colour``: model name -> how many discs share its colour (default one).
     """
     names_by_id = {tag: name for name, tag in config.aruco_ids.items()}
     local = threading.local()  # per detection thread: ArUco detector, RGB scratch
     first = {}  # the first frame's kind and conversion tables
+    pilot = _Pilot(discs_per_colour or {m.name: 1 for m in models})
 
-    def detect(frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    def detect(i: int, frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         tags = {}
         tabs = first.get("tabs")  # None until built (in the background), or unfit
-        if names_by_id or tabs is None or not yuv.same_kind(frame, first["frame"]):
+        factor = first.get("factor")  # None until the pilot frames are done
+        if (
+            names_by_id
+            or tabs is None
+            or factor is None
+            or not yuv.same_kind(frame, first["frame"])
+        ):
             rgb = frame.to_ndarray(format="rgb24")
             if names_by_id:
                 if not hasattr(local, "aruco"):
                     local.aruco = make_detector(config.aruco_dictionary)
                 tags = detect_tags(rgb, local.aruco, names_by_id)
-            colours = detect_markers(rgb, models, min_area=config.min_area_px) if models else {}
+            colours = (
+                detect_markers(rgb, models, min_area=config.min_area_px, factor=factor or 1)
+                if models
+                else {}
+            )
+            if factor is None and models and i < PILOT_MAX:
+                decided = pilot.add(i, colours)
+                if decided is not None:
+                    first.setdefault("factor", decided)
             return colours, tags
-        if not hasattr(local, "reader"):
+        if getattr(local, "reader", None) is None or local.reader.factor != factor:
             shape = (frame.height, frame.width)
-            local.reader = yuv.RgbReader(shape, tabs, CANDIDATE_FACTOR, len(models))
+            local.reader = yuv.RgbReader(shape, tabs, factor, len(models))
         colours = (
             detect_markers_yuv(local.reader, frame, models, min_area=config.min_area_px)
             if models
@@ -73,7 +126,7 @@ def detect_video(
     builder = None
     try:
         with ThreadPoolExecutor(max_workers=2) as pool:
-            for t, frame in iter_decoded(video):
+            for i, (t, frame) in enumerate(iter_decoded(video)):
                 if not first:
                     first["frame"] = frame
                     if not names_by_id:
@@ -82,7 +135,7 @@ def detect_video(
                         args = (frame, models, first)
                         builder = threading.Thread(target=_tables, args=args, daemon=True)
                         builder.start()
-                pending.append((t, pool.submit(detect, frame)))
+                pending.append((t, pool.submit(detect, i, frame)))
                 while len(pending) > IN_FLIGHT or (pending and pending[0][1].done()):
                     t_done, fut = pending.popleft()
                     on_frame(t_done, fut.result())

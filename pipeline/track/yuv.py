@@ -200,6 +200,7 @@ class RgbReader:
         h, w = shape
         self.shape = (h, w)
         self.tabs = tabs
+        self.factor = factor
         # the reduced image's source rows and columns, as cv2.resize picks them:
         # min(floor(i / fx), size - 1) over round(size * fx) samples
         fx = 1 / factor
