@@ -11,6 +11,7 @@ import os
 import time
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from ..errors import BadInput
@@ -19,7 +20,7 @@ from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable
 from ..motion import Motion, estimate_skeleton, segment_angles
 from ..phases import ContactRule, gait_events, gait_phases
 from ..skeleton import MARKERS, Skeleton
-from ..video import probe_video
+from ..video import iter_frames, probe_video
 from .calibrate import undistort_pixels
 from .config import TrackConfig
 from .detect import ColourModel
@@ -46,9 +47,15 @@ def label_video(
     """Decode and label: times ``(n,)`` s, marker pixels ``(n, 10, 2)`` (NaN unseen)."""
     meta = probe_video(video)
     groups = _groups(config)
+    # a darker picture renders its discs darker too: the value floor follows it
+    exposure = picture_exposure(video)
     models = [
         ColourModel.from_rgb(
-            str(rgb), rgb, hue_tol=config.hue_tol, sat_min=config.sat_min, val_min=config.val_min
+            str(rgb),
+            rgb,
+            hue_tol=config.hue_tol,
+            sat_min=config.sat_min,
+            val_min=config.val_min * exposure,
         )
         for rgb in groups
     ]
@@ -111,8 +118,25 @@ def label_video(
             "video": meta,
             "labels": labels,
             "times_rebuilt_fps": fps if rebuilt else None,
+            "exposure": exposure,
         },
     )
+
+
+#: the value (HSV V, 0..255) of the brightest tenth of a well-exposed picture: the
+#: development films' (the samples' 255, the foreign films' 175-179); the colour
+#: thresholds (``TrackConfig.val_min``) hold for such pictures
+EXPOSED_V = 175.0
+
+
+def picture_exposure(video) -> float:
+    """How exposed ``video``'s first frame is against :data:`EXPOSED_V`: the value of
+    its brightest tenth over it, at most 1 (an underexposed picture, below 1, has its
+    discs' value floor lowered alike)."""
+    for _, frame in iter_frames(video):
+        value = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)[..., 2]
+        return float(min(1.0, np.percentile(value, 90) / EXPOSED_V))
+    return 1.0
 
 
 def _increasing_times(times: np.ndarray, nominal_fps: float | None) -> tuple[np.ndarray, bool]:
@@ -237,6 +261,8 @@ def track(
         if rebuilt
         else (),
     )
+    # the picture's exposure against a well-exposed one's (the colour value floor's scale)
+    report["exposure"] = round(info["exposure"], 4)
     return TrackResult(markers=table, motion=motion, confidence=confidence, report=report)
 
 

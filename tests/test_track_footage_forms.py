@@ -1,9 +1,12 @@
-"""A subject that walks into the picture and out of it: the sample film seen by a
-camera 1.8 times nearer (its middle enlarged, the floor kept where it was).
+"""The sample film as other cameras would give it, its truth moved alike.
 
-The motion covers the frames with the whole body in view, never extrapolated past
-them; ``motion.csv`` keeps every video frame, the others as rows of time alone; the
-quality's measured share counts the frames each marker is in the picture.
+* a camera 1.8 times nearer (its middle enlarged, the floor kept where it was): the
+  subject walks into the picture and out of it. The motion covers the frames with the
+  whole body in view, never extrapolated past them; ``motion.csv`` keeps every video
+  frame, the others as rows of time alone; the quality's measured share counts the
+  frames each marker is in the picture;
+* an underexposed camera (every level halved): the discs' value floor follows the
+  picture's exposure.
 """
 
 from __future__ import annotations
@@ -26,33 +29,35 @@ from .conftest import SAMPLES
 ZOOM = 1.8
 
 
-def _nearer_copy(stem: str, folder) -> tuple:
-    """The sample film ``stem`` enlarged ``ZOOM`` times about its middle, with its
-    truth moved alike (discs out of the picture not visible); returns the video and
-    the film's scale."""
+def _copy(stem: str, folder, picture, *, zoom: float = 1.0) -> tuple:
+    """The sample film ``stem`` with each frame through ``picture`` (RGB -> RGB) and
+    enlarged ``zoom`` times about its middle, its truth moved alike (discs out of the
+    picture not visible); returns the video, the film's scale and the truth's discs in
+    the picture ``(n, 10)``."""
     film = json.loads((SAMPLES / f"{stem}_film.json").read_text())
     w, h = film["width"], film["height"]
     truth = read_markers(SAMPLES / f"{stem}_truth.csv")
     floor_v = float(np.nanmax(truth.uv_px[..., 1]))  # the lowest sole point
-    x0, y0 = (w - w / ZOOM) / 2, floor_v - (floor_v) / ZOOM
-    affine = np.array([[ZOOM, 0.0, -x0 * ZOOM], [0.0, ZOOM, -y0 * ZOOM]])
+    x0, y0 = (w - w / zoom) / 2, floor_v - floor_v / zoom
+    affine = np.array([[zoom, 0.0, -x0 * zoom], [0.0, zoom, -y0 * zoom]])
     video = folder / f"{stem}.mp4"
     fps = probe_video(SAMPLES / f"{stem}.mp4")["fps"]
     with VideoWriter(video, width=w, height=h, fps=fps, crf=20) as writer:
         for _, frame in iter_frames(SAMPLES / f"{stem}.mp4"):
-            writer.write(cv2.warpAffine(frame, affine, (w, h), flags=cv2.INTER_LINEAR))
-    uv = (truth.uv_px - (x0, y0)) * ZOOM
+            shown = cv2.warpAffine(frame, affine, (w, h), flags=cv2.INTER_LINEAR)
+            writer.write(picture(shown))
+    uv = (truth.uv_px - (x0, y0)) * zoom
     inside = (uv[..., 0] >= 0) & (uv[..., 0] <= w - 1) & (uv[..., 1] >= 0) & (uv[..., 1] <= h - 1)
     status = np.where(inside, truth.status, FILLED).astype(np.int8)
     moved = MarkerTable(truth.names, truth.frame, truth.time_s, uv, truth.xy_m, status)
     write_markers(folder / f"{stem}_truth.csv", moved)
     for suffix in ("_motion.csv", "_motion.json"):
         shutil.copy(SAMPLES / f"{stem}{suffix}", folder / f"{stem}{suffix}")
-    return video, film["px_per_m"] * ZOOM, inside
+    return video, film["px_per_m"] * zoom, inside
 
 
 def test_a_subject_walking_into_and_out_of_the_picture(tmp_path):
-    video, px_per_m, inside = _nearer_copy("walk_clean", tmp_path)
+    video, px_per_m, inside = _copy("walk_clean", tmp_path, lambda rgb: rgb, zoom=ZOOM)
     report = track_video(video, tmp_path / "out", px_per_m=px_per_m, overlay=False)
     n = report["frames"]
     a, b = report["in_view_frames"]
@@ -74,3 +79,15 @@ def test_a_subject_walking_into_and_out_of_the_picture(tmp_path):
     assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0
     # every marker measured in nearly all the frames it is in the picture: no warning
     assert report["quality"]["warning"] == ""
+
+
+def test_an_underexposed_picture(tmp_path):
+    """Every level halved (the discs' value too): the aims of issue 16 hold as in the
+    sample film itself, with the value floor at the picture's exposure."""
+    video, px_per_m, _ = _copy("walk_clean", tmp_path, lambda rgb: rgb // 2)
+    report = track_video(video, tmp_path / "out", px_per_m=px_per_m, overlay=False)
+    assert abs(report["exposure"] - 127 / 175) < 0.02  # the brightest tenth: 255 // 2, coded
+    s = score_against_film(video, tmp_path / "out")
+    assert s["measured"] >= 0.97
+    assert s["rms"] <= 0.5 and s["p99"] <= 1.5 and s["identity_frames"] == 0
+    assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0
