@@ -77,6 +77,9 @@ class ContactRule:
     max_slip_mps : the slip a bearing point stays under (the toe always; the heel
         with ``heel_slip_gated``, for feet whose swing heel skims the floor, its
         strike then being the frame it stops)
+    heel_slip_share, toe_slip_share : where given, the point's slip limit is this share
+        of its own swing speed (:func:`swing_speed_mps`) instead of ``max_slip_mps``: a
+        limit that scales with the subject's pace (:data:`LAB_RULE`)
     min_frames : contact or flight runs shorter than this merge into their neighbours
     """
 
@@ -85,12 +88,39 @@ class ContactRule:
     max_slip_mps: float = 0.8
     from_rest: bool = True
     heel_slip_gated: bool = True
+    heel_slip_share: float | None = None
+    toe_slip_share: float | None = None
     min_frames: int = 3
 
 
 #: For figures whose heel and toe points are the sole itself (the rendered samples,
 #: simulated bipeds): height alone, 2 cm, from the ground.
 SOLE_HEIGHT_RULE = ContactRule(heel_threshold_m=None, from_rest=False, heel_slip_gated=False)
+
+#: For gait-lab markers (C3D, TRC, BVH): slip limits as shares of each point's swing
+#: speed, after Ghoussayni et al. (Gait & Posture 20, 2004: 266-272), who time heel
+#: strike and toe off by the heel and forefoot markers' sagittal speed crossing a
+#: threshold. A fixed threshold fails across paces: at the force plates' first loaded
+#: frame the heel marker still moves at 8-17 % of its swing speed (the foot turns about
+#: the heel's contact below it), and the forefoot marker, turning with the foot about
+#: the shoe's tip, at 20-55 % until the tip leaves (the two Plug-in Gait trials of
+#: ``../shared/data/lab``; any share in 0.10-0.20 and 0.40-0.50 puts every event within
+#: 20 ms of their EVENT groups, ``benchmarks/RESULTS.md``).
+LAB_RULE = ContactRule(heel_slip_share=0.15, toe_slip_share=0.45)
+
+
+def swing_speed_mps(x_m: np.ndarray, time_s: np.ndarray, belt_mps: float) -> float:
+    """A point's swing speed over the ground or belt: the 95th percentile of its
+    horizontal speed, m/s (its swings' peaks, robust to a noisy frame).
+
+    ``x_m``: ``(n_frames,)`` horizontal positions, m; ``time_s``: ``(n_frames,)``, s.
+    """
+    x = np.asarray(x_m, dtype=float)
+    if x.size < 2:
+        return 0.0
+    speed = np.abs(np.gradient(x, time_s) - belt_mps)
+    speed = speed[np.isfinite(speed)]
+    return float(np.quantile(speed, 0.95)) if speed.size else 0.0
 
 
 def sole_contacts(
@@ -113,18 +143,22 @@ def sole_contacts(
     heel_threshold = rule.threshold_m if rule.heel_threshold_m is None else rule.heel_threshold_m
     out = {}
     for side in SIDES:
-        for part, threshold, gated in (
-            ("heel", heel_threshold, rule.heel_slip_gated),
-            ("toe", rule.threshold_m, True),
+        for part, threshold, gated, share in (
+            ("heel", heel_threshold, rule.heel_slip_gated, rule.heel_slip_share),
+            ("toe", rule.threshold_m, True, rule.toe_slip_share),
         ):
             name = f"{part}_{side}"
-            slip = _still_speed_mps(points[name][:, 0], time_s, belt) if gated else None
+            x = points[name][:, 0]
+            slip = _still_speed_mps(x, time_s, belt) if gated else None
+            limit = rule.max_slip_mps
+            if share is not None:
+                limit = share * swing_speed_mps(x, time_s, belt)
             out[name] = point_contact(
                 points[name][:, 1] - ground_m - rest.get(name, 0.0),
                 threshold_m=threshold,
                 min_frames=rule.min_frames,
                 slip_mps=slip,
-                max_slip_mps=rule.max_slip_mps,
+                max_slip_mps=limit,
             )
     return out
 

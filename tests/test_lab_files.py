@@ -78,3 +78,31 @@ def test_c3d_event_times_count_from_the_captures_frame_one(name):
             assert first[0] / lab.rate_hz <= t + 1e-4 < (first[0] + 1) / lab.rate_hz
             checked += 1
     assert checked >= 2
+
+
+@pytest.mark.parametrize("name", ["pig_walk_HC055A09.c3d", "pig_lower_walk.c3d"])
+def test_the_feet_events_meet_the_force_plates(name, tmp_path):
+    """The events the feet give (``phases.LAB_RULE``, the file's own events not used)
+    against Vicon's ground reaction force under each foot: every strike on a plate
+    within a frame of its first loaded frame, every toe off within a frame of the
+    first frame after its last loaded one."""
+    path = LAB / name
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    report = import_markers(path, tmp_path)
+    feet = report["events_source"]["detected_events"]
+    lab = read_marker_file(path)
+    checked = 0
+    for s, p in (("l", "L"), ("r", "R")):
+        force = lab.xyz[:, lab.names.index(f"{p}GroundReactionForce")]
+        loaded = np.isfinite(force).all(1) & (np.linalg.norm(force, axis=1) > 0)
+        change = np.diff(loaded.astype(int))
+        for kind, frames in (
+            ("heel_strike", np.flatnonzero(change == 1) + 1),
+            ("toe_off", np.flatnonzero(change == -1) + 1),
+        ):
+            ours = np.round(np.asarray(feet[f"{kind}_{s}"]) * lab.rate_hz)
+            for frame in frames:
+                assert np.min(np.abs(ours - frame)) <= 1, (kind, s, frame, ours)
+                checked += 1
+    assert checked >= 4

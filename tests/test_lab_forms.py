@@ -160,7 +160,7 @@ def test_a_trial_that_turns_is_refused_or_cut(tmp_path, walk, capsys):
 
 
 #: Detected events against the file's EVENT group, largest difference, ms (README).
-EVENT_AGREEMENT_MS = {"pig_walk_HC055A09.c3d": 20.0, "pig_lower_walk.c3d": 31.0}
+EVENT_AGREEMENT_MS = {"pig_walk_HC055A09.c3d": 20.0, "pig_lower_walk.c3d": 10.0}
 
 
 @pytest.mark.parametrize("name", sorted(EVENT_AGREEMENT_MS))

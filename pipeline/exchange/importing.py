@@ -23,7 +23,7 @@ from ..markers_io import FILLED, MEASURED, MarkerTable, write_markers
 from ..motion import Motion
 from ..motion_io import write_motion
 from ..phases import (
-    ContactRule,
+    LAB_RULE,
     contact_with_events,
     double_support_fraction,
     gait_events,
@@ -100,7 +100,7 @@ def lab_motion(
         part = TrcData(
             trc.names, trc.frame[keep], trc.time_s[keep], trc.xyz[keep], trc.units, trc.rate_hz
         )
-        motion = reference_motion(part, source_path=where, rule=ContactRule())
+        motion = reference_motion(part, source_path=where, rule=LAB_RULE)
         t0 = motion.time_s[0]  # the clip starts at 0, as a tracked one does
         motion = motion.with_(
             time_s=motion.time_s - t0,
@@ -152,7 +152,7 @@ def with_file_events(motion: Motion, events: dict[str, list[float]]) -> tuple[Mo
     detected = motion.events
     contact, unmatched = contact_with_events(motion.contact, span, t, max_shift_s=MATCH_S)
     points = motion.points()
-    soles = sole_contacts(points, t, rule=ContactRule())
+    soles = sole_contacts(points, t, rule=LAB_RULE)
     for i, side in enumerate(SIDES):  # a foot down touches with its heel, its toe or both
         heel, toe = soles[f"heel_{side}"] & contact[:, i], soles[f"toe_{side}"] & contact[:, i]
         neither = (contact[:, i] == 1) & ((heel | toe) == 0)

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import BadInput
 from ..motion import Motion, estimate_skeleton, segment_angles
-from ..phases import ContactRule
+from ..phases import LAB_RULE
 from ..reference import CLUSTERS, PELVIS, SIDE_PREFIX, fill_gaps, grounded_motion
 from ..skeleton import MARKERS, SIDES
 from ..tomlio import read_toml
@@ -165,7 +165,7 @@ def planar_motion(
         estimate_skeleton(points),
         source=source,
         extra=extra,
-        rule=ContactRule(),
+        rule=LAB_RULE,
     )
 
 
