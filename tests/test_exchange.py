@@ -373,3 +373,33 @@ def test_own_trc_imports_back(tmp_path):
     assert np.abs(d).max() <= 1e-5
     for key, times in a.events.items():
         assert np.allclose(times, b.events[key], atol=1.0 / a.fps), key
+
+
+def test_a_c3d_cut_short(tmp_path, walk, capsys):
+    """A C3D whose bytes end before the frames its header gives: exit 2, one line
+    naming the file (the reader alone stops quietly at the end of the bytes)."""
+    import c3d
+
+    names, xyz = marker_points_m(walk)
+    writer = c3d.Writer(point_rate=float(walk.fps), point_units="mm  ")
+    frames = []
+    for i in range(walk.n_frames):
+        pts = np.zeros((len(names), 5), np.float32)
+        pts[:, :3] = 1000 * xyz[i]
+        frames.append((pts, np.zeros((0, 0), np.float32)))
+    writer.add_frames(frames)
+    writer.set_point_labels(list(names))
+    whole = tmp_path / "whole.c3d"
+    with open(whole, "wb") as fh, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "no analog data"
+        writer.write(fh)
+    assert main(["import", str(whole), "-o", str(tmp_path / "whole")]) == 0
+    data = whole.read_bytes()
+    capsys.readouterr()
+    for share in (0.3, 0.9):
+        cut = tmp_path / f"cut{share}.c3d"
+        cut.write_bytes(data[: int(share * len(data))])
+        assert main(["import", str(cut), "-o", str(tmp_path / f"o{share}")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(cut) in err[0] and "cut short" in err[0]
+        assert f"gives {walk.n_frames} frames" in err[0]

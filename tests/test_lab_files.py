@@ -66,6 +66,7 @@ def test_c3d_event_times_count_from_the_captures_frame_one(name):
     if not path.is_file():
         pytest.skip("../shared/data/lab not present")
     lab = read_marker_file(path)
+    assert len(lab.names) == lab.xyz.shape[1] == len(set(lab.names))  # LABELS2 read too
     events = read_c3d_events(path)
     checked = 0
     for s, p in (("l", "L"), ("r", "R")):

@@ -25,9 +25,10 @@ def read_c3d(path: str | os.PathLike) -> TrcData:
             reader = c3d.Reader(handle)
             if reader.point_used == 0:
                 raise BadInput(f"{path}: the C3D file holds no points")
-            labels = tuple(s.strip() for s in reader.point_labels)
+            labels = _point_labels(reader)
             units = str(reader.get("POINT:UNITS").string_value).strip().lower() or "mm"
             rate = float(reader.point_rate)
+            declared = int(reader.header.last_frame) - int(reader.header.first_frame) + 1
             frames = [points.copy() for _, points, _ in reader.read_frames()]
     except FileNotFoundError:
         raise BadInput(f"{path}: no such file") from None
@@ -37,6 +38,11 @@ def read_c3d(path: str | os.PathLike) -> TrcData:
         raise BadInput(f"{path}: not a readable C3D file ({exc})") from None
     if not labels or not frames or frames[0].shape[0] == 0:
         raise BadInput(f"{path}: the C3D file holds no points")
+    if len(frames) < declared:  # the reader stops at the end of the bytes
+        raise BadInput(
+            f"{path}: the C3D file is cut short: its header gives {declared} frames, "
+            f"it holds {len(frames)}"
+        )
     if units not in _C3D_UNITS:
         raise BadInput(f"{path}: unknown C3D point units {units!r}")
     data = np.stack(frames)  # (n, m, 5): x y z residual cameras
@@ -51,6 +57,19 @@ def read_c3d(path: str | os.PathLike) -> TrcData:
         units=_C3D_UNITS[units],
         rate_hz=rate,
     )
+
+
+def _point_labels(reader) -> tuple[str, ...]:
+    """A label per point: ``POINT:LABELS``, then ``LABELS2``, ``LABELS3``... (a file of
+    more than 255 points, as Vicon writes it); a point still without one is named
+    ``POINT<k>`` (from 1)."""
+    labels: list[str] = []
+    key = "POINT:LABELS"
+    while len(labels) < reader.point_used and reader.get(key) is not None:
+        labels += [str(s).strip() for s in reader.get(key).string_array]
+        key = f"POINT:LABELS{2 if key.endswith('LABELS') else int(key[12:]) + 1}"
+    labels = labels[: reader.point_used]
+    return tuple(labels) + tuple(f"POINT{k + 1}" for k in range(len(labels), reader.point_used))
 
 
 def read_c3d_measures(path: str | os.PathLike) -> SubjectMeasures:
