@@ -3,7 +3,9 @@
 Per file: whether ``rotosynth import`` takes it (0) or refuses it (2, its line), the
 turn of its walking direction, the double-support share of its gait cycles, for a C3D
 with an EVENT group the largest difference between the events its feet give and the
-file's, and the agreement of Zeni et al.'s detector (``events_check``) with both; for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
+file's, and the agreement of Zeni et al.'s detector (``events_check``) with both; with
+the contact rule's slip shares moved about their defaults, the same largest difference;
+for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
 file's own ``*KneeAngles`` and the thigh's sagittal range against ``*HipAngles`` less
 ``*PelvisAngles`` (the biped has no pelvis), degrees. With ``--run``, ``rotosynth run``
 with its defaults on every file that imports: its exit and each swing's clearance.
@@ -20,16 +22,19 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from pipeline.errors import BadInput
-from pipeline.exchange.importing import import_markers
+from pipeline.exchange.event_check import agreement
+from pipeline.exchange.importing import MATCH_S, import_markers
 from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_marker_file
 from pipeline.motion import clinical_angles_deg
 from pipeline.motion_io import read_motion
+from pipeline.phases import LAB_RULE, gait_events, gait_phases
 
 LAB = Path(__file__).resolve().parents[2] / "shared" / "data" / "lab"
 
@@ -66,6 +71,28 @@ def _knee_rows(path: Path, motion) -> list[str]:
             f"{np.nanmax(knee):.1f} | {rms:.1f} | {np.ptp(ours[f'hip_flexion_{s}']):.1f} / "
             f"{np.nanmax(thigh) - np.nanmin(thigh):.1f}"
         )
+    return rows
+
+
+def share_sweep(path: Path, report: dict, out: Path) -> list[str]:
+    """Rows ``file | heel share | toe share | largest difference from the file's events,
+    ms | unmatched``: the feet's events with :data:`pipeline.phases.LAB_RULE`'s slip
+    shares moved about their defaults (how much the figure hangs on the choice)."""
+    given: dict[str, list[float]] = {}
+    for row in report["events_source"].get("per_event", []):
+        given.setdefault(row["event"], []).append(row["file_s"])
+    motion = read_motion(out / "motion.csv")
+    points, t = motion.points(), motion.time_s
+    rows = []
+    for heel in (0.10, 0.15, 0.20):
+        for toe in (0.40, 0.45, 0.50):
+            rule = replace(LAB_RULE, heel_slip_share=heel, toe_slip_share=toe)
+            contact, _ = gait_phases(points, t, rule=rule)
+            figures = agreement(gait_events(t, contact), given, within_s=MATCH_S)
+            rows.append(
+                f"{path.name} | {heel:.2f} | {toe:.2f} | {figures['max_abs_ms']:.0f} | "
+                f"{figures['unmatched']}"
+            )
     return rows
 
 
@@ -110,7 +137,7 @@ def main() -> int:
     if not LAB.is_dir():
         print("../shared/data/lab not present", file=sys.stderr)
         return 2
-    comparisons, runs = [], []
+    comparisons, runs, sweep = [], [], []
     print(
         "file | exit | what import said | turn, deg | double support | the feet's alone | "
         "events vs file, ms | Zeni vs ours, ms | Zeni vs file, ms"
@@ -147,9 +174,15 @@ def main() -> int:
             print(f"{path.name} | {code} | {said[:140]} | {extra}")
             if code == 0 and args.run:
                 runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))
+            if code == 0 and report["events_source"].get("per_event"):
+                sweep += share_sweep(path, report, out)
             if code == 0 and path.suffix.lower() == ".c3d":
                 with contextlib.suppress(ValueError):
                     comparisons += vicon_comparison(path, out)
+    print()
+    print("file | heel slip share | toe slip share | feet vs file events, ms | unmatched")
+    print("--- | --- | --- | --- | ---")
+    print("\n".join(sweep))
     print()
     print(
         "file | joint centres | leg | knee flexion peak, ours / Vicon | knee RMS | "
