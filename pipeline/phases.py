@@ -100,12 +100,11 @@ SOLE_HEIGHT_RULE = ContactRule(heel_threshold_m=None, from_rest=False, heel_slip
 #: For gait-lab markers (C3D, TRC, BVH): slip limits as shares of each point's swing
 #: speed, after Ghoussayni et al. (Gait & Posture 20, 2004: 266-272), who time heel
 #: strike and toe off by the heel and forefoot markers' sagittal speed crossing a
-#: threshold. A fixed threshold fails across paces: at the force plates' first loaded
-#: frame the heel marker still moves at 8-17 % of its swing speed (the foot turns about
-#: the heel's contact below it), and the forefoot marker, turning with the foot about
-#: the shoe's tip, at 20-55 % until the tip leaves (the two Plug-in Gait trials of
-#: ``../shared/data/lab``; any share in 0.10-0.20 and 0.40-0.50 puts every event within
-#: 20 ms of their EVENT groups, ``benchmarks/RESULTS.md``).
+#: threshold. A fixed one fails across paces: at the force plates' first loaded frame
+#: the heel marker still moves at 8-17 % of its swing speed (the foot turns about the
+#: heel's contact below it), the forefoot marker, turning with the foot about the shoe's
+#: tip, at 20-48 % in the last loaded one (both Plug-in Gait trials of ../shared/data/lab;
+#: any shares in 0.10-0.20 and 0.40-0.50 keep their events within 20 ms, RESULTS.md).
 LAB_RULE = ContactRule(heel_slip_share=0.15, toe_slip_share=0.45)
 
 

@@ -403,3 +403,30 @@ def test_a_c3d_cut_short(tmp_path, walk, capsys):
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and str(cut) in err[0] and "cut short" in err[0]
         assert f"gives {walk.n_frames} frames" in err[0]
+
+
+def test_a_bvh_in_inches(tmp_path, walk):
+    """The walk's BVH written in inches (offsets and root positions): read at its size."""
+    bvh = tmp_path / "walk.bvh"
+    write_bvh(bvh, walk)
+    head, _, motion = bvh.read_text().partition("MOTION")
+    inch = 0.0254
+
+    def offset(match):
+        return "OFFSET " + " ".join(f"{float(v) / inch:.6f}" for v in match.group(1).split())
+
+    head = re.sub(r"OFFSET\s+(\S+\s+\S+\s+\S+)", offset, head)
+    lines = motion.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("Frame Time")) + 1
+    for i in range(start, len(lines)):
+        values = lines[i].split()
+        if values:  # the root's position channels come first
+            values[:3] = [f"{float(v) / inch:.6f}" for v in values[:3]]
+            lines[i] = " ".join(values)
+    (tmp_path / "inches.bvh").write_text(head + "MOTION" + "\n".join(lines) + "\n")
+    assert main(["import", str(tmp_path / "inches.bvh"), "-o", str(tmp_path / "in")]) == 0
+    report = json.loads((tmp_path / "in" / "import_report.json").read_text())
+    assert report["details"]["units"] == "in"
+    got = read_motion(tmp_path / "in" / "motion.csv")
+    for seg in SEGMENTS:
+        assert got.skeleton.length(seg) == pytest.approx(walk.skeleton.length(seg), rel=1e-4)
