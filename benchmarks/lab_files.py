@@ -1,6 +1,7 @@
 """Real gait-lab files (``../shared/data/lab/``) through ``rotosynth import``.
 
-Per file: whether ``rotosynth import`` takes it (0) or refuses it (2, its line), the
+Per file: whether ``rotosynth import`` (on the command line) takes it (0, and whether it
+wrote anything on stderr) or refuses it (2, its line), the
 turn of its walking direction, the double-support share of its gait cycles, for a C3D
 with an EVENT group the largest difference between the events its feet give and the
 file's, and the agreement of Zeni et al.'s detector (``events_check``) with both; with
@@ -27,7 +28,6 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.errors import BadInput
 from pipeline.exchange.event_check import agreement
 from pipeline.exchange.importing import MATCH_S, import_markers
 from pipeline.exchange.lab_motion import LabOptions
@@ -72,6 +72,47 @@ def _knee_rows(path: Path, motion) -> list[str]:
             f"{np.nanmax(thigh) - np.nanmin(thigh):.1f}"
         )
     return rows
+
+
+def cli_import(path: Path, out: Path) -> tuple[int, str, dict | None]:
+    """``rotosynth import`` on the command line: its exit, what it said (its stderr, or
+    frames and events with ``, stderr clean`` when nothing was written there), and its
+    report (None unless it exited 0)."""
+    done = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", "import", str(path), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=Path(__file__).resolve().parents[1],
+        timeout=600,
+    )
+    err = done.stderr.strip()
+    if done.returncode != 0:
+        lines = len(err.splitlines())
+        return done.returncode, f"({lines} line) " + err.removeprefix("rotosynth import: "), None
+    report = json.loads((out / "import_report.json").read_text())
+    events = sum(map(len, report["events"].values()))
+    said = f"{report['frames']} frames, events {events}, stderr " + (err or "clean")
+    return 0, said, report
+
+
+def _import_figures(report: dict) -> str:
+    """``turn | double support | the feet's alone | events vs file | Zeni vs ours | Zeni
+    vs file`` of an import report."""
+    ds = report["double_support_fraction"]
+    ds_feet = report["events_source"].get("double_support_fraction_detected", ds)
+    diff = report["events_source"].get("max_abs_difference_ms")
+    return (
+        f"{report['details']['heading']['trial_turn_deg']:.1f} | "
+        + ("-" if ds is None else f"{100 * ds:.1f} %")
+        + " | "
+        + ("-" if ds_feet is None else f"{100 * ds_feet:.1f} %")
+        + " | "
+        + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
+        + " | "
+        + _agreement(report["events_check"]["feet_vs_zeni"])
+        + " | "
+        + _agreement(report["events_check"]["zeni_vs_file"])
+    )
 
 
 def share_sweep(path: Path, report: dict, out: Path) -> list[str]:
@@ -148,30 +189,9 @@ def main() -> int:
             p for p in LAB.iterdir() if p.suffix.lower() in (".c3d", ".trc", ".bvh")
         ):
             out = Path(tmp) / path.stem
-            try:
-                report = import_markers(path, out)
-                code, said = (
-                    0,
-                    f"{report['frames']} frames, events {sum(map(len, report['events'].values()))}",
-                )
-                ds = report["double_support_fraction"]
-                ds_feet = report["events_source"].get("double_support_fraction_detected", ds)
-                diff = report["events_source"].get("max_abs_difference_ms")
-                extra = (
-                    f"{report['details']['heading']['trial_turn_deg']:.1f} | "
-                    + ("-" if ds is None else f"{100 * ds:.1f} %")
-                    + " | "
-                    + ("-" if ds_feet is None else f"{100 * ds_feet:.1f} %")
-                    + " | "
-                    + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
-                    + " | "
-                    + _agreement(report["events_check"]["feet_vs_zeni"])
-                    + " | "
-                    + _agreement(report["events_check"]["zeni_vs_file"])
-                )
-            except BadInput as exc:
-                code, said, extra = 2, str(exc), "| | | | |"
-            print(f"{path.name} | {code} | {said[:140]} | {extra}")
+            code, said, report = cli_import(path, out)
+            extra = "| | | | |" if report is None else _import_figures(report)
+            print(f"{path.name} | {code} | {said[:150]} | {extra}")
             if code == 0 and args.run:
                 runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))
             if code == 0 and report["events_source"].get("per_event"):
