@@ -34,7 +34,7 @@ from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_marker_file
 from pipeline.motion import clinical_angles_deg
 from pipeline.motion_io import read_motion
-from pipeline.phases import LAB_RULE, gait_events, gait_phases
+from pipeline.phases import LAB_RULE, ContactRule, gait_events, gait_phases
 
 LAB = Path(__file__).resolve().parents[2] / "shared" / "data" / "lab"
 
@@ -118,22 +118,23 @@ def _import_figures(report: dict) -> str:
 def share_sweep(path: Path, report: dict, out: Path) -> list[str]:
     """Rows ``file | heel share | toe share | largest difference from the file's events,
     ms | unmatched``: the feet's events with :data:`pipeline.phases.LAB_RULE`'s slip
-    shares moved about their defaults (how much the figure hangs on the choice)."""
+    shares moved about their defaults (how much the figure hangs on the choice), and with
+    the tracker's fixed 0.8 m/s (``ContactRule()``)."""
     given: dict[str, list[float]] = {}
     for row in report["events_source"].get("per_event", []):
         given.setdefault(row["event"], []).append(row["file_s"])
     motion = read_motion(out / "motion.csv")
     points, t = motion.points(), motion.time_s
-    rows = []
+    rules = {"0.8 m/s | 0.8 m/s": ContactRule()}  # the tracker's fixed limit
     for heel in (0.10, 0.15, 0.20):
         for toe in (0.40, 0.45, 0.50):
             rule = replace(LAB_RULE, heel_slip_share=heel, toe_slip_share=toe)
-            contact, _ = gait_phases(points, t, rule=rule)
-            figures = agreement(gait_events(t, contact), given, within_s=MATCH_S)
-            rows.append(
-                f"{path.name} | {heel:.2f} | {toe:.2f} | {figures['max_abs_ms']:.0f} | "
-                f"{figures['unmatched']}"
-            )
+            rules[f"{heel:.2f} | {toe:.2f}"] = rule
+    rows = []
+    for label, rule in rules.items():
+        contact, _ = gait_phases(points, t, rule=rule)
+        figures = agreement(gait_events(t, contact), given, within_s=MATCH_S)
+        rows.append(f"{path.name} | {label} | {figures['max_abs_ms']:.0f} | {figures['unmatched']}")
     return rows
 
 
