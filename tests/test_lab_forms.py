@@ -213,3 +213,18 @@ def test_opensim_rajagopal_set(tmp_path):
     for side in "lr":
         assert 50.0 <= np.max(clinical[f"knee_flexion_{side}"]) <= 75.0
         assert 35.0 <= np.ptp(clinical[f"hip_flexion_{side}"]) <= 55.0
+
+
+def test_run_refuses_a_scale_for_a_lab_file(tmp_path, walk, capsys):
+    """``run --height-m`` / ``--calibration`` on a lab file (in its own units): exit 2,
+    one line, nothing written, rather than the option silently ignored (item 8)."""
+    names, xyz = marker_points_m(walk)
+    src = tmp_path / "trial.trc"
+    write_trc(src, names=names, time_s=walk.time_s, xyz_m=xyz)
+    capsys.readouterr()
+    for option in (["--height-m", "1.8"], ["--calibration", str(tmp_path / "cal.json")]):
+        out = tmp_path / "out"
+        assert main(["run", str(src), *option, "-o", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and str(src) in err[0] and "own units" in err[0]
+        assert not out.exists()
