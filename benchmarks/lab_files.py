@@ -1,9 +1,12 @@
 """Real gait-lab files (``../shared/data/lab/``) through ``rotosynth import``.
 
-Per file: whether ``rotosynth import`` takes it (0) or refuses it (2, its line), the
+Per file: whether ``rotosynth import`` (on the command line) takes it (0, and whether it
+wrote anything on stderr) or refuses it (2, its line), the
 turn of its walking direction, the double-support share of its gait cycles, for a C3D
 with an EVENT group the largest difference between the events its feet give and the
-file's, and the agreement of Zeni et al.'s detector (``events_check``) with both; for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
+file's, and the agreement of Zeni et al.'s detector (``events_check``) with both; with
+the contact rule's slip shares moved about their defaults, the same largest difference;
+for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
 file's own ``*KneeAngles`` and the thigh's sagittal range against ``*HipAngles`` less
 ``*PelvisAngles`` (the biped has no pelvis), degrees. With ``--run``, ``rotosynth run``
 with its defaults on every file that imports: its exit and each swing's clearance.
@@ -20,16 +23,18 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from pipeline.errors import BadInput
-from pipeline.exchange.importing import import_markers
+from pipeline.exchange.event_check import agreement
+from pipeline.exchange.importing import MATCH_S, import_markers
 from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_marker_file
 from pipeline.motion import clinical_angles_deg
 from pipeline.motion_io import read_motion
+from pipeline.phases import LAB_RULE, ContactRule, gait_events, gait_phases
 
 LAB = Path(__file__).resolve().parents[2] / "shared" / "data" / "lab"
 
@@ -66,6 +71,70 @@ def _knee_rows(path: Path, motion) -> list[str]:
             f"{np.nanmax(knee):.1f} | {rms:.1f} | {np.ptp(ours[f'hip_flexion_{s}']):.1f} / "
             f"{np.nanmax(thigh) - np.nanmin(thigh):.1f}"
         )
+    return rows
+
+
+def cli_import(path: Path, out: Path) -> tuple[int, str, dict | None]:
+    """``rotosynth import`` on the command line: its exit, what it said (its stderr, or
+    frames and events with ``, stderr clean`` when nothing was written there), and its
+    report (None unless it exited 0)."""
+    done = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", "import", str(path), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=Path(__file__).resolve().parents[1],
+        timeout=600,
+    )
+    err = done.stderr.strip()
+    if done.returncode != 0:
+        lines = len(err.splitlines())
+        return done.returncode, f"({lines} line) " + err.removeprefix("rotosynth import: "), None
+    report = json.loads((out / "import_report.json").read_text())
+    events = sum(map(len, report["events"].values()))
+    said = f"{report['frames']} frames, events {events}, stderr " + (err or "clean")
+    return 0, said, report
+
+
+def _import_figures(report: dict) -> str:
+    """``turn | double support | the feet's alone | events vs file | Zeni vs ours | Zeni
+    vs file`` of an import report."""
+    ds = report["double_support_fraction"]
+    ds_feet = report["events_source"].get("double_support_fraction_detected", ds)
+    diff = report["events_source"].get("max_abs_difference_ms")
+    return (
+        f"{report['details']['heading']['trial_turn_deg']:.1f} | "
+        + ("-" if ds is None else f"{100 * ds:.1f} %")
+        + " | "
+        + ("-" if ds_feet is None else f"{100 * ds_feet:.1f} %")
+        + " | "
+        + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
+        + " | "
+        + _agreement(report["events_check"]["feet_vs_zeni"])
+        + " | "
+        + _agreement(report["events_check"]["zeni_vs_file"])
+    )
+
+
+def share_sweep(path: Path, report: dict, out: Path) -> list[str]:
+    """Rows ``file | heel share | toe share | largest difference from the file's events,
+    ms | unmatched``: the feet's events with :data:`pipeline.phases.LAB_RULE`'s slip
+    shares moved about their defaults (how much the figure hangs on the choice), and with
+    the tracker's fixed 0.8 m/s (``ContactRule()``)."""
+    given: dict[str, list[float]] = {}
+    for row in report["events_source"].get("per_event", []):
+        given.setdefault(row["event"], []).append(row["file_s"])
+    motion = read_motion(out / "motion.csv")
+    points, t = motion.points(), motion.time_s
+    rules = {"0.8 m/s | 0.8 m/s": ContactRule()}  # the tracker's fixed limit
+    for heel in (0.10, 0.15, 0.20):
+        for toe in (0.40, 0.45, 0.50):
+            rule = replace(LAB_RULE, heel_slip_share=heel, toe_slip_share=toe)
+            rules[f"{heel:.2f} | {toe:.2f}"] = rule
+    rows = []
+    for label, rule in rules.items():
+        contact, _ = gait_phases(points, t, rule=rule)
+        figures = agreement(gait_events(t, contact), given, within_s=MATCH_S)
+        rows.append(f"{path.name} | {label} | {figures['max_abs_ms']:.0f} | {figures['unmatched']}")
     return rows
 
 
@@ -110,7 +179,7 @@ def main() -> int:
     if not LAB.is_dir():
         print("../shared/data/lab not present", file=sys.stderr)
         return 2
-    comparisons, runs = [], []
+    comparisons, runs, sweep = [], [], []
     print(
         "file | exit | what import said | turn, deg | double support | the feet's alone | "
         "events vs file, ms | Zeni vs ours, ms | Zeni vs file, ms"
@@ -121,35 +190,20 @@ def main() -> int:
             p for p in LAB.iterdir() if p.suffix.lower() in (".c3d", ".trc", ".bvh")
         ):
             out = Path(tmp) / path.stem
-            try:
-                report = import_markers(path, out)
-                code, said = (
-                    0,
-                    f"{report['frames']} frames, events {sum(map(len, report['events'].values()))}",
-                )
-                ds = report["double_support_fraction"]
-                ds_feet = report["events_source"].get("double_support_fraction_detected", ds)
-                diff = report["events_source"].get("max_abs_difference_ms")
-                extra = (
-                    f"{report['details']['heading']['trial_turn_deg']:.1f} | "
-                    + ("-" if ds is None else f"{100 * ds:.1f} %")
-                    + " | "
-                    + ("-" if ds_feet is None else f"{100 * ds_feet:.1f} %")
-                    + " | "
-                    + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
-                    + " | "
-                    + _agreement(report["events_check"]["feet_vs_zeni"])
-                    + " | "
-                    + _agreement(report["events_check"]["zeni_vs_file"])
-                )
-            except BadInput as exc:
-                code, said, extra = 2, str(exc), "| | | | |"
-            print(f"{path.name} | {code} | {said[:140]} | {extra}")
+            code, said, report = cli_import(path, out)
+            extra = "| | | | |" if report is None else _import_figures(report)
+            print(f"{path.name} | {code} | {said[:150]} | {extra}")
             if code == 0 and args.run:
                 runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))
+            if code == 0 and report["events_source"].get("per_event"):
+                sweep += share_sweep(path, report, out)
             if code == 0 and path.suffix.lower() == ".c3d":
                 with contextlib.suppress(ValueError):
                     comparisons += vicon_comparison(path, out)
+    print()
+    print("file | heel slip share | toe slip share | feet vs file events, ms | unmatched")
+    print("--- | --- | --- | --- | ---")
+    print("\n".join(sweep))
     print()
     print(
         "file | joint centres | leg | knee flexion peak, ours / Vicon | knee RMS | "
