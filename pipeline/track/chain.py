@@ -19,6 +19,7 @@ TOP_STATES = 32  # hypotheses per frame kept for the dynamic programme
 STEP_CAP = 9.0  # a jump between frames costs at most this
 GAP_COST = STEP_CAP / 2  # a marker seen in one of two frames: its track starts or ends
 # there unchecked, so appearing for one frame costs as one capped jump
+SAME_PLACE_PX = 3.0  # a rival placing every marker within this of the best is no rival
 AMBIGUOUS_MARGIN = 4.0
 CHUNK_FRAMES = 256
 
@@ -191,7 +192,12 @@ def label_group(
     index = hyp[best]
     best_total = marginal[np.arange(n), path]
     alt = hyp[states]  # (n, M, m)
-    differs = ((alt != index[:, None, :]) & (alt >= 0) & (index[:, None, :] >= 0)).any(axis=-1)
+    # a rival labels some marker elsewhere: another blob, farther than SAME_PLACE_PX
+    # (two blobs of one disc, a streak's lobes, are the same labelling)
+    apart = np.linalg.norm(pos - pos[np.arange(n), path][:, None], axis=-1) > SAME_PLACE_PX
+    differs = ((alt != index[:, None, :]) & (alt >= 0) & (index[:, None, :] >= 0) & apart).any(
+        axis=-1
+    )
     differs &= np.isfinite(unary)
     rival = np.where(differs, marginal, np.inf).min(axis=1)
     index = np.where(index >= 0, np.take_along_axis(packing, np.maximum(index, 0), axis=1), -1)
