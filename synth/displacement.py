@@ -12,6 +12,8 @@ algebra and then scaled.
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass
 from math import factorial
 
@@ -87,6 +89,12 @@ class DisplacementOperator:
         return (float(c.max(initial=0.0)), float((c / self.ramp_s).max(initial=0.0)))
 
 
+#: The operators kept for re-use (an edit, and the studio's re-solves of one motion, ask
+#: for the same knots of the same clip again), bounded by their arrays' total size.
+CACHE_BYTES = 32 * 2**20
+_CACHE: OrderedDict[tuple, DisplacementOperator] = OrderedDict()
+
+
 def displacement_operator(
     time_s: np.ndarray, knots: np.ndarray, *, shape: PulseShape | None = None
 ) -> DisplacementOperator:
@@ -98,55 +106,82 @@ def displacement_operator(
     knots : (n_knots,) int
         Increasing frame indices; the first and last bound the displaced span.
     shape : PulseShape
+
+    The operator's arrays are read-only: one built for the same times, knots and shape
+    is handed out again (:data:`CACHE_BYTES`).
     """
-    t = np.asarray(time_s, dtype=float)
+    t = np.ascontiguousarray(time_s, dtype=float)
     knots = np.asarray(knots, dtype=int)
-    n, k2 = len(t), 2 * len(knots)
-    dq, dv, du = (np.zeros((n, k2)) for _ in range(3))
-    amplitudes, ramps = [], []
     shape = shape or PulseShape()
-    npulse = shape.n_pulses
-    for m in range(len(knots) - 1):
-        a, b = knots[m], knots[m + 1]
-        t0, span = t[a], t[b] - t[a]
-        width = span / npulse
-        ramp = 0.5 * width * shape.ramp_fraction
-        starts = t0 + width * np.arange(npulse)
-        area = width - ramp
-        centre = starts + 0.5 * width
-        # 2 constraints on the amplitudes: Δv_b - Δv_a and Δq_b - Δq_a - Δv_a T
-        constraint = np.stack([np.full(npulse, area), area * (t[b] - centre)])
-        pinv = np.linalg.pinv(constraint)
-        # rhs = R @ x, with x the knot states of this movement (q_a, v_a, q_b, v_b)
-        r = np.zeros((2, k2))
-        ia, ib = 2 * m, 2 * m + 2
-        r[0, ia + 1], r[0, ib + 1] = -1.0, 1.0
-        r[1, ia], r[1, ia + 1], r[1, ib] = -1.0, -span, 1.0
-        amp = pinv @ r  # (npulse, k2)
-        amplitudes.append(amp)
-        ramps.append(np.full(npulse, ramp))
-        sel = slice(a, b + 1) if m == len(knots) - 2 else slice(a, b)
-        ts = t[sel]
-        base_q = np.zeros((len(ts), k2))
-        base_q[:, ia] = 1.0
-        base_q[:, ia + 1] = ts - t0
-        base_v = np.zeros((len(ts), k2))
-        base_v[:, ia + 1] = 1.0
-        for j in range(npulse):
-            s0, s1 = starts[j], starts[j] + width
-            dq_j = trapezoid(ts, s0, s1, ramp, 2)
-            dv_j = trapezoid(ts, s0, s1, ramp, 1)
-            du_j = trapezoid(ts, s0, s1, ramp, 0)
-            base_q += dq_j[:, None] * amp[j]
-            base_v += dv_j[:, None] * amp[j]
-            du[sel] += du_j[:, None] * amp[j]
-        dq[sel] = base_q
-        dv[sel] = base_v
-    return DisplacementOperator(
-        knots=knots,
-        dq=dq,
-        dv=dv,
-        du=du,
-        amplitudes=np.concatenate(amplitudes) if amplitudes else np.zeros((0, k2)),
-        ramp_s=np.concatenate(ramps) if ramps else np.zeros(0),
+    key = (hashlib.blake2b(t.tobytes(), digest_size=16).digest(), len(t), knots.tobytes(), shape)
+    op = _CACHE.get(key)
+    if op is None:
+        op = _build_operator(t, knots, shape)
+        _CACHE[key] = op
+        while len(_CACHE) > 1 and sum(_nbytes(o) for o in _CACHE.values()) > CACHE_BYTES:
+            _CACHE.popitem(last=False)
+    _CACHE.move_to_end(key)
+    return op
+
+
+def _nbytes(op: DisplacementOperator) -> int:
+    return op.dq.nbytes + op.dv.nbytes + op.du.nbytes + op.amplitudes.nbytes
+
+
+def _build_operator(t: np.ndarray, knots: np.ndarray, shape: PulseShape) -> DisplacementOperator:
+    """:func:`displacement_operator`, every movement and pulse at once."""
+    n, k2, npulse = len(t), 2 * len(knots), shape.n_pulses
+    dq, dv, du = (np.zeros((n, k2)) for _ in range(3))
+    n_moves = len(knots) - 1
+    if n_moves < 1:
+        return _frozen(knots, dq, dv, du, np.zeros((0, k2)), np.zeros(0))
+    a, b = knots[:-1], knots[1:]
+    t0, span = t[a], t[b] - t[a]
+    width = span / npulse
+    ramp = 0.5 * width * shape.ramp_fraction
+    starts = t0[:, None] + width[:, None] * np.arange(npulse)  # (n_moves, npulse)
+    area = width - ramp
+    centre = starts + 0.5 * width[:, None]
+    # 2 constraints on the amplitudes: Δv_b - Δv_a and Δq_b - Δq_a - Δv_a T
+    constraint = np.stack(
+        [np.repeat(area[:, None], npulse, axis=1), area[:, None] * (t[b][:, None] - centre)],
+        axis=1,
     )
+    pinv = np.linalg.pinv(constraint)  # (n_moves, npulse, 2)
+    # amplitudes on the movement's own knot states (q_a, v_a, q_b, v_b)
+    local = np.zeros((n_moves, npulse, 4))
+    local[:, :, 0] = -pinv[:, :, 1]
+    local[:, :, 1] = -pinv[:, :, 0] - pinv[:, :, 1] * span[:, None]
+    local[:, :, 2] = pinv[:, :, 1]
+    local[:, :, 3] = pinv[:, :, 0]
+    amplitudes = np.zeros((n_moves, npulse, k2))
+    cols = 2 * np.arange(n_moves)[:, None] + np.arange(4)  # (n_moves, 4)
+    amplitudes[
+        np.arange(n_moves)[:, None, None], np.arange(npulse)[None, :, None], cols[:, None, :]
+    ] = local
+    # every frame of the span with its movement (a knot belongs to the movement it starts)
+    frames = np.arange(knots[0], knots[-1] + 1)
+    move = np.clip(np.searchsorted(knots, frames, side="right") - 1, 0, n_moves - 1)
+    ts, m = t[frames], move
+    base_q = np.zeros((len(frames), 4))
+    base_q[:, 0] = 1.0
+    base_q[:, 1] = ts - t0[m]
+    base_v = np.zeros((len(frames), 4))
+    base_v[:, 1] = 1.0
+    base_u = np.zeros((len(frames), 4))
+    for j in range(npulse):
+        s0 = starts[m, j]
+        s1, r = s0 + width[m], ramp[m]
+        base_q += trapezoid(ts, s0, s1, r, 2)[:, None] * local[m, j]
+        base_v += trapezoid(ts, s0, s1, r, 1)[:, None] * local[m, j]
+        base_u += trapezoid(ts, s0, s1, r, 0)[:, None] * local[m, j]
+    rows, where = frames[:, None], cols[m]
+    dq[rows, where], dv[rows, where], du[rows, where] = base_q, base_v, base_u
+    return _frozen(knots, dq, dv, du, amplitudes.reshape(-1, k2), np.repeat(ramp, npulse))
+
+
+def _frozen(knots, dq, dv, du, amplitudes, ramp_s) -> DisplacementOperator:
+    arrays = [np.array(knots), dq, dv, du, amplitudes, ramp_s]
+    for x in arrays:
+        x.setflags(write=False)
+    return DisplacementOperator(*arrays)

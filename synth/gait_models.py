@@ -20,6 +20,7 @@ them, else the inverse dynamics of the capture under the model used
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -153,6 +154,12 @@ def phase_model(dynamics: dict[str, DofDynamics]) -> ReducedModel:
     )
 
 
+@lru_cache(maxsize=1024)
+def _term(text: str):
+    """The parsed term of ``text`` (the models' few terms, parsed once)."""
+    return parse_term(text)
+
+
 def model_f(dyn: DofDynamics, angles_rad: np.ndarray, velocity_radps: np.ndarray) -> np.ndarray:
     """``f`` of one DOF's model on frames, ``(n,)``; ``angles_rad``, ``velocity_radps``:
     ``(n, 7)`` in :data:`SEGMENTS` order."""
@@ -160,7 +167,7 @@ def model_f(dyn: DofDynamics, angles_rad: np.ndarray, velocity_radps: np.ndarray
     values.update({f"{d}_dot": velocity_radps[:, j] for j, d in enumerate(SEGMENTS)})
     total = np.zeros(len(angles_rad))
     for text, coef in dyn.f_terms:
-        total = total + float(coef) * parse_term(text)(values)
+        total = total + float(coef) * _term(text)(values)
     return total
 
 

@@ -40,6 +40,8 @@ class ReducedModel:
     gains: np.ndarray = field(default_factory=lambda: np.ones(0))
     f_callable: Callable | None = None
     program: Program | None = None
+    #: the subsets and coupling groups made so far (a model is immutable)
+    _subsets: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         dofs = tuple(self.dofs)
@@ -73,6 +75,11 @@ class ReducedModel:
 
     def coupling_groups(self) -> list[tuple[int, ...]]:
         """DOFs whose ``f`` terms link them (connected components); a callable is one group."""
+        if "groups" not in self._subsets:
+            self._subsets["groups"] = self._coupling_groups()
+        return list(self._subsets["groups"])
+
+    def _coupling_groups(self) -> list[tuple[int, ...]]:
         n = len(self.dofs)
         if self.f_callable is not None:
             return [tuple(range(n))]
@@ -96,14 +103,18 @@ class ReducedModel:
         return [tuple(g) for g in groups.values()]
 
     def subset(self, index: tuple[int, ...]) -> ReducedModel:
-        """The model of the DOFs ``index`` (their terms may only use those DOFs)."""
+        """The model of the DOFs ``index`` (their terms may only use those DOFs; made once
+        per ``index``: a model is immutable)."""
         if self.f_callable is not None:
             raise ValueError("a callable model cannot be split")
-        return ReducedModel(
-            dofs=tuple(self.dofs[i] for i in index),
-            f_terms=tuple(self.f_terms[i] for i in index),
-            gains=self.gains[list(index)],
-        )
+        index = tuple(int(i) for i in index)
+        if index not in self._subsets:
+            self._subsets[index] = ReducedModel(
+                dofs=tuple(self.dofs[i] for i in index),
+                f_terms=tuple(self.f_terms[i] for i in index),
+                gains=self.gains[list(index)],
+            )
+        return self._subsets[index]
 
     @property
     def n_dof(self) -> int:

@@ -10,7 +10,9 @@ velocity sign changes alone.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,10 +99,28 @@ def _dead_band(v: np.ndarray) -> float:
     return max(MIN_SPEED_RADPS, MIN_SPEED_FRACTION * float(np.percentile(np.abs(v), 95)))
 
 
+def motion_key(motion: Motion) -> bytes:
+    """A digest of what a motion's primitive movements and edits depend on: its times,
+    hip, angles, contacts, phases, ground and skeleton."""
+    h = hashlib.blake2b(digest_size=16)
+    for arr in (motion.time_s, motion.hip_xy_m, motion.angles_rad):
+        h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
+    for arr in (motion.contact, motion.phase):
+        h.update(b"-" if arr is None else np.asarray(arr).astype(str).tobytes())
+    h.update(repr((motion.ground_height_m, motion.skeleton)).encode())
+    return h.digest()
+
+
+#: The movements of the last few motions asked for (the studio re-edits one motion).
+_KEPT = 8
+_CACHE: OrderedDict[tuple, dict[str, tuple[PrimitiveMovement, ...]]] = OrderedDict()
+
+
 def primitive_movements(
     motion: Motion, *, min_frames: int = 3, dofs=SEGMENTS
 ) -> dict[str, list[PrimitiveMovement]]:
-    """Every DOF's primitive movements, in time order.
+    """Every DOF's primitive movements, in time order (those of a motion asked for
+    before, with equal content, are handed out again, as new lists).
 
     Parameters
     ----------
@@ -114,6 +134,16 @@ def primitive_movements(
     dict dof -> list of PrimitiveMovement
         Consecutive movements share their knot; together they cover the clip.
     """
+    key = (motion_key(motion), min_frames, tuple(dofs))
+    if key not in _CACHE:
+        _CACHE[key] = {d: tuple(v) for d, v in _movements(motion, min_frames, dofs).items()}
+        while len(_CACHE) > _KEPT:
+            _CACHE.popitem(last=False)
+    _CACHE.move_to_end(key)
+    return {d: list(v) for d, v in _CACHE[key].items()}
+
+
+def _movements(motion: Motion, min_frames: int, dofs) -> dict[str, list[PrimitiveMovement]]:
     t = motion.time_s
     velocity = np.gradient(motion.angles_rad, t, axis=0)
     shared = common_knots(motion, velocity, min_frames=min_frames)

@@ -119,7 +119,13 @@ def shared_knots(motion: Motion) -> np.ndarray:
 def unstable_rate(dyns: dict[str, DofDynamics], angles_rad: np.ndarray, velocity_radps) -> float:
     """``max_i sqrt(-df_i/dq_i)`` (1/s, 0 where every DOF is stable) at the states
     ``(n, 7)``: the fastest divergence of a DOF of the model, by central differences."""
-    worst = 0.0
+    worst = float(np.max(_instability(dyns, angles_rad, velocity_radps)))
+    return float(np.sqrt(worst)) if worst > 0 else 0.0
+
+
+def _instability(dyns: dict[str, DofDynamics], angles_rad: np.ndarray, velocity_radps):
+    """Per state the largest ``-df_i/dq_i`` over the DOFs (0 at least), ``(n,)``."""
+    worst = np.zeros(len(angles_rad))
     eps = 1e-5
     for dof, dyn in dyns.items():
         if not dyn.f_terms:
@@ -129,18 +135,24 @@ def unstable_rate(dyns: dict[str, DofDynamics], angles_rad: np.ndarray, velocity
         up[:, j] += eps
         down[:, j] -= eps
         slope = (model_f(dyn, up, velocity_radps) - model_f(dyn, down, velocity_radps)) / (2 * eps)
-        worst = max(worst, float(np.max(-slope)))
-    return float(np.sqrt(worst)) if worst > 0 else 0.0
+        worst = np.maximum(worst, -slope)
+    return worst
 
 
 def split_knots(knots, phase, side, dynamics, angles_rad, velocity_radps, time_s) -> np.ndarray:
     """``knots`` with every interval cut into equal parts of at most
     :data:`MAX_UNSTABLE_LAMBDA_T` time constants of its model (frames; one frame at least)."""
+    # each phase's model on every knot at once (an interval's rate: the worst of its ends)
+    knots = np.asarray(knots, dtype=int)
+    keys = [(str(phase[a]), str(side[a])) for a in knots[:-1]]
+    worst = {
+        key: _instability(dynamics[key], angles_rad[knots], velocity_radps[knots])
+        for key in set(keys)
+    }
     out = [int(knots[0])]
-    for a, b in itertools.pairwise(knots):
-        dyns = dynamics[(str(phase[a]), str(side[a]))]
-        ends = np.array([a, b])
-        lam = unstable_rate(dyns, angles_rad[ends], velocity_radps[ends])
+    for i, (a, b) in enumerate(itertools.pairwise(knots)):
+        w = float(max(worst[keys[i]][i], worst[keys[i]][i + 1]))
+        lam = float(np.sqrt(w)) if w > 0 else 0.0
         parts = int(
             np.clip(np.ceil(lam * (time_s[b] - time_s[a]) / MAX_UNSTABLE_LAMBDA_T), 1, b - a)
         )
@@ -216,6 +228,11 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
     envelopes = envelopes_of(captured, dynamics, options.envelope_margin)
     models = {k: phase_model(d) for k, d in dynamics.items()}
     knots = split_knots(knots, phase, side, dynamics, q_t, v_t, template.time_s)
+    # each phase's f along the task's path, on every frame (the learner's starts)
+    path_f = {
+        k: np.stack([model_f(d[dof], q_t, rate * v_t) for dof in SEGMENTS], axis=1)
+        for k, d in dynamics.items()
+    }
     t_plan = time.perf_counter()
     fps = captured.fps
     t0 = template.time_s[0]
@@ -249,7 +266,7 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         ends = np.array([a, b])
         start = np.stack(
             [
-                (rate**2 * a_t[ends, j] + model_f(dyn, q_t[ends], rate * v_t[ends])) / dyn.gain
+                (rate**2 * a_t[ends, j] + path_f[key][ends, j]) / dyn.gain
                 for j, dyn in enumerate(dynamics[key][d] for d in SEGMENTS)
             ]
         )
