@@ -12,6 +12,7 @@ the edit time (median of 7).
 
 from __future__ import annotations
 
+import os
 import statistics
 import sys
 import tempfile
@@ -33,11 +34,12 @@ SAMPLES = REPO / "sample_videos"
 
 def figures(label: str, motion, clean, *, model: dict | None = None) -> None:
     options = EditOptions(clearance_m=0.02)
-    times = []
+    times, cpu = [], []
     for _ in range(7):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = edit_motion(motion, options, model=model)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     report = edit_report(motion, result)
     clip, bounds = report["clip"], report["bounds"]
     inside = min(
@@ -77,7 +79,10 @@ def figures(label: str, motion, clean, *, model: dict | None = None) -> None:
     for line in report["not_reached"]:
         print(f"  short: {line}")
     print(f"  rms to walk_clean truth {to_clean(motion):.2f} -> {to_clean(result.motion):.2f} deg")
-    print(f"  edit time median {statistics.median(times) * 1000:.0f} ms (aim <= 500 ms)")
+    print(
+        f"  edit time median {statistics.median(times) * 1000:.0f} ms (aim <= 500 ms), CPU "
+        f"{statistics.median(cpu) * 1000:.0f} ms; load average {os.getloadavg()[0]:.1f}"
+    )
 
 
 def feet_figures(label: str, motion, options: EditOptions) -> None:

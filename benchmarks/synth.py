@@ -7,7 +7,7 @@ sample_videos/walk_clean.mp4 -o T --calibration sample_videos/walk_clean_film.js
 ``rotosynth identify T/motion.csv -o MODEL.json``). Prints, for S = R = 1, step length x
 1.15, rate x 1.2 and both: angle RMS against the capture (S = R = 1) or the task, the
 event shift, stride error, penetration, stance skate, the least mid-swing clearance,
-whether the controls stayed inside their envelopes, compute time (second of two runs:
+whether the controls stayed inside their envelopes, compute time and its CPU time (second of two runs:
 numba's integrator compiled); a task the envelopes refuse is printed with its reason, and
 then solved again with the envelopes lifted (margin 10) for its kinematic figures.
 Beside the learner, the same TPBVPs (the first 30 movements of the S = R = 1 run, as the
@@ -17,6 +17,7 @@ learner posed them) by trapezoidal collocation with CasADi + IPOPT (50 intervals
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -67,13 +68,19 @@ def main() -> None:
         opts = SynthOptions(step_length_scale=S, rate_scale=R, envelope_margin=args.margin)
         try:
             synthesise_gait(motion, doc, opts)
+            c0 = time.process_time()
             result = synthesise_gait(motion, doc, opts)
         except SynthInfeasible as exc:
             print(f"  S={S:g} R={R:g}: refused: {exc}")
             opts = SynthOptions(step_length_scale=S, rate_scale=R, envelope_margin=10.0)
+            c0 = time.process_time()
             result = synthesise_gait(motion, doc, opts)
             print("    with the envelopes lifted (margin 10):")
-        print(_line(S, R, synth_report(result)))
+        cpu_s = time.process_time() - c0
+        print(
+            _line(S, R, synth_report(result))
+            + f" (CPU {cpu_s:.2f} s; load average {os.getloadavg()[0]:.1f})"
+        )
         base = base or result
     # the learner against collocation on the same TPBVPs
     from learner import collocation

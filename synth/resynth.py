@@ -216,6 +216,58 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         template = task_template(captured, steps=options.steps, step_length_scale=scale)
     except ValueError as exc:
         raise SynthInfeasible(str(exc)) from None
+    plan = _plan(captured, template, model_doc, options)
+    rate, dynamics, envelopes = plan.rate, plan.dynamics, plan.envelopes
+    t_plan = time.perf_counter()
+    t0 = template.time_s[0]
+    t_out, angles, controls, intervals = _solve_movements(plan, captured.fps, options.control)
+    t_solve = time.perf_counter()
+    motion = _planted(template, angles, t0 + t_out, rate)
+    motion = motion.with_(
+        source={
+            **captured.source,
+            "synthesised": {
+                "step_length_scale": options.step_length_scale,
+                "angle_scale": scale,
+                "rate_scale": rate,
+                "steps": options.steps,
+                "control": options.control,
+            },
+        }
+    )
+    timings = {
+        "plan_s": t_plan - started,
+        "solve_s": t_solve - t_plan,
+        "plant_s": time.perf_counter() - t_solve,
+        "total_s": time.perf_counter() - started,
+    }
+    return SynthResult(
+        motion, captured, template, intervals, dynamics, envelopes, options, controls, timings
+    )
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The task's movements before solving: the template's states (``q``, ``v``, ``a``:
+    ``(n, 7)``), knots, phases, each phase's dynamics, envelopes and model, and ``f``
+    along the path (``path_f``: per phase ``(n, 7)``)."""
+
+    template: Motion
+    rate: float
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    knots: np.ndarray
+    phase: np.ndarray
+    side: np.ndarray
+    dynamics: dict
+    envelopes: dict
+    models: dict
+    path_f: dict
+
+
+def _plan(captured: Motion, template: Motion, model_doc, options: SynthOptions) -> _Plan:
+    """The knots, models and envelopes of the task ``template`` of ``captured``."""
     rate = options.rate_scale
     q_t = template.angles_rad
     v_t, a_t = _derivatives(template)
@@ -233,8 +285,17 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         k: np.stack([model_f(d[dof], q_t, rate * v_t) for dof in SEGMENTS], axis=1)
         for k, d in dynamics.items()
     }
-    t_plan = time.perf_counter()
-    fps = captured.fps
+    return _Plan(
+        template, rate, q_t, v_t, a_t, knots, phase, side, dynamics, envelopes, models, path_f
+    )
+
+
+def _solve_movements(plan: _Plan, fps: float, control: str):
+    """Every movement of ``plan`` solved by the learner (one that does not converge is
+    halved): ``(t_out (m,) s, angles (m, 7), controls (m, 7), intervals)``."""
+    template, rate, q_t, v_t, a_t = plan.template, plan.rate, plan.q, plan.v, plan.a
+    phase, side, envelopes, dynamics = plan.phase, plan.side, plan.envelopes, plan.dynamics
+    knots = plan.knots
     t0 = template.time_s[0]
     duration = (template.time_s[-1] - t0) / rate
     n_out = int(np.floor(duration * fps + 1e-3)) + 1
@@ -266,13 +327,11 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         ends = np.array([a, b])
         start = np.stack(
             [
-                (rate**2 * a_t[ends, j] + path_f[key][ends, j]) / dyn.gain
+                (rate**2 * a_t[ends, j] + plan.path_f[key][ends, j]) / dyn.gain
                 for j, dyn in enumerate(dynamics[key][d] for d in SEGMENTS)
             ]
         )
-        sol = _solve(
-            models[key], goals, float(tb - ta), options.control, where=where, start_u=start
-        )
+        sol = _solve(plan.models[key], goals, float(tb - ta), control, where=where, start_u=start)
         if sol is None:  # the shooting found no solution, whatever the bounds: halve it
             if b - a < 2:
                 raise SynthInfeasible(f"{where}: the learner does not converge on this model")
@@ -283,29 +342,7 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         angles[sel], controls[sel] = _sample(sol, t_out[sel] - ta)
         intervals.append(Interval(int(a), int(b), *key, float(tb - ta), sol))
         m += 1
-    t_solve = time.perf_counter()
-    motion = _planted(template, angles, t0 + t_out, rate)
-    motion = motion.with_(
-        source={
-            **captured.source,
-            "synthesised": {
-                "step_length_scale": options.step_length_scale,
-                "angle_scale": scale,
-                "rate_scale": rate,
-                "steps": options.steps,
-                "control": options.control,
-            },
-        }
-    )
-    timings = {
-        "plan_s": t_plan - started,
-        "solve_s": t_solve - t_plan,
-        "plant_s": time.perf_counter() - t_solve,
-        "total_s": time.perf_counter() - started,
-    }
-    return SynthResult(
-        motion, captured, template, intervals, dynamics, envelopes, options, controls, timings
-    )
+    return t_out, angles, controls, intervals
 
 
 def _solve(model, goals, T: float, control: str, *, where: str, start_u=None) -> Solution | None:
