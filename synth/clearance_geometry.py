@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from pipeline import SEGMENTS
@@ -9,6 +11,7 @@ from pipeline import SEGMENTS
 LEG = ("thigh", "shank", "foot")
 
 
+@cache
 def leg_columns(side: str) -> tuple[int, int, int]:
     """The columns of ``side``'s thigh, shank and foot in the segment angles."""
     return tuple(SEGMENTS.index(f"{k}_{side}") for k in LEG)
