@@ -134,6 +134,9 @@ def main() -> int:
                     ("render kept", ~drew),
                 ):
                     f = ft[sel]
+                    if not len(f):  # a loaded machine may draw every frame anew
+                        print(f"frame time playing (ghost, HUD, plots), {name}: no frames")
+                        continue
                     print(
                         f"frame time playing (ghost, HUD, plots), {name}: median "
                         f"{np.median(f):.1f} ms, p90 {np.percentile(f, 90):.1f} ms "
