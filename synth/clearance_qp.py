@@ -122,10 +122,9 @@ def least_scale(margins, *, hi: float = 1.0, most: float = 2.0) -> float | None:
 @dataclass(frozen=True)
 class LiftProblem:
     """The clearance QP of one swing on one knot set, assembled for any wanted heights
-    and bounds (:meth:`solve`).
-
-    ``frames``: the span's frames that move; ``ops``, ``free``: per swing-leg DOF its
-    displacement operator and the knot-state columns that may move.
+    and bounds (:meth:`solve`); made by :meth:`of` from the span's moving frames and,
+    per swing-leg DOF, its displacement operator and the knot-state columns that may
+    move. ``x``: those columns of the three DOFs, ``(nx,)`` (rad, rad/s).
     """
 
     dofs: tuple
@@ -134,9 +133,9 @@ class LiftProblem:
     lift: np.ndarray  # (2 len(frames), nx): linearised toe and heel lift
     sole_y_m: np.ndarray  # (2 len(frames),): the toe and heel heights now
     amp_dofs: np.ndarray  # the DOF index of each amplitude row
-    ramp_s: np.ndarray
+    ramp_s: np.ndarray  # each amplitude row's ramp time, s
     n_change: int  # rows of the angle-change bound
-    knee_limit: np.ndarray
+    knee_limit: np.ndarray  # per span frame how far the knee may still extend, rad
     qp: MinNormQP
     #: limits found infeasible: one no looser anywhere is infeasible too
     infeasible: list = field(default_factory=list, compare=False, repr=False)
