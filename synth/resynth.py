@@ -119,7 +119,13 @@ def shared_knots(motion: Motion) -> np.ndarray:
 def unstable_rate(dyns: dict[str, DofDynamics], angles_rad: np.ndarray, velocity_radps) -> float:
     """``max_i sqrt(-df_i/dq_i)`` (1/s, 0 where every DOF is stable) at the states
     ``(n, 7)``: the fastest divergence of a DOF of the model, by central differences."""
-    worst = 0.0
+    worst = float(np.max(_instability(dyns, angles_rad, velocity_radps)))
+    return float(np.sqrt(worst)) if worst > 0 else 0.0
+
+
+def _instability(dyns: dict[str, DofDynamics], angles_rad: np.ndarray, velocity_radps):
+    """Per state the largest ``-df_i/dq_i`` over the DOFs (0 at least), ``(n,)``."""
+    worst = np.zeros(len(angles_rad))
     eps = 1e-5
     for dof, dyn in dyns.items():
         if not dyn.f_terms:
@@ -129,18 +135,24 @@ def unstable_rate(dyns: dict[str, DofDynamics], angles_rad: np.ndarray, velocity
         up[:, j] += eps
         down[:, j] -= eps
         slope = (model_f(dyn, up, velocity_radps) - model_f(dyn, down, velocity_radps)) / (2 * eps)
-        worst = max(worst, float(np.max(-slope)))
-    return float(np.sqrt(worst)) if worst > 0 else 0.0
+        worst = np.maximum(worst, -slope)
+    return worst
 
 
 def split_knots(knots, phase, side, dynamics, angles_rad, velocity_radps, time_s) -> np.ndarray:
     """``knots`` with every interval cut into equal parts of at most
     :data:`MAX_UNSTABLE_LAMBDA_T` time constants of its model (frames; one frame at least)."""
+    # each phase's model on every knot at once (an interval's rate: the worst of its ends)
+    knots = np.asarray(knots, dtype=int)
+    keys = [(str(phase[a]), str(side[a])) for a in knots[:-1]]
+    worst = {
+        key: _instability(dynamics[key], angles_rad[knots], velocity_radps[knots])
+        for key in set(keys)
+    }
     out = [int(knots[0])]
-    for a, b in itertools.pairwise(knots):
-        dyns = dynamics[(str(phase[a]), str(side[a]))]
-        ends = np.array([a, b])
-        lam = unstable_rate(dyns, angles_rad[ends], velocity_radps[ends])
+    for i, (a, b) in enumerate(itertools.pairwise(knots)):
+        w = float(max(worst[keys[i]][i], worst[keys[i]][i + 1]))
+        lam = float(np.sqrt(w)) if w > 0 else 0.0
         parts = int(
             np.clip(np.ceil(lam * (time_s[b] - time_s[a]) / MAX_UNSTABLE_LAMBDA_T), 1, b - a)
         )
@@ -204,6 +216,58 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         template = task_template(captured, steps=options.steps, step_length_scale=scale)
     except ValueError as exc:
         raise SynthInfeasible(str(exc)) from None
+    plan = _plan(captured, template, model_doc, options)
+    rate, dynamics, envelopes = plan.rate, plan.dynamics, plan.envelopes
+    t_plan = time.perf_counter()
+    t0 = template.time_s[0]
+    t_out, angles, controls, intervals = _solve_movements(plan, captured.fps, options.control)
+    t_solve = time.perf_counter()
+    motion = _planted(template, angles, t0 + t_out, rate)
+    motion = motion.with_(
+        source={
+            **captured.source,
+            "synthesised": {
+                "step_length_scale": options.step_length_scale,
+                "angle_scale": scale,
+                "rate_scale": rate,
+                "steps": options.steps,
+                "control": options.control,
+            },
+        }
+    )
+    timings = {
+        "plan_s": t_plan - started,
+        "solve_s": t_solve - t_plan,
+        "plant_s": time.perf_counter() - t_solve,
+        "total_s": time.perf_counter() - started,
+    }
+    return SynthResult(
+        motion, captured, template, intervals, dynamics, envelopes, options, controls, timings
+    )
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The task's movements before solving: the template's states (``q``, ``v``, ``a``:
+    ``(n, 7)``), knots, phases, each phase's dynamics, envelopes and model, and ``f``
+    along the path (``path_f``: per phase ``(n, 7)``)."""
+
+    template: Motion
+    rate: float
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    knots: np.ndarray
+    phase: np.ndarray
+    side: np.ndarray
+    dynamics: dict
+    envelopes: dict
+    models: dict
+    path_f: dict
+
+
+def _plan(captured: Motion, template: Motion, model_doc, options: SynthOptions) -> _Plan:
+    """The knots, models and envelopes of the task ``template`` of ``captured``."""
     rate = options.rate_scale
     q_t = template.angles_rad
     v_t, a_t = _derivatives(template)
@@ -216,8 +280,22 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
     envelopes = envelopes_of(captured, dynamics, options.envelope_margin)
     models = {k: phase_model(d) for k, d in dynamics.items()}
     knots = split_knots(knots, phase, side, dynamics, q_t, v_t, template.time_s)
-    t_plan = time.perf_counter()
-    fps = captured.fps
+    # each phase's f along the task's path, on every frame (the learner's starts)
+    path_f = {
+        k: np.stack([model_f(d[dof], q_t, rate * v_t) for dof in SEGMENTS], axis=1)
+        for k, d in dynamics.items()
+    }
+    return _Plan(
+        template, rate, q_t, v_t, a_t, knots, phase, side, dynamics, envelopes, models, path_f
+    )
+
+
+def _solve_movements(plan: _Plan, fps: float, control: str):
+    """Every movement of ``plan`` solved by the learner (one that does not converge is
+    halved): ``(t_out (m,) s, angles (m, 7), controls (m, 7), intervals)``."""
+    template, rate, q_t, v_t, a_t = plan.template, plan.rate, plan.q, plan.v, plan.a
+    phase, side, envelopes, dynamics = plan.phase, plan.side, plan.envelopes, plan.dynamics
+    knots = plan.knots
     t0 = template.time_s[0]
     duration = (template.time_s[-1] - t0) / rate
     n_out = int(np.floor(duration * fps + 1e-3)) + 1
@@ -249,13 +327,11 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         ends = np.array([a, b])
         start = np.stack(
             [
-                (rate**2 * a_t[ends, j] + model_f(dyn, q_t[ends], rate * v_t[ends])) / dyn.gain
+                (rate**2 * a_t[ends, j] + plan.path_f[key][ends, j]) / dyn.gain
                 for j, dyn in enumerate(dynamics[key][d] for d in SEGMENTS)
             ]
         )
-        sol = _solve(
-            models[key], goals, float(tb - ta), options.control, where=where, start_u=start
-        )
+        sol = _solve(plan.models[key], goals, float(tb - ta), control, where=where, start_u=start)
         if sol is None:  # the shooting found no solution, whatever the bounds: halve it
             if b - a < 2:
                 raise SynthInfeasible(f"{where}: the learner does not converge on this model")
@@ -266,29 +342,7 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         angles[sel], controls[sel] = _sample(sol, t_out[sel] - ta)
         intervals.append(Interval(int(a), int(b), *key, float(tb - ta), sol))
         m += 1
-    t_solve = time.perf_counter()
-    motion = _planted(template, angles, t0 + t_out, rate)
-    motion = motion.with_(
-        source={
-            **captured.source,
-            "synthesised": {
-                "step_length_scale": options.step_length_scale,
-                "angle_scale": scale,
-                "rate_scale": rate,
-                "steps": options.steps,
-                "control": options.control,
-            },
-        }
-    )
-    timings = {
-        "plan_s": t_plan - started,
-        "solve_s": t_solve - t_plan,
-        "plant_s": time.perf_counter() - t_solve,
-        "total_s": time.perf_counter() - started,
-    }
-    return SynthResult(
-        motion, captured, template, intervals, dynamics, envelopes, options, controls, timings
-    )
+    return t_out, angles, controls, intervals
 
 
 def _solve(model, goals, T: float, control: str, *, where: str, start_u=None) -> Solution | None:
