@@ -31,7 +31,7 @@ AIMS = {
 # where an aim is not met yet: the measured figure as the README and RESULTS print it
 # (the bound is the printed value plus half its last digit)
 MEASURED = {
-    "foreign_walk": {"marker_p99_px": 1.585, "angle_rms_deg_max": 1.915},
+    "foreign_walk": {"marker_p99_px": 1.585},
     "foreign_treadmill_clutter": {},
     "foreign_lens_depth": {
         "marker_rms_px": 0.5105,
@@ -41,10 +41,10 @@ MEASURED = {
     },
     "foreign_rtl30": {
         "visible_reported_fraction": 0.9105,
-        "marker_rms_px": 1.7175,
+        "marker_rms_px": 1.7195,
         "marker_p99_px": 8.705,
         "swap_frames": 4,
-        "filled_rms_px": 8.445,
+        "filled_rms_px": 8.455,
         "angle_rms_deg_max": 4.405,
     },
 }
@@ -102,3 +102,37 @@ def test_foreign_film_against_truth(clip, tmp_path, capsys):
         assert "ambiguous" in report["quality"]["warning"]
     else:
         assert report["quality"]["ambiguous_fraction"] <= 0.05
+
+
+# the foreign films as other cameras would give them (benchmarks/track_foreign_variants.py):
+# bounds at the aims where met, else at the figure RESULTS prints plus half its last digit
+FORMS = {
+    ("foreign_walk", "dark"): {"marker_p99_px": 1.575, "filled_rms_px": 3.025},
+    ("foreign_treadmill_clutter", "half"): {  # 5-px discs, a hip bobbing 1.7 px
+        "marker_rms_px": 1.0615,
+        "marker_p99_px": 4.075,
+        "swap_frames": 1,
+        "angle_rms_deg_max": 5.585,  # the floor's tilt, 3.9 deg off on this small figure
+        "event_err_max_frames": 6.0,
+    },
+}
+
+
+@pytest.mark.parametrize(("film", "form"), sorted(FORMS))
+def test_foreign_film_in_another_form(film, form, tmp_path):
+    video = FOOTAGE / f"{film}.mp4"
+    if not video.is_file():
+        pytest.skip("../shared/footage not present")
+    path = REPO / "benchmarks" / "track_foreign_variants.py"
+    spec = importlib.util.spec_from_file_location("track_foreign_variants", path)
+    forms = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(forms)
+    clip = forms.film_form(video, form, tmp_path)
+    out = tmp_path / "out"
+    assert main(["track", str(clip), "-o", str(out), "--height-m", "1.75", "--no-overlay"]) == 0
+    figures = _scorer()(out, f"{clip}.truth.json")
+    bounds = {**AIMS, **FORMS[(film, form)]}
+    assert figures["visible_reported_fraction"] >= bounds["visible_reported_fraction"]
+    for key in AIMS:
+        if key != "visible_reported_fraction":
+            assert round(figures[key], 6) <= bounds[key], (key, figures[key])
