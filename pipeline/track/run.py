@@ -227,7 +227,7 @@ def track(
     xy, frame = _world(uv_geo, height_m=height_m, px_per_m=px_per_m)
     # the motion spans the frames with the whole body in view (a subject walking into
     # the picture, or out of it, is not extrapolated); markers.csv keeps every frame
-    a, b = in_view_span(video, status, time_s)
+    a, b = in_view_span(video, status, uv, width=info["video"]["width"])
     motion = _motion(video, xy[a:b], time_s[a:b] - time_s[0], config, frame)
     table = MarkerTable(
         names=MARKERS,
@@ -317,20 +317,38 @@ def _cleaned_tracks(video, uv_raw: np.ndarray, time_s: np.ndarray, config: Track
 
 #: the fewest frames of a whole body in view that make a motion (a stride's tenth)
 MIN_IN_VIEW_FRAMES = 8
+#: a marker first (or last) placed this share of the picture's width from its side
+#: border was outside the picture before (or after), not hidden by the other leg
+EDGE_SHARE = 0.125
 
 
-def in_view_span(video, status: np.ndarray, time_s: np.ndarray) -> tuple[int, int]:
-    """The frames ``a:b`` from the first with every marker placed (seen, or filled
-    between sightings) to the last: before them the subject has not yet wholly walked
-    into the picture, after them it has left. ``BadInput`` when they are too few."""
-    placed = np.flatnonzero((status != MISSING).all(axis=1))
-    if placed.size == 0 or placed[-1] + 1 - placed[0] < MIN_IN_VIEW_FRAMES:
-        n_in = 0 if placed.size == 0 else int(placed[-1] + 1 - placed[0])
+def in_view_span(video, status: np.ndarray, uv: np.ndarray, *, width: int) -> tuple[int, int]:
+    """The frames ``a:b`` with the whole body in the picture: from the first frame with
+    every marker placed (seen, or filled between sightings) that walked in across a
+    side border (first placed within :data:`EDGE_SHARE` of it) to the last of those
+    that walk out. A marker hidden at the clip's start or end by the other leg, first
+    placed inside the picture, does not shorten the span. ``BadInput`` when it holds
+    too few frames."""
+    n = len(status)
+    a, b = 0, n
+    near_edge = EDGE_SHARE * width
+    for i in range(status.shape[1]):
+        placed = np.flatnonzero(status[:, i] != MISSING)
+        if not placed.size:
+            continue
+        for frame, edge_gap in ((placed[0], placed[0] > 0), (placed[-1], placed[-1] < n - 1)):
+            u = uv[frame, i, 0]
+            if edge_gap and (u < near_edge or u > width - 1 - near_edge):
+                if frame == placed[0]:
+                    a = max(a, int(frame))
+                else:
+                    b = min(b, int(frame) + 1)
+    if b - a < MIN_IN_VIEW_FRAMES:
         raise BadInput(
-            f"{video}: the whole body (all {len(MARKERS)} markers) is in view in only "
-            f"{n_in} of {len(time_s)} frames (at least {MIN_IN_VIEW_FRAMES} needed)"
+            f"{video}: the whole body (all {len(MARKERS)} markers) is in the picture in "
+            f"only {max(b - a, 0)} of {n} frames (at least {MIN_IN_VIEW_FRAMES} needed)"
         )
-    return int(placed[0]), int(placed[-1] + 1)
+    return a, b
 
 
 def _world(uv_geo: np.ndarray, *, height_m, px_per_m) -> tuple[np.ndarray, dict]:
