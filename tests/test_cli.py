@@ -152,7 +152,8 @@ def test_no_command_and_help():
 
 
 def test_help_imports_no_stage():
-    """Issue 20: building the parser imports no stage (no PySINDy, numpy, OpenCV), and
+    """Issue 20: building the parser imports no stage and no heavy library (PySINDy,
+    numpy, SciPy, CasADi, OpenCV, moderngl, ...), so `rotosynth --help` is quick; and
     the choices it spells out are the stages' own."""
     import subprocess
     import sys
@@ -165,8 +166,9 @@ def test_help_imports_no_stage():
     assert EXPORT_NAMES == tuple(sorted(EXPORT_FORMATS))
     probe = (
         "import sys; from pipeline.cli import build_parser; build_parser(); "
-        "print(' '.join(m for m in ('numpy', 'pysindy', 'cv2', 'av', 'moderngl', 'synth', "
-        "'identify') if m in sys.modules))"
+        "print(' '.join(m for m in ('numpy', 'scipy', 'scipy.optimize', 'pysindy', 'casadi', "
+        "'cv2', 'av', 'moderngl', 'matplotlib', 'numba', 'dask', 'synth', 'identify', "
+        "'pipeline.track', 'pipeline.render', 'studio') if m in sys.modules))"
     )
     loaded = subprocess.run(
         [sys.executable, "-c", probe], capture_output=True, text=True, check=True
