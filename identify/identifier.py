@@ -29,7 +29,7 @@ from pipeline import SEGMENTS, Motion
 from pipeline.filters import zero_lag_lowpass
 from pipeline.phases import runs
 
-from .acceptance import Acceptance, refusal, weak_figures
+from .acceptance import Acceptance, refusal
 from .derivatives import DEFAULT_METHOD, differentiate, method_params
 from .library import (
     HIP_ATTACHED,
@@ -38,16 +38,12 @@ from .library import (
     apparent_gravity_term,
     independent_columns,
 )
-from .resim import resimulate, start_velocity
+from .phase_fit import STILL_RANGE_RAD, assemble, phase_entries, validate
 from .segments import control_intervals, is_gait, phase_labels
 from .sparse import THRESHOLDS, sparse_fit
 from .weak import place_test_functions, weak_operators
 
-STILL_RANGE_RAD = np.radians(1.0)
-HIP_STILL_MPS2 = 0.1
-# a re-simulated angle more than half a turn from the measured one has diverged: the
-# segment points the other way, and no RMS of that error describes a fit
-DIVERGED_RAD = np.pi  # a hip accelerating less than this (std, m/s²) is taken as fixed
+HIP_STILL_MPS2 = 0.1  # a hip accelerating less than this (std, m/s²) is taken as fixed
 
 
 @dataclass(frozen=True)
@@ -287,7 +283,7 @@ class ReducedModelIdentifier:
             blocks.append((key, frames, lhs_w @ values[dof], a_f, a_c, f_idx, c_idx))
         if not blocks:
             return [], skipped
-        system = self._assemble(blocks, terms, (gravity, f"cos({dof})"))
+        system = assemble(blocks, terms, (gravity, f"cos({dof})"), keep_gravity=self.keep_gravity)
         models = self._ladder(
             dof,
             system,
@@ -298,32 +294,6 @@ class ReducedModelIdentifier:
             held=held,
         )
         return models, skipped
-
-    def _assemble(self, blocks, terms, gravity):
-        """All phase blocks as one block-diagonal system ``(a, b, exempt, rows, spans)``;
-        ``gravity``: the DOF's own gravity term and the one taken in a block that lacks
-        it, exempt from the threshold with ``keep_gravity``."""
-        n_rows = sum(len(blk[2]) for blk in blocks)
-        n_cols = sum(blk[3].shape[1] + blk[4].shape[1] for blk in blocks)
-        big_a = np.zeros((n_rows, n_cols))
-        big_b = np.zeros(n_rows)
-        exempt = np.zeros(n_cols, bool)
-        block_of_row = np.zeros(n_rows, int)
-        r = c = 0
-        spans = []
-        for k, (_, _, lhs, a_f, a_c, f_idx, _) in enumerate(blocks):
-            nr, nf, nc = len(lhs), a_f.shape[1], a_c.shape[1]
-            big_a[r : r + nr, c : c + nf] = a_f
-            big_a[r : r + nr, c + nf : c + nf + nc] = a_c
-            exempt[c + nf : c + nf + nc] = True
-            if self.keep_gravity:
-                own = gravity[0] if any(terms[j] == gravity[0] for j in f_idx) else gravity[1]
-                exempt[c : c + nf] = [terms[j] == own for j in f_idx]
-            big_b[r : r + nr] = lhs
-            block_of_row[r : r + nr] = k
-            spans.append((r, r + nr, c, c + nf, c + nf + nc))
-            r, c = r + nr, c + nf + nc
-        return big_a, big_b, exempt, block_of_row, spans
 
     def _ladder(self, dof, system, blocks, data, *, known, dt_s, held):
         """Fit up the threshold ladder (a sparser model at each step) while a phase's
@@ -345,10 +315,31 @@ class ReducedModelIdentifier:
                 n_models=self.n_models,
                 seed=self.seed,
             )
-            fitted = self._phase_entries(
-                dof, fit, blocks, spans, theta, u_cols, terms, movements, labels, known=known
+            fitted = phase_entries(
+                dof,
+                fit,
+                blocks,
+                spans,
+                theta,
+                u_cols,
+                terms,
+                movements,
+                labels,
+                known=known,
+                values=self.values_,
+                time_s=self.time_s_,
             )
-            sims = self._validate(dof, fitted, movements, terms, u_cols, dt_s=dt_s, held=held)
+            sims = validate(
+                dof,
+                fitted,
+                movements,
+                terms,
+                u_cols,
+                dt_s=dt_s,
+                held=held,
+                values=self.values_,
+                time_s=self.time_s_,
+            )
             ladder = tuple(t for t in ladder if t > fit.threshold)
             failing = {}
             for key, (entry, *_) in fitted.items():
@@ -381,133 +372,3 @@ class ReducedModelIdentifier:
             PhaseModel(**taken[key][0], identified=taken[key][1] is None, reason=taken[key][1])
             for key in (blk[0] for blk in blocks)
         ]
-
-    def _phase_entries(
-        self, dof, fit, blocks, spans, theta, u_cols, terms, movements, labels, *, known
-    ):
-        """Per phase key ``(entry, f_idx, xi_f, c_idx, xi_c)`` of a sparse fit."""
-        values = self.values_
-        time_s = self.time_s_
-        fitted = {}
-        for (key, frames, lhs, a_f, a_c, f_idx, c_idx), (r0, r1, c0, c1, c2) in zip(
-            blocks, spans, strict=True
-        ):
-            xi_f, xi_c = fit.coef[c0:c1], fit.coef[c1:c2]
-            pred = theta[frames][:, f_idx] @ xi_f + u_cols[frames][:, c_idx] @ xi_c
-            meas = values[f"{dof}_ddot"][frames]
-            r2 = 1.0 - np.sum((meas - pred) ** 2) / max(np.sum((meas - meas.mean()) ** 2), 1e-300)
-            seen = np.isfinite(fit.heldout[r0:r1])
-            bn, heldout = lhs[seen], fit.heldout[r0:r1][seen]
-            r2_h = (
-                1.0 - np.sum((bn - heldout) ** 2) / max(np.sum((bn - bn.mean()) ** 2), 1e-300)
-                if seen.sum() > 2
-                else float("nan")
-            )
-            keep = xi_f != 0
-            weak = weak_figures(lhs, a_f, a_c, xi_f, xi_c, [terms[j] for j in f_idx])
-            phase, _, role = key.partition(":")
-            entry = {
-                "dof": dof,
-                "phase": phase,
-                "role": role or None,
-                "intervals_s": [
-                    [float(time_s[a]), float(self._end_time(b))]
-                    for lab, a, b in runs(labels)
-                    if lab == key
-                ],
-                "terms": [terms[j] for j in f_idx[keep]],
-                "coef": [float(x) for x in xi_f[keep]],
-                "coef_std": [float(x) for x in fit.coef_std[c0:c1][keep]],
-                "inclusion": [float(x) for x in fit.inclusion[c0:c1][keep]],
-                "fit": {
-                    "r2": float(r2),
-                    "r2_heldout": float(r2_h),
-                    **weak,
-                    "threshold": fit.threshold,
-                    "weak_rows": int(r1 - r0),
-                    "candidates": [terms[j] for j in f_idx],
-                },
-            }
-            if known:
-                gain = float(xi_c[0]) if len(xi_c) else 1.0
-                entry["control"] = {
-                    "kind": "given",
-                    "gain": gain,
-                    "gain_std": float(fit.coef_std[c1:c2][0]) if len(xi_c) else 0.0,
-                }
-            else:
-                levels = [
-                    [
-                        float(time_s[movements[m][1]]),
-                        float(self._end_time(movements[m][2])),
-                        float(u),
-                    ]
-                    for m, u in zip(c_idx, xi_c, strict=True)
-                ]
-                entry["control"] = {"kind": "piecewise_constant", "gain": 1.0, "levels": levels}
-            fitted[key] = (entry, f_idx, xi_f, c_idx, xi_c)
-        return fitted
-
-    def _end_time(self, b: int) -> float:
-        t = self.time_s_
-        return t[b] if b < len(t) else t[-1] + (t[-1] - t[-2])
-
-    def _validate(self, dof, fitted, movements, terms, u_cols, *, dt_s, held):
-        """Re-simulate every movement of a fitted phase; RMS per movement into ``fit``,
-        with the RMS of holding still at each movement's start (``still_rms_rad``) and
-        the DOF's range over the movements (``range_rad``, RMS-pooled).
-
-        ``fitted`` maps a phase key to ``(entry, f_idx, xi_f, c_idx, xi_c)``. Returns per
-        key the ``(a, b, simulated angle)`` of its movements.
-        """
-        values = self.values_
-        chosen = [(key, a, b) for key, a, b in movements if key in fitted]
-        if not chosen:
-            return {}
-        coef = np.zeros((len(chosen), len(terms)))
-        drive = np.zeros((len(chosen), len(values[dof])))
-        for row, (key, _, _) in enumerate(chosen):
-            _, f_idx, xi_f, c_idx, xi_c = fitted[key]
-            coef[row, f_idx] = xi_f
-            drive[row] = u_cols[:, c_idx] @ xi_c
-        sims = resimulate(
-            dof,
-            [(a, b) for _, a, b in chosen],
-            terms,
-            coef,
-            drive,
-            values,
-            dt_s=dt_s,
-            held=held,
-            v0=[start_velocity(values[dof], a, b, dt_s=dt_s) for _, a, b in chosen],
-        )
-        for entry, *_ in fitted.values():
-            entry["fit"]["movements"] = []
-        out, sq, still, span = {}, {}, {}, {}
-        for (key, a, b), sim in zip(chosen, sims, strict=True):
-            out.setdefault(key, []).append((a, b, sim))
-            err = sim - values[dof][a:b]
-            with np.errstate(invalid="ignore"):
-                if not np.all(np.abs(err) <= DIVERGED_RAD):  # flipped over, or not finite
-                    err = np.full_like(err, np.inf)
-            still.setdefault(key, []).append((values[dof][a:b] - values[dof][a]) ** 2)
-            span.setdefault(key, []).append(np.full(b - a, np.ptp(values[dof][a:b]) ** 2))
-            with np.errstate(all="ignore"):
-                rms = float(np.sqrt(np.mean(err**2)))
-                if not np.isfinite(rms):  # an unstable model diverged: reported, not hidden
-                    rms = float("inf")
-                sq.setdefault(key, []).append(err**2)
-            fitted[key][0]["fit"]["movements"].append(
-                [float(self.time_s_[a]), float(self._end_time(b)), rms]
-            )
-        for key, parts in sq.items():
-            fit = fitted[key][0]["fit"]
-            with np.errstate(all="ignore"):
-                total = float(np.sqrt(np.mean(np.concatenate(parts))))
-            fit["resim_rms_rad"] = total if np.isfinite(total) else float("inf")
-            fit["resim_max_movement_rms_rad"] = max(x[2] for x in fit["movements"])
-            fit["resim_diverged"] = sum(not np.isfinite(x[2]) for x in fit["movements"])
-            fit["still_rms_rad"] = float(np.sqrt(np.mean(np.concatenate(still[key]))))
-            fit["range_rad"] = float(np.sqrt(np.mean(np.concatenate(span[key]))))
-            fit["resim_to_range"] = fit["resim_rms_rad"] / max(fit["range_rad"], STILL_RANGE_RAD)
-        return out

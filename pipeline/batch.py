@@ -211,6 +211,41 @@ def _dask_results(clips: list[Clip], options, client) -> Iterable[tuple[Clip, di
         yield futures[future], future.result()
 
 
+def _earlier_manifest(input_path, out: Path, *, resume: bool, overwrite: bool) -> dict:
+    """The manifest the batch goes on from: the earlier batch's in ``out`` with
+    ``resume``, else a new one (an earlier batch there refused unless ``overwrite``)."""
+    manifest_path = out / MANIFEST
+    if manifest_path.exists():
+        if not (resume or overwrite):
+            raise BadInput(
+                f"{out}: holds an earlier batch ({MANIFEST}); pass --resume to go on "
+                "or --overwrite to redo it"
+            )
+        if resume:
+            return _load_manifest(manifest_path)
+    return {"version": 1, "input": str(input_path), "clips": {}}
+
+
+def _todo(clips: list[Clip], manifest: dict, key, *, resume: bool, overwrite: bool):
+    """``([(clip, overwrite its folder)], skipped)``: the clips to process, and how many
+    ``resume`` skips (done before on the same input file and options ``key``)."""
+    todo, skipped = [], 0
+    for clip in clips:
+        entry = manifest["clips"].get(clip.key)
+        if (
+            resume
+            and entry is not None
+            and entry.get("status") == "done"
+            and entry.get("input") == _signature(clip.path)
+            and entry.get("options") == key
+        ):
+            skipped += 1
+            continue
+        # a clip this batch started before may hold its own partial results
+        todo.append((clip, bool(overwrite or entry is not None)))
+    return todo, skipped
+
+
 def run_batch(
     input_path: str | os.PathLike,
     out_dir: str | os.PathLike,
@@ -238,30 +273,9 @@ def run_batch(
     out = Path(out_dir)
     clips = find_clips(input_path, out)
     manifest_path = out / MANIFEST
-    manifest = {"version": 1, "input": str(input_path), "clips": {}}
-    if manifest_path.exists():
-        if not (resume or options.overwrite):
-            raise BadInput(
-                f"{out}: holds an earlier batch ({MANIFEST}); pass --resume to go on "
-                "or --overwrite to redo it"
-            )
-        if resume:
-            manifest = _load_manifest(manifest_path)
+    manifest = _earlier_manifest(input_path, out, resume=resume, overwrite=options.overwrite)
     key = _options_key(options)
-    todo, skipped = [], 0
-    for clip in clips:
-        entry = manifest["clips"].get(clip.key)
-        if (
-            resume
-            and entry is not None
-            and entry.get("status") == "done"
-            and entry.get("input") == _signature(clip.path)
-            and entry.get("options") == key
-        ):
-            skipped += 1
-            continue
-        # a clip this batch started before may hold its own partial results
-        todo.append((clip, bool(options.overwrite or entry is not None)))
+    todo, skipped = _todo(clips, manifest, key, resume=resume, overwrite=options.overwrite)
     client = _dask_client(scheduler) if scheduler and todo else None
     if on_start is not None:
         on_start(len(todo))

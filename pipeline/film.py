@@ -16,20 +16,15 @@ sensor noise, and the clip is H.264-compressed. The truth beside the video:
 
 from __future__ import annotations
 
-import json
 import os
-from dataclasses import asdict, dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
-from .atomic import write_text_atomic
-from .film_variation import FilmLook
-from .markers_io import FILLED, MEASURED, MarkerTable, write_markers
-from .motion import Motion, forward_kinematics, inverse_kinematics
-from .motion_io import write_motion
+from .film_truth import write_truth
+from .film_variation import FilmLook, lighting_field, textures
+from .motion import Motion, forward_kinematics
 from .phases import belt_speed_mps
 from .render.clip import resample_motion_arrays, treads_of
 from .render.renderer import MODE_SOFT, Backdrop, Renderer
@@ -161,41 +156,6 @@ FILM_STYLE = FigureStyle(
 )
 
 
-def _smooth_noise(rng: np.random.Generator, size: int, scales: tuple[float, ...]) -> np.ndarray:
-    """Tileable multi-octave noise in [0, 1], ``(size, size)``."""
-    out = np.zeros((size, size))
-    for k, sigma in enumerate(scales):
-        layer = ndimage.gaussian_filter(rng.normal(size=(size, size)), sigma, mode="wrap")
-        out += layer / (layer.std() + 1e-9) / (k + 1)
-    out -= out.min()
-    return out / max(out.max(), 1e-9)
-
-
-def textures(seed: int, size: int = 256) -> tuple[np.ndarray, np.ndarray]:
-    """A plaster-and-panel wall and a wooden floor, uint8 RGB ``(size, size, 3)`` each."""
-    rng = np.random.default_rng(seed)
-    n = _smooth_noise(rng, size, (24.0, 6.0, 1.5))
-    wall = 0.55 + 0.35 * n
-    wall[:: size // 4, :] *= 0.8  # panel seams
-    wall_rgb = np.stack([wall * 0.95, wall * 0.90, wall * 0.82], -1)
-    grain = _smooth_noise(rng, size, (1.0, 3.0))
-    planks = (np.arange(size)[None, :] // (size // 8)) % 2
-    wood = 0.45 + 0.25 * grain + 0.08 * planks
-    floor_rgb = np.stack([wood * 0.85, wood * 0.62, wood * 0.42], -1)
-    to8 = lambda a: np.clip(a * 255, 0, 255).astype(np.uint8)  # noqa: E731
-    return to8(wall_rgb), to8(floor_rgb)
-
-
-def lighting_field(width: int, height: int, *, depth: float, seed: int) -> np.ndarray:
-    """Multiplicative illumination ``(height, width, 1)``: a soft off-centre light and falloff."""
-    rng = np.random.default_rng(seed + 7919)
-    v, u = np.mgrid[0:height, 0:width].astype(float)
-    cu, cv = rng.uniform(0.2, 0.8) * width, rng.uniform(0.0, 0.4) * height
-    spot = np.exp(-(((u - cu) / (0.6 * width)) ** 2 + ((v - cv) / (0.9 * height)) ** 2))
-    field = (1 - depth) + depth * 1.35 * spot
-    return field[..., None].astype(np.float32)
-
-
 def prepare_motion(motion: Motion, walk: str) -> Motion:
     """Convert between treadmill and overground walking for filming."""
     if walk == "as-is":
@@ -256,6 +216,107 @@ def disc_visibility(
     return 0.0 if covered[0] else float(1 - covered[1:].mean())
 
 
+@dataclass(frozen=True)
+class _FilmSet:
+    """What every frame of one film shares: the camera's ``view``, the stairs' ``treads``
+    (mirrored with the film), the ``renderer``, the ``light`` field (H, W, 1), the
+    figure's ``style``, and the background objects: the ``bare`` backdrop, the same
+    ``painted`` and their pixel ``boxes`` (none: ``boxes`` empty)."""
+
+    view: View
+    treads: list
+    renderer: Renderer
+    light: np.ndarray
+    style: FigureStyle
+    bare: np.ndarray | None = None
+    painted: np.ndarray | None = None
+    boxes: tuple = ()
+
+
+def _film_set(motion: Motion, world: dict, options: FilmOptions, look: FilmLook | None):
+    """The :class:`_FilmSet` of filming ``motion`` (``world``: its points at the film's
+    frames, name -> (n, 2) m) with ``options`` and ``look``."""
+    mirrored = options.direction == "rtl"
+    sk = motion.skeleton
+    shown = mirror_points(world) if mirrored else world
+    framed = {**shown, "head_top": head_top(shown, sk)}
+    view = framing_views(
+        framed, width=options.width, height=options.height, follow=False, margin=0.06
+    )[0]
+    treads = treads_of(motion)
+    if mirrored:
+        treads = [(-x1, -x0, h) for x0, x1, h in treads]
+    wall, floor = textures(options.seed)
+    renderer = Renderer(
+        options.width,
+        options.height,
+        samples=4,
+        backdrop=Backdrop(grid_m=0.0, wall_texture=wall, floor_texture=floor, texture_tile_m=1.6),
+    )
+    light = lighting_field(options.width, options.height, depth=options.lighting, seed=options.seed)
+    style = replace(FILM_STYLE, marker_diameter_frac=options.marker_diameter_frac)
+    if look is None:
+        return _FilmSet(view, treads, renderer, light, style)
+    style = replace(style, marker_colours=dict(look.marker_rgb))
+    if look.clothing_rgb is not None:
+        near, far, trunk = look.clothing_rgb
+        style = replace(style, near_rgb=near, far_rgb=far, joint_rgb=near, trunk_rgb=trunk)
+    # background objects painted over the backdrop, behind the figure: where a
+    # frame's pixel is the bare backdrop's
+    bare, painted, boxes = None, None, ()
+    if look.objects:
+        bare = renderer.render(
+            view, np.zeros((0, 11), "f4"), ground_y_m=motion.ground_height_m, treads=treads
+        ).astype(np.float32)
+        painted = look.backdrop(bare)
+        boxes = tuple(look.object_boxes(options.width, options.height))
+    light = light * look.response(options.width, options.height)
+    return _FilmSet(view, treads, renderer, light, style, bare, painted, boxes)
+
+
+def _shutter_offsets(options: FilmOptions, fps: float) -> np.ndarray:
+    """The sub-frames' times within one frame's exposure, s (one: no blur)."""
+    spread = (
+        np.linspace(-0.5, 0.5, options.blur_subframes)
+        if options.blur_subframes > 1
+        else np.zeros(1)
+    )
+    return spread * options.shutter / fps
+
+
+def _exposure(motion: Motion, sub_times: np.ndarray, scene: _FilmSet, options: FilmOptions):
+    """One frame integrated over its sub-frames at ``sub_times`` (s): the summed
+    renders (H, W, 3) float32, the discs' centres over the exposure (name -> (k, 2) m,
+    mirrored with the film), and the middle sub-frame's discs and figure rows."""
+    mirrored = options.direction == "rtl"
+    near_side = "l" if mirrored else "r"
+    sk = motion.skeleton
+    acc = np.zeros((options.height, options.width, 3), np.float32)
+    sub_h, sub_a = resample_motion_arrays(motion, sub_times)
+    sub_pts = forward_kinematics(sub_a, sub_h, sk)
+    sub_discs = placed_discs(sub_pts, options.marker_offsets_m)
+    if mirrored:
+        sub_pts, sub_discs = mirror_points(sub_pts), mirror_points(sub_discs)
+    for j in range(len(sub_times)):
+        frame = {k: v[j] for k, v in sub_pts.items()}
+        discs = {k: v[j] for k, v in sub_discs.items()}
+        rows = np.asarray(
+            figure_rows(frame, sk, near_side=near_side, style=scene.style, marker_points=discs),
+            "f4",
+        )
+        sub = scene.renderer.render(
+            scene.view, rows, ground_y_m=motion.ground_height_m, treads=scene.treads
+        ).astype(np.float32)
+        for y0, y1, x0, x1 in scene.boxes:
+            here = sub[y0:y1, x0:x1]
+            still = np.abs(here - scene.bare[y0:y1, x0:x1]).max(axis=-1) < 1.0
+            here[still] = scene.painted[y0:y1, x0:x1][still]
+        acc += sub
+        if j == len(sub_times) // 2:
+            mid_rows, mid = rows, discs
+    return acc, sub_discs, mid, mid_rows
+
+
 def film_motion(
     motion: Motion,
     video_path: str | os.PathLike,
@@ -273,90 +334,23 @@ def film_motion(
     fps = options.fps or motion.fps
     n = int(np.floor((motion.time_s[-1] - motion.time_s[0]) * fps + 1e-9)) + 1
     times = motion.time_s[0] + np.arange(n) / fps
-    mirrored = options.direction == "rtl"
-    near_side = "l" if mirrored else "r"
-    sk = motion.skeleton
+    near_side = "l" if options.direction == "rtl" else "r"
     hip, ang = resample_motion_arrays(motion, times)
-    world = forward_kinematics(ang, hip, sk)
-    shown = mirror_points(world) if mirrored else world
-    framed = {**shown, "head_top": head_top(shown, sk)}
-    view = framing_views(
-        framed, width=options.width, height=options.height, follow=False, margin=0.06
-    )[0]
-    treads = treads_of(motion)
-    if mirrored:
-        treads = [(-x1, -x0, h) for x0, x1, h in treads]
-    wall, floor = textures(options.seed)
-    renderer = Renderer(
-        options.width,
-        options.height,
-        samples=4,
-        backdrop=Backdrop(grid_m=0.0, wall_texture=wall, floor_texture=floor, texture_tile_m=1.6),
-    )
-    light = lighting_field(options.width, options.height, depth=options.lighting, seed=options.seed)
+    world = forward_kinematics(ang, hip, motion.skeleton)
+    scene = _film_set(motion, world, options, look)
     rng = np.random.default_rng(options.seed)
-    style = replace(FILM_STYLE, marker_diameter_frac=options.marker_diameter_frac)
-    if look is not None:
-        style = replace(style, marker_colours=dict(look.marker_rgb))
-        if look.clothing_rgb is not None:
-            near, far, trunk = look.clothing_rgb
-            style = replace(style, near_rgb=near, far_rgb=far, joint_rgb=near, trunk_rgb=trunk)
-    # background objects painted over the backdrop, behind the figure: where a
-    # frame's pixel is the bare backdrop's
-    bare, boxes = None, []
-    if look is not None and look.objects:
-        bare = renderer.render(
-            view, np.zeros((0, 11), "f4"), ground_y_m=motion.ground_height_m, treads=treads
-        ).astype(np.float32)
-        painted = look.backdrop(bare)
-        boxes = look.object_boxes(options.width, options.height)
-    if look is not None:
-        light = light * look.response(options.width, options.height)
-    offsets = (
-        (
-            np.linspace(-0.5, 0.5, options.blur_subframes)
-            if options.blur_subframes > 1
-            else np.zeros(1)
-        )
-        * options.shutter
-        / fps
-    )
+    offsets = _shutter_offsets(options, fps)
     maps = camera_maps(options)
     uv = np.zeros((n, len(MARKERS), 2))
     visible = np.zeros((n, len(MARKERS)))
-    marker_r = 0.5 * options.marker_diameter_frac * sk.height_m
+    marker_r = 0.5 * options.marker_diameter_frac * motion.skeleton.height_m
     try:
         with VideoWriter(
             video_path, width=options.width, height=options.height, fps=fps, crf=options.crf
         ) as writer:
             for i, t in enumerate(times):
-                acc = np.zeros((options.height, options.width, 3), np.float32)
-                sub_h, sub_a = resample_motion_arrays(motion, t + offsets)
-                sub_pts = forward_kinematics(sub_a, sub_h, sk)
-                sub_discs = placed_discs(sub_pts, options.marker_offsets_m)
-                if mirrored:
-                    sub_pts, sub_discs = mirror_points(sub_pts), mirror_points(sub_discs)
-                for j in range(len(offsets)):
-                    frame = {k: v[j] for k, v in sub_pts.items()}
-                    discs = {k: v[j] for k, v in sub_discs.items()}
-                    rows = np.asarray(
-                        figure_rows(
-                            frame, sk, near_side=near_side, style=style, marker_points=discs
-                        ),
-                        "f4",
-                    )
-                    sub = renderer.render(
-                        view, rows, ground_y_m=motion.ground_height_m, treads=treads
-                    ).astype(np.float32)
-                    for y0, y1, x0, x1 in boxes:
-                        here = sub[y0:y1, x0:x1]
-                        still = np.abs(here - bare[y0:y1, x0:x1]).max(axis=-1) < 1.0
-                        here[still] = painted[y0:y1, x0:x1][still]
-                    acc += sub
-                    if j == len(offsets) // 2:
-                        mid_rows = rows
-                        mid = discs
-                sub_uv = view.to_px(np.stack([sub_discs[m] for m in MARKERS], 1))
+                acc, sub_discs, mid, mid_rows = _exposure(motion, t + offsets, scene, options)
+                sub_uv = scene.view.to_px(np.stack([sub_discs[m] for m in MARKERS], 1))
                 uv[i] = camera_px(sub_uv, options).mean(0)
                 for k, m in enumerate(MARKERS):
                     visible[i, k] = disc_visibility(
@@ -364,71 +358,14 @@ def film_motion(
                     )
                 if maps is not None:
                     acc = cv2.remap(acc, *maps, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
-                img = acc / len(offsets) * light
+                img = acc / len(offsets) * scene.light
                 img += rng.normal(0.0, options.noise_dn, img.shape).astype(np.float32)
                 writer.write(np.clip(img + 0.5, 0, 255).astype(np.uint8))
                 if progress is not None:
                     progress(1)
     finally:
-        renderer.release()
-    return _write_truth(video_path, motion, times, hip, ang, uv, visible, view, options)
-
-
-def _write_truth(
-    video_path, motion: Motion, times, hip, ang, uv, visible, view: View, options: FilmOptions
-) -> dict:
-    stem = Path(video_path).with_suffix("")
-    world = placed_discs(forward_kinematics(ang, hip, motion.skeleton), options.marker_offsets_m)
-    xy = np.stack([world[m] for m in MARKERS], 1)
-    skeleton = motion.skeleton
-    if options.marker_offsets_m:
-        # discs off their points: the truth is the motion they show (what a perfect
-        # tracker reports), not the joints' (its difference is the markers' placement)
-        hip, ang, skeleton = inverse_kinematics(world)
-    status = np.where(visible >= 0.5, MEASURED, FILLED).astype(np.int8)
-    write_markers(
-        f"{stem}_truth.csv",
-        MarkerTable(
-            names=MARKERS,
-            frame=np.arange(len(times)),
-            time_s=times - times[0],
-            uv_px=uv,
-            xy_m=xy,
-            status=status,
-        ),
+        scene.renderer.release()
+    discs_world = placed_discs(world, options.marker_offsets_m)
+    return write_truth(
+        video_path, motion, times, hip, ang, discs_world, uv, visible, scene.view, options
     )
-    filmed = motion.with_(
-        time_s=times - times[0],
-        hip_xy_m=hip,
-        angles_rad=ang,
-        skeleton=skeleton,
-        contact=_resample_nearest(motion.contact, motion.time_s, times),
-        phase=_resample_nearest(motion.phase, motion.time_s, times),
-        source={**motion.source, "filmed_as": Path(video_path).name},
-    )
-    write_motion(f"{stem}_motion.csv", filmed)
-    meta = {
-        "video": Path(video_path).name,
-        "px_per_m": view.px_per_m,
-        "centre_xy_m": list(view.centre_xy_m),
-        "mirrored": options.direction == "rtl",
-        "width": view.width,
-        "height": view.height,
-        "options": asdict(options),
-        "segment_points": {k: list(v) for k, v in SEGMENT_POINTS.items()},
-        "marker_radius_px": 0.5
-        * options.marker_diameter_frac
-        * motion.skeleton.height_m
-        * view.px_per_m,
-        "pixel_convention": "integer (u, v) are pixel centres; u right, v down",
-        "mirror_note": "u_px = px_per_m * (-x_m if mirrored else x_m) + const",
-        # with a lens, the file is also a calibration (``track --calibration``)
-        **(options.lens() or {}),
-    }
-    write_text_atomic(f"{stem}_film.json", json.dumps(meta, indent=2) + "\n")
-    return {"frames": len(times), "visible_fraction": float((visible >= 0.5).mean()), **meta}
-
-
-def _resample_nearest(values: np.ndarray, t_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
-    idx = np.clip(np.searchsorted(t_src, t_dst - 1e-9), 0, len(t_src) - 1)
-    return np.asarray(values)[idx]

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from .motion import Motion
 from .skeleton import MARKER_COLOURS_RGB, MARKERS, SEGMENTS
@@ -213,3 +214,41 @@ def film_random_clip(seed: int, gait: Motion, video, *, seconds: float) -> dict:
         "px_per_m": info["px_per_m"],
         "lens": options.lens(),
     }
+
+
+# the plain set every film starts from: textured wall and floor, uneven light
+
+
+def _smooth_noise(rng: np.random.Generator, size: int, scales: tuple[float, ...]) -> np.ndarray:
+    """Tileable multi-octave noise in [0, 1], ``(size, size)``."""
+    out = np.zeros((size, size))
+    for k, sigma in enumerate(scales):
+        layer = ndimage.gaussian_filter(rng.normal(size=(size, size)), sigma, mode="wrap")
+        out += layer / (layer.std() + 1e-9) / (k + 1)
+    out -= out.min()
+    return out / max(out.max(), 1e-9)
+
+
+def textures(seed: int, size: int = 256) -> tuple[np.ndarray, np.ndarray]:
+    """A plaster-and-panel wall and a wooden floor, uint8 RGB ``(size, size, 3)`` each."""
+    rng = np.random.default_rng(seed)
+    n = _smooth_noise(rng, size, (24.0, 6.0, 1.5))
+    wall = 0.55 + 0.35 * n
+    wall[:: size // 4, :] *= 0.8  # panel seams
+    wall_rgb = np.stack([wall * 0.95, wall * 0.90, wall * 0.82], -1)
+    grain = _smooth_noise(rng, size, (1.0, 3.0))
+    planks = (np.arange(size)[None, :] // (size // 8)) % 2
+    wood = 0.45 + 0.25 * grain + 0.08 * planks
+    floor_rgb = np.stack([wood * 0.85, wood * 0.62, wood * 0.42], -1)
+    to8 = lambda a: np.clip(a * 255, 0, 255).astype(np.uint8)  # noqa: E731
+    return to8(wall_rgb), to8(floor_rgb)
+
+
+def lighting_field(width: int, height: int, *, depth: float, seed: int) -> np.ndarray:
+    """Multiplicative illumination ``(height, width, 1)``: a soft off-centre light and falloff."""
+    rng = np.random.default_rng(seed + 7919)
+    v, u = np.mgrid[0:height, 0:width].astype(float)
+    cu, cv = rng.uniform(0.2, 0.8) * width, rng.uniform(0.0, 0.4) * height
+    spot = np.exp(-(((u - cu) / (0.6 * width)) ** 2 + ((v - cv) / (0.9 * height)) ** 2))
+    field = (1 - depth) + depth * 1.35 * spot
+    return field[..., None].astype(np.float32)

@@ -92,23 +92,10 @@ def _state(motion: Motion, frame: int) -> tuple[np.ndarray, np.ndarray]:
     return motion.angles_rad[frame], v[frame]
 
 
-def blend_motions(
-    a: Motion, b: Motion, *, options: BlendOptions | None = None, model: dict | None = None
-) -> BlendResult:
-    """The transition from ``a`` into ``b``; see the module doc. ``model``: the subject's
-    identified ``model.json`` document (A's subject): the displacement is then solved on
-    it (:func:`synth.blend_model.model_displacement`) and its control change bounded per
-    DOF by the model's capacity (:func:`synth.edit_bounds.edit_bounds`).
-
-    Raises
-    ------
-    EditInfeasible
-        When a clip lacks the heel strikes the transition needs, or the transition
-        needs more ``Δu`` than the declared bounds.
-    """
-    started = time.perf_counter()
-    options = options or BlendOptions()
-    b = _at_rate(b, a.fps)
+def _cycles(a: Motion, b: Motion, options: BlendOptions):
+    """The heel strikes the transition joins: ``(side, i0, i1, j0, cycle_a_s, cycle_b_s)``,
+    A's cycle(s) from frame ``i0`` to ``i1``, B's first heel strike ``j0`` and the
+    cycle times of A and of B (as many cycles)."""
     side = options.side
     if side is None:  # the side whose last complete cycle in A ends latest
         ends = {s: heel_strikes(a, s) for s in SIDES}
@@ -124,37 +111,33 @@ def blend_motions(
     i0, i1, j0 = int(hs_a[-1 - options.cycles]), int(hs_a[-1]), int(hs_b[0])
     cycle_a = a.time_s[i1] - a.time_s[i0]
     cycle_b = (b.time_s[hs_b[1]] - b.time_s[j0]) * options.cycles if len(hs_b) > 1 else cycle_a
-    # the base: A's cycle(s) played in B's cycle time
-    dt = 1.0 / a.fps
-    n = round(cycle_b / dt) + 1
-    t_base = np.arange(n) * dt
-    src = a.time_s[i0] + t_base * (cycle_a / (t_base[-1] or 1.0))
-    base = resampled(a.frames(i0, i1 + 1), src, time_s=t_base + a.time_s[i0]).with_(events={})
-    angles = base.angles_rad
-    # B is entered at the frame near its heel strike whose state is closest to the
-    # base's end (angles, and velocities over MATCH_TIME_S), then the displacement is
-    # zero at the start, B's state at the end, minimum ∫Δu² in between
-    # the base's end state is A's at its heel strike (velocity by central differences
-    # in A, scaled to the base's time: a one-sided difference lags by half a frame)
-    q_end = angles[-1]
-    v_end = _state(a, i1)[1] * (cycle_a / (t_base[-1] or 1.0))
+    return side, i0, i1, j0, cycle_a, cycle_b
+
+
+def _entry_frame(b: Motion, j0: int, q_end: np.ndarray, v_end: np.ndarray) -> int:
+    """B is entered at the frame near its heel strike ``j0`` whose state is closest to
+    the base's end (angles ``q_end``, and velocities ``v_end`` over MATCH_TIME_S)."""
     q_all = b.angles_rad
     v_all = np.gradient(q_all, b.time_s, axis=0)
     window = np.arange(max(j0 - MATCH_FRAMES, 1), min(j0 + MATCH_FRAMES + 1, b.n_frames - 1))
     cost = np.sum((q_all[window] - q_end) ** 2 + ((v_all[window] - v_end) * MATCH_TIME_S) ** 2, 1)
-    j0 = int(window[np.argmin(cost)])
-    q_b, v_b = q_all[j0], v_all[j0]
+    return int(window[np.argmin(cost)])
+
+
+def _displacement(base: Motion, x_ends: np.ndarray, options: BlendOptions, model: dict | None):
+    """Per DOF the displacement operator on the base's primitive movements and its
+    coefficients: zero at the start, ``x_ends`` (7, 2: angle and velocity change, rad and
+    rad/s) at the end, minimum ∫Δu² in between (on ``model``: min Σ ∫ (g Δu)² with Δf).
+    Returns ``(ops, xs, per_dof)``; ``per_dof``: on the model, each DOF's
+    ``(max |Δu|, max |Δu̇|)``."""
     movements = primitive_movements(base)
-    bounds = captured_bounds(a, EditOptions(), model=model)
-    delta = np.zeros_like(angles)
-    used_u, used_rate = 0.0, 0.0
-    v_arrive = v_end.copy()
+    n = base.n_frames
     ops, xs = [], []
     for k, dof in enumerate(SEGMENTS):
         knots = np.unique(np.r_[0, knots_of(movements[dof]), n - 1])
         op = displacement_operator(base.time_s, knots, shape=options.shape)
         x = np.zeros(2 * len(knots))
-        x[-2], x[-1] = q_b[k] - q_end[k], v_b[k] - v_end[k]
+        x[-2], x[-1] = x_ends[k]
         free = np.arange(2, 2 * len(knots) - 2)
         if free.size and model is None:
             # ∫Δu² = Σ c_j² w_j over the pulses (c: amplitudes, w ∝ each pulse's ramp time)
@@ -164,18 +147,19 @@ def blend_motions(
         ops.append(op)
         xs.append(x)
     per_dof = {}
-    if model is not None:  # all DOFs at once, on the model: min Σ ∫ (g Δu)² with Δf
+    if model is not None:  # all DOFs at once, on the model
         knots = [op.knots for op in ops]
         xs, control, rate = model_displacement(base, knots, xs, model, shape=options.shape)
         rate = np.abs(rate)
         for k, dof in enumerate(SEGMENTS):
             per_dof[dof] = (float(np.abs(control[:, k]).max()), float(rate[:, k].max()))
-    for k, (op, x) in enumerate(zip(ops, xs, strict=True)):
-        delta[:, k] = op.dq @ x
-        v_arrive[k] += (op.dv @ x)[-1]
-        u, r = per_dof.get(SEGMENTS[k]) or op.bounds_used(x)
-        used_u, used_rate = max(used_u, u), max(used_rate, r)
-    if model is not None:  # each DOF within its own capacity
+    return ops, xs, per_dof
+
+
+def _check_bounds(per_dof: dict, used_u: float, used_rate: float, bounds, *, on_model: bool):
+    """Refuse a transition over its bounds: on the model each DOF within its own capacity,
+    else the largest ``|Δu|``, ``|Δu̇|`` within the declared ones."""
+    if on_model:
         over = [
             f"{d} |Δu| {u:.0f} (bound {bounds.of(d)[0]:.0f}) rad/s², |Δu̇| {r:.0f} "
             f"(bound {bounds.of(d)[1]:.0f}) rad/s³"
@@ -194,15 +178,16 @@ def blend_motions(
             f"over the bounds ({bounds.du_max_radps2:.0f}, {bounds.du_rate_max_radps3:.0f}); "
             "try more --cycles"
         )
-    transition = replant(base.with_(angles_rad=angles + delta), reference=base)
-    # the displacement may lower a swing foot: each is lifted back to the lowest swing
-    # clearance of the base (at least the ground) by the clearance edit, which keeps
-    # the transition's ends and every bearing frame
-    floor_m = max(_swing_clearance_m(base), 0.0)
+
+
+def _lift_swings(base: Motion, transition: Motion, bounds, options: BlendOptions) -> np.ndarray:
+    """The transition's angles (n, 7) rad with each swing foot the displacement lowered
+    lifted back to the lowest swing clearance of the base (at least the ground) by the
+    clearance edit, which keeps the transition's ends and every bearing frame."""
     lifted, swings = clear_swings(
         transition,
         primitive_movements(transition),
-        clearance_m=floor_m,
+        clearance_m=max(_swing_clearance_m(base), 0.0),
         shape=options.shape,
         bounds=bounds,
         keep_clip_ends=True,
@@ -210,9 +195,13 @@ def blend_motions(
     short = [s.shortfall(transition.time_s) for s in swings if not s.reached]
     if short:  # a transition over the bounds is refused, not blended short
         raise EditInfeasible(f"the transition cannot keep its swings clear: {short[0]}")
-    delta += lifted - transition.angles_rad
-    transition = transition.with_(angles_rad=lifted)
-    # B continues from where the transition ends
+    return lifted
+
+
+def _joined(a: Motion, b: Motion, transition: Motion, t_base, *, i0: int, j0: int, side: str):
+    """A up to frame ``i0``, the transition (its times ``t_base`` (n,) s from its start),
+    then B from frame ``j0`` on, moved to continue from where the transition ends."""
+    n = transition.n_frames
     shift = transition.hip_xy_m[-1] - b.hip_xy_m[j0]
     tail = b.frames(j0, b.n_frames)
     t0 = a.time_s[i0] + t_base[-1]
@@ -226,7 +215,56 @@ def blend_motions(
         events={},
         source={**a.source, "blend": {"into": dict(b.source), "side": side}},
     )
-    motion = motion.with_(events=gait_events(motion.time_s, motion.contact))
+    return motion.with_(events=gait_events(motion.time_s, motion.contact))
+
+
+def blend_motions(
+    a: Motion, b: Motion, *, options: BlendOptions | None = None, model: dict | None = None
+) -> BlendResult:
+    """The transition from ``a`` into ``b``; see the module doc. ``model``: the subject's
+    identified ``model.json`` document (A's subject): the displacement is then solved on
+    it (:func:`synth.blend_model.model_displacement`) and its control change bounded per
+    DOF by the model's capacity (:func:`synth.edit_bounds.edit_bounds`).
+
+    Raises
+    ------
+    EditInfeasible
+        When a clip lacks the heel strikes the transition needs, or the transition
+        needs more ``Δu`` than the declared bounds.
+    """
+    started = time.perf_counter()
+    options = options or BlendOptions()
+    b = _at_rate(b, a.fps)
+    side, i0, i1, j0, cycle_a, cycle_b = _cycles(a, b, options)
+    # the base: A's cycle(s) played in B's cycle time
+    dt = 1.0 / a.fps
+    n = round(cycle_b / dt) + 1
+    t_base = np.arange(n) * dt
+    src = a.time_s[i0] + t_base * (cycle_a / (t_base[-1] or 1.0))
+    base = resampled(a.frames(i0, i1 + 1), src, time_s=t_base + a.time_s[i0]).with_(events={})
+    angles = base.angles_rad
+    # the base's end state is A's at its heel strike (velocity by central differences
+    # in A, scaled to the base's time: a one-sided difference lags by half a frame)
+    q_end = angles[-1]
+    v_end = _state(a, i1)[1] * (cycle_a / (t_base[-1] or 1.0))
+    j0 = _entry_frame(b, j0, q_end, v_end)
+    q_b, v_b = b.angles_rad[j0], np.gradient(b.angles_rad, b.time_s, axis=0)[j0]
+    bounds = captured_bounds(a, EditOptions(), model=model)
+    ops, xs, per_dof = _displacement(base, np.stack([q_b - q_end, v_b - v_end], 1), options, model)
+    delta = np.zeros_like(angles)
+    used_u, used_rate = 0.0, 0.0
+    v_arrive = v_end.copy()
+    for k, (op, x) in enumerate(zip(ops, xs, strict=True)):
+        delta[:, k] = op.dq @ x
+        v_arrive[k] += (op.dv @ x)[-1]
+        u, r = per_dof.get(SEGMENTS[k]) or op.bounds_used(x)
+        used_u, used_rate = max(used_u, u), max(used_rate, r)
+    _check_bounds(per_dof, used_u, used_rate, bounds, on_model=model is not None)
+    transition = replant(base.with_(angles_rad=angles + delta), reference=base)
+    lifted = _lift_swings(base, transition, bounds, options)
+    delta += lifted - transition.angles_rad
+    transition = transition.with_(angles_rad=lifted)
+    motion = _joined(a, b, transition, t_base, i0=i0, j0=j0, side=side)
     info = {
         "side": side,
         "a_frames": [i0, i1],

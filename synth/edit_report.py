@@ -61,6 +61,103 @@ def _untargeted_knots(result: EditResult) -> dict[str, np.ndarray]:
     }
 
 
+def _step_entry(original: Motion, edited: Motion, delta, untargeted, swing, *, step, side, a, b):
+    """One step's entry of :func:`edit_report` (its SS run, frames ``a`` to ``b``);
+    ``delta`` (n, 7) deg the edit's angle change, ``swing`` its edited swing (None: not
+    edited)."""
+    frames = np.arange(a, b)
+    inside = np.arange(a + EDGE_FRAMES, b - EDGE_FRAMES)
+    changed = np.abs(delta[a:b]) > 1e-9
+    moved = delta[a:b][changed]
+    boundary = [
+        abs(float(delta[k, SEGMENTS.index(dof)]))
+        for dof, ks in untargeted.items()
+        for k in ks
+        if a <= k <= b
+    ]
+    return {
+        "step": step,
+        "side": side,
+        "t0_s": float(original.time_s[a]),
+        "t1_s": float(original.time_s[b - 1]),
+        "min_clearance_m": {
+            "before": sole_clearance_m(original, side, frames),
+            "after": sole_clearance_m(edited, side, frames),
+        },
+        # SS without its first and last EDGE_FRAMES frames (its kept edges)
+        "min_clearance_inside_m": {
+            "before": sole_clearance_m(original, side, inside),
+            "after": sole_clearance_m(edited, side, inside),
+        }
+        if len(inside)
+        else None,
+        "stance_skate_mm_per_frame": {
+            "before": skate_mm_per_frame(original, a, b),
+            "after": skate_mm_per_frame(edited, a, b),
+        },
+        "penetration_m": {
+            "before": penetration_m(original, a, b),
+            "after": penetration_m(edited, a, b),
+        },
+        "boundary_error_rad": float(np.radians(max(boundary, default=0.0))),
+        "edited": swing is not None,
+        "clearance_reached": swing.reached if swing else True,
+        "bounds_needed": swing.needs if swing and not swing.reached else None,
+        "max_abs_du_radps2": swing.du_max_radps2 if swing else 0.0,
+        "max_abs_du_rate_radps3": swing.du_rate_max_radps3 if swing else 0.0,
+        "du_used_per_dof": {
+            d: {"du_radps2": u, "du_rate_radps3": r} for d, (u, r) in swing.used.items()
+        }
+        if swing and swing.used
+        else None,
+        "displacement_scale": swing.scale if swing else 0.0,
+        "angle_change_deg": {
+            "rms": float(np.sqrt(np.mean(moved**2))) if moved.size else 0.0,
+            "max": float(np.abs(moved).max()) if moved.size else 0.0,
+        },
+        "solve_time_s": swing.solve_time_s if swing else 0.0,
+    }
+
+
+def _clip_summary(original: Motion, edited: Motion, delta, steps: list, result) -> dict:
+    """The whole clip's figures of :func:`edit_report` (``delta`` as :func:`_step_entry`)."""
+    same_skeleton = edited.skeleton == original.skeleton
+    changed = np.abs(delta) > 1e-9
+    n = original.n_frames
+    return {
+        "frames_in": n,
+        "frames_out": result.motion.n_frames,
+        "min_swing_clearance_m": {
+            "before": min((s["min_clearance_m"]["before"] for s in steps), default=None),
+            "after": min((s["min_clearance_m"]["after"] for s in steps), default=None),
+        },
+        "stance_skate_max_mm_per_frame": {
+            "before": skate_mm_per_frame(original, 0, n, worst=True),
+            "after": skate_mm_per_frame(edited, 0, n, worst=True),
+        },
+        "stance_skate_mm_per_frame": {
+            "before": skate_mm_per_frame(original, 0, n),
+            "after": skate_mm_per_frame(edited, 0, n),
+        },
+        "penetration_m": {
+            "before": penetration_m(original, 0, n),
+            "after": penetration_m(edited, 0, n),
+        },
+        "boundary_error_rad": max((s["boundary_error_rad"] for s in steps), default=0.0),
+        "max_abs_du_radps2": max((s["max_abs_du_radps2"] for s in steps), default=0.0),
+        "max_abs_du_rate_radps3": max((s["max_abs_du_rate_radps3"] for s in steps), default=0.0),
+        "angle_change_deg": {
+            "rms": float(np.sqrt(np.mean(delta[changed] ** 2))) if changed.any() else 0.0,
+            "max": float(np.abs(delta).max()),
+        },
+        "step_length_m": {
+            "before": float(np.mean(step_lengths_m(original) or [np.nan])),
+            "after": float(np.mean(step_lengths_m(edited) or [np.nan])),
+        },
+        "same_skeleton": bool(same_skeleton),
+    }
+
+
 def edit_report(original: Motion, result: EditResult) -> dict:
     """The ``edit_report.json`` document of one edit.
 
@@ -71,7 +168,6 @@ def edit_report(original: Motion, result: EditResult) -> dict:
     """
     original = result.captured if result.captured is not None else original
     edited = result.displaced
-    same_skeleton = edited.skeleton == original.skeleton
     delta = np.degrees(edited.angles_rad - original.angles_rad)
     untargeted = _untargeted_knots(result)
     side_of = swing_side(original)
@@ -80,102 +176,24 @@ def edit_report(original: Motion, result: EditResult) -> dict:
     ss_runs = [(a, b) for label, a, b in runs(np.asarray(original.phase)) if label == "SS"]
     for step, (a, b) in enumerate(ss_runs):
         side = str(side_of[a])
-        if side not in SIDES:
-            continue
-        frames = np.arange(a, b)
-        inside = np.arange(a + EDGE_FRAMES, b - EDGE_FRAMES)
-        swing = by_step.get(step)
-        changed = np.abs(delta[a:b]) > 1e-9
-        moved = delta[a:b][changed]
-        boundary = [
-            abs(float(delta[k, SEGMENTS.index(dof)]))
-            for dof, ks in untargeted.items()
-            for k in ks
-            if a <= k <= b
-        ]
-        steps.append(
-            {
-                "step": step,
-                "side": side,
-                "t0_s": float(original.time_s[a]),
-                "t1_s": float(original.time_s[b - 1]),
-                "min_clearance_m": {
-                    "before": sole_clearance_m(original, side, frames),
-                    "after": sole_clearance_m(edited, side, frames),
-                },
-                # SS without its first and last EDGE_FRAMES frames (its kept edges)
-                "min_clearance_inside_m": {
-                    "before": sole_clearance_m(original, side, inside),
-                    "after": sole_clearance_m(edited, side, inside),
-                }
-                if len(inside)
-                else None,
-                "stance_skate_mm_per_frame": {
-                    "before": skate_mm_per_frame(original, a, b),
-                    "after": skate_mm_per_frame(edited, a, b),
-                },
-                "penetration_m": {
-                    "before": penetration_m(original, a, b),
-                    "after": penetration_m(edited, a, b),
-                },
-                "boundary_error_rad": float(np.radians(max(boundary, default=0.0))),
-                "edited": swing is not None,
-                "clearance_reached": swing.reached if swing else True,
-                "bounds_needed": swing.needs if swing and not swing.reached else None,
-                "max_abs_du_radps2": swing.du_max_radps2 if swing else 0.0,
-                "max_abs_du_rate_radps3": swing.du_rate_max_radps3 if swing else 0.0,
-                "du_used_per_dof": {
-                    d: {"du_radps2": u, "du_rate_radps3": r} for d, (u, r) in swing.used.items()
-                }
-                if swing and swing.used
-                else None,
-                "displacement_scale": swing.scale if swing else 0.0,
-                "angle_change_deg": {
-                    "rms": float(np.sqrt(np.mean(moved**2))) if moved.size else 0.0,
-                    "max": float(np.abs(moved).max()) if moved.size else 0.0,
-                },
-                "solve_time_s": swing.solve_time_s if swing else 0.0,
-            }
-        )
-    changed = np.abs(delta) > 1e-9
-    n = original.n_frames
+        if side in SIDES:
+            steps.append(
+                _step_entry(
+                    original,
+                    edited,
+                    delta,
+                    untargeted,
+                    by_step.get(step),
+                    step=step,
+                    side=side,
+                    a=a,
+                    b=b,
+                )
+            )
     return {
         "edits": dict(result.motion.source.get("edited", {})),
         "bounds": result.bounds.describe(),
-        "clip": {
-            "frames_in": n,
-            "frames_out": result.motion.n_frames,
-            "min_swing_clearance_m": {
-                "before": min((s["min_clearance_m"]["before"] for s in steps), default=None),
-                "after": min((s["min_clearance_m"]["after"] for s in steps), default=None),
-            },
-            "stance_skate_max_mm_per_frame": {
-                "before": skate_mm_per_frame(original, 0, n, worst=True),
-                "after": skate_mm_per_frame(edited, 0, n, worst=True),
-            },
-            "stance_skate_mm_per_frame": {
-                "before": skate_mm_per_frame(original, 0, n),
-                "after": skate_mm_per_frame(edited, 0, n),
-            },
-            "penetration_m": {
-                "before": penetration_m(original, 0, n),
-                "after": penetration_m(edited, 0, n),
-            },
-            "boundary_error_rad": max((s["boundary_error_rad"] for s in steps), default=0.0),
-            "max_abs_du_radps2": max((s["max_abs_du_radps2"] for s in steps), default=0.0),
-            "max_abs_du_rate_radps3": max(
-                (s["max_abs_du_rate_radps3"] for s in steps), default=0.0
-            ),
-            "angle_change_deg": {
-                "rms": float(np.sqrt(np.mean(delta[changed] ** 2))) if changed.any() else 0.0,
-                "max": float(np.abs(delta).max()),
-            },
-            "step_length_m": {
-                "before": float(np.mean(step_lengths_m(original) or [np.nan])),
-                "after": float(np.mean(step_lengths_m(edited) or [np.nan])),
-            },
-            "same_skeleton": bool(same_skeleton),
-        },
+        "clip": _clip_summary(original, edited, delta, steps, result),
         "steps": steps,
         "not_reached": result.shortfalls(),
         "primitive_movements": {dof: len(m) for dof, m in result.movements.items()},

@@ -166,6 +166,27 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
     }
 
 
+#: issue 6: no foot point inside the stairs by more than this, m
+MAX_PENETRATION_M = 0.002
+
+
+def climb_fault(report: dict, *, down: bool, identified: bool) -> str | None:
+    """Why the climb of ``report`` (:func:`stairs_report`) goes through the stairs, in
+    words, or None: a foot point deeper than :data:`MAX_PENETRATION_M` in them, or the
+    toe below a nosing it crosses. ``identified``: the climb was solved on a model."""
+    depth_m, nosing_m = report["max_penetration_m"], report["min_nosing_clearance_m"]
+    if depth_m <= MAX_PENETRATION_M and (nosing_m is None or nosing_m >= 0):
+        return None
+    return (
+        "the "
+        + ("descent " if down else "climb ")
+        + ("the model gives " if identified else "")
+        + f"goes {1e3 * depth_m:.0f} mm into the stairs (toe over the nosings >= "
+        + (f"{nosing_m:.3f} m)" if nosing_m is not None else "-)")
+        + ("; without --model the anthropometric gravity is used" if identified else "")
+    )
+
+
 def plot_climb(motion: Motion, path) -> None:
     """Segment angles over the climb (SS shaded) and the feet's paths over the stairs; PNG."""
     import matplotlib

@@ -236,12 +236,9 @@ def cmd_blend(args) -> int:
     return 0
 
 
-STAIRS_MAX_PENETRATION_M = 0.002  # issue 6: no foot point inside the stairs by more
-
-
 def cmd_stairs(args) -> int:
     from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
-    from synth.stairs_report import plot_climb, stairs_report
+    from synth.stairs_report import climb_fault, plot_climb, stairs_report
 
     from ..motion_io import report_paths, write_motion_outputs
     from ..skeleton import Skeleton
@@ -272,16 +269,10 @@ def cmd_stairs(args) -> int:
         raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {exc}") from None
     report = stairs_report(motion, stats)
     # a climb that goes through the stairs is no climb: said, nothing written
-    depth_m, nosing_m = report["max_penetration_m"], report["min_nosing_clearance_m"]
-    if depth_m > STAIRS_MAX_PENETRATION_M or (nosing_m is not None and nosing_m < 0):
-        raise BadInput(
-            f"stairs {args.rise:g} x {args.going:g} m: the "
-            + ("descent " if args.down else "climb ")
-            + ("the model gives " if identified else "")
-            + f"goes {1e3 * depth_m:.0f} mm into the stairs (toe over the nosings >= "
-            + (f"{nosing_m:.3f} m)" if nosing_m is not None else "-)")
-            + ("; without --model the anthropometric gravity is used" if identified else "")
-        )
+    fault = climb_fault(report, down=args.down, identified=bool(identified))
+    if fault is not None:
+        raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {fault}")
+    nosing_m = report["min_nosing_clearance_m"]
     out = Path(args.output)
     write_motion_outputs(out, motion, report=report, plot=lambda png: plot_climb(motion, png))
     report_path, _ = report_paths(out)

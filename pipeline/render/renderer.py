@@ -250,30 +250,7 @@ class Renderer:
             None if region else rows,
         )
         if region is not None:
-            # the figure alone, multisampled over transparency (premultiplied colour and
-            # coverage), resolved and laid over the frame in one shader pass: the
-            # backdrop is never drawn at 4 samples, and a resolving blit (slow on
-            # llvmpipe) is not needed
-            c0, r0, w, h = region
-            msaa, texture = self._region_fbo(w, h)
-            k = np.array([self.width / w, self.height / h])
-            corner = np.array([2 * c0 / self.width - 1, 2 * r0 / self.height - 1])
-            ctx.blend_func = (
-                moderngl.SRC_ALPHA,
-                moderngl.ONE_MINUS_SRC_ALPHA,
-                moderngl.ONE,
-                moderngl.ONE_MINUS_SRC_ALPHA,
-            )
-            self._pass(
-                msaa, (w, h), scale * k, (offset - corner) * k - 1, 0, rows, transparent=True
-            )
-            self._plain.use()
-            ctx.viewport = (c0, r0, w, h)
-            ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
-            texture.use(location=REGION_UNIT)
-            self._comp["origin"].value = (c0, r0)
-            self._comp_vao.render(moderngl.TRIANGLE_STRIP)
-            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            self._draw_region(region, rows, scale, offset)
         if overlay is not None and len(overlay):
             top = np.asarray(overlay, "f4").reshape(-1, INSTANCE_FLOATS)
             self._plain.use()
@@ -281,6 +258,35 @@ class Renderer:
             self._caps["scale"].value = tuple(scale)
             self._caps["offset"].value = tuple(offset)
             self._draw_instances(top[np.argsort(-top[:, 5], kind="stable")])
+
+    def _draw_region(self, region, rows: np.ndarray, scale, offset) -> None:
+        """The figure's ``rows`` in the pixel box ``region`` (col, row, w, h) of the
+        frame: multisampled, resolved and laid over the frame drawn so far."""
+        import moderngl
+
+        ctx = self.ctx
+        # the figure alone, multisampled over transparency (premultiplied colour and
+        # coverage), resolved and laid over the frame in one shader pass: the
+        # backdrop is never drawn at 4 samples, and a resolving blit (slow on
+        # llvmpipe) is not needed
+        c0, r0, w, h = region
+        msaa, texture = self._region_fbo(w, h)
+        k = np.array([self.width / w, self.height / h])
+        corner = np.array([2 * c0 / self.width - 1, 2 * r0 / self.height - 1])
+        ctx.blend_func = (
+            moderngl.SRC_ALPHA,
+            moderngl.ONE_MINUS_SRC_ALPHA,
+            moderngl.ONE,
+            moderngl.ONE_MINUS_SRC_ALPHA,
+        )
+        self._pass(msaa, (w, h), scale * k, (offset - corner) * k - 1, 0, rows, transparent=True)
+        self._plain.use()
+        ctx.viewport = (c0, r0, w, h)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+        texture.use(location=REGION_UNIT)
+        self._comp["origin"].value = (c0, r0)
+        self._comp_vao.render(moderngl.TRIANGLE_STRIP)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
 
     def _pass(
         self, fbo, size, scale, offset, n_back: int, rows, *, transparent: bool = False

@@ -46,6 +46,37 @@ GHOST_STYLE = FigureStyle(
 )
 
 
+def _leg_rows(points, side: str, depth: float, rgba, h: float, style: FigureStyle) -> list:
+    """One leg's capsule rows (thigh, shank, foot; then its joints when drawn), at
+    ``depth``, coloured ``rgba``, for a figure ``h`` m tall."""
+    rows = []
+    for kind in ("thigh", "shank", "foot"):
+        p0, p1 = (points[n] for n in SEGMENT_POINTS[f"{kind}_{side}"])
+        if kind == "foot":  # the foot's volume sits above the sole line
+            rot = np.arctan2(p1[1] - p0[1], p1[0] - p0[0])
+            lift = style.radius("foot", h) * np.array([-np.sin(rot), np.cos(rot)])
+            rows.append(capsule_row(p0 + lift, p1 + lift, style.radius("foot", h), depth, rgba))
+            rows.append(
+                capsule_row(
+                    points[f"ankle_{side}"], p0 + lift, style.radius("foot", h) * 1.2, depth, rgba
+                )
+            )
+        else:
+            rows.append(capsule_row(p0, p1, style.radius(kind, h), depth, rgba))
+    if style.joints:
+        for joint in (f"knee_{side}", f"ankle_{side}"):
+            rows.append(
+                capsule_row(
+                    points[joint],
+                    points[joint],
+                    style.joint_radius_frac * h,
+                    depth - 0.01,
+                    (*style.joint_rgb, rgba[3]),
+                )
+            )
+    return rows
+
+
 def figure_rows(
     points: dict[str, np.ndarray],
     skeleton: Skeleton,
@@ -73,37 +104,7 @@ def figure_rows(
     layers = {near_side: DEPTH_NEAR_LEG, far_side: DEPTH_FAR_LEG}
     for side in SIDES:
         rgb = style.near_rgb if side == near_side else style.far_rgb
-        depth = layers[side] + depth_bias
-        for kind in ("thigh", "shank", "foot"):
-            p0, p1 = (points[n] for n in SEGMENT_POINTS[f"{kind}_{side}"])
-            if kind == "foot":  # the foot's volume sits above the sole line
-                rot = np.arctan2(p1[1] - p0[1], p1[0] - p0[0])
-                lift = style.radius("foot", h) * np.array([-np.sin(rot), np.cos(rot)])
-                rows.append(
-                    capsule_row(p0 + lift, p1 + lift, style.radius("foot", h), depth, (*rgb, a))
-                )
-                rows.append(
-                    capsule_row(
-                        points[f"ankle_{side}"],
-                        p0 + lift,
-                        style.radius("foot", h) * 1.2,
-                        depth,
-                        (*rgb, a),
-                    )
-                )
-            else:
-                rows.append(capsule_row(p0, p1, style.radius(kind, h), depth, (*rgb, a)))
-        if style.joints:
-            for joint in (f"knee_{side}", f"ankle_{side}"):
-                rows.append(
-                    capsule_row(
-                        points[joint],
-                        points[joint],
-                        style.joint_radius_frac * h,
-                        depth - 0.01,
-                        (*style.joint_rgb, a),
-                    )
-                )
+        rows.extend(_leg_rows(points, side, layers[side] + depth_bias, (*rgb, a), h, style))
     hip, shoulder = points["hip"], points["shoulder"]
     rows.append(
         capsule_row(
