@@ -22,6 +22,7 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
+from .film_camera import camera_maps, camera_px, nearer_view
 from .film_truth import write_truth
 from .film_variation import FilmLook, lighting_field, textures
 from .motion import Motion, forward_kinematics
@@ -54,6 +55,11 @@ class FilmOptions:
     seed: int = 0
     lens_k1: float = 0.0  # radial distortion (OpenCV k1; focal length = image width)
     roll_deg: float = 0.0  # the camera turned about its axis (the floor tilts in the image)
+    # the camera nearer than the framing of the whole walk (1: all of it in view; more:
+    # the subject walks into the picture and out of it), and raised (+) or lowered (-)
+    # by this fraction of the picture's height (the figure lower or higher in it)
+    zoom: float = 1.0
+    camera_raise_frac: float = 0.0
     # discs stuck off their points: (marker, along_m, across_m) in its segment's frame
     marker_offsets_m: tuple = ()
 
@@ -72,6 +78,8 @@ class FilmOptions:
             raise ValueError(f"lens_k1 must lie in [-0.3, 0.3], got {self.lens_k1}")
         if not abs(self.roll_deg) <= 20:
             raise ValueError(f"roll_deg must lie in [-20, 20], got {self.roll_deg}")
+        if not 1.0 <= self.zoom <= 4.0 or not abs(self.camera_raise_frac) <= 0.3:
+            raise ValueError("zoom must lie in [1, 4] and camera_raise_frac in [-0.3, 0.3]")
         for name, *off in self.marker_offsets_m:
             if name not in MARKERS or not all(abs(float(x)) <= MAX_OFFSET_M for x in off):
                 raise ValueError(
@@ -88,62 +96,6 @@ class FilmOptions:
             "camera_matrix": [[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]],
             "dist_coeffs": [self.lens_k1, 0.0, 0.0, 0.0, 0.0],
         }
-
-
-def rolled_px(uv: np.ndarray, roll_deg: float, *, width: int, height: int) -> np.ndarray:
-    """Pixels ``(..., 2)`` of a level camera as one rolled by ``roll_deg`` sees them
-    (turned about the image centre; positive: clockwise in the image)."""
-    if roll_deg == 0.0:
-        return uv
-    a = np.radians(roll_deg)
-    c = np.array([(width - 1) / 2.0, (height - 1) / 2.0])
-    d = uv - c
-    return c + np.stack(
-        [
-            np.cos(a) * d[..., 0] - np.sin(a) * d[..., 1],
-            np.sin(a) * d[..., 0] + np.cos(a) * d[..., 1],
-        ],
-        axis=-1,
-    )
-
-
-def distort_px(uv: np.ndarray, lens: dict) -> np.ndarray:
-    """Pinhole pixels ``(..., 2)`` as the lens shows them (``cv2.projectPoints``: the
-    model whose inverse ``track --calibration`` undoes)."""
-    K = np.asarray(lens["camera_matrix"], float)
-    flat = uv.reshape(-1, 2)
-    rays = np.column_stack(
-        [(flat[:, 0] - K[0, 2]) / K[0, 0], (flat[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(flat))]
-    )
-    dist = np.asarray(lens["dist_coeffs"], float)
-    out, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3), K, dist)
-    return out.reshape(uv.shape)
-
-
-def camera_maps(options: FilmOptions) -> tuple[np.ndarray, np.ndarray] | None:
-    """``cv2.remap`` maps that turn the level pinhole image into what the camera of
-    ``options`` shows (its roll, then its lens): for every pixel of the shown image,
-    where it lies in the level pinhole image; None for a level pinhole."""
-    lens = options.lens()
-    if lens is None and options.roll_deg == 0.0:
-        return None
-    w, h = options.width, options.height
-    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
-    pts = np.stack([u.ravel(), v.ravel()], axis=-1)
-    if lens is not None:
-        K = np.asarray(lens["camera_matrix"], float)
-        dist = np.asarray(lens["dist_coeffs"], float)
-        pts = cv2.undistortPoints(pts.reshape(-1, 1, 2), K, dist, P=K).reshape(-1, 2)
-    pts = rolled_px(pts, -options.roll_deg, width=w, height=h)
-    src = pts.reshape(h, w, 2).astype(np.float32)
-    return src[..., 0], src[..., 1]
-
-
-def camera_px(uv: np.ndarray, options: FilmOptions) -> np.ndarray:
-    """Level pinhole pixels ``(..., 2)`` as the camera of ``options`` shows them."""
-    uv = rolled_px(uv, options.roll_deg, width=options.width, height=options.height)
-    lens = options.lens()
-    return distort_px(uv, lens) if lens else uv
 
 
 FILM_STYLE = FigureStyle(
@@ -243,6 +195,7 @@ def _film_set(motion: Motion, world: dict, options: FilmOptions, look: FilmLook 
     view = framing_views(
         framed, width=options.width, height=options.height, follow=False, margin=0.06
     )[0]
+    view = nearer_view(view, options, figure_top_m=float(np.nanmax(framed["head_top"][:, 1])))
     treads = treads_of(motion)
     if mirrored:
         treads = [(-x1, -x0, h) for x0, x1, h in treads]
@@ -352,8 +305,14 @@ def film_motion(
                 acc, sub_discs, mid, mid_rows = _exposure(motion, t + offsets, scene, options)
                 sub_uv = scene.view.to_px(np.stack([sub_discs[m] for m in MARKERS], 1))
                 uv[i] = camera_px(sub_uv, options).mean(0)
+                inside = (
+                    (uv[i, :, 0] >= 0)
+                    & (uv[i, :, 0] <= options.width - 1)
+                    & (uv[i, :, 1] >= 0)
+                    & (uv[i, :, 1] <= options.height - 1)
+                )
                 for k, m in enumerate(MARKERS):
-                    visible[i, k] = disc_visibility(
+                    visible[i, k] = inside[k] * disc_visibility(
                         mid[m], marker_r, marker_layer(m, near_side), mid_rows
                     )
                 if maps is not None:
