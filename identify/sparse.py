@@ -95,6 +95,22 @@ def _solve(a_f, a_c, b, threshold, reduced=None):
     return xi_f, _exempt_coef(a_f, a_c, b, xi_f)
 
 
+def _bagged(a: np.ndarray, b: np.ndarray, threshold: float, n_subset: int, *, n_models, seed):
+    """Bagging at the chosen threshold (the spread and inclusion of every coefficient):
+    ``(n_models, n_terms)`` STLSQ coefficients of ``b ≈ a ξ``, each on ``n_subset`` rows
+    drawn from ``seed``."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        # EnsembleOptimizer draws its bags from numpy's legacy global state
+        saved = np.random.get_state()  # noqa: NPY002
+        np.random.seed(seed)  # noqa: NPY002
+        ens = ps.EnsembleOptimizer(
+            _stlsq(threshold, n_subset), bagging=True, n_models=n_models, n_subset=n_subset
+        ).fit(a, b)
+        np.random.set_state(saved)  # noqa: NPY002
+    return np.array([np.asarray(c)[0] for c in ens.coef_list])
+
+
 def sparse_fit(
     a: np.ndarray,
     b: np.ndarray,
@@ -151,18 +167,8 @@ def sparse_fit(
     threshold = thresholds[pick]
     r_f, r_b, scale = reduced = _reduce(a_f, a_c, bn)
     xi_f, xi_c = _solve(a_f, a_c, bn, threshold, reduced)
-    # bagging at the chosen threshold: spread and inclusion of every coefficient
     n_subset = max(int(0.7 * len(bn)), a.shape[1] + 1)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        # EnsembleOptimizer draws its bags from numpy's legacy global state
-        saved = np.random.get_state()  # noqa: NPY002
-        np.random.seed(seed)  # noqa: NPY002
-        ens = ps.EnsembleOptimizer(
-            _stlsq(threshold, n_subset), bagging=True, n_models=n_models, n_subset=n_subset
-        ).fit(r_f / scale, r_b)
-        np.random.set_state(saved)  # noqa: NPY002
-    bags_f = np.array([np.asarray(c)[0] for c in ens.coef_list]) / scale
+    bags_f = _bagged(r_f / scale, r_b, threshold, n_subset, n_models=n_models, seed=seed) / scale
     bags_c = np.array([_exempt_coef(a_f, a_c, bn, x) for x in bags_f])
     coef = np.zeros(a.shape[1])
     coef[~exempt], coef[exempt] = xi_f, xi_c
