@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint format samples bench clean
+.PHONY: demo test lint format samples bench picture clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -26,6 +26,9 @@ format: $(STAMP)
 
 samples: $(STAMP)
 	$(BIN)/python -m pipeline.samples
+
+picture: demo
+	$(BIN)/python docs/picture.py demo_out -o docs/before_after.png
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[bench]"
