@@ -86,7 +86,7 @@ def model_document(est: ReducedModelIdentifier, *, source: dict | None = None) -
         "derivative": {"method": est.derivative, "params": est.derivative_params},
         "regression": {
             "form": f"weak (test functions (1 - s^2)^6, window {est.window_s:.3g} s)",
-            "optimizer": "pysindy STLSQ, threshold by 5-fold CV (one-SE rule), raised "
+            "optimizer": f"pysindy STLSQ, threshold by {est.n_folds}-fold CV (one-SE rule), raised "
             "for each phase while its model fails the acceptance bounds",
             "acceptance": asdict(est.acceptance),
             "ensemble": f"pysindy EnsembleOptimizer, bagging, {est.n_models} models",

@@ -124,6 +124,12 @@ def test_levels_recover_a_bang_bang_control_and_the_model():
     got = sorted(lev for _, _, lev in model.control["levels"])
     assert np.allclose(got, sorted(levels), rtol=0.02)
     assert model.fit["resim_max_movement_rms_rad"] < np.radians(0.5)
+    # model.json names the folds the threshold was cross-validated over (issue 20)
+    from identify.report import model_document
+
+    assert "by 5-fold CV" in model_document(est)["regression"]["optimizer"]
+    est3 = ReducedModelIdentifier(dofs=("thigh_r",), n_folds=3).fit(motion)
+    assert "by 3-fold CV" in model_document(est3)["regression"]["optimizer"]
 
 
 def test_tracked_swing_video_gives_the_true_terms_within_10_percent(tmp_path):
