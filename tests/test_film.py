@@ -110,7 +110,8 @@ def test_film_lens_distortion_matches_its_truth(tmp_path):
     the undistorted positions give the walking-plane angles within the tracker's aim
     of 1 deg RMS (worst 0.82)."""
     from pipeline.cli import main
-    from pipeline.film import FilmOptions, distort_px, film_motion
+    from pipeline.film import FilmOptions, film_motion
+    from pipeline.film_camera import distort_px
     from pipeline.markers_io import MEASURED, read_markers
     from pipeline.motion_io import read_motion
 
