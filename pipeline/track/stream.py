@@ -35,37 +35,40 @@ IN_FLIGHT = 8
 #: resolution: their discs' size sets the reduction of the candidate search for the
 #: others (:func:`.detect.candidate_factor`); looked for among the first PILOT_MAX
 PILOT_FRAMES = 5
-PILOT_MAX = 120
+PILOT_MAX = 60
 
 
 class _Pilot:
-    """The first :data:`PILOT_FRAMES` frames (in frame order, among the first
-    :data:`PILOT_MAX`) that show a blob of every colour and half the discs: the
+    """The first :data:`PILOT_FRAMES` frames (among the first :data:`PILOT_MAX`) that
+    show a blob of every colour and half the discs, searched at full resolution: the
     largest blobs of each colour, as many as it has discs, are the discs whose core
-    areas decide the reduction."""
+    areas decide the reduction. The frames it looked at are kept (decoded) for the
+    detection proper, at the reduction decided."""
 
-    def __init__(self, discs_per_colour: dict[str, int]) -> None:
-        self.per_colour = discs_per_colour
-        self.frames: dict[int, list | None] = {}  # frame -> its disc areas, or None
-        self.lock = threading.Lock()
+    def __init__(self, models: list[ColourModel], discs_per_colour: dict[str, int], min_area):
+        self.models, self.per_colour, self.min_area = models, discs_per_colour, min_area
+        self.usable: list[list] = []
+        self.held: list = []  # (t, frame) of the frames looked at
 
-    def add(self, i: int, colours: dict[str, np.ndarray]) -> int | None:
-        """Record frame ``i``'s blobs; the reduction once it is decided, else None."""
+    def add(self, t: float, frame) -> int | None:
+        """Look at one more frame; the reduction once it is decided, else None."""
+        self.held.append((t, frame))
+        rgb = frame.to_ndarray(format="rgb24")
+        colours = detect_markers(rgb, self.models, min_area=self.min_area, factor=1)
         areas, shown = [], 0
         for name, blobs in colours.items():
             largest = np.sort(blobs[:, 2])[::-1][: self.per_colour.get(name, 0)]
             areas.extend(largest.tolist())
             shown += len(largest) > 0
-        whole = shown == len(colours) and len(areas) >= sum(self.per_colour.values()) / 2
-        with self.lock:
-            self.frames[i] = areas if whole else None
-            done = 0
-            while done in self.frames:  # the frames done in order from the first
-                done += 1
-            usable = [self.frames[j] for j in range(done) if self.frames[j] is not None]
-            if len(usable) < PILOT_FRAMES and done < PILOT_MAX:
-                return None
-            return candidate_factor([a for f in usable[:PILOT_FRAMES] for a in f])
+        if shown == len(colours) and len(areas) >= sum(self.per_colour.values()) / 2:
+            self.usable.append(areas)
+        if len(self.usable) < PILOT_FRAMES and len(self.held) < PILOT_MAX:
+            return None
+        return self.factor()
+
+    def factor(self) -> int:
+        """The reduction from the frames looked at so far."""
+        return candidate_factor([a for f in self.usable[:PILOT_FRAMES] for a in f])
 
 
 def detect_video(
@@ -85,32 +88,23 @@ def detect_video(
     names_by_id = {tag: name for name, tag in config.aruco_ids.items()}
     local = threading.local()  # per detection thread: ArUco detector, RGB scratch
     first = {}  # the first frame's kind and conversion tables
-    pilot = _Pilot(discs_per_colour or {m.name: 1 for m in models})
+    pilot = _Pilot(models, discs_per_colour or {m.name: 1 for m in models}, config.min_area_px)
 
-    def detect(i: int, frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    def detect(frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         tags = {}
         tabs = first.get("tabs")  # None until built (in the background), or unfit
-        factor = first.get("factor")  # None until the pilot frames are done
-        if (
-            names_by_id
-            or tabs is None
-            or factor is None
-            or not yuv.same_kind(frame, first["frame"])
-        ):
+        factor = first["factor"]
+        if names_by_id or tabs is None or not yuv.same_kind(frame, first["frame"]):
             rgb = frame.to_ndarray(format="rgb24")
             if names_by_id:
                 if not hasattr(local, "aruco"):
                     local.aruco = make_detector(config.aruco_dictionary)
                 tags = detect_tags(rgb, local.aruco, names_by_id)
             colours = (
-                detect_markers(rgb, models, min_area=config.min_area_px, factor=factor or 1)
+                detect_markers(rgb, models, min_area=config.min_area_px, factor=factor)
                 if models
                 else {}
             )
-            if factor is None and models and i < PILOT_MAX:
-                decided = pilot.add(i, colours)
-                if decided is not None:
-                    first.setdefault("factor", decided)
             return colours, tags
         if getattr(local, "reader", None) is None or local.reader.factor != factor:
             shape = (frame.height, frame.width)
@@ -126,7 +120,14 @@ def detect_video(
     builder = None
     try:
         with ThreadPoolExecutor(max_workers=2) as pool:
-            for i, (t, frame) in enumerate(iter_decoded(video)):
+
+            def submit(t, frame) -> None:
+                pending.append((t, pool.submit(detect, frame)))
+                while len(pending) > IN_FLIGHT or (pending and pending[0][1].done()):
+                    t_done, fut = pending.popleft()
+                    on_frame(t_done, fut.result())
+
+            for t, frame in iter_decoded(video):
                 if not first:
                     first["frame"] = frame
                     if not names_by_id:
@@ -135,10 +136,20 @@ def detect_video(
                         args = (frame, models, first)
                         builder = threading.Thread(target=_tables, args=args, daemon=True)
                         builder.start()
-                pending.append((t, pool.submit(detect, i, frame)))
-                while len(pending) > IN_FLIGHT or (pending and pending[0][1].done()):
-                    t_done, fut = pending.popleft()
-                    on_frame(t_done, fut.result())
+                if "factor" in first:
+                    submit(t, frame)
+                    continue
+                decided = pilot.add(t, frame) if models else 1
+                if decided is None:
+                    continue
+                first["factor"] = decided
+                for held in pilot.held if models else [(t, frame)]:
+                    submit(*held)
+                pilot.held = []
+            if "factor" not in first and pilot.held:  # a video shorter than the pilot
+                first["factor"] = pilot.factor()
+                for held in pilot.held:
+                    submit(*held)
             while pending:
                 t_done, fut = pending.popleft()
                 on_frame(t_done, fut.result())
