@@ -27,15 +27,9 @@ import time
 import numpy as np
 
 from .costate import CostateSimulator
+from .families import _guess, fixed_time_group
 from .integrate import KIND_EXTREMAL, KIND_SLOPE
-from .learner import (
-    Infeasible,
-    Movement,
-    Solution,
-    _final_error,
-    _fixed_time_group,
-    _guess,
-)
+from .movement import Infeasible, Movement, Solution, final_error
 from .shooting import ShootingError, newton
 
 CONTINUATION = np.linspace(0.125, 0.875, 7)  # fractions of f on the way from f = 0
@@ -126,7 +120,7 @@ def extremal_group(mv: Movement, T: float, *, start: np.ndarray | None = None) -
         controls=rows,
         energy=float(final[4 * n : 5 * n].sum()),
         work=float(final[5 * n : 6 * n].sum()),
-        final_state_error=_final_error(mv, final),
+        final_state_error=final_error(mv, final),
         solve_time_s=time.perf_counter() - t0,
         evaluations=sim.evaluations,
     )
@@ -137,7 +131,7 @@ def learned_extremal(mv: Movement, T: float) -> Solution:
     (from the double integrator's ramp when bang-slope-bang does not converge)."""
     t0 = time.perf_counter()
     try:
-        bsb = _fixed_time_group(mv, T, family="bang-slope-bang", broyden=True)
+        bsb = fixed_time_group(mv, T, family="bang-slope-bang", broyden=True)
     except Infeasible:
         bsb = None
     sol = extremal_group(mv, T, start=None if bsb is None else bsb.controls)
@@ -168,7 +162,7 @@ def auto_group(mv: Movement, T: float, *, cost: str = "u2") -> Solution:
                 bsb = found.get("bang-slope-bang")
                 found[family] = extremal_group(mv, T, start=bsb.controls if bsb else None)
             else:
-                found[family] = _fixed_time_group(mv, T, family=family, cost=cost, broyden=True)
+                found[family] = fixed_time_group(mv, T, family=family, cost=cost, broyden=True)
         except Infeasible as exc:
             found[family] = None
             errors.append(str(exc))
