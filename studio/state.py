@@ -13,7 +13,7 @@ import argparse
 import shlex
 from dataclasses import asdict, dataclass, field, fields, replace
 
-from pipeline.cli import positive_number
+from pipeline.commands.arguments import positive_number
 from pipeline.commands.common import edit_options_of
 from pipeline.errors import BadInput
 
