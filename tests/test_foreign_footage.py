@@ -41,10 +41,10 @@ MEASURED = {
     },
     "foreign_rtl30": {
         "visible_reported_fraction": 0.9105,
-        "marker_rms_px": 1.7195,
+        "marker_rms_px": 1.7175,
         "marker_p99_px": 8.705,
         "swap_frames": 4,
-        "filled_rms_px": 8.455,
+        "filled_rms_px": 8.445,
         "angle_rms_deg_max": 4.405,
     },
 }
@@ -109,7 +109,7 @@ def test_foreign_film_against_truth(clip, tmp_path, capsys):
 FORMS = {
     ("foreign_walk", "dark"): {"marker_p99_px": 1.575, "filled_rms_px": 3.025},
     ("foreign_treadmill_clutter", "half"): {  # 5-px discs, a hip bobbing 1.7 px
-        "marker_rms_px": 1.0615,
+        "marker_rms_px": 1.0605,
         "marker_p99_px": 4.075,
         "swap_frames": 1,
         "angle_rms_deg_max": 5.585,  # the floor's tilt, 3.9 deg off on this small figure
