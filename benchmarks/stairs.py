@@ -2,6 +2,10 @@
 ``python benchmarks/stairs.py [--repeats 5] [--down] [--landing-after K]``, or
 ``python benchmarks/stairs.py --issue19`` for the issue's four walks (0.20 x 0.25 m,
 3 steps, and 0.18 x 0.22 m, 4 steps, up and down; one repeat each, no baseline).
+``--sweep`` descends (``--down``) goings 0.22-0.40 m by 0.02 and rises 0.10-0.22 m by
+0.03 (``--steps``, ``--landing-after`` as given) and prints which pass issue 19's
+figures (every landing on its tread within 5 mm, toe and heel >= 2 cm over each nosing,
+nothing more than 2 mm inside the stairs).
 ``--model MODEL.json`` climbs on a subject's identified model (issue 18: its terms that
 extend, Winter's elsewhere; the listing printed); ``--infeasible`` times the refusal of
 steps out of the figure's reach (0.25 x 0.60 m) and prints its message.
@@ -44,11 +48,15 @@ def main() -> None:
     parser.add_argument("--down", action="store_true")
     parser.add_argument("--landing-after", type=int, default=None)
     parser.add_argument("--issue19", action="store_true")
+    parser.add_argument("--sweep", action="store_true")
     parser.add_argument("--model", default=None, help="a model.json (rotosynth identify)")
     parser.add_argument("--infeasible", action="store_true")
     args = parser.parse_args()
     if args.infeasible:
         infeasible()
+        return
+    if args.sweep:
+        sweep(steps=args.steps, landing_after=args.landing_after)
         return
     if args.issue19:
         for rise, going, steps in ((0.20, 0.25, 3), (0.18, 0.22, 4)):
@@ -84,6 +92,48 @@ def infeasible() -> None:
         times.append(time.perf_counter() - t0)
     print("rotosynth stairs --rise 0.25 --going 0.6 --steps 3")
     print(f"  refused in {1e3 * statistics.median(times):.0f} ms (median of 5): {message}")
+
+
+def sweep(*, steps: int, landing_after: int | None) -> None:
+    """Descend each going x rise; print a row per going: each rise passed or why not."""
+    goings = [round(0.22 + 0.02 * k, 2) for k in range(10)]
+    rises = [round(0.10 + 0.03 * k, 2) for k in range(5)]
+    print(
+        f"rotosynth stairs --down --steps {steps}"
+        + (f" --landing-after {landing_after}" if landing_after else "")
+        + " (going m: rise m pass / what fails)"
+    )
+    passed = 0
+    for going in goings:
+        cells = []
+        for rise in rises:
+            spec = stairs.StairSpec(
+                rise_m=rise, going_m=going, steps=steps, down=True, landing_after=landing_after
+            )
+            try:
+                report = stairs_report(*stairs.climb_stairs(spec))
+            except stairs.StairsInfeasible as exc:
+                cells.append(f"{rise:.2f} refused ({exc})")
+                continue
+            why = _misses(report)
+            passed += not why
+            cells.append(f"{rise:.2f} " + (", ".join(why) if why else "pass"))
+        print(f"  {going:.2f}: " + "; ".join(cells))
+    print(f"  {passed} of {len(goings) * len(rises)} pass")
+
+
+def _misses(report: dict) -> list[str]:
+    """What of issue 19's stair figures ``report`` misses (empty: none)."""
+    why = []
+    off = [c for c in report["contacts"] if not c["within_tread"] or c["height_error_m"] > 0.005]
+    if off:
+        why.append(f"{len(off)} landings off their treads")
+    if report["max_penetration_m"] > 0.002:
+        why.append(f"{1e3 * report['max_penetration_m']:.0f} mm inside")
+    for key, what in (("min_nosing_clearance_m", "toe"), ("min_heel_nosing_clearance_m", "heel")):
+        if report[key] is not None and report[key] < 0.02:
+            why.append(f"{what} {100 * report[key]:.1f} cm over a nosing")
+    return why
 
 
 def _print_model(terms: dict) -> None:

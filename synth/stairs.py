@@ -13,7 +13,11 @@ inside the nosing. A flat landing (``landing_after``) holds several places, one 
 going. Each swing has these key postures, chosen from the geometry:
 
 * **lift-off**: the stance foot flat on its tread, the swing foot pivoting on its toe
-  (down: on the sole point it bears on);
+  (down: on the sole point it bears on); down from a tread the foot fits, then the
+  swing foot lifted straight up ``nosing_clearance_m``, its ankle still rising straight
+  up there (the velocity the learner's TPBVPs meet at that key): a forward velocity
+  there would carry the ankle back behind where it rose, the heel into the riser
+  behind it (a going the foot just fits leaves it millimetres in front);
 * **over each nosing** it passes: up, the swing toe ``nosing_clearance_m`` above and 2 cm
   short of the nosing (swing foot flat, knee flexed), the stance leg upright; down, the
   whole swing foot past the nosing, its sole ``nosing_clearance_m`` above it;
@@ -74,6 +78,7 @@ class _Key:
     stance_along_m: float | None = None  # the root's distance from the heel (None: toe)
     trailing_along_m: float | None = None
     label: str = "the end"  # the phase the interval starting here belongs to
+    lifted_m: float | None = None  # the swing foot lifted straight up this far to here
 
 
 class StairClimb(StairPostures):
@@ -110,16 +115,17 @@ class StairClimb(StairPostures):
         for i, (sw, a, b, st, sslot) in enumerate(swings):
             step = f"step {i + 1} (the {sw} swing)"
             lift = self.liftoff(st, sslot, sw, a, where=f"lift-off of {step}")
-            vias = self._vias(lift, st, sslot, sw, a, b)
+            vias, lifted_m = self._vias(lift, st, sslot, sw, a, b)
             land = self.landing(st, sslot, sw, b, where=f"landing of {step}")
             vias.append(self.above_landing(land, sw))
             ps = self.places[sslot]
             root = {"stance_toe": ps.pivot, "stance_along_m": self._along(sslot)}
             keys.append(_Key(t, lift, "SS", sw, label=f"SS of {step}", **root))
             share = parts[len(vias)]
-            for via, frac in zip(vias, share[:-1], strict=True):
+            for j, (via, frac) in enumerate(zip(vias, share[:-1], strict=True)):
                 t += frac * spec.swing_s
                 keys.append(_Key(t, via, "SS", sw, label=f"SS of {step}", **root))
+                keys[-1].lifted_m = lifted_m if j == 0 else None
             keys[-1].landing = sw
             if not down:  # up, the stance heel rises from the last nosing on
                 keys[-2].learn_stance_foot = keys[-1].learn_stance_foot = True
@@ -148,6 +154,9 @@ class StairClimb(StairPostures):
         for i, k in enumerate(keys):
             if k.landing is not None:
                 self._landing_velocity(keys, times, q, v, i)
+            elif k.lifted_m is not None:  # lifted straight up: still rising, not yet on
+                rise = np.array([0.0, k.lifted_m / (times[i] - times[i - 1])])
+                self._foot_velocity(keys, q, v, i, k.swing, rise)
             if k.mode in ("SS", "DS") and not k.learn_stance_foot:  # a planted, flat foot
                 v[i, SEGMENTS.index(f"foot_{k.posture.stance}")] = 0.0
         return times, q, v
@@ -266,9 +275,20 @@ class StairClimb(StairPostures):
         """Swing-leg velocities at key ``i`` that bring its foot straight down onto its
         tread (and at rest when it lands), given how the stance chain moves the hip."""
         k = keys[i]
+        want = (
+            np.zeros(2)
+            if k.mode == "DS"
+            else np.array([0.0, -LANDING_DROP_M / (times[i + 1] - times[i])])
+        )
+        self._foot_velocity(keys, q, v, i, k.landing, want)
+
+    def _foot_velocity(self, keys, q, v, i, side: str, want: np.ndarray) -> None:
+        """Set ``side``'s thigh and shank velocities at key ``i`` so that its ankle moves
+        at ``want`` ``(2,)`` m/s, given how the stance chain moves the hip; its foot
+        angle at rest."""
+        k = keys[i]
         root = keys[i] if k.mode == "SS" else keys[i - 1]  # the chain carrying the hip
         stance, toe, along = root.posture.stance, root.stance_toe, root.stance_along_m
-        side = k.landing
 
         def hip_of(angles):
             foot = angles[SEGMENTS.index(f"foot_{stance}")]
@@ -277,11 +297,6 @@ class StairClimb(StairPostures):
 
         eps = 1e-6
         hip_vel = (hip_of(q[i] + eps * v[i]) - hip_of(q[i] - eps * v[i])) / (2 * eps)
-        want = (
-            np.zeros(2)
-            if k.mode == "DS"
-            else np.array([0.0, -LANDING_DROP_M / (times[i + 1] - times[i])])
-        )
         th, sh = (q[i, SEGMENTS.index(f"{p}_{side}")] for p in ("thigh", "shank"))
         lt, ls = self.sk.length(f"thigh_{side}"), self.sk.length(f"shank_{side}")
         jac = np.array([[-lt * np.sin(th), -ls * np.sin(sh)], [lt * np.cos(th), ls * np.cos(sh)]])

@@ -193,10 +193,13 @@ class StairPostures:
         angles[SEGMENTS.index(f"shank_{swing}")] = sh
         return Posture(land.hip.copy(), angles, "l" if swing == "r" else "r")
 
-    def _vias(self, lift: Posture, st: str, sslot: int, sw: str, a: int, b: int) -> list:
+    def _vias(
+        self, lift: Posture, st: str, sslot: int, sw: str, a: int, b: int
+    ) -> tuple[list, float | None]:
         """The over-the-nosing postures of the swing from place ``a`` to ``b``; on a level
         stretch one over a point halfway, as over a nosing there (down onto a place whose
-        toes overhang the edge ahead, far enough on for the toe to pass that edge)."""
+        toes overhang the edge ahead, far enough on for the toe to pass that edge). With
+        them how far the first lifts the foot straight up (None: it does not)."""
         found = nosings_between(self.spec, self.places[a], self.places[b])
         pa, pb = self.places[a], self.places[b]
         down, g = self.spec.down, self.spec.going_m
@@ -222,4 +225,5 @@ class StairPostures:
             # its toe passes the edge in front of it as high as its heel passes it
             ankle = self.flat_ankle(a) + np.array([0.0, self.spec.nosing_clearance_m])
             vias.insert(0, self._over_ankle(st, sslot, sw, ankle, -0.03))
-        return vias
+            return vias, self.spec.nosing_clearance_m
+        return vias, None

@@ -258,3 +258,34 @@ def test_bad_stairs_input_exit_2(tmp_path, capsys, args, says):
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and says in err[0], err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("landing_after", [None, 2])
+def test_descent_of_a_going_the_foot_fits(tmp_path, landing_after):
+    """Issue 19 item 5: down 0.17 x 0.28 m, 4 steps (a going the 0.266 m foot just fits:
+    the heel some 7 mm in front of the riser behind), with and without a landing. Each
+    foot lifts off its tread straight up before it swings on, so its heel never goes back
+    into the riser behind: landings on the treads within 5 mm, toe and heel >= 2 cm over
+    every nosing, nothing more than 2 mm inside the stairs."""
+    out = tmp_path / "down.csv"
+    args = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "4", "--down"]
+    args += ["--landing-after", str(landing_after)] if landing_after else []
+    assert main([*args, "-o", str(out)]) == 0
+    report = json.loads((tmp_path / "down_report.json").read_text())
+    motion = read_motion(out)
+    assert report["hip_rise_m"] == pytest.approx(-0.68, abs=0.02)
+    # one landing per tread below the top (a flat landing: one per going on it)
+    assert len(report["contacts"]) == 5 + (2 if landing_after else 0)
+    for c in report["contacts"]:
+        assert c["within_tread"], c
+        assert c["height_error_m"] <= 0.005
+    assert report["min_nosing_clearance_m"] >= 0.02
+    assert report["min_heel_nosing_clearance_m"] >= 0.02
+    assert report["max_penetration_m"] <= 0.002
+    # independently of the report: no sole point behind a riser below its top, nor
+    # under a tread, in any frame
+    pts = motion.points()
+    for side in "lr":
+        sole = sole_points(pts, side)
+        assert np.max(surface_height_m(sole[..., 0], motion.stairs) - sole[..., 1]) <= 0.002
+    _check_continuity(motion)
