@@ -215,9 +215,9 @@ class StairPostures:
             # short of the place too, as over a nosing there
             lead = (pb.heel if down else pb.toe) - np.array([g - (0.0 if down else 0.02), 0.0])
             found = [found[-1], lead]
-        elif down and len(found) == 1 and found[0][0] - pa.heel[0] > g:
-            # off a landing, more than a going before its edge: over a point a going
-            # short of the edge too, as over a nosing there
+        elif down and len(found) == 1 and found[0][0] - pa.toe[0] > g:
+            # off a landing, the toe more than a going before its edge: over a point a
+            # going short of the edge too, as over a nosing there
             found = [found[0] - np.array([g, 0.0]), found[0]]
         vias = [self.over(st, sslot, sw, found[-1], hip_dx_m=0.06)]
         if len(found) >= 2:  # the nosing passed first, the hip halfway up
