@@ -2,7 +2,7 @@
 ``python benchmarks/stairs.py [--repeats 5] [--down] [--landing-after K]``, or
 ``python benchmarks/stairs.py --issue19`` for the issue's four walks (0.20 x 0.25 m,
 3 steps, and 0.18 x 0.22 m, 4 steps, up and down; one repeat each, no baseline).
-``--sweep`` descends (``--down``) goings 0.22-0.40 m by 0.02 and rises 0.10-0.22 m by
+``--sweep`` descends (``--down``) goings 0.22-0.40 m by 0.01 and rises 0.10-0.22 m by
 0.03 (``--steps``, ``--landing-after`` as given) and prints which pass issue 19's
 figures (every landing on its tread within 5 mm, toe and heel >= 2 cm over each nosing,
 nothing more than 2 mm inside the stairs).
@@ -96,7 +96,7 @@ def infeasible() -> None:
 
 def sweep(*, steps: int, landing_after: int | None) -> None:
     """Descend each going x rise; print a row per going: each rise passed or why not."""
-    goings = [round(0.22 + 0.02 * k, 2) for k in range(10)]
+    goings = [round(0.22 + 0.01 * k, 2) for k in range(19)]
     rises = [round(0.10 + 0.03 * k, 2) for k in range(5)]
     print(
         f"rotosynth stairs --down --steps {steps}"

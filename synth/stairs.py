@@ -13,9 +13,10 @@ inside the nosing. A flat landing (``landing_after``) holds several places, one 
 going. Each swing has these key postures, chosen from the geometry:
 
 * **lift-off**: the stance foot flat on its tread, the swing foot pivoting on its toe
-  (down: on the sole point it bears on); down from a tread the foot fits, then the
-  swing foot lifted straight up ``nosing_clearance_m``, its ankle still rising straight
-  up there (the velocity the learner's TPBVPs meet at that key): a forward velocity
+  (down: on the sole point it bears on); down from a tread the foot fits, the swing
+  ankle at rest at lift-off (the foot flat, planted until then), then the swing foot
+  lifted straight up ``nosing_clearance_m``, its ankle still rising straight up there
+  (the velocities the learner's TPBVPs meet at those keys): a forward velocity
   there would carry the ankle back behind where it rose, the heel into the riser
   behind it (a going the foot just fits leaves it millimetres in front);
 * **over each nosing** it passes: up, the swing toe ``nosing_clearance_m`` above and 2 cm
@@ -157,6 +158,8 @@ class StairClimb(StairPostures):
             elif k.lifted_m is not None:  # lifted straight up: still rising, not yet on
                 rise = np.array([0.0, k.lifted_m / (times[i] - times[i - 1])])
                 self._foot_velocity(keys, q, v, i, k.swing, rise)
+            elif keys[min(i + 1, len(keys) - 1)].lifted_m is not None:  # it lifts off flat
+                self._foot_velocity(keys, q, v, i, k.swing, np.zeros(2))
             if k.mode in ("SS", "DS") and not k.learn_stance_foot:  # a planted, flat foot
                 v[i, SEGMENTS.index(f"foot_{k.posture.stance}")] = 0.0
         return times, q, v
