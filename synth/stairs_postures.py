@@ -210,9 +210,12 @@ class StairPostures:
                 # passes the edge before the foot comes down, as the heel passes a nosing
                 mid = np.array([max(mid[0], edges[0][0] - self.foot_m), mid[1]])
             found = [mid + np.array([0.0 if down else 0.02, 0.0])]
-        elif (pb.heel[0] if down else pb.toe[0]) - found[-1][0] > g:
+        elif (pb.heel[0] if down else pb.toe[0]) - found[-1][0] > g + (
+            2 * HEEL_PAST_M if down else 0.0
+        ):
             # onto a landing, more than a going past its nosing: over a point a going
-            # short of the place too, as over a nosing there
+            # short of the place too, as over a nosing there (down: past the nosing by
+            # more than the heel passes it, else the nosing's via is that point)
             lead = (pb.heel if down else pb.toe) - np.array([g - (0.0 if down else 0.02), 0.0])
             found = [found[-1], lead]
         elif down and len(found) == 1 and found[0][0] - pa.toe[0] > g:
