@@ -193,10 +193,13 @@ class StairPostures:
         angles[SEGMENTS.index(f"shank_{swing}")] = sh
         return Posture(land.hip.copy(), angles, "l" if swing == "r" else "r")
 
-    def _vias(self, lift: Posture, st: str, sslot: int, sw: str, a: int, b: int) -> list:
+    def _vias(
+        self, lift: Posture, st: str, sslot: int, sw: str, a: int, b: int
+    ) -> tuple[list, float | None]:
         """The over-the-nosing postures of the swing from place ``a`` to ``b``; on a level
         stretch one over a point halfway, as over a nosing there (down onto a place whose
-        toes overhang the edge ahead, far enough on for the toe to pass that edge)."""
+        toes overhang the edge ahead, far enough on for the toe to pass that edge). With
+        them how far the first lifts the foot straight up (None: it does not)."""
         found = nosings_between(self.spec, self.places[a], self.places[b])
         pa, pb = self.places[a], self.places[b]
         down, g = self.spec.down, self.spec.going_m
@@ -207,11 +210,18 @@ class StairPostures:
                 # passes the edge before the foot comes down, as the heel passes a nosing
                 mid = np.array([max(mid[0], edges[0][0] - self.foot_m), mid[1]])
             found = [mid + np.array([0.0 if down else 0.02, 0.0])]
-        elif (pb.heel[0] if down else pb.toe[0]) - found[-1][0] > g:
+        elif (pb.heel[0] if down else pb.toe[0]) - found[-1][0] > g + (
+            2 * HEEL_PAST_M if down else 0.0
+        ):
             # onto a landing, more than a going past its nosing: over a point a going
-            # short of the place too, as over a nosing there
+            # short of the place too, as over a nosing there (down: past the nosing by
+            # more than the heel passes it, else the nosing's via is that point)
             lead = (pb.heel if down else pb.toe) - np.array([g - (0.0 if down else 0.02), 0.0])
             found = [found[-1], lead]
+        elif down and len(found) == 1 and found[0][0] - pa.toe[0] > g:
+            # off a landing, the toe more than a going before its edge: over a point a
+            # going short of the edge too, as over a nosing there
+            found = [found[0] - np.array([g, 0.0]), found[0]]
         vias = [self.over(st, sslot, sw, found[-1], hip_dx_m=0.06)]
         if len(found) >= 2:  # the nosing passed first, the hip halfway up
             half = 0.5 * (lift.hip + vias[0].hip)
@@ -222,4 +232,5 @@ class StairPostures:
             # its toe passes the edge in front of it as high as its heel passes it
             ankle = self.flat_ankle(a) + np.array([0.0, self.spec.nosing_clearance_m])
             vias.insert(0, self._over_ankle(st, sslot, sw, ankle, -0.03))
-        return vias
+            return vias, self.spec.nosing_clearance_m
+        return vias, None
