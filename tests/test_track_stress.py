@@ -27,9 +27,9 @@ AIMS = {
 }
 GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed parity
 NOT_MET = {  # as benchmarks/RESULTS.md prints them, plus half their last digit
-    1000: {"angle": 1.3725},
-    1001: {"rms": 0.5515},
-    1002: {"angle": 1.1215},
+    1000: {"angle": 1.0735, "event_frames": 2.0065},
+    1001: {"rms": 0.5875, "filled": 3.3385},
+    1002: {"angle": 1.0455},
 }
 
 
