@@ -24,10 +24,10 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 
-from pipeline.batch import run_batch  # noqa: E402
+from pipeline.app.batch import run_batch  # noqa: E402
+from pipeline.app.run import RunOptions  # noqa: E402
 from pipeline.film import FilmOptions, film_motion  # noqa: E402
-from pipeline.motion_io import read_motion  # noqa: E402
-from pipeline.run import RunOptions  # noqa: E402
+from pipeline.formats.motion_io import read_motion  # noqa: E402
 
 SAMPLES = REPO / "sample_videos"
 

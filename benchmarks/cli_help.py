@@ -1,6 +1,6 @@
 """Start-up of the command line: ``rotosynth --help`` against a bare Python start.
 
-Each is a fresh process (``python -m pipeline.cli --help`` and ``python -c pass``), run
+Each is a fresh process (``python -m pipeline.app.cli --help`` and ``python -c pass``), run
 ``--repeats`` times alternated; prints the median and the spread of each, and what the
 parser's import leaves loaded of the heavy libraries (none expected).
 
@@ -30,7 +30,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=15)
     repeats = parser.parse_args().repeats
-    cases = {"python -c pass": ["-c", "pass"], "rotosynth --help": ["-m", "pipeline.cli", "--help"]}
+    cases = {
+        "python -c pass": ["-c", "pass"],
+        "rotosynth --help": ["-m", "pipeline.app.cli", "--help"],
+    }
     times: dict[str, list[float]] = {k: [] for k in cases}
     for _ in range(repeats):
         for name, args in cases.items():
@@ -41,7 +44,7 @@ def main() -> None:
             f"(min {min(values):.3f}, max {max(values):.3f}, {repeats} runs)"
         )
     probe = (
-        "import sys; from pipeline.cli import build_parser; build_parser(); "
+        "import sys; from pipeline.app.cli import build_parser; build_parser(); "
         f"print(' '.join(m for m in {HEAVY!r} if m in sys.modules) or 'none')"
     )
     loaded = subprocess.run(

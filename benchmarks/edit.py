@@ -24,7 +24,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 
-from pipeline.motion_io import read_motion  # noqa: E402
+from pipeline.formats.motion_io import read_motion  # noqa: E402
 from pipeline.track import track_video  # noqa: E402
 from synth.edit_report import edit_report  # noqa: E402
 from synth.editing import EditOptions, edit_motion  # noqa: E402

@@ -26,9 +26,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 
 from identify import DERIVATIVE_METHODS, ReducedModelIdentifier, differentiate  # noqa: E402
+from pipeline.core.filters import lowpass_record, zero_lag_lowpass  # noqa: E402
 from pipeline.film import prepare_motion  # noqa: E402
-from pipeline.filters import lowpass_record, zero_lag_lowpass  # noqa: E402
-from pipeline.motion_io import read_motion  # noqa: E402
+from pipeline.formats.motion_io import read_motion  # noqa: E402
 from pipeline.samples import looped_gait, simulate_swing, with_overground  # noqa: E402
 from pipeline.track import track_video  # noqa: E402
 

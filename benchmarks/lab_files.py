@@ -28,13 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.core.motion import clinical_angles_deg
+from pipeline.core.phases import LAB_RULE, ContactRule, gait_events, gait_phases
 from pipeline.exchange.event_check import agreement
 from pipeline.exchange.importing import MATCH_S, import_markers
 from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_marker_file
-from pipeline.motion import clinical_angles_deg
-from pipeline.motion_io import read_motion
-from pipeline.phases import LAB_RULE, ContactRule, gait_events, gait_phases
+from pipeline.formats.motion_io import read_motion
 
 LAB = Path(__file__).resolve().parents[2] / "shared" / "data" / "lab"
 
@@ -79,7 +79,7 @@ def cli_import(path: Path, out: Path) -> tuple[int, str, dict | None]:
     frames and events with ``, stderr clean`` when nothing was written there), and its
     report (None unless it exited 0)."""
     done = subprocess.run(
-        [sys.executable, "-m", "pipeline.cli", "import", str(path), "-o", str(out)],
+        [sys.executable, "-m", "pipeline.app.cli", "import", str(path), "-o", str(out)],
         capture_output=True,
         text=True,
         cwd=Path(__file__).resolve().parents[1],
@@ -117,7 +117,7 @@ def _import_figures(report: dict) -> str:
 
 def share_sweep(path: Path, report: dict, out: Path) -> list[str]:
     """Rows ``file | heel share | toe share | largest difference from the file's events,
-    ms | unmatched``: the feet's events with :data:`pipeline.phases.LAB_RULE`'s slip
+    ms | unmatched``: the feet's events with :data:`pipeline.core.phases.LAB_RULE`'s slip
     shares moved about their defaults (how much the figure hangs on the choice), and with
     the tracker's fixed 0.8 m/s (``ContactRule()``)."""
     given: dict[str, list[float]] = {}
@@ -153,7 +153,16 @@ def run_row(path: Path, out: Path) -> str:
     """``file | exit | swings reaching 2 cm / all | least complete-swing clearance | s``."""
     t0 = time.perf_counter()
     done = subprocess.run(
-        [sys.executable, "-m", "pipeline.cli", "run", str(path), "-o", str(out), "--no-compare"],
+        [
+            sys.executable,
+            "-m",
+            "pipeline.app.cli",
+            "run",
+            str(path),
+            "-o",
+            str(out),
+            "--no-compare",
+        ],
         capture_output=True,
         text=True,
         cwd=Path(__file__).resolve().parents[1],

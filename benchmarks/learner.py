@@ -37,9 +37,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.motion_io import read_motion
-from pipeline.skeleton import SEGMENTS
-from pipeline.terms import parse_term
+from pipeline.core.skeleton import SEGMENTS
+from pipeline.core.terms import parse_term
+from pipeline.formats.motion_io import read_motion
 from synth.anthropometry import gravity_terms
 from synth.costate import CostateSimulator
 from synth.integrate import KIND_EXTREMAL
@@ -238,7 +238,7 @@ def guess_from(sol: Solution, n_intervals: int) -> np.ndarray:
 
 
 def _casadi_term(text, env):
-    """Evaluate a checked term on CasADi symbols (same grammar as pipeline.terms)."""
+    """Evaluate a checked term on CasADi symbols (same grammar as pipeline.core.terms)."""
     import ast
 
     import casadi as ca

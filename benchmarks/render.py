@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.motion import Motion
-from pipeline.motion_io import read_motion
+from pipeline.core.motion import Motion
+from pipeline.core.skeleton import SEGMENT_POINTS
+from pipeline.formats.motion_io import read_motion
+from pipeline.formats.video import VideoWriter
 from pipeline.render.clip import RenderOptions, render_motion
-from pipeline.skeleton import SEGMENT_POINTS
-from pipeline.video import VideoWriter
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -73,7 +73,7 @@ def main() -> None:
     )
     model = None
     if args.model:
-        from pipeline.model_io import read_model
+        from pipeline.formats.model_io import read_model
 
         model = read_model(args.model)
     figures(spec, repeats=args.repeats, baseline=True, model=model)

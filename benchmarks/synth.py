@@ -26,8 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 sys.path.append(str(REPO / "benchmarks"))
 
-from pipeline.model_io import read_model  # noqa: E402
-from pipeline.motion_io import read_motion  # noqa: E402
+from pipeline.formats.model_io import read_model  # noqa: E402
+from pipeline.formats.motion_io import read_motion  # noqa: E402
 from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait  # noqa: E402
 from synth.synth_report import synth_report  # noqa: E402
 

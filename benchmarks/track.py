@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def decode_fps(video: Path) -> float:
-    from pipeline.video import iter_frames
+    from pipeline.formats.video import iter_frames
 
     t0 = time.perf_counter()
     n = sum(1 for _ in iter_frames(video))
@@ -62,7 +62,7 @@ def long_clip(path: Path, seconds: float = 60.0) -> None:
     import numpy as np
 
     from pipeline.film import FilmOptions, film_motion
-    from pipeline.motion_io import read_motion
+    from pipeline.formats.motion_io import read_motion
 
     m = read_motion(REPO / "sample_videos" / "walk_clean_motion.csv")
     # treadmill version of the gait, repeated: the subject stays in the picture

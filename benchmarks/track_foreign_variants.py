@@ -28,9 +28,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.errors import BadInput
+from pipeline.core.errors import BadInput
+from pipeline.formats.video import VideoWriter, iter_frames
 from pipeline.track import track_video
-from pipeline.video import VideoWriter, iter_frames
 
 FOOTAGE = Path(__file__).resolve().parents[2] / "shared" / "footage"
 FORMS = ("orig", "half", "flip", "sub2", "hue", "dark", "zoom")

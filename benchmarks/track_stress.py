@@ -20,9 +20,9 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from pipeline.errors import BadInput
+from pipeline.core.errors import BadInput
 from pipeline.film_variation import film_random_clip
-from pipeline.motion_io import read_motion
+from pipeline.formats.motion_io import read_motion
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.video import iter_frames
+from pipeline.formats.video import iter_frames
 
 FRAMES = 2  # swings shown
 WIDTH_PX = 960  # the picture's width

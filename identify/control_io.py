@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from pipeline import SEGMENTS, BadInput
-from pipeline.csvtable import read_table
+from pipeline.formats.csvtable import read_table
 
 
 def read_control(path: str | os.PathLike, time_s: np.ndarray) -> dict[str, np.ndarray]:

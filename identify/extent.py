@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pipeline.terms import parse_term
+from pipeline.core.terms import parse_term
 
 INCLUSION_MIN = 0.9  # the term kept in >= 90 % of the bagged models (18 of 20)
 SIGNIFICANCE_SIGMAS = 2.0  # |coef| >= 2 ensemble standard deviations: the sign is known

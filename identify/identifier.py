@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline import SEGMENTS, Motion
-from pipeline.filters import zero_lag_lowpass
-from pipeline.phases import runs
+from pipeline.core.filters import zero_lag_lowpass
+from pipeline.core.phases import runs
 
 from .acceptance import Acceptance, refusal
 from .derivatives import DEFAULT_METHOD, differentiate, method_params

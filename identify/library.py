@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pysindy as ps
 
-from pipeline.skeleton import GRAVITY_MPS2
+from pipeline.core.skeleton import GRAVITY_MPS2
 
 #: Segments hinged at the hip: their apparent gravity reads the hip's acceleration.
 HIP_ATTACHED = ("trunk", "thigh_l", "thigh_r")

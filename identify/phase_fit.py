@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.phases import runs
+from pipeline.core.phases import runs
 
 from .acceptance import weak_figures
 from .resim import resimulate, start_velocity

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.atomic import atomic_paths
+from pipeline.formats.atomic import atomic_paths
 
 from .extent import mark_terms
 from .identifier import PhaseModel, ReducedModelIdentifier

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from pipeline.terms import parse_term
+from pipeline.core.terms import parse_term
 
 
 def resimulate(

@@ -14,7 +14,7 @@ import itertools
 import numpy as np
 
 from pipeline import Motion
-from pipeline.phases import runs, swing_side
+from pipeline.core.phases import runs, swing_side
 
 
 def is_gait(motion: Motion) -> bool:

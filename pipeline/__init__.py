@@ -1,7 +1,7 @@
 """The biped model and its file formats: the small public surface of the package.
 
 Names are imported from their submodules on first use (PEP 562), so that importing one
-light submodule (``pipeline.errors``, the CLI's parser) costs no numpy.
+light submodule (``pipeline.core.errors``, the CLI's parser) costs no numpy.
 """
 
 from __future__ import annotations
@@ -9,26 +9,26 @@ from __future__ import annotations
 import importlib
 
 _SOURCES = {
-    "BadInput": "errors",
-    "MarkerTable": "markers_io",
-    "read_markers": "markers_io",
-    "write_markers": "markers_io",
-    "Motion": "motion",
-    "clinical_angles_deg": "motion",
-    "estimate_skeleton": "motion",
-    "forward_kinematics": "motion",
-    "inverse_kinematics": "motion",
-    "segment_angles": "motion",
-    "read_motion": "motion_io",
-    "write_motion": "motion_io",
-    "ANTHROPOMETRY": "skeleton",
-    "MARKERS": "skeleton",
-    "SEGMENTS": "skeleton",
-    "SIDES": "skeleton",
-    "Skeleton": "skeleton",
-    "TrcData": "trc",
-    "read_trc": "trc",
-    "write_trc": "trc",
+    "BadInput": "core.errors",
+    "MarkerTable": "formats.markers_io",
+    "read_markers": "formats.markers_io",
+    "write_markers": "formats.markers_io",
+    "Motion": "core.motion",
+    "clinical_angles_deg": "core.motion",
+    "estimate_skeleton": "core.motion",
+    "forward_kinematics": "core.motion",
+    "inverse_kinematics": "core.motion",
+    "segment_angles": "core.motion",
+    "read_motion": "formats.motion_io",
+    "write_motion": "formats.motion_io",
+    "ANTHROPOMETRY": "core.skeleton",
+    "MARKERS": "core.skeleton",
+    "SEGMENTS": "core.skeleton",
+    "SIDES": "core.skeleton",
+    "Skeleton": "core.skeleton",
+    "TrcData": "formats.trc",
+    "read_trc": "formats.trc",
+    "write_trc": "formats.trc",
 }
 
 __all__ = sorted(_SOURCES)

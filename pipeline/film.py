@@ -22,17 +22,17 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
+from .core.motion import Motion, forward_kinematics
+from .core.phases import belt_speed_mps
+from .core.skeleton import MARKER_PLACEMENT, MARKERS, SEGMENT_POINTS
 from .film_camera import camera_maps, camera_px, nearer_view
 from .film_truth import write_truth
 from .film_variation import FilmLook, lighting_field, textures
-from .motion import Motion, forward_kinematics
-from .phases import belt_speed_mps
+from .formats.video import VideoWriter
 from .render.clip import resample_motion_arrays, treads_of
 from .render.renderer import MODE_SOFT, Backdrop, Renderer
 from .render.scene import FigureStyle, figure_rows, head_top, marker_layer
 from .render.view import View, framing_views
-from .skeleton import MARKER_PLACEMENT, MARKERS, SEGMENT_POINTS
-from .video import VideoWriter
 
 MAX_OFFSET_M = 0.05  # a disc stuck this far off its point, at most
 

@@ -9,12 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_text_atomic
-from .markers_io import FILLED, MEASURED, MarkerTable, write_markers
-from .motion import Motion, inverse_kinematics
-from .motion_io import write_motion
+from .core.motion import Motion, inverse_kinematics
+from .core.skeleton import MARKERS, SEGMENT_POINTS
+from .formats.atomic import write_text_atomic
+from .formats.markers_io import FILLED, MEASURED, MarkerTable, write_markers
+from .formats.motion_io import write_motion
 from .render.view import View
-from .skeleton import MARKERS, SEGMENT_POINTS
 
 
 def write_truth(

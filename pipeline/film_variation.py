@@ -20,8 +20,8 @@ import cv2
 import numpy as np
 from scipy import ndimage
 
-from .motion import Motion
-from .skeleton import MARKER_COLOURS_RGB, MARKERS, SEGMENTS
+from .core.motion import Motion
+from .core.skeleton import MARKER_COLOURS_RGB, MARKERS, SEGMENTS
 
 SIZES = ((640, 360), (960, 540), (1280, 720))
 FRAME_RATES = (25.0, 30.0, 50.0, 60.0, 100.0, 120.0)

@@ -16,11 +16,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .errors import BadInput
-from .motion import Motion, estimate_skeleton, forward_kinematics, leg_ik, segment_angles
-from .phases import ContactRule, gait_events, gait_phases
-from .skeleton import SEGMENTS, SIDES, Skeleton
-from .trc import TrcData
+from .core.errors import BadInput
+from .core.motion import Motion, estimate_skeleton, forward_kinematics, leg_ik, segment_angles
+from .core.phases import ContactRule, gait_events, gait_phases
+from .core.skeleton import SEGMENTS, SIDES, Skeleton
+from .formats.trc import TrcData
 
 PELVIS = ("R.ASIS", "L.ASIS", "V.Sacral")
 CLUSTERS = {
@@ -317,7 +317,7 @@ def grounded_motion(
 
 def reference_report(trc: TrcData) -> dict:
     """What the derivation measures on a trial: length spread, knee flexion, events."""
-    from .motion import clinical_angles_deg
+    from .core.motion import clinical_angles_deg
 
     _, _, points3, info = reference_points(trc)
     motion = reference_motion(trc)
@@ -349,6 +349,6 @@ if __name__ == "__main__":
     import json
     import sys
 
-    from .trc import read_trc
+    from .formats.trc import read_trc
 
     print(json.dumps(reference_report(read_trc(sys.argv[1])), indent=2))

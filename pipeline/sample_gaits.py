@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly
 
-from .motion import Motion, forward_kinematics, leg_ik
-from .phases import SOLE_HEIGHT_RULE, belt_speed_mps, gait_events, gait_phases
-from .skeleton import SEGMENTS
+from .core.motion import Motion, forward_kinematics, leg_ik
+from .core.phases import SOLE_HEIGHT_RULE, belt_speed_mps, gait_events, gait_phases
+from .core.skeleton import SEGMENTS
 
 SCUFF_DEPTH_M = 0.016  # "at least 1.5 cm" with margin for rounding
 MAX_STRIDE_S = 2.0

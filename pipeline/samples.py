@@ -20,11 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_text_atomic
-from .csvtable import format_rows
+from .core.motion import Motion
+from .core.phases import SOLE_HEIGHT_RULE
+from .core.skeleton import SEGMENTS, Skeleton
 from .film import FilmOptions, film_motion
-from .motion import Motion
-from .phases import SOLE_HEIGHT_RULE
+from .formats.atomic import write_text_atomic
+from .formats.csvtable import format_rows
+from .formats.trc import read_trc
 from .reference import reference_motion
 from .sample_gaits import (
     SCUFF_DEPTH_M,
@@ -34,8 +36,6 @@ from .sample_gaits import (
     walk_gaits,
     with_overground,
 )
-from .skeleton import SEGMENTS, Skeleton
-from .trc import read_trc
 
 __all__ = [
     "SCUFF_DEPTH_M",

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from pipeline.errors import BadInput
-from pipeline.skeleton import SEGMENTS
+from pipeline.core.errors import BadInput
+from pipeline.core.skeleton import SEGMENTS
 
 from .plots import LEG_DOFS
 from .state import command_line

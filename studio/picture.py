@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.motion import Motion
+from pipeline.app.run import source_times
+from pipeline.core.motion import Motion
 from pipeline.render import ClipScene, HudLines, Renderer, RenderOptions, draw_hud
-from pipeline.run import source_times
 
 from .source import Source, VideoFrames, source_frame
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.motion import Motion
-from pipeline.skeleton import SEGMENTS, SIDES
+from pipeline.core.motion import Motion
+from pipeline.core.skeleton import SEGMENTS, SIDES
 
 LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
 

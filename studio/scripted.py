@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pipeline.errors import BadInput
+from pipeline.core.errors import BadInput
 
 from .picture import Picture, compose, render_size
 from .source import Source, VideoFrames
@@ -50,7 +50,7 @@ def write_png(path: str | Path, image) -> None:
     """``image`` (RGB uint8) as a PNG at ``path``, atomically."""
     import cv2
 
-    from pipeline.atomic import atomic_paths
+    from pipeline.formats.atomic import atomic_paths
 
     if Path(path).suffix.lower() != ".png":
         raise BadInput(f"{path}: the screenshot is written as a .png")
@@ -63,7 +63,7 @@ def write_png(path: str | Path, image) -> None:
 
 def save_edit(source: Source, result, path: str | Path) -> dict:
     """The edited motion and its report and plot, as ``rotosynth edit -o`` writes them."""
-    from pipeline.run import write_edit
+    from pipeline.app.run import write_edit
 
     if not str(path).lower().endswith(".csv"):
         raise BadInput(f"{path}: the edited motion is written as a .csv (with its .json)")
@@ -79,7 +79,7 @@ def run_scripted(
     size=(1280, 720),
 ) -> int:
     """Solve ``state``, write what was asked for, say where; exit status 0."""
-    from pipeline.commands.common import warn_shortfalls
+    from pipeline.app.commands.common import warn_shortfalls
 
     for path, suffix in ((screenshot_path, ".png"), (save_path, ".csv")):
         if path is not None and Path(path).suffix.lower() != suffix:

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.errors import BadInput
-from pipeline.markers_io import MarkerTable, read_markers
-from pipeline.motion import Motion
-from pipeline.motion_io import read_motion
+from pipeline.core.errors import BadInput
+from pipeline.core.motion import Motion
+from pipeline.formats.markers_io import MarkerTable, read_markers
+from pipeline.formats.motion_io import read_motion
 
 from .state import EDIT_KEYS, Settings
 
@@ -164,7 +164,7 @@ class VideoFrames:
     def __init__(
         self, path: str | Path, *, max_width: int | None = None, budget_bytes: int = 400 << 20
     ) -> None:
-        from pipeline.video import expected_frames, probe_video
+        from pipeline.formats.video import expected_frames, probe_video
 
         meta = probe_video(path)
         self.path = Path(path)
@@ -182,7 +182,7 @@ class VideoFrames:
     def __getitem__(self, k: int) -> np.ndarray:
         """Frame ``k`` (the last one for ``k`` past the end), ``(h, w, 3)`` uint8 RGB."""
 
-        from pipeline.video import iter_frames
+        from pipeline.formats.video import iter_frames
 
         if self._decoder is None and not self.exhausted:
             self._decoder = iter_frames(self.path)

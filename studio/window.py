@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.errors import BadInput
+from pipeline.core.errors import BadInput
 
 from .picture import Picture
 from .plots import plot_data
@@ -345,7 +345,7 @@ class StudioApp:
         import subprocess
 
         saved = Path(saved)
-        command = [sys.executable, "-m", "pipeline.cli"]
+        command = [sys.executable, "-m", "pipeline.app.cli"]
         if kind == "mp4":
             out = saved.with_suffix(".mp4")
             command += ["render", str(saved), "-o", str(out), "--hud"]

@@ -16,8 +16,8 @@ import types
 from collections import OrderedDict
 from dataclasses import dataclass
 
-from pipeline.errors import BadInput
-from pipeline.motion import Motion
+from pipeline.core.errors import BadInput
+from pipeline.core.motion import Motion
 
 from .state import Settings
 
@@ -41,7 +41,7 @@ class Solved:
 def solve_edit(motion: Motion, settings: Settings, *, where: str):
     """What ``rotosynth edit`` computes for ``settings`` on ``motion`` (an
     ``EditResult``); a refusal raises :class:`BadInput` with the command's line."""
-    from pipeline.commands.control import edit_of
+    from pipeline.app.commands.control import edit_of
 
     return edit_of(motion, settings.namespace(), where=where)
 

@@ -1,6 +1,6 @@
 """Learning control: test controls, simulation, shooting, editing, synthesis (no OpenCV/GL)."""
 
-from pipeline.terms import Term, TermError, evaluate_rhs, parse_term
+from pipeline.core.terms import Term, TermError, evaluate_rhs, parse_term
 
 from .anthropometry import gravity_coefficient, gravity_terms
 from .learner import (

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from pipeline.skeleton import ANTHROPOMETRY, GRAVITY_MPS2  # the biped's Winter table
+from pipeline.core.skeleton import ANTHROPOMETRY, GRAVITY_MPS2  # the biped's Winter table
 
 
 def gravity_coefficient(kind: str, length_m: float) -> float:

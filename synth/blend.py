@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.motion import Motion
-from pipeline.phases import gait_events, runs, swing_side
-from pipeline.skeleton import SEGMENTS, SIDES
+from pipeline.core.motion import Motion
+from pipeline.core.phases import gait_events, runs, swing_side
+from pipeline.core.skeleton import SEGMENTS, SIDES
 
 from .blend_model import model_displacement
 from .clearance import clear_swings

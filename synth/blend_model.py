@@ -18,8 +18,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from pipeline import SEGMENTS, Motion
-from pipeline.phases import swing_side
-from pipeline.terms import parse_term
+from pipeline.core.phases import swing_side
+from pipeline.core.terms import parse_term
 
 from .displacement import displacement_operator
 from .gait_models import phase_dynamics

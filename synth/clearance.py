@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pipeline import Motion
-from pipeline.phases import contact_points, runs, swing_side
+from pipeline.core.phases import contact_points, runs, swing_side
 
 from .clearance_geometry import LEG, sole_heights_m, sole_lift_jacobian
 from .clearance_qp import ANKLE_WEIGHT, HIP_WEIGHT, KNEE_LIMIT_DEG, KNEE_SLACK_DEG, min_norm_qp

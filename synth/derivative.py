@@ -1,7 +1,7 @@
 """Exact partial derivatives of model terms, compiled to the integrator's bytecode.
 
 The right-hand side ``a_i(q, q_dot) = -f_i`` of model (3) is differentiated
-symbolically on the checked syntax tree of :mod:`pipeline.terms`, one rule per operator
+symbolically on the checked syntax tree of :mod:`pipeline.core.terms`, one rule per operator
 of the language (``d sin a = cos a da``, ``d abs a = sign a da``, ``d sign a = 0``
 almost everywhere, the product and quotient rules, ``d a**c = c a**(c - 1) da`` for a
 constant exponent ``c``). The result is a :class:`JacobianProgram`: the non-zero
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.terms import parse_term
+from pipeline.core.terms import parse_term
 
 from .program import OP_ADD, OP_CONST, OP_MUL, OP_VAR, Program, _emit, variable_index
 

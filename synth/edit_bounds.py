@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pipeline import SEGMENTS, Motion
-from pipeline.phases import swing_side
+from pipeline.core.phases import swing_side
 
 #: ``|Δu| ≤ MODEL_FRACTION × R_u`` (and its rate) with a model: the re-synthesis's
 #: envelope margin (``synth.resynth.ENVELOPE_MARGIN``; a test holds them equal).

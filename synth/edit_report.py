@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import SEGMENTS, SIDES, Motion
-from pipeline.phases import runs, stance_skate_m, swing_side
+from pipeline.core.phases import runs, stance_skate_m, swing_side
 
 from .clearance import sole_heights_m
 from .editing import EditResult

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from pipeline import SEGMENTS, SIDES, Motion, Skeleton
-from pipeline.phases import ContactRule, gait_events, gait_phases
+from pipeline.core.phases import ContactRule, gait_events, gait_phases
 
 from .clearance import SwingEdit, clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
@@ -154,7 +154,7 @@ PHASES = ("DS", "TO", "SS", "L")
 
 def with_foot_phases(motion: Motion) -> tuple[Motion, str | None]:
     """The motion with contacts, phases and events from its feet (the tracker's
-    :class:`~pipeline.phases.ContactRule`) where its own are missing or coarse.
+    :class:`~pipeline.core.phases.ContactRule`) where its own are missing or coarse.
 
     Missing: no single support, labels other than DS / TO / SS / L, or no foot ever in
     contact. Coarse: only DS and SS (no TO or L), as a tool that knows no sub-phases

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline import SEGMENTS, SIDES, Motion, forward_kinematics
-from pipeline.phases import belt_speed_mps, contact_points, runs
+from pipeline.core.phases import belt_speed_mps, contact_points, runs
 
 SEGMENTS_INDEX = {s: k for k, s in enumerate(SEGMENTS)}
 
@@ -169,7 +169,7 @@ def plant_feet(motion: Motion, *, fade_frames: int = 6, max_passes: int = 3) -> 
 def _plant_once(motion: Motion, *, fade_frames: int) -> tuple[Motion, bool]:
     """One plant of :func:`plant_feet`: the planted motion, and whether the frames that
     bear in it are the ones it planted."""
-    from pipeline.motion import leg_ik
+    from pipeline.core.motion import leg_ik
 
     pts = motion.points()
     t = motion.time_s

@@ -2,7 +2,7 @@
 
 For a phase (``DS``, ``TO``, ``SS``, ``L``) and its swing side, each DOF takes the model
 the identification wrote for that phase and the DOF's role (the swing or stance leg;
-the trunk has none), read through :func:`pipeline.model_io.pick_phase`. Model (3) is
+the trunk has none), read through :func:`pipeline.formats.model_io.pick_phase`. Model (3) is
 ``q_ddot = g u - f(q, q_dot)``: the ``u_<dof>`` coefficient is the gain ``g``; terms of the
 hip's frame are read with the hip at rest; terms with an acceleration (``*_ddot``, the
 couplings of the identification's library) are not functions of ``(q, q_dot)`` and are
@@ -25,8 +25,8 @@ from functools import lru_cache
 import numpy as np
 
 from pipeline import SEGMENTS, Skeleton
-from pipeline.model_io import pick_phase
-from pipeline.terms import hip_at_rest, parse_term
+from pipeline.core.terms import hip_at_rest, parse_term
+from pipeline.formats.model_io import pick_phase
 
 from .anthropometry import gravity_coefficient, gravity_coefficient_distal
 from .model import ReducedModel
@@ -111,7 +111,7 @@ def phase_dynamics(
 ) -> dict[str, DofDynamics]:
     """Every DOF's model (3) in ``phase`` with ``swing`` the swing side (``""`` in DS).
 
-    ``doc``: a checked ``model.json`` document (:func:`pipeline.model_io.read_model`), or
+    ``doc``: a checked ``model.json`` document (:func:`pipeline.formats.model_io.read_model`), or
     None for Winter's gravity throughout.
     """
     out = {}

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline import SEGMENTS, SIDES, Motion
-from pipeline.phases import gait_events, runs
+from pipeline.core.phases import gait_events, runs
 
 from .footplant import planted_hip
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pipeline.model_io import has_phase, pick_phase, read_model
-from pipeline.terms import TermError, hip_at_rest, parse_term
+from pipeline.core.terms import TermError, hip_at_rest, parse_term
+from pipeline.formats.model_io import has_phase, pick_phase, read_model
 
 from .program import Program, compile_sums
 
@@ -164,7 +164,7 @@ def model_from_json(
     For each DOF the phase ``phase`` (default: the first identified one listed) gives
     ``q_ddot = sum(coef * term)``; the ``u_<dof>`` term's coefficient is the gain and
     the rest, negated, is ``f``; model (3) has no hip, so terms of the hip's frame are
-    taken with the hip at rest (:func:`pipeline.terms.hip_at_rest`). A phase the
+    taken with the hip at rest (:func:`pipeline.core.terms.hip_at_rest`). A phase the
     identification refused (``"identified": false``) is skipped: where a DOF has no
     identified model of the phase, it takes the default of model (3), ``f = 0`` with
     gain 1, and a warning says so. Raises ``ValueError`` for a malformed file.

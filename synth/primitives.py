@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline import SEGMENTS, Motion
-from pipeline.phases import runs, swing_side
+from pipeline.core.phases import runs, swing_side
 
 # A velocity sign change counts only once |v| has passed this on both sides.
 MIN_SPEED_RADPS = 0.05

@@ -1,6 +1,6 @@
 """Model terms compiled to a small stack bytecode that the numba integrator evaluates.
 
-The bytecode is built from the *checked* syntax tree of :mod:`pipeline.terms` (numbers,
+The bytecode is built from the *checked* syntax tree of :mod:`pipeline.core.terms` (numbers,
 variables, ``+ - * / **``, ``sin cos abs sign``): nothing is passed to ``eval``.
 Variables are numbered ``q_0..q_{n-1}, qdot_0.., u_0..`` for the DOFs of a system.
 """
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.terms import Term, TermError, parse_term
+from pipeline.core.terms import Term, TermError, parse_term
 
 OP_CONST, OP_VAR, OP_ADD, OP_SUB, OP_MUL, OP_DIV, OP_POW, OP_NEG = range(8)
 OP_SIN, OP_COS, OP_ABS, OP_SIGN = range(8, 12)

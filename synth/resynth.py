@@ -24,7 +24,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from pipeline import SEGMENTS, Motion
-from pipeline.phases import gait_events, swing_side
+from pipeline.core.phases import gait_events, swing_side
 
 from .editing import resampled, with_foot_phases
 from .footplant import plant_feet, planted_hip

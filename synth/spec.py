@@ -7,8 +7,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline.terms import TermError, parse_term
-from pipeline.tomlio import read_toml
+from pipeline.core.terms import TermError, parse_term
+from pipeline.formats.tomlio import read_toml
 
 from .derivative import jacobian_program
 from .learner import CONTROLS, COSTS, FAMILIES, DofGoal, Movement

@@ -45,9 +45,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.motion import Motion, leg_ik
-from pipeline.phases import gait_events
-from pipeline.skeleton import SEGMENTS, Skeleton
+from pipeline.core.motion import Motion, leg_ik
+from pipeline.core.phases import gait_events
+from pipeline.core.skeleton import SEGMENTS, Skeleton
 
 from .learner import DofGoal, Infeasible, Movement, solve_energy_optimal
 from .stairs_geometry import MIN_BEARING_FRACTION, StairSpec

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.motion import leg_ik
-from pipeline.skeleton import SEGMENTS, Skeleton
+from pipeline.core.motion import leg_ik
+from pipeline.core.skeleton import SEGMENTS, Skeleton
 
 TRUNK_UPRIGHT_RAD = np.pi / 2 - 0.08  # a slight forward lean on stairs
 

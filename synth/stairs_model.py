@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pipeline.skeleton import ANTHROPOMETRY, Skeleton
+from pipeline.core.skeleton import ANTHROPOMETRY, Skeleton
 
 from .anthropometry import GRAVITY_MPS2, gravity_coefficient
 from .model import ReducedModel
@@ -73,8 +73,8 @@ def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
 def _swing_entries(doc: dict) -> dict:
     """Per DOF its SS swing entry and its ``(f term, f coef, extent mark or None)``
     (:data:`ACCELERATION` the mark of a term with an acceleration)."""
-    from pipeline.model_io import check_model, pick_phase, term_extent
-    from pipeline.terms import hip_at_rest, parse_term
+    from pipeline.core.terms import hip_at_rest, parse_term
+    from pipeline.formats.model_io import check_model, pick_phase, term_extent
 
     check_model(doc)
     out = {}
@@ -162,7 +162,7 @@ def gravity_model(
     turning about its lower end, None for none). ``subject``: the choices of
     :func:`subject_terms` for the free segments (their terms that read a DOF not learned
     here are left out: that DOF follows the key postures)."""
-    from pipeline.terms import parse_term
+    from pipeline.core.terms import parse_term
 
     names = set(dofs) | {f"{d}_dot" for d in dofs}
     f = {}

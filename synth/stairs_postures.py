@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.skeleton import SEGMENTS, Skeleton
+from pipeline.core.skeleton import SEGMENTS, Skeleton
 
 from .stairs_geometry import (
     MIN_BEARING_FRACTION,

@@ -6,9 +6,9 @@ import itertools
 
 import numpy as np
 
-from pipeline.motion import Motion
-from pipeline.phases import runs, surface_height_m
-from pipeline.skeleton import SEGMENTS, SIDES
+from pipeline.core.motion import Motion
+from pipeline.core.phases import runs, surface_height_m
+from pipeline.core.skeleton import SEGMENTS, SIDES
 
 from .stairs_geometry import MIN_BEARING_FRACTION
 

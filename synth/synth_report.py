@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from pipeline import SEGMENTS, SIDES, Motion
-from pipeline.phases import ContactRule, gait_events, gait_phases, runs, swing_side
+from pipeline.core.phases import ContactRule, gait_events, gait_phases, runs, swing_side
 
 from .edit_report import (
     EDGE_FRAMES,

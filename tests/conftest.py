@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from pipeline.motion import Motion
-from pipeline.skeleton import SEGMENTS, Skeleton
+from pipeline.core.motion import Motion
+from pipeline.core.skeleton import SEGMENTS, Skeleton
 
 # property tests draw the same examples on every run (fixed seed, no example database),
 # so a suite that passes here passes in CI
@@ -25,7 +25,7 @@ SAMPLES = REPO / "sample_videos"
 def opensim_trc():
     if not SHARED_TRC.is_file():
         pytest.skip("../shared/data/opensim_subject01_walk1.trc not present")
-    from pipeline.trc import read_trc
+    from pipeline.formats.trc import read_trc
 
     return read_trc(SHARED_TRC)
 
@@ -70,8 +70,8 @@ def identified_subject(folder: Path, sample: str):
     """A sample's true motion low-passed at 6 Hz (as the tracker smooths) and its
     identified model: ``(motion path, motion, model.json path, model document)``."""
     from identify import ReducedModelIdentifier, write_model
-    from pipeline.filters import zero_lag_lowpass
-    from pipeline.motion_io import read_motion, write_motion
+    from pipeline.core.filters import zero_lag_lowpass
+    from pipeline.formats.motion_io import read_motion, write_motion
 
     raw = read_motion(SAMPLES / f"{sample}_motion.csv")
     motion = raw.with_(

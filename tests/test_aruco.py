@@ -8,12 +8,12 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.errors import BadInput
-from pipeline.markers_io import MEASURED, read_markers
-from pipeline.skeleton import MARKERS
+from pipeline.core.errors import BadInput
+from pipeline.core.skeleton import MARKERS
+from pipeline.formats.markers_io import MEASURED, read_markers
+from pipeline.formats.video import VideoWriter
 from pipeline.track import read_track_config, track_video
 from pipeline.track.aruco import tag_centre
-from pipeline.video import VideoWriter
 
 from .conftest import SAMPLES
 

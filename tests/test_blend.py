@@ -6,8 +6,8 @@ import json
 
 import numpy as np
 
-from pipeline.cli import main
-from pipeline.motion_io import read_motion, write_motion
+from pipeline.app.cli import main
+from pipeline.formats.motion_io import read_motion, write_motion
 from synth.blend import BlendOptions, blend_motions, heel_strikes
 from synth.editing import retime
 

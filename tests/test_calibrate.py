@@ -6,9 +6,9 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.cli import main
+from pipeline.app.cli import main
+from pipeline.formats.video import VideoWriter
 from pipeline.track.calibrate import board_points, undistort_pixels
-from pipeline.video import VideoWriter
 
 from .conftest import SAMPLES
 

@@ -113,7 +113,7 @@ def test_primitive_movements_kept_per_motion_content():
 
 
 def test_a_limit_no_looser_than_an_infeasible_one_is_refused_without_a_solve(monkeypatch):
-    from pipeline.phases import contact_points, runs, swing_side
+    from pipeline.core.phases import contact_points, runs, swing_side
     from synth.clearance_geometry import lowest_frame
     from synth.clearance_swing import Swing
     from synth.edit_bounds import edit_bounds

@@ -7,16 +7,19 @@ import sys
 import numpy as np
 import pytest
 
-from pipeline.cli import main
-from pipeline.motion_io import write_motion
-from pipeline.video import probe_video
+from pipeline.app.cli import main
+from pipeline.formats.motion_io import write_motion
+from pipeline.formats.video import probe_video
 
 from .conftest import SAMPLES, standing_motion
 
 
 def run_cli(*args):
     proc = subprocess.run(
-        [sys.executable, "-m", "pipeline.cli", *args], capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "pipeline.app.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     return proc.returncode, proc.stdout, proc.stderr
 
@@ -159,13 +162,13 @@ def test_help_imports_no_stage():
     import sys
 
     from identify.derivatives import METHODS
-    from pipeline.cli import DERIVATIVE_METHODS, EXPORT_NAMES
+    from pipeline.app.cli import DERIVATIVE_METHODS, EXPORT_NAMES
     from pipeline.exchange import EXPORT_FORMATS
 
     assert DERIVATIVE_METHODS == tuple(sorted(METHODS))
     assert EXPORT_NAMES == tuple(sorted(EXPORT_FORMATS))
     probe = (
-        "import sys; from pipeline.cli import build_parser; build_parser(); "
+        "import sys; from pipeline.app.cli import build_parser; build_parser(); "
         "print(' '.join(m for m in ('numpy', 'scipy', 'scipy.optimize', 'pysindy', 'casadi', "
         "'cv2', 'av', 'moderngl', 'matplotlib', 'numba', 'dask', 'synth', 'identify', "
         "'pipeline.track', 'pipeline.render', 'studio') if m in sys.modules))"

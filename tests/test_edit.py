@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pipeline import SEGMENTS, read_motion
-from pipeline.cli import main
+from pipeline.app.cli import main
 from synth.displacement import PulseShape, displacement_operator
 from synth.edit_report import edit_report
 from synth.editing import EditOptions, edit_motion, retime

@@ -12,9 +12,9 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.cli import main
-from pipeline.phases import swing_side
-from pipeline.skeleton import SEGMENTS
+from pipeline.app.cli import main
+from pipeline.core.phases import swing_side
+from pipeline.core.skeleton import SEGMENTS
 from synth.clearance import clear_swings
 from synth.edit_bounds import MODEL_FRACTION, DisplacementBounds, capture_peaks, edit_bounds
 from synth.editing import EditOptions, edit_motion, with_foot_phases

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.motion_io import read_motion
-from pipeline.phases import runs
+from pipeline.core.phases import runs
+from pipeline.formats.motion_io import read_motion
 from pipeline.sample_gaits import scuffing_gait
 from synth.edit_report import edit_report
 from synth.editing import EditOptions, edit_motion
@@ -81,7 +81,7 @@ def test_an_internal_error_is_not_blamed_on_the_input(tmp_path, monkeypatch, cap
     """Issue 19: a failure inside the edit that is no refusal exits 1, "internal error",
     never 2 naming the motion file."""
     import synth.editing
-    from pipeline.cli import main
+    from pipeline.app.cli import main
 
     def broken(*args, **kwargs):
         raise ValueError("operands could not be broadcast together")

@@ -8,7 +8,7 @@ import pytest
 from pipeline.exchange.event_check import agreement, zeni_events
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import write_c3d
-from pipeline.motion_io import read_motion
+from pipeline.formats.motion_io import read_motion
 
 from .conftest import SAMPLES
 

@@ -9,15 +9,15 @@ import warnings
 import numpy as np
 import pytest
 
-from pipeline.cli import main
+from pipeline.app.cli import main
+from pipeline.core.motion import clinical_angles_deg
+from pipeline.core.skeleton import MARKERS, SEGMENTS
 from pipeline.exchange import export_motion, write_bvh
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import marker_points_m
-from pipeline.markers_io import FILLED, MEASURED, read_markers
-from pipeline.motion import clinical_angles_deg
-from pipeline.motion_io import read_motion, write_motion
-from pipeline.skeleton import MARKERS, SEGMENTS
-from pipeline.trc import read_trc, write_trc
+from pipeline.formats.markers_io import FILLED, MEASURED, read_markers
+from pipeline.formats.motion_io import read_motion, write_motion
+from pipeline.formats.trc import read_trc, write_trc
 
 from .conftest import SAMPLES, SHARED_TRC
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from pipeline.core.skeleton import MARKER_COLOURS_RGB
 from pipeline.film import FilmOptions, disc_visibility, film_motion
-from pipeline.markers_io import read_markers
-from pipeline.motion_io import read_motion
-from pipeline.skeleton import MARKER_COLOURS_RGB
-from pipeline.video import iter_frames
+from pipeline.formats.markers_io import read_markers
+from pipeline.formats.motion_io import read_motion
+from pipeline.formats.video import iter_frames
 
 from .conftest import SAMPLES, standing_motion, stride_motion
 
@@ -109,11 +109,11 @@ def test_film_lens_distortion_matches_its_truth(tmp_path):
     discs are drawn (tracked with the film's own file as calibration: 0.30 px RMS), and
     the undistorted positions give the walking-plane angles within the tracker's aim
     of 1 deg RMS (worst 0.82)."""
-    from pipeline.cli import main
+    from pipeline.app.cli import main
     from pipeline.film import FilmOptions, film_motion
     from pipeline.film_camera import distort_px
-    from pipeline.markers_io import MEASURED, read_markers
-    from pipeline.motion_io import read_motion
+    from pipeline.formats.markers_io import MEASURED, read_markers
+    from pipeline.formats.motion_io import read_motion
 
     lens = FilmOptions(width=640, height=360, lens_k1=0.1).lens()
     corner = distort_px(np.array([[639.0, 359.0]]), lens)[0]
@@ -154,10 +154,10 @@ def test_film_discs_off_their_points(tmp_path):
     knee's truth lies 3 cm from the joint's, and the truth motion is the one the discs
     show (its shank angle off the joints' by the offsets' turn, the tracker's angles
     within 1 deg RMS of it)."""
+    from pipeline.core.motion import forward_kinematics
     from pipeline.film import FilmOptions, film_motion
-    from pipeline.markers_io import MEASURED, read_markers
-    from pipeline.motion import forward_kinematics
-    from pipeline.motion_io import read_motion
+    from pipeline.formats.markers_io import MEASURED, read_markers
+    from pipeline.formats.motion_io import read_motion
     from pipeline.track import track
 
     gait = read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 60)

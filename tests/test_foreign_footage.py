@@ -13,7 +13,7 @@ import json
 
 import pytest
 
-from pipeline.cli import main
+from pipeline.app.cli import main
 
 from .conftest import REPO
 

@@ -3,11 +3,18 @@
 import numpy as np
 import pytest
 
-from pipeline.errors import BadInput
-from pipeline.markers_io import FILLED, MEASURED, MISSING, MarkerTable, read_markers, write_markers
-from pipeline.motion_io import read_motion, write_motion
-from pipeline.skeleton import MARKERS
-from pipeline.trc import read_trc, write_trc
+from pipeline.core.errors import BadInput
+from pipeline.core.skeleton import MARKERS
+from pipeline.formats.markers_io import (
+    FILLED,
+    MEASURED,
+    MISSING,
+    MarkerTable,
+    read_markers,
+    write_markers,
+)
+from pipeline.formats.motion_io import read_motion, write_motion
+from pipeline.formats.trc import read_trc, write_trc
 
 from .conftest import standing_motion
 
@@ -116,7 +123,7 @@ def test_failed_write_keeps_old_file(tmp_path, monkeypatch):
     path = tmp_path / "motion.csv"
     write_motion(path, m)
     before = path.read_text()
-    import pipeline.motion_io as mio
+    import pipeline.formats.motion_io as mio
 
     def boom(*a, **k):
         raise RuntimeError("disk full")
@@ -134,8 +141,8 @@ def test_model_json_one_reader_one_phase_rule(tmp_path, capsys):
     for first (else the first listed)."""
     import json
 
-    from pipeline.cli import main
-    from pipeline.model_io import ModelFileError, pick_phase, read_model
+    from pipeline.app.cli import main
+    from pipeline.formats.model_io import ModelFileError, pick_phase, read_model
     from synth.model import model_from_json
     from synth.stairs import identified_swing_terms
 

@@ -21,8 +21,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pipeline.cli import main
-from pipeline.skeleton import MARKERS as MARKER_NAMES
+from pipeline.app.cli import main
+from pipeline.core.skeleton import MARKERS as MARKER_NAMES
 
 from .conftest import SAMPLES
 
@@ -144,7 +144,7 @@ def _run(args: list[str], outputs: list[Path], inputs: list[Path]) -> int:
 @pytest.fixture(scope="module")
 def walk_files(tmp_path_factory):
     """A short valid motion (CSV and its JSON sidecar) to mutate."""
-    from pipeline.motion_io import read_motion, write_motion
+    from pipeline.formats.motion_io import read_motion, write_motion
 
     folder = tmp_path_factory.mktemp("walk")
     write_motion(folder / "walk.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 20))
@@ -224,7 +224,7 @@ def test_fuzz_solve_spec(warm_solver, tmp_path_factory, data):
 def test_fuzz_model_json(tmp_path_factory, data):
     """A mutated ``model.json`` through the stairs' reader (refused in well under a
     second, or read: then the climb is not run, only the model checked)."""
-    from pipeline.model_io import read_model
+    from pipeline.formats.model_io import read_model
     from synth.model import model_from_json
     from synth.stairs import identified_swing_terms
 
@@ -266,7 +266,7 @@ def test_fuzz_calibration(tmp_path_factory, data):
 @pytest.fixture(scope="module")
 def lab_files(tmp_path_factory):
     """The short walk as TRC and BVH, written by ``export`` (importable as they are)."""
-    from pipeline.motion_io import read_motion, write_motion
+    from pipeline.formats.motion_io import read_motion, write_motion
 
     folder = tmp_path_factory.mktemp("lab")
     write_motion(folder / "w.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 90))
@@ -301,7 +301,7 @@ MAP = "\n".join(["[markers]"] + [f'{m} = "{m}"' for m in MARKER_NAMES] + ["[plan
 @pytest.fixture(scope="module")
 def c3d_file(tmp_path_factory):
     """The short walk as a C3D written by ``export`` (importable as it is)."""
-    from pipeline.motion_io import read_motion, write_motion
+    from pipeline.formats.motion_io import read_motion, write_motion
 
     folder = tmp_path_factory.mktemp("c3d")
     write_motion(folder / "w.csv", read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 90))
@@ -356,7 +356,7 @@ def short_video(tmp_path_factory):
     """The sample walk's first 40 frames at half size, an H.264 MP4 (tracked once untimed)."""
     import cv2
 
-    from pipeline.video import VideoWriter, iter_frames
+    from pipeline.formats.video import VideoWriter, iter_frames
 
     folder = tmp_path_factory.mktemp("video")
     path = folder / "walk.mp4"

@@ -16,10 +16,10 @@ from identify import (
     read_control,
 )
 from identify.weak import place_test_functions, weak_operators
-from pipeline.cli import main
-from pipeline.motion_io import read_motion, write_motion
+from pipeline.app.cli import main
+from pipeline.core.skeleton import SEGMENTS
+from pipeline.formats.motion_io import read_motion, write_motion
 from pipeline.samples import SWING_MODEL
-from pipeline.skeleton import SEGMENTS
 from synth.model import model_from_json
 
 from .conftest import SAMPLES, standing_motion
@@ -273,7 +273,7 @@ def test_a_thigh_on_an_accelerating_hip_gives_its_apparent_gravity():
 
 def test_hip_frame_terms_are_taken_with_the_hip_at_rest_by_model_3(tmp_path):
     from identify.library import apparent_gravity_term
-    from pipeline.terms import hip_at_rest, parse_term
+    from pipeline.core.terms import hip_at_rest, parse_term
 
     text = apparent_gravity_term("trunk")
     rest = hip_at_rest(text)

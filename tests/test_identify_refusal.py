@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from identify import ReducedModelIdentifier, read_control, refused_phases, write_model
-from pipeline.motion_io import read_motion
-from pipeline.skeleton import SEGMENTS
+from pipeline.core.skeleton import SEGMENTS
+from pipeline.formats.motion_io import read_motion
 from synth.model import model_from_json
 from synth.stairs import identified_swing_terms
 

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pipeline.core.motion import clinical_angles_deg
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_c3d_events, read_marker_file
-from pipeline.motion import clinical_angles_deg
-from pipeline.motion_io import read_motion
+from pipeline.formats.motion_io import read_motion
 
 from .conftest import REPO
 

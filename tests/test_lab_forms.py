@@ -9,13 +9,13 @@ import warnings
 import numpy as np
 import pytest
 
-from pipeline.cli import main
+from pipeline.app.cli import main
+from pipeline.core.phases import double_support_fraction
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import marker_points_m
 from pipeline.exchange.labread import read_c3d_events
-from pipeline.motion_io import read_motion
-from pipeline.phases import double_support_fraction
-from pipeline.trc import write_trc
+from pipeline.formats.motion_io import read_motion
+from pipeline.formats.trc import write_trc
 
 from .conftest import REPO, SAMPLES
 
@@ -207,7 +207,7 @@ def test_opensim_rajagopal_set(tmp_path):
     report = import_markers(path, tmp_path)
     assert report["details"]["marker_set"] == "OpenSim Rajagopal walking set full body"
     motion = read_motion(tmp_path / "motion.csv")
-    from pipeline.motion import clinical_angles_deg
+    from pipeline.core.motion import clinical_angles_deg
 
     clinical = clinical_angles_deg(motion)
     for side in "lr":

@@ -194,8 +194,8 @@ def test_every_unreachable_target_raises(d, u_max, shrink):
 
 
 def test_anthropometric_gravity_and_the_7dof_swing():
-    from pipeline.motion_io import read_motion
-    from pipeline.skeleton import SEGMENTS
+    from pipeline.core.skeleton import SEGMENTS
+    from pipeline.formats.motion_io import read_motion
     from synth.anthropometry import gravity_coefficient, gravity_terms
 
     # thigh of 0.46 m: COM 0.433 L, gyration 0.323 L about the COM (Winter)

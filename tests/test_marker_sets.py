@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 import pytest
 
+from pipeline.core.motion import clinical_angles_deg
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_c3d_measures
@@ -18,8 +19,7 @@ from pipeline.exchange.marker_sets import (
     SubjectMeasures,
     chord_centre_mm,
 )
-from pipeline.motion import clinical_angles_deg
-from pipeline.motion_io import read_motion
+from pipeline.formats.motion_io import read_motion
 
 from .conftest import SAMPLES
 

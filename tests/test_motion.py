@@ -6,14 +6,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from pipeline.motion import (
+from pipeline.core.motion import (
     Motion,
     clinical_angles_deg,
     estimate_skeleton,
     forward_kinematics,
     inverse_kinematics,
 )
-from pipeline.skeleton import ANTHROPOMETRY, MARKERS, SEGMENTS, Skeleton, segment_masses_kg
+from pipeline.core.skeleton import ANTHROPOMETRY, MARKERS, SEGMENTS, Skeleton, segment_masses_kg
 
 from .conftest import SAMPLES, standing_motion
 
@@ -90,7 +90,7 @@ def test_estimate_skeleton_from_points():
 
 
 def test_marker_placement_matches_kinematics():
-    from pipeline.skeleton import MARKER_PLACEMENT, SEGMENT_POINTS
+    from pipeline.core.skeleton import MARKER_PLACEMENT, SEGMENT_POINTS
 
     m = standing_motion(3)
     pts = m.points()
@@ -113,7 +113,7 @@ def test_toe_contact_ends_the_frame_it_starts_to_slide():
     """A toe resting on the ground, then sliding off fast while still low (no lift): its
     contact ends on its last still frame, not a frame before (a central difference would
     already see the next frame's move there)."""
-    from pipeline.phases import ContactRule, gait_phases
+    from pipeline.core.phases import ContactRule, gait_phases
 
     n, fps = 40, 60.0
     t = np.arange(n) / fps
@@ -131,8 +131,8 @@ def test_motion_file_rows_of_time_alone_at_its_ends(tmp_path):
     """A tracked video's frames without the whole body in view are rows of time alone
     before and after the motion; the reader takes the rows between, and a blank row
     inside a motion is bad input naming its line."""
-    from pipeline.errors import BadInput
-    from pipeline.motion_io import read_motion, write_motion
+    from pipeline.core.errors import BadInput
+    from pipeline.formats.motion_io import read_motion, write_motion
 
     m = read_motion(SAMPLES / "walk_clean_motion.csv").frames(10, 40)
     dt = 1.0 / m.fps

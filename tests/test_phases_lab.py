@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.phases import LAB_RULE, ContactRule, gait_events, gait_phases, swing_speed_mps
+from pipeline.core.phases import LAB_RULE, ContactRule, gait_events, gait_phases, swing_speed_mps
 
 FPS = 100.0
 LANDS = 69  #: the first frame whose move to the next is under a tenth of the swing speed

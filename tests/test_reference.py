@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from pipeline.motion import clinical_angles_deg
+from pipeline.core.motion import clinical_angles_deg
+from pipeline.formats.trc import TrcData
 from pipeline.reference import fill_gaps, reference_motion, reference_points, segment_lengths_3d
-from pipeline.trc import TrcData
 
 
 def test_reads_the_opensim_trial(opensim_trc):

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from pipeline.motion import forward_kinematics
+from pipeline.core.motion import forward_kinematics
+from pipeline.core.skeleton import SEGMENT_POINTS
+from pipeline.formats.video import iter_frames, probe_video
 from pipeline.render.clip import RenderOptions, render_motion
 from pipeline.render.renderer import Backdrop, Renderer
 from pipeline.render.scene import FigureStyle, figure_rows
 from pipeline.render.view import View, framing_views
-from pipeline.skeleton import SEGMENT_POINTS
-from pipeline.video import iter_frames, probe_video
 
 from .conftest import standing_motion
 
@@ -125,7 +125,7 @@ def test_interrupted_render_leaves_nothing_half_written(tmp_path):
 def test_h264_frame_sizes_not_a_multiple_of_four(tmp_path, size):
     """Frame heights of 2 mod 4 (480×270, half of 960×540): the I420 planes follow each
     other in memory, a chroma plane starting inside a row; the colours come back."""
-    from pipeline.video import VideoWriter, iter_frames
+    from pipeline.formats.video import VideoWriter, iter_frames
 
     w, h = size
     frame = np.zeros((h, w, 3), np.uint8)

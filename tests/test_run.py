@@ -8,12 +8,12 @@ import shutil
 import numpy as np
 import pytest
 
-from pipeline.batch import find_clips, run_batch
-from pipeline.cli import main
-from pipeline.motion_io import read_motion, write_motion
+from pipeline.app.batch import find_clips, run_batch
+from pipeline.app.cli import main
+from pipeline.app.run import RunOptions, source_times
+from pipeline.formats.motion_io import read_motion, write_motion
+from pipeline.formats.video import probe_video
 from pipeline.render.clip import RenderOptions, render_motion
-from pipeline.run import RunOptions, source_times
-from pipeline.video import probe_video
 
 from .conftest import SAMPLES, standing_motion
 
@@ -144,7 +144,7 @@ def test_run_on_a_lab_file(tmp_path):
 
 
 def test_clip_size_follows_the_source_up_to_1920():
-    from pipeline.run import clip_size
+    from pipeline.app.run import clip_size
 
     assert clip_size({"width": 960, "height": 540}) == (960, 540)
     assert clip_size({"width": 641, "height": 361}) == (640, 360)

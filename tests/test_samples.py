@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.markers_io import read_markers
-from pipeline.motion_io import read_motion
-from pipeline.phases import stance_skate_m
-from pipeline.terms import evaluate_rhs
-from pipeline.video import probe_video
+from pipeline.core.phases import stance_skate_m
+from pipeline.core.terms import evaluate_rhs
+from pipeline.formats.markers_io import read_markers
+from pipeline.formats.motion_io import read_motion
+from pipeline.formats.video import probe_video
 
 from .conftest import SAMPLES, SHARED_TRC
 
@@ -85,10 +85,10 @@ def test_swing_known_obeys_its_model():
 def test_samples_regenerate_from_the_script():
     if not SHARED_TRC.is_file():
         pytest.skip("../shared/data/opensim_subject01_walk1.trc not present")
-    from pipeline.phases import SOLE_HEIGHT_RULE
+    from pipeline.core.phases import SOLE_HEIGHT_RULE
+    from pipeline.formats.trc import read_trc
     from pipeline.reference import reference_motion
     from pipeline.samples import WALK_SECONDS, swing_motion, walk_gaits
-    from pipeline.trc import read_trc
 
     reference = reference_motion(read_trc(SHARED_TRC), rule=SOLE_HEIGHT_RULE)
     clean, scuff, _ = walk_gaits(reference, seconds=WALK_SECONDS)

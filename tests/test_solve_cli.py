@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from pipeline.cli import main
+from pipeline.app.cli import main
 
 SPEC = """
 objective = "{objective}"

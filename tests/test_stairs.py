@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.cli import main
-from pipeline.motion_io import read_motion
-from pipeline.phases import surface_height_m
+from pipeline.app.cli import main
+from pipeline.core.phases import surface_height_m
+from pipeline.formats.motion_io import read_motion
 from synth.stairs import StairSpec, climb_stairs
 from synth.stairs_report import sole_points, stairs_report
 
@@ -86,7 +86,7 @@ def test_climb_with_an_identified_model(tmp_path, capsys):
     rigid segment's bound) drive the free segments, Winter's gravity the rest; phase-local
     fits are listed as unused, with why, and the climb stays a climb."""
     from identify.extent import mark_terms
-    from pipeline.skeleton import Skeleton
+    from pipeline.core.skeleton import Skeleton
     from synth.anthropometry import gravity_terms
 
     lengths = dict(Skeleton.from_height(1.75).segment_lengths_m)

@@ -11,9 +11,9 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.cli import main
-from pipeline.errors import BadInput
-from pipeline.motion_io import read_motion
+from pipeline.app.cli import main
+from pipeline.core.errors import BadInput
+from pipeline.formats.motion_io import read_motion
 from tests.conftest import SAMPLES
 
 
@@ -127,7 +127,7 @@ def test_worker_latest_request_wins_and_refusals_are_the_commands(capsys, tmp_pa
     finally:
         worker.close()
     # an infeasible edit (a figure that never steps): the line rotosynth edit refuses it with
-    from pipeline.motion_io import write_motion
+    from pipeline.formats.motion_io import write_motion
     from studio import Worker
     from tests.conftest import standing_motion
 
@@ -147,10 +147,10 @@ def test_worker_latest_request_wins_and_refusals_are_the_commands(capsys, tmp_pa
 
 
 def test_scripted_studio_equals_edit_and_shows_footage_and_biped(run_dir, tmp_path, capsys):
+    from pipeline.app.run import source_times
+    from pipeline.formats.video import iter_frames
     from pipeline.render.clip import ClipScene, RenderOptions
     from pipeline.render.scene import FigureStyle
-    from pipeline.run import source_times
-    from pipeline.video import iter_frames
 
     png, saved, edited = tmp_path / "out.png", tmp_path / "out" / "edited.csv", tmp_path / "e.csv"
     argv = ["studio", str(run_dir), "--set", "clearance=0.03", "--set", "rate_scale=1.1"]
@@ -183,7 +183,7 @@ def test_scripted_studio_equals_edit_and_shows_footage_and_biped(run_dir, tmp_pa
     # the left panel is source frame 120, with the tracked overlay on its markers
     _, frame = next(itertools.islice(iter_frames(SAMPLES / "walk_scuff.mp4"), 120, None))
     frame = frame.astype(int)
-    from pipeline.markers_io import read_markers
+    from pipeline.formats.markers_io import read_markers
 
     table = read_markers(run_dir / "track" / "markers.csv")
     uv = table.uv_px[120]

@@ -11,10 +11,10 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.cli import main
-from pipeline.motion_io import read_motion
-from pipeline.phases import runs
-from pipeline.skeleton import SEGMENTS
+from pipeline.app.cli import main
+from pipeline.core.phases import runs
+from pipeline.core.skeleton import SEGMENTS
+from pipeline.formats.motion_io import read_motion
 from synth.gait_task import strides_m, with_steps
 from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait
 from synth.synth_report import synth_report

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pipeline.terms import TermError, evaluate_rhs, parse_term
+from pipeline.core.terms import TermError, evaluate_rhs, parse_term
 
 
 def test_terms_evaluate_like_numpy():

@@ -5,12 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.cli import main
+from pipeline.app.cli import main
 from pipeline.film import FilmOptions, film_motion
-from pipeline.markers_io import FILLED, MEASURED, read_markers
-from pipeline.motion_io import read_motion
+from pipeline.formats.markers_io import FILLED, MEASURED, read_markers
+from pipeline.formats.motion_io import read_motion
+from pipeline.formats.video import VideoWriter
 from pipeline.track import track_video
-from pipeline.video import VideoWriter
 
 from .conftest import SAMPLES
 
@@ -116,7 +116,7 @@ def test_track_cli_outputs_and_bad_input(tmp_path, capsys):
 
     cmd = ["track", str(blank), "-o", str(tmp_path / "x4"), "--height-m", "1.7"]
     run = subprocess.run(
-        [sys.executable, "-m", "pipeline.cli", *cmd],
+        [sys.executable, "-m", "pipeline.app.cli", *cmd],
         capture_output=True,
         text=True,
         timeout=120,

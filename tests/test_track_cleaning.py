@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-from pipeline.markers_io import read_markers
+from pipeline.formats.markers_io import read_markers
 from pipeline.track.chain import label_group
 from pipeline.track.distractors import at_places, still_blobs
 from pipeline.track.postprocess import drop_jumps

@@ -18,11 +18,11 @@ import shutil
 import cv2
 import numpy as np
 
-from pipeline.markers_io import FILLED, MarkerTable, read_markers, write_markers
-from pipeline.motion_io import read_motion
+from pipeline.formats.markers_io import FILLED, MarkerTable, read_markers, write_markers
+from pipeline.formats.motion_io import read_motion
+from pipeline.formats.video import VideoWriter, iter_frames, probe_video
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film
-from pipeline.video import VideoWriter, iter_frames, probe_video
 
 from .conftest import SAMPLES
 

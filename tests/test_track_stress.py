@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 from pipeline.film_variation import film_random_clip
-from pipeline.motion_io import read_motion
+from pipeline.formats.motion_io import read_motion
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film
 

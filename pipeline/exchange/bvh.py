@@ -14,9 +14,9 @@ import os
 
 import numpy as np
 
-from ..atomic import atomic_paths
-from ..motion import Motion
-from ..skeleton import SIDES
+from ..core.motion import Motion
+from ..core.skeleton import SIDES
+from ..formats.atomic import atomic_paths
 
 #: Rest-pose world direction of each segment (rad), heel→toe for the foot.
 REST_RAD = {"trunk": np.pi / 2, "thigh": -np.pi / 2, "shank": -np.pi / 2, "foot": 0.0}

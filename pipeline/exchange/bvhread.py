@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import BadInput
-from ..motion import Motion
-from ..skeleton import SIDES
+from ..core.errors import BadInput
+from ..core.motion import Motion
+from ..core.skeleton import SIDES
 from .lab_motion import LabOptions, planar_motion, sagittal_plane
 from .straight import straight_frames
 

@@ -4,7 +4,7 @@ Zeni, Richards and Higginson's coordinate-based detector (Gait & Posture 27, 200
 710-714): a heel strikes when the heel is furthest in front of the pelvis and a toe
 leaves when the toe is furthest behind it, the positions taken along the walking
 direction. It needs no contact threshold or speed, so its errors differ in kind from
-those of :class:`pipeline.phases.ContactRule` (on the lab files its strikes come 3–4
+those of :class:`pipeline.core.phases.ContactRule` (on the lab files its strikes come 3–4
 frames at 100 Hz before the file's, ``benchmarks/RESULTS.md``). The pelvis here is the
 biped's hip (Zeni's sacral marker lies a near-constant distance behind it, which moves
 no extremum much).
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import find_peaks
 
-from ..skeleton import SIDES
+from ..core.skeleton import SIDES
 
 #: The least swing of a foot's position relative to the pelvis that counts as a step,
 #: as a share of the largest: wobbles of a foot in stance are not events.

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import os
 
-from ..motion import Motion
-from ..trc import write_trc
+from ..core.motion import Motion
+from ..formats.trc import write_trc
 from .bvh import write_bvh
 from .labfiles import marker_points_m, write_c3d, write_mot
 

@@ -17,12 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text_atomic
-from ..errors import BadInput
-from ..markers_io import FILLED, MEASURED, MarkerTable, write_markers
-from ..motion import Motion
-from ..motion_io import write_motion
-from ..phases import (
+from ..core.errors import BadInput
+from ..core.motion import Motion
+from ..core.phases import (
     LAB_RULE,
     contact_with_events,
     double_support_fraction,
@@ -30,9 +27,12 @@ from ..phases import (
     label_phases,
     sole_contacts,
 )
+from ..core.skeleton import MARKERS, SIDES
+from ..formats.atomic import write_text_atomic
+from ..formats.markers_io import FILLED, MEASURED, MarkerTable, write_markers
+from ..formats.motion_io import write_motion
+from ..formats.trc import TrcData, write_trc
 from ..reference import reference_motion, reference_points
-from ..skeleton import MARKERS, SIDES
-from ..trc import TrcData, write_trc
 from .event_check import agreement, zeni_events
 from .lab_motion import (
     LabOptions,

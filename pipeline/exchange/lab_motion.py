@@ -33,13 +33,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import BadInput
-from ..motion import Motion, estimate_skeleton, segment_angles
-from ..phases import LAB_RULE
+from ..core.errors import BadInput
+from ..core.motion import Motion, estimate_skeleton, segment_angles
+from ..core.phases import LAB_RULE
+from ..core.skeleton import MARKERS, SIDES
+from ..formats.tomlio import read_toml
+from ..formats.trc import TrcData
 from ..reference import CLUSTERS, PELVIS, SIDE_PREFIX, fill_gaps, grounded_motion
-from ..skeleton import MARKERS, SIDES
-from ..tomlio import read_toml
-from ..trc import TrcData
 from .marker_sets import LandmarkSet, SubjectMeasures, upright_shoulder
 from .straight import straight_frames
 

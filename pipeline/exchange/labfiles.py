@@ -7,9 +7,9 @@ import warnings
 
 import numpy as np
 
-from ..atomic import atomic_paths
-from ..motion import Motion, clinical_angles_deg
-from ..skeleton import MARKERS, SIDES
+from ..core.motion import Motion, clinical_angles_deg
+from ..core.skeleton import MARKERS, SIDES
+from ..formats.atomic import atomic_paths
 
 #: MOT columns (OpenSim Rajagopal-2015 coordinate names; degrees, flexion positive,
 #: ankle dorsiflexion positive) and the clinical angle each one holds.

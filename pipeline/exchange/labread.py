@@ -1,4 +1,4 @@
-"""Marker files from gait labs read into :class:`pipeline.trc.TrcData`: TRC and C3D."""
+"""Marker files from gait labs read into :class:`pipeline.formats.trc.TrcData`: TRC and C3D."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import BadInput
-from ..trc import TrcData, read_trc
+from ..core.errors import BadInput
+from ..formats.trc import TrcData, read_trc
 from .marker_sets import MARKER_DIAMETER_MM, SubjectMeasures
 
 _C3D_UNITS = {"mm": "mm", "m": "m", "cm": "cm"}

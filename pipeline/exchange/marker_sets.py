@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..skeleton import LENGTH_FRACTIONS, SIDES
+from ..core.skeleton import LENGTH_FRACTIONS, SIDES
 
 _PARTS = ("knee", "ankle", "heel", "toe")
 _MODEL = ("model_hip", "model_knee", "model_ankle")

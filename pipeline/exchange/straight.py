@@ -14,8 +14,8 @@ from collections import deque
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
-from ..errors import BadInput
-from ..skeleton import SIDES
+from ..core.errors import BadInput
+from ..core.skeleton import SIDES
 
 #: The length of path a heading is measured over, m: about a stride.
 CHORD_M = 1.0

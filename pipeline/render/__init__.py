@@ -1,6 +1,6 @@
 """Offscreen rendering (moderngl on EGL) and H.264 video in and out (PyAV)."""
 
-from ..video import PngWriter, VideoWriter, iter_frames, probe_video
+from ..formats.video import PngWriter, VideoWriter, iter_frames, probe_video
 from .clip import ClipScene, RenderOptions, clip_frames, render_motion
 from .compare import render_side_by_side
 from .context import RenderingUnavailable, gl_context

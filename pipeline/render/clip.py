@@ -10,10 +10,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..motion import Motion, forward_kinematics
-from ..phases import surface_height_m
-from ..skeleton import SIDES
-from ..video import PngWriter, VideoWriter
+from ..core.motion import Motion, forward_kinematics
+from ..core.phases import surface_height_m
+from ..core.skeleton import SIDES
+from ..formats.video import PngWriter, VideoWriter
 from .hud import HudLines, draw_hud
 from .renderer import Renderer
 from .scene import GHOST_STYLE, FigureStyle, figure_rows, head_top, shadow_rows

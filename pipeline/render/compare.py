@@ -9,8 +9,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..motion import Motion
-from ..video import VideoWriter, iter_frames, probe_video
+from ..core.motion import Motion
+from ..formats.video import VideoWriter, iter_frames, probe_video
 from .clip import RenderOptions, clip_frames
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 
-from ..errors import BadInput
+from ..core.errors import BadInput
 
 INSTALL_HINT = (
     "no OpenGL driver for headless rendering: install Mesa's EGL "

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..skeleton import MARKER_COLOURS_RGB, SEGMENT_POINTS, SIDES, Skeleton
+from ..core.skeleton import MARKER_COLOURS_RGB, SEGMENT_POINTS, SIDES, Skeleton
 from .renderer import MODE_FLAT, MODE_SHADED, MODE_SOFT, capsule_row
 
 # depth layers (smaller is nearer the camera)

@@ -14,9 +14,9 @@ import os
 import cv2
 import numpy as np
 
-from ..atomic import write_text_atomic
-from ..errors import BadInput
-from ..video import iter_frames, probe_video
+from ..core.errors import BadInput
+from ..formats.atomic import write_text_atomic
+from ..formats.video import iter_frames, probe_video
 
 
 def board_points(pattern: tuple[int, int], square_m: float) -> np.ndarray:

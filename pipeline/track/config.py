@@ -5,9 +5,9 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from ..errors import BadInput
-from ..skeleton import MARKER_COLOURS_RGB, MARKERS
-from ..tomlio import read_toml
+from ..core.errors import BadInput
+from ..core.skeleton import MARKER_COLOURS_RGB, MARKERS
+from ..formats.tomlio import read_toml
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import BadInput
-from ..skeleton import LENGTH_FRACTIONS
+from ..core.errors import BadInput
+from ..core.skeleton import LENGTH_FRACTIONS
 from .chain import label_group
 from .copies import copy_count, merge_copies
 from .distractors import (

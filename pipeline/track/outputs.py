@@ -11,13 +11,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_text_atomic
-from ..csvtable import format_rows
-from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
-from ..motion import Motion, clinical_angles_deg
-from ..motion_io import write_motion
-from ..skeleton import MARKERS
-from ..trc import write_trc
+from ..core.motion import Motion, clinical_angles_deg
+from ..core.skeleton import MARKERS
+from ..formats.atomic import write_text_atomic
+from ..formats.csvtable import format_rows
+from ..formats.markers_io import FILLED, MEASURED, MISSING, MarkerTable, write_markers
+from ..formats.motion_io import write_motion
+from ..formats.trc import write_trc
 from .overlay import write_overlay
 from .parallax import leg_length_ratio
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from ..markers_io import FILLED, MEASURED, MarkerTable
-from ..skeleton import SEGMENT_POINTS
-from ..video import VideoWriter, iter_frames, probe_video
+from ..core.skeleton import SEGMENT_POINTS
+from ..formats.markers_io import FILLED, MEASURED, MarkerTable
+from ..formats.video import VideoWriter, iter_frames, probe_video
 
 
 def _marker_rgb(name: str) -> tuple[int, int, int]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..skeleton import MARKERS
+from ..core.skeleton import MARKERS
 
 _LEG = ("knee", "ankle", "heel", "toe")
 

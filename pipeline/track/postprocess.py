@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..markers_io import FILLED, MEASURED, MISSING
+from ..formats.markers_io import FILLED, MEASURED, MISSING
 
 END_FIT_SAMPLES = 5
 NEAR_FLOOR_PX = (3.0, 2.0, 1.5, 1.5)  # a planted point's height above its kind's rest, by round

@@ -14,8 +14,8 @@ import itertools
 
 import numpy as np
 
-from ..motion import ankle_in_foot_frame
-from ..skeleton import MARKERS, SIDES
+from ..core.motion import ankle_in_foot_frame
+from ..core.skeleton import MARKERS, SIDES
 
 _I = {m: i for i, m in enumerate(MARKERS)}
 

@@ -14,13 +14,13 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..errors import BadInput
-from ..filters import lowpass_record, zero_lag_lowpass
-from ..markers_io import FILLED, MEASURED, MISSING, MarkerTable
-from ..motion import Motion, estimate_skeleton, segment_angles
-from ..phases import ContactRule, gait_events, gait_phases
-from ..skeleton import MARKERS, Skeleton
-from ..video import iter_frames, probe_video
+from ..core.errors import BadInput
+from ..core.filters import lowpass_record, zero_lag_lowpass
+from ..core.motion import Motion, estimate_skeleton, segment_angles
+from ..core.phases import ContactRule, gait_events, gait_phases
+from ..core.skeleton import MARKERS, Skeleton
+from ..formats.markers_io import FILLED, MEASURED, MISSING, MarkerTable
+from ..formats.video import iter_frames, probe_video
 from .calibrate import undistort_pixels
 from .config import TrackConfig
 from .detect import ColourModel

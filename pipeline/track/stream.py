@@ -17,7 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ..video import iter_decoded
+from ..formats.video import iter_decoded
 from . import yuv
 from .aruco import detect_tags, make_detector
 from .config import TrackConfig

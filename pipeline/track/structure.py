@@ -22,7 +22,7 @@ from itertools import combinations, permutations
 import numpy as np
 from numba import njit
 
-from ..skeleton import ANKLE_ALONG_FOOT_FRACTION, ANKLE_HEIGHT_FRACTION, LENGTH_FRACTIONS
+from ..core.skeleton import ANKLE_ALONG_FOOT_FRACTION, ANKLE_HEIGHT_FRACTION, LENGTH_FRACTIONS
 
 MAX_BLOBS = 7  # blobs per group and frame considered (the most plausible ones)
 MISS_COST = 6.0  # a marker reported "not seen" (in squared standard deviations)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..markers_io import FILLED, MEASURED, read_markers
-from ..motion_io import read_motion
+from ..formats.markers_io import FILLED, MEASURED, read_markers
+from ..formats.motion_io import read_motion
 
 IDENTITY_MARGIN_PX = 3.0  # a point this much nearer another marker's truth is mislabelled
 

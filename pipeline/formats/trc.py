@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.errors import BadInput
 from .atomic import atomic_paths
-from .errors import BadInput
 
 _UNIT_TO_M = {"m": 1.0, "mm": 1e-3, "cm": 1e-2}
 

@@ -6,9 +6,9 @@ import argparse
 import os
 import sys
 
+from ..core.errors import BadInput
 from .commands.arguments import CONTROL_NAMES, DERIVATIVE_METHODS, EXPORT_NAMES
 from .commands.parsers import COMMANDS
-from .errors import BadInput
 
 __all__ = ["CONTROL_NAMES", "DERIVATIVE_METHODS", "EXPORT_NAMES", "build_parser", "main"]
 

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from .errors import BadInput
+from ..core.errors import BadInput
 
 
 def read_table(

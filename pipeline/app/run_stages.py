@@ -1,4 +1,4 @@
-"""The stages of ``rotosynth run`` (:func:`pipeline.run.run_pipeline`): capture, identify,
+"""The stages of ``rotosynth run`` (:func:`pipeline.app.run.run_pipeline`): capture, identify,
 edit, synthesise and render, each writing its files into the run folder."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import BadInput
-from .render.clip import RenderOptions
+from ..core.errors import BadInput
+from ..render.clip import RenderOptions
 from .run import RunOptions, clip_size, source_times, with_progress, write_edit
 
 
@@ -48,15 +48,15 @@ def capture(video, out: Path, meta, options: RunOptions, progress):
     """Stage 1: ``(the captured motion, the stage's report)``; the stage's
     files in ``out / stage``."""
     if meta is None:  # a lab file: imported, and read back from the files written
-        from .exchange.importing import import_markers
-        from .motion_io import read_motion
+        from ..exchange.importing import import_markers
+        from ..formats.motion_io import read_motion
 
         report = import_markers(
             video, out / "import", map_path=options.marker_map, options=options.lab
         )
         return read_motion(out / "import" / "motion.csv"), report
-    from .track import track, write_track
-    from .video import expected_frames
+    from ..formats.video import expected_frames
+    from ..track import track, write_track
 
     t = time.perf_counter()
     tracked = with_progress(
@@ -121,7 +121,7 @@ def synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> d
     from synth.resynth import SynthInfeasible, synthesise_gait
     from synth.synth_report import plot_synth, synth_report
 
-    from .motion_io import write_motion_outputs
+    from ..formats.motion_io import write_motion_outputs
 
     try:
         result = synthesise_gait(captured, model_doc, options.synth)
@@ -140,9 +140,9 @@ def render(captured, edited, out: Path, meta, options: RunOptions, progress):
     ``compare.mp4`` (the source overlay beside it: from the same drawn frames when
     they match; a lab file's captured motion beside it); their reports (None where
     not drawn)."""
-    from .render.clip import output_times, render_motion
-    from .render.compare import render_motion_pair, render_side_by_side, render_with_comparison
-    from .video import probe_video
+    from ..formats.video import probe_video
+    from ..render.clip import output_times, render_motion
+    from ..render.compare import render_motion_pair, render_side_by_side, render_with_comparison
 
     render = options.render.facing(captured)
     if meta is not None and options.source_size:

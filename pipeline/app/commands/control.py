@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..errors import BadInput
+from ...core.errors import BadInput
 from .common import at_the_edge, csv_output, edit_options_of, synth_options_of, warn_shortfalls
 
 
@@ -17,7 +17,7 @@ def cmd_solve(args) -> int:
     from synth.shooting import ShootingError
     from synth.spec import SpecError, read_spec
 
-    from ..atomic import atomic_paths
+    from ...formats.atomic import atomic_paths
 
     try:
         spec = read_spec(args.spec)  # a missing or malformed file: BadInput already
@@ -53,7 +53,7 @@ def cmd_identify(args) -> int:
         write_model,
     )
 
-    from ..motion_io import read_motion
+    from ...formats.motion_io import read_motion
 
     motion = read_motion(args.motion)
     control = read_control(args.control, motion.time_s) if args.control else None
@@ -92,8 +92,8 @@ def cmd_identify(args) -> int:
 
 def _skeleton_file(path: str, current):
     """A Skeleton from a JSON/TOML file holding ``segment_lengths_m`` (and ``ankle_in_foot_m``)."""
-    from ..skeleton import SEGMENTS, Skeleton
-    from ..tomlio import read_document
+    from ...core.skeleton import SEGMENTS, Skeleton
+    from ...formats.tomlio import read_document
 
     doc = read_document(path, what="segment-length")
     lengths = doc.get("segment_lengths_m") if isinstance(doc, dict) else None
@@ -146,7 +146,7 @@ def edit_model_of(args) -> dict | None:
     path = getattr(args, "model", None)
     if not path:
         return None
-    from ..model_io import read_model
+    from ...formats.model_io import read_model
 
     return read_model(path)
 
@@ -172,7 +172,7 @@ def edit_of(motion, args, *, where, model: dict | None = None):
 def cmd_edit(args) -> int:
     from synth.primitives import primitive_movements
 
-    from ..motion_io import read_motion
+    from ...formats.motion_io import read_motion
 
     motion = read_motion(args.motion)
     if args.show_primitives:
@@ -184,7 +184,7 @@ def cmd_edit(args) -> int:
     csv_output(args.output, "the edited motion")
     model = edit_model_of(args)  # a bad model file is refused before any work
     result = edit_of(motion, args, where=args.motion, model=model)
-    from ..motion_io import report_paths
+    from ...formats.motion_io import report_paths
     from ..run import write_edit
 
     out = Path(args.output)
@@ -208,7 +208,7 @@ def cmd_blend(args) -> int:
     from synth.displacement import EditInfeasible
     from synth.edit_bounds import ModelUnusable
 
-    from ..motion_io import read_motion, report_paths, write_motion_outputs
+    from ...formats.motion_io import read_motion, report_paths, write_motion_outputs
 
     csv_output(args.output, "the blend")
     a, b = read_motion(args.a), read_motion(args.b)
@@ -240,8 +240,8 @@ def cmd_stairs(args) -> int:
     from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
     from synth.stairs_report import climb_fault, plot_climb, stairs_report
 
-    from ..motion_io import report_paths, write_motion_outputs
-    from ..skeleton import Skeleton
+    from ...core.skeleton import Skeleton
+    from ...formats.motion_io import report_paths, write_motion_outputs
 
     csv_output(args.output, "the climb")
     spec = at_the_edge(
@@ -254,7 +254,7 @@ def cmd_stairs(args) -> int:
     )
     identified = doc = None
     if args.model:
-        from ..model_io import read_model
+        from ...formats.model_io import read_model
 
         doc = read_model(args.model)
         try:
@@ -296,8 +296,8 @@ def cmd_synth(args) -> int:
     from synth.resynth import SynthInfeasible, synthesise_gait
     from synth.synth_report import plot_synth, synth_report
 
-    from ..model_io import read_model
-    from ..motion_io import read_motion, report_paths, write_motion_outputs
+    from ...formats.model_io import read_model
+    from ...formats.motion_io import read_motion, report_paths, write_motion_outputs
 
     csv_output(args.output, "the synthesis")
     options = synth_options_of(args)

@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import BadInput
+from ..core.errors import BadInput
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -6,7 +6,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..errors import BadInput
+from ...core.errors import BadInput
 from .common import (
     at_the_edge,
     parallax_of,
@@ -17,12 +17,12 @@ from .common import (
     warn_shortfalls,
 )
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+REPO_ROOT = Path(__file__).resolve().parents[3]
 
 
 def cmd_render(args) -> int:
-    from ..motion_io import read_motion
-    from ..render.clip import RenderOptions, output_times, render_motion
+    from ...formats.motion_io import read_motion
+    from ...render.clip import RenderOptions, output_times, render_motion
     from ..run import with_progress
 
     motion = read_motion(args.motion)
@@ -56,13 +56,13 @@ def cmd_render(args) -> int:
 
 
 def cmd_film(args) -> int:
-    from ..film import FilmOptions
-    from ..motion_io import read_motion
+    from ...film import FilmOptions
+    from ...formats.motion_io import read_motion
 
     motion = read_motion(args.motion)
     w, h = args.size
     if args.vary is not None:
-        from ..film_variation import random_film
+        from ...film_variation import random_film
 
         # another camera, look and subject drawn from the seed (overrides the options)
         options, look, motion = random_film(args.vary, motion)
@@ -84,7 +84,7 @@ def cmd_film(args) -> int:
 
 
 def _film(motion, args, options, look) -> int:
-    from ..film import film_motion
+    from ...film import film_motion
     from ..run import with_progress
 
     n = int((motion.time_s[-1] - motion.time_s[0]) * (options.fps or motion.fps)) + 1
@@ -179,9 +179,9 @@ def cmd_run(args) -> int:
 
 
 def cmd_track(args) -> int:
+    from ...formats.video import expected_frames, probe_video
+    from ...track import read_track_config, track_video
     from ..run import with_progress
-    from ..track import read_track_config, track_video
-    from ..video import expected_frames, probe_video
 
     config = read_track_config(args.config)
     height_m, px_per_m, cal = scale_of(args)
@@ -214,7 +214,7 @@ def cmd_track(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from ..track.calibrate import calibrate_video, write_calibration
+    from ...track.calibrate import calibrate_video, write_calibration
 
     try:
         cols, rows = (int(v) for v in args.pattern.lower().split("x"))
@@ -233,8 +233,8 @@ def cmd_calibrate(args) -> int:
 
 
 def cmd_export(args) -> int:
-    from ..exchange import export_motion
-    from ..motion_io import read_motion
+    from ...exchange import export_motion
+    from ...formats.motion_io import read_motion
 
     motion = read_motion(args.motion)
     suffix = Path(args.output).suffix.lower().lstrip(".")
@@ -246,13 +246,13 @@ def cmd_export(args) -> int:
 
 
 def cmd_import(args) -> int:
-    from ..exchange.importing import import_markers
+    from ...exchange.importing import import_markers
 
     out = Path(args.output)
     present = [n for n in ("motion.csv", "markers.csv") if (out / n).exists()]
     if present and not args.overwrite:
         raise BadInput(f"{out}: already holds {', '.join(present)}; pass --overwrite")
-    from ..exchange.lab_motion import LabOptions
+    from ...exchange.lab_motion import LabOptions
 
     options = LabOptions(straight_part=args.straight_part)
     report = import_markers(args.file, out, map_path=args.map, options=options)

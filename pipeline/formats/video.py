@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.errors import BadInput
 from .atomic import atomic_paths
-from .errors import BadInput
 
 #: x264 threads per writer; 0 lets x264 choose. ``rotosynth batch`` gives its workers 1
 #: (through the environment) so that parallel clips do not oversubscribe the cores.

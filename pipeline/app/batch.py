@@ -16,9 +16,9 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .atomic import write_text_atomic
-from .errors import BadInput
-from .motion_io import MOTION_COLUMNS
+from ..core.errors import BadInput
+from ..formats.atomic import write_text_atomic
+from ..formats.motion_io import MOTION_COLUMNS
 from .run import LAB_SUFFIXES
 
 #: Each local worker runs single-threaded (BLAS, numba, llvmpipe, x264): N workers on N
@@ -109,8 +109,8 @@ def process_clip(clip: Clip, options) -> dict:
             report = run_pipeline(clip.path, clip.out, options=options)
             outputs = sorted(report["outputs"])
         else:
-            from .motion_io import read_motion
-            from .render.clip import render_motion
+            from ..formats.motion_io import read_motion
+            from ..render.clip import render_motion
 
             motion = read_motion(clip.path)
             render = options.render.facing(motion)
@@ -259,7 +259,7 @@ def run_batch(
 ) -> BatchResult:
     """Process every clip under ``input_path`` into ``out_dir``.
 
-    ``options`` is a :class:`pipeline.run.RunOptions`; its ``overwrite`` lets the
+    ``options`` is a :class:`pipeline.app.run.RunOptions`; its ``overwrite`` lets the
     batch replace an earlier batch's results. ``on_start`` is told how many clips will be
     processed (those ``resume`` skips not counted), ``on_clip`` is called as each ends.
 

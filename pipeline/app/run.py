@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_text_atomic
-from .errors import BadInput
-from .exchange.lab_motion import LabOptions
-from .render.clip import RenderOptions
+from ..core.errors import BadInput
+from ..exchange.lab_motion import LabOptions
+from ..formats.atomic import write_text_atomic
+from ..render.clip import RenderOptions
 
 #: Lab files ``run`` imports instead of tracking a video.
 LAB_SUFFIXES = (".trc", ".c3d", ".bvh")
@@ -97,7 +97,7 @@ def write_edit(motion, result, out: Path) -> dict:
     """
     from synth.edit_report import edit_report, plot_edit
 
-    from .motion_io import write_motion_outputs
+    from ..formats.motion_io import write_motion_outputs
 
     report = edit_report(motion, result)
     write_motion_outputs(
@@ -133,7 +133,7 @@ def source_times(edited, captured) -> np.ndarray:
 def _check_inputs(video, out: Path, options: RunOptions) -> dict | None:
     """Refuse an unusable input or a folder holding results before anything is written;
     the video's :func:`probe_video` metadata (None for a lab file)."""
-    from .video import probe_video
+    from ..formats.video import probe_video
 
     if out.exists() and not out.is_dir():
         raise BadInput(f"{out}: exists and is not a folder")

@@ -12,7 +12,7 @@ import json
 import os
 from pathlib import Path
 
-from .errors import BadInput
+from ..core.errors import BadInput
 
 
 class ModelFileError(BadInput, ValueError):

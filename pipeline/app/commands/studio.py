@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import BadInput
+from ...core.errors import BadInput
 from .common import scale_of
 
 

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.errors import BadInput
 from .atomic import atomic_paths
 from .csvtable import format_rows, read_table
-from .errors import BadInput
 
 MEASURED, FILLED, MISSING = 1, 0, -1
 

@@ -1,5 +1,5 @@
 """One function per ``rotosynth`` command adding its parser: its arguments, help and
-handler (:mod:`pipeline.commands.capture`, ``.control``, ``.studio``, which import the
+handler (:mod:`pipeline.app.commands.capture`, ``.control``, ``.studio``, which import the
 stages only when they run)."""
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..errors import BadInput
+from ...core.errors import BadInput
 
 
 def at_the_edge(make, **options):
@@ -100,7 +100,7 @@ def parallax_of(args) -> tuple[float, float] | None:
 
 def scale_of(args) -> tuple[float | None, float | None, dict | None]:
     """``(height_m, px_per_m, calibration)`` from ``--height-m`` / ``--calibration``."""
-    from ..tomlio import read_json
+    from ...formats.tomlio import read_json
 
     if args.calibration:
         cal = read_json(args.calibration, what="calibration")
@@ -112,7 +112,7 @@ def scale_of(args) -> tuple[float | None, float | None, dict | None]:
             raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
         if not (px_per_m > 0 and math.isfinite(px_per_m)):
             raise BadInput(f"{args.calibration}: px_per_m must be a positive finite number")
-        from ..track.calibrate import checked_lens
+        from ...track.calibrate import checked_lens
 
         return None, px_per_m, checked_lens(cal, where=str(args.calibration))
     return args.height_m, None, None
@@ -143,10 +143,10 @@ def edit_options_of(args, *, skeleton=None):
 def run_options_of(args, *, overwrite: bool):
     """The :class:`RunOptions` of ``run`` / ``batch`` arguments (validated here, once)."""
 
-    from ..exchange.lab_motion import LabOptions
-    from ..render.clip import RenderOptions
+    from ...exchange.lab_motion import LabOptions
+    from ...render.clip import RenderOptions
+    from ...track import read_track_config
     from ..run import RunOptions
-    from ..track import read_track_config
 
     height_m, px_per_m, cal = scale_of(args)
     w, h = args.size or (1280, 720)

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.errors import BadInput
+from ..core.motion import Motion
+from ..core.skeleton import SEGMENTS, Skeleton
 from .atomic import atomic_paths
 from .csvtable import format_rows, read_table
-from .errors import BadInput
-from .motion import Motion
-from .skeleton import SEGMENTS, Skeleton
 
 MOTION_COLUMNS = (
     "time_s",

@@ -1,0 +1,1 @@
+"""The application: the CLI parser and its commands, the whole pipeline (run) and batches; the only floor that sees every stage."""
