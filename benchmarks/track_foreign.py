@@ -22,13 +22,21 @@ from pipeline.track import track_video
 FOOTAGE = Path(__file__).resolve().parents[2] / "shared" / "footage"
 
 
-def main() -> int:
+def footage_scorer():
+    """The footage's own scorer (``score_track.py``), or None without ``../shared``."""
     if not (FOOTAGE / "score_track.py").is_file():
         print("../shared/footage not present", file=sys.stderr)
-        return 2
+        return None
     spec = importlib.util.spec_from_file_location("score_track", FOOTAGE / "score_track.py")
     scorer = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(scorer)
+    return scorer
+
+
+def main() -> int:
+    scorer = footage_scorer()
+    if scorer is None:
+        return 2
     header = "film | measured | RMS px | p99 px | id-error frames | filled RMS px | angle deg | events frames | warning"
     print(header)
     print(" | ".join("---" for _ in header.split(" | ")))

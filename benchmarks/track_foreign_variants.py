@@ -19,7 +19,6 @@ Prints per film and form the scorer's figures, as ``benchmarks/track_foreign.py`
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import sys
 import tempfile
@@ -32,7 +31,9 @@ from pipeline.core.errors import BadInput
 from pipeline.formats.video import VideoWriter, iter_frames
 from pipeline.track import track_video
 
-FOOTAGE = Path(__file__).resolve().parents[2] / "shared" / "footage"
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # its neighbour, also when loaded
+from track_foreign import FOOTAGE, footage_scorer
+
 FORMS = ("orig", "half", "flip", "sub2", "hue", "dark", "zoom")
 ZOOM = 1.5
 
@@ -105,12 +106,9 @@ def main() -> int:
     parser.add_argument("--forms", default=",".join(FORMS))
     parser.add_argument("--films", default="")
     args = parser.parse_args()
-    if not (FOOTAGE / "score_track.py").is_file():
-        print("../shared/footage not present", file=sys.stderr)
+    scorer = footage_scorer()
+    if scorer is None:
         return 2
-    spec = importlib.util.spec_from_file_location("score_track", FOOTAGE / "score_track.py")
-    scorer = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(scorer)
     films = [FOOTAGE / f"{f}.mp4" for f in args.films.split(",") if f] or sorted(
         FOOTAGE.glob("*.mp4")
     )
