@@ -228,11 +228,12 @@ def track(
     # the motion spans the frames with the whole body in view (a subject walking into
     # the picture, or out of it, is not extrapolated); markers.csv keeps every frame
     a, b = in_view_span(video, status, uv, width=info["video"]["width"])
-    motion = _motion(video, xy[a:b], time_s[a:b] - time_s[0], config, frame)
+    since_start = time_s - time_s[0]
+    motion = _motion(video, xy[a:b], since_start[a:b], config, frame)
     table = MarkerTable(
         names=MARKERS,
         frame=np.arange(len(time_s)),
-        time_s=time_s - time_s[0],
+        time_s=since_start,
         uv_px=np.where(status[..., None] == MISSING, np.nan, uv),
         xy_m=np.where(status[..., None] == MISSING, np.nan, xy),
         status=status,
@@ -332,17 +333,19 @@ def in_view_span(video, status: np.ndarray, uv: np.ndarray, *, width: int) -> tu
     n = len(status)
     a, b = 0, n
     near_edge = EDGE_SHARE * width
+
+    def at_side_border(frame: int, i: int) -> bool:
+        return not near_edge <= uv[frame, i, 0] <= width - 1 - near_edge
+
     for i in range(status.shape[1]):
         placed = np.flatnonzero(status[:, i] != MISSING)
         if not placed.size:
             continue
-        for frame, edge_gap in ((placed[0], placed[0] > 0), (placed[-1], placed[-1] < n - 1)):
-            u = uv[frame, i, 0]
-            if edge_gap and (u < near_edge or u > width - 1 - near_edge):
-                if frame == placed[0]:
-                    a = max(a, int(frame))
-                else:
-                    b = min(b, int(frame) + 1)
+        first, last = int(placed[0]), int(placed[-1])
+        if first > 0 and at_side_border(first, i):  # walked in
+            a = max(a, first)
+        if last < n - 1 and at_side_border(last, i):  # walks out
+            b = min(b, last + 1)
     if b - a < MIN_IN_VIEW_FRAMES:
         raise BadInput(
             f"{video}: the whole body (all {len(MARKERS)} markers) is in the picture in "

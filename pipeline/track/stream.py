@@ -70,6 +70,11 @@ class _Pilot:
         """The reduction from the frames looked at so far."""
         return candidate_factor([a for f in self.usable[:PILOT_FRAMES] for a in f])
 
+    def release(self) -> list:
+        """The frames looked at, ``(t, frame)`` in order, handed on (and let go)."""
+        held, self.held = self.held, []
+        return held
+
 
 def detect_video(
     video: str | os.PathLike,
@@ -87,7 +92,8 @@ def detect_video(
     """
     names_by_id = {tag: name for name, tag in config.aruco_ids.items()}
     local = threading.local()  # per detection thread: ArUco detector, RGB scratch
-    first = {}  # the first frame's kind and conversion tables
+    # the first frame's kind, conversion tables and the reduction (tags alone: none)
+    first: dict = {} if models else {"factor": 1}
     pilot = _Pilot(models, discs_per_colour or {m.name: 1 for m in models}, config.min_area_px)
 
     def detect(frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -128,7 +134,7 @@ def detect_video(
                     on_frame(t_done, fut.result())
 
             for t, frame in iter_decoded(video):
-                if not first:
+                if "frame" not in first:
                     first["frame"] = frame
                     if not names_by_id:
                         # built while the first frames are converted whole (awaited
@@ -139,16 +145,14 @@ def detect_video(
                 if "factor" in first:
                     submit(t, frame)
                     continue
-                decided = pilot.add(t, frame) if models else 1
-                if decided is None:
-                    continue
-                first["factor"] = decided
-                for held in pilot.held if models else [(t, frame)]:
-                    submit(*held)
-                pilot.held = []
-            if "factor" not in first and pilot.held:  # a video shorter than the pilot
+                decided = pilot.add(t, frame)
+                if decided is not None:
+                    first["factor"] = decided
+                    for held in pilot.release():
+                        submit(*held)
+            if "factor" not in first:  # a video shorter than the pilot
                 first["factor"] = pilot.factor()
-                for held in pilot.held:
+                for held in pilot.release():
                     submit(*held)
             while pending:
                 t_done, fut = pending.popleft()
