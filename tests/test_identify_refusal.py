@@ -10,21 +10,33 @@ import json
 import numpy as np
 import pytest
 
-from identify import ReducedModelIdentifier, read_control, refused_phases, write_model
+from identify import (
+    Acceptance,
+    ReducedModelIdentifier,
+    read_control,
+    refused_phases,
+    write_model,
+)
+from identify.acceptance import refusal
 from pipeline.core.skeleton import SEGMENTS
+from pipeline.exchange.importing import import_markers
+from pipeline.formats.model_io import read_model
 from pipeline.formats.motion_io import read_motion
+from synth.gait_models import phase_dynamics
 from synth.model import model_from_json
 from synth.stairs import identified_swing_terms
 
-from .conftest import SAMPLES, standing_motion
+from .conftest import REPO, SAMPLES, standing_motion
+
+LAB = REPO.parent / "shared" / "data" / "lab"
 
 FPS, N = 60, 480
 
 
-def _bang_bang_trunk(seed: int = 3):
+def _bang_bang_trunk(seed: int = 3, *, noise_rad_s2: float = 400.0):
     """Trunk ``q̈ = -4 (q - π/2) - 1.5 q̇ + u`` with a known bang-bang ``u`` for the first
-    half (phase SS); in the second half (phase DS) ``q̈`` is white noise of 400 rad/s²
-    (fixed seed), which no model of ``q, q̇`` explains."""
+    half (phase SS); in the second half (phase DS, ``u = 0``) ``q̈`` has white noise of
+    ``noise_rad_s2`` added (fixed seed), which no model of ``q, q̇`` explains."""
     switches = [0, 40, 75, 120, 160, 200, N // 2]
     levels = [6.0, -6.0, 5.0, -5.0, 6.0, -6.0]
     u = np.zeros(N)
@@ -32,7 +44,7 @@ def _bang_bang_trunk(seed: int = 3):
         u[a:b] = lev
     rng = np.random.default_rng(seed)
     noise = np.zeros(N)
-    noise[N // 2 :] = 400.0 * rng.standard_normal(N - N // 2)
+    noise[N // 2 :] = noise_rad_s2 * rng.standard_normal(N - N // 2)
     sub, dt = 20, 1 / FPS / 20
     q, v = np.pi / 2, 0.0
     qs = np.zeros(N)
@@ -75,6 +87,82 @@ def test_a_phase_of_noise_is_unidentified_and_the_other_is_kept(noisy_fit):
     assert noisy.reason and "threshold" in noisy.reason
     # the ladder was climbed to its top before giving up
     assert noisy.fit["refused"][-1][0] == max(noisy_fit.thresholds)
+
+
+def test_the_same_phase_without_the_noise_is_identified():
+    """The control of the test above: the same trunk, the noise left out, gives the DS
+    phase a model (its free decay, ``u = 0``) close to the truth, so the refusal is the
+    noise's and not the phase's."""
+    motion, u = _bang_bang_trunk(noise_rad_s2=0.0)
+    est = ReducedModelIdentifier(dofs=("trunk",), phases="gait").fit(motion, {"trunk": u})
+    ds = {m.phase: m for m in est.models_["trunk"]}["DS"]
+    assert ds.identified and ds.fit["refused"] == []
+    assert ds.fit["resim_to_range"] < 0.05  # measured: 0.002
+    coef = dict(zip(ds.terms, ds.coef, strict=True))
+    assert coef["trunk_dot"] == pytest.approx(-1.5, rel=0.05)  # measured: -1.525
+
+
+PASSING_FIT = {
+    "movements": [[0.0, 0.5, 0.01]],
+    "resim_diverged": 0,
+    "resim_rms_rad": 0.01,
+    "range_rad": 0.2,
+    "resim_to_range": 0.05,
+    "contribution_max": 2.0,
+    "contribution_term": "cos(trunk)",
+    "r2_weak": 0.9,
+}
+
+
+@pytest.mark.parametrize(
+    ("change", "said"),
+    [
+        ({"resim_diverged": 1, "resim_to_range": float("inf")}, "diverged in 1 of 1"),
+        ({"resim_rms_rad": 0.25, "resim_to_range": 1.25}, "exceeds 1x the DOF's range"),
+        ({"contribution_max": 10.5}, "exploded coefficients"),
+        ({"r2_weak": -0.01}, "weak-form R2 -0.01 < 0"),
+        ({"r2_weak": float("nan")}, "weak-form R2 nan"),
+    ],
+)
+def test_each_bound_refuses_a_fit_just_past_it(change, said):
+    acceptance = Acceptance()
+    assert refusal(PASSING_FIT, acceptance) is None
+    assert said in refusal({**PASSING_FIT, **change}, acceptance)
+
+
+def test_a_real_lab_trial_keeps_only_models_within_the_bounds(tmp_path):
+    """The OpenSim Moco marker walk (``../shared/data/lab``, skipped when absent), its
+    left thigh and right shank identified with the defaults: every phase written as
+    identified meets :class:`identify.Acceptance`; the two the fit cannot stand behind
+    (measured: the left thigh's swing in L re-simulates 2.55° RMS over a 2.37° range, the
+    right shank's swing in L diverges, both at the ladder's top) are written
+    unidentified, and model (3) takes Winter's defaults there and the models elsewhere."""
+    path = LAB / "opensim_moco_markers_walk.trc"
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    import_markers(path, tmp_path)
+    motion = read_motion(tmp_path / "motion.csv")
+    est = ReducedModelIdentifier(dofs=("thigh_l", "shank_r")).fit(motion)
+    bounds, refused = est.acceptance, {}
+    for dof, models in est.models_.items():
+        for m in models:
+            if not m.identified:
+                refused[dof, m.phase, m.role] = m.reason
+                continue
+            assert m.fit["resim_diverged"] == 0
+            assert m.fit["resim_to_range"] <= bounds.max_resim_to_range
+            assert m.fit["contribution_max"] <= bounds.max_contribution
+            assert m.fit["r2_weak"] >= bounds.min_r2_weak
+    assert set(refused) == {("thigh_l", "L", "swing"), ("shank_r", "L", "swing")}
+    assert "exceeds 1x the DOF's range" in refused["thigh_l", "L", "swing"]
+    assert "diverged" in refused["shank_r", "L", "swing"]
+    write_model(est, tmp_path / "model.json", source={}, plots=False)
+    doc = read_model(tmp_path / "model.json")
+    for swing, dof in (("l", "thigh_l"), ("r", "shank_r")):
+        dyn = phase_dynamics(doc, motion.skeleton, phase="L", swing=swing)
+        assert dyn[dof].source == "default" and "refused" in dyn[dof].reason
+    other = phase_dynamics(doc, motion.skeleton, phase="L", swing="r")
+    assert other["thigh_l"].source == "identified"  # its stance model in L is kept
 
 
 def test_model_json_marks_the_refused_phase_and_readers_skip_it(noisy_fit, tmp_path):
