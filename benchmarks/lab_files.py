@@ -2,10 +2,15 @@
 
 Per file: whether ``rotosynth import`` (on the command line) takes it (0, and whether it
 wrote anything on stderr) or refuses it (2, its line), the
-turn of its walking direction, the double-support share of its gait cycles, for a C3D
-with an EVENT group the largest difference between the events its feet give and the
-file's, and the agreement of Zeni et al.'s detector (``events_check``) with both; with
-the contact rule's slip shares moved about their defaults, the same largest difference;
+turn of its walking direction, the double-support share of its gait cycles (with the
+phases it writes, with the feet's events alone, and with the file's EVENT group alone
+over the whole cycles it bounds), for a C3D with an EVENT group the largest difference
+between the events its feet give and the file's, and the agreement of Zeni et al.'s
+detector (``events_check``) with both; with the contact rule's slip shares moved about
+their defaults, the same largest difference; ``rotosynth identify``'s defaults on its
+motion: the phase models kept, those kept after a refit at a higher threshold, those
+written unidentified (issue 22 item 7, :class:`identify.Acceptance`), the largest
+re-simulation-to-range ratio and the lowest pointwise R² of q̈ among those kept;
 for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
 file's own ``*KneeAngles`` and the thigh's sagittal range against ``*HipAngles`` less
 ``*PelvisAngles`` (the biped has no pelvis), degrees. With ``--run``, ``rotosynth run``
@@ -28,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from identify import ReducedModelIdentifier
 from pipeline.core.motion import clinical_angles_deg
 from pipeline.core.phases import LAB_RULE, ContactRule, gait_events, gait_phases
 from pipeline.exchange.event_check import agreement
@@ -96,22 +102,44 @@ def cli_import(path: Path, out: Path) -> tuple[int, str, dict | None]:
 
 
 def _import_figures(report: dict) -> str:
-    """``turn | double support | the feet's alone | events vs file | Zeni vs ours | Zeni
-    vs file`` of an import report."""
+    """``turn | double support | the feet's alone | the file's alone | events vs file |
+    Zeni vs ours | Zeni vs file`` of an import report."""
     ds = report["double_support_fraction"]
     ds_feet = report["events_source"].get("double_support_fraction_detected", ds)
+    ds_file = report["events_source"].get("double_support_fraction_file")
     diff = report["events_source"].get("max_abs_difference_ms")
     return (
         f"{report['details']['heading']['trial_turn_deg']:.1f} | "
-        + ("-" if ds is None else f"{100 * ds:.1f} %")
-        + " | "
-        + ("-" if ds_feet is None else f"{100 * ds_feet:.1f} %")
+        + " | ".join("-" if x is None else f"{100 * x:.1f} %" for x in (ds, ds_feet, ds_file))
         + " | "
         + ("no events in the file" if diff is None else f"≤ {diff:.0f}")
         + " | "
         + _agreement(report["events_check"]["feet_vs_zeni"])
         + " | "
         + _agreement(report["events_check"]["zeni_vs_file"])
+    )
+
+
+def identify_row(path: Path, out: Path) -> str:
+    """``file | phase models | kept after a refit | unidentified (why) | largest
+    re-simulation / range kept | lowest pointwise R² kept | s``: ``identify`` with its
+    defaults on the imported motion."""
+    t0 = time.perf_counter()
+    est = ReducedModelIdentifier().fit(read_motion(out / "motion.csv"))
+    models = [m for ms in est.models_.values() for m in ms]
+    kept = [m for m in models if m.identified]
+    refit = sum(bool(m.fit["refused"]) for m in kept)
+    refused = "; ".join(
+        f"{m.dof} {m.phase}{':' + m.role if m.role else ''} ({m.reason})"
+        for m in models
+        if not m.identified
+    )
+    worst = max(m.fit["resim_to_range"] for m in kept)
+    least_r2 = min(m.fit["r2"] for m in kept)
+    return (
+        f"{path.name} | {len(models)} | {refit} | {len(models) - len(kept)}"
+        f"{': ' + refused if refused else ''} | {worst:.2f} | {least_r2:.2f} | "
+        f"{time.perf_counter() - t0:.0f}"
     )
 
 
@@ -188,20 +216,22 @@ def main() -> int:
     if not LAB.is_dir():
         print("../shared/data/lab not present", file=sys.stderr)
         return 2
-    comparisons, runs, sweep = [], [], []
+    comparisons, runs, sweep, identified = [], [], [], []
     print(
         "file | exit | what import said | turn, deg | double support | the feet's alone | "
-        "events vs file, ms | Zeni vs ours, ms | Zeni vs file, ms"
+        "the file's alone | events vs file, ms | Zeni vs ours, ms | Zeni vs file, ms"
     )
-    print("--- | --- | --- | --- | --- | --- | --- | --- | ---")
+    print("--- | --- | --- | --- | --- | --- | --- | --- | --- | ---")
     with tempfile.TemporaryDirectory() as tmp:
         for path in sorted(
             p for p in LAB.iterdir() if p.suffix.lower() in (".c3d", ".trc", ".bvh")
         ):
             out = Path(tmp) / path.stem
             code, said, report = cli_import(path, out)
-            extra = "| | | | |" if report is None else _import_figures(report)
+            extra = "| | | | | |" if report is None else _import_figures(report)
             print(f"{path.name} | {code} | {said[:150]} | {extra}")
+            if code == 0:
+                identified.append(identify_row(path, out))
             if code == 0 and args.run:
                 runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))
             if code == 0 and report["events_source"].get("per_event"):
@@ -213,6 +243,13 @@ def main() -> int:
     print("file | heel slip share | toe slip share | feet vs file events, ms | unmatched")
     print("--- | --- | --- | --- | ---")
     print("\n".join(sweep))
+    print()
+    print(
+        "file | phase models | kept after a refit | unidentified | largest resim / range "
+        "kept | lowest pointwise R² kept | s"
+    )
+    print("--- | --- | --- | --- | --- | --- | ---")
+    print("\n".join(identified))
     print()
     print(
         "file | joint centres | leg | knee flexion peak, ours / Vicon | knee RMS | "

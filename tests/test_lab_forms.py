@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pipeline.app.cli import main
-from pipeline.core.phases import double_support_fraction
+from pipeline.core.cycles import double_support_fraction
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import marker_points_m
 from pipeline.exchange.labread import read_c3d_events

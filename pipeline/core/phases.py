@@ -229,45 +229,6 @@ def label_phases(
     return phase
 
 
-def contact_with_events(
-    contact: np.ndarray,
-    events: dict[str, list[float]],
-    time_s: np.ndarray,
-    *,
-    max_shift_s: float,
-) -> tuple[np.ndarray, list[tuple[str, float]]]:
-    """Per-foot contact with its onsets and ends moved to given event times.
-
-    Each given heel strike (toe off) moves the nearest contact onset (end) of its side
-    within ``max_shift_s`` to its frame; the other transitions stay (a lab's files
-    often mark only the events near their force plates). Returns the contact,
-    ``(n_frames, 2)`` int8, and the given events no transition was found near.
-
-    Parameters
-    ----------
-    contact : (n_frames, 2) int
-    events : ``heel_strike_l`` ... ``toe_off_r`` -> times, s
-    time_s : (n_frames,) float, s
-    """
-    t = np.asarray(time_s, float)
-    out = np.asarray(contact).astype(np.int8).copy()
-    unmatched = []
-    for i, side in enumerate(SIDES):
-        for kind, onset in (("heel_strike", 1), ("toe_off", -1)):
-            for when in events.get(f"{kind}_{side}", []):
-                edges = np.flatnonzero(np.diff(out[:, i].astype(int)) == onset) + 1
-                if edges.size == 0 or np.min(np.abs(t[edges] - when)) > max_shift_s:
-                    unmatched.append((f"{kind}_{side}", float(when)))
-                    continue
-                d = int(edges[np.argmin(np.abs(t[edges] - when))])
-                k = int(np.argmin(np.abs(t - when)))
-                # the frames between the event (k) and the detected change (d) take the
-                # state after the change if the event comes first, else the one before
-                after = 1 if onset == 1 else 0
-                out[min(d, k) : max(d, k), i] = after if k < d else 1 - after
-    return out, unmatched
-
-
 def rest_heights_m(
     points: dict[str, np.ndarray],
     time_s: np.ndarray,
@@ -328,27 +289,6 @@ def gait_events(time_s: np.ndarray, contact: np.ndarray) -> dict[str, list[float
         events[f"heel_strike_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == 1)]
         events[f"toe_off_{side}"] = [float(t[k + 1]) for k in np.flatnonzero(d == -1)]
     return events
-
-
-def double_support_fraction(
-    contact: np.ndarray, events: dict[str, list[float]], time_s: np.ndarray
-) -> float | None:
-    """The share of whole gait cycles spent with both feet down.
-
-    Over the frames from a side's first heel strike to its last (the side with more
-    cycles); None without two heel strikes of one side.
-
-    Parameters
-    ----------
-    contact : (n_frames, 2) int
-    events : ``heel_strike_l`` ... -> times, s
-    time_s : (n_frames,) float, s
-    """
-    strikes = max((events.get(f"heel_strike_{s}", []) for s in SIDES), key=len)
-    if len(strikes) < 2:
-        return None
-    a, b = np.searchsorted(time_s, [strikes[0] - 1e-9, strikes[-1] - 1e-9])
-    return float(np.mean(np.asarray(contact)[a:b].sum(axis=1) == 2))
 
 
 def surface_height_m(x_m, stairs=(), *, ground_m: float = 0.0) -> np.ndarray:

@@ -17,16 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.cycles import contact_with_events, double_support_fraction, events_double_support
 from ..core.errors import BadInput
 from ..core.motion import Motion
-from ..core.phases import (
-    LAB_RULE,
-    contact_with_events,
-    double_support_fraction,
-    gait_events,
-    label_phases,
-    sole_contacts,
-)
+from ..core.phases import LAB_RULE, gait_events, label_phases, sole_contacts
 from ..core.skeleton import MARKERS, SIDES
 from ..formats.atomic import write_text_atomic
 from ..formats.markers_io import FILLED, MEASURED, MarkerTable, write_markers
@@ -142,7 +136,10 @@ def with_file_events(motion: Motion, events: dict[str, list[float]]) -> tuple[Mo
     the motion's first frame), and how far they were.
 
     Returns the motion and the report's ``events_source``: per given event the file's
-    time, the detected one and their difference, ms, and the largest difference.
+    time, the detected one and their difference, ms, and the largest difference; the
+    double-support share with the feet's events alone and with the file's alone
+    (:func:`pipeline.core.cycles.events_double_support`: None unless its events bound a
+    whole cycle).
     """
     t = motion.time_s
     span = {
@@ -175,6 +172,7 @@ def with_file_events(motion: Motion, events: dict[str, list[float]]) -> tuple[Mo
     summary = {
         "phases_from": "the feet, events moved to the file's EVENT group",
         "double_support_fraction_detected": double_support_fraction(motion.contact, detected, t),
+        "double_support_fraction_file": events_double_support(span),
         "per_event": per_event,
         "max_abs_difference_ms": max(diffs) if diffs else None,
         "not_detected": [k for k, _ in unmatched],
