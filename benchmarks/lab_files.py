@@ -33,14 +33,18 @@ from pathlib import Path
 
 import numpy as np
 
-from identify import ReducedModelIdentifier
-from pipeline.core.motion import clinical_angles_deg
-from pipeline.core.phases import LAB_RULE, ContactRule, gait_events, gait_phases
-from pipeline.exchange.event_check import agreement
-from pipeline.exchange.importing import MATCH_S, import_markers
-from pipeline.exchange.lab_motion import LabOptions
-from pipeline.exchange.labread import read_marker_file
-from pipeline.formats.motion_io import read_motion
+# benchmarks/identify.py would shadow the ``identify`` package: import from the repo root
+REPO = Path(__file__).resolve().parents[1]
+sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
+
+from identify import ReducedModelIdentifier  # noqa: E402
+from pipeline.core.motion import clinical_angles_deg  # noqa: E402
+from pipeline.core.phases import LAB_RULE, ContactRule, gait_events, gait_phases  # noqa: E402
+from pipeline.exchange.event_check import agreement  # noqa: E402
+from pipeline.exchange.importing import MATCH_S, import_markers  # noqa: E402
+from pipeline.exchange.lab_motion import LabOptions  # noqa: E402
+from pipeline.exchange.labread import read_marker_file  # noqa: E402
+from pipeline.formats.motion_io import read_motion  # noqa: E402
 
 LAB = Path(__file__).resolve().parents[2] / "shared" / "data" / "lab"
 
