@@ -107,3 +107,17 @@ def test_the_feet_events_meet_the_force_plates(name, tmp_path):
                 assert np.min(np.abs(ours - frame)) <= 1, (kind, s, frame, ours)
                 checked += 1
     assert checked >= 4
+
+
+def test_the_lower_body_trials_double_support_is_its_own(tmp_path):
+    """pig_lower's 26-27 % double support (over issue 22's 15-25 % for normal walks) is
+    the trial's: its own EVENT group alone gives 26.6 % over its two whole cycles, and
+    the feet's events, each within a frame of the file's, give it within a point."""
+    path = LAB / "pig_lower_walk.c3d"
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    source = import_markers(path, tmp_path)["events_source"]
+    assert source["double_support_fraction_file"] == pytest.approx(0.266, abs=0.001)
+    assert source["max_abs_difference_ms"] <= 10.0 + 1e-3
+    feet = source["double_support_fraction_detected"]
+    assert feet == pytest.approx(source["double_support_fraction_file"], abs=0.01)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pipeline.app.cli import main
-from pipeline.core.cycles import double_support_fraction
+from pipeline.core.cycles import double_support_fraction, events_double_support
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.labfiles import marker_points_m
 from pipeline.exchange.labread import read_c3d_events
@@ -99,6 +99,10 @@ def test_c3d_events_set_the_phases_and_are_compared(tmp_path, walk):
     # the feet alone find the walk's own double support (its phases from its soles)
     assert source["double_support_fraction_detected"] == pytest.approx(
         double_support_fraction(walk.contact, walk.events, walk.time_s), abs=0.01
+    )
+    # the file's events alone: the share over the cycles they bound, read back
+    assert source["double_support_fraction_file"] == pytest.approx(
+        events_double_support(given), abs=1e-4
     )
 
 
