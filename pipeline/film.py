@@ -24,12 +24,13 @@ import numpy as np
 
 from .core.motion import Motion, forward_kinematics
 from .core.phases import belt_speed_mps
+from .core.resample import states_at
 from .core.skeleton import MARKER_PLACEMENT, MARKERS, SEGMENT_POINTS
 from .film_camera import camera_maps, camera_px, nearer_view
 from .film_truth import write_truth
 from .film_variation import FilmLook, lighting_field, textures
 from .formats.video import VideoWriter
-from .render.clip import resample_motion_arrays, treads_of
+from .render.clip import treads_of
 from .render.renderer import MODE_SOFT, Backdrop, Renderer
 from .render.scene import FigureStyle, figure_rows, head_top, marker_layer
 from .render.view import View, framing_views
@@ -245,7 +246,7 @@ def _exposure(motion: Motion, sub_times: np.ndarray, scene: _FilmSet, options: F
     near_side = "l" if mirrored else "r"
     sk = motion.skeleton
     acc = np.zeros((options.height, options.width, 3), np.float32)
-    sub_h, sub_a = resample_motion_arrays(motion, sub_times)
+    sub_h, sub_a = states_at(motion, sub_times)
     sub_pts = forward_kinematics(sub_a, sub_h, sk)
     sub_discs = placed_discs(sub_pts, options.marker_offsets_m)
     if mirrored:
@@ -288,7 +289,7 @@ def film_motion(
     n = int(np.floor((motion.time_s[-1] - motion.time_s[0]) * fps + 1e-9)) + 1
     times = motion.time_s[0] + np.arange(n) / fps
     near_side = "l" if options.direction == "rtl" else "r"
-    hip, ang = resample_motion_arrays(motion, times)
+    hip, ang = states_at(motion, times)
     world = forward_kinematics(ang, hip, motion.skeleton)
     scene = _film_set(motion, world, options, look)
     rng = np.random.default_rng(options.seed)

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .core.motion import Motion, inverse_kinematics
+from .core.resample import frames_at
 from .core.skeleton import MARKERS, SEGMENT_POINTS
 from .formats.atomic import write_text_atomic
 from .formats.markers_io import FILLED, MEASURED, MarkerTable, write_markers
@@ -45,13 +46,14 @@ def write_truth(
             status=status,
         ),
     )
+    at = frames_at(motion.time_s, times, lead_s=1e-9)  # the frame at or just after
     filmed = motion.with_(
         time_s=times - times[0],
         hip_xy_m=hip,
         angles_rad=ang,
         skeleton=skeleton,
-        contact=_resample_nearest(motion.contact, motion.time_s, times),
-        phase=_resample_nearest(motion.phase, motion.time_s, times),
+        contact=np.asarray(motion.contact)[at],
+        phase=np.asarray(motion.phase)[at],
         source={**motion.source, "filmed_as": Path(video_path).name},
     )
     write_motion(f"{stem}_motion.csv", filmed)
@@ -75,8 +77,3 @@ def write_truth(
     }
     write_text_atomic(f"{stem}_film.json", json.dumps(meta, indent=2) + "\n")
     return {"frames": len(times), "visible_fraction": float((visible >= 0.5).mean()), **meta}
-
-
-def _resample_nearest(values: np.ndarray, t_src: np.ndarray, t_dst: np.ndarray) -> np.ndarray:
-    idx = np.clip(np.searchsorted(t_src, t_dst - 1e-9), 0, len(t_src) - 1)
-    return np.asarray(values)[idx]

@@ -14,11 +14,11 @@ thigh cluster, knee = thigh with shank cluster, ankle = shank cluster with the f
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .core.errors import BadInput
 from .core.motion import Motion, estimate_skeleton, forward_kinematics, leg_ik, segment_angles
 from .core.phases import ContactRule, gait_events, gait_phases
+from .core.resample import fill_gaps as fill_series
 from .core.skeleton import SEGMENTS, SIDES, Skeleton
 from .formats.trc import TrcData
 
@@ -41,7 +41,8 @@ def fill_gaps(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fill NaN runs of each column with a cubic spline through the valid samples.
 
-    Runs at the start or end of a column hold the nearest valid value.
+    Runs at the start or end of a column hold the nearest valid value
+    (:func:`pipeline.core.resample.fill_gaps`, column by column).
 
     Parameters
     ----------
@@ -62,8 +63,7 @@ def fill_gaps(
     gap = ~np.isfinite(flat)
     per_marker = flat.shape[1] // len(names) if names else 1
     for j in range(flat.shape[1]):
-        ok = ~gap[:, j]
-        if ok.sum() < 2:
+        if (~gap[:, j]).sum() < 2:
             name = names[j // per_marker] if names else None
             if name is not None and required is not None and name not in required:
                 continue  # an unused marker: whatever its state
@@ -73,9 +73,7 @@ def fill_gaps(
                 f"of {len(time_s)}; cannot fill its gaps"
             )
         if gap[:, j].any():
-            t_ok = time_s[ok]
-            t_gap = np.clip(time_s[gap[:, j]], t_ok[0], t_ok[-1])
-            flat[gap[:, j], j] = CubicSpline(t_ok, flat[ok, j])(t_gap)
+            flat[:, j] = fill_series(flat[:, j : j + 1], time_s).values[:, 0]
     return flat.reshape(np.shape(values)), gap.reshape(np.shape(values))
 
 

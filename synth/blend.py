@@ -19,12 +19,13 @@ import numpy as np
 
 from pipeline.core.motion import Motion
 from pipeline.core.phases import gait_events, runs, swing_side
+from pipeline.core.resample import resampled
 from pipeline.core.skeleton import SEGMENTS, SIDES
 
 from .blend_model import model_displacement
 from .clearance import clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
-from .editing import EditOptions, captured_bounds, resampled
+from .editing import EditOptions, captured_bounds
 from .footplant import replant
 from .primitives import knots_of, primitive_movements
 

@@ -11,10 +11,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from pipeline import SEGMENTS, SIDES, Motion, Skeleton
 from pipeline.core.phases import ContactRule, gait_events, gait_phases
+from pipeline.core.resample import resampled
 
 from .clearance import SwingEdit, clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
@@ -115,27 +115,6 @@ def scale_step_length(
         op = displacement_operator(motion.time_s, knots, shape=shape)
         angles[:, j] += op.dq @ x
     return angles
-
-
-def resampled(motion: Motion, source_time_s: np.ndarray, *, time_s: np.ndarray) -> Motion:
-    """``motion`` sampled at ``source_time_s`` (its own times) and stamped ``time_s``.
-
-    Hip and angles by cubic splines; contacts and phases of the frame at (or just
-    after) each sample; events as they were.
-
-    Parameters
-    ----------
-    source_time_s, time_s : (n,) float, s
-    """
-    t = motion.time_s
-    nearest = np.clip(np.searchsorted(t, source_time_s - 0.5 / motion.fps), 0, len(t) - 1)
-    return motion.with_(
-        time_s=time_s,
-        hip_xy_m=CubicSpline(t, motion.hip_xy_m, axis=0)(source_time_s),
-        angles_rad=CubicSpline(t, motion.angles_rad, axis=0)(source_time_s),
-        contact=np.asarray(motion.contact)[nearest],
-        phase=np.asarray(motion.phase)[nearest],
-    )
 
 
 def retime(motion: Motion, *, rate_scale: float) -> Motion:

@@ -25,8 +25,9 @@ from scipy.interpolate import CubicHermiteSpline
 
 from pipeline import SEGMENTS, Motion
 from pipeline.core.phases import gait_events, swing_side
+from pipeline.core.resample import resampled
 
-from .editing import resampled, with_foot_phases
+from .editing import with_foot_phases
 from .footplant import plant_feet, planted_hip
 from .gait_models import DofDynamics, capture_envelope, model_f, phase_dynamics, phase_model
 from .gait_task import angle_scale_for_stride, task_template

@@ -7,6 +7,7 @@ import numpy as np
 
 from pipeline import SEGMENTS, SIDES, Motion
 from pipeline.core.phases import ContactRule, gait_events, gait_phases, runs, swing_side
+from pipeline.core.resample import resampled
 
 from .edit_report import (
     EDGE_FRAMES,
@@ -15,7 +16,6 @@ from .edit_report import (
     skate_mm_per_frame,
     sole_clearance_m,
 )
-from .editing import resampled
 from .gait_task import strides_m
 from .resynth import SynthResult
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..core.motion import Motion, forward_kinematics
 from ..core.phases import surface_height_m
+from ..core.resample import states_at
 from ..core.skeleton import SIDES
 from ..formats.video import PngWriter, VideoWriter
 from .hud import HudLines, draw_hud
@@ -37,20 +38,6 @@ class RenderOptions:
     def facing(self, motion: Motion) -> RenderOptions:
         """These options with ``motion``'s near side: its left when filmed mirrored."""
         return replace(self, near_side="l" if motion.source.get("mirrored") else "r")
-
-
-def resample_motion_arrays(motion: Motion, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Hip ``(n, 2)`` and angles ``(n, 7)`` linearly interpolated at ``time_s``."""
-    t = np.clip(time_s, motion.time_s[0], motion.time_s[-1])
-    hip = np.stack([np.interp(t, motion.time_s, motion.hip_xy_m[:, k]) for k in range(2)], -1)
-    ang = np.stack(
-        [
-            np.interp(t, motion.time_s, motion.angles_rad[:, k])
-            for k in range(motion.angles_rad.shape[1])
-        ],
-        -1,
-    )
-    return hip, ang
 
 
 def output_times(motion: Motion, fps: float | None) -> np.ndarray:
@@ -128,11 +115,11 @@ class ClipScene:
         self.motion, self.ghost, self.options = motion, ghost, options
         times = output_times(motion, options.fps) if time_s is None else np.asarray(time_s, float)
         self.time_s = times
-        hip, ang = resample_motion_arrays(motion, times)
+        hip, ang = states_at(motion, times)
         pts = self.points = forward_kinematics(ang, hip, motion.skeleton)
         ghost_pts = None
         if ghost is not None:
-            g_hip, g_ang = resample_motion_arrays(
+            g_hip, g_ang = states_at(
                 ghost, times if ghost_time_s is None else np.asarray(ghost_time_s, float)
             )
             ghost_pts = forward_kinematics(g_ang, g_hip, ghost.skeleton)

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
+from ..core.resample import fill_gaps as fill_series
 from ..formats.markers_io import FILLED, MEASURED, MISSING
 
 END_FIT_SAMPLES = 5
@@ -76,31 +76,18 @@ def fill_gaps(
     Returns the track, the status per frame (MEASURED / FILLED / MISSING) and the
     longer gaps left open as ``(t_start, t_end)``.
     """
-    out = track.copy()
-    ok = np.isfinite(track[:, 0])
-    status = np.where(ok, MEASURED, MISSING).astype(np.int8)
-    long_gaps = []
-    if ok.sum() < 4:
-        return out, status, [(float(time_s[0]), float(time_s[-1]))] if len(time_s) else []
-    spline = CubicSpline(time_s[ok], track[ok], axis=0)
-    d = np.diff(np.r_[0, (~ok).astype(int), 0])
-    measured = np.flatnonzero(ok)
-    for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True):
-        if 0 < a and b < len(time_s):
-            if time_s[b] - time_s[a - 1] > max_gap_s + 1e-9:
-                long_gaps.append((float(time_s[a]), float(time_s[b - 1])))
-                continue
-            out[a:b] = spline(time_s[a:b])
-        else:  # from the first frame on, or to the last
-            if time_s[b - 1] - time_s[a] >= max_end_gap_s - 1e-9:
-                long_gaps.append((float(time_s[a]), float(time_s[b - 1])))
-                continue
-            near = measured[:END_FIT_SAMPLES] if a == 0 else measured[-END_FIT_SAMPLES:]
-            for c in range(track.shape[1]):
-                slope, icpt = np.polyfit(time_s[near], track[near, c], 1)
-                out[a:b, c] = icpt + slope * time_s[a:b]
-        status[a:b] = FILLED
-    return out, status, long_gaps
+    fill = fill_series(
+        track,
+        time_s,
+        min_known=4,
+        max_gap_s=max_gap_s,
+        max_end_gap_s=max_end_gap_s,
+        end_fit_samples=END_FIT_SAMPLES,
+    )
+    status = np.where(np.isfinite(track[:, 0]), MEASURED, MISSING).astype(np.int8)
+    status[fill.filled] = FILLED
+    long_gaps = [(float(time_s[a]), float(time_s[b - 1])) for a, b in fill.open_runs]
+    return fill.values, status, long_gaps
 
 
 def ground_line(

@@ -18,6 +18,7 @@ from ..core.errors import BadInput
 from ..core.filters import lowpass_record, zero_lag_lowpass
 from ..core.motion import Motion, estimate_skeleton, segment_angles
 from ..core.phases import ContactRule, gait_events, gait_phases
+from ..core.resample import fill_gaps as fill_series
 from ..core.skeleton import MARKERS, Skeleton
 from ..formats.markers_io import FILLED, MEASURED, MISSING, MarkerTable
 from ..formats.video import iter_frames, probe_video
@@ -437,11 +438,4 @@ def _off_border(rows: np.ndarray, *, width: int, height: int) -> np.ndarray:
 
 def _fill_nan(p: np.ndarray) -> np.ndarray:
     """Linear interpolation across NaN runs (long gaps), nearest at the ends."""
-    out = p.copy()
-    ok = np.isfinite(p[:, 0])
-    if ok.all() or not ok.any():
-        return np.nan_to_num(out)
-    idx = np.arange(len(p))
-    for c in range(p.shape[1]):
-        out[~ok, c] = np.interp(idx[~ok], idx[ok], p[ok, c])
-    return out
+    return np.nan_to_num(fill_series(p, np.arange(len(p)), kind="linear", min_known=1).values)
