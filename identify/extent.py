@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pipeline.core.skeleton import GRAVITY_MPS2
 from pipeline.core.terms import parse_term
 
 INCLUSION_MIN = 0.9  # the term kept in >= 90 % of the bagged models (18 of 20)
@@ -61,7 +62,7 @@ def term_kind(dof: str, text: str) -> tuple[str, bool]:
     if not rest:
         return "constant", False
     if rest == {dof}:
-        if compact == f"cos({dof})" or ("9.81" in compact and hip):
+        if compact == f"cos({dof})" or (f"{GRAVITY_MPS2:g}" in compact and hip):
             return "gravity", True
         return "posture", False
     if rest <= {f"{dof}_dot"}:

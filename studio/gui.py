@@ -74,14 +74,32 @@ class PanelRenderer(ModernglWindowRenderer):
     def render(self, draw_data, *, changed_textures=()) -> list[tuple[int, int, int, int]]:
         """Draw ``draw_data`` where it differs from the last frame (textures in
         ``changed_textures`` count as changed); returns the rectangles drawn."""
-        import moderngl
-
         io = self.io
         dw, dh = io.display_size
         sx, sy = io.display_framebuffer_scale
         fb = (int(dw * sx), int(dh * sy))
         if fb[0] == 0 or fb[1] == 0:
             return []
+        shots, wholes, vtx, idx = self._command_lists(draw_data, scale=(sx, sy))
+        if not self.partial or self.full_next or fb != self._prev_size:
+            rects = [(0, 0, *fb)]
+        else:
+            rects = damage(self._prev, shots, size=fb, changed_textures=changed_textures)
+        self._prev, self._prev_whole = shots, wholes
+        self._prev_size, self.full_next = fb, False
+        self._last_rects = rects
+        self.drawn_px = sum((r[2] - r[0]) * (r[3] - r[1]) for r in rects)
+        if not rects:
+            return []
+        self._upload(b"".join(vtx), np.concatenate(idx) if idx else np.zeros(0, np.uint32))
+        self.projMat.value = (2.0 / dw, 0, 0, 0, 0, -2.0 / dh, 0, 0, 0, 0, -1, 0, -1, 1, 0, 1)
+        self._draw_rects(rects, shots, idx, fb_height=fb[1])
+        return rects
+
+    def _command_lists(self, draw_data, *, scale):
+        """The frame's ImGui command lists: their snapshots (:func:`list_shot`, the last
+        frame's reused where a list is as it was), their raw contents (to compare next
+        frame), vertex bytes and indices (offset into one buffer)."""
         shots, wholes, vtx, idx = [], [], [], []
         base = 0
         index_type = np.uint16 if imgui.INDEX_SIZE == 2 else np.uint32
@@ -95,28 +113,22 @@ class PanelRenderer(ModernglWindowRenderer):
                 (_rect4(c.clip_rect), int(c.texture_id), c.idx_offset, c.elem_count)
                 for c in cl.cmd_buffer
             ]
-            whole = (v, i.tobytes(), tuple(cmds), (sx, sy))
+            whole = (v, i.tobytes(), tuple(cmds), scale)
             k, prev = len(shots), self._prev_whole or ()
             same = k < len(prev) and prev[k] == whole  # the list as it was: its snapshot too
             shots.append(
-                self._prev[k] if same else list_shot(v, i, cmds, scale=(sx, sy), opaque=self.opaque)
+                self._prev[k] if same else list_shot(v, i, cmds, scale=scale, opaque=self.opaque)
             )
             wholes.append(whole)
             vtx.append(v)
             idx.append(i.astype(np.uint32) + base)
             base += nv
-        if not self.partial or self.full_next or fb != self._prev_size:
-            rects = [(0, 0, *fb)]
-        else:
-            rects = damage(self._prev, shots, size=fb, changed_textures=changed_textures)
-        self._prev, self._prev_whole = shots, wholes
-        self._prev_size, self.full_next = fb, False
-        self._last_rects = rects
-        self.drawn_px = sum((r[2] - r[0]) * (r[3] - r[1]) for r in rects)
-        if not rects:
-            return []
-        self._upload(b"".join(vtx), np.concatenate(idx) if idx else np.zeros(0, np.uint32))
-        self.projMat.value = (2.0 / dw, 0, 0, 0, 0, -2.0 / dh, 0, 0, 0, 0, -1, 0, -1, 1, 0, 1)
+        return shots, wholes, vtx, idx
+
+    def _draw_rects(self, rects, shots, idx, *, fb_height: int) -> None:
+        """Draw, inside each damaged rectangle, the commands that touch it, in order."""
+        import moderngl
+
         ctx = self.ctx
         ctx.enable_only(moderngl.BLEND)
         ctx.blend_equation = moderngl.FUNC_ADD
@@ -140,10 +152,10 @@ class PanelRenderer(ModernglWindowRenderer):
                 hit = hit[np.flatnonzero(fill)[-1] :]
             else:
                 ctx.scissor = None
-                ctx.clear(*self.clear_colour, 1.0, viewport=_gl_box(rect, fb[1]))
+                ctx.clear(*self.clear_colour, 1.0, viewport=_gl_box(rect, fb_height))
             for k in hit.tolist():
                 clip = intersect(clips[k], rect)
-                ctx.scissor = _gl_box(tuple(round(v) for v in clip), fb[1])
+                ctx.scissor = _gl_box(tuple(round(v) for v in clip), fb_height)
                 if opaque[k]:
                     ctx.disable(moderngl.BLEND)
                 self._textures[textures[k]].use(0)
@@ -151,7 +163,6 @@ class PanelRenderer(ModernglWindowRenderer):
                 if opaque[k]:
                     ctx.enable(moderngl.BLEND)
         ctx.scissor = None
-        return rects
 
     def _upload(self, vtx: bytes, idx: np.ndarray) -> None:
         # a fresh store each frame: llvmpipe need not wait for the last frame's draws

@@ -103,7 +103,7 @@ def _bound(dof: str, term: str, kind: str, skeleton: Skeleton) -> float:
         side = dof[len(segment) :]
         return skeleton.length(PARENT[segment] + side) / (2.0 * rho)
     # the apparent gravity carries g inside its term: its coefficient is d / (d^2 + rho^2)
-    return (1.0 if "9.81" in term else GRAVITY_MPS2) / (2.0 * rho)
+    return (1.0 if f"{GRAVITY_MPS2:g}" in term else GRAVITY_MPS2) / (2.0 * rho)
 
 
 def subject_terms(doc: dict, skeleton: Skeleton) -> dict[str, tuple[TermChoice, ...]]:

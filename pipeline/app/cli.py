@@ -25,7 +25,10 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(*, command: str | None = None) -> argparse.ArgumentParser:
+    """The ``rotosynth`` parser. With ``command``, only that command's arguments are
+    added (the others are listed by name and help, as ``rotosynth --help`` shows them):
+    what :func:`main` needs to parse one command line, at a fraction of the cost."""
     parser = _Parser(
         prog="rotosynth",
         description="Marker video to editable planar biped "
@@ -33,15 +36,44 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
+    target = sub if command is None else _OneCommand(sub, command)
     for add in COMMANDS:
-        add(sub)
+        add(target)
     for name, sp in sub.choices.items():
         sp._sub = name
     return parser
 
 
+class _OneCommand:
+    """The subparsers of :func:`build_parser` while it builds one command: every other
+    command is added by its name and help alone, its arguments dropped (it is not the
+    one being parsed)."""
+
+    def __init__(self, sub, command: str) -> None:
+        self._sub, self._command = sub, command
+
+    def add_parser(self, name: str, **kwargs):
+        if name == self._command:
+            return self._sub.add_parser(name, **kwargs)
+        self._sub.add_parser(name, add_help=False, **kwargs)
+        return _Dropped()
+
+
+class _Dropped:
+    """Takes the arguments of a command that is not parsed, and drops them."""
+
+    def __getattr__(self, _name: str):
+        return lambda *_args, **_kwargs: self
+
+
+def _command_word(argv: list[str]) -> str:
+    """The command named on the line (its first word that is not an option), or ``""``."""
+    return next((word for word in argv if not word.startswith("-")), "")
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(command=_command_word(argv)).parse_args(argv)
     try:
         return args.func(args)
     except BadInput as exc:

@@ -95,6 +95,53 @@ def bvh_motion(path: str | os.PathLike, *, options: LabOptions | None = None) ->
     """The sagittal biped of a BVH walking clip (Y up, as BVH has it), checked for a
     straight walk (or cut to its straight part, :mod:`.straight`)."""
     options = options or LabOptions()
+    root, frame_s, chain, posed, counts = _read_bvh(path)
+    n = len(root.Keyframes)
+    rest, points3 = _joint_tracks(root, chain, posed, n_frames=n, where=str(path))
+    leg = float(np.median(np.linalg.norm(points3["hip"] - points3["ankle_l"], axis=-1)))
+    unit_name, unit = bvh_unit(leg)
+    points3 = {k: v * unit for k, v in points3.items()}
+    for side in SIDES:
+        points3.setdefault(f"heel_{side}", points3[f"ankle_{side}"])  # for the plane fit
+    _, up = sagittal_plane(points3, up="y")
+    keep, heading = straight_frames(
+        points3,
+        up,
+        fps=1.0 / frame_s,
+        max_turn_deg=options.max_turn_deg,
+        cut=options.straight_part,
+        where=str(path),
+    )
+    points3 = {k: v[keep] for k, v in points3.items()}
+    forward, up = sagittal_plane(points3, up="y")
+    pts = {k: np.stack([v @ forward, v @ up], axis=-1) for k, v in points3.items()}
+    for side in SIDES:
+        if f"heel_{side}" not in chain:
+            d_rest = (rest[f"toe_{side}"] - rest[f"ankle_{side}"]) * unit
+            pts[f"heel_{side}"] = _heel_from_rest(
+                pts[f"ankle_{side}"], pts[f"toe_{side}"], d_rest @ forward, d_rest @ up
+            )
+    return planar_motion(
+        pts,
+        np.arange(n)[keep] * frame_s,
+        source={"kind": "bvh", "path": str(path), "mirrored": False},
+        extra={
+            "import": {
+                "joints": chain,
+                "forward": forward.tolist(),
+                "up": up.tolist(),
+                "units": unit_name,
+                "heading": heading,
+                **({"frames_declared": counts[0], "frames_present": counts[1]} if counts else {}),
+            }
+        },
+    )
+
+
+def _read_bvh(path):
+    """Parse the BVH file: its root joint, the frame time (s), our point name -> BVH
+    joint (:func:`_find_joints`), a ``world(point)`` of the current pose, and the
+    declared / present frame counts (None where they agree)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PendingDeprecationWarning)  # PyGLM's import name
         import bvhio
@@ -113,8 +160,7 @@ def bvh_motion(path: str | os.PathLike, *, options: LabOptions | None = None) ->
         chain = _find_joints(list(joints), end_sites=frozenset(offsets))
     except BadInput as exc:
         raise BadInput(f"{path}: {exc}") from None
-    n = len(root.Keyframes)
-    if n < 2:
+    if len(root.Keyframes) < 2:
         raise BadInput(f"{path}: the BVH clip has fewer than two frames")
     root.loadRestPose()
     # a toe from its ankle's End Site: the site in the ankle's own frame, found at rest
@@ -131,9 +177,15 @@ def bvh_motion(path: str | os.PathLike, *, options: LabOptions | None = None) ->
             return tuple(ankle.pointToWorld(local))
         return tuple(joints[chain[ours]].PositionWorld)
 
+    return root, float(container.FrameTime), chain, world, counts
+
+
+def _joint_tracks(root, chain: dict, world, *, n_frames: int, where: str):
+    """The rest pose's points (name -> (3,)) and every frame's (name -> (n_frames, 3)),
+    BVH units, the root as ``hip``; ``BadInput`` on a NaN or infinite position."""
     rest = {k: np.array(world(k)) for k in chain}
-    points3 = {k: np.zeros((n, 3)) for k in ("hip", *chain)}
-    for i in range(n):
+    points3 = {k: np.zeros((n_frames, 3)) for k in ("hip", *chain)}
+    for i in range(n_frames):
         root.loadPose(i)
         points3["hip"][i] = tuple(root.PositionWorld)
         for ours in chain:
@@ -142,55 +194,24 @@ def bvh_motion(path: str | os.PathLike, *, options: LabOptions | None = None) ->
         bad = np.flatnonzero(~np.isfinite(p).all(axis=-1))
         if bad.size:
             raise BadInput(
-                f"{path}: frame {bad[0]} gives the {name} a NaN or infinite position "
+                f"{where}: frame {bad[0]} gives the {name} a NaN or infinite position "
                 "(a channel value in the MOTION rows is not a finite number)"
             )
-    leg = float(np.median(np.linalg.norm(points3["hip"] - points3["ankle_l"], axis=-1)))
-    unit_name, unit = bvh_unit(leg)
-    points3 = {k: v * unit for k, v in points3.items()}
-    for side in SIDES:
-        points3.setdefault(f"heel_{side}", points3[f"ankle_{side}"])  # for the plane fit
-    frame_s = float(container.FrameTime)
-    _, up = sagittal_plane(points3, up="y")
-    keep, heading = straight_frames(
-        points3,
-        up,
-        fps=1.0 / frame_s,
-        max_turn_deg=options.max_turn_deg,
-        cut=options.straight_part,
-        where=str(path),
-    )
-    points3 = {k: v[keep] for k, v in points3.items()}
-    forward, up = sagittal_plane(points3, up="y")
-    pts = {k: np.stack([v @ forward, v @ up], axis=-1) for k, v in points3.items()}
-    for side in SIDES:
-        if f"heel_{side}" in chain:
-            continue
-        # the rest pose stands on flat feet: its ankle -> toe line gives the foot's tilt
-        d_rest = (rest[f"toe_{side}"] - rest[f"ankle_{side}"]) * unit
-        dx, dy = d_rest @ forward, d_rest @ up
-        tilt = np.arctan2(-dy, dx)
-        length = dx / (1 - HEEL_BACK)  # heel -> toe, the heel HEEL_BACK of it behind the ankle
-        d = pts[f"toe_{side}"] - pts[f"ankle_{side}"]
-        foot = np.arctan2(d[:, 1], d[:, 0]) + tilt
-        pts[f"heel_{side}"] = pts[f"toe_{side}"] - length * np.stack(
-            [np.cos(foot), np.sin(foot)], axis=-1
-        )
-    return planar_motion(
-        pts,
-        np.arange(n)[keep] * frame_s,
-        source={"kind": "bvh", "path": str(path), "mirrored": False},
-        extra={
-            "import": {
-                "joints": chain,
-                "forward": forward.tolist(),
-                "up": up.tolist(),
-                "units": unit_name,
-                "heading": heading,
-                **({"frames_declared": counts[0], "frames_present": counts[1]} if counts else {}),
-            }
-        },
-    )
+    return rest, points3
+
+
+def _heel_from_rest(
+    ankle: np.ndarray, toe: np.ndarray, rest_dx_m: float, rest_dy_m: float
+) -> np.ndarray:
+    """The heel ``(n, 2)`` m of a foot without a heel joint, from its ankle and toe
+    ``(n, 2)`` m: the rest pose (ankle -> toe ``(rest_dx_m, rest_dy_m)`` in the plane)
+    stands on a flat foot, which gives the foot's tilt to the ankle -> toe line; the
+    heel lies :data:`HEEL_BACK` of the heel -> toe length behind the ankle."""
+    tilt = np.arctan2(-rest_dy_m, rest_dx_m)
+    length = rest_dx_m / (1 - HEEL_BACK)  # heel -> toe
+    d = toe - ankle
+    foot = np.arctan2(d[:, 1], d[:, 0]) + tilt
+    return toe - length * np.stack([np.cos(foot), np.sin(foot)], axis=-1)
 
 
 def _end_sites(root) -> dict:

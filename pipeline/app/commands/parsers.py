@@ -1,8 +1,10 @@
 """One function per ``rotosynth`` command adding its parser: its arguments, help and
-handler (:mod:`pipeline.app.commands.capture`, ``.control``, ``.studio``, which import the
-stages only when they run)."""
+handler (in :mod:`pipeline.app.commands.capture`, ``.control``, ``.studio``: imported
+when the command runs, and they import the stages only then)."""
 
 from __future__ import annotations
+
+from importlib import import_module
 
 from .arguments import (
     DERIVATIVE_METHODS,
@@ -16,19 +18,18 @@ from .arguments import (
     straight_part_argument,
     task_arguments,
 )
-from .capture import (
-    cmd_batch,
-    cmd_calibrate,
-    cmd_demo,
-    cmd_export,
-    cmd_film,
-    cmd_import,
-    cmd_render,
-    cmd_run,
-    cmd_track,
-)
-from .control import cmd_blend, cmd_edit, cmd_identify, cmd_solve, cmd_stairs, cmd_synth
-from .studio import cmd_studio
+
+
+def _handler(name: str):
+    """``args -> exit status``: the handler ``name`` (``"capture.cmd_run"``: module of
+    :mod:`pipeline.app.commands` and function), imported when the command runs, so that
+    building the parser imports none of the handlers' modules."""
+    module, _, function = name.partition(".")
+
+    def run(args) -> int:
+        return getattr(import_module(f"{__package__}.{module}"), function)(args)
+
+    return run
 
 
 def add_render(sub) -> None:
@@ -51,7 +52,7 @@ def add_render(sub) -> None:
     )
     p.add_argument("--hud", action="store_true", help="overlay time, phase and swing clearance")
     p.add_argument("--png", default=None, metavar="DIR", help="also write the frames as PNGs")
-    p.set_defaults(func=cmd_render)
+    p.set_defaults(func=_handler("capture.cmd_render"))
 
 
 def add_film(sub) -> None:
@@ -93,7 +94,7 @@ def add_film(sub) -> None:
         metavar="SEED",
         help="draw camera, lens, colour rendering, backdrop objects, body and pace from SEED",
     )
-    p.set_defaults(func=cmd_film)
+    p.set_defaults(func=_handler("capture.cmd_film"))
 
 
 def add_track(sub) -> None:
@@ -118,7 +119,7 @@ def add_track(sub) -> None:
         help="far leg's markers farther, m",
     )
     p.add_argument("--near-side", choices=("l", "r"), default=None, help="leg nearer the camera")
-    p.set_defaults(func=cmd_track)
+    p.set_defaults(func=_handler("capture.cmd_track"))
 
 
 def add_calibrate(sub) -> None:
@@ -128,7 +129,7 @@ def add_calibrate(sub) -> None:
     p.add_argument("-o", "--output", required=True, help="CAL.json")
     p.add_argument("--pattern", default="9x6", help="inner corners, columns x rows")
     p.add_argument("--square-m", type=positive_number, default=0.025, help="square size, m")
-    p.set_defaults(func=cmd_calibrate)
+    p.set_defaults(func=_handler("capture.cmd_calibrate"))
 
 
 def add_solve(sub) -> None:
@@ -138,7 +139,7 @@ def add_solve(sub) -> None:
     p.add_argument("-o", "--output", required=True, help="OUT.json")
     p.add_argument("--plot", default=None, help="also write angles and controls to a PNG")
     p.add_argument("--samples", type=int, default=101, help="trajectory samples in OUT.json")
-    p.set_defaults(func=cmd_solve)
+    p.set_defaults(func=_handler("control.cmd_solve"))
 
 
 def add_identify(sub) -> None:
@@ -153,7 +154,7 @@ def add_identify(sub) -> None:
     p.add_argument("--dofs", default=None, help="comma-separated DOFs (default: all that move)")
     p.add_argument("--print", action="store_true", help="print the identified equations")
     p.add_argument("--no-plot", action="store_true", help="skip the per-DOF PNG plots")
-    p.set_defaults(func=cmd_identify)
+    p.set_defaults(func=_handler("control.cmd_identify"))
 
 
 def add_edit(sub) -> None:
@@ -173,7 +174,7 @@ def add_edit(sub) -> None:
     )
     group.add_argument("--segment-lengths", default=None, help="retarget: JSON/TOML lengths")
     p.add_argument("--show-primitives", action="store_true", help="print primitive movements")
-    p.set_defaults(func=cmd_edit)
+    p.set_defaults(func=_handler("control.cmd_edit"))
 
 
 def add_run(sub) -> None:
@@ -182,7 +183,7 @@ def add_run(sub) -> None:
     p.add_argument("video", help="side-view marker video, or a TRC / C3D / BVH file")
     run_arguments(p)
     p.add_argument("--overwrite", action="store_true", help="replace results already in DIR")
-    p.set_defaults(func=cmd_run)
+    p.set_defaults(func=_handler("capture.cmd_run"))
 
 
 def add_batch(sub) -> None:
@@ -194,7 +195,7 @@ def add_batch(sub) -> None:
     p.add_argument("--resume", action="store_true", help="skip clips the manifest has done")
     p.add_argument("--overwrite", action="store_true", help="redo an earlier batch in OUT")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
-    p.set_defaults(func=cmd_batch)
+    p.set_defaults(func=_handler("capture.cmd_batch"))
 
 
 def add_blend(sub) -> None:
@@ -211,7 +212,7 @@ def add_blend(sub) -> None:
         help="model.json of A's subject: the displacement solved on it, its control change "
         "within the model's capacity (as edit --model)",
     )
-    p.set_defaults(func=cmd_blend)
+    p.set_defaults(func=_handler("control.cmd_blend"))
 
 
 def add_stairs(sub) -> None:
@@ -231,7 +232,7 @@ def add_stairs(sub) -> None:
     p.add_argument("--height-m", type=positive_number, default=1.75, help="figure's height (1.75)")
     p.add_argument("--model", default=None, help="model.json: identified swing dynamics")
     p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
-    p.set_defaults(func=cmd_stairs)
+    p.set_defaults(func=_handler("control.cmd_stairs"))
 
 
 def add_synth(sub) -> None:
@@ -241,7 +242,7 @@ def add_synth(sub) -> None:
     p.add_argument("--model", required=True, help="model.json of the subject (identify, run)")
     p.add_argument("-o", "--output", required=True, help="OUT.csv (+ .json, _report.json, .png)")
     task_arguments(p)
-    p.set_defaults(func=cmd_synth)
+    p.set_defaults(func=_handler("control.cmd_synth"))
 
 
 def add_export(sub) -> None:
@@ -250,7 +251,7 @@ def add_export(sub) -> None:
     p.add_argument("motion", help="motion.csv (with its motion.json)")
     p.add_argument("--to", required=True, choices=EXPORT_NAMES)
     p.add_argument("-o", "--output", required=True, help="FILE.bvh|.mot|.c3d|.trc")
-    p.set_defaults(func=cmd_export)
+    p.set_defaults(func=_handler("capture.cmd_export"))
 
 
 def add_import(sub) -> None:
@@ -261,7 +262,7 @@ def add_import(sub) -> None:
     p.add_argument("--map", default=None, help="MAP.toml: biped marker -> source labels")
     straight_part_argument(p)
     p.add_argument("--overwrite", action="store_true", help="replace an earlier import in DIR")
-    p.set_defaults(func=cmd_import)
+    p.set_defaults(func=_handler("capture.cmd_import"))
 
 
 def add_studio(sub) -> None:
@@ -285,14 +286,14 @@ def add_studio(sub) -> None:
     group = p.add_mutually_exclusive_group()
     group.add_argument("--height-m", type=positive_number, default=None, help="video: height, m")
     group.add_argument("--calibration", default=None, help="video: JSON with px_per_m")
-    p.set_defaults(func=cmd_studio)
+    p.set_defaults(func=_handler("studio.cmd_studio"))
 
 
 def add_demo(sub) -> None:
     """``rotosynth demo``."""
     p = sub.add_parser("demo", help="run the pipeline on the committed sample video")
     p.add_argument("-o", "--output", default="demo_out", help="folder (default ./demo_out)")
-    p.set_defaults(func=cmd_demo)
+    p.set_defaults(func=_handler("capture.cmd_demo"))
 
 
 #: the commands in the order ``rotosynth --help`` lists them
