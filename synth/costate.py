@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from .derivative import JacobianProgram, jacobian_program
-from .integrate import _STACK, _run
+from .integrate import _STACK, _model_rates, _rk4_advance, _rk4_stage, _run
 from .model import ReducedModel
 
 
@@ -28,19 +28,11 @@ from .model import ReducedModel
 def _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, dy):
     for i in range(n):
         u = -0.5 * gain[i] * y[3 * n + i]
-        u = min(max(u, -u_max[i]), u_max[i])
-        x[i] = y[i]
-        x[n + i] = y[n + i]
-        x[2 * n + i] = u
+        x[2 * n + i] = min(max(u, -u_max[i]), u_max[i])
+    _model_rates(ops, args, starts, gain, n, y, x, stack, dy, 4 * n)
     for i in range(n):
-        u = x[2 * n + i]
-        v = y[n + i]
-        dy[i] = v
-        dy[n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
         dy[2 * n + i] = 0.0
         dy[3 * n + i] = -y[2 * n + i]
-        dy[4 * n + i] = u * u
-        dy[5 * n + i] = abs(u * v)
     # -lam_v . da/dx: positions into lam_q_dot, velocities into lam_v_dot
     for e in range(pairs.shape[0]):
         i, j = pairs[e, 0], pairs[e, 1]
@@ -51,20 +43,15 @@ def _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x,
 def _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, h, work):
     """One RK4 step of length ``h`` from ``y`` (overwritten)."""
     n = gain.shape[0]
-    m = y.shape[0]
     x, stack, k1, k2, k3, k4, tmp = work
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, k1)
-    for j in range(m):
-        tmp[j] = y[j] + 0.5 * h * k1[j]
+    _rk4_stage(tmp, y, 0.5 * h, k1)
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k2)
-    for j in range(m):
-        tmp[j] = y[j] + 0.5 * h * k2[j]
+    _rk4_stage(tmp, y, 0.5 * h, k2)
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k3)
-    for j in range(m):
-        tmp[j] = y[j] + h * k3[j]
+    _rk4_stage(tmp, y, h, k3)
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k4)
-    for j in range(m):
-        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    _rk4_advance(y, h, k1, k2, k3, k4)
 
 
 @njit(cache=True, inline="always")

@@ -105,36 +105,53 @@ def _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, dy, lo, hi):
     # at a switch), so a step ending on a switch never sees the next level
     tc = min(max(t, lo), hi)
     for i in range(n):
-        u = _control_at(ctrl, i, tc)
+        x[2 * n + i] = _control_at(ctrl, i, tc)
+    _model_rates(ops, args, starts, gain, n, y, x, stack, dy, 2 * n)
+
+
+@njit(cache=True, inline="always")
+def _model_rates(ops, args, starts, gain, n, y, x, stack, dy, cost_at):
+    """Model (3)'s rates at the state ``y`` with the controls already in ``x[2n:3n]``:
+    ``q_dot``, ``q_ddot`` into ``dy[:2n]`` and the running integrals' ``u^2``,
+    ``|u q_dot|`` into ``dy[cost_at : cost_at + 2n]`` (``x`` holds the term variables)."""
+    for i in range(n):
         x[i] = y[i]
         x[n + i] = y[n + i]
-        x[2 * n + i] = u
     for i in range(n):
         u = x[2 * n + i]
         v = y[n + i]
         dy[i] = v
         dy[n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
-        dy[2 * n + i] = u * u
-        dy[3 * n + i] = abs(u * v)
+        dy[cost_at + i] = u * u
+        dy[cost_at + n + i] = abs(u * v)
+
+
+@njit(cache=True, inline="always")
+def _rk4_stage(tmp, y, c, k):
+    """An RK4 stage's state: ``tmp = y + c k``."""
+    for j in range(y.shape[0]):
+        tmp[j] = y[j] + c * k[j]
+
+
+@njit(cache=True, inline="always")
+def _rk4_advance(y, h, k1, k2, k3, k4):
+    """The RK4 step of length ``h`` from its four stages' rates (``y`` overwritten)."""
+    for j in range(y.shape[0]):
+        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
 
 @njit(cache=True, inline="always")
 def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp):
-    m = y.shape[0]
     eps = 1e-9 * h
     lo, hi = t + eps, t + h - eps
     _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, k1, lo, hi)
-    for j in range(m):
-        tmp[j] = y[j] + 0.5 * h * k1[j]
+    _rk4_stage(tmp, y, 0.5 * h, k1)
     _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k2, lo, hi)
-    for j in range(m):
-        tmp[j] = y[j] + 0.5 * h * k2[j]
+    _rk4_stage(tmp, y, 0.5 * h, k2)
     _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k3, lo, hi)
-    for j in range(m):
-        tmp[j] = y[j] + h * k3[j]
+    _rk4_stage(tmp, y, h, k3)
     _deriv(ops, args, starts, gain, n, tmp, t + h, ctrl, x, stack, k4, lo, hi)
-    for j in range(m):
-        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    _rk4_advance(y, h, k1, k2, k3, k4)
 
 
 @njit(cache=True)

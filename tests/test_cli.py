@@ -179,6 +179,32 @@ def test_help_imports_no_stage():
     assert loaded == []
 
 
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["track", "v.mp4", "-o", "out", "--height-m", "1.8"],
+        ["edit", "m.csv", "-o", "e.csv", "--clearance", "0.03"],
+        ["run", "v.mp4", "-o", "out"],
+        ["render", "m.csv", "-o", "c.mp4", "--size", "640x360", "--hud"],
+        ["solve", "spec.toml", "-o", "o.json"],
+    ],
+)
+def test_one_command_parser_parses_as_the_whole(argv):
+    """`main` builds only the named command's arguments (the others by name and help):
+    the same namespace as the whole parser's, and the same top-level help."""
+    from pipeline.app.cli import build_parser
+
+    whole = vars(build_parser().parse_args(argv))
+    one = vars(build_parser(command=argv[0]).parse_args(argv))
+    assert whole.keys() == one.keys()
+    assert {k: v for k, v in whole.items() if k != "func"} == {
+        k: v for k, v in one.items() if k != "func"
+    }
+    assert build_parser(command="").format_help() == build_parser().format_help()
+    with pytest.raises(SystemExit):  # another command's options are not built
+        build_parser(command="track").parse_args(["edit", "m.csv", "-o", "e.csv"])
+
+
 def test_demo_renders_the_sample(tmp_path):
     assert (SAMPLES / "walk_scuff_motion.csv").is_file()
     code, out, err = run_cli("demo", "-o", str(tmp_path / "demo"))
