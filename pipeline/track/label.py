@@ -42,6 +42,7 @@ DISC_AREA_LOG_TOL = 0.5  # blobs within a factor e^0.5 of the disc area look lik
 REACH_FACTOR = 1.3  # leg markers lie within this times the leg's length of the hip
 JOINT_SHARE = 0.95  # of a joint's first-pass angles its range holds ...
 JOINT_MARGIN_RAD = np.radians(15.0)  # ... widened by this
+MAX_PASSES = 4  # labelling passes at most (two when the first pass's joints hold)
 PLACEMENT_FRACTION = 0.015  # of the body's height: how far a disc may sit off its landmark
 SKEW_SHARE = 0.2  # the feet's velocities skewed by this share of their cubed size or more
 STANCE_SHARE = 0.55  # of the feet's velocities relative to the hip: the stance's backwards
@@ -213,6 +214,17 @@ def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float)
     )
 
 
+def _narrowed(used: StructureModel, refined: StructureModel) -> bool:
+    """Whether a joint's range refined from a pass's labels is narrower than the one
+    the pass labelled with by over ``JOINT_MARGIN_RAD`` (its labels then deserve
+    another pass)."""
+    before, after = used.joint_ranges_rad or {}, refined.joint_ranges_rad or {}
+    return any(
+        trio not in before or before[trio][1] - half > JOINT_MARGIN_RAD
+        for trio, (_, half) in after.items()
+    )
+
+
 def _joint_ranges(labelled: dict[str, np.ndarray]) -> dict:
     """Per joint angle (:func:`.structure.joint_triples`) the range the clip's labels
     keep: centred on their circular median, wide enough for ``JOINT_SHARE`` of them,
@@ -325,7 +337,9 @@ def label_clip(
     ambiguous = np.zeros((n, len(markers)), bool)
     margin = np.full((n, len(markers)), np.inf)
     cost = np.zeros((n, len(markers)))
-    for second in (False, True):  # first with body proportions, then the clip's lengths
+    # first with body proportions, then the clip's lengths; again while the joints'
+    # ranges narrow (a first pass with many wrong labels leaves them wide open)
+    for n_pass in range(MAX_PASSES):
         out = rows.copy()
         for g in order:
             names = groups[g]
@@ -355,9 +369,11 @@ def label_clip(
             margin[:, cols] = labels.margin[:, None]
             cost[:, cols] = labels.cost[:, None]
         labelled = {m: out[:, i, :2] for i, m in enumerate(markers)}
-        model = _refined(model, labelled, fps)
-        if second:
+        used, model = model, _refined(model, labelled, fps)
+        if n_pass > 0 and not _narrowed(used, model):
             break
+        if n_pass > 0:
+            continue
         # the clip's own rendering of each colour, from the discs labelled so far
         for g in order:
             cols = [markers.index(x) for x in groups[g]]
