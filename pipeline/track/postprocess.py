@@ -155,8 +155,13 @@ def ground_line(
     # through those at rest, in turn
     still = steady & (np.abs(du) < STILL_PX_PER_FRAME)
     tilts = np.arange(-MAX_TILT, MAX_TILT + 1e-9, TILT_STEP)
-    b = float(tilts[np.argmax([planted_at(t, NEAR_FLOOR_PX[-1], still).sum() for t in tilts])])
-    b = _refined_tilt(b, still, planted_at, u, v, kinds, min_spread_px)
+
+    def most_at_rest(points: np.ndarray) -> float:
+        return float(
+            tilts[np.argmax([planted_at(t, NEAR_FLOOR_PX[-1], points).sum() for t in tilts])]
+        )
+
+    b = _refined_tilt(most_at_rest(still), still, planted_at, u, v, kinds, min_spread_px)
     if b is None:
         # no steps over the floor: on a treadmill, from the sole points of
         # ``belt_kind`` the belt carries (the toe, down from foot-flat to toe-off; a
@@ -164,12 +169,14 @@ def ground_line(
         b = 0.0
         if belt_kind is not None:
             carried = steady & (np.abs(du) >= BELT_PX_PER_FRAME) & (kinds == belt_kind)[:, None]
-            at_rest = planted_at(0.0, NEAR_FLOOR_PX[0], carried)
+            # (a belt under a rolled camera carries them on a slope, so searched as above)
+            b0 = most_at_rest(carried)
+            at_rest = planted_at(b0, NEAR_FLOOR_PX[0], carried)
             if at_rest.sum() >= 5:
                 # at the belt's speed (a toe scuffing forward in swing moves otherwise)
                 speed = float(np.median(du[at_rest]))
                 carried &= np.abs(du - speed) < 0.5 + 0.15 * abs(speed)
-                b = _refined_tilt(0.0, carried, planted_at, u, v, kinds, min_spread_px) or 0.0
+                b = _refined_tilt(b0, carried, planted_at, u, v, kinds, min_spread_px) or 0.0
     # the ground's height: every steady sole point at rest (on a treadmill's belt too)
     planted = planted_at(b, NEAR_FLOOR_PX[-1], steady)
     if planted.sum() < 5:
