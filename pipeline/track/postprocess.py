@@ -13,6 +13,7 @@ MAX_TILT = 0.12  # the floor's slope in the image, searched (7 deg)
 TILT_STEP = 0.0025
 STILL_PX_PER_FRAME = 0.5  # a sole point standing on the floor moves less than this
 BELT_PX_PER_FRAME = 1.0  # one carried by a treadmill's belt, more than this
+MIN_RUN = 3  # consecutive frames of a point carried by the belt that show its direction
 
 
 JUMP_NEIGHBOUR_FRAMES = 3  # a sample is judged from measured neighbours this close
@@ -176,13 +177,34 @@ def ground_line(
                 # at the belt's speed (a toe scuffing forward in swing moves otherwise)
                 speed = float(np.median(du[at_rest]))
                 carried &= np.abs(du - speed) < 0.5 + 0.15 * abs(speed)
-                b = _refined_tilt(b0, carried, planted_at, u, v, kinds, min_spread_px) or 0.0
+                fitted = _carried_slope(u, v, planted_at(b0, NEAR_FLOOR_PX[0], carried))
+                b = fitted if fitted is not None and abs(fitted) <= MAX_TILT else b0
     # the ground's height: every steady sole point at rest (on a treadmill's belt too)
     planted = planted_at(b, NEAR_FLOOR_PX[-1], steady)
     if planted.sum() < 5:
         planted = ok & (v >= np.quantile(v[ok], 0.9))
     a = float(np.median((v - b * u)[planted]))
     return a, float(b)
+
+
+def _carried_slope(u: np.ndarray, v: np.ndarray, carried: np.ndarray) -> float | None:
+    """The floor's slope from sole points a belt carries: the least-squares slope of
+    ``v`` on ``u`` common to every run of consecutive carried frames of a row, each
+    run its own intercept (one stance: the far foot rests higher, and a marker's
+    height on the shoe differs from stance to stance), so only the direction the
+    belt carries them counts. None without a run of ``MIN_RUN`` frames."""
+    du, dv = [], []
+    for row in range(len(u)):
+        idx = np.flatnonzero(carried[row])
+        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            if len(run) >= MIN_RUN:
+                du.append(u[row, run] - u[row, run].mean())
+                dv.append(v[row, run] - v[row, run].mean())
+    if not du:
+        return None
+    du, dv = np.concatenate(du), np.concatenate(dv)
+    ss = float(np.sum(du**2))
+    return float(np.sum(du * dv) / ss) if ss > 0 else None
 
 
 def _refined_tilt(b, points, planted_at, u, v, kinds, min_spread_px) -> float | None:
