@@ -180,8 +180,9 @@ def test_ground_line_of_a_tilted_camera(walk):
     """The floor's tilt in the image (a camera rolled by 3 deg: slope 0.0524) from the
     sole markers, heels and toes resting at their own heights, a foot swinging
     through low, the heel rising before toe-off (on a treadmill the tilt comes from
-    the toes the belt carries): within 0.004 of the truth, a level floor level within
-    0.002; the ground's height between the heels' and the toes' rest."""
+    the toes the belt carries), the far foot resting 3 px higher: within 0.004 of the
+    truth, a level floor level within 0.002; the ground's height between the heels'
+    and the toes' rest."""
     from pipeline.track.postprocess import ground_line
 
     rng = np.random.default_rng(3)
@@ -201,9 +202,11 @@ def test_ground_line_of_a_tilted_camera(walk):
                 lift = np.where(stance, 0.0, 40.0 * np.sin(np.pi * (phase - 0.6) / 0.4))
                 if kind_height > 10:  # the heel rises over the last fifth of stance
                     lift = lift + np.where(stance & (phase > 0.48), 60.0 * (phase - 0.48), 0.0)
-                v = 400.0 - kind_height - lift + slope * u + rng.normal(0, 0.2, n)
+                # the far foot rests higher in the image (it stands farther away)
+                far = 3.0 if side else 0.0
+                v = 400.0 - kind_height - far - lift + slope * u + rng.normal(0, 0.2, n)
                 v_rows.append(v)
                 u_rows.append(u + rng.normal(0, 0.2, n))
         a, b = ground_line(np.array(v_rows), np.array(u_rows), kinds=(0, 0, 1, 1), belt_kind=1)
         assert abs(b - slope) <= (0.004 if slope else 0.002), (walk, slope, b)
-        assert 400.0 - 12.0 - 0.5 <= a <= 400.0 - 4.0 + 0.5
+        assert 400.0 - 12.0 - 3.0 - 0.5 <= a <= 400.0 - 4.0 + 0.5
