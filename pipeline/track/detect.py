@@ -191,8 +191,12 @@ def _distinct(rows: np.ndarray, *, within_px: float = 1.5) -> np.ndarray:
     if len(rows) < 2:
         return rows
     rows = rows[np.argsort(-rows[:, 2])]
+    apart = (
+        np.hypot(rows[:, None, 0] - rows[None, :, 0], rows[:, None, 1] - rows[None, :, 1])
+        > within_px
+    ).tolist()
     keep: list[int] = []
     for i in range(len(rows)):
-        if all(np.hypot(*(rows[i, :2] - rows[j, :2])) > within_px for j in keep):
+        if all(apart[i][j] for j in keep):
             keep.append(i)
     return rows[keep]

@@ -9,6 +9,7 @@ tone, not a disc.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
 STILL_PX = 1.0  # a blob that stays within this ...
@@ -31,31 +32,52 @@ def still_blobs(blobs: np.ndarray, *, fps: float) -> np.ndarray:
     sides over ``STILL_OFFSETS_S[0]`` at least. A disc on a body that barely moves (a
     treadmill walker's hip, filmed small) strays past ``STILL_PX`` at the others.
     """
-    n, k = blobs.shape[:2]
     step = max(1, round(STILL_STEP_S * fps))
     far = max(1, round(STILL_OFFSETS_S[-1] * fps))
     near_span = max(1, round(STILL_OFFSETS_S[0] * fps))
     radius = np.sqrt(np.nan_to_num(blobs[..., 2], nan=0.0) / np.pi) if blobs.shape[-1] > 2 else 0
-    reach = np.maximum(REACH_PX, radius)
-    present = np.zeros((n, k), np.int64)
-    put = np.zeros((n, k), np.int64)
-    reached = np.zeros((n, k, 2), np.int64)  # the farthest offset with the blob there
-    t = np.arange(n)
-    for o in range(step, far + 1, step):
-        for side, off in enumerate((-o, o)):
-            ok = (t + off >= 0) & (t + off < n)
-            if not ok.any():
-                continue
-            other = blobs[np.clip(t + off, 0, n - 1), :, :2]
-            d = np.linalg.norm(blobs[:, :, None, :2] - other[:, None], axis=-1)
-            nearest = np.nanmin(np.where(np.isnan(d), np.inf, d), axis=2)
-            here = ok[:, None] & (nearest <= reach)
-            present += here
-            put += here & (nearest <= STILL_PX)
-            reached[..., side] = np.where(here & (nearest <= STILL_PX), o, reached[..., side])
+    reach = np.ascontiguousarray(np.broadcast_to(np.maximum(REACH_PX, radius), blobs.shape[:2]))
+    uv = np.ascontiguousarray(blobs[..., :2], dtype=np.float64)
+    present, put, reached = _still_counts(uv, reach, np.arange(step, far + 1, step), STILL_PX)
     both = (reached >= near_span).all(axis=-1)
     share = put >= STILL_SHARE * np.maximum(present, 1)
     return both & share & (present > 0) & np.isfinite(blobs[..., 0])
+
+
+@njit(cache=True, nogil=True)
+def _still_counts(uv, reach, offsets, still_px):
+    """Per blob of ``uv`` ``(n, K, 2)`` px and per frame offset in ``offsets`` (each
+    looked at before and after): the nearest blob of the other frame, where within
+    ``reach`` ``(n, K)`` px counted in ``present`` ``(n, K)``, where also within
+    ``still_px`` in ``put`` ``(n, K)``; ``reached`` ``(n, K, 2)``: the farthest offset
+    before (0) and after (1) with the blob within ``still_px``, 0 if none."""
+    n, k = uv.shape[0], uv.shape[1]
+    present = np.zeros((n, k), np.int64)
+    put = np.zeros((n, k), np.int64)
+    reached = np.zeros((n, k, 2), np.int64)
+    for t in range(n):
+        for i in range(k):
+            u, v = uv[t, i, 0], uv[t, i, 1]
+            if np.isnan(u) or np.isnan(v):
+                continue
+            for o in offsets:
+                for side in range(2):
+                    other = t - o if side == 0 else t + o
+                    if other < 0 or other >= n:
+                        continue
+                    nearest = np.inf
+                    for j in range(k):
+                        du = u - uv[other, j, 0]
+                        dv = v - uv[other, j, 1]
+                        d = np.sqrt(du * du + dv * dv)
+                        if d < nearest:  # (NaN, a blob not there, is never nearer)
+                            nearest = d
+                    if nearest <= reach[t, i]:
+                        present[t, i] += 1
+                        if nearest <= still_px:
+                            put[t, i] += 1
+                            reached[t, i, side] = o
+    return present, put, reached
 
 
 def fixed_places(blobs: np.ndarray, still: np.ndarray) -> np.ndarray:

@@ -11,7 +11,6 @@ import os
 import time
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from ..core.errors import BadInput
@@ -20,7 +19,7 @@ from ..core.motion import Motion, estimate_skeleton, segment_angles
 from ..core.phases import ContactRule, gait_events, gait_phases
 from ..core.skeleton import MARKERS, Skeleton
 from ..formats.markers_io import FILLED, MEASURED, MISSING, MarkerTable
-from ..formats.video import iter_frames, probe_video
+from ..formats.video import probe_video
 from .calibrate import undistort_pixels
 from .config import TrackConfig
 from .detect import ColourModel
@@ -132,10 +131,20 @@ EXPOSED_V = 175.0
 def picture_exposure(video) -> float:
     """How exposed ``video``'s first frame is against :data:`EXPOSED_V`: the value of
     its brightest tenth over it, at most 1 (an underexposed picture, below 1, has its
-    discs' value floor lowered alike)."""
-    for _, frame in iter_frames(video):
-        value = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)[..., 2]
-        return float(min(1.0, np.percentile(value, 90) / EXPOSED_V))
+    discs' value floor lowered alike).
+
+    Only that frame is decoded (one decoding thread: no frames queued ahead of it), and
+    its HSV value is taken as the largest of R, G and B (what OpenCV's 8-bit HSV has).
+    """
+    import av
+
+    try:
+        with av.open(str(video)) as container:
+            for frame in container.decode(container.streams.video[0]):
+                value = frame.to_ndarray(format="rgb24").max(axis=2)
+                return float(min(1.0, np.percentile(value, 90) / EXPOSED_V))
+    except av.FFmpegError as exc:
+        raise BadInput(f"{video}: corrupt video ({str(exc).splitlines()[0][:100]})") from None
     return 1.0
 
 

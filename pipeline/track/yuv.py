@@ -35,13 +35,16 @@ class Tables:
     ``r (256, 256)`` by ``[V, Y]`` (red does not depend on U), ``g (256, 256, 256)`` by
     ``[U, V, Y]``, ``b (256, 256)`` by ``[U, Y]`` (blue does not depend on V), and
     ``cand (256, 256, 256)`` by ``[U, V, Y]``: bit ``j`` set where the RGB lies in
-    colour ``j``'s candidate band. 32 MB in all, kept for the process's later videos.
+    colour ``j``'s candidate band; ``chroma (256, 256)`` bool by ``[U, V]``: whether any
+    ``Y`` of that chroma is a candidate (most pixels, greyish, are passed over on it).
+    32 MB in all, kept for the process's later videos.
     """
 
     r: np.ndarray
     g: np.ndarray
     b: np.ndarray
     cand: np.ndarray
+    chroma: np.ndarray
 
 
 def _build(fmt: str, colorspace, color_range, classify) -> Tables | None:
@@ -83,7 +86,13 @@ def _build(fmt: str, colorspace, color_range, classify) -> Tables | None:
             return None
         blue.append(b_chunk[:, 0].reshape(_CHUNK_U, 256))
     red = red.reshape(16, 256, 16).transpose(1, 0, 2).reshape(256, 256)
-    return Tables(r=np.ascontiguousarray(red), g=g, b=np.concatenate(blue), cand=cand)
+    return Tables(
+        r=np.ascontiguousarray(red),
+        g=g,
+        b=np.concatenate(blue),
+        cand=cand,
+        chroma=cand.any(axis=2),
+    )
 
 
 def tables(frame, key: tuple, classify: Callable[[np.ndarray], np.ndarray]) -> Tables | None:
@@ -173,15 +182,23 @@ def _bits(Y, U, V, cand, rows, cols, out) -> None:
 
 
 @njit(cache=True, nogil=True)
-def _masks(Y, U, V, cand, rows, cols, out) -> None:
-    """``out[j, i, k]``: 255 where pixel ``(rows[i], cols[k])`` has candidate bit ``j``."""
+def _masks(Y, U, V, cand, chroma, rows, cols, out) -> None:
+    """``out[j, i, k]``: 255 where pixel ``(rows[i], cols[k])`` has candidate bit ``j``,
+    else 0; the table is read only where ``chroma`` says the pixel's chroma may be."""
+    out[:] = 0
     for i in range(rows.size):
         yy = rows[i]
         for k in range(cols.size):
             xx = cols[k]
-            bits = cand[U[yy >> 1, xx >> 1], V[yy >> 1, xx >> 1], Y[yy, xx]]
-            for j in range(out.shape[0]):
-                out[j, i, k] = 255 if (bits >> j) & 1 else 0
+            u = U[yy >> 1, xx >> 1]
+            v = V[yy >> 1, xx >> 1]
+            if not chroma[u, v]:
+                continue
+            bits = cand[u, v, Y[yy, xx]]
+            if bits:
+                for j in range(out.shape[0]):
+                    if (bits >> j) & 1:
+                        out[j, i, k] = 255
 
 
 class RgbReader:
@@ -214,7 +231,7 @@ class RgbReader:
 
     def masks(self, yuv) -> np.ndarray:
         """Each colour's candidate mask of the reduced image (valid until the next call)."""
-        _masks(*yuv, self.tabs.cand, self._rows, self._cols, self._masks)
+        _masks(*yuv, self.tabs.cand, self.tabs.chroma, self._rows, self._cols, self._masks)
         return self._masks
 
     def boxes(self, yuv, boxes: np.ndarray) -> np.ndarray:
