@@ -12,6 +12,7 @@ candidates is reported once. :func:`detect_markers_yuv` does the same on a decod
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -141,35 +142,29 @@ def _windows(masks, shape: tuple[int, int], max_area: int, f: int) -> tuple[np.n
     """Candidate blobs of each colour's mask reduced ``f`` times (``(h / f, w / f)``
     uint8 0/255): their full-resolution windows ``(k, 8)`` int64
     (:data:`.refine.WINDOW_COLUMNS`) and colour indices ``(k,)``."""
-    # candidate boxes (x, y, w, h) on the small image, with their colour's index
-    boxes, owner = [], []
+    # each candidate box (x, y, w, h) on the small image, as plain integers (a frame
+    # has a few), to its window at full resolution with a margin for the rim
+    h_full, w_full = shape
+    largest = max_area // (f * f)
+    rows, owner = [], []
     for j, mask in enumerate(masks):
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        boxes.extend(cv2.boundingRect(c) for c in contours)
-        owner.extend([j] * len(contours))
-    owner = np.asarray(owner, dtype=np.int64)
-    if not boxes:
-        return np.empty((0, 8), np.int64), owner
-    x, y, bw, bh = np.asarray(boxes, dtype=np.int64).T
-    keep = bw * bh <= max_area // (f * f)
-    x, y, bw, bh, owner = x[keep], y[keep], bw[keep], bh[keep], owner[keep]
-    h_full, w_full = shape
-    # each blob's window at full resolution, with a margin for the rim
-    pad = 3 + f * np.maximum(bw, bh) // 4
-    windows = np.stack(
-        [
-            np.maximum(0, f * y - pad),
-            np.minimum(h_full, f * (y + bh) + pad),
-            np.maximum(0, f * x - pad),
-            np.minimum(w_full, f * (x + bw) + pad),
-            f * y,
-            f * (y + bh),
-            f * x,
-            f * (x + bw),
-        ],
-        axis=1,
-    )
-    return windows, owner
+        for contour in contours:
+            x, y, bw, bh = cv2.boundingRect(contour)
+            if bw * bh > largest:
+                continue
+            pad = 3 + f * max(bw, bh) // 4
+            y0, y1, x0, x1 = f * y, f * (y + bh), f * x, f * (x + bw)
+            window = (
+                max(0, y0 - pad),
+                min(h_full, y1 + pad),
+                max(0, x0 - pad),
+                min(w_full, x1 + pad),
+            )
+            rows.append((*window, y0, y1, x0, x1))
+            owner.append(j)
+    windows = np.array(rows, dtype=np.int64).reshape(len(rows), 8)
+    return windows, np.array(owner, dtype=np.int64)
 
 
 def _refined(
@@ -178,12 +173,22 @@ def _refined(
     """The refined discs of each colour (see :func:`detect_markers`)."""
     found = np.empty((0, 5))
     if len(windows):
-        table = np.array([[m.hue, m.hue_tol, m.sat_min, m.val_min] for m in models], dtype=float)
+        table = _colour_table(tuple(models))[owner]
         found = refine_blobs(
-            frame_rgb, windows, table[owner], threshold, floor, min_area, rim_px, bridge_px
+            frame_rgb, windows, table, threshold, floor, min_area, rim_px, bridge_px
         )
     seen = np.isfinite(found[:, 0])
-    return {model.name: _distinct(found[seen & (owner == j)]) for j, model in enumerate(models)}
+    found, owner = found[seen], owner[seen]
+    return {model.name: _distinct(found[owner == j]) for j, model in enumerate(models)}
+
+
+@lru_cache(maxsize=16)
+def _colour_table(models: tuple[ColourModel, ...]) -> np.ndarray:
+    """``(len(models), 4)`` float: each model's hue, hue_tol, sat_min, val_min (the
+    colour rows of :func:`.refine.refine_blobs`); one array per set of models."""
+    table = np.array([[m.hue, m.hue_tol, m.sat_min, m.val_min] for m in models], dtype=float)
+    table.flags.writeable = False
+    return table
 
 
 def _distinct(rows: np.ndarray, *, within_px: float = 1.5) -> np.ndarray:
