@@ -70,7 +70,7 @@ def _build(fmt: str, colorspace, color_range, classify) -> Tables | None:
 
     for u0 in range(0, 256, _CHUNK_U):
         frame = av.VideoFrame(4096, rows, fmt)
-        y_p, u_p, v_p = planes(frame)
+        y_p, u_p, v_p = (p[:, :w] for p, w in zip(planes(frame), (4096, 2048, 2048), strict=True))
         y_p[:] = luma
         u_p[:] = (u0 + np.arange(rows // 2) // 8).astype(np.uint8)[:, None]
         v_p[:] = v_plane
@@ -136,16 +136,16 @@ def same_kind(frame, first) -> bool:
 
 
 def planes(frame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``frame``'s planes, no copy: Y ``(h, w)``, U and V ``(h / 2, w / 2)`` uint8 views
-    (valid while ``frame`` lives)."""
+    """``frame``'s planes, no copy: Y ``(h, line_size)``, U and V ``(h / 2, line_size)``
+    uint8 views (valid while ``frame`` lives), whole lines: the columns past the
+    frame's width (``w``, or ``w / 2``) are padding, never read. Contiguous, so that
+    the compiled readers index them without a column stride."""
     out = []
-    for plane, (h, w) in zip(
-        frame.planes,
-        [(frame.height, frame.width)] + [(frame.height // 2, frame.width // 2)] * 2,
-        strict=True,
+    for plane, h in zip(
+        frame.planes, (frame.height, frame.height // 2, frame.height // 2), strict=True
     ):
         buf = np.frombuffer(plane, np.uint8)
-        out.append(buf[: h * plane.line_size].reshape(h, plane.line_size)[:, :w])
+        out.append(buf[: h * plane.line_size].reshape(h, plane.line_size))
     return out[0], out[1], out[2]
 
 
