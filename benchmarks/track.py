@@ -2,7 +2,8 @@
 
 Decode-only: PyAV decoding every frame to an RGB array (what tracking starts from).
 Tracking: ``rotosynth track`` without the overlay (decode + detect + label + the
-post-processing). With ``--long`` a 60 s 960x540 clip is filmed first (looped
+post-processing); each also in CPU seconds of all its threads (steadier than the rates
+on a machine loaded by other work). With ``--long`` a 60 s 960x540 clip is filmed first (looped
 walk_clean gait, no motion blur to save time) and tracked in a child process whose
 peak RSS is reported (streaming: memory must not grow with the video's length).
 
@@ -25,21 +26,23 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 
 
-def decode_fps(video: Path) -> float:
+def decode_fps(video: Path) -> tuple[float, float]:
+    """Frames a second decoding ``video`` to RGB, and the CPU seconds (all threads) spent."""
     from pipeline.formats.video import iter_frames
 
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     n = sum(1 for _ in iter_frames(video))
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), time.process_time() - c0
 
 
-def track_fps(video: Path, out: Path) -> tuple[float, dict]:
+def track_fps(video: Path, out: Path) -> tuple[float, dict, float]:
+    """Frames a second tracking ``video``, the report, and the CPU seconds (all threads)."""
     from pipeline.track import track_video
 
     px = json.loads(video.with_name(video.stem + "_film.json").read_text())["px_per_m"]
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     report = track_video(video, out, px_per_m=px, overlay=False)
-    return report["frames"] / (time.perf_counter() - t0), report
+    return report["frames"] / (time.perf_counter() - t0), report, time.process_time() - c0
 
 
 def peak_rss_mb() -> float:
@@ -92,31 +95,44 @@ def main() -> None:
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        fps, report = track_fps(Path(args.child), Path(args.child).with_suffix(".out"))
+        fps, report, cpu_s = track_fps(Path(args.child), Path(args.child).with_suffix(".out"))
         peak_mb = peak_rss_mb()
-        print(json.dumps({"fps": fps, "frames": report["frames"], "peak_rss_mb": peak_mb}))
+        timings = report["timings_s"]
+        print(
+            json.dumps(
+                {"fps": fps, "frames": report["frames"], "peak_rss_mb": peak_mb, "cpu_s": cpu_s}
+                | {k: timings[k] for k in ("decode_detect", "label", "total")}
+            )
+        )
         return
     sample = REPO / "sample_videos" / "walk_scuff.mp4"
     with tempfile.TemporaryDirectory() as tmp:
         # alternated, so that the machine's drifting speed weighs on both alike
         track_fps(sample, Path(tmp) / "warm")
-        d, t = [], []
+        d, t, d_cpu, t_cpu = [], [], [], []
         for i in range(args.repeats):
-            d.append(decode_fps(sample))
-            t.append(track_fps(sample, Path(tmp) / f"o{i}")[0])
+            fps, cpu_s = decode_fps(sample)
+            d.append(fps)
+            d_cpu.append(cpu_s)
+            fps, _, cpu_s = track_fps(sample, Path(tmp) / f"o{i}")
+            t.append(fps)
+            t_cpu.append(cpu_s)
         d_med, t_med = float(np.median(d)), float(np.median(t))
+        cpu_ratio = float(np.median(d_cpu)) / float(np.median(t_cpu))
         print(
             f"walk_scuff.mp4 (960x540, 271 frames): decode-only {d_med:.0f} fps, "
-            f"tracking {t_med:.0f} fps, ratio {t_med / d_med:.2f} "
-            f"(medians of {args.repeats}, alternated)"
+            f"tracking {t_med:.0f} fps, ratio {t_med / d_med:.2f}; CPU seconds "
+            f"(all threads) ratio {cpu_ratio:.2f} (medians of {args.repeats}, alternated)"
         )
         if args.long:
             clip = args.clip or Path(tmp) / "long.mp4"
             if not clip.is_file():
                 long_clip(clip)
-            d, t = [], []
+            d, t, d_cpu = [], [], []
             for _ in range(max(1, args.repeats // 2)):
-                d.append(decode_fps(clip))
+                fps, cpu_s = decode_fps(clip)
+                d.append(fps)
+                d_cpu.append(cpu_s)
                 res = subprocess.run(
                     [sys.executable, __file__, "--child", str(clip)],
                     capture_output=True,
@@ -126,10 +142,15 @@ def main() -> None:
                 t.append(json.loads(res.stdout.strip().splitlines()[-1]))
             d_long = float(np.median(d))
             child = sorted(t, key=lambda c: c["fps"])[len(t) // 2]  # the median run
+            cpu_ratio = float(np.median(d_cpu)) / float(np.median([c["cpu_s"] for c in t]))
             print(
                 f"60 s clip (960x540, {child['frames']} frames): decode-only {d_long:.0f} fps, "
                 f"tracking {child['fps']:.0f} fps, ratio {child['fps'] / d_long:.2f}, "
-                f"peak RSS of the tracking process {child['peak_rss_mb']:.0f} MB "
+                f"peak RSS of the tracking process {child['peak_rss_mb']:.0f} MB; CPU seconds "
+                f"(all threads) decode-only {np.median(d_cpu):.1f}, tracking "
+                f"{np.median([c['cpu_s'] for c in t]):.1f}, ratio {cpu_ratio:.2f}; the median "
+                f"run's decoding and detection {child['decode_detect']:.1f} s, labelling "
+                f"{child['label']:.2f} s, in all {child['total']:.1f} s "
                 f"(medians of {len(t)}, alternated)"
             )
 
