@@ -112,7 +112,7 @@ FORMS = {
         "marker_rms_px": 1.0605,
         "marker_p99_px": 4.075,
         "swap_frames": 1,
-        "angle_rms_deg_max": 5.585,  # the floor's tilt, 3.9 deg off on this small figure
+        "angle_rms_deg_max": 4.575,  # the floor's tilt from this small figure's toes
         "event_err_max_frames": 6.0,
     },
 }
