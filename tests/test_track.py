@@ -29,20 +29,30 @@ def _score(video, out_dir):
     return report, truth, tracked, err, visible, filled, m, t, d
 
 
-def test_walk_scuff_against_truth(tmp_path):
+# the sample films' figures as benchmarks/RESULTS.md prints them (track_accuracy.py),
+# plus half their last digit: RMS, p99, filled RMS (px), the worst segment (deg), and
+# visible discs reported neither measured nor filled (measured: two single frames)
+SAMPLE_FIGURES = {
+    "walk_scuff": (0.2865, 0.775, 0.595, 0.615, 0),
+    "swing_known": (0.2605, 0.995, 1.6275, 0.515, 2),  # one leg swinging, one standing
+}
+
+
+@pytest.mark.parametrize("name", sorted(SAMPLE_FIGURES))
+def test_sample_film_against_truth(name, tmp_path):
     report, truth, tracked, err, visible, filled, m, t, d = _score(
-        SAMPLES / "walk_scuff.mp4", tmp_path
+        SAMPLES / f"{name}.mp4", tmp_path
     )
+    rms_px, p99_px, filled_px, angle_deg, unreported = SAMPLE_FIGURES[name]
     seen = truth.status == MEASURED
     # nearly every visible disc is measured (partly hidden ones are dropped and filled)
     assert visible.sum() >= 0.97 * seen.sum()
-    assert np.all(tracked.status[seen] != -1)
-    rms = np.sqrt(np.mean(err[visible] ** 2))
-    assert rms <= 0.6  # measured 0.515 px (issue 3 aims at 0.5)
-    assert np.percentile(err[visible], 99) <= 1.5
+    assert (tracked.status[seen] == -1).sum() <= unreported
+    assert np.sqrt(np.mean(err[visible] ** 2)) <= rms_px
+    assert np.percentile(err[visible], 99) <= p99_px
     assert err[tracked.status == MEASURED].max() < 8  # no marker carries another's name
-    assert np.sqrt(np.mean(err[filled] ** 2)) <= 3.0
-    assert np.all(np.sqrt(np.mean(d**2, axis=0)) <= 1.0)
+    assert np.sqrt(np.mean(err[filled] ** 2)) <= filled_px
+    assert np.all(np.sqrt(np.mean(d**2, axis=0)) <= angle_deg)
     for seg, length in m.skeleton.segment_lengths_m.items():
         assert length == pytest.approx(t.skeleton.segment_lengths_m[seg], rel=0.02)
     for key, times in t.events.items():

@@ -14,6 +14,7 @@ TILT_STEP = 0.0025
 STILL_PX_PER_FRAME = 0.5  # a sole point standing on the floor moves less than this
 BELT_PX_PER_FRAME = 1.0  # one carried by a treadmill's belt, more than this
 MIN_RUN = 3  # consecutive frames of a point carried by the belt that show its direction
+STAND_FRAMES = 10  # a sole point still this long stands on the floor: there is no belt
 
 
 JUMP_NEIGHBOUR_FRAMES = 3  # a sample is judged from measured neighbours this close
@@ -166,12 +167,26 @@ def ground_line(
                 carried &= np.abs(du - speed) < 0.5 + 0.15 * abs(speed)
                 fitted = _carried_slope(u, v, planted_at(b0, NEAR_FLOOR_PX[0], carried))
                 b = fitted if fitted is not None and abs(fitted) <= MAX_TILT else b0
+            if _longest_run(still) >= STAND_FRAMES:
+                b = 0.0  # a foot standing while the other moves: no belt (level)
     # the ground's height: every steady sole point at rest (on a treadmill's belt too)
     planted = planted_at(b, NEAR_FLOOR_PX[-1], steady)
     if planted.sum() < 5:
         planted = ok & (v >= np.quantile(v[ok], 0.9))
     a = float(np.median((v - b * u)[planted]))
     return a, float(b)
+
+
+def _longest_run(points: np.ndarray) -> int:
+    """The most consecutive frames any row of ``points`` ``(k, n)`` holds."""
+    best = 0
+    for row in points:
+        idx = np.flatnonzero(row)
+        if len(idx):
+            best = max(
+                best, max(len(r) for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1))
+            )
+    return best
 
 
 def _carried_slope(u: np.ndarray, v: np.ndarray, carried: np.ndarray) -> float | None:
