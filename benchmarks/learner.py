@@ -21,10 +21,12 @@ integral of its own control; "E fine" re-integrates the learned control with 8 x
 steps. Errors: the learner's final state under its integrator and under the 8 x finer
 one; the collocation's control (piecewise linear) re-simulated by RK4, 16 steps per
 interval. A second table checks time-optimal movements: the learner's ``T_min`` against
-minimum-time collocation (free ``T``, same scheme).
+minimum-time collocation (free ``T``, same scheme) with ``--intervals`` and, to check
+that it has converged, ``--fine-intervals``; each the lesser ``T`` of the solves from
+straight lines and from the learner's movement.
 
     .venv/bin/python benchmarks/learner.py [--seed 17] [--pendulums 12] [--chains 3]
-        [--intervals 200] [--repeats 5]
+        [--intervals 200] [--fine-intervals 800] [--repeats 5] [--only-time]
 """
 
 from __future__ import annotations
@@ -403,12 +405,22 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
     return rows
 
 
-def time_table(problems, *, intervals: int, repeats: int) -> None:
+def _min_time_colloc(mv: Movement, sol: Solution, intervals: int) -> tuple[float, bool]:
+    """Minimum-time collocation: the lesser ``T`` of the solves from straight lines and
+    from the learner's movement (IPOPT may stop in either's local optimum)."""
+    colloc = collocation(mv, None, intervals)
+    found = [colloc(), colloc(guess_from(sol, intervals))]
+    good = [T for _, T, _, _, ok in found if ok]
+    return (min(good), True) if good else (found[1][1], False)
+
+
+def time_table(problems, *, intervals: int, fine_intervals: int, repeats: int) -> None:
     print(
-        f"\n{'time-optimal':44s} {'T learner':>10s} {'T colloc':>10s} {'rel diff':>9s} "
-        f"{'learn ms':>8s} {'err':>8s}"
+        f"\n{'time-optimal':44s} {'family':9s} {'T learner':>10s} {'T colloc':>10s} "
+        f"{'T col fine':>10s} {'diff':>8s} {'diff fine':>9s} {'learn ms':>8s} {'err':>8s} "
+        f"{'err fine':>8s}"
     )
-    diffs = []
+    diffs, diffs_fine = [], []
     failed = []
     for name, mv, _ in problems:
         try:
@@ -418,17 +430,22 @@ def time_table(problems, *, intervals: int, repeats: int) -> None:
             print(f"{name:44s} learner failed: {exc}", flush=True)
             continue
         ml, sol = _median_time(lambda mv=mv: solve_time_optimal(mv), repeats)
-        colloc = collocation(mv, None, intervals)
-        _, T_c, _, _, ok = colloc(guess_from(sol, intervals))
-        diff = sol.T_s / T_c - 1.0
+        _, err_fine = refined(sol)
+        T_c, ok = _min_time_colloc(mv, sol, intervals)
+        T_f, ok_f = _min_time_colloc(mv, sol, fine_intervals)
+        diff, diff_f = sol.T_s / T_c - 1.0, sol.T_s / T_f - 1.0
         diffs.append(abs(diff))
+        diffs_fine.append(abs(diff_f))
         print(
-            f"{name:44s} {sol.T_s:10.6f} {T_c:10.6f} {100 * diff:+8.3f}% {1e3 * ml:8.2f} "
-            f"{sol.final_state_error:8.1e}{'' if ok else '  (IPOPT failed)'}",
+            f"{name:44s} {sol.family:9s} {sol.T_s:10.6f} {T_c:10.6f} {T_f:10.6f} "
+            f"{100 * diff:+7.3f}% {100 * diff_f:+8.3f}% {1e3 * ml:8.2f} "
+            f"{sol.final_state_error:8.1e} {err_fine:8.1e}"
+            f"{'' if ok and ok_f else '  (IPOPT failed)'}",
             flush=True,
         )
     print(
-        f"time-optimal T: largest |learner / collocation - 1| = {100 * max(diffs):.3f} %"
+        f"time-optimal T: largest |learner / collocation - 1| = {100 * max(diffs):.3f} % "
+        f"({intervals} intervals), {100 * max(diffs_fine):.3f} % ({fine_intervals})"
         + (f"; the learner failed on {len(failed)}" if failed else "")
     )
 
@@ -440,6 +457,10 @@ def main() -> None:
     parser.add_argument("--chains", type=int, default=3, help="of each of 2 and 3 DOFs")
     parser.add_argument("--intervals", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--fine-intervals", type=int, default=800, help="the minimum-time collocation's check"
+    )
+    parser.add_argument("--only-time", action="store_true", help="the time-optimal table alone")
     args = parser.parse_args()
     problems = suite(args.seed, pendulums=args.pendulums, chains=args.chains)
     print(
@@ -447,9 +468,15 @@ def main() -> None:
         f"trapezoidal collocation ({args.intervals} intervals), seed {args.seed}, "
         f"median of {args.repeats}"
     )
-    energy_table(problems, intervals=args.intervals, repeats=args.repeats)
+    if not args.only_time:
+        energy_table(problems, intervals=args.intervals, repeats=args.repeats)
     chains = [p for p in problems if p[1].model.n_dof <= 3]
-    time_table(chains, intervals=args.intervals, repeats=args.repeats)
+    time_table(
+        chains,
+        intervals=args.intervals,
+        fine_intervals=args.fine_intervals,
+        repeats=args.repeats,
+    )
 
 
 if __name__ == "__main__":

@@ -23,6 +23,9 @@ from .derivative import JacobianProgram, jacobian_program
 from .integrate import _STACK, _run
 from .model import ReducedModel
 
+MAX_SPLITS = 8  # pieces of one step at most, split where a control meets its bound
+AT_BOUND = 1e-9  # a crossing this close to a piece's start (a fraction of it): its start
+
 
 @njit(cache=True, inline="always")
 def _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, dy):
@@ -75,7 +78,10 @@ def _mode(w, bound):
 @njit(cache=True)
 def _saturation_crossing(y0, y1, gain, u_max):
     """The fraction of a step where the first control enters or leaves its bound (the
-    unclipped control ``-g lam_v / 2`` interpolated linearly), or 1 when none does."""
+    unclipped control ``-g lam_v / 2`` interpolated linearly), or 1 when none does.
+
+    A crossing within :data:`AT_BOUND` of the step's start is the one the step starts
+    on (a piece split there begins at the bound, to rounding) and is passed over."""
     n = gain.shape[0]
     first = 1.0
     for i in range(n):
@@ -85,7 +91,9 @@ def _saturation_crossing(y0, y1, gain, u_max):
             continue
         for bound in (u_max[i], -u_max[i]):
             if (w0 - bound) * (w1 - bound) < 0.0:
-                first = min(first, (bound - w0) / (w1 - w0))
+                theta = (bound - w0) / (w1 - w0)
+                if theta > AT_BOUND:
+                    first = min(first, theta)
     return first
 
 
@@ -94,7 +102,9 @@ def _integrate(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t
     """RK4 from ``y`` (overwritten) over ``[0, t_end]``; returns the states at the nodes.
 
     A step in which a control enters or leaves its bound is taken again as two, split
-    where it does, so that no step straddles the control's kink.
+    where it does, and the rest of it likewise (up to :data:`MAX_SPLITS` pieces), so
+    that no piece straddles a kink: near the minimum time a control crosses its whole
+    range, both kinks, within one step.
     """
     n = gain.shape[0]
     m = y.shape[0]
@@ -112,13 +122,19 @@ def _integrate(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t
     nodes[0] = y
     h = t_end / n_steps
     for s in range(n_steps):
-        y0[:] = y
-        _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, h, work)
-        theta = _saturation_crossing(y0, y, gain, u_max)
-        if 0.0 < theta < 1.0:
+        rest = h
+        for _ in range(MAX_SPLITS):
+            y0[:] = y
+            _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, rest, work)
+            theta = _saturation_crossing(y0, y, gain, u_max)
+            if theta >= 1.0:
+                break
             y[:] = y0
-            _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, theta * h, work)
-            rest = (1.0 - theta) * h
+            _step(
+                ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, theta * rest, work
+            )
+            rest *= 1.0 - theta
+        else:
             _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, rest, work)
         nodes[s + 1] = y
     return nodes

@@ -11,6 +11,7 @@ from .integrate import KIND_PULSE
 from .movement import MIN_MOVEMENT_S, Infeasible, Movement, Solution, final_error
 from .shooting import ShootingError, bisect, check_monotonic, expand_bracket
 from .simulate import Simulator
+from .timeopt_coupled import coupled_min_time
 
 
 def _pulse_rows(
@@ -102,9 +103,13 @@ def time_optimal(mv: Movement, *, max_sweeps: int = 30) -> tuple[float, np.ndarr
 def solve_time_optimal(mv: Movement, *, family: str = "bang-bang") -> Solution:
     """The time-optimal movement, all DOFs synchronised to finish at ``T_min``.
 
-    One DOF: its bang-bang at full magnitude. Several: every DOF is re-solved with
-    ``family`` at the smallest ``T >= T_min`` where all bounds hold (the slowest DOF
-    then runs at full magnitude), so all finish together.
+    One DOF: its bang-bang at full magnitude. A coupling group of several DOFs (``f`` in
+    the term language, no ``du_max``): the joint minimum time learned on the energy
+    extremal's limit (:mod:`synth.timeopt_coupled`), its controls extremal. The other
+    groups are re-solved with ``family`` at that ``T`` (:func:`_synchronised`). Without
+    the extremal (a callable ``f``, a ``du_max`` bound) every DOF is re-solved with
+    ``family`` at the smallest ``T >= T_min`` of the per-DOF bang-bang times where all
+    bounds hold.
     """
     t0 = time.perf_counter()
     T_min, ctrls, times = time_optimal(mv)
@@ -125,6 +130,17 @@ def solve_time_optimal(mv: Movement, *, family: str = "bang-bang") -> Solution:
             T_min_s=T_min,
             extra={"dof_times_s": times},
         )
+    groups = mv.model.coupling_groups()
+    joint = mv.model.compiled and all(g.du_max is None for g in mv.goals)
+    if joint and any(len(index) > 1 for index in groups):
+        try:
+            sol = _joint_time_optimal(mv, groups, times, family)
+            extra = {"dof_times_s": times, **sol.extra}
+            return Solution(
+                **{**sol.__dict__, "solve_time_s": time.perf_counter() - t0, "extra": extra}
+            )
+        except (Infeasible, ValueError):
+            pass  # the synchronised per-DOF bang-bang below
     from .learner import fixed_time  # which builds on this module
 
     # synchronise: smallest T >= T_min at which the family meets every bound
@@ -151,3 +167,64 @@ def solve_time_optimal(mv: Movement, *, family: str = "bang-bang") -> Solution:
         T_min_s=T_min,
         extra={"dof_times_s": times, **sol.extra},
     )
+
+
+def _sub(mv: Movement, index: tuple[int, ...], whole: bool) -> Movement:
+    if whole:
+        return mv
+    return Movement(mv.model.subset(index), tuple(mv.goals[i] for i in index), mv.n_steps)
+
+
+def _joint_time_optimal(mv: Movement, groups: list, times: list, family: str) -> Solution:
+    """Each coupling group's minimum time (bang-bang for one DOF, the extremal's limit for
+    several), the largest the movement's; the other groups synchronised to it."""
+    whole = len(groups) == 1
+    own: list[tuple[float, Solution | None]] = []
+    for index in groups:
+        start = max(times[i] for i in index)
+        if len(index) == 1:
+            own.append((times[index[0]], None))
+        else:
+            sol = coupled_min_time(_sub(mv, index, whole), start)
+            own.append((sol.T_s, sol))
+    T = max(t for t, _ in own)
+    parts = []
+    for index, (t_own, sol) in zip(groups, own, strict=True):
+        sub = _sub(mv, index, whole)
+        if t_own == T:
+            parts.append(sol if sol is not None else solve_time_optimal(sub))
+        else:
+            parts.append(_synchronised(sub, T, family))
+    if whole:
+        return parts[0]
+    rows = np.zeros((mv.model.n_dof, 5))
+    chosen = {}
+    for index, sol in zip(groups, parts, strict=True):
+        rows[list(index)] = sol.controls
+        chosen |= {mv.model.dofs[i]: sol.family for i in index}
+    kinds = set(chosen.values())
+    return Solution(
+        movement=mv,
+        family=kinds.pop() if len(kinds) == 1 else "auto",
+        objective="time",
+        T_s=T,
+        controls=rows,
+        energy=sum(s.energy for s in parts),
+        work=sum(s.work for s in parts),
+        final_state_error=max(s.final_state_error for s in parts),
+        solve_time_s=0.0,
+        evaluations=sum(s.evaluations for s in parts),
+        T_min_s=T,
+        extra={"families": chosen},
+    )
+
+
+def _synchronised(sub: Movement, T: float, family: str) -> Solution:
+    """A group that is faster than the movement, moved with ``family`` in time ``T`` (the
+    extremal, when ``family`` does not reach the goals then)."""
+    from .learner import fixed_time  # which builds on this module
+
+    try:
+        return fixed_time(sub, T, family=family)
+    except Infeasible:
+        return fixed_time(sub, T, family="extremal")
