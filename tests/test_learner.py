@@ -125,7 +125,9 @@ def test_coupled_chain_synchronised():
     mv = Movement(CHAIN, goals)
     fastest = solve_time_optimal(mv)
     assert fastest.final_state_error <= 1e-6
-    assert fastest.T_s >= max(fastest.extra["dof_times_s"]) * (1 - 1e-9)
+    # the joint minimum time: trapezoidal collocation (CasADi/IPOPT, benchmarks/learner.py
+    # _min_time_colloc) gives 0.311070 s with 200 intervals, 0.311064 s with 800
+    assert fastest.T_s == pytest.approx(0.311064, rel=5e-3)
     for family in ("bang-slope-bang", "bang-pause-bang"):
         sol = solve_energy_optimal(mv, 1.3 * fastest.T_s, family=family)
         assert sol.final_state_error <= 1e-6
