@@ -16,7 +16,9 @@ therefore learned by the same scheme as the others: for each trial ``T`` the pai
 Newton solve ``(lam_q(0), lam_v(0)) -> (q(T), q_dot(T))`` (warm-started from the
 costates of the nearest feasible ``T``, extrapolated linearly in ``T``, then from
 those costates themselves) decides feasibility, and ``T`` is bisected between the
-shortest feasible and the longest infeasible time. A trial that does not converge
+shortest feasible and the longest infeasible time. When the bracket has closed, its
+infeasible end is tried once more from the costates next to it (a trial that failed
+from far away may converge from there), and the search goes on below it if it does. A trial that does not converge
 counts as infeasible, so the learned ``T`` is an upper bound of the minimum time of the
 integrated model: its controls reach the goals.
 """
@@ -35,6 +37,7 @@ from .shooting import ShootingError, newton
 
 STEP_DOWN = 0.02  # relative decrease of T while every trial stays feasible
 T_RTOL = 1e-5  # the bisection's final bracket, relative to T
+MAX_REOPEN = 4  # times a closed bracket's infeasible end is tried again
 TRIAL_SIMULATIONS = 12  # a trial's budget, in Jacobians' worth of simulations
 
 
@@ -105,9 +108,22 @@ def coupled_min_time(
     lam_hi = np.concatenate([first.controls[:, 2], first.controls[:, 3]])
     lam_hi, final_hi = _trial(sim, mv, T_hi, lam_hi)
     history = [(T_hi, lam_hi)]
-    T_lo = None
-    while T_lo is None or T_hi - T_lo > rtol * T_hi:
-        T = T_hi * (1.0 - STEP_DOWN) if T_lo is None else 0.5 * (T_lo + T_hi)
+    T_lo, step, reopened = None, STEP_DOWN, 0
+    while True:
+        if T_lo is not None and T_hi - T_lo <= rtol * T_hi:
+            # T_lo failed from costates far from its own: tried again from the nearest
+            # feasible ones, it may converge, and the search goes on below it
+            if reopened >= MAX_REOPEN:
+                break
+            reopened += 1
+            try:
+                lam_hi, final_hi = _trial(sim, mv, T_lo, lam_hi)
+            except ShootingError:
+                break
+            T_hi, T_lo, step = T_lo, None, step / 4
+            history = [*history[-3:], (T_hi, lam_hi)]
+            continue
+        T = T_hi * (1.0 - step) if T_lo is None else 0.5 * (T_lo + T_hi)
         try:
             lam, final = _trial(sim, mv, T, _predict(history, T))
         except ShootingError:
