@@ -115,7 +115,7 @@ def test_a_lone_blob_continues_one_track():
     assert (index[4:, j] == 0).all() and (index[4:, 1 - j] == -1).all()
 
 
-def test_walking_direction_from_the_feet_and_swapped_feet():
+def test_walking_direction_from_the_feet_andswapped_feet():
     """Relative to the hip, the feet move backwards for most of a stride, overground
     (stance still, the hip passing) and on a treadmill (stance carried back by the
     belt, the hip in place), either way, so the foot triangle's handedness is known
@@ -123,7 +123,7 @@ def test_walking_direction_from_the_feet_and_swapped_feet():
     for the toe in every fourth frame: jumps that leave the velocities' skew
     undecided); without the hip, the skew of the feet's velocities; a leg labelled
     heel-for-toe throughout is turned back."""
-    from pipeline.track.label import _swapped_feet, walking_handedness
+    from pipeline.track.handedness import swapped_feet, walking_handedness
 
     fps, n = 25.0, 30
     phase = (np.arange(n) / fps / 1.1) % 1.0
@@ -147,9 +147,9 @@ def test_walking_direction_from_the_feet_and_swapped_feet():
             assert walking_handedness({**labelled, "heel_l": jumpy, "hip": hip}) == expected
             assert walking_handedness({**labelled, "heel_l": jumpy}) == 0
             swapped = {"heel_l": toe, "toe_l": heel, "ankle_l": ankle}
-            fixed = _swapped_feet(swapped, hand)
+            fixed = swapped_feet(swapped, hand)
             assert fixed["heel_l"] is heel and fixed["toe_l"] is toe
-            assert _swapped_feet(labelled, hand)["heel_l"] is heel
+            assert swapped_feet(labelled, hand)["heel_l"] is heel
 
 
 def test_frame_times_that_do_not_increase_are_rebuilt_from_the_rate():

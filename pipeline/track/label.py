@@ -27,6 +27,7 @@ from .distractors import (
     off_colour,
     still_blobs,
 )
+from .handedness import foot_votes, swapped_feet, walking_handedness
 from .structure import (
     MAX_BLOBS,
     StructureModel,
@@ -44,9 +45,6 @@ JOINT_SHARE = 0.95  # of a joint's first-pass angles its range holds ...
 JOINT_MARGIN_RAD = np.radians(15.0)  # ... widened by this
 MAX_PASSES = 4  # labelling passes at most (two when the first pass's joints hold)
 PLACEMENT_FRACTION = 0.015  # of the body's height: how far a disc may sit off its landmark
-SKEW_SHARE = 0.2  # the feet's velocities skewed by this share of their cubed size or more
-STANCE_SHARE = 0.55  # of the feet's velocities relative to the hip: the stance's backwards
-STANCE_MIN_PX = 0.3  # px per frame: the least backwards median that tells a direction
 
 
 @dataclass(frozen=True)
@@ -114,75 +112,10 @@ def _trunk_length_px(blobs: np.ndarray) -> float | None:
     return float(np.median(d[near]))
 
 
-def walking_handedness(labelled: dict[str, np.ndarray]) -> int:
-    """The foot triangle's handedness (:class:`.structure.StructureModel`) the walking
-    direction gives, 0 when it is unclear.
-
-    Relative to the hip, a standing foot moves backwards (overground the body passes
-    it, on a treadmill the belt carries it) for most of a stride, and a swinging one
-    forward, fast, for the rest; so the median of the feet's horizontal velocities
-    relative to the hip points against the walking direction. The median holds
-    against the first pass's wrong labels, whose jumps weigh no more than any sample.
-    Without the hip, the feet's velocities are skewed towards the walking direction
-    (the swing's fast samples), a weaker cue."""
-    du = [
-        np.diff(labelled[f"{p}_{s}"][:, 0])
-        for p in ("ankle", "heel", "toe")
-        for s in ("l", "r")
-        if f"{p}_{s}" in labelled
-    ]
-    if not du:
-        return 0
-    du = np.stack(du)
-    if "hip" in labelled:
-        rel = du - np.diff(labelled["hip"][:, 0])[None]
-        rel = rel[np.isfinite(rel)]
-        if len(rel) >= 10:
-            med = float(np.median(rel))
-            backwards = np.mean(np.sign(rel) == np.sign(med))
-            if abs(med) < STANCE_MIN_PX or backwards < STANCE_SHARE:
-                return 0
-            return 1 if med > 0 else -1  # feet carried towards +u: walking to -u, +1
-    du = du[np.isfinite(du)]
-    if len(du) < 10:
-        return 0
-    third = float(np.mean(du**3))
-    scale = float(np.mean(np.abs(du) ** 3))
-    if scale <= 0 or abs(third) < SKEW_SHARE * scale:
-        return 0
-    return -1 if third > 0 else 1  # towards +u: -1
-
-
-def _foot_votes(labelled: dict[str, np.ndarray], side: str) -> np.ndarray:
-    """The handedness of each frame's labelled foot triangle on ``side``: ``(k,)`` of
-    ±1 (frames with all three markers; empty without them)."""
-    names = (f"heel_{side}", f"toe_{side}", f"ankle_{side}")
-    if not set(names) <= set(labelled):
-        return np.zeros(0)
-    h, t, k = (labelled[n] for n in names)
-    ht, hk = t - h, k - h
-    votes = np.sign(ht[:, 0] * hk[:, 1] - ht[:, 1] * hk[:, 0])
-    return votes[np.isfinite(votes)]
-
-
-def _swapped_feet(labelled: dict[str, np.ndarray], hand: int) -> dict[str, np.ndarray]:
-    """``labelled`` with heel and toe exchanged on a leg whose labels mostly have the
-    other handedness than ``hand`` (a first pass that took the toe for the heel
-    throughout would teach the second its lengths)."""
-    out = dict(labelled)
-    if not hand:
-        return out
-    for s in ("l", "r"):
-        votes = _foot_votes(labelled, s)
-        if len(votes) and np.mean(votes) * hand < -0.5:
-            out[f"heel_{s}"], out[f"toe_{s}"] = labelled[f"toe_{s}"], labelled[f"heel_{s}"]
-    return out
-
-
 def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float):
     """Lengths, tolerances, handedness and step scales from the clip's own labels."""
     walking = walking_handedness(labelled)
-    labelled = _swapped_feet(labelled, walking)
+    labelled = swapped_feet(labelled, walking)
     lengths, sigma = dict(model.lengths_px), dict(model.sigma_px)
     for a, b in structure_pairs(list(labelled)):
         d = np.linalg.norm(labelled[a] - labelled[b], axis=-1)
@@ -193,7 +126,7 @@ def _refined(model: StructureModel, labelled: dict[str, np.ndarray], fps: float)
         mad = float(np.median(np.abs(d - med))) * 1.4826
         lengths[(a, b)] = med
         sigma[(a, b)] = max(1.5 * mad, 0.04 * med, 1.5)
-    votes = np.concatenate([_foot_votes(labelled, s) for s in ("l", "r")])
+    votes = np.concatenate([foot_votes(labelled, s) for s in ("l", "r")])
     hand = int(np.sign(votes.sum())) if len(votes) and abs(votes.mean()) > 0.5 else 0
     hand = walking or hand
     # the scales of each marker's moves and of its changes of velocity (the miss of a
@@ -243,30 +176,10 @@ def _joint_ranges(labelled: dict[str, np.ndarray]) -> dict:
     return out
 
 
-def label_clip(
-    dets: dict[str, list[np.ndarray]],
-    groups: dict[str, list[str]],
-    *,
-    markers: tuple[str, ...],
-    fps: float,
-    known: np.ndarray | None = None,
-) -> ClipLabels:
-    """Label every colour group of a clip.
-
-    Parameters
-    ----------
-    dets : group key -> per frame ``(k_t, c)`` detections (u, v, area, ...)
-    groups : group key -> its marker names
-    markers : every marker name, the order of the output
-    known : (n_frames, n_markers, c) float; markers found otherwise (tags), NaN else
-    """
-    width = max((d.shape[1] for frames in dets.values() for d in frames), default=3)
-    n = len(next(iter(dets.values()))) if dets else len(known)
-    rows = np.full((n, len(markers), width), np.nan)
-    if known is not None:
-        rows[..., : known.shape[-1]] = known
-    order = sorted(groups, key=lambda g: not ({"hip", "shoulder"} & set(groups[g])))
-    blobs, distractors = {}, {}
+def _padded_blobs(dets, groups, order, width: int) -> tuple[dict, float]:
+    """Per group ``(n_frames, k, width)`` detections, NaN-padded, each chain of a fast
+    disc's sub-frame copies merged into one (:mod:`.copies`), and the clip's disc
+    area (px)."""
     # every marker is a disc of one size: the clip's typical blob, over all colours
     # (the median of each colour's median: a floor in one colour cannot sway it)
     medians = [
@@ -292,6 +205,14 @@ def label_clip(
         )
         for g in order
     }
+    return padded, disc_area
+
+
+def _without_distractors(padded: dict, groups, order, fps: float, disc_area: float):
+    """Per group the blobs left when those unlike the clip's discs are set aside (far
+    larger, fixed while the markers move, in the trunk's colour below the legs'
+    middle), how many were set aside, and the trunk's group (None without one)."""
+    blobs, distractors = {}, {}
     for g in order:
         b = padded[g]
         area = b[..., 2]
@@ -304,8 +225,6 @@ def label_clip(
         drop = big | at_places(b, fixed_places(b, still & moving[:, None]))
         distractors[g] = int(drop.sum())
         blobs[g] = _drop(b, drop)
-    # the trunk's length sets the scale of the first pass
-    trunk_px = None
     tg = next((g for g in order if {"shoulder", "hip"} <= set(groups[g])), None)
     legs = [g for g in order if not {"shoulder", "hip"} & set(groups[g])]
     if tg is not None and legs:
@@ -318,6 +237,14 @@ def label_clip(
         low = blobs[tg][..., 1] > middle[:, None]
         distractors[tg] += int(low.sum())
         blobs[tg] = _drop(blobs[tg], low)
+    return blobs, distractors, tg
+
+
+def _first_model(blobs: dict, tg, rows: np.ndarray, markers, disc_area: float):
+    """The first pass's structure, from body proportions scaled by the trunk's length
+    (its disc-like blobs, else the tagged shoulder and hip), with wide tolerances, and
+    the reach of a leg's markers from the hip, px."""
+    # the trunk's length sets the scale of the first pass
     if tg is not None:
         disc_like = np.abs(np.log(blobs[tg][..., 2] / disc_area)) < DISC_AREA_LOG_TOL
         trunk_px = _trunk_length_px(_drop(blobs[tg], ~disc_like))
@@ -334,6 +261,57 @@ def label_clip(
     reach = REACH_FACTOR * sum(
         prior[p] for p in (("hip", "knee_l"), ("knee_l", "ankle_l"), ("heel_l", "toe_l"))
     )
+    return model, reach
+
+
+def _labelled(b: np.ndarray, names, model: StructureModel, anchors: dict, reach: float):
+    """One group's blobs ``(n, k, c)`` labelled (:func:`.chain.label_group`) among its
+    most plausible ones (a leg's: nearest the hip, within ``reach``; the trunk's: of
+    the usual size): the detections each marker took, ``(n, len(names), c)``, NaN
+    where not seen, and the labels."""
+    hip = anchors.get("hip")
+    if hip is not None and not {"hip", "shoulder"} & set(names):
+        d = np.linalg.norm(b[..., :2] - hip[:, None, :], axis=-1)
+        b = _drop(b, d > reach)
+        score = d
+    else:
+        area = b[..., 2]
+        score = np.abs(np.log(area / np.nanmedian(area)))
+    b = _keep_most_plausible(b, score)
+    labels = label_group(b[..., :2], names, model, anchors=anchors)
+    picked = np.take_along_axis(
+        b, np.maximum(labels.index, 0)[..., None].repeat(b.shape[-1], -1), axis=1
+    )
+    picked[labels.index < 0] = np.nan
+    return picked, labels
+
+
+def label_clip(
+    dets: dict[str, list[np.ndarray]],
+    groups: dict[str, list[str]],
+    *,
+    markers: tuple[str, ...],
+    fps: float,
+    known: np.ndarray | None = None,
+) -> ClipLabels:
+    """Label every colour group of a clip.
+
+    Parameters
+    ----------
+    dets : group key -> per frame ``(k_t, c)`` detections (u, v, area, ...)
+    groups : group key -> its marker names
+    markers : every marker name, the order of the output
+    known : (n_frames, n_markers, c) float; markers found otherwise (tags), NaN else
+    """
+    width = max((d.shape[1] for frames in dets.values() for d in frames), default=3)
+    n = len(next(iter(dets.values()))) if dets else len(known)
+    rows = np.full((n, len(markers), width), np.nan)
+    if known is not None:
+        rows[..., : known.shape[-1]] = known
+    order = sorted(groups, key=lambda g: not ({"hip", "shoulder"} & set(groups[g])))
+    padded, disc_area = _padded_blobs(dets, groups, order, width)
+    blobs, distractors, tg = _without_distractors(padded, groups, order, fps, disc_area)
+    model, reach = _first_model(blobs, tg, rows, markers, disc_area)
     ambiguous = np.zeros((n, len(markers)), bool)
     margin = np.full((n, len(markers)), np.inf)
     cost = np.zeros((n, len(markers)))
@@ -349,21 +327,7 @@ def label_clip(
                 for i, m in enumerate(markers)
                 if m not in names and np.isfinite(out[:, i, 0]).any()
             }
-            b = blobs[g]
-            hip = anchors.get("hip")
-            if hip is not None and not {"hip", "shoulder"} & set(names):
-                d = np.linalg.norm(b[..., :2] - hip[:, None, :], axis=-1)
-                b = _drop(b, d > reach)
-                score = d
-            else:
-                area = b[..., 2]
-                score = np.abs(np.log(area / np.nanmedian(area)))
-            b = _keep_most_plausible(b, score)
-            labels = label_group(b[..., :2], names, model, anchors=anchors)
-            picked = np.take_along_axis(
-                b, np.maximum(labels.index, 0)[..., None].repeat(width, -1), axis=1
-            )
-            picked[labels.index < 0] = np.nan
+            picked, labels = _labelled(blobs[g], names, model, anchors, reach)
             out[:, cols] = picked
             ambiguous[:, cols] = labels.ambiguous[:, None]
             margin[:, cols] = labels.margin[:, None]
