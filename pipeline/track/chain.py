@@ -24,6 +24,74 @@ AMBIGUOUS_MARGIN = 4.0
 CHUNK_FRAMES = 256
 
 
+@njit(cache=True, inline="always")
+def _move_cost(pos, t, a, b, last, vel, age, inv_step, inv_accel) -> float:
+    """The motion cost of going from state ``a`` (frame ``t - 1``) to ``b`` (frame
+    ``t``) with ``a``'s memory (see :func:`_viterbi`)."""
+    m = pos.shape[2]
+    c = 0.0
+    for j in range(m):
+        u, v = pos[t, b, j, 0], pos[t, b, j, 1]
+        now, before = u == u, pos[t - 1, a, j, 0] == pos[t - 1, a, j, 0]
+        if inv_step[j] == 0.0 or not (now or before):
+            continue
+        if not now or last[a, j, 0] != last[a, j, 0]:
+            c += GAP_COST  # leaves, or appears with no memory
+            continue
+        # frames since last seen; a constant velocity's miss grows with
+        # the change of velocity over each of them (e (e + 1) / 2 steps)
+        e = age[a, j] + 1.0
+        z = inv_step[j] / e
+        ahead = inv_accel[j] * 2.0 / (e * (e + 1.0))
+        if vel[a, j, 0] == vel[a, j, 0] and ahead > z:
+            du = u - (last[a, j, 0] + vel[a, j, 0] * e)
+            dv = v - (last[a, j, 1] + vel[a, j, 1] * e)
+            z = ahead
+        else:
+            du, dv = u - last[a, j, 0], v - last[a, j, 1]
+        miss = min((du * du + dv * dv) * z * z, STEP_CAP)
+        # back after a gap: as a new track at the least, more where its
+        # memory says it cannot be there
+        c += miss if e == 1.0 else max(miss, GAP_COST)
+    return c
+
+
+@njit(cache=True, inline="always")
+def _remember(pos, t, b, arg, last, vel, age, new_last, new_vel, new_age) -> None:
+    """State ``b``'s memory at frame ``t``, from the best state ``arg`` into it: each
+    marker's last position, its velocity there and how many frames ago."""
+    m = pos.shape[2]
+    for j in range(m):
+        u = pos[t, b, j, 0]
+        if u == u:
+            new_last[b, j] = pos[t, b, j]
+            new_age[b, j] = 0
+            if last[arg, j, 0] == last[arg, j, 0]:
+                e = age[arg, j] + 1.0
+                new_vel[b, j, 0] = (u - last[arg, j, 0]) / e
+                new_vel[b, j, 1] = (pos[t, b, j, 1] - last[arg, j, 1]) / e
+            else:
+                new_vel[b, j] = np.nan
+        else:
+            new_last[b, j] = last[arg, j]
+            new_vel[b, j] = vel[arg, j]
+            new_age[b, j] = age[arg, j] + 1
+
+
+@njit(cache=True, inline="always")
+def _backward(trans, unary, beta) -> None:
+    """``beta``: per frame and state the least cost from it to the clip's end."""
+    n, n_states = unary.shape
+    for t in range(n - 2, -1, -1):
+        for a in range(n_states):
+            best = np.inf
+            for b in range(n_states):
+                c = trans[t, a, b] + unary[t + 1, b] + beta[t + 1, b]
+                if c < best:
+                    best = c
+            beta[t, a] = best
+
+
 @njit(cache=True)
 def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray, accel_px: np.ndarray):
     """Best path and min-marginals over ``(n, M)`` states with ``(n, M, m, 2)`` positions.
@@ -56,62 +124,18 @@ def _viterbi(unary: np.ndarray, pos: np.ndarray, step_px: np.ndarray, accel_px: 
         for b in range(n_states):
             best, arg = np.inf, 0
             for a in range(n_states):
-                c = 0.0
-                for j in range(m):
-                    u, v = pos[t, b, j, 0], pos[t, b, j, 1]
-                    now, before = u == u, pos[t - 1, a, j, 0] == pos[t - 1, a, j, 0]
-                    if inv_step[j] == 0.0 or not (now or before):
-                        continue
-                    if not now or last[a, j, 0] != last[a, j, 0]:
-                        c += GAP_COST  # leaves, or appears with no memory
-                        continue
-                    # frames since last seen; a constant velocity's miss grows with
-                    # the change of velocity over each of them (e (e + 1) / 2 steps)
-                    e = age[a, j] + 1.0
-                    z = inv_step[j] / e
-                    ahead = inv_accel[j] * 2.0 / (e * (e + 1.0))
-                    if vel[a, j, 0] == vel[a, j, 0] and ahead > z:
-                        du = u - (last[a, j, 0] + vel[a, j, 0] * e)
-                        dv = v - (last[a, j, 1] + vel[a, j, 1] * e)
-                        z = ahead
-                    else:
-                        du, dv = u - last[a, j, 0], v - last[a, j, 1]
-                    miss = min((du * du + dv * dv) * z * z, STEP_CAP)
-                    # back after a gap: as a new track at the least, more where its
-                    # memory says it cannot be there
-                    c += miss if e == 1.0 else max(miss, GAP_COST)
+                c = _move_cost(pos, t, a, b, last, vel, age, inv_step, inv_accel)
                 trans[t - 1, a, b] = c
                 c += alpha[t - 1, a]
                 if c < best:
                     best, arg = c, a
             alpha[t, b] = unary[t, b] + best
             back[t, b] = arg
-            for j in range(m):
-                u = pos[t, b, j, 0]
-                if u == u:
-                    new_last[b, j] = pos[t, b, j]
-                    new_age[b, j] = 0
-                    if last[arg, j, 0] == last[arg, j, 0]:
-                        e = age[arg, j] + 1.0
-                        new_vel[b, j, 0] = (u - last[arg, j, 0]) / e
-                        new_vel[b, j, 1] = (pos[t, b, j, 1] - last[arg, j, 1]) / e
-                    else:
-                        new_vel[b, j] = np.nan
-                else:
-                    new_last[b, j] = last[arg, j]
-                    new_vel[b, j] = vel[arg, j]
-                    new_age[b, j] = age[arg, j] + 1
+            _remember(pos, t, b, arg, last, vel, age, new_last, new_vel, new_age)
         last, new_last = new_last, last
         vel, new_vel = new_vel, vel
         age, new_age = new_age, age
-    for t in range(n - 2, -1, -1):
-        for a in range(n_states):
-            best = np.inf
-            for b in range(n_states):
-                c = trans[t, a, b] + unary[t + 1, b] + beta[t + 1, b]
-                if c < best:
-                    best = c
-            beta[t, a] = best
+    _backward(trans, unary, beta)
     path = np.empty(n, np.int64)
     path[n - 1] = np.argmin(alpha[n - 1])
     for t in range(n - 1, 0, -1):

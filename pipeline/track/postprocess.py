@@ -156,25 +156,32 @@ def ground_line(
         # ``belt_kind`` the belt carries (the toe, down from foot-flat to toe-off; a
         # heel rises off the belt as the foot rolls, which would read as a tilt)
         b = 0.0
-        if belt_kind is not None:
+        # (a foot standing still while the other moves: no belt, the floor level)
+        if belt_kind is not None and _longest_run(still) < STAND_FRAMES:
             carried = steady & (np.abs(du) >= BELT_PX_PER_FRAME) & (kinds == belt_kind)[:, None]
-            # (a belt under a rolled camera carries them on a slope, so searched as above)
-            b0 = most_at_rest(carried)
-            at_rest = planted_at(b0, NEAR_FLOOR_PX[0], carried)
-            if at_rest.sum() >= 5:
-                # at the belt's speed (a toe scuffing forward in swing moves otherwise)
-                speed = float(np.median(du[at_rest]))
-                carried &= np.abs(du - speed) < 0.5 + 0.15 * abs(speed)
-                fitted = _carried_slope(u, v, planted_at(b0, NEAR_FLOOR_PX[0], carried))
-                b = fitted if fitted is not None and abs(fitted) <= MAX_TILT else b0
-            if _longest_run(still) >= STAND_FRAMES:
-                b = 0.0  # a foot standing while the other moves: no belt (level)
+            b = _belt_tilt(carried, du, u, v, planted_at, most_at_rest)
     # the ground's height: every steady sole point at rest (on a treadmill's belt too)
     planted = planted_at(b, NEAR_FLOOR_PX[-1], steady)
     if planted.sum() < 5:
         planted = ok & (v >= np.quantile(v[ok], 0.9))
     a = float(np.median((v - b * u)[planted]))
     return a, float(b)
+
+
+def _belt_tilt(carried, du, u, v, planted_at, most_at_rest) -> float:
+    """The floor's tilt from the sole points a belt carries (``carried``, ``(k, n)``):
+    first the tilt that puts the most of them at rest (a belt under a rolled camera
+    carries them on a slope), then, of those moving at the belt's speed, the slope of
+    their paths (:func:`_carried_slope`); 0 where too few are carried."""
+    b0 = most_at_rest(carried)
+    at_rest = planted_at(b0, NEAR_FLOOR_PX[0], carried)
+    if at_rest.sum() < 5:
+        return 0.0
+    # at the belt's speed (a toe scuffing forward in swing moves otherwise)
+    speed = float(np.median(du[at_rest]))
+    carried = carried & (np.abs(du - speed) < 0.5 + 0.15 * abs(speed))
+    fitted = _carried_slope(u, v, planted_at(b0, NEAR_FLOOR_PX[0], carried))
+    return fitted if fitted is not None and abs(fitted) <= MAX_TILT else b0
 
 
 def _longest_run(points: np.ndarray) -> int:

@@ -68,6 +68,88 @@ def _coverage(r: float, g: float, b: float, d1: float, d2: float) -> float:
     return along - across
 
 
+@njit(cache=True, inline="always")
+def _seed(frame, window, colour, cover):
+    """The candidate box's pixel of most disc colour (``ref``, its ``sy, sx`` in the
+    window) and the box's highest HSV membership (``peak``)."""
+    y0, x0 = window[0], window[2]
+    y1, x1 = window[1], window[3]
+    ref, peak, sy, sx = 0.0, 0.0, 0, 0
+    for y in range(max(window[4], y0) - y0, min(window[5], y1) - y0):
+        for x in range(max(window[6], x0) - x0, min(window[7], x1) - x0):
+            px = frame[y0 + y, x0 + x]
+            member = _membership(
+                float(px[0]),
+                float(px[1]),
+                float(px[2]),
+                colour[0],
+                colour[1],
+                colour[2],
+                colour[3],
+            )
+            peak = max(peak, member)
+            if cover[y, x] > ref:
+                ref, sy, sx = cover[y, x], y, x
+    return ref, peak, sy, sx
+
+
+@njit(cache=True, inline="always")
+def _core(cover, sy, sx, level, bridge_px):
+    """The pixels over ``level`` of coverage 8-connected to the seed (gaps up to
+    ``bridge_px`` bridged): a ``(h, w)`` uint8 mask and its area."""
+    hh, ww = cover.shape
+    core = np.zeros((hh, ww), np.uint8)
+    stack = np.empty((hh * ww, 2), np.int64)
+    stack[0, 0], stack[0, 1] = sy, sx
+    core[sy, sx] = 1
+    top, area = 1, 0
+    while top > 0:
+        top -= 1
+        cy, cx = stack[top, 0], stack[top, 1]
+        area += 1
+        for ny in range(max(cy - 1 - bridge_px, 0), min(cy + 2 + bridge_px, hh)):
+            for nx in range(max(cx - 1 - bridge_px, 0), min(cx + 2 + bridge_px, ww)):
+                if core[ny, nx] == 0 and cover[ny, nx] > level:
+                    core[ny, nx] = 1
+                    stack[top, 0], stack[top, 1] = ny, nx
+                    top += 1
+    return core, area
+
+
+@njit(cache=True, inline="always")
+def _centre(frame, window, cover, core, ref, floor, rim_px, peak, area, row) -> None:
+    """``row`` (5,): the centroid over the core widened by ``rim_px``, weighted by the
+    coverage (relative to the seed's) less ``floor``, the area, peak and core hue."""
+    y0, x0 = window[0], window[2]
+    hh, ww = cover.shape
+    # the core widened by its rim
+    near = np.zeros((hh, ww), np.uint8)
+    for y in range(hh):
+        for x in range(ww):
+            if core[y, x]:
+                near[max(y - rim_px, 0) : y + rim_px + 1, max(x - rim_px, 0) : x + rim_px + 1] = 1
+    # the centroid over it, weighted by coverage above the floor
+    s0 = s_u = s_v = s_c1 = s_c2 = 0.0
+    for y in range(hh):
+        for x in range(ww):
+            wgt = min(cover[y, x] / ref, 1.0) - floor
+            if near[y, x] and wgt > 0.0:
+                s0 += wgt
+                s_u += wgt * x
+                s_v += wgt * y
+                if core[y, x]:
+                    px = frame[y0 + y, x0 + x]
+                    r, g, b = float(px[0]), float(px[1]), float(px[2])
+                    s_c1 += wgt * (r - 0.5 * (g + b))
+                    s_c2 += wgt * 0.8660254037844386 * (g - b)
+    if s0 > 0.0:
+        row[0] = x0 + s_u / s0
+        row[1] = y0 + s_v / s0
+        row[2] = area
+        row[3] = peak
+        row[4] = (np.degrees(np.arctan2(s_c2, s_c1)) % 360.0) / 2.0
+
+
 @njit(cache=True, nogil=True)
 def refine_blobs(
     frame: np.ndarray,
@@ -110,68 +192,11 @@ def refine_blobs(
                 cover[y, x] = _coverage(float(px[0]), float(px[1]), float(px[2]), d1, d2)
         # the seed: the candidate box's pixel of most disc colour; a disc it is only if
         # the box holds a pixel of the disc's hue, saturation and brightness
-        ref, peak, sy, sx = 0.0, 0.0, 0, 0
-        for y in range(max(windows[i, 4], y0) - y0, min(windows[i, 5], y1) - y0):
-            for x in range(max(windows[i, 6], x0) - x0, min(windows[i, 7], x1) - x0):
-                px = frame[y0 + y, x0 + x]
-                member = _membership(
-                    float(px[0]),
-                    float(px[1]),
-                    float(px[2]),
-                    colours[i, 0],
-                    colours[i, 1],
-                    colours[i, 2],
-                    colours[i, 3],
-                )
-                peak = max(peak, member)
-                if cover[y, x] > ref:
-                    ref, sy, sx = cover[y, x], y, x
+        ref, peak, sy, sx = _seed(frame, windows[i], colours[i], cover)
         if peak < 0.5 or ref <= 0.0:
             continue
-        # the core: pixels of over ``threshold`` of the seed's colour, 8-connected to it
-        core = np.zeros((hh, ww), np.uint8)
-        stack = np.empty((hh * ww, 2), np.int64)
-        stack[0, 0], stack[0, 1] = sy, sx
-        core[sy, sx] = 1
-        top, area = 1, 0
-        while top > 0:
-            top -= 1
-            cy, cx = stack[top, 0], stack[top, 1]
-            area += 1
-            for ny in range(max(cy - 1 - bridge_px, 0), min(cy + 2 + bridge_px, hh)):
-                for nx in range(max(cx - 1 - bridge_px, 0), min(cx + 2 + bridge_px, ww)):
-                    if core[ny, nx] == 0 and cover[ny, nx] > threshold * ref:
-                        core[ny, nx] = 1
-                        stack[top, 0], stack[top, 1] = ny, nx
-                        top += 1
+        core, area = _core(cover, sy, sx, threshold * ref, bridge_px)
         if area < min_area:
             continue
-        # the core widened by its rim
-        near = np.zeros((hh, ww), np.uint8)
-        for y in range(hh):
-            for x in range(ww):
-                if core[y, x]:
-                    near[
-                        max(y - rim_px, 0) : y + rim_px + 1, max(x - rim_px, 0) : x + rim_px + 1
-                    ] = 1
-        # the centroid over it, weighted by coverage above the floor
-        s0 = s_u = s_v = s_c1 = s_c2 = 0.0
-        for y in range(hh):
-            for x in range(ww):
-                wgt = min(cover[y, x] / ref, 1.0) - floor
-                if near[y, x] and wgt > 0.0:
-                    s0 += wgt
-                    s_u += wgt * x
-                    s_v += wgt * y
-                    if core[y, x]:
-                        px = frame[y0 + y, x0 + x]
-                        r, g, b = float(px[0]), float(px[1]), float(px[2])
-                        s_c1 += wgt * (r - 0.5 * (g + b))
-                        s_c2 += wgt * 0.8660254037844386 * (g - b)
-        if s0 > 0.0:
-            out[i, 0] = x0 + s_u / s0
-            out[i, 1] = y0 + s_v / s0
-            out[i, 2] = area
-            out[i, 3] = peak
-            out[i, 4] = (np.degrees(np.arctan2(s_c2, s_c1)) % 360.0) / 2.0
+        _centre(frame, windows[i], cover, core, ref, floor, rim_px, peak, area, out[i])
     return out

@@ -76,36 +76,27 @@ class _Pilot:
         return held
 
 
-def detect_video(
-    video: str | os.PathLike,
-    config: TrackConfig,
-    models: list[ColourModel],
-    on_frame: Callable[[float, tuple[dict[str, np.ndarray], dict[str, np.ndarray]]], None],
-    *,
-    discs_per_colour: dict[str, int] | None = None,
-) -> None:
-    """Detect in every frame of ``video``; ``on_frame(t, (colours, tags))`` in frame order.
+class _FrameDetector:
+    """One frame's colour blobs and tags, called from the detection threads: from the
+    4:2:0 planes through the conversion tables once they are built and the frame is of
+    the first one's kind (``first``: its ``frame``, ``tabs``, the reduction
+    ``factor``), else from the frame converted whole (tags need that too)."""
 
-    ``colours``: colour name -> ``(k, 5)`` blobs (:func:`.detect.detect_markers`);
-    ``tags``: marker name -> ``(3,)`` u, v, area of its ArUco tag (:func:`.aruco.detect_tags`).
-    ``discs_per_colour``: model name -> how many discs share its colour (default one).
-    """
-    names_by_id = {tag: name for name, tag in config.aruco_ids.items()}
-    local = threading.local()  # per detection thread: ArUco detector, RGB scratch
-    # the first frame's kind, conversion tables and the reduction (tags alone: none)
-    first: dict = {} if models else {"factor": 1}
-    pilot = _Pilot(models, discs_per_colour or {m.name: 1 for m in models}, config.min_area_px)
+    def __init__(self, config: TrackConfig, models, names_by_id: dict, first: dict):
+        self.config, self.models, self.names_by_id, self.first = config, models, names_by_id, first
+        self.local = threading.local()  # per detection thread: ArUco detector, RGB scratch
 
-    def detect(frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    def __call__(self, frame) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        config, models, local, first = self.config, self.models, self.local, self.first
         tags = {}
         tabs = first.get("tabs")  # None until built (in the background), or unfit
         factor = first["factor"]
-        if names_by_id or tabs is None or not yuv.same_kind(frame, first["frame"]):
+        if self.names_by_id or tabs is None or not yuv.same_kind(frame, first["frame"]):
             rgb = frame.to_ndarray(format="rgb24")
-            if names_by_id:
+            if self.names_by_id:
                 if not hasattr(local, "aruco"):
                     local.aruco = make_detector(config.aruco_dictionary)
-                tags = detect_tags(rgb, local.aruco, names_by_id)
+                tags = detect_tags(rgb, local.aruco, self.names_by_id)
             colours = (
                 detect_markers(rgb, models, min_area=config.min_area_px, factor=factor)
                 if models
@@ -121,6 +112,27 @@ def detect_video(
             else {}
         )
         return colours, tags
+
+
+def detect_video(
+    video: str | os.PathLike,
+    config: TrackConfig,
+    models: list[ColourModel],
+    on_frame: Callable[[float, tuple[dict[str, np.ndarray], dict[str, np.ndarray]]], None],
+    *,
+    discs_per_colour: dict[str, int] | None = None,
+) -> None:
+    """Detect in every frame of ``video``; ``on_frame(t, (colours, tags))`` in frame order.
+
+    ``colours``: colour name -> ``(k, 5)`` blobs (:func:`.detect.detect_markers`);
+    ``tags``: marker name -> ``(3,)`` u, v, area of its ArUco tag (:func:`.aruco.detect_tags`).
+    ``discs_per_colour``: model name -> how many discs share its colour (default one).
+    """
+    names_by_id = {tag: name for name, tag in config.aruco_ids.items()}
+    # the first frame's kind, conversion tables and the reduction (tags alone: none)
+    first: dict = {} if models else {"factor": 1}
+    pilot = _Pilot(models, discs_per_colour or {m.name: 1 for m in models}, config.min_area_px)
+    detect = _FrameDetector(config, models, names_by_id, first)
 
     pending: deque = deque()
     builder = None
