@@ -34,3 +34,28 @@ def test_import_rule():
         pytest.fail("import-linter is not installed (a dev extra: make test installs it)")
     proc = subprocess.run([str(exe)], cwd=REPO, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr
+
+
+#: issue 20's small units: no function over this many lines, no module over that many
+MAX_FUNCTION_LINES, MAX_MODULE_LINES = 80, 400
+PACKAGES = ("pipeline", "identify", "synth", "studio")
+
+
+def test_units_are_small():
+    """Every function of the packages (tests and benchmarks aside) is at most 80 lines
+    long from its def line to its last, and every module at most 400 lines."""
+    import ast
+
+    over = []
+    for package in PACKAGES:
+        for path in sorted((REPO / package).rglob("*.py")):
+            text = path.read_text()
+            name = path.relative_to(REPO)
+            if len(text.splitlines()) > MAX_MODULE_LINES:
+                over.append(f"{name}: {len(text.splitlines())} lines")
+            for node in ast.walk(ast.parse(text)):
+                if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                    length = node.end_lineno - node.lineno + 1
+                    if length > MAX_FUNCTION_LINES:
+                        over.append(f"{name}:{node.lineno} {node.name}: {length} lines")
+    assert not over, "\n".join(over)
