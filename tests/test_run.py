@@ -87,6 +87,11 @@ def test_batch_reports_failures_and_resumes(tmp_path, capsys):
     assert main([*args, "--resume"]) == 3
     assert "1 skipped" in capsys.readouterr().out
     assert (walk / "clip.mp4").stat().st_mtime_ns == mtime
+    # a manifest that is no longer JSON: one line naming it, exit 2
+    (tmp_path / "out" / "manifest.json").write_text("{not json", encoding="utf-8")
+    assert main([*args, "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "manifest.json: malformed JSON batch manifest" in err[0]
 
 
 def test_batch_on_a_dask_cluster(tmp_path):

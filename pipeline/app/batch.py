@@ -19,6 +19,7 @@ from pathlib import Path
 from ..core.errors import BadInput
 from ..formats.atomic import write_text_atomic
 from ..formats.motion_io import MOTION_COLUMNS
+from ..formats.tomlio import read_json
 from .run import LAB_SUFFIXES
 
 #: Each local worker runs single-threaded (BLAS, numba, llvmpipe, x264): N workers on N
@@ -152,13 +153,10 @@ def _save_manifest(path: Path, manifest: dict) -> None:
 
 
 def _load_manifest(path: Path) -> dict:
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        if not isinstance(doc.get("clips"), dict):
-            raise ValueError("no clips table")
-        return doc
-    except (OSError, ValueError, AttributeError) as exc:
-        raise BadInput(f"{path}: not a readable batch manifest ({exc})") from None
+    doc = read_json(path, what="batch manifest")
+    if not isinstance(doc, dict) or not isinstance(doc.get("clips"), dict):
+        raise BadInput(f"{path}: not a batch manifest (no clips table)")
+    return doc
 
 
 def _local_results(clips: list[Clip], options, jobs: int) -> Iterable[tuple[Clip, dict]]:

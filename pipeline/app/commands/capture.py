@@ -100,8 +100,7 @@ def _film(motion, args, options, look) -> int:
 
 
 def cmd_demo(args) -> int:
-    import json
-
+    from ...formats.tomlio import read_json
     from ..run import RunOptions, run_pipeline
 
     samples = REPO_ROOT / "sample_videos"
@@ -114,7 +113,7 @@ def cmd_demo(args) -> int:
             raise BadInput(f"{needed}: sample not found (run from the repository)")
     out = Path(args.output)
     # the sample's virtual camera stands in for a calibration; the demo folder is its own
-    px_per_m = float(json.loads(camera.read_text(encoding="utf-8"))["px_per_m"])
+    px_per_m = float(read_json(camera, what="sample camera")["px_per_m"])
     options = RunOptions(px_per_m=px_per_m, overwrite=True)
     report = run_pipeline(video, out, options=options, progress=progress_bar)
     print_run(report, out, "demo")
