@@ -31,7 +31,8 @@ def _score(video, out_dir):
 
 # the sample films' figures as benchmarks/RESULTS.md prints them (track_accuracy.py),
 # plus half their last digit: RMS, p99, filled RMS (px), the worst segment (deg), and
-# visible discs reported neither measured nor filled (measured: two single frames)
+# visible discs reported neither measured nor filled (swing_known: two, each in the frame
+# it emerges partly from behind the other leg at the clip's start, with nothing before)
 SAMPLE_FIGURES = {
     "walk_scuff": (0.2865, 0.775, 0.595, 0.615, 0),
     "swing_known": (0.2605, 0.995, 1.6275, 0.515, 2),  # one leg swinging, one standing
