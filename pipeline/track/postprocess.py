@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.resample import fill_gaps as fill_series
+from ..core.resample import gap_runs
 from ..formats.markers_io import FILLED, MEASURED, MISSING
 
 END_FIT_SAMPLES = 5
@@ -186,14 +187,7 @@ def _belt_tilt(carried, du, u, v, planted_at, most_at_rest) -> float:
 
 def _longest_run(points: np.ndarray) -> int:
     """The most consecutive frames any row of ``points`` ``(k, n)`` holds."""
-    best = 0
-    for row in points:
-        idx = np.flatnonzero(row)
-        if len(idx):
-            best = max(
-                best, max(len(r) for r in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1))
-            )
-    return best
+    return max((b - a for row in points for a, b in gap_runs(row)), default=0)
 
 
 def _carried_slope(u: np.ndarray, v: np.ndarray, carried: np.ndarray) -> float | None:
@@ -202,18 +196,9 @@ def _carried_slope(u: np.ndarray, v: np.ndarray, carried: np.ndarray) -> float |
     run its own intercept (one stance: the far foot rests higher, and a marker's
     height on the shoe differs from stance to stance), so only the direction the
     belt carries them counts. None without a run of ``MIN_RUN`` frames."""
-    du, dv = [], []
-    for row in range(len(u)):
-        idx = np.flatnonzero(carried[row])
-        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
-            if len(run) >= MIN_RUN:
-                du.append(u[row, run] - u[row, run].mean())
-                dv.append(v[row, run] - v[row, run].mean())
-    if not du:
-        return None
-    du, dv = np.concatenate(du), np.concatenate(dv)
-    ss = float(np.sum(du**2))
-    return float(np.sum(du * dv) / ss) if ss > 0 else None
+    runs = [(u[row, a:b], v[row, a:b]) for row in range(len(u)) for a, b in gap_runs(carried[row])]
+    pooled = _pooled_slope(runs, min_points=MIN_RUN)
+    return None if pooled is None else pooled[1]
 
 
 def _refined_tilt(b, points, planted_at, u, v, kinds, min_spread_px) -> float | None:
@@ -233,18 +218,26 @@ def _common_slope(
 ) -> tuple[float, float]:
     """The rms spread of the planted points about their kind's mean ``u``, px, and
     the slope of ``v`` on ``u`` common to all kinds (each its own intercept)."""
-    du, dv = [], []
-    for kind in np.unique(kinds):
-        mine = planted & (kinds == kind)[:, None]
-        uu, vv = u[mine], v[mine]
-        if len(uu) >= 3:
-            du.append(uu - uu.mean())
-            dv.append(vv - vv.mean())
-    if not du:
+    mine = [planted & (kinds == kind)[:, None] for kind in np.unique(kinds)]
+    pooled = _pooled_slope([(u[m], v[m]) for m in mine], min_points=3)
+    if pooled is None:
         return 0.0, 0.0
-    du, dv = np.concatenate(du), np.concatenate(dv)
+    spread, slope = pooled
+    return spread, 0.0 if slope is None else slope
+
+
+def _pooled_slope(groups, *, min_points: int) -> tuple[float, float | None] | None:
+    """Of ``groups`` (pairs of ``u, v`` arrays, px) those of ``min_points`` points or
+    more, each about its own mean: the rms spread of their ``u`` (px) and the
+    least-squares slope of ``v`` on ``u`` common to them (None where ``u`` does not
+    vary); None without such a group."""
+    kept = [(uu, vv) for uu, vv in groups if len(uu) >= min_points]
+    if not kept:
+        return None
+    du = np.concatenate([uu - uu.mean() for uu, _ in kept])
+    dv = np.concatenate([vv - vv.mean() for _, vv in kept])
     ss = float(np.sum(du**2))
-    return float(np.sqrt(ss / len(du))), float(np.sum(du * dv) / ss) if ss > 0 else 0.0
+    return float(np.sqrt(ss / len(du))), float(np.sum(du * dv) / ss) if ss > 0 else None
 
 
 def to_world(
