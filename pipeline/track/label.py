@@ -334,9 +334,9 @@ def label_clip(
             cost[:, cols] = labels.cost[:, None]
         labelled = {m: out[:, i, :2] for i, m in enumerate(markers)}
         used, model = model, _refined(model, labelled, fps)
-        if n_pass > 0 and not _narrowed(used, model):
-            break
         if n_pass > 0:
+            if not _narrowed(used, model):
+                break
             continue
         # the clip's own rendering of each colour, from the discs labelled so far
         for g in order:
