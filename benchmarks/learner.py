@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.core.rk4 import rk4_step
 from pipeline.core.skeleton import SEGMENTS
 from pipeline.core.terms import parse_term
 from pipeline.formats.motion_io import read_motion
@@ -289,17 +290,16 @@ def resimulate_collocation(mv: Movement, T: float, u_nodes: np.ndarray, *, per: 
     t_nodes = np.linspace(0, T, N + 1)
     fine = np.linspace(0, T, per * N + 1)
     u_fine = np.stack([np.interp(fine, t_nodes, u_nodes[:, i]) for i in range(n)], -1)
-    q, v = mv.column("q0"), mv.column("v0")
+    y = np.concatenate([mv.column("q0"), mv.column("v0")])
     h = T / (len(fine) - 1)
+
+    def rate(ys, u):  # the stages read the control (linear in time) at their times
+        return np.concatenate([ys[n:], acc(ys[:n], ys[n:], u)])
+
     for k in range(len(fine) - 1):
         u0, u1 = u_fine[k], u_fine[k + 1]
-        um = 0.5 * (u0 + u1)
-        k1q, k1v = v, acc(q, v, u0)
-        k2q, k2v = v + 0.5 * h * k1v, acc(q + 0.5 * h * k1q, v + 0.5 * h * k1v, um)
-        k3q, k3v = v + 0.5 * h * k2v, acc(q + 0.5 * h * k2q, v + 0.5 * h * k2v, um)
-        k4q, k4v = v + h * k3v, acc(q + h * k3q, v + h * k3v, u1)
-        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        y = rk4_step(rate, y, u0, h, clock=(0.5 * (u0 + u1), u1))
+    q, v = y[:n], y[n:]
     return float(max(np.max(np.abs(q - mv.column("qf"))), np.max(np.abs(v - mv.column("vf")))))
 
 

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from pipeline.core.rk4 import rk4_step
 from pipeline.core.terms import parse_term
 
 
@@ -63,8 +64,10 @@ def resimulate(
     rows = np.arange(len(movements))
     out = np.zeros((len(movements), int(length.max())))
     out[:, 0] = q
+    n_mov = len(movements)
 
-    def accel(qb, vb, frame):
+    def rate(y, frame):
+        qb, vb = y[:n_mov], y[n_mov:]
         i0 = np.minimum(np.floor(frame).astype(int), n_frames - 1)
         i1 = np.minimum(i0 + 1, n_frames - 1)
         w = frame - i0
@@ -74,21 +77,20 @@ def resimulate(
         for j, term in enumerate(parsed):
             acc += coef[:, j] * np.broadcast_to(term(env), qb.shape)
         if held:
-            return acc + drive[rows, np.minimum(np.floor(frame + 1e-9).astype(int), n_frames - 1)]
-        return acc + drive[rows, i0] * (1 - w) + drive[rows, i1] * w
+            acc = acc + drive[rows, np.minimum(np.floor(frame + 1e-9).astype(int), n_frames - 1)]
+        else:
+            acc = acc + drive[rows, i0] * (1 - w) + drive[rows, i1] * w
+        return np.concatenate([vb, acc])
 
+    y = np.concatenate([q, v])
     with np.errstate(all="ignore"):  # an unstable model may diverge; the caller reports it
         for step in range(int(length.max()) - 1):
             f0 = (start + step).astype(float)
-            # a held drive stays at its value of this interval through the whole step
-            fm, f1 = f0 + 0.5, f0 + (0.999999 if held else 1.0)
-            k1v, k1q = accel(q, v, f0), v
-            k2v, k2q = accel(q + 0.5 * dt_s * k1q, v + 0.5 * dt_s * k1v, fm), v + 0.5 * dt_s * k1v
-            k3v, k3q = accel(q + 0.5 * dt_s * k2q, v + 0.5 * dt_s * k2v, fm), v + 0.5 * dt_s * k2v
-            k4v, k4q = accel(q + dt_s * k3q, v + dt_s * k3v, f1), v + dt_s * k3v
-            q = q + dt_s / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-            v = v + dt_s / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
-            out[:, step + 1] = q
+            # one step a frame; a held drive stays at its value of this interval through
+            # the whole step, so the last stage reads it just inside the interval
+            clock = (f0 + 0.5, f0 + (0.999999 if held else 1.0))
+            y = rk4_step(rate, y, f0, dt_s, clock=clock)
+            out[:, step + 1] = y[:n_mov]
     return [out[m, : length[m]] for m in range(len(movements))]
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from .core.motion import Motion
 from .core.phases import SOLE_HEIGHT_RULE
+from .core.rk4 import rk4_step
 from .core.skeleton import SEGMENTS, Skeleton
 from .film import FilmOptions, film_motion
 from .formats.atomic import write_text_atomic
@@ -111,29 +112,22 @@ def simulate_swing(
     Returns times ``(n,)`` s, states ``(n, 2, 2)`` (dof, [q, q_dot]) and controls.
     """
     dt = 1.0 / fps / substeps
-    q = np.array([-np.pi / 2, -np.pi / 2])
-    v = np.zeros(2)
 
-    def acc(q, v, t):
-        th, sh = q
-        thd, shd = v
+    def rate(y, t):
+        th, sh, thd, shd = y
         u = [control_at(SWING_CONTROLS[k], np.array([t]))[0] for k in ("thigh_r", "shank_r")]
         a_th = -9.0 * np.cos(th) - 1.2 * thd - 0.35 * np.sin(th - sh) * shd**2 + u[0]
         a_sh = -16.0 * np.cos(sh) - 0.9 * shd + u[1]
-        return np.array([a_th, a_sh])
+        return np.array([thd, shd, a_th, a_sh])
 
     n = round(seconds * fps) + 1
     states = np.zeros((n, 2, 2))
+    y = np.array([-np.pi / 2, -np.pi / 2, 0.0, 0.0])  # from rest, hanging down
     t = 0.0
     for i in range(n):
-        states[i, :, 0], states[i, :, 1] = q, v
+        states[i] = y.reshape(2, 2).T
         for _ in range(substeps):
-            k1v, k1q = acc(q, v, t), v
-            k2v, k2q = acc(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v, t + 0.5 * dt), v + 0.5 * dt * k1v
-            k3v, k3q = acc(q + 0.5 * dt * k2q, v + 0.5 * dt * k2v, t + 0.5 * dt), v + 0.5 * dt * k2v
-            k4v, k4q = acc(q + dt * k3q, v + dt * k3v, t + dt), v + dt * k3v
-            q = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
-            v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            y = rk4_step(rate, y, t, dt)
             t += dt
     times = np.arange(n) / fps
     controls = {k: control_at(SWING_CONTROLS[k], times) for k in SWING_MODEL}

@@ -19,8 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pipeline.core.rk4 import rk4_advance, rk4_stage
+
 from .derivative import JacobianProgram, jacobian_program
-from .integrate import _STACK, _model_rates, _rk4_advance, _rk4_stage, _run
+from .integrate import _STACK, _model_rates, _run
 from .model import ReducedModel
 
 MAX_SPLITS = 8  # pieces of one step at most, split where a control meets its bound
@@ -48,13 +50,13 @@ def _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, h, wor
     n = gain.shape[0]
     x, stack, k1, k2, k3, k4, tmp = work
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, k1)
-    _rk4_stage(tmp, y, 0.5 * h, k1)
+    rk4_stage(tmp, y, 0.5 * h, k1)
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k2)
-    _rk4_stage(tmp, y, 0.5 * h, k2)
+    rk4_stage(tmp, y, 0.5 * h, k2)
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k3)
-    _rk4_stage(tmp, y, h, k3)
+    rk4_stage(tmp, y, h, k3)
     _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k4)
-    _rk4_advance(y, h, k1, k2, k3, k4)
+    rk4_advance(y, h, k1, k2, k3, k4)
 
 
 @njit(cache=True, inline="always")

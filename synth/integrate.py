@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
+from pipeline.core.rk4 import rk4_advance, rk4_stage
+
 from .program import (
     OP_ABS,
     OP_ADD,
@@ -83,7 +85,7 @@ def _run(ops, args, start, end, x, stack):
 
 @njit(cache=True, inline="always")
 def _control_at(ctrl, i, t):
-    if ctrl[i, 0] == 0.0:
+    if ctrl[i, 0] == KIND_PULSE:
         if t < ctrl[i, 3]:
             return ctrl[i, 1]
         if t < ctrl[i, 3] + ctrl[i, 4]:
@@ -127,31 +129,17 @@ def _model_rates(ops, args, starts, gain, n, y, x, stack, dy, cost_at):
 
 
 @njit(cache=True, inline="always")
-def _rk4_stage(tmp, y, c, k):
-    """An RK4 stage's state: ``tmp = y + c k``."""
-    for j in range(y.shape[0]):
-        tmp[j] = y[j] + c * k[j]
-
-
-@njit(cache=True, inline="always")
-def _rk4_advance(y, h, k1, k2, k3, k4):
-    """The RK4 step of length ``h`` from its four stages' rates (``y`` overwritten)."""
-    for j in range(y.shape[0]):
-        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-
-
-@njit(cache=True, inline="always")
 def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp):
     eps = 1e-9 * h
     lo, hi = t + eps, t + h - eps
     _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, k1, lo, hi)
-    _rk4_stage(tmp, y, 0.5 * h, k1)
+    rk4_stage(tmp, y, 0.5 * h, k1)
     _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k2, lo, hi)
-    _rk4_stage(tmp, y, 0.5 * h, k2)
+    rk4_stage(tmp, y, 0.5 * h, k2)
     _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k3, lo, hi)
-    _rk4_stage(tmp, y, h, k3)
+    rk4_stage(tmp, y, h, k3)
     _deriv(ops, args, starts, gain, n, tmp, t + h, ctrl, x, stack, k4, lo, hi)
-    _rk4_advance(y, h, k1, k2, k3, k4)
+    rk4_advance(y, h, k1, k2, k3, k4)
 
 
 @njit(cache=True)
@@ -164,7 +152,7 @@ def _breaks(ctrl, n, t_end, extra):
     c += 1
     for i in range(n):
         row = ctrl[i]
-        if row[0] == 0.0:
+        if row[0] == KIND_PULSE:
             a, b = row[3], row[3] + row[4]
         elif row[2] != 0.0:
             a, b = (-row[1] - row[3]) / row[2], (row[1] - row[3]) / row[2]

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from pipeline.core.rk4 import rk4_step
+
 from . import integrate as k
 from .model import ReducedModel
 
@@ -108,11 +110,7 @@ class Simulator:
     def _step(self, y, t, h, ctrl):
         eps = 1e-9 * h
         lo, hi = t + eps, t + h - eps
-        k1 = self._deriv(y, t, ctrl, lo, hi)
-        k2 = self._deriv(y + 0.5 * h * k1, t + 0.5 * h, ctrl, lo, hi)
-        k3 = self._deriv(y + 0.5 * h * k2, t + 0.5 * h, ctrl, lo, hi)
-        k4 = self._deriv(y + h * k3, t + h, ctrl, lo, hi)
-        return y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return rk4_step(lambda ys, ts: self._deriv(ys, ts, ctrl, lo, hi), y, t, h)
 
     def _pieces(self, ctrl, t_end, extra, h_max=None):
         pts = k._breaks.py_func(ctrl, self.n, t_end, np.asarray(extra, float))

@@ -17,7 +17,8 @@ from identify import (
 )
 from identify.weak import place_test_functions, weak_operators
 from pipeline.app.cli import main
-from pipeline.core.skeleton import SEGMENTS
+from pipeline.core.rk4 import rk4_step
+from pipeline.core.skeleton import GRAVITY_MPS2, SEGMENTS
 from pipeline.formats.motion_io import read_motion, write_motion
 from pipeline.samples import SWING_MODEL
 from synth.model import model_from_json
@@ -95,22 +96,18 @@ def test_levels_recover_a_bang_bang_control_and_the_model():
     u = np.zeros(n)
     for (a, b), lev in zip(itertools.pairwise(switches), levels, strict=True):
         u[a:b] = lev
-    q, v = -np.pi / 2, 0.0
+    y = np.array([-np.pi / 2, 0.0])
     qs = np.zeros(n)
     dt = 1 / fps / sub
 
-    def acc(q, v, k):
-        return -9 * np.cos(q) - 1.2 * v + u[k]
+    def rate(y, k):
+        q, v = y
+        return np.array([v, -9 * np.cos(q) - 1.2 * v + u[k]])
 
     for k in range(n):
-        qs[k] = q
+        qs[k] = y[0]
         for _ in range(sub):
-            k1 = (v, acc(q, v, k))
-            k2 = (v + dt / 2 * k1[1], acc(q + dt / 2 * k1[0], v + dt / 2 * k1[1], k))
-            k3 = (v + dt / 2 * k2[1], acc(q + dt / 2 * k2[0], v + dt / 2 * k2[1], k))
-            k4 = (v + dt * k3[1], acc(q + dt * k3[0], v + dt * k3[1], k))
-            q += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-            v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+            y = rk4_step(rate, y, k, dt, clock=(k, k))  # u held over the frame
     base = standing_motion(n, fps=fps)
     angles = base.angles_rad.copy()
     angles[:, SEGMENTS.index("thigh_r")] = qs
@@ -236,22 +233,18 @@ def test_a_thigh_on_an_accelerating_hip_gives_its_apparent_gravity():
     for (a, b), lev in zip(itertools.pairwise(switches), levels, strict=True):
         u[a:b] = lev
 
-    def acc(q, v, t, k):
-        ax, ay = hip_acc(t)
-        return c * (np.cos(q) * (9.81 + ay) - np.sin(q) * ax) - 1.2 * v + u[k]
-
-    q, v, dt = -np.pi / 2, 0.0, 1 / fps / sub
+    y, dt = np.array([-np.pi / 2, 0.0]), 1 / fps / sub
     qs = np.zeros(n)
     for k in range(n):
-        qs[k] = q
+        qs[k] = y[0]
+
+        def rate(y, t, k=k):  # u held over frame k
+            (q, v), (ax, ay) = y, hip_acc(t)
+            a = c * (np.cos(q) * (GRAVITY_MPS2 + ay) - np.sin(q) * ax) - 1.2 * v + u[k]
+            return np.array([v, a])
+
         for s in range(sub):
-            t = t_all[k * sub + s]
-            k1 = (v, acc(q, v, t, k))
-            k2 = (v + dt / 2 * k1[1], acc(q + dt / 2 * k1[0], v + dt / 2 * k1[1], t + dt / 2, k))
-            k3 = (v + dt / 2 * k2[1], acc(q + dt / 2 * k2[0], v + dt / 2 * k2[1], t + dt / 2, k))
-            k4 = (v + dt * k3[1], acc(q + dt * k3[0], v + dt * k3[1], t + dt, k))
-            q += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-            v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+            y = rk4_step(rate, y, t_all[k * sub + s], dt)
     base = standing_motion(n, fps=fps)
     tt = base.time_s
     hip = base.hip_xy_m + np.stack([0.04 * np.sin(wx * tt), 0.015 * np.sin(wy * tt)], axis=-1)
