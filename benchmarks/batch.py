@@ -12,7 +12,6 @@ and compare.mp4). Prints the wall times and the ratios (aim: ≤ 0.6 with 2 jobs
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shutil
 import subprocess
@@ -28,6 +27,7 @@ from pipeline.app.batch import run_batch  # noqa: E402
 from pipeline.app.run import RunOptions  # noqa: E402
 from pipeline.film import FilmOptions, film_motion  # noqa: E402
 from pipeline.formats.motion_io import read_motion  # noqa: E402
+from pipeline.formats.tomlio import read_json  # noqa: E402
 
 SAMPLES = REPO / "sample_videos"
 
@@ -73,7 +73,7 @@ def main() -> None:
         batch_s = _timed(
             [exe, "batch", str(clips), "-o", f"{tmp}/parallel", "-j", jobs, "--height-m", "1.8"]
         )
-        manifest = json.loads((Path(tmp) / "parallel" / "manifest.json").read_text())
+        manifest = read_json(Path(tmp) / "parallel" / "manifest.json", what="batch manifest")
         done_batch = sum(e["status"] == "done" for e in manifest["clips"].values())
     n = args.clips
     done_serial = sum(e["status"] == "done" for e in serial.clips.values())

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import subprocess
 import sys
 import tempfile
@@ -45,6 +44,7 @@ from pipeline.exchange.importing import MATCH_S, import_markers  # noqa: E402
 from pipeline.exchange.lab_motion import LabOptions  # noqa: E402
 from pipeline.exchange.labread import read_marker_file  # noqa: E402
 from pipeline.formats.motion_io import read_motion  # noqa: E402
+from pipeline.formats.tomlio import read_json  # noqa: E402
 
 LAB = Path(__file__).resolve().parents[2] / "shared" / "data" / "lab"
 
@@ -99,7 +99,7 @@ def cli_import(path: Path, out: Path) -> tuple[int, str, dict | None]:
     if done.returncode != 0:
         lines = len(err.splitlines())
         return done.returncode, f"({lines} line) " + err.removeprefix("rotosynth import: "), None
-    report = json.loads((out / "import_report.json").read_text())
+    report = read_json(out / "import_report.json", what="import report")
     events = sum(map(len, report["events"].values()))
     said = f"{report['frames']} frames, events {events}, stderr " + (err or "clean")
     return 0, said, report
@@ -202,7 +202,7 @@ def run_row(path: Path, out: Path) -> str:
     seconds = time.perf_counter() - t0
     if done.returncode != 0:
         return f"{path.name} | {done.returncode} | {done.stderr.strip()[:100]} | | {seconds:.0f}"
-    steps = json.loads((out / "edited_report.json").read_text())["steps"]
+    steps = read_json(out / "edited_report.json", what="edit report")["steps"]
     edited = [s for s in steps if s["edited"]]
     reached = sum(s["clearance_reached"] for s in edited)
     inside = [s["min_clearance_inside_m"]["after"] for s in steps if s["min_clearance_inside_m"]]

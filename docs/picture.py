@@ -9,13 +9,13 @@ Usage: ``python docs/picture.py [RUN_DIR] [-o PNG]`` (defaults: ``demo_out``,
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from pipeline.formats.tomlio import read_json
 from pipeline.formats.video import iter_frames
 
 FRAMES = 2  # swings shown
@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     run = Path(args.run)
     try:
-        report = json.loads((run / "edited_report.json").read_text())
+        report = read_json(run / "edited_report.json", what="edit report")
     except (OSError, ValueError) as exc:
         sys.stderr.write(f"picture: {run}: not a finished run ({exc})\n")
         return 2

@@ -113,18 +113,11 @@ def timeline_panel(app, x, y, w, h) -> None:
     if imgui.button(">"):
         app.set(f"frame={min(s.frame + 1, s.n_frames - 1)}")
     imgui.same_line()
-    changed, loop = imgui.checkbox("loop", s.loop)
-    if changed:
-        app.set(f"loop={loop}")
-    imgui.same_line()
-    changed, ghost = imgui.checkbox("ghost", s.ghost)
-    if changed:
-        app.set(f"ghost={ghost}")
-    imgui.same_line()
-    changed, hud = imgui.checkbox("HUD", s.hud)
-    if changed:
-        app.set(f"hud={hud}")
-    imgui.same_line()
+    for label, key in (("loop", "loop"), ("ghost", "ghost"), ("HUD", "hud")):
+        changed, value = imgui.checkbox(label, getattr(s, key))
+        if changed:
+            app.set(f"{key}={value}")
+        imgui.same_line()
     imgui.set_next_item_width(140)
     changed, speed = imgui.slider_float("speed", s.speed, 0.1, 2.0, "%.2fx")
     if changed:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -11,7 +10,8 @@ import numpy as np
 from pipeline.core.errors import BadInput
 from pipeline.core.motion import Motion
 from pipeline.formats.markers_io import MarkerTable, read_markers
-from pipeline.formats.motion_io import read_motion
+from pipeline.formats.motion_io import read_motion, read_sidecar
+from pipeline.formats.tomlio import read_json
 
 from .state import EDIT_KEYS, Settings
 
@@ -52,8 +52,8 @@ def _run_video(folder: Path) -> Path | None:
     if not report.is_file():
         return None
     try:
-        given = Path(json.loads(report.read_text(encoding="utf-8"))["input"])
-    except (ValueError, KeyError, TypeError):
+        given = Path(read_json(report, what="run report")["input"])
+    except (BadInput, KeyError, TypeError):
         raise BadInput(f"{report}: not a run report (no input)") from None
     if given.suffix.lower() not in VIDEO_SUFFIXES:
         return None
@@ -69,8 +69,8 @@ def _run_settings(motion_csv: Path) -> Settings:
     run = motion_csv.parent.parent
     values = {}
     try:
-        edits = json.loads((run / "edited.json").read_text(encoding="utf-8"))["source"]["edited"]
-    except (OSError, ValueError, KeyError, TypeError):
+        edits = read_sidecar(run / "edited.json")["source"]["edited"]
+    except (BadInput, KeyError, TypeError):
         edits = {}
     keep = {"clearance_m": "clearance", "step_length_scale": "step_length_scale"}
     keep["rate_scale"] = "rate_scale"
@@ -79,9 +79,8 @@ def _run_settings(motion_csv: Path) -> Settings:
         if edits.get("plant_feet") and edits.get("step_length_scale", 1.0) == 1.0:
             values["plant_feet"] = True
     try:
-        bounded = json.loads((run / "run_report.json").read_text(encoding="utf-8"))["models"]
-        bounded = bounded["edit"]
-    except (OSError, ValueError, KeyError, TypeError):
+        bounded = read_json(run / "run_report.json", what="run report")["models"]["edit"]
+    except (BadInput, KeyError, TypeError):
         bounded = None
     if isinstance(bounded, dict) and bounded.get("bounds_from") == "model":
         model = run / str(bounded.get("model", "model.json"))

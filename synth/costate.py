@@ -22,7 +22,7 @@ from numba import njit
 from pipeline.core.rk4 import rk4_advance, rk4_stage
 
 from .derivative import JacobianProgram, jacobian_program
-from .integrate import _STACK, _model_rates, _run
+from .integrate import _model_rates, _run, _scratch
 from .model import ReducedModel
 
 MAX_SPLITS = 8  # pieces of one step at most, split where a control meets its bound
@@ -97,15 +97,7 @@ def _integrate(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t
     """
     n = gain.shape[0]
     m = y.shape[0]
-    work = (
-        np.zeros(3 * n),
-        np.zeros(_STACK),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-    )
+    work = _scratch(n, m)
     y0 = np.zeros(m)
     nodes = np.zeros((n_steps + 1, m))
     nodes[0] = y

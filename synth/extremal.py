@@ -107,22 +107,41 @@ def extremal_group(mv: Movement, T: float, *, start: np.ndarray | None = None) -
                 f"no extremal controls reach the goals at T = {T:g} s ({exc})",
             ) from None
     lam, final = found
+    return extremal_solution(mv, lam, final, T, "energy", t0=t0, evaluations=sim.evaluations)
+
+
+def extremal_solution(
+    mv: Movement,
+    lam: np.ndarray,
+    final: np.ndarray,
+    T: float,
+    objective: str,
+    *,
+    t0: float,
+    evaluations: int,
+    **more,
+) -> Solution:
+    """The extremal controls of the initial costates ``lam = [lam_q (n), lam_v (n)]``
+    (rows ``[KIND_EXTREMAL, u_max, lam_q(0), lam_v(0), 0]``), costed by the ``final``
+    state ``(6 n,)`` of :class:`CostateSimulator`; ``t0``: when the solve began."""
+    n = mv.model.n_dof
     rows = np.zeros((n, 5))
     rows[:, 0] = KIND_EXTREMAL
-    rows[:, 1] = u_max
+    rows[:, 1] = mv.column("u_max")
     rows[:, 2] = lam[:n]
     rows[:, 3] = lam[n:]
     return Solution(
         movement=mv,
         family="extremal",
-        objective="energy",
+        objective=objective,
         T_s=float(T),
         controls=rows,
         energy=float(final[4 * n : 5 * n].sum()),
         work=float(final[5 * n : 6 * n].sum()),
         final_state_error=final_error(mv, final),
         solve_time_s=time.perf_counter() - t0,
-        evaluations=sim.evaluations,
+        evaluations=evaluations,
+        **more,
     )
 
 

@@ -172,9 +172,9 @@ def _breaks(ctrl, n, t_end, extra):
 
 
 @njit(cache=True)
-def _scratch(n):
-    """Work arrays of the integrator: variables, bytecode stack, RK4 stages."""
-    m = 4 * n
+def _scratch(n, m):
+    """Work arrays of an integrator of ``n`` DOFs and ``m`` states: term variables,
+    bytecode stack, the four RK4 stages' rates and a stage's state."""
     return (
         np.zeros(3 * n),
         np.zeros(_STACK),
@@ -192,7 +192,7 @@ def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out
     y = np.zeros(4 * n)
     y[:n] = q0
     y[n : 2 * n] = v0
-    x, stack, k1, k2, k3, k4, tmp = _scratch(n)
+    x, stack, k1, k2, k3, k4, tmp = _scratch(n, 4 * n)
     h_max = t_end / n_steps
     pts = _breaks(ctrl, n, t_end, t_out)
     j = 0
@@ -243,7 +243,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
     """
     m, n = ctrls.shape[0], q0.shape[0]
     res = np.full((m, 1 + 4 * n), np.nan)
-    x, stack, k1, k2, k3, k4, tmp = _scratch(n)
+    x, stack, k1, k2, k3, k4, tmp = _scratch(n, 4 * n)
     y0 = np.zeros(4 * n)
     trial = np.zeros(4 * n)
     none = np.zeros(0)

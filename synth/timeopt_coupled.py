@@ -30,9 +30,8 @@ import time
 import numpy as np
 
 from .costate import CostateSimulator
-from .extremal import learned_extremal
-from .integrate import KIND_EXTREMAL
-from .movement import Infeasible, Movement, Solution, final_error
+from .extremal import extremal_solution, learned_extremal
+from .movement import Infeasible, Movement, Solution
 from .shooting import ShootingError, newton
 
 STEP_DOWN = 0.02  # relative decrease of T while every trial stays feasible
@@ -93,7 +92,6 @@ def coupled_min_time(
     ``f`` cannot be differentiated (see :mod:`synth.derivative`).
     """
     t0 = time.perf_counter()
-    n = mv.model.n_dof
     q0, v0, u_max = mv.column("q0"), mv.column("v0"), mv.column("u_max")
     sim = CostateSimulator(mv.model, q0, v0, u_max, n_steps=mv.n_steps)
     T_hi, first = float(T_start), None
@@ -137,21 +135,13 @@ def coupled_min_time(
                 continue
         T_hi, lam_hi, final_hi = T, lam, final
         history = [*history[-3:], (T, lam)]
-    rows = np.zeros((n, 5))
-    rows[:, 0] = KIND_EXTREMAL
-    rows[:, 1] = u_max
-    rows[:, 2] = lam_hi[:n]
-    rows[:, 3] = lam_hi[n:]
-    return Solution(
-        movement=mv,
-        family="extremal",
-        objective="time",
-        T_s=T_hi,
-        controls=rows,
-        energy=float(final_hi[4 * n : 5 * n].sum()),
-        work=float(final_hi[5 * n : 6 * n].sum()),
-        final_state_error=final_error(mv, final_hi),
-        solve_time_s=time.perf_counter() - t0,
+    return extremal_solution(
+        mv,
+        lam_hi,
+        final_hi,
+        T_hi,
+        "time",
+        t0=t0,
         evaluations=sim.evaluations + first.evaluations,
         T_min_s=T_hi,
         extra={"T_infeasible_s": T_lo},

@@ -8,11 +8,10 @@ Readers (model (3) for ``solve``/``edit``, the stairs' swing terms) all go throu
 
 from __future__ import annotations
 
-import json
 import os
-from pathlib import Path
 
 from ..core.errors import BadInput
+from .tomlio import read_json
 
 
 class ModelFileError(BadInput, ValueError):
@@ -24,11 +23,9 @@ def read_model(path: str | os.PathLike) -> dict:
     table whose every DOF lists ``phases``, each with a ``phase`` name and an ``rhs``
     of ``[term, coefficient]`` pairs (unless marked ``"identified": false``)."""
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ModelFileError(f"{path}: no such model file") from None
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise ModelFileError(f"{path}: not a readable model.json ({exc})") from None
+        doc = read_json(path, what="model")
+    except BadInput as exc:
+        raise ModelFileError(str(exc)) from None
     check_model(doc, where=str(path))
     return doc
 

@@ -13,6 +13,7 @@ from ..core.motion import Motion
 from ..core.skeleton import SEGMENTS, Skeleton
 from .atomic import atomic_paths
 from .csvtable import format_rows, read_table
+from .tomlio import read_json
 
 MOTION_COLUMNS = (
     "time_s",
@@ -105,12 +106,9 @@ def write_motion_outputs(path: str | os.PathLike, motion: Motion, *, report: dic
 def read_sidecar(path: str | os.PathLike) -> dict:
     """The JSON sidecar of a motion CSV (or a JSON path given directly)."""
     json_path = sidecar_path(path)
-    try:
-        doc = json.loads(json_path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise BadInput(f"{json_path}: sidecar of {path} not found") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise BadInput(f"{json_path}: malformed JSON ({exc})") from None
+    if not json_path.exists():
+        raise BadInput(f"{json_path}: sidecar of {path} not found")
+    doc = read_json(json_path, what="motion sidecar")
     if not isinstance(doc, dict):
         raise BadInput(f"{json_path}: expected a JSON object")
     return doc
