@@ -47,14 +47,12 @@ def _same_frames(edited, captured, render: RenderOptions, source: dict) -> bool:
 def capture(video, out: Path, meta, options: RunOptions, progress):
     """Stage 1: ``(the captured motion, the stage's report)``; the stage's
     files in ``out / stage``."""
-    if meta is None:  # a lab file: imported, and read back from the files written
-        from ..exchange.importing import import_markers
-        from ..formats.motion_io import read_motion
+    if meta is None:  # a lab file
+        from ..exchange.importing import import_lab, write_import
 
-        report = import_markers(
-            video, out / "import", map_path=options.marker_map, options=options.lab
-        )
-        return read_motion(out / "import" / "motion.csv"), report
+        t = time.perf_counter()
+        imported = import_lab(video, map_path=options.marker_map, options=options.lab)
+        return imported.motion, write_import(imported, out / "import", t_start=t)
     from ..formats.video import expected_frames
     from ..track import track, write_track
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -207,20 +208,23 @@ def events_check(motion: Motion, events_report: dict, file_events: dict | None) 
     }
 
 
-def import_markers(
+@dataclass(frozen=True)
+class ImportResult:
+    """A lab file read into the tracker's outputs, in memory (:func:`import_lab`)."""
+
+    motion: Motion
+    markers: MarkerTable
+    report: dict  # ``import_report.json`` but its ``seconds``
+
+
+def import_lab(
     path: str | os.PathLike,
-    out_dir: str | os.PathLike,
     *,
     map_path: str | os.PathLike | None = None,
     options: LabOptions | None = None,
-) -> dict:
-    """Import a TRC / C3D (or BVH) file into ``out_dir``; returns ``import_report.json``.
-
-    Writes ``markers.csv``, ``markers.trc``, ``motion.csv`` + ``motion.json`` and the report.
-    """
-    t0 = time.perf_counter()
+) -> ImportResult:
+    """A TRC / C3D (or BVH) file's motion, marker table and report; writes nothing."""
     options = options or LabOptions()
-    out = Path(out_dir)
     events_report = {"phases_from": "the feet (no events in the file)"}
     file_events = None
     if Path(path).suffix.lower() == ".bvh":
@@ -245,29 +249,10 @@ def import_markers(
                 events = {k: [x - start_s for x in v] for k, v in events.items()}
                 motion, events_report = with_file_events(motion, events)
                 file_events = events
-    pts = motion.points()
-    n = motion.n_frames
-    xy = np.stack([pts[m] for m in MARKERS], axis=1)
-    status = np.full((n, len(MARKERS)), MEASURED, np.int8)
-    if gaps is not None:
-        status[gaps] = FILLED
-    table = MarkerTable(
-        names=MARKERS,
-        frame=np.arange(n),
-        time_s=motion.time_s,
-        uv_px=np.full((n, len(MARKERS), 2), np.nan),
-        xy_m=xy,
-        status=status,
-    )
-    out.mkdir(parents=True, exist_ok=True)
-    write_markers(out / "markers.csv", table)
-    write_trc(
-        out / "markers.trc", names=MARKERS, time_s=motion.time_s, xyz_m=xy, rate_hz=motion.fps
-    )
-    write_motion(out / "motion.csv", motion)
+    table = _marker_table(motion, gaps)
     report = {
         "input": str(path),
-        "frames": n,
+        "frames": motion.n_frames,
         "time_span_s": [float(motion.time_s[0]), float(motion.time_s[-1])],
         "fps": motion.fps,
         "map": "file " + str(map_path) if map_path else "built-in",
@@ -280,7 +265,60 @@ def import_markers(
             motion.contact, motion.events, motion.time_s
         ),
         "details": motion.extra.get("import") or {},
-        "seconds": time.perf_counter() - t0,
     }
+    return ImportResult(motion=motion, markers=table, report=report)
+
+
+def _marker_table(motion: Motion, gaps: np.ndarray | None) -> MarkerTable:
+    """The motion's markers as the tracker's table (no pixels; ``gaps`` filled)."""
+    pts = motion.points()
+    n = motion.n_frames
+    xy = np.stack([pts[m] for m in MARKERS], axis=1)
+    status = np.full((n, len(MARKERS)), MEASURED, np.int8)
+    if gaps is not None:
+        status[gaps] = FILLED
+    return MarkerTable(
+        names=MARKERS,
+        frame=np.arange(n),
+        time_s=motion.time_s,
+        uv_px=np.full((n, len(MARKERS), 2), np.nan),
+        xy_m=xy,
+        status=status,
+    )
+
+
+def write_import(result: ImportResult, out_dir: str | os.PathLike, *, t_start: float) -> dict:
+    """``markers.csv``, ``markers.trc``, ``motion.csv`` + ``motion.json`` and
+    ``import_report.json`` of ``result`` into ``out_dir``; returns the report, its
+    ``seconds`` counted from ``t_start`` (``time.perf_counter``)."""
+    out = Path(out_dir)
+    motion, table = result.motion, result.markers
+    out.mkdir(parents=True, exist_ok=True)
+    write_markers(out / "markers.csv", table)
+    write_trc(
+        out / "markers.trc",
+        names=MARKERS,
+        time_s=motion.time_s,
+        xyz_m=table.xy_m,
+        rate_hz=motion.fps,
+    )
+    write_motion(out / "motion.csv", motion)
+    report = {**result.report, "seconds": time.perf_counter() - t_start}
     write_text_atomic(out / "import_report.json", json.dumps(report, indent=2, default=dict) + "\n")
     return report
+
+
+def import_markers(
+    path: str | os.PathLike,
+    out_dir: str | os.PathLike,
+    *,
+    map_path: str | os.PathLike | None = None,
+    options: LabOptions | None = None,
+) -> dict:
+    """Import a TRC / C3D (or BVH) file into ``out_dir``; returns ``import_report.json``.
+
+    Writes ``markers.csv``, ``markers.trc``, ``motion.csv`` + ``motion.json`` and the report.
+    """
+    t0 = time.perf_counter()
+    result = import_lab(path, map_path=map_path, options=options)
+    return write_import(result, out_dir, t_start=t0)
