@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.app.run import source_times
 from pipeline.core.motion import Motion
+from pipeline.edge.edit import source_times
 from pipeline.render import ClipScene, HudLines, Renderer, RenderOptions, draw_hud
 
 from .source import Source, VideoFrames, source_frame

@@ -63,7 +63,7 @@ def write_png(path: str | Path, image) -> None:
 
 def save_edit(source: Source, result, path: str | Path) -> dict:
     """The edited motion and its report and plot, as ``rotosynth edit -o`` writes them."""
-    from pipeline.app.run import write_edit
+    from pipeline.edge.edit import write_edit
 
     if not str(path).lower().endswith(".csv"):
         raise BadInput(f"{path}: the edited motion is written as a .csv (with its .json)")
@@ -79,7 +79,7 @@ def run_scripted(
     size=(1280, 720),
 ) -> int:
     """Solve ``state``, write what was asked for, say where; exit status 0."""
-    from pipeline.app.commands.common import warn_shortfalls
+    from pipeline.edge.edit import warn_shortfalls
 
     for path, suffix in ((screenshot_path, ".png"), (save_path, ".csv")):
         if path is not None and Path(path).suffix.lower() != suffix:

@@ -3,7 +3,7 @@
 Every change, a slider's or a ``--set`` option's, goes through :func:`apply` with a
 ``"key=value"`` text; the edit settings are validated exactly as ``rotosynth edit``
 validates its options (the same argument types, then the same
-:func:`pipeline.app.commands.common.edit_options_of`), so a value the command refuses is
+:func:`pipeline.edge.edit.edit_options_of`), so a value the command refuses is
 refused here with the command's own message.
 """
 
@@ -13,9 +13,8 @@ import argparse
 import shlex
 from dataclasses import asdict, dataclass, field, fields, replace
 
-from pipeline.app.commands.arguments import positive_number
-from pipeline.app.commands.common import edit_options_of
 from pipeline.core.errors import BadInput
+from pipeline.edge.edit import edit_options_of, positive_number
 
 
 def _optional(convert):

@@ -41,7 +41,7 @@ class Solved:
 def solve_edit(motion: Motion, settings: Settings, *, where: str):
     """What ``rotosynth edit`` computes for ``settings`` on ``motion`` (an
     ``EditResult``); a refusal raises :class:`BadInput` with the command's line."""
-    from pipeline.app.commands.control import edit_of
+    from pipeline.edge.edit import edit_of
 
     return edit_of(motion, settings.namespace(), where=where)
 

@@ -10,7 +10,8 @@ import pytest
 
 from pipeline.app.batch import find_clips, run_batch
 from pipeline.app.cli import main
-from pipeline.app.run import RunOptions, source_times
+from pipeline.app.run import RunOptions
+from pipeline.edge.edit import source_times
 from pipeline.formats.motion_io import read_motion, write_motion
 from pipeline.formats.video import probe_video
 from pipeline.render.clip import RenderOptions, render_motion

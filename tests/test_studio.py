@@ -147,7 +147,7 @@ def test_worker_latest_request_wins_and_refusals_are_the_commands(capsys, tmp_pa
 
 
 def test_scripted_studio_equals_edit_and_shows_footage_and_biped(run_dir, tmp_path, capsys):
-    from pipeline.app.run import source_times
+    from pipeline.edge.edit import source_times
     from pipeline.formats.video import iter_frames
     from pipeline.render.clip import ClipScene, RenderOptions
     from pipeline.render.scene import FigureStyle

@@ -9,8 +9,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from ..core.errors import BadInput
 from ..exchange.lab_motion import LabOptions
 from ..formats.atomic import write_text_atomic
@@ -90,22 +88,6 @@ def existing_outputs(out_dir: str | os.PathLike) -> list[str]:
     return [name for name in RUN_OUTPUTS if (out / name).exists()]
 
 
-def write_edit(motion, result, out: Path) -> dict:
-    """The edited motion (``out`` + sidecar), ``<out>_report.json`` and ``<out>.png``.
-
-    All or nothing; returns the report.
-    """
-    from synth.edit_report import edit_report, plot_edit
-
-    from ..formats.motion_io import write_motion_outputs
-
-    report = edit_report(motion, result)
-    write_motion_outputs(
-        out, result.motion, report=report, plot=lambda png: plot_edit(motion, result, png)
-    )
-    return report
-
-
 def _no_progress(desc: str, total: int):
     return (lambda k: None), (lambda: None)
 
@@ -117,17 +99,6 @@ def with_progress(progress: Progress, desc: str, total: int, stage, *args, **kwa
         return stage(*args, progress=update, **kwargs)
     finally:
         close()
-
-
-def source_times(edited, captured) -> np.ndarray:
-    """For each captured frame, the time of the edited motion that shows it.
-
-    A re-timed edit plays ``rate_scale`` times faster: source time ``t`` is shown at
-    ``t0 + (t − t0) / rate_scale``.
-    """
-    rate = float(edited.source.get("edited", {}).get("rate_scale", 1.0) or 1.0)
-    t0 = captured.time_s[0]
-    return t0 + (captured.time_s - t0) / rate
 
 
 def _check_inputs(video, out: Path, options: RunOptions) -> dict | None:

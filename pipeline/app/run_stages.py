@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import BadInput
+from ..edge.edit import source_times, write_edit
 from ..render.clip import RenderOptions
-from .run import RunOptions, clip_size, source_times, with_progress, write_edit
+from .run import RunOptions, clip_size, with_progress
 
 
 def identify_summary(doc: dict, est) -> dict:

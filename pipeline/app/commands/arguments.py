@@ -4,8 +4,9 @@ commands; validation at the edge (a bad value: argparse's one-line usage error, 
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
+
+from ...edge.edit import positive_number
 
 
 def size(text: str) -> tuple[int, int]:
@@ -23,16 +24,6 @@ def size(text: str) -> tuple[int, int]:
 DERIVATIVE_METHODS = ("finite_difference", "kalman", "savgol", "spline", "trend_filtered")
 #: ``exchange.EXPORT_FORMATS``' names, likewise.
 EXPORT_NAMES = ("bvh", "c3d", "mot", "trc")
-
-
-def positive_number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
-    return value
 
 
 def mp4(text: str) -> Path:

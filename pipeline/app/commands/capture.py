@@ -7,15 +7,8 @@ import sys
 from pathlib import Path
 
 from ...core.errors import BadInput
-from .common import (
-    at_the_edge,
-    parallax_of,
-    print_run,
-    progress_bar,
-    run_options_of,
-    scale_of,
-    warn_shortfalls,
-)
+from ...edge.edit import at_the_edge, warn_shortfalls
+from .common import parallax_of, print_run, progress_bar, run_options_of, scale_of
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
 

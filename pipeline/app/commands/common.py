@@ -8,15 +8,7 @@ import sys
 from pathlib import Path
 
 from ...core.errors import BadInput
-
-
-def at_the_edge(make, **options):
-    """``make(**options)``: a configuration (a frozen dataclass that checks itself),
-    built where the command line is read; its ``ValueError`` is the user's input."""
-    try:
-        return make(**options)
-    except ValueError as exc:
-        raise BadInput(str(exc)) from None
+from ...edge.edit import at_the_edge, edit_options_of
 
 
 def synth_options_of(args, *, prefix: str = ""):
@@ -45,15 +37,6 @@ def progress_bar(desc: str, total: int):
 
     bar = tqdm(total=total, desc=desc, unit="frame", disable=not sys.stderr.isatty(), leave=False)
     return bar.update, bar.close
-
-
-def warn_shortfalls(command: str, lines: list[str]) -> None:
-    """One stderr line for the swings an edit could not lift to its clearance."""
-    if lines:
-        more = (
-            f" (and {len(lines) - 1} more swing(s); see the edit report)" if len(lines) > 1 else ""
-        )
-        print(f"rotosynth {command}: warning: {lines[0]}{more}", file=sys.stderr)
 
 
 def print_run(report: dict, out: Path, prefix: str) -> None:
@@ -116,28 +99,6 @@ def scale_of(args) -> tuple[float | None, float | None, dict | None]:
 
         return None, px_per_m, checked_lens(cal, where=str(args.calibration))
     return args.height_m, None, None
-
-
-def edit_options_of(args, *, skeleton=None):
-    """The :class:`synth.editing.EditOptions` of the edit arguments."""
-    from synth.editing import EditOptions
-
-    return at_the_edge(
-        EditOptions,
-        clearance_m=args.clearance,
-        step_length_scale=args.step_length_scale,
-        rate_scale=args.rate_scale,
-        skeleton=skeleton,
-        du_max_radps2=args.du_max,
-        du_rate_max_radps3=args.du_rate_max,
-        **(
-            {"model_fraction": args.model_fraction}
-            if getattr(args, "model_fraction", None) is not None
-            else {}
-        ),
-        plant_feet=args.plant_feet,
-        strict=args.strict,
-    )
 
 
 def run_options_of(args, *, overwrite: bool):

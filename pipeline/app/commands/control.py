@@ -6,7 +6,14 @@ import sys
 from pathlib import Path
 
 from ...core.errors import BadInput
-from .common import at_the_edge, csv_output, edit_options_of, synth_options_of, warn_shortfalls
+from ...edge.edit import (
+    at_the_edge,
+    edit_model_of,
+    edit_of,
+    warn_shortfalls,
+    write_edit,
+)
+from .common import csv_output, synth_options_of
 
 
 def cmd_solve(args) -> int:
@@ -90,31 +97,6 @@ def cmd_identify(args) -> int:
     return 0
 
 
-def _skeleton_file(path: str, current):
-    """A Skeleton from a JSON/TOML file holding ``segment_lengths_m`` (and ``ankle_in_foot_m``)."""
-    from ...core.skeleton import SEGMENTS, Skeleton
-    from ...formats.tomlio import read_document
-
-    doc = read_document(path, what="segment-length")
-    lengths = doc.get("segment_lengths_m") if isinstance(doc, dict) else None
-    if not isinstance(lengths, dict):
-        raise BadInput(f"{path}: needs a segment_lengths_m table")
-    missing = [s for s in SEGMENTS if s not in lengths]
-    if missing:
-        raise BadInput(f"{path}: segment_lengths_m lacks {', '.join(missing)}")
-    try:
-        values = {s: float(lengths[s]) for s in SEGMENTS}
-        ankle = doc.get("ankle_in_foot_m")
-        if ankle is None:
-            ratio = (values["foot_l"] + values["foot_r"]) / (
-                current.length("foot_l") + current.length("foot_r")
-            )
-            ankle = [v * ratio for v in current.ankle_in_foot_m]
-        return Skeleton(values, (float(ankle[0]), float(ankle[1])))
-    except (TypeError, ValueError, IndexError) as exc:
-        raise BadInput(f"{path}: bad segment lengths ({exc})") from None
-
-
 def _primitives_text(movements) -> str:
     import numpy as np
 
@@ -128,45 +110,6 @@ def _primitives_text(movements) -> str:
                 f"{np.degrees(m.vf_radps):7.0f}"
             )
     return "\n".join(lines) + "\n"
-
-
-def edit_options_for(motion, args):
-    """The edit options of ``rotosynth edit``'s arguments on ``motion`` (a retarget's
-    skeleton from ``--segment-lengths`` or ``--height-m``), validated as the command does."""
-    skeleton = None
-    if getattr(args, "segment_lengths", None):
-        skeleton = _skeleton_file(args.segment_lengths, motion.skeleton)
-    elif args.height_m:
-        skeleton = motion.skeleton.scaled(args.height_m / motion.skeleton.height_m)
-    return edit_options_of(args, skeleton=skeleton)
-
-
-def edit_model_of(args) -> dict | None:
-    """The checked ``model.json`` document of ``--model`` (None without one)."""
-    path = getattr(args, "model", None)
-    if not path:
-        return None
-    from ...formats.model_io import read_model
-
-    return read_model(path)
-
-
-def edit_of(motion, args, *, where, model: dict | None = None):
-    """``rotosynth edit``'s result on ``motion`` (``model``: the ``--model`` document,
-    read from ``args`` when not given); an infeasible edit is bad input, its one line
-    starting with ``where``."""
-    from synth.displacement import EditInfeasible
-    from synth.edit_bounds import ModelUnusable
-    from synth.editing import edit_motion
-
-    options = edit_options_for(motion, args)
-    model = model if model is not None else edit_model_of(args)
-    try:
-        return edit_motion(motion, options, model=model)
-    except EditInfeasible as exc:  # anything else is ours: exit 1, "internal error"
-        raise BadInput(f"{where}: {exc}") from None
-    except ModelUnusable as exc:  # a model.json whose terms model (3) cannot use
-        raise BadInput(f"{getattr(args, 'model', None) or 'model.json'}: {exc}") from None
 
 
 def cmd_edit(args) -> int:
@@ -185,7 +128,6 @@ def cmd_edit(args) -> int:
     model = edit_model_of(args)  # a bad model file is refused before any work
     result = edit_of(motion, args, where=args.motion, model=model)
     from ...formats.motion_io import report_paths
-    from ..run import write_edit
 
     out = Path(args.output)
     report = write_edit(motion, result, out)
