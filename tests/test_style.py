@@ -59,3 +59,41 @@ def test_units_are_small():
                     if length > MAX_FUNCTION_LINES:
                         over.append(f"{name}:{node.lineno} {node.name}: {length} lines")
     assert not over, "\n".join(over)
+
+
+def test_no_cycle_between_packages():
+    """No two packages import each other, however indirectly (issue 20: zero cycles).
+
+    A package is a top-level one (``identify``, ``synth``, ``studio``) or a sub-package of
+    ``pipeline`` with everything inside it; ``pipeline``'s loose modules (the film,
+    sample and reference-gait modules) count as one."""
+    grimp = pytest.importorskip("grimp", reason="grimp comes with import-linter (dev extra)")
+    graph = grimp.build_graph(*PACKAGES, cache_dir=None)
+
+    def package(module: str) -> str:
+        parts = module.split(".")
+        if parts[0] != "pipeline" or len(parts) == 1:
+            return parts[0]
+        sub = ".".join(parts[:2])
+        return sub if graph.find_children(sub) else "pipeline (modules)"
+
+    after = {}
+    for module in graph.modules:
+        for imported in graph.find_modules_directly_imported_by(module):
+            a, b = package(module), package(imported)
+            if a != b:
+                after.setdefault(a, set()).add(b)
+
+    def reachable(start: str) -> set[str]:
+        seen, todo = set(), [start]
+        while todo:
+            for nxt in after.get(todo.pop(), ()):
+                if nxt not in seen:
+                    seen.add(nxt)
+                    todo.append(nxt)
+        return seen
+
+    cycles = sorted(
+        {tuple(sorted((a, b))) for a in after for b in reachable(a) if b != a and a in reachable(b)}
+    )
+    assert not cycles, f"packages importing each other: {cycles}"

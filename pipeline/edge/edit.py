@@ -2,23 +2,17 @@
 
 ``rotosynth edit`` / ``run`` and the studio's settings build the edit from the same
 values through these functions, so a value the command refuses the studio refuses too,
-and both write and report the edit alike. Above the stages (it calls ``synth``), below
-both applications (:mod:`pipeline.app`, :mod:`studio`); stdlib imports only at the top,
-so the parser's argument types cost no start-up.
+and both write and report the edit alike. Above the stages (it calls ``synth``, inside
+the functions), below both applications (:mod:`pipeline.app`, :mod:`studio`).
 """
 
 from __future__ import annotations
 
-import argparse
-import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ..core.errors import BadInput
-
-if TYPE_CHECKING:
-    import numpy as np
+from .values import positive_number
 
 __all__ = [
     "at_the_edge",
@@ -31,16 +25,6 @@ __all__ = [
     "warn_shortfalls",
     "write_edit",
 ]
-
-
-def positive_number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
-    return value
 
 
 def at_the_edge(make, **options):
@@ -163,8 +147,8 @@ def warn_shortfalls(command: str, lines: list[str]) -> None:
         print(f"rotosynth {command}: warning: {lines[0]}{more}", file=sys.stderr)
 
 
-def source_times(edited, captured) -> np.ndarray:
-    """For each captured frame, the time of the edited motion that shows it.
+def source_times(edited, captured):
+    """For each captured frame, the time of the edited motion that shows it: ``(n,)`` s.
 
     A re-timed edit plays ``rate_scale`` times faster: source time ``t`` is shown at
     ``t0 + (t − t0) / rate_scale``.

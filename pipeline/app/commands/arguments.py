@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ...edge.edit import positive_number
+from ...edge.values import positive_number
 
 
 def size(text: str) -> tuple[int, int]:
