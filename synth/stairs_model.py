@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from pipeline.core.skeleton import ANTHROPOMETRY, Skeleton
 
-from .anthropometry import GRAVITY_MPS2, gravity_coefficient
+from .anthropometry import GRAVITY_MPS2, gravity_coefficient, gravity_coefficient_distal
 from .model import ReducedModel
 
 PARENT = {"shank": "thigh", "foot": "shank"}  # the segment each hangs from
@@ -181,10 +181,7 @@ def gravity_model(
         elif pivot == "proximal":
             f[dof] = [(f"cos({dof})", gravity_coefficient(kind, length))]
         else:
-            lc = ANTHROPOMETRY[kind]["com_from_proximal"] * length
-            rg = ANTHROPOMETRY[kind]["gyration_about_com"] * length
-            ld = length - lc
-            f[dof] = [(f"cos({dof})", -GRAVITY_MPS2 * ld / (ld**2 + rg**2))]
+            f[dof] = [(f"cos({dof})", gravity_coefficient_distal(kind, length))]
     return ReducedModel.from_terms(f)
 
 
