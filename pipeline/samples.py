@@ -24,6 +24,7 @@ from .core.motion import Motion
 from .core.phases import SOLE_HEIGHT_RULE
 from .core.rk4 import rk4_step
 from .core.skeleton import SEGMENTS, Skeleton
+from .core.terms import parse_term
 from .film import FilmOptions, film_motion
 from .formats.atomic import write_text_atomic
 from .formats.csvtable import format_rows
@@ -112,13 +113,15 @@ def simulate_swing(
     Returns times ``(n,)`` s, states ``(n, 2, 2)`` (dof, [q, q_dot]) and controls.
     """
     dt = 1.0 / fps / substeps
+    dofs = ("thigh_r", "shank_r")
+    names = (*dofs, *(f"{d}_dot" for d in dofs))
+    rhs = {d: [(parse_term(text), float(c)) for text, c in SWING_MODEL[d]] for d in dofs}
 
-    def rate(y, t):
-        th, sh, thd, shd = y
-        u = [control_at(SWING_CONTROLS[k], np.array([t]))[0] for k in ("thigh_r", "shank_r")]
-        a_th = -9.0 * np.cos(th) - 1.2 * thd - 0.35 * np.sin(th - sh) * shd**2 + u[0]
-        a_sh = -16.0 * np.cos(sh) - 0.9 * shd + u[1]
-        return np.array([thd, shd, a_th, a_sh])
+    def rate(y, t):  # q_dot, and q_ddot = sum(coef * term) of SWING_MODEL under the controls
+        values = dict(zip(names, y, strict=True))
+        values |= {f"u_{d}": control_at(SWING_CONTROLS[d], np.array([t]))[0] for d in dofs}
+        acc = [sum((c * term(values) for term, c in rhs[d]), 0.0) for d in dofs]
+        return np.array([*y[2:], *acc], dtype=float)
 
     n = round(seconds * fps) + 1
     states = np.zeros((n, 2, 2))
