@@ -9,7 +9,7 @@ from pipeline.app.cli import main
 from pipeline.film import FilmOptions, film_motion
 from pipeline.formats.markers_io import FILLED, MEASURED, read_markers
 from pipeline.formats.motion_io import read_motion
-from pipeline.formats.video import VideoWriter
+from pipeline.formats.video import VideoWriter, iter_frames
 from pipeline.track import track_video
 
 from .conftest import SAMPLES
@@ -95,11 +95,16 @@ def test_track_cli_outputs_and_bad_input(tmp_path, capsys):
     report = json.loads((out / "track_report.json").read_text())
     assert report["markers"]["knee_l"]["missing"] + report["markers"]["knee_l"]["filled"] > 0
     capsys.readouterr()
-    # not a video, no markers, malformed config: exit 2, one line, nothing written
+    # not a video, no markers, malformed config, two frames: exit 2, one line, nothing
+    # written
     blank = tmp_path / "blank.mp4"
     with VideoWriter(blank, width=64, height=64, fps=10) as w:
-        for _ in range(5):
+        for _ in range(10):
             w.write(np.full((64, 64, 3), 128, np.uint8))
+    short = tmp_path / "short.mp4"
+    with VideoWriter(short, width=960, height=540, fps=60) as w:
+        for _, (_, frame) in zip(range(2), iter_frames(SAMPLES / "walk_scuff.mp4"), strict=False):
+            w.write(frame)
     bad_cfg = tmp_path / "c.toml"
     bad_cfg.write_text("colours = [1")
     for args in (
@@ -115,11 +120,13 @@ def test_track_cli_outputs_and_bad_input(tmp_path, capsys):
             "--config",
             str(bad_cfg),
         ],
+        ["track", str(short), "-o", str(tmp_path / "x5"), "--height-m", "1.7"],
     ):
         assert main(args) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1, err
-    assert not any((tmp_path / d).exists() for d in ("x1", "x2", "x3"))
+    assert "2 frame(s)" in err[0]  # said as it is, not as markers not found
+    assert not any((tmp_path / d).exists() for d in ("x1", "x2", "x3", "x5"))
     # the same refusal from a real process: exit 2, not an abort at exit (a short
     # video ends while its colour tables are still being built in a thread)
     import subprocess

@@ -158,14 +158,31 @@ def test_frame_times_that_do_not_increase_are_rebuilt_from_the_rate():
     from pipeline.track.run import _increasing_times
 
     good = np.arange(6) / 30.0
-    times, rebuilt = _increasing_times(good, 30.0)
-    assert times is good and not rebuilt
+    times, retimed = _increasing_times(good, 30.0)
+    assert times is good and not retimed
     broken = good.copy()
     broken[3] = broken[2]
-    times, rebuilt = _increasing_times(broken, 25.0)
-    assert rebuilt and np.allclose(times, np.arange(6) / 25.0)
-    times, rebuilt = _increasing_times(broken, None)
-    assert rebuilt and np.allclose(times, np.arange(6) / 30.0)
+    times, retimed = _increasing_times(broken, 25.0)
+    assert retimed == "rebuilt" and np.allclose(times, np.arange(6) / 25.0)
+    times, retimed = _increasing_times(broken, None)
+    assert retimed == "rebuilt" and np.allclose(times, np.arange(6) / 30.0)
+
+
+def test_frame_times_rounded_by_the_container_are_put_back_on_their_rate():
+    """60 fps in a millisecond clock (WebM): 0, 17, 33, 50 ms ... back on k / 60 s
+    (to 1e-12 s); a dropped frame (one step of two frames) and a real change of rate
+    (30 fps, then 24) are kept as the file has them."""
+    from pipeline.track.run import _increasing_times
+
+    exact = np.arange(120) / 60.0
+    times, retimed = _increasing_times(np.round(exact, 3), 60.0)
+    assert retimed == "rounded" and np.abs(times - exact).max() < 1e-12
+    dropped = np.delete(exact, 50)
+    times, retimed = _increasing_times(dropped, 60.0)
+    assert times is dropped and not retimed
+    varied = np.concatenate([np.arange(60) / 30.0, 2.0 + np.arange(1, 49) / 24.0])
+    times, retimed = _increasing_times(varied, 30.0)
+    assert times is varied and not retimed
 
 
 def test_a_disc_on_a_body_that_barely_moves_is_no_fixed_object():

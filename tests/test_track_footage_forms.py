@@ -91,3 +91,34 @@ def test_an_underexposed_picture(tmp_path):
     assert s["measured"] >= 0.97
     assert s["rms"] <= 0.5 and s["p99"] <= 1.5 and s["identity_frames"] == 0
     assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0
+
+
+def test_a_film_in_a_millisecond_clock(tmp_path):
+    """The sample film in WebM (VP9), whose clock counts milliseconds: 1/60 s is written
+    as 16 or 17 ms. The frames are put back on 60 fps (a derivative of the rounded times
+    jitters by 4 %), and the aims of issue 16 hold as in the sample film (with the
+    rounded times its worst segment was 2.1 deg off)."""
+    import av
+
+    stem = "walk_clean"
+    video = tmp_path / f"{stem}.webm"
+    with av.open(str(video), "w") as out:
+        stream = out.add_stream("libvpx-vp9", rate=60)
+        film = json.loads((SAMPLES / f"{stem}_film.json").read_text())
+        stream.width, stream.height, stream.pix_fmt = film["width"], film["height"], "yuv420p"
+        stream.options = {"crf": "20", "b:v": "0", "deadline": "realtime", "cpu-used": "8"}
+        for _, frame in iter_frames(SAMPLES / f"{stem}.mp4"):
+            for packet in stream.encode(av.VideoFrame.from_ndarray(frame, format="rgb24")):
+                out.mux(packet)
+        for packet in stream.encode():
+            out.mux(packet)
+    for suffix in ("_truth.csv", "_motion.csv", "_motion.json"):
+        shutil.copy(SAMPLES / f"{stem}{suffix}", tmp_path / f"{stem}{suffix}")
+    report = track_video(video, tmp_path / "out", px_per_m=film["px_per_m"], overlay=False)
+    assert report["frame_times"] == "rounded"
+    motion = read_motion(tmp_path / "out" / "motion.csv")
+    assert np.abs(np.diff(motion.time_s) - 1 / 60).max() < 1e-9
+    s = score_against_film(tmp_path / f"{stem}.mp4", tmp_path / "out")
+    assert s["measured"] >= 0.97
+    assert s["rms"] <= 0.5 and s["p99"] <= 1.5 and s["identity_frames"] == 0
+    assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0

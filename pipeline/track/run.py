@@ -26,7 +26,7 @@ from .parallax import far_side
 from .postprocess import drop_jumps, fill_gaps
 from .rigid_fill import drop_off_shape, fill_from_skeleton
 from .stream import detect_video
-from .world import geometry_px, in_view_span, tracked_motion, world_frame
+from .world import MIN_IN_VIEW_FRAMES, geometry_px, in_view_span, tracked_motion, world_frame
 
 
 def _groups(config: TrackConfig) -> dict[tuple, list[str]]:
@@ -76,8 +76,11 @@ def label_video(
     per_colour = {str(rgb): len(names) for rgb, names in groups.items()}
     detect_video(video, config, models, collect, discs_per_colour=per_colour)
     t_detect = time.perf_counter() - t0  # decoding and detection together
-    if not times:
-        raise BadInput(f"{video}: the video has no frames")
+    if len(times) < MIN_IN_VIEW_FRAMES:
+        raise BadInput(
+            f"{video}: the video has {len(times)} frame(s); tracking needs at least "
+            f"{MIN_IN_VIEW_FRAMES} with the whole body in view"
+        )
     known = np.asarray(tag_rows)
     if not np.isfinite(known[..., 0]).any() and not any(len(d) for f in dets.values() for d in f):
         raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
@@ -90,7 +93,7 @@ def label_video(
             for name in names
         },
     )
-    times, rebuilt = _increasing_times(np.asarray(times), meta["fps"])
+    times, retimed = _increasing_times(np.asarray(times), meta["fps"])
     fps = 1.0 / np.median(np.diff(times)) if len(times) > 1 else (meta["fps"] or 30.0)
     t1 = time.perf_counter()
     labels = label_clip(
@@ -114,7 +117,7 @@ def label_video(
             "label_s": t_label,
             "video": meta,
             "labels": labels,
-            "times_rebuilt_fps": fps if rebuilt else None,
+            "times": (retimed, fps),
             "exposure": exposure,
         },
     )
@@ -146,16 +149,36 @@ def picture_exposure(video) -> float:
     return 1.0
 
 
-def _increasing_times(times: np.ndarray, nominal_fps: float | None) -> tuple[np.ndarray, bool]:
-    """The frames' times ``(n,)`` s, and whether they were rebuilt: a file whose
-    timestamps do not increase (a damaged or badly muxed container) is timed by its
-    frame rate (the stream's nominal one, else its frames' median step)."""
-    if len(times) < 2 or (np.diff(times) > 0).all():
-        return times, False
+#: a file's frame times off a constant rate by less than this share of a frame are
+#: that rate's times rounded (a container's millisecond clock: WebM, Matroska, AVI)
+ROUNDED_SHARE = 0.1
+
+
+def _increasing_times(times: np.ndarray, nominal_fps: float | None) -> tuple[np.ndarray, str]:
+    """The frames' times ``(n,)`` s, and what was done to them (``""``: kept).
+
+    A file whose timestamps do not increase (a damaged or badly muxed container) is
+    timed by its frame rate (the stream's nominal one, else its frames' median step):
+    ``"rebuilt"``. Times within ``ROUNDED_SHARE`` of a frame of a constant rate are that
+    rate's, rounded by the container's clock (1/60 s written as 16 or 17 ms): they are
+    put back on it, ``"rounded"``, so that derivatives see no rounding jitter; a real
+    variable rate or a dropped frame stays as the file has it."""
+    if len(times) < 2:
+        return times, ""
     steps = np.diff(times)
-    steps = steps[steps > 0]
-    fps = nominal_fps or (1.0 / float(np.median(steps)) if len(steps) else 30.0)
-    return np.arange(len(times)) / fps, True
+    if not (steps > 0).all():
+        steps = steps[steps > 0]
+        fps = nominal_fps or (1.0 / float(np.median(steps)) if len(steps) else 30.0)
+        return np.arange(len(times)) / fps, "rebuilt"
+    k = np.arange(len(times), dtype=float)
+    # the stream's nominal rate first (exact), else the times' own
+    rates = ([1.0 / nominal_fps] if nominal_fps else []) + [float(np.polyfit(k, times, 1)[0])]
+    for step in rates:
+        start = float(np.median(times - step * k))
+        off = np.abs(times - (start + step * k)).max()
+        if off < ROUNDED_SHARE * step:
+            return (times, "") if off < 1e-9 else (start + step * k, "rounded")
+    return times, ""
 
 
 RARELY_FOUND_SHARE = 0.2  # a marker found in fewer frames than this is not found ...
@@ -230,7 +253,7 @@ def track(
         xy_m=np.where(status[..., None] == MISSING, np.nan, xy),
         status=status,
     )
-    labels, rebuilt = info["labels"], info["times_rebuilt_fps"]
+    labels, (retimed, fps) = info["labels"], info["times"]
     confidence = np.where(
         status == MEASURED, 1.0 - np.exp(-np.nan_to_num(labels.margin, posinf=1e9) / 4.0), 0.0
     )
@@ -250,12 +273,15 @@ def track(
             "label": info["label_s"],
             "total": time.perf_counter() - t_start,
         },
-        notes=(f"frame times not increasing in the file: timed at {rebuilt:g} fps",)
-        if rebuilt
+        notes=(f"frame times not increasing in the file: timed at {fps:g} fps",)
+        if retimed == "rebuilt"
         else (),
     )
     # the picture's exposure against a well-exposed one's (the colour value floor's scale)
     report["exposure"] = round(info["exposure"], 4)
+    # how the frames were timed: as the file has them, put back on the rate its clock
+    # rounded ("rounded"), or rebuilt from the rate ("rebuilt")
+    report["frame_times"] = retimed or "as in the file"
     return TrackResult(markers=table, motion=motion, confidence=confidence, report=report)
 
 
