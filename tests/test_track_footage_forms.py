@@ -122,3 +122,36 @@ def test_a_film_in_a_millisecond_clock(tmp_path):
     assert s["measured"] >= 0.97
     assert s["rms"] <= 0.5 and s["p99"] <= 1.5 and s["identity_frames"] == 0
     assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0
+
+
+def test_a_phone_film_held_in_portrait(tmp_path):
+    """A phone stores a film held in portrait on its side, with a display rotation of
+    90 deg in the file: the frames are turned upright as decoded (so the subject walks
+    upright, not lying on her side), the video's size is the shown one, and the aims of
+    issue 16 hold as in the sample film. The tracker refused the file before ("the
+    trunk's markers (shoulder above hip) are not found")."""
+    import av
+
+    stem = "walk_clean"
+    film = json.loads((SAMPLES / f"{stem}_film.json").read_text())
+    video = tmp_path / f"{stem}.mp4"
+    with av.open(str(video), "w") as out:
+        stream = out.add_stream("libx264", rate=60)
+        stream.width, stream.height, stream.pix_fmt = film["height"], film["width"], "yuv420p"
+        stream.options = {"crf": "18", "preset": "superfast"}
+        stream.set_display_rotation(90)  # to be turned a quarter counter-clockwise
+        for _, frame in iter_frames(SAMPLES / f"{stem}.mp4"):
+            stored = np.ascontiguousarray(np.rot90(frame, k=-1))
+            for packet in stream.encode(av.VideoFrame.from_ndarray(stored, format="rgb24")):
+                out.mux(packet)
+        for packet in stream.encode():
+            out.mux(packet)
+    meta = probe_video(video)
+    assert (meta["width"], meta["height"], meta["rotation_deg"]) == (960, 540, 90)
+    for suffix in ("_truth.csv", "_motion.csv", "_motion.json"):
+        shutil.copy(SAMPLES / f"{stem}{suffix}", tmp_path / f"{stem}{suffix}")
+    track_video(video, tmp_path / "out", px_per_m=film["px_per_m"], overlay=False)
+    s = score_against_film(video, tmp_path / "out")
+    assert s["measured"] >= 0.97
+    assert s["rms"] <= 0.5 and s["p99"] <= 1.5 and s["identity_frames"] == 0
+    assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0

@@ -209,18 +209,29 @@ def probe_video(path: str | os.PathLike) -> dict:
             s = container.streams.video[0]
             rate = float(s.average_rate or s.guessed_rate or 0) or None
             duration = float(s.duration * s.time_base) if s.duration else None
+            turns = _quarter_turns(next(container.decode(s), None))
+            width, height = s.codec_context.width, s.codec_context.height
             return {
-                "width": s.codec_context.width,
-                "height": s.codec_context.height,
+                # as shown: a phone's portrait film is stored on its side
+                "width": height if turns % 2 else width,
+                "height": width if turns % 2 else height,
                 "fps": rate,
                 "frames": int(s.frames) or None,
                 "duration_s": duration,
                 "codec": s.codec_context.name,
+                "rotation_deg": 90 * turns,
             }
     except BadInput:
         raise
     except Exception as exc:
         raise BadInput(f"{path}: not a readable video ({str(exc).splitlines()[0][:100]})") from None
+
+
+def _quarter_turns(frame) -> int:
+    """Counter-clockwise quarter turns that show a decoded frame upright (its display
+    matrix, as a phone writes for a film held in portrait), 0..3; 0 without a frame."""
+    rotation = getattr(frame, "rotation", 0) or 0
+    return round(rotation / 90.0) % 4
 
 
 def expected_frames(meta: dict) -> int:
@@ -238,7 +249,8 @@ def iter_frames(path: str | os.PathLike) -> Iterator[tuple[float, np.ndarray]]:
 
 
 def iter_decoded(path: str | os.PathLike) -> Iterator[tuple[float, object]]:
-    """Decode a video: ``(time_s, av.VideoFrame)`` per frame, not yet converted to RGB.
+    """Decode a video: ``(time_s, av.VideoFrame)`` per frame, not yet converted to RGB;
+    a frame stored on its side (a display rotation) turned upright, as RGB.
 
     For callers that convert in worker threads (``frame.to_ndarray(format="rgb24")``
     releases the GIL); times as in :func:`iter_frames`.
@@ -258,6 +270,10 @@ def iter_decoded(path: str | os.PathLike) -> Iterator[tuple[float, object]]:
                     else index / float(stream.average_rate or 30)
                 )
                 t0 = t if t0 is None else t0
+                turns = _quarter_turns(frame)
+                if turns:
+                    upright = np.rot90(frame.to_ndarray(format="rgb24"), k=turns)
+                    frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(upright), "rgb24")
                 yield t - t0, frame
     except av.FFmpegError as exc:
         raise BadInput(f"{path}: corrupt video ({str(exc).splitlines()[0][:100]})") from None
