@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline import SEGMENTS, Motion
-from pipeline.core.filters import zero_lag_lowpass
+from pipeline.core.filters import evenly_timed, zero_lag_lowpass
 from pipeline.core.phases import runs
+from pipeline.core.resample import evenly_resampled
 
 from .acceptance import Acceptance, refusal
 from .derivatives import DEFAULT_METHOD, differentiate, method_params
@@ -153,14 +154,16 @@ class ReducedModelIdentifier:
         """Identify every DOF's models; ``control`` maps a DOF to ``(n_frames,)`` values
         held from each frame to the next (a known control, as ``control.csv``)."""
         t0 = time.perf_counter()
+        if not np.all(np.isfinite(np.asarray(motion.angles_rad, float))):
+            raise ValueError("the motion's angles contain NaN or infinite values")
+        if not evenly_timed(motion.time_s):
+            if control:
+                raise ValueError("the motion's frames are not evenly spaced in time")
+            # a variable frame rate (a phone's): the model is fitted on an even grid
+            motion = evenly_resampled(motion)
         q = np.asarray(motion.angles_rad, float)
         time_s = np.asarray(motion.time_s, float)
-        if not np.all(np.isfinite(q)):
-            raise ValueError("the motion's angles contain NaN or infinite values")
-        dt = np.diff(time_s)
-        dt_s = float(np.median(dt))
-        if np.max(np.abs(dt - dt_s)) > 0.01 * dt_s:
-            raise ValueError("the motion's frames are not evenly spaced in time")
+        dt_s = float(np.median(np.diff(time_s)))
         control = {k: np.asarray(v, float) for k, v in (control or {}).items()}
         for dof, u in control.items():
             if dof not in SEGMENTS or u.shape != time_s.shape or not np.all(np.isfinite(u)):

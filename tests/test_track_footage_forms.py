@@ -155,3 +155,53 @@ def test_a_phone_film_held_in_portrait(tmp_path):
     assert s["measured"] >= 0.97
     assert s["rms"] <= 0.5 and s["p99"] <= 1.5 and s["identity_frames"] == 0
     assert s["angle"] <= 1.0 and s["event_frames"] <= 2.0
+
+
+def test_a_variable_frame_rate(tmp_path):
+    """A phone that slows to 30 fps for half a second (every other frame of the 60 fps
+    sample film dropped over frames 100-130, the others at their own times): the
+    smoothing runs on the frames' times, not as if they were evenly spaced (filtered so,
+    the 30 fps stretch was cut at half the cut-off: 2.2 deg off there), and the motion
+    is identified (on an even grid; it was refused as "not evenly spaced in time")."""
+    from fractions import Fraction
+
+    import av
+
+    from identify import ReducedModelIdentifier
+
+    stem = "walk_clean"
+    film = json.loads((SAMPLES / f"{stem}_film.json").read_text())
+    frames = list(iter_frames(SAMPLES / f"{stem}.mp4"))
+    keep = [i for i in range(len(frames)) if not (100 <= i < 130 and i % 2)]
+    video = tmp_path / f"{stem}.mp4"
+    with av.open(str(video), "w") as out:
+        stream = out.add_stream("libx264", rate=60)
+        stream.width, stream.height, stream.pix_fmt = film["width"], film["height"], "yuv420p"
+        stream.time_base = stream.codec_context.time_base = Fraction(1, 90000)
+        stream.options = {"crf": "18", "preset": "superfast"}
+        for i in keep:
+            frame = av.VideoFrame.from_ndarray(frames[i][1], format="rgb24")
+            frame.pts, frame.time_base = round(frames[i][0] * 90000), Fraction(1, 90000)
+            for packet in stream.encode(frame):
+                out.mux(packet)
+        for packet in stream.encode():
+            out.mux(packet)
+    track_video(video, tmp_path / "out", px_per_m=film["px_per_m"], overlay=False)
+    got, truth = (
+        read_markers(tmp_path / "out" / "markers.csv"),
+        read_markers(SAMPLES / f"{stem}_truth.csv"),
+    )
+    assert np.allclose(got.time_s, [frames[i][0] for i in keep], atol=1e-4)
+    err = np.linalg.norm(got.uv_px - truth.uv_px[keep], axis=-1)[got.status == 1]
+    assert np.sqrt(np.mean(err**2)) <= 0.5 and np.percentile(err, 99) <= 1.5
+    motion, walked = (
+        read_motion(tmp_path / "out" / "motion.csv"),
+        read_motion(SAMPLES / f"{stem}_motion.csv"),
+    )
+    same = np.clip(np.searchsorted(walked.time_s, motion.time_s - 1e-6), 0, walked.n_frames - 1)
+    off = np.degrees(motion.angles_rad - walked.angles_rad[same])
+    assert np.sqrt(np.mean(off**2, axis=0)).max() <= 1.0
+    assert np.sqrt(np.mean(off[95:120] ** 2, axis=0)).max() <= 1.0  # the 30 fps stretch
+    model = ReducedModelIdentifier(n_models=4).fit(motion)
+    steps = np.diff(model.time_s_)  # fitted on an even grid at the camera's 60 fps
+    assert np.allclose(steps, 1 / 60, rtol=1e-9) and model.models_

@@ -31,3 +31,41 @@ def zero_lag_lowpass(x: np.ndarray, *, fps: float, cutoff_hz: float, order: int 
         return x
     b, a = butter(order, min(cutoff_hz / (fps / 2), 0.99))
     return filtfilt(b, a, x, axis=0)
+
+
+#: frame steps within this share of their median are one rate (a clock's rounding)
+EVEN_STEP_SHARE = 0.01
+
+
+def evenly_timed(time_s: np.ndarray) -> bool:
+    """Whether frames at ``time_s`` ``(n,)`` s are evenly spaced (within
+    :data:`EVEN_STEP_SHARE` of their median step)."""
+    dt = np.diff(np.asarray(time_s, dtype=float))
+    if not dt.size:
+        return True
+    step = float(np.median(dt))
+    return bool(np.max(np.abs(dt - step)) <= EVEN_STEP_SHARE * step)
+
+
+def zero_lag_lowpass_at(
+    x: np.ndarray, *, time_s: np.ndarray, cutoff_hz: float, order: int = 4
+) -> np.ndarray:
+    """:func:`zero_lag_lowpass` of samples ``x`` ``(n_frames, ...)`` taken at ``time_s``
+    ``(n_frames,)`` s, evenly spaced or not (a phone's variable frame rate).
+
+    Evenly spaced samples are filtered as they are. Others are interpolated linearly
+    onto an even grid at their shortest common step (the median, the camera's own
+    rate), filtered there, and read back at ``time_s``: a filter run over the samples
+    as if evenly spaced would cut a slower stretch off at a lower frequency.
+    """
+    t = np.asarray(time_s, dtype=float)
+    x = np.asarray(x, dtype=float)
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    if evenly_timed(t):
+        return zero_lag_lowpass(x, fps=1.0 / step, cutoff_hz=cutoff_hz, order=order)
+    grid = t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1)
+    flat = x.reshape(len(t), -1)
+    on_grid = np.column_stack([np.interp(grid, t, col) for col in flat.T])
+    smooth = zero_lag_lowpass(on_grid, fps=1.0 / step, cutoff_hz=cutoff_hz, order=order)
+    back = np.column_stack([np.interp(t, grid, col) for col in smooth.T])
+    return back.reshape(x.shape)

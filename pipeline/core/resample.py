@@ -83,6 +83,16 @@ def resampled(motion: Motion, source_time_s: np.ndarray, *, time_s: np.ndarray) 
     )
 
 
+def evenly_resampled(motion: Motion) -> Motion:
+    """``motion`` on an even grid at its median step, from its first frame to its last
+    (:func:`resampled`): a variable frame rate's frames for the stages that need an
+    even one."""
+    t = np.asarray(motion.time_s, dtype=float)
+    step = float(np.median(np.diff(t)))
+    grid = t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1)
+    return resampled(motion, grid, time_s=grid)
+
+
 @dataclass(frozen=True)
 class GapFill:
     """What :func:`fill_gaps` did.

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import BadInput
-from ..core.filters import lowpass_record, zero_lag_lowpass
+from ..core.filters import lowpass_record, zero_lag_lowpass_at
 from ..core.motion import Motion, estimate_skeleton, segment_angles
 from ..core.phases import ContactRule, gait_events, gait_phases
 from ..core.resample import fill_gaps as fill_series
@@ -119,11 +119,10 @@ def tracked_motion(video, xy: np.ndarray, time_s: np.ndarray, config: TrackConfi
     points = {m: _fill_nan(xy[:, i]) for i, m in enumerate(MARKERS)}
     angles = segment_angles(points)
     hip = points["hip"]
-    fps = 1.0 / np.median(np.diff(time_s))
     smoothing = None
     if len(time_s) > 15:
-        angles = zero_lag_lowpass(angles, fps=fps, cutoff_hz=config.cutoff_hz)
-        hip = zero_lag_lowpass(hip, fps=fps, cutoff_hz=config.cutoff_hz)
+        angles = zero_lag_lowpass_at(angles, time_s=time_s, cutoff_hz=config.cutoff_hz)
+        hip = zero_lag_lowpass_at(hip, time_s=time_s, cutoff_hz=config.cutoff_hz)
         # recorded so identification can filter its regressors the same way
         smoothing = lowpass_record(config.cutoff_hz)
     px_per_m, sk_px = frame["px_per_m"], frame["skeleton_px"]
