@@ -25,6 +25,8 @@ BLUR_RIM_PX = 1.5  # ... so that a disc's vivid core, this much less than its me
 CORE_SAMPLES = 2  # diameter, holds this many samples of the reduced image across
 RIM_PX = 2  # pixels around a disc's core that still weigh in its centre
 BRIDGE_PX = 2  # gaps inside one smeared disc (its sub-frame copies) bridged
+SATELLITE_AREA = 0.2  # a blob under this share of a larger one's area, ...
+SATELLITE_REACH = 0.75  # ... its centre within this much of its diameter, is part of it
 
 
 @dataclass(frozen=True)
@@ -192,16 +194,20 @@ def _colour_table(models: tuple[ColourModel, ...]) -> np.ndarray:
 
 
 def _distinct(rows: np.ndarray, *, within_px: float = 1.5) -> np.ndarray:
-    """``rows`` less those repeating a larger blob's centre (one disc, two candidates)."""
+    """``rows`` less those repeating a larger blob's centre (one disc, two candidates)
+    and the satellites of a larger blob: a blob under ``SATELLITE_AREA`` of its area
+    with its centre inside ``SATELLITE_REACH`` of its diameter (the rim or chroma bleed
+    of a large disc, found apart from it in a 4K picture)."""
     if len(rows) < 2:
         return rows
     rows = rows[np.argsort(-rows[:, 2])]
-    apart = (
-        np.hypot(rows[:, None, 0] - rows[None, :, 0], rows[:, None, 1] - rows[None, :, 1])
-        > within_px
-    ).tolist()
+    dist = np.hypot(rows[:, None, 0] - rows[None, :, 0], rows[:, None, 1] - rows[None, :, 1])
+    reach = SATELLITE_REACH * 2.0 * np.sqrt(rows[:, 2] / np.pi)
+    small = rows[:, None, 2] < SATELLITE_AREA * rows[None, :, 2]
+    # part[i][j]: blob i repeats blob j, or is its satellite
+    part = ((dist <= within_px) | (small & (dist <= reach[None, :]))).tolist()
     keep: list[int] = []
     for i in range(len(rows)):
-        if all(apart[i][j] for j in keep):
+        if not any(part[i][j] for j in keep):
             keep.append(i)
     return rows[keep]
