@@ -8,14 +8,15 @@ the film's scale and scored by ``pipeline.track.truth.score_against_film``:
   ``h264_10bit``, ``hevc``, ``hevc_10bit``, ``av1``: other codecs and depths a phone or
   an editor writes;
 * ``vp9_webm``: VP9 in WebM, whose clock counts milliseconds (1/60 s as 16 or 17 ms);
-* ``mjpeg_avi``: Motion JPEG in AVI; ``mpeg4_mov``: MPEG-4 part 2 in QuickTime;
+* ``mjpeg_avi``: Motion JPEG in AVI (40 Mb/s); ``mpeg4_mov``: MPEG-4 part 2 in
+  QuickTime (12 Mb/s);
 * ``portrait``: stored on its side with a display rotation of 90 deg (a phone held
   upright);
 * ``variable_rate``: every other frame dropped over frames 100-130 (a phone slowing to
   30 fps), the others at their own times;
 * ``uhd``: 4 times the size (3840x2160, discs of ~30 px), the first 150 frames.
 
-Prints per form the figures, the wall time of ``track_video`` and the tracker's warning.
+Prints per form the figures and the tracker's warning.
 
     .venv/bin/python benchmarks/track_file_forms.py [--forms hevc,portrait]
 """
@@ -26,7 +27,6 @@ import argparse
 import json
 import shutil
 import tempfile
-import time
 from fractions import Fraction
 from pathlib import Path
 
@@ -48,12 +48,19 @@ CODED = {
     "h264_444": ("libx264", "yuv444p", "mp4", {"crf": "18"}),
     "h264_10bit": ("libx264", "yuv420p10le", "mp4", {"crf": "18"}),
     "hevc": ("libx265", "yuv420p", "mp4", {"crf": "20", "x265-params": "log-level=error"}),
-    "hevc_10bit": ("libx265", "yuv420p10le", "mp4", {"crf": "20", "x265-params": "log-level=error"}),
+    "hevc_10bit": (
+        "libx265",
+        "yuv420p10le",
+        "mp4",
+        {"crf": "20", "x265-params": "log-level=error"},
+    ),
     "av1": ("libsvtav1", "yuv420p", "mp4", {"crf": "30"}),
     "vp9_webm": ("libvpx-vp9", "yuv420p", "webm", {"crf": "20", "b:v": "0", "cpu-used": "8"}),
-    "mjpeg_avi": ("mjpeg", "yuvj420p", "avi", {"q:v": "3"}),
-    "mpeg4_mov": ("mpeg4", "yuv420p", "mov", {"q:v": "2"}),
+    "mjpeg_avi": ("mjpeg", "yuvj420p", "avi", {}),
+    "mpeg4_mov": ("mpeg4", "yuv420p", "mov", {}),
 }
+#: the bit rate of the codecs set by rate, not quality (a camera's high-quality setting)
+BIT_RATE = {"mjpeg": 40_000_000, "mpeg4": 12_000_000}
 FORMS = (*CODED, "portrait", "variable_rate", "uhd")
 
 
@@ -70,8 +77,12 @@ def write_form(form: str, frames: list, folder: Path) -> tuple[Path, list[int], 
     h, w = frames[0][1].shape[:2]
     with av.open(str(path), "w") as out:
         stream = out.add_stream(codec, rate=60)
-        stream.width, stream.height = (h, w) if form == "portrait" else (int(w * zoom), int(h * zoom))
+        stream.width, stream.height = (
+            (h, w) if form == "portrait" else (int(w * zoom), int(h * zoom))
+        )
         stream.pix_fmt, stream.options = pix, options
+        if codec in BIT_RATE:
+            stream.bit_rate = BIT_RATE[codec]
         if form == "portrait":
             stream.set_display_rotation(90)
         if form == "variable_rate":
@@ -97,7 +108,12 @@ def carry_truth(form: str, keep: list[int], zoom: float, folder: Path) -> None:
     truth = read_markers(SAMPLES / f"{STEM}_truth.csv")
     uv = (truth.uv_px[keep] + 0.5) * zoom - 0.5
     table = MarkerTable(
-        truth.names, np.arange(len(keep)), truth.time_s[keep], uv, truth.xy_m[keep], truth.status[keep]
+        truth.names,
+        np.arange(len(keep)),
+        truth.time_s[keep],
+        uv,
+        truth.xy_m[keep],
+        truth.status[keep],
     )
     write_markers(folder / f"{form}_truth.csv", table)
     for suffix in ("_motion.csv", "_motion.json"):
@@ -113,18 +129,20 @@ def main() -> None:
 
     frames = list(iter_frames(SAMPLES / f"{STEM}.mp4"))
     keys = ("measured", "rms", "p99", "identity_frames", "filled", "angle", "event_frames")
-    print("form | " + " | ".join(keys) + " | track s | warning")
+    print("form | " + " | ".join(keys) + " | warning")
     with tempfile.TemporaryDirectory() as tmp:
         for form in args.forms.split(","):
             folder = Path(tmp)
             video, keep, zoom = write_form(form, frames, folder)
             carry_truth(form, keep, zoom, folder)
-            t0 = time.perf_counter()
-            report = track_video(video, folder / form, px_per_m=film["px_per_m"] * zoom, overlay=False)
-            took = time.perf_counter() - t0
+            report = track_video(
+                video, folder / form, px_per_m=film["px_per_m"] * zoom, overlay=False
+            )
             s = score_against_film(folder / f"{form}.mp4", folder / form)
-            figures = " | ".join(f"{s[k]:.3f}" if isinstance(s[k], float) else str(s[k]) for k in keys)
-            print(f"{form} | {figures} | {took:.1f} | {report['quality']['warning'] or '-'}", flush=True)
+            figures = " | ".join(
+                f"{s[k]:.3f}" if isinstance(s[k], float) else str(s[k]) for k in keys
+            )
+            print(f"{form} | {figures} | {report['quality']['warning'] or '-'}", flush=True)
 
 
 if __name__ == "__main__":
