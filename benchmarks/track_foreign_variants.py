@@ -1,8 +1,10 @@
 """The foreign films of ``../shared/footage/`` as other cameras would give them.
 
-Each film is re-coded (H.264, crf 23) in six forms, its truth moved alike, then tracked
+Each film is re-coded (H.264, crf 23) in seven forms, its truth moved alike, then tracked
 with the defaults (``--height-m 1.75``) and scored by the footage's own scorer:
 
+* ``recoded``: nothing else changed: the like-for-like baseline of the forms below, which
+  all carry this second generation of compression (``orig`` is the film as it is);
 * ``half``: half the size (discs of 5 px); ``flip``: mirrored (the other direction);
 * ``sub2``: every other frame (30 fps from 60; the truth's motion stays at 60 fps, so
   its angle figure also holds the scorer's half-frame alignment, not only ours);
@@ -34,7 +36,7 @@ from pipeline.track import track_video
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # its neighbour, also when loaded
 from track_foreign import FOOTAGE, footage_scorer
 
-FORMS = ("orig", "half", "flip", "sub2", "hue", "dark", "zoom")
+FORMS = ("orig", "recoded", "half", "flip", "sub2", "hue", "dark", "zoom")
 ZOOM = 1.5
 
 
