@@ -76,23 +76,8 @@ def label_video(
     per_colour = {str(rgb): len(names) for rgb, names in groups.items()}
     detect_video(video, config, models, collect, discs_per_colour=per_colour)
     t_detect = time.perf_counter() - t0  # decoding and detection together
-    if len(times) < MIN_IN_VIEW_FRAMES:
-        raise BadInput(
-            f"{video}: the video has {len(times)} frame(s); tracking needs at least "
-            f"{MIN_IN_VIEW_FRAMES} with the whole body in view"
-        )
     known = np.asarray(tag_rows)
-    if not np.isfinite(known[..., 0]).any() and not any(len(d) for f in dets.values() for d in f):
-        raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
-    # colours seen in too few frames to label anything: said before labelling
-    _refuse_rarely_found(
-        video,
-        {
-            name: np.mean([len(d) > 0 for d in dets[str(rgb)]])
-            for rgb, names in groups.items()
-            for name in names
-        },
-    )
+    _refuse_unlabelled(video, len(times), known, dets, groups)
     times, retimed = _increasing_times(np.asarray(times), meta["fps"])
     fps = 1.0 / np.median(np.diff(times)) if len(times) > 1 else (meta["fps"] or 30.0)
     t1 = time.perf_counter()
@@ -179,6 +164,26 @@ def _increasing_times(times: np.ndarray, nominal_fps: float | None) -> tuple[np.
         if off < ROUNDED_SHARE * step:
             return (times, "") if off < 1e-9 else (start + step * k, "rounded")
     return times, ""
+
+
+def _refuse_unlabelled(video, n_frames: int, known: np.ndarray, dets: dict, groups) -> None:
+    """Refuse, before labelling, a clip too short to track, one with no marker of the
+    configured colours or tags, and one whose colours are seen in too few frames."""
+    if n_frames < MIN_IN_VIEW_FRAMES:
+        raise BadInput(
+            f"{video}: the video has {n_frames} frame(s); tracking needs at least "
+            f"{MIN_IN_VIEW_FRAMES} with the whole body in view"
+        )
+    if not np.isfinite(known[..., 0]).any() and not any(len(d) for f in dets.values() for d in f):
+        raise BadInput(f"{video}: no markers of the configured colours (or tags) found")
+    _refuse_rarely_found(
+        video,
+        {
+            name: np.mean([len(d) > 0 for d in dets[str(rgb)]])
+            for rgb, names in groups.items()
+            for name in names
+        },
+    )
 
 
 RARELY_FOUND_SHARE = 0.2  # a marker found in fewer frames than this is not found ...
