@@ -26,7 +26,7 @@ that it has converged, ``--fine-intervals``; each the lesser ``T`` of the solves
 straight lines and from the learner's movement.
 
     .venv/bin/python benchmarks/learner.py [--seed 17] [--pendulums 12] [--chains 3]
-        [--intervals 200] [--fine-intervals 800] [--repeats 5] [--only-time]
+        [--intervals 200] [--fine-intervals 800] [--repeats 5] [--only-time | --only-energy]
 """
 
 from __future__ import annotations
@@ -461,6 +461,9 @@ def main() -> None:
         "--fine-intervals", type=int, default=800, help="the minimum-time collocation's check"
     )
     parser.add_argument("--only-time", action="store_true", help="the time-optimal table alone")
+    parser.add_argument(
+        "--only-energy", action="store_true", help="the energy table alone (no time-optimal)"
+    )
     args = parser.parse_args()
     problems = suite(args.seed, pendulums=args.pendulums, chains=args.chains)
     print(
@@ -470,6 +473,8 @@ def main() -> None:
     )
     if not args.only_time:
         energy_table(problems, intervals=args.intervals, repeats=args.repeats)
+    if args.only_energy:
+        return
     chains = [p for p in problems if p[1].model.n_dof <= 3]
     time_table(
         chains,

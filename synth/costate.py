@@ -20,41 +20,12 @@ import numpy as np
 from numba import njit
 
 from .derivative import JacobianProgram, jacobian_program
-from .integrate import _STACK, _model_rates, _rk4_advance, _rk4_stage, _run
+from .integrate import _STACK, _run
 from .model import ReducedModel
 
 MAX_SPLITS = 8  # pieces of one step at most, split where a control meets its bound
 AT_BOUND = 1e-9  # a crossing this close to a piece's start (a fraction of it): its start
-
-
-@njit(cache=True, inline="always")
-def _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, dy):
-    for i in range(n):
-        u = -0.5 * gain[i] * y[3 * n + i]
-        x[2 * n + i] = min(max(u, -u_max[i]), u_max[i])
-    _model_rates(ops, args, starts, gain, n, y, x, stack, dy, 4 * n)
-    for i in range(n):
-        dy[2 * n + i] = 0.0
-        dy[3 * n + i] = -y[2 * n + i]
-    # -lam_v . da/dx: positions into lam_q_dot, velocities into lam_v_dot
-    for e in range(pairs.shape[0]):
-        i, j = pairs[e, 0], pairs[e, 1]
-        dy[2 * n + j] -= y[3 * n + i] * _run(dops, dargs, dstarts[e], dstarts[e + 1], x, stack)
-
-
-@njit(cache=True, inline="always")
-def _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, h, work):
-    """One RK4 step of length ``h`` from ``y`` (overwritten)."""
-    n = gain.shape[0]
-    x, stack, k1, k2, k3, k4, tmp = work
-    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, y, x, stack, k1)
-    _rk4_stage(tmp, y, 0.5 * h, k1)
-    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k2)
-    _rk4_stage(tmp, y, 0.5 * h, k2)
-    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k3)
-    _rk4_stage(tmp, y, h, k3)
-    _deriv(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, n, tmp, x, stack, k4)
-    _rk4_advance(y, h, k1, k2, k3, k4)
+TRY, PART, LAST = 0, 1, 2  # a step tried whole, the piece before a kink, the last after splits
 
 
 @njit(cache=True, inline="always")
@@ -85,46 +56,77 @@ def _saturation_crossing(y0, y1, gain, u_max):
 
 
 @njit(cache=True)
-def _integrate(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps):
-    """RK4 from ``y`` (overwritten) over ``[0, t_end]``; returns the states at the nodes.
+def _integrate(
+    ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps, nodes
+):
+    """RK4 from ``y`` (overwritten, the final state) over ``[0, t_end]``; the states at the
+    nodes into ``nodes : (n_steps + 1, 6 n)`` unless it has no rows.
 
     A step in which a control enters or leaves its bound is taken again as two, split
     where it does, and the rest of it likewise (up to :data:`MAX_SPLITS` pieces), so
     that no piece straddles a kink: near the minimum time a control crosses its whole
-    range, both kinks, within one step.
+    range, both kinks, within one step. The step is written out once in this body, with
+    only the bytecode interpreter inlined: every inlined or called helper that takes
+    arrays costs reference counting per call, which made a step about 4 x slower.
     """
-    n = gain.shape[0]
-    m = y.shape[0]
-    work = (
+    n, m = gain.shape[0], y.shape[0]
+    x, stack, k, tmp, y0 = (
         np.zeros(3 * n),
         np.zeros(_STACK),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
+        np.zeros((4, m)),
         np.zeros(m),
         np.zeros(m),
     )
-    y0 = np.zeros(m)
-    nodes = np.zeros((n_steps + 1, m))
-    nodes[0] = y
+    if nodes.shape[0] > 0:
+        nodes[0] = y
     h = t_end / n_steps
     for s in range(n_steps):
-        rest = h
-        for _ in range(MAX_SPLITS):
-            y0[:] = y
-            _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, rest, work)
-            theta = _saturation_crossing(y0, y, gain, u_max)
-            if theta >= 1.0:
+        rest, theta, mode, tries = h, 1.0, TRY, 0
+        while True:
+            if mode == TRY:
+                for j in range(m):
+                    y0[j] = y[j]
+            hs = theta * rest if mode == PART else rest
+            for st in range(4):  # one RK4 step of length hs
+                src = y if st == 0 else tmp
+                for i in range(n):
+                    u = -0.5 * gain[i] * src[3 * n + i]
+                    x[2 * n + i] = min(max(u, -u_max[i]), u_max[i])
+                    x[i] = src[i]
+                    x[n + i] = src[n + i]
+                for i in range(n):
+                    u, v = x[2 * n + i], src[n + i]
+                    k[st, i] = v
+                    k[st, n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
+                    k[st, 2 * n + i] = 0.0
+                    k[st, 3 * n + i] = -src[2 * n + i]
+                    k[st, 4 * n + i] = u * u
+                    k[st, 5 * n + i] = abs(u * v)
+                for e in range(pairs.shape[0]):  # -lam_v . da/dx into lam_q_dot, lam_v_dot
+                    i, j = pairs[e, 0], pairs[e, 1]
+                    da = _run(dops, dargs, dstarts[e], dstarts[e + 1], x, stack)
+                    k[st, 2 * n + j] -= src[3 * n + i] * da
+                if st < 3:
+                    c = hs if st == 2 else 0.5 * hs
+                    for j in range(m):
+                        tmp[j] = y[j] + c * k[st, j]
+            for j in range(m):
+                y[j] += hs / 6.0 * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])
+            if mode == TRY:
+                theta = _saturation_crossing(y0, y, gain, u_max)
+                if theta >= 1.0:
+                    break
+                for j in range(m):
+                    y[j] = y0[j]
+                mode, tries = PART, tries + 1
+            elif mode == PART:
+                rest *= 1.0 - theta
+                mode = TRY if tries < MAX_SPLITS else LAST
+            else:
                 break
-            y[:] = y0
-            _step(
-                ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, theta * rest, work
-            )
-            rest *= 1.0 - theta
-        else:
-            _step(ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, rest, work)
-        nodes[s + 1] = y
-    return nodes
+        if nodes.shape[0] > 0:
+            for j in range(m):
+                nodes[s + 1, j] = y[j]
 
 
 @njit(cache=True)
@@ -135,15 +137,16 @@ def final_states(
     cands, n = lam0.shape[0], q0.shape[0]
     res = np.zeros((cands, 6 * n))
     y = np.zeros(6 * n)
+    none = np.zeros((0, 6 * n))
     for c in range(cands):
         y[:] = 0.0
         y[:n] = q0
         y[n : 2 * n] = v0
         y[2 * n : 4 * n] = lam0[c]
-        nodes = _integrate(
-            ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps
+        _integrate(
+            ops, args, starts, dops, dargs, dstarts, pairs, gain, u_max, y, t_end, n_steps, none
         )
-        res[c] = nodes[n_steps]
+        res[c] = y
     return res
 
 
@@ -196,7 +199,9 @@ class CostateSimulator:
         n = self.n
         y = np.zeros(6 * n)
         y[:n], y[n : 2 * n], y[2 * n : 4 * n] = self.q0, self.v0, lam0
-        return _integrate(*self._args, y, float(t_end), self.n_steps)
+        nodes = np.zeros((self.n_steps + 1, 6 * n))
+        _integrate(*self._args, y, float(t_end), self.n_steps, nodes)
+        return nodes
 
     def controls(self, states: np.ndarray) -> np.ndarray:
         """The extremal control ``(m, n)`` of states ``(m, 6 n)``."""

@@ -82,76 +82,58 @@ def _run(ops, args, start, end, x, stack):
 
 
 @njit(cache=True, inline="always")
-def _control_at(ctrl, i, t):
-    if ctrl[i, 0] == 0.0:
-        if t < ctrl[i, 3]:
-            return ctrl[i, 1]
-        if t < ctrl[i, 3] + ctrl[i, 4]:
+def _control_at(kind, level, slope, c, w, t):
+    """The control of a row ``[kind, level, slope, c, w]`` at ``t`` (scalars: no arrays,
+    so inlining it costs no reference counting)."""
+    if kind == 0.0:
+        if t < c:
+            return level
+        if t < c + w:
             return 0.0
-        return -ctrl[i, 1]
-    value = ctrl[i, 3] + ctrl[i, 2] * t
-    return min(max(value, -ctrl[i, 1]), ctrl[i, 1])
+        return -level
+    value = c + slope * t
+    return min(max(value, -level), level)
 
 
 @njit(cache=True)
 def _control(row, t):
     """The control of one row at time ``t`` (for Python-side sampling)."""
-    return _control_at(row.reshape(1, 5), 0, t)
+    return _control_at(row[0], row[1], row[2], row[3], row[4], t)
 
 
-@njit(cache=True, inline="always")
-def _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, dy, lo, hi):
-    # the control is read inside the current smooth piece [lo, hi] (its one-sided limit
-    # at a switch), so a step ending on a switch never sees the next level
-    tc = min(max(t, lo), hi)
-    for i in range(n):
-        x[2 * n + i] = _control_at(ctrl, i, tc)
-    _model_rates(ops, args, starts, gain, n, y, x, stack, dy, 2 * n)
+@njit(cache=True)
+def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp):
+    """One RK4 step of length ``h`` from ``(t, y)`` (``y`` overwritten); ``k : (4, 4 n)``
+    the stages' rates. The control is read inside the current smooth piece (its one-sided
+    limit at a switch), so a step ending on a switch never sees the next level.
 
-
-@njit(cache=True, inline="always")
-def _model_rates(ops, args, starts, gain, n, y, x, stack, dy, cost_at):
-    """Model (3)'s rates at the state ``y`` with the controls already in ``x[2n:3n]``:
-    ``q_dot``, ``q_ddot`` into ``dy[:2n]`` and the running integrals' ``u^2``,
-    ``|u q_dot|`` into ``dy[cost_at : cost_at + 2n]`` (``x`` holds the term variables)."""
-    for i in range(n):
-        x[i] = y[i]
-        x[n + i] = y[n + i]
-    for i in range(n):
-        u = x[2 * n + i]
-        v = y[n + i]
-        dy[i] = v
-        dy[n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
-        dy[cost_at + i] = u * u
-        dy[cost_at + n + i] = abs(u * v)
-
-
-@njit(cache=True, inline="always")
-def _rk4_stage(tmp, y, c, k):
-    """An RK4 stage's state: ``tmp = y + c k``."""
-    for j in range(y.shape[0]):
-        tmp[j] = y[j] + c * k[j]
-
-
-@njit(cache=True, inline="always")
-def _rk4_advance(y, h, k1, k2, k3, k4):
-    """The RK4 step of length ``h`` from its four stages' rates (``y`` overwritten)."""
-    for j in range(y.shape[0]):
-        y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-
-
-@njit(cache=True, inline="always")
-def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp):
+    Written out in one body, with only the bytecode interpreter and the control inlined:
+    every inlined helper that takes arrays costs reference counting per call, which made
+    a step several times slower."""
     eps = 1e-9 * h
     lo, hi = t + eps, t + h - eps
-    _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, k1, lo, hi)
-    _rk4_stage(tmp, y, 0.5 * h, k1)
-    _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k2, lo, hi)
-    _rk4_stage(tmp, y, 0.5 * h, k2)
-    _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k3, lo, hi)
-    _rk4_stage(tmp, y, h, k3)
-    _deriv(ops, args, starts, gain, n, tmp, t + h, ctrl, x, stack, k4, lo, hi)
-    _rk4_advance(y, h, k1, k2, k3, k4)
+    m = y.shape[0]
+    for st in range(4):
+        src = y if st == 0 else tmp
+        tc = min(max(t if st == 0 else (t + h if st == 3 else t + 0.5 * h), lo), hi)
+        for i in range(n):
+            x[i] = src[i]
+            x[n + i] = src[n + i]
+            x[2 * n + i] = _control_at(
+                ctrl[i, 0], ctrl[i, 1], ctrl[i, 2], ctrl[i, 3], ctrl[i, 4], tc
+            )
+        for i in range(n):
+            u, v = x[2 * n + i], src[n + i]
+            k[st, i] = v
+            k[st, n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
+            k[st, 2 * n + i] = u * u
+            k[st, 3 * n + i] = abs(u * v)
+        if st < 3:
+            c = h if st == 2 else 0.5 * h
+            for j in range(m):
+                tmp[j] = y[j] + c * k[st, j]
+    for j in range(m):
+        y[j] += h / 6.0 * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])
 
 
 @njit(cache=True)
@@ -187,15 +169,7 @@ def _breaks(ctrl, n, t_end, extra):
 def _scratch(n):
     """Work arrays of the integrator: variables, bytecode stack, RK4 stages."""
     m = 4 * n
-    return (
-        np.zeros(3 * n),
-        np.zeros(_STACK),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-    )
+    return np.zeros(3 * n), np.zeros(_STACK), np.zeros((4, m)), np.zeros(m)
 
 
 @njit(cache=True)
@@ -204,7 +178,7 @@ def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out
     y = np.zeros(4 * n)
     y[:n] = q0
     y[n : 2 * n] = v0
-    x, stack, k1, k2, k3, k4, tmp = _scratch(n)
+    x, stack, k, tmp = _scratch(n)
     h_max = t_end / n_steps
     pts = _breaks(ctrl, n, t_end, t_out)
     j = 0
@@ -215,8 +189,8 @@ def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out
         a, b = pts[s], pts[s + 1]
         steps = max(1, math.ceil((b - a) / h_max - 1e-9))
         h = (b - a) / steps
-        for k in range(steps):
-            _rk4(ops, args, starts, gain, n, y, a + k * h, h, ctrl, x, stack, k1, k2, k3, k4, tmp)
+        for j_step in range(steps):
+            _rk4(ops, args, starts, gain, n, y, a + j_step * h, h, ctrl, x, stack, k, tmp)
     while j < t_out.shape[0]:
         out[j, :] = y
         j += 1
@@ -255,7 +229,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
     """
     m, n = ctrls.shape[0], q0.shape[0]
     res = np.full((m, 1 + 4 * n), np.nan)
-    x, stack, k1, k2, k3, k4, tmp = _scratch(n)
+    x, stack, k, tmp = _scratch(n)
     y0 = np.zeros(4 * n)
     trial = np.zeros(4 * n)
     none = np.zeros(0)
@@ -272,10 +246,10 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
             a, b = pts[s], pts[s + 1]
             steps = max(1, math.ceil((b - a) / h_max - 1e-9))
             h = (b - a) / steps
-            for k in range(steps):
-                t = a + k * h
+            for j_step in range(steps):
+                t = a + j_step * h
                 y0[:] = y
-                _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp)
+                _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp)
                 if not abs(y[n + dof]) < MAX_SPEED_RADPS:
                     done = True  # the model diverged: no event (NaN)
                     break
@@ -296,24 +270,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
                     for it in range(61):
                         step = hi if it == 60 else 0.5 * (lo + hi)
                         trial[:] = y0
-                        _rk4(
-                            ops,
-                            args,
-                            starts,
-                            gain,
-                            n,
-                            trial,
-                            t,
-                            step,
-                            ctrl,
-                            x,
-                            stack,
-                            k1,
-                            k2,
-                            k3,
-                            k4,
-                            tmp,
-                        )
+                        _rk4(ops, args, starts, gain, n, trial, t, step, ctrl, x, stack, k, tmp)
                         if it < 60:
                             if (trial[n + dof] - v_target) * g0 > 0.0:
                                 lo = step
