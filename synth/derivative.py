@@ -19,7 +19,7 @@ import numpy as np
 
 from pipeline.core.terms import parse_term
 
-from .program import OP_ADD, OP_CONST, OP_MUL, OP_VAR, Program, _emit, variable_index
+from .program import OP_ADD, OP_CONST, OP_MUL, OP_VAR, Program, _emit, fuse, variable_index
 
 STACK_DEPTH = 64  # the integrator's bytecode stack (synth.integrate)
 
@@ -194,4 +194,4 @@ def _compiled(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
     )
     if len(ops) and _stack_depth(program.ops) > STACK_DEPTH - 2:
         raise ValueError("a term's derivative is too deeply nested for the integrator")
-    return JacobianProgram(program, np.asarray(pairs, np.int64).reshape(-1, 2))
+    return JacobianProgram(fuse(program), np.asarray(pairs, np.int64).reshape(-1, 2))

@@ -27,11 +27,16 @@ from .program import (
     OP_ADD,
     OP_CONST,
     OP_COS,
+    OP_COSV,
     OP_DIV,
     OP_MUL,
+    OP_MULADD,
+    OP_MULC,
     OP_NEG,
+    OP_POWC,
     OP_SIGN,
     OP_SIN,
+    OP_SINV,
     OP_SUB,
     OP_VAR,
     Program,
@@ -44,10 +49,25 @@ _STACK = 64
 
 @njit(cache=True, inline="always")
 def _run(ops, args, start, end, x, stack):
+    # inlined into synth.costate's kernels too: numba's cache keys each file's kernels by
+    # that file alone, so after a change here costate's cached kernels must be dropped
     sp = 0
     for k in range(start, end):
         op = ops[k]
-        if op == OP_CONST:
+        if op == OP_MULADD:
+            sp -= 1
+            stack[sp - 1] = stack[sp - 1] + stack[sp] * args[k]
+        elif op == OP_MULC:
+            stack[sp - 1] = stack[sp - 1] * args[k]
+        elif op == OP_COSV:
+            stack[sp] = math.cos(x[int(args[k])])
+            sp += 1
+        elif op == OP_SINV:
+            stack[sp] = math.sin(x[int(args[k])])
+            sp += 1
+        elif op == OP_POWC:
+            stack[sp - 1] = stack[sp - 1] ** args[k]
+        elif op == OP_CONST:
             stack[sp] = args[k]
             sp += 1
         elif op == OP_VAR:
