@@ -26,6 +26,7 @@ import time
 
 import numpy as np
 
+from . import newton_kernel
 from .costate import CostateSimulator
 from .families import _guess, fixed_time_group
 from .integrate import KIND_EXTREMAL, KIND_SLOPE
@@ -50,10 +51,13 @@ def _ramp_guess(mv: Movement, T: float) -> np.ndarray:
 
 
 def _learn(sim: CostateSimulator, mv: Movement, T: float, lam0: np.ndarray):
-    """Initial costates meeting the goals (Newton with Broyden updates), and the final
-    states there."""
+    """Initial costates meeting the goals (Newton with Broyden updates, one compiled
+    call; in Python where a Jacobian is singular), and the final states there."""
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
+    found = newton_kernel.learn(newton_kernel.FAMILY_COSTATE, sim, T, target, lam0)
+    if found is not None:
+        return found
     seen: list[tuple[np.ndarray, np.ndarray]] = []  # the last batches, to reuse a final
 
     def residual_many(lams: np.ndarray) -> np.ndarray:

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from . import newton_kernel
 from .integrate import KIND_PULSE, KIND_SLOPE
 from .movement import COSTS, FAMILIES, DofGoal, Infeasible, Movement, Solution, final_error
 from .shooting import ShootingError, newton
@@ -64,6 +65,13 @@ def _solve_at(
 ) -> tuple[np.ndarray, np.ndarray]:
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
+    if broyden and family == "bang-slope-bang" and mv.model.compiled:
+        # the whole iteration in one compiled call (the same steps as shooting.newton)
+        found = newton_kernel.learn(
+            newton_kernel.FAMILY_RAMP, sim, T, target, p0, u_max=mv.column("u_max")
+        )
+        if found is not None:
+            return found
     last: list[tuple[np.ndarray, np.ndarray]] = []  # Broyden: the last batch, to reuse
 
     def residual_many(params: np.ndarray) -> np.ndarray:
