@@ -23,7 +23,7 @@ from .integrate import KIND_SLOPE
 from .shooting import ShootingError
 
 FAMILY_RAMP, FAMILY_COSTATE = 0, 1
-OK, DIVERGED, NO_PROGRESS, NOT_CONVERGED, SINGULAR = 0, 1, 2, 3, 4
+OK, DIVERGED, NO_PROGRESS, NOT_CONVERGED, SINGULAR, OVER_BUDGET = 0, 1, 2, 3, 4, 5
 MESSAGES = {
     DIVERGED: "the simulation diverged",
     NO_PROGRESS: "Newton made no progress",
@@ -113,11 +113,12 @@ def _broyden(jac, delta, dr):
 
 
 @njit(cache=True)
-def newton(family, system, q0, v0, u_max, T, n_steps, target, p0, tol, max_iter, rel_step):
+def newton(family, system, q0, v0, u_max, T, n_steps, target, p0, tol, max_iter, rel_step, budget):
     """Newton with Broyden updates for ``final(p)[:2n] = target``.
 
     Returns ``(status, p, final(p), simulations)``: status :data:`OK` or the failure
-    (:data:`MESSAGES`)."""
+    (:data:`MESSAGES`); :data:`OVER_BUDGET` when a batch would start after more than
+    ``budget`` simulations."""
     k = p0.shape[0]
     p = p0.copy()
     out = _finals(family, system, q0, v0, u_max, T, n_steps, p.reshape(1, k))
@@ -134,6 +135,8 @@ def newton(family, system, q0, v0, u_max, T, n_steps, target, p0, tol, max_iter,
             return OK, p, final, sims
         fresh = fresh_needed
         if fresh:
+            if sims > budget:
+                return OVER_BUDGET, p, final, sims
             steps = rel_step * np.maximum(1.0, np.abs(p))
             batch = np.empty((k, k))
             for a in range(k):
@@ -149,6 +152,8 @@ def newton(family, system, q0, v0, u_max, T, n_steps, target, p0, tol, max_iter,
         if not ok:
             return SINGULAR, p, final, sims
         trial = p + delta
+        if sims > budget:
+            return OVER_BUDGET, p, final, sims
         out = _finals(family, system, q0, v0, u_max, T, n_steps, trial.reshape(1, k))
         sims += 1
         r_trial = out[0, :k] - target
@@ -160,6 +165,8 @@ def newton(family, system, q0, v0, u_max, T, n_steps, target, p0, tol, max_iter,
         fresh_needed = True
         if not fresh:
             continue  # an updated Jacobian failed: difference it at the same point
+        if sims > budget:
+            return OVER_BUDGET, p, final, sims
         trials = np.empty((8, k))
         for j in range(8):
             trials[j] = p + 0.5 ** (j + 1) * delta
@@ -197,6 +204,8 @@ def learn(
     tol: float = 1e-11,
     max_iter: int = 40,
     rel_step: float = 1e-7,
+    budget: int | None = None,
+    over_budget: str = "",
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Parameters meeting ``target`` and the final state there, the simulations added to
     ``sim.evaluations``; None when a Jacobian is singular (the caller's Python Newton,
@@ -204,7 +213,8 @@ def learn(
 
     ``sim``: a compiled :class:`synth.simulate.Simulator` (ramps, bounded by ``u_max``)
     or a :class:`synth.costate.CostateSimulator` (costates, bounded by its own). Raises
-    :class:`ShootingError` as :func:`synth.shooting.newton` does.
+    :class:`ShootingError` as :func:`synth.shooting.newton` does, and with the message
+    ``over_budget`` when a batch would start after more than ``budget`` simulations.
     """
     if family == FAMILY_RAMP:
         ops, args, starts, gain = sim._args
@@ -224,10 +234,13 @@ def learn(
         float(tol),
         int(max_iter),
         float(rel_step),
+        np.iinfo(np.int64).max if budget is None else int(budget),
     )
     sim.evaluations += int(sims)
     if status == SINGULAR:
         return None
+    if status == OVER_BUDGET:
+        raise ShootingError(over_budget)
     if status != OK:
         raise ShootingError(MESSAGES[status])
     return p, final

@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+from . import newton_kernel
 from .costate import CostateSimulator
 from .extremal import learned_extremal
 from .integrate import KIND_EXTREMAL
@@ -58,11 +59,24 @@ def _trial(
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
     limit = sim.evaluations + budget * (2 * n + 1)
+    message = f"no convergence within the trial's simulations at T = {T:g} s"
+    found = newton_kernel.learn(
+        newton_kernel.FAMILY_COSTATE,
+        sim,
+        T,
+        target,
+        lam0,
+        budget=limit - sim.evaluations,
+        over_budget=message,
+    )
+    if found is not None:
+        return found
+    limit = sim.evaluations + budget * (2 * n + 1)  # a singular Jacobian: in Python, anew
     last: list = []
 
     def residual_many(lams: np.ndarray) -> np.ndarray:
         if sim.evaluations > limit:
-            raise ShootingError(f"no convergence within the trial's simulations at T = {T:g} s")
+            raise ShootingError(message)
         out = sim.final(lams, T)
         last[:] = [(lams.copy(), out)]
         return out[:, : 2 * n] - target[None]
