@@ -65,10 +65,18 @@ def _solve_at(
 ) -> tuple[np.ndarray, np.ndarray]:
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
-    if broyden and family == "bang-slope-bang" and mv.model.compiled:
+    if mv.model.compiled:
         # the whole iteration in one compiled call (the same steps as shooting.newton)
+        ramp = family == "bang-slope-bang"
         found = newton_kernel.learn(
-            newton_kernel.FAMILY_RAMP, sim, T, target, p0, u_max=mv.column("u_max")
+            newton_kernel.FAMILY_RAMP if ramp else newton_kernel.FAMILY_PULSE,
+            sim,
+            T,
+            target,
+            p0,
+            u_max=mv.column("u_max"),
+            pause_s=pause_ratio * T if family == "bang-pause-bang" else 0.0,
+            broyden=broyden,
         )
         if found is not None:
             return found
