@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from .derivative import JacobianProgram, jacobian_program
-from .integrate import _STACK, _run
+from .integrate import _STACK, _rk4_advance, _rk4_stage, _run
 from .model import ReducedModel
 
 MAX_SPLITS = 8  # pieces of one step at most, split where a control meets its bound
@@ -65,9 +65,9 @@ def _integrate(
     A step in which a control enters or leaves its bound is taken again as two, split
     where it does, and the rest of it likewise (up to :data:`MAX_SPLITS` pieces), so
     that no piece straddles a kink: near the minimum time a control crosses its whole
-    range, both kinks, within one step. The step is written out once in this body, with
-    only the bytecode interpreter inlined: every inlined or called helper that takes
-    arrays costs reference counting per call, which made a step about 4 x slower.
+    range, both kinks, within one step. The step is written out once in this body, its
+    rates in a loop over the four stages: a step function called at three places, with
+    four inlined copies of nested rate helpers, made a step about 4 x slower.
     """
     n, m = gain.shape[0], y.shape[0]
     x, stack, k, tmp, y0 = (
@@ -107,11 +107,8 @@ def _integrate(
                     da = _run(dops, dargs, dstarts[e], dstarts[e + 1], x, stack)
                     k[st, 2 * n + j] -= src[3 * n + i] * da
                 if st < 3:
-                    c = hs if st == 2 else 0.5 * hs
-                    for j in range(m):
-                        tmp[j] = y[j] + c * k[st, j]
-            for j in range(m):
-                y[j] += hs / 6.0 * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])
+                    _rk4_stage(tmp, y, k, st, hs)
+            _rk4_advance(y, k, hs)
             if mode == TRY:
                 theta = _saturation_crossing(y0, y, gain, u_max)
                 if theta >= 1.0:

@@ -103,8 +103,7 @@ def _run(ops, args, start, end, x, stack):
 
 @njit(cache=True, inline="always")
 def _control_at(kind, level, slope, c, w, t):
-    """The control of a row ``[kind, level, slope, c, w]`` at ``t`` (scalars: no arrays,
-    so inlining it costs no reference counting)."""
+    """The control of a row ``[kind, level, slope, c, w]`` at ``t``."""
     if kind == 0.0:
         if t < c:
             return level
@@ -121,18 +120,32 @@ def _control(row, t):
     return _control_at(row[0], row[1], row[2], row[3], row[4], t)
 
 
+@njit(cache=True, inline="always")
+def _rk4_stage(tmp, y, k, st, h):
+    """The state of RK4 stage ``st + 1`` from stage ``st``'s rates ``k[st]``:
+    ``y + c k[st]``, ``c = h / 2, h / 2, h``, into ``tmp``."""
+    c = h if st == 2 else 0.5 * h
+    for j in range(y.shape[0]):
+        tmp[j] = y[j] + c * k[st, j]
+
+
+@njit(cache=True, inline="always")
+def _rk4_advance(y, k, h):
+    """The RK4 step of length ``h`` from its four stages' rates ``k`` (``y`` overwritten)."""
+    for j in range(y.shape[0]):
+        y[j] += h / 6.0 * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])
+
+
 @njit(cache=True)
 def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp):
     """One RK4 step of length ``h`` from ``(t, y)`` (``y`` overwritten); ``k : (4, 4 n)``
     the stages' rates. The control is read inside the current smooth piece (its one-sided
     limit at a switch), so a step ending on a switch never sees the next level.
 
-    Written out in one body, with only the bytecode interpreter and the control inlined:
-    every inlined helper that takes arrays costs reference counting per call, which made
-    a step several times slower."""
+    The rates are written out once, in a loop over the four stages: four inlined copies
+    of nested rate helpers (one per stage) made a step about twice as slow."""
     eps = 1e-9 * h
     lo, hi = t + eps, t + h - eps
-    m = y.shape[0]
     for st in range(4):
         src = y if st == 0 else tmp
         tc = min(max(t if st == 0 else (t + h if st == 3 else t + 0.5 * h), lo), hi)
@@ -149,11 +162,8 @@ def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp):
             k[st, 2 * n + i] = u * u
             k[st, 3 * n + i] = abs(u * v)
         if st < 3:
-            c = h if st == 2 else 0.5 * h
-            for j in range(m):
-                tmp[j] = y[j] + c * k[st, j]
-    for j in range(m):
-        y[j] += h / 6.0 * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])
+            _rk4_stage(tmp, y, k, st, h)
+    _rk4_advance(y, k, h)
 
 
 @njit(cache=True)
