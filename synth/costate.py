@@ -19,8 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pipeline.core.rk4 import rk4_advance_rows, rk4_stage_row
+
 from .derivative import JacobianProgram, jacobian_program
-from .integrate import _STACK, _rk4_advance, _rk4_stage, _run
+from .integrate import _run, _scratch
 from .model import ReducedModel
 
 MAX_SPLITS = 8  # pieces of one step at most, split where a control meets its bound
@@ -70,13 +72,8 @@ def _integrate(
     four inlined copies of nested rate helpers, made a step about 4 x slower.
     """
     n, m = gain.shape[0], y.shape[0]
-    x, stack, k, tmp, y0 = (
-        np.zeros(3 * n),
-        np.zeros(_STACK),
-        np.zeros((4, m)),
-        np.zeros(m),
-        np.zeros(m),
-    )
+    x, stack, k, tmp = _scratch(n, m)
+    y0 = np.zeros(m)
     if nodes.shape[0] > 0:
         nodes[0] = y
     h = t_end / n_steps
@@ -107,8 +104,8 @@ def _integrate(
                     da = _run(dops, dargs, dstarts[e], dstarts[e + 1], x, stack)
                     k[st, 2 * n + j] -= src[3 * n + i] * da
                 if st < 3:
-                    _rk4_stage(tmp, y, k, st, hs)
-            _rk4_advance(y, k, hs)
+                    rk4_stage_row(tmp, y, hs if st == 2 else 0.5 * hs, k, st)
+            rk4_advance_rows(y, hs, k)
             if mode == TRY:
                 theta = _saturation_crossing(y0, y, gain, u_max)
                 if theta >= 1.0:

@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
+from pipeline.core.rk4 import rk4_advance_rows, rk4_stage_row
+
 from .program import (
     OP_ABS,
     OP_ADD,
@@ -104,7 +106,7 @@ def _run(ops, args, start, end, x, stack):
 @njit(cache=True, inline="always")
 def _control_at(kind, level, slope, c, w, t):
     """The control of a row ``[kind, level, slope, c, w]`` at ``t``."""
-    if kind == 0.0:
+    if kind == KIND_PULSE:
         if t < c:
             return level
         if t < c + w:
@@ -118,22 +120,6 @@ def _control_at(kind, level, slope, c, w, t):
 def _control(row, t):
     """The control of one row at time ``t`` (for Python-side sampling)."""
     return _control_at(row[0], row[1], row[2], row[3], row[4], t)
-
-
-@njit(cache=True, inline="always")
-def _rk4_stage(tmp, y, k, st, h):
-    """The state of RK4 stage ``st + 1`` from stage ``st``'s rates ``k[st]``:
-    ``y + c k[st]``, ``c = h / 2, h / 2, h``, into ``tmp``."""
-    c = h if st == 2 else 0.5 * h
-    for j in range(y.shape[0]):
-        tmp[j] = y[j] + c * k[st, j]
-
-
-@njit(cache=True, inline="always")
-def _rk4_advance(y, k, h):
-    """The RK4 step of length ``h`` from its four stages' rates ``k`` (``y`` overwritten)."""
-    for j in range(y.shape[0]):
-        y[j] += h / 6.0 * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])
 
 
 @njit(cache=True)
@@ -162,8 +148,8 @@ def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp):
             k[st, 2 * n + i] = u * u
             k[st, 3 * n + i] = abs(u * v)
         if st < 3:
-            _rk4_stage(tmp, y, k, st, h)
-    _rk4_advance(y, k, h)
+            rk4_stage_row(tmp, y, h if st == 2 else 0.5 * h, k, st)
+    rk4_advance_rows(y, h, k)
 
 
 @njit(cache=True)
@@ -176,7 +162,7 @@ def _breaks(ctrl, n, t_end, extra):
     c += 1
     for i in range(n):
         row = ctrl[i]
-        if row[0] == 0.0:
+        if row[0] == KIND_PULSE:
             a, b = row[3], row[3] + row[4]
         elif row[2] != 0.0:
             a, b = (-row[1] - row[3]) / row[2], (row[1] - row[3]) / row[2]
@@ -196,9 +182,9 @@ def _breaks(ctrl, n, t_end, extra):
 
 
 @njit(cache=True)
-def _scratch(n):
-    """Work arrays of the integrator: variables, bytecode stack, RK4 stages."""
-    m = 4 * n
+def _scratch(n, m):
+    """Work arrays of an integrator of ``n`` DOFs and ``m`` states: term variables,
+    bytecode stack, the four RK4 stages' rates ``(4, m)`` and a stage's state."""
     return np.zeros(3 * n), np.zeros(_STACK), np.zeros((4, m)), np.zeros(m)
 
 
@@ -208,7 +194,7 @@ def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out
     y = np.zeros(4 * n)
     y[:n] = q0
     y[n : 2 * n] = v0
-    x, stack, k, tmp = _scratch(n)
+    x, stack, k, tmp = _scratch(n, 4 * n)
     h_max = t_end / n_steps
     pts = _breaks(ctrl, n, t_end, t_out)
     j = 0
@@ -220,7 +206,21 @@ def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out
         steps = max(1, math.ceil((b - a) / h_max - 1e-9))
         h = (b - a) / steps
         for j_step in range(steps):
-            _rk4(ops, args, starts, gain, n, y, a + j_step * h, h, ctrl, x, stack, k, tmp)
+            _rk4(
+                ops,
+                args,
+                starts,
+                gain,
+                n,
+                y,
+                a + j_step * h,
+                h,
+                ctrl,
+                x,
+                stack,
+                k,
+                tmp,
+            )
     while j < t_out.shape[0]:
         out[j, :] = y
         j += 1
@@ -259,7 +259,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
     """
     m, n = ctrls.shape[0], q0.shape[0]
     res = np.full((m, 1 + 4 * n), np.nan)
-    x, stack, k, tmp = _scratch(n)
+    x, stack, k, tmp = _scratch(n, 4 * n)
     y0 = np.zeros(4 * n)
     trial = np.zeros(4 * n)
     none = np.zeros(0)
@@ -300,7 +300,21 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
                     for it in range(61):
                         step = hi if it == 60 else 0.5 * (lo + hi)
                         trial[:] = y0
-                        _rk4(ops, args, starts, gain, n, trial, t, step, ctrl, x, stack, k, tmp)
+                        _rk4(
+                            ops,
+                            args,
+                            starts,
+                            gain,
+                            n,
+                            trial,
+                            t,
+                            step,
+                            ctrl,
+                            x,
+                            stack,
+                            k,
+                            tmp,
+                        )
                         if it < 60:
                             if (trial[n + dof] - v_target) * g0 > 0.0:
                                 lo = step
