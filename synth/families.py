@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from . import newton_kernel
 from .integrate import KIND_PULSE, KIND_SLOPE
 from .movement import COSTS, FAMILIES, DofGoal, Infeasible, Movement, Solution, final_error
 from .shooting import ShootingError, newton
@@ -64,6 +65,21 @@ def _solve_at(
 ) -> tuple[np.ndarray, np.ndarray]:
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
+    if mv.model.compiled:
+        # the whole iteration in one compiled call (the same steps as shooting.newton)
+        ramp = family == "bang-slope-bang"
+        found = newton_kernel.learn(
+            newton_kernel.FAMILY_RAMP if ramp else newton_kernel.FAMILY_PULSE,
+            sim,
+            T,
+            target,
+            p0,
+            u_max=mv.column("u_max"),
+            pause_s=pause_ratio * T if family == "bang-pause-bang" else 0.0,
+            broyden=broyden,
+        )
+        if found is not None:
+            return found
     last: list[tuple[np.ndarray, np.ndarray]] = []  # Broyden: the last batch, to reuse
 
     def residual_many(params: np.ndarray) -> np.ndarray:

@@ -22,18 +22,23 @@ import math
 import numpy as np
 from numba import njit
 
-from pipeline.core.rk4 import rk4_advance, rk4_stage
+from pipeline.core.rk4 import rk4_advance_rows, rk4_stage_row
 
 from .program import (
     OP_ABS,
     OP_ADD,
     OP_CONST,
     OP_COS,
+    OP_COSV,
     OP_DIV,
     OP_MUL,
+    OP_MULADD,
+    OP_MULC,
     OP_NEG,
+    OP_POWC,
     OP_SIGN,
     OP_SIN,
+    OP_SINV,
     OP_SUB,
     OP_VAR,
     Program,
@@ -46,10 +51,25 @@ _STACK = 64
 
 @njit(cache=True, inline="always")
 def _run(ops, args, start, end, x, stack):
+    # inlined into synth.costate's kernels too: numba's cache keys each file's kernels by
+    # that file alone, so after a change here costate's cached kernels must be dropped
     sp = 0
     for k in range(start, end):
         op = ops[k]
-        if op == OP_CONST:
+        if op == OP_MULADD:
+            sp -= 1
+            stack[sp - 1] = stack[sp - 1] + stack[sp] * args[k]
+        elif op == OP_MULC:
+            stack[sp - 1] = stack[sp - 1] * args[k]
+        elif op == OP_COSV:
+            stack[sp] = math.cos(x[int(args[k])])
+            sp += 1
+        elif op == OP_SINV:
+            stack[sp] = math.sin(x[int(args[k])])
+            sp += 1
+        elif op == OP_POWC:
+            stack[sp - 1] = stack[sp - 1] ** args[k]
+        elif op == OP_CONST:
             stack[sp] = args[k]
             sp += 1
         elif op == OP_VAR:
@@ -84,62 +104,52 @@ def _run(ops, args, start, end, x, stack):
 
 
 @njit(cache=True, inline="always")
-def _control_at(ctrl, i, t):
-    if ctrl[i, 0] == KIND_PULSE:
-        if t < ctrl[i, 3]:
-            return ctrl[i, 1]
-        if t < ctrl[i, 3] + ctrl[i, 4]:
+def _control_at(kind, level, slope, c, w, t):
+    """The control of a row ``[kind, level, slope, c, w]`` at ``t``."""
+    if kind == KIND_PULSE:
+        if t < c:
+            return level
+        if t < c + w:
             return 0.0
-        return -ctrl[i, 1]
-    value = ctrl[i, 3] + ctrl[i, 2] * t
-    return min(max(value, -ctrl[i, 1]), ctrl[i, 1])
+        return -level
+    value = c + slope * t
+    return min(max(value, -level), level)
 
 
 @njit(cache=True)
 def _control(row, t):
     """The control of one row at time ``t`` (for Python-side sampling)."""
-    return _control_at(row.reshape(1, 5), 0, t)
+    return _control_at(row[0], row[1], row[2], row[3], row[4], t)
 
 
-@njit(cache=True, inline="always")
-def _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, dy, lo, hi):
-    # the control is read inside the current smooth piece [lo, hi] (its one-sided limit
-    # at a switch), so a step ending on a switch never sees the next level
-    tc = min(max(t, lo), hi)
-    for i in range(n):
-        x[2 * n + i] = _control_at(ctrl, i, tc)
-    _model_rates(ops, args, starts, gain, n, y, x, stack, dy, 2 * n)
+@njit(cache=True)
+def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp):
+    """One RK4 step of length ``h`` from ``(t, y)`` (``y`` overwritten); ``k : (4, 4 n)``
+    the stages' rates. The control is read inside the current smooth piece (its one-sided
+    limit at a switch), so a step ending on a switch never sees the next level.
 
-
-@njit(cache=True, inline="always")
-def _model_rates(ops, args, starts, gain, n, y, x, stack, dy, cost_at):
-    """Model (3)'s rates at the state ``y`` with the controls already in ``x[2n:3n]``:
-    ``q_dot``, ``q_ddot`` into ``dy[:2n]`` and the running integrals' ``u^2``,
-    ``|u q_dot|`` into ``dy[cost_at : cost_at + 2n]`` (``x`` holds the term variables)."""
-    for i in range(n):
-        x[i] = y[i]
-        x[n + i] = y[n + i]
-    for i in range(n):
-        u = x[2 * n + i]
-        v = y[n + i]
-        dy[i] = v
-        dy[n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
-        dy[cost_at + i] = u * u
-        dy[cost_at + n + i] = abs(u * v)
-
-
-@njit(cache=True, inline="always")
-def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp):
+    The rates are written out once, in a loop over the four stages: four inlined copies
+    of nested rate helpers (one per stage) made a step about twice as slow."""
     eps = 1e-9 * h
     lo, hi = t + eps, t + h - eps
-    _deriv(ops, args, starts, gain, n, y, t, ctrl, x, stack, k1, lo, hi)
-    rk4_stage(tmp, y, 0.5 * h, k1)
-    _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k2, lo, hi)
-    rk4_stage(tmp, y, 0.5 * h, k2)
-    _deriv(ops, args, starts, gain, n, tmp, t + 0.5 * h, ctrl, x, stack, k3, lo, hi)
-    rk4_stage(tmp, y, h, k3)
-    _deriv(ops, args, starts, gain, n, tmp, t + h, ctrl, x, stack, k4, lo, hi)
-    rk4_advance(y, h, k1, k2, k3, k4)
+    for st in range(4):
+        src = y if st == 0 else tmp
+        tc = min(max(t if st == 0 else (t + h if st == 3 else t + 0.5 * h), lo), hi)
+        for i in range(n):
+            x[i] = src[i]
+            x[n + i] = src[n + i]
+            x[2 * n + i] = _control_at(
+                ctrl[i, 0], ctrl[i, 1], ctrl[i, 2], ctrl[i, 3], ctrl[i, 4], tc
+            )
+        for i in range(n):
+            u, v = x[2 * n + i], src[n + i]
+            k[st, i] = v
+            k[st, n + i] = gain[i] * u + _run(ops, args, starts[i], starts[i + 1], x, stack)
+            k[st, 2 * n + i] = u * u
+            k[st, 3 * n + i] = abs(u * v)
+        if st < 3:
+            rk4_stage_row(tmp, y, h if st == 2 else 0.5 * h, k, st)
+    rk4_advance_rows(y, h, k)
 
 
 @njit(cache=True)
@@ -174,16 +184,8 @@ def _breaks(ctrl, n, t_end, extra):
 @njit(cache=True)
 def _scratch(n, m):
     """Work arrays of an integrator of ``n`` DOFs and ``m`` states: term variables,
-    bytecode stack, the four RK4 stages' rates and a stage's state."""
-    return (
-        np.zeros(3 * n),
-        np.zeros(_STACK),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-        np.zeros(m),
-    )
+    bytecode stack, the four RK4 stages' rates ``(4, m)`` and a stage's state."""
+    return np.zeros(3 * n), np.zeros(_STACK), np.zeros((4, m)), np.zeros(m)
 
 
 @njit(cache=True)
@@ -192,7 +194,7 @@ def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out
     y = np.zeros(4 * n)
     y[:n] = q0
     y[n : 2 * n] = v0
-    x, stack, k1, k2, k3, k4, tmp = _scratch(n, 4 * n)
+    x, stack, k, tmp = _scratch(n, 4 * n)
     h_max = t_end / n_steps
     pts = _breaks(ctrl, n, t_end, t_out)
     j = 0
@@ -203,8 +205,22 @@ def _integrate(ops, args, starts, gain, q0, v0, ctrl, t_end, n_steps, t_out, out
         a, b = pts[s], pts[s + 1]
         steps = max(1, math.ceil((b - a) / h_max - 1e-9))
         h = (b - a) / steps
-        for k in range(steps):
-            _rk4(ops, args, starts, gain, n, y, a + k * h, h, ctrl, x, stack, k1, k2, k3, k4, tmp)
+        for j_step in range(steps):
+            _rk4(
+                ops,
+                args,
+                starts,
+                gain,
+                n,
+                y,
+                a + j_step * h,
+                h,
+                ctrl,
+                x,
+                stack,
+                k,
+                tmp,
+            )
     while j < t_out.shape[0]:
         out[j, :] = y
         j += 1
@@ -243,7 +259,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
     """
     m, n = ctrls.shape[0], q0.shape[0]
     res = np.full((m, 1 + 4 * n), np.nan)
-    x, stack, k1, k2, k3, k4, tmp = _scratch(n, 4 * n)
+    x, stack, k, tmp = _scratch(n, 4 * n)
     y0 = np.zeros(4 * n)
     trial = np.zeros(4 * n)
     none = np.zeros(0)
@@ -260,10 +276,10 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
             a, b = pts[s], pts[s + 1]
             steps = max(1, math.ceil((b - a) / h_max - 1e-9))
             h = (b - a) / steps
-            for k in range(steps):
-                t = a + k * h
+            for j_step in range(steps):
+                t = a + j_step * h
                 y0[:] = y
-                _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k1, k2, k3, k4, tmp)
+                _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp)
                 if not abs(y[n + dof]) < MAX_SPEED_RADPS:
                     done = True  # the model diverged: no event (NaN)
                     break
@@ -296,10 +312,7 @@ def velocity_event(ops, args, starts, gain, q0, v0, ctrls, dof, v_target, t_min,
                             ctrl,
                             x,
                             stack,
-                            k1,
-                            k2,
-                            k3,
-                            k4,
+                            k,
                             tmp,
                         )
                         if it < 60:

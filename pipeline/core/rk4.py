@@ -4,7 +4,8 @@ The step's arithmetic, a stage's state ``y + c k`` and the weighted sum
 ``y + h/6 (k1 + 2 k2 + 2 k3 + k4)``, lives in two compiled (numba) kernels:
 
 * the compiled integrators (:mod:`synth.integrate`, :mod:`synth.costate`) call them from
-  their own compiled loops, with the model's rates written into work arrays;
+  their own compiled loops, with the model's rates written into the rows of one work
+  array (:func:`rk4_stage_row`, :func:`rk4_advance_rows`);
 * :func:`rk4_step` drives them for a rate given as a Python callable: the simulated
   swing sample, identification's re-simulation and the learner's path for models
   given as callables.
@@ -17,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
-__all__ = ["rk4_advance", "rk4_stage", "rk4_step"]
+__all__ = ["rk4_advance", "rk4_advance_rows", "rk4_stage", "rk4_stage_row", "rk4_step"]
 
 
 @njit(cache=True, inline="always")
@@ -32,6 +33,22 @@ def rk4_advance(y, h, k1, k2, k3, k4):
     """The RK4 step of length ``h`` from its four stages' rates (``y`` overwritten)."""
     for j in range(y.shape[0]):
         y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@njit(cache=True, inline="always")
+def rk4_stage_row(tmp, y, c, k, st):
+    """:func:`rk4_stage` with the rates in row ``st`` of ``k : (4, m)``."""
+    for j in range(y.shape[0]):
+        tmp[j] = y[j] + c * k[st, j]
+
+
+@njit(cache=True, inline="always")
+def rk4_advance_rows(y, h, k):
+    """:func:`rk4_advance` with the four stages' rates as the rows of ``k : (4, m)``
+    (a compiled loop over the stages writes them there: cheaper than choosing one of
+    four arrays per stage)."""
+    for j in range(y.shape[0]):
+        y[j] += h / 6.0 * (k[0, j] + 2.0 * k[1, j] + 2.0 * k[2, j] + k[3, j])
 
 
 def rk4_step(
