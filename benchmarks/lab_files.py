@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -38,6 +39,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 
 from identify import ReducedModelIdentifier  # noqa: E402
+from pipeline.core.cycles import events_double_support  # noqa: E402
 from pipeline.core.motion import clinical_angles_deg  # noqa: E402
 from pipeline.core.phases import LAB_RULE, ContactRule, gait_events, gait_phases  # noqa: E402
 from pipeline.exchange.event_check import agreement  # noqa: E402
@@ -126,8 +128,9 @@ def _import_figures(report: dict) -> str:
 
 def identify_row(path: Path, out: Path) -> str:
     """``file | phase models | kept after a refit | unidentified (why) | largest
-    re-simulation / range kept | lowest pointwise R² kept | s``: ``identify`` with its
-    defaults on the imported motion."""
+    re-simulation / range kept | lowest re-simulated angle R² kept | largest pointwise
+    contribution kept | lowest pointwise R² kept | s``: ``identify`` with its defaults on
+    the imported motion."""
     t0 = time.perf_counter()
     est = ReducedModelIdentifier().fit(read_motion(out / "motion.csv"))
     models = [m for ms in est.models_.values() for m in ms]
@@ -139,11 +142,50 @@ def identify_row(path: Path, out: Path) -> str:
         if not m.identified
     )
     worst = max(m.fit["resim_to_range"] for m in kept)
+    least_sim = min(m.fit.get("resim_r2", np.inf) for m in kept)
+    largest = max(m.fit["contribution_pointwise_max"] for m in kept)
     least_r2 = min(m.fit["r2"] for m in kept)
     return (
         f"{path.name} | {len(models)} | {refit} | {len(models) - len(kept)}"
-        f"{': ' + refused if refused else ''} | {worst:.2f} | {least_r2:.2f} | "
-        f"{time.perf_counter() - t0:.0f}"
+        f"{': ' + refused if refused else ''} | {worst:.2f} | {least_sim:.2f} | "
+        f"{largest:.1f} | {least_r2:.2f} | {time.perf_counter() - t0:.0f}"
+    )
+
+
+def gait_row(path: Path, report: dict, out: Path) -> str:
+    """``file | strides | stride s | speed m/s | cadence steps/min | double support: the
+    phases' | the feet's events' | Zeni's events' | the file's events' | the phases' and
+    the file's in 15-25 %``: the strides and
+    heel strikes of the events the phases take (the file's where it gives them), the
+    hip's mean horizontal speed between the first and the last heel strike; double
+    support with the phases written (``double_support_fraction``), and from the events
+    alone over their whole cycles (:func:`pipeline.core.cycles.events_double_support`)
+    for the feet's events, for Zeni et al.'s (``events_check``) and for the file's."""
+    events = report["events"]
+    strides = [np.diff(events.get(f"heel_strike_{s}", [])) for s in ("l", "r")]
+    strides = np.concatenate(strides)
+    strikes = sorted(t for s in ("l", "r") for t in events.get(f"heel_strike_{s}", []))
+    motion = read_motion(out / "motion.csv")
+    a, b = np.searchsorted(motion.time_s, [strikes[0], strikes[-1]])
+    speed = abs(motion.hip_xy_m[b, 0] - motion.hip_xy_m[a, 0]) / (
+        motion.time_s[b] - motion.time_s[a]
+    )
+    cadence = 60 * (len(strikes) - 1) / (strikes[-1] - strikes[0])
+    source = report["events_source"]
+    feet = events_double_support(source.get("detected_events", events))
+    zeni = events_double_support(report["events_check"]["events"])
+    shares = (
+        report["double_support_fraction"],
+        feet,
+        zeni,
+        source.get("double_support_fraction_file"),
+    )
+    held = [x for x in (shares[0], shares[3]) if x is not None]
+    return (
+        f"{path.name} | {len(strides)} | {np.mean(strides):.2f} | {speed:.2f} | "
+        f"{cadence:.0f} | "
+        + " | ".join("-" if x is None else f"{100 * x:.1f} %" for x in shares)
+        + f" | {'yes' if all(0.15 <= x <= 0.25 for x in held) else 'no'}"
     )
 
 
@@ -182,7 +224,9 @@ def _agreement(figures: dict | None) -> str:
 
 
 def run_row(path: Path, out: Path) -> str:
-    """``file | exit | swings reaching 2 cm / all | least complete-swing clearance | s``."""
+    """``file | exit | swings reaching 2 cm / all | least complete-swing clearance |
+    stderr | s``: stderr's lines, how many are Python warnings (``...Warning:``), and its
+    first line."""
     t0 = time.perf_counter()
     done = subprocess.run(
         [
@@ -201,7 +245,12 @@ def run_row(path: Path, out: Path) -> str:
     )
     seconds = time.perf_counter() - t0
     if done.returncode != 0:
-        return f"{path.name} | {done.returncode} | {done.stderr.strip()[:100]} | | {seconds:.0f}"
+        return f"{path.name} | {done.returncode} | {done.stderr.strip()[:100]} | | | {seconds:.0f}"
+    err = done.stderr.strip().splitlines()
+    python_warnings = sum(bool(re.search(r"\w+Warning: ", line)) for line in err)
+    said = f"{len(err)} line(s), {python_warnings} Python warning(s)" + (
+        f": {err[0][:160]}" if err else ""
+    )
     steps = json.loads((out / "edited_report.json").read_text())["steps"]
     edited = [s for s in steps if s["edited"]]
     reached = sum(s["clearance_reached"] for s in edited)
@@ -209,7 +258,7 @@ def run_row(path: Path, out: Path) -> str:
     least = f"{1000 * min(inside):.1f} mm" if inside else "-"
     return (
         f"{path.name} | 0 | {reached} / {len(edited)} edited ({len(steps)} swings) | {least} "
-        f"| {seconds:.0f}"
+        f"| {said} | {seconds:.0f}"
     )
 
 
@@ -220,7 +269,7 @@ def main() -> int:
     if not LAB.is_dir():
         print("../shared/data/lab not present", file=sys.stderr)
         return 2
-    comparisons, runs, sweep, identified = [], [], [], []
+    comparisons, runs, sweep, identified, gaits = [], [], [], [], []
     print(
         "file | exit | what import said | turn, deg | double support | the feet's alone | "
         "the file's alone | events vs file, ms | Zeni vs ours, ms | Zeni vs file, ms"
@@ -235,6 +284,7 @@ def main() -> int:
             extra = "| | | | | |" if report is None else _import_figures(report)
             print(f"{path.name} | {code} | {said[:150]} | {extra}")
             if code == 0:
+                gaits.append(gait_row(path, report, out))
                 identified.append(identify_row(path, out))
             if code == 0 and args.run:
                 runs.append(run_row(path, Path(tmp) / (path.stem + "_run")))
@@ -244,15 +294,24 @@ def main() -> int:
                 with contextlib.suppress(ValueError):
                     comparisons += vicon_comparison(path, out)
     print()
+    print(
+        "file | strides | stride, s | speed, m/s | cadence, steps/min | double support: "
+        "phases | the feet's events, whole cycles | Zeni's events, whole cycles | "
+        "the file's events, whole cycles | phases and file in 15-25 %"
+    )
+    print("--- | --- | --- | --- | --- | --- | --- | --- | --- | ---")
+    print("\n".join(gaits))
+    print()
     print("file | heel slip share | toe slip share | feet vs file events, ms | unmatched")
     print("--- | --- | --- | --- | ---")
     print("\n".join(sweep))
     print()
     print(
         "file | phase models | kept after a refit | unidentified | largest resim / range "
-        "kept | lowest pointwise R² kept | s"
+        "kept | lowest resim angle R² kept | largest pointwise contribution kept | "
+        "lowest pointwise R² kept | s"
     )
-    print("--- | --- | --- | --- | --- | --- | ---")
+    print("--- | --- | --- | --- | --- | --- | --- | --- | ---")
     print("\n".join(identified))
     print()
     print(
@@ -263,8 +322,8 @@ def main() -> int:
     print("\n".join(comparisons))
     if args.run:
         print()
-        print("file | run exit | swings reaching 2 cm | least clearance inside SS | s")
-        print("--- | --- | --- | --- | ---")
+        print("file | run exit | swings reaching 2 cm | least clearance inside SS | stderr | s")
+        print("--- | --- | --- | --- | --- | ---")
         print("\n".join(runs))
     return 0
 

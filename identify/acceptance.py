@@ -16,14 +16,20 @@ class Acceptance:
 
     Parameters
     ----------
-    max_resim_to_range : float
-        Largest ratio of the phase's re-simulation RMS (pooled over its movements, each
-        started from its measured state) to the DOF's own range over those movements
-        (peak to peak per movement, RMS-pooled), the range floored at the 1° below which
-        the identifier takes a DOF as still. Above 1 the model's error exceeds the whole
-        excursion: holding any angle of the movement still would do better. A movement
-        whose re-simulation leaves the measured angle by more than half a turn, or is
-        not finite, has diverged and always fails.
+    min_resim_r2 : float
+        Smallest in-sample R² of the re-simulated angle (``resim_r2``): each movement
+        integrated from its measured state, its error pooled over the phase's movements
+        against the angle's spread about each movement's own mean (floored at a 1°
+        ramp's, below which the identifier takes a DOF as still). Below 0 the model
+        re-simulates the angle worse than holding it at its mean would: an error
+        comparable to the movement's own excursion (the spread is a third of the range
+        for a ramp or a sine), so the model stands behind none of it. The angle is the
+        measured quantity itself, not twice differentiated, and the bound is the one
+        R²'s definition gives, not a tuned figure. A movement whose re-simulation leaves
+        the measured angle by more than half a turn, or is not finite, has diverged and
+        always fails. (The ratio of the re-simulation RMS to the range,
+        ``resim_to_range``, is reported; its earlier bound of 1 kept swings whose error
+        was the whole swing.)
     max_contribution : float
         Largest contribution of one term, ``|coef| RMS(term)``, against ``RMS(q̈)``,
         both on the phase's weak-form rows (the test-function averages the fit
@@ -31,13 +37,24 @@ class Acceptance:
         times the measured acceleration must be cancelled to 90 % by the others: the
         motion is then the small difference of large terms, and a 10 % error in one
         coefficient changes ``q̈`` by its whole size (an exploded, ill-conditioned fit).
+        The same bound holds frame by frame (``contribution_pointwise_max``, both
+        sides with the control's part taken out): terms that nearly cancel on the weak
+        rows of a short phase may still swing many times the measured ``q̈`` between
+        them (the Moco trial's left shank in L: ``-864 cos(shank_l)`` alone 17× its
+        ``q̈``, against 3.2× on the weak rows).
     min_r2_weak : float
         Smallest R² of the phase's weak-form rows, the measure the fit minimises. Below 0
         the model explains the test-function averages of ``q̈`` worse than their mean.
-        The pointwise R² of ``q̈`` is reported but not judged: ``q̈`` twice
-        differentiated from 100-Hz markers carries noise the fit never sees (the test
-        functions average it out; lab phases with pointwise R² of -1 to -38 have weak
-        R² of 0.5-1 and re-simulate within a few degrees). Nor is the held-out weak R²
+        The pointwise R² of ``q̈`` is reported but not judged: the pointwise ``q̈`` is
+        the derivative filter's twice-differentiated estimate, and the control's
+        piecewise-constant levels, which the weak form fits on the angle itself, do not
+        match it frame by frame (walk_clean's right thigh in stance: its levels alone
+        give a pointwise R² of -1.26, the whole model -2.13, while the re-simulated angle
+        has R² 0.92; with the hip's accelerations in its one term zeroed, -3.03). What a
+        negative pointwise R² shows beyond that, terms that swing far past the measured
+        ``q̈``, the frame-by-frame contribution judges; the re-simulated angle's R²
+        judges the in-sample fit of what was measured.
+        Nor is the held-out weak R²
         (``r2_heldout``): with one unknown control level per movement, a fold that holds
         most of a movement's rows leaves its level to a few edge rows, and the figure
         measures that extrapolation (-5e5 on walk_clean's left swing thigh, whose model
@@ -45,7 +62,7 @@ class Acceptance:
         is the out-of-sample test.
     """
 
-    max_resim_to_range: float = 1.0
+    min_resim_r2: float = 0.0
     max_contribution: float = 10.0
     min_r2_weak: float = 0.0
 
@@ -56,18 +73,26 @@ def refusal(fit: Mapping, acceptance: Acceptance) -> str | None:
     diverged = fit.get("resim_diverged", 0)
     if diverged:
         return f"re-simulation diverged in {diverged} of {len(moves)} movement(s)"
-    ratio = fit.get("resim_to_range")
-    if ratio is not None and ratio > acceptance.max_resim_to_range:
+    r2_sim = fit.get("resim_r2")
+    if r2_sim is not None and not r2_sim >= acceptance.min_resim_r2:
         return (
-            f"re-simulation RMS {np.degrees(fit['resim_rms_rad']):.2f} deg exceeds "
-            f"{acceptance.max_resim_to_range:g}x the DOF's range over its movements "
-            f"({np.degrees(fit['range_rad']):.2f} deg)"
+            f"re-simulated angle R2 {r2_sim:.2f} < {acceptance.min_resim_r2:g}: RMS "
+            f"{np.degrees(fit['resim_rms_rad']):.2f} deg against its spread of "
+            f"{np.degrees(fit['spread_rad']):.2f} deg about each movement's mean "
+            f"(range {np.degrees(fit['range_rad']):.2f} deg)"
         )
     contribution = fit.get("contribution_max", 0.0)
     if contribution > acceptance.max_contribution:
         return (
             f"term {fit['contribution_term']} contributes {contribution:.1f}x the measured "
             f"acceleration (bound {acceptance.max_contribution:g}x): exploded coefficients"
+        )
+    pointwise = fit.get("contribution_pointwise_max", 0.0)
+    if pointwise > acceptance.max_contribution:
+        return (
+            f"term {fit['contribution_pointwise_term']} contributes {pointwise:.1f}x the "
+            f"measured acceleration frame by frame (bound {acceptance.max_contribution:g}x): "
+            "exploded coefficients"
         )
     r2_w = fit.get("r2_weak", float("nan"))
     if not r2_w >= acceptance.min_r2_weak:
@@ -96,4 +121,33 @@ def weak_figures(lhs, a_f, a_c, xi_f, xi_c, names) -> dict:
         "r2_weak": float(r2),
         "contribution_max": float(share[top]) if top is not None else 0.0,
         "contribution_term": names[top] if top is not None else None,
+    }
+
+
+def pointwise_contribution(meas, cols_f, cols_c, xi_f, names) -> dict:
+    """The largest contribution of one term frame by frame: ``|coef| RMS(term)`` over
+    ``RMS(q̈)``, both with their parts that the control columns span taken out (the
+    control holds each movement's level of both).
+
+    Parameters
+    ----------
+    meas : (n,) float, rad/s²
+        The measured ``q̈`` on the phase's frames.
+    cols_f : (n, n_free) float
+        The free terms on those frames; ``cols_c`` (n, n_control) the control columns.
+    xi_f : (n_free,) float
+        The terms' coefficients; ``names`` their terms.
+    """
+
+    def rest(x):
+        if not cols_c.shape[1]:
+            return x
+        return x - cols_c @ np.linalg.lstsq(cols_c, x, rcond=None)[0]
+
+    scale = max(float(np.sqrt(np.mean(rest(meas) ** 2))), 1e-300)
+    share = np.abs(xi_f) * np.sqrt(np.mean(rest(cols_f) ** 2, axis=0)) / scale
+    top = int(np.argmax(share)) if share.size and np.any(xi_f != 0) else None
+    return {
+        "contribution_pointwise_max": float(share[top]) if top is not None else 0.0,
+        "contribution_pointwise_term": names[top] if top is not None else None,
     }

@@ -8,11 +8,14 @@ import numpy as np
 
 from pipeline.core.phases import runs
 
-from .acceptance import weak_figures
+from .acceptance import pointwise_contribution, weak_figures
 from .resim import resimulate, start_velocity
 
 #: a DOF whose range is under this holds still (not identified)
 STILL_RANGE_RAD = np.radians(1.0)
+#: the spread (RMS about its mean) of an angle moving steadily through STILL_RANGE_RAD:
+#: the least spread :func:`validate`'s R² of a re-simulated angle is measured against
+STILL_SPREAD_RAD = STILL_RANGE_RAD / np.sqrt(12.0)
 # a re-simulated angle more than half a turn from the measured one has diverged: the
 # segment points the other way, and no RMS of that error describes a fit
 DIVERGED_RAD = np.pi
@@ -70,7 +73,11 @@ def phase_entries(
             else float("nan")
         )
         keep = xi_f != 0
-        weak = weak_figures(lhs, a_f, a_c, xi_f, xi_c, [terms[j] for j in f_idx])
+        names = [terms[j] for j in f_idx]
+        weak = weak_figures(lhs, a_f, a_c, xi_f, xi_c, names)
+        weak |= pointwise_contribution(
+            meas, theta[frames][:, f_idx], u_cols[frames][:, c_idx], xi_f, names
+        )
         phase, _, role = key.partition(":")
         entry = {
             "dof": dof,
@@ -123,8 +130,10 @@ def end_time(time_s: np.ndarray, b: int) -> float:
 
 def validate(dof, fitted, movements, terms, u_cols, *, dt_s, held, values, time_s):
     """Re-simulate every movement of a fitted phase; RMS per movement into ``fit``,
-    with the RMS of holding still at each movement's start (``still_rms_rad``) and
-    the DOF's range over the movements (``range_rad``, RMS-pooled).
+    with the RMS of holding still at each movement's start (``still_rms_rad``), the
+    DOF's range over the movements (``range_rad``, RMS-pooled) and the in-sample R² of
+    the re-simulated angle (``resim_r2``: against each movement's own mean, the spread
+    floored at a 1° ramp's, :data:`STILL_SPREAD_RAD`).
 
     ``fitted`` maps a phase key to ``(entry, f_idx, xi_f, c_idx, xi_c)``. Returns per
     key the ``(a, b, simulated angle)`` of its movements; ``values`` and ``time_s`` as
@@ -152,7 +161,7 @@ def validate(dof, fitted, movements, terms, u_cols, *, dt_s, held, values, time_
     )
     for entry, *_ in fitted.values():
         entry["fit"]["movements"] = []
-    out, sq, still, span = {}, {}, {}, {}
+    out, sq, still, span, spread = {}, {}, {}, {}, {}
     for (key, a, b), sim in zip(chosen, sims, strict=True):
         out.setdefault(key, []).append((a, b, sim))
         err = sim - values[dof][a:b]
@@ -161,6 +170,7 @@ def validate(dof, fitted, movements, terms, u_cols, *, dt_s, held, values, time_
                 err = np.full_like(err, np.inf)
         still.setdefault(key, []).append((values[dof][a:b] - values[dof][a]) ** 2)
         span.setdefault(key, []).append(np.full(b - a, np.ptp(values[dof][a:b]) ** 2))
+        spread.setdefault(key, []).append((values[dof][a:b] - np.mean(values[dof][a:b])) ** 2)
         with np.errstate(all="ignore"):
             rms = float(np.sqrt(np.mean(err**2)))
             if not np.isfinite(rms):  # an unstable model diverged: reported, not hidden
@@ -179,4 +189,8 @@ def validate(dof, fitted, movements, terms, u_cols, *, dt_s, held, values, time_
         fit["still_rms_rad"] = float(np.sqrt(np.mean(np.concatenate(still[key]))))
         fit["range_rad"] = float(np.sqrt(np.mean(np.concatenate(span[key]))))
         fit["resim_to_range"] = fit["resim_rms_rad"] / max(fit["range_rad"], STILL_RANGE_RAD)
+        fit["spread_rad"] = float(np.sqrt(np.mean(np.concatenate(spread[key]))))
+        fit["resim_r2"] = (
+            1.0 - (fit["resim_rms_rad"] / max(fit["spread_rad"], STILL_SPREAD_RAD)) ** 2
+        )
     return out

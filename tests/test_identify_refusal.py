@@ -77,6 +77,7 @@ def test_the_known_swing_model_is_not_refused():
             assert model.identified and model.reason is None
             assert model.fit["refused"] == []
             assert model.fit["resim_to_range"] < 0.1  # measured: below 0.02
+            assert model.fit["resim_r2"] > 0.99  # measured: 0.9992, 0.99999
 
 
 def test_a_phase_of_noise_is_unidentified_and_the_other_is_kept(noisy_fit):
@@ -107,9 +108,13 @@ PASSING_FIT = {
     "resim_diverged": 0,
     "resim_rms_rad": 0.01,
     "range_rad": 0.2,
+    "spread_rad": 0.06,
     "resim_to_range": 0.05,
+    "resim_r2": 0.97,
     "contribution_max": 2.0,
     "contribution_term": "cos(trunk)",
+    "contribution_pointwise_max": 3.0,
+    "contribution_pointwise_term": "cos(trunk)",
     "r2_weak": 0.9,
 }
 
@@ -118,8 +123,10 @@ PASSING_FIT = {
     ("change", "said"),
     [
         ({"resim_diverged": 1, "resim_to_range": float("inf")}, "diverged in 1 of 1"),
-        ({"resim_rms_rad": 0.25, "resim_to_range": 1.25}, "exceeds 1x the DOF's range"),
+        ({"resim_rms_rad": 0.0603, "resim_r2": -0.01}, "re-simulated angle R2 -0.01 < 0"),
+        ({"resim_r2": float("-inf")}, "re-simulated angle R2 -inf"),
         ({"contribution_max": 10.5}, "exploded coefficients"),
+        ({"contribution_pointwise_max": 10.5}, "frame by frame (bound 10x)"),
         ({"r2_weak": -0.01}, "weak-form R2 -0.01 < 0"),
         ({"r2_weak": float("nan")}, "weak-form R2 nan"),
     ],
@@ -132,30 +139,42 @@ def test_each_bound_refuses_a_fit_just_past_it(change, said):
 
 def test_a_real_lab_trial_keeps_only_models_within_the_bounds(tmp_path):
     """The OpenSim Moco marker walk (``../shared/data/lab``, skipped when absent), its
-    left thigh and right shank identified with the defaults: every phase written as
-    identified meets :class:`identify.Acceptance`; the two the fit cannot stand behind
-    (measured: the left thigh's swing in L re-simulates 2.55° RMS over a 2.37° range, the
-    right shank's swing in L diverges, both at the ladder's top) are written
-    unidentified, and model (3) takes Winter's defaults there and the models elsewhere."""
+    left thigh, right shank and right thigh identified with the defaults: every phase
+    written as identified meets :class:`identify.Acceptance`; those the fit cannot stand
+    behind, at the ladder's top, are written unidentified (measured: the left thigh's
+    swing in L re-simulates 2.55° RMS against a spread of 0.88°, the right shank's
+    swing in L diverges, the right thigh's swing in SS 7.90° against 5.97°, a 20°
+    range, and its swing in L 0.91° against 0.53°), and model (3) takes Winter's
+    defaults there and the models elsewhere. The right thigh's SS swing is the bound's
+    case: its error is 0.40 of its range, which the earlier bound (1x the range) kept."""
     path = LAB / "opensim_moco_markers_walk.trc"
     if not path.is_file():
         pytest.skip("../shared/data/lab not present")
     import_markers(path, tmp_path)
     motion = read_motion(tmp_path / "motion.csv")
-    est = ReducedModelIdentifier(dofs=("thigh_l", "shank_r")).fit(motion)
+    est = ReducedModelIdentifier(dofs=("thigh_l", "shank_r", "thigh_r")).fit(motion)
     bounds, refused = est.acceptance, {}
     for dof, models in est.models_.items():
         for m in models:
             if not m.identified:
-                refused[dof, m.phase, m.role] = m.reason
+                refused[dof, m.phase, m.role] = m
                 continue
             assert m.fit["resim_diverged"] == 0
-            assert m.fit["resim_to_range"] <= bounds.max_resim_to_range
+            assert m.fit["resim_r2"] >= bounds.min_resim_r2
             assert m.fit["contribution_max"] <= bounds.max_contribution
+            assert m.fit["contribution_pointwise_max"] <= bounds.max_contribution
             assert m.fit["r2_weak"] >= bounds.min_r2_weak
-    assert set(refused) == {("thigh_l", "L", "swing"), ("shank_r", "L", "swing")}
-    assert "exceeds 1x the DOF's range" in refused["thigh_l", "L", "swing"]
-    assert "diverged" in refused["shank_r", "L", "swing"]
+    assert set(refused) == {
+        ("thigh_l", "L", "swing"),
+        ("shank_r", "L", "swing"),
+        ("thigh_r", "SS", "swing"),
+        ("thigh_r", "L", "swing"),
+    }
+    assert "re-simulated angle R2" in refused["thigh_l", "L", "swing"].reason
+    assert "diverged" in refused["shank_r", "L", "swing"].reason
+    swing = refused["thigh_r", "SS", "swing"]
+    assert "re-simulated angle R2" in swing.reason
+    assert swing.fit["resim_r2"] < 0 and swing.fit["resim_to_range"] < 0.5  # -0.75, 0.40
     write_model(est, tmp_path / "model.json", source={}, plots=False)
     doc = read_model(tmp_path / "model.json")
     for swing, dof in (("l", "thigh_l"), ("r", "shank_r")):
@@ -163,6 +182,25 @@ def test_a_real_lab_trial_keeps_only_models_within_the_bounds(tmp_path):
         assert dyn[dof].source == "default" and "refused" in dyn[dof].reason
     other = phase_dynamics(doc, motion.skeleton, phase="L", swing="r")
     assert other["thigh_l"].source == "identified"  # its stance model in L is kept
+
+
+def test_terms_that_swing_past_the_measured_acceleration_are_refitted(tmp_path):
+    """The Moco walk's left shank in L (stance): at the threshold the other phases keep
+    (0.08) its model is ``-864 cos(shank_l) - 807 cos(thigh_l) - 3.8 cos(shank_l -
+    thigh_l) thigh_l_ddot``, whose first term alone swings 17× the measured ``q̈``
+    frame by frame (3.2× on the weak rows, pointwise R² -34.5); it is refused and the
+    phase keeps its sparser model of the next threshold, within the bound."""
+    path = LAB / "opensim_moco_markers_walk.trc"
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    import_markers(path, tmp_path)
+    est = ReducedModelIdentifier(dofs=("shank_l",)).fit(read_motion(tmp_path / "motion.csv"))
+    stance = {(m.phase, m.role): m for m in est.models_["shank_l"]}["L", "stance"]
+    assert stance.identified
+    ((threshold, why),) = stance.fit["refused"]
+    assert "frame by frame" in why and threshold < stance.fit["threshold"]
+    assert stance.fit["contribution_pointwise_max"] <= est.acceptance.max_contribution
+    assert stance.fit["resim_r2"] > 0.9  # measured: 0.97
 
 
 def test_model_json_marks_the_refused_phase_and_readers_skip_it(noisy_fit, tmp_path):

@@ -11,6 +11,7 @@ import json
 import numpy as np
 import pytest
 
+from identify import refused_phases
 from pipeline.app.cli import main
 from pipeline.core.phases import runs
 from pipeline.core.skeleton import SEGMENTS
@@ -28,6 +29,21 @@ def subject(tmp_path_factory):
     return identified_subject(tmp_path_factory.mktemp("subject"), "walk_clean")
 
 
+def _check_ss_sources(ss: list[dict], doc: dict) -> None:
+    """Each SS model of a synthesis report from the identification where ``model.json``
+    kept it, and Winter's default, with the refusal as its reason, where it refused it;
+    most are identified."""
+    refused = {(d, w) for d, w, _ in refused_phases(doc)}
+    assert ss
+    for m in ss:
+        key = (m["dof"], "SS" + (f":{m['role']}" if m["role"] else ""))
+        if key in refused:
+            assert m["source"] == "default" and "refused" in m["reason"], m
+        else:
+            assert m["source"] == "identified", m
+    assert sum(m["source"] == "identified" for m in ss) > len(ss) / 2
+
+
 def test_resynthesis_reproduces_the_capture(subject):
     """S = R = 1: every angle within 2 deg RMS of the capture, the events the feet give
     within 1 frame, the solved controls inside their envelopes."""
@@ -40,10 +56,10 @@ def test_resynthesis_reproduces_the_capture(subject):
     assert f["event_shift_frames"] is not None and f["event_shift_frames"] <= 1
     assert f["controls_within_envelope"]
     assert f["penetration_m"] <= 0.002
-    # the identified SS models drive single support; the phases the identification
-    # could not fit (TO, L: too short for the weak form) take Winter's gravity
-    ss = [m for m in report["models"] if m["phase"] == "SS"]
-    assert ss and all(m["source"] == "identified" for m in ss)
+    # the identified SS models drive single support, and an SS phase the identification
+    # refused (issue 22 item 7) takes Winter's gravity; the phases it could not fit (TO,
+    # L: too short for the weak form) take it too
+    _check_ss_sources([m for m in report["models"] if m["phase"] == "SS"], doc)
     assert all(
         m["source"] == "default" and m["reason"] for m in report["models"] if m["phase"] != "SS"
     )
@@ -136,5 +152,7 @@ def test_run_with_a_task_records_its_model(subject, tmp_path):
     assert report["outputs"]["synth"] == "synth.csv"
     synth = json.loads((out / "synth_report.json").read_text())
     assert synth["model"] == "model.json" and synth["task"]["steps"] == 2
-    ss = [m for m in synth["models"] if m["phase"] == "SS"]
-    assert ss and all(m["source"] == "identified" for m in ss)
+    _check_ss_sources(
+        [m for m in synth["models"] if m["phase"] == "SS"],
+        json.loads((out / "model.json").read_text()),
+    )
