@@ -358,10 +358,15 @@ class ReducedModelIdentifier:
                 taken[key] = passed[key]
             elif key in failing:
                 lo = refused[key][0][0]
-                why = failing[key] + (
-                    f" at every threshold from {lo:g} to {fit.threshold:g}"
-                    if lo < fit.threshold
-                    else f" at threshold {lo:g}, the ladder's top"
+                why = (
+                    failing[key]
+                    + f" at threshold {fit.threshold:g}, the ladder's top"
+                    + (
+                        f" (refused at each of the {len(refused[key])} thresholds from {lo:g}; "
+                        "the reasons in fit.refused)"
+                        if lo < fit.threshold
+                        else ""
+                    )
                 )
                 entry["fit"]["refused"] = refused[key]
                 taken[key] = (entry, why, [])
