@@ -357,17 +357,7 @@ class ReducedModelIdentifier:
             if key in passed:
                 taken[key] = passed[key]
             elif key in failing:
-                lo = refused[key][0][0]
-                why = (
-                    failing[key]
-                    + f" at threshold {fit.threshold:g}, the ladder's top"
-                    + (
-                        f" (refused at each of the {len(refused[key])} thresholds from {lo:g}; "
-                        "the reasons in fit.refused)"
-                        if lo < fit.threshold
-                        else ""
-                    )
-                )
+                why = _ladder_reason(failing[key], refused[key], top=fit.threshold)
                 entry["fit"]["refused"] = refused[key]
                 taken[key] = (entry, why, [])
             else:
@@ -377,3 +367,15 @@ class ReducedModelIdentifier:
             PhaseModel(**taken[key][0], identified=taken[key][1] is None, reason=taken[key][1])
             for key in (blk[0] for blk in blocks)
         ]
+
+
+def _ladder_reason(why: str, refused: list, *, top: float) -> str:
+    """The reason of a phase refused at the ladder's ``top``: its failure there, and
+    how many thresholds it was refused at (``refused``: ``[threshold, reason]`` each)."""
+    lo = refused[0][0]
+    if lo >= top:
+        return f"{why} at threshold {top:g}, the ladder's top"
+    return (
+        f"{why} at threshold {top:g}, the ladder's top (refused at each of the "
+        f"{len(refused)} thresholds from {lo:g}; the reasons in fit.refused)"
+    )

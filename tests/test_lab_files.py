@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pipeline.core.cycles import events_double_support
 from pipeline.core.motion import clinical_angles_deg
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.lab_motion import LabOptions
@@ -121,3 +122,25 @@ def test_the_lower_body_trials_double_support_is_its_own(tmp_path):
     assert source["max_abs_difference_ms"] <= 10.0 + 1e-3
     feet = source["double_support_fraction_detected"]
     assert feet == pytest.approx(source["double_support_fraction_file"], abs=0.01)
+
+
+#: Per file: the double support the phases give, and the share of Zeni et al.'s events
+#: alone over their whole cycles (README / RESULTS), fractions.
+DOUBLE_SUPPORT = {
+    "pig_walk_HC055A09.c3d": (0.153, 0.292),
+    "walk_no_toe_joint.bvh": (0.156, 0.283),
+    "opensim_moco_markers_walk.trc": (0.368, 0.364),
+}
+
+
+@pytest.mark.parametrize("name", sorted(DOUBLE_SUPPORT))
+def test_double_support_per_walk(name, tmp_path):
+    """Issue 22's 15-25 % holds on HC055A09 and the no-toe BVH and not on the Moco walk,
+    whose 36.8 % Zeni et al.'s independent events give within a point (36.4 %)."""
+    path = LAB / name
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    report = import_markers(path, tmp_path)
+    phases, zeni = DOUBLE_SUPPORT[name]
+    assert report["double_support_fraction"] == pytest.approx(phases, abs=0.001)
+    assert events_double_support(report["events_check"]["events"]) == pytest.approx(zeni, abs=0.001)
