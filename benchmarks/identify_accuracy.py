@@ -104,6 +104,7 @@ def main() -> None:
                     f"re-sim RMS {np.degrees(resim):7.2f} deg  "
                     f"{'' if hip is None else f'hip-frame gravity {hip:+.4g}  '}cos {'-' if grav is None else f'{grav:+.4g}'}  "
                     f"{len(m.terms)} terms"
+                    + ("" if m.identified else f"  REFUSED: {m.reason.split(':')[0]}")
                 )
         print("  " + gravity_signs(est))
         print("walk_clean's true motion, walk_scuff tracked, walk_clean re-filmed and tracked")
@@ -133,7 +134,8 @@ def gravity_signs(est) -> str:
         name = "hip-frame" if apparent_gravity_term(dof) in coef else "cos"
         c = coef.get(apparent_gravity_term(dof), coef.get(f"cos({dof})", 0.0))
         where = f"{dof} {phase}{'/' + role if role else ''}"
-        out.append(f"{where} {name} {c:+.4g} ({'right' if c < 0 else 'WRONG'})")
+        refused = "" if m.identified else ", refused: written unidentified"
+        out.append(f"{where} {name} {c:+.4g} ({'right' if c < 0 else 'WRONG'}{refused})")
     return "; ".join(out)
 
 
