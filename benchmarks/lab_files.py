@@ -201,25 +201,55 @@ def run_row(path: Path, out: Path) -> str:
     )
     seconds = time.perf_counter() - t0
     if done.returncode != 0:
-        return f"{path.name} | {done.returncode} | {done.stderr.strip()[:100]} | | {seconds:.0f}"
-    steps = json.loads((out / "edited_report.json").read_text())["steps"]
+        return f"{path.name} | {done.returncode} | {done.stderr.strip()[:100]} | | | {seconds:.0f}"
+    report = json.loads((out / "edited_report.json").read_text())
+    steps = report["steps"]
     edited = [s for s in steps if s["edited"]]
     reached = sum(s["clearance_reached"] for s in edited)
     inside = [s["min_clearance_inside_m"]["after"] for s in steps if s["min_clearance_inside_m"]]
     least = f"{1000 * min(inside):.1f} mm" if inside else "-"
+    # every swing short of the clearance is named in the report with the bounds it
+    # would need, and once on stderr
+    short = [s for s in edited if not s["clearance_reached"]]
+    named = sum(bool(s["bounds_needed"] and s["bounds_needed"].get("per_dof")) for s in short)
+    warned = "warning: the " in done.stderr if short else True
     return (
         f"{path.name} | 0 | {reached} / {len(edited)} edited ({len(steps)} swings) | {least} "
-        f"| {seconds:.0f}"
+        f"| {len(report['not_reached'])} of {len(short)} short (bounds named: {named}; "
+        f"stderr line: {'yes' if warned else 'NO'}) | {seconds:.0f}"
     )
+
+
+RUN_HEADER = (
+    "file | run exit | swings reaching 2 cm | least clearance inside SS | short swings "
+    "reported | s\n--- | --- | --- | --- | --- | ---"
+)
+
+
+def run_table() -> int:
+    """``rotosynth run`` with its defaults on every lab file, its table alone (a file
+    that ``run`` refuses gets its exit and its line)."""
+    print(RUN_HEADER)
+    with tempfile.TemporaryDirectory() as tmp:
+        for path in sorted(
+            p for p in LAB.iterdir() if p.suffix.lower() in (".c3d", ".trc", ".bvh")
+        ):
+            print(run_row(path, Path(tmp) / (path.stem + "_run")), flush=True)
+    return 0
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", action="store_true", help="also rotosynth run on each file")
+    parser.add_argument(
+        "--run-only", action="store_true", help="only rotosynth run on each file (its table)"
+    )
     args = parser.parse_args()
     if not LAB.is_dir():
         print("../shared/data/lab not present", file=sys.stderr)
         return 2
+    if args.run_only:
+        return run_table()
     comparisons, runs, sweep, identified = [], [], [], []
     print(
         "file | exit | what import said | turn, deg | double support | the feet's alone | "
@@ -263,8 +293,7 @@ def main() -> int:
     print("\n".join(comparisons))
     if args.run:
         print()
-        print("file | run exit | swings reaching 2 cm | least clearance inside SS | s")
-        print("--- | --- | --- | --- | ---")
+        print(RUN_HEADER)
         print("\n".join(runs))
     return 0
 

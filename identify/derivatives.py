@@ -29,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 import pysindy as ps
 
+from .errors import IdentifyRefused
+
 DEFAULT_METHOD = "savgol"
 
 
@@ -50,7 +52,7 @@ def _savgol(dt_s: float, n: int, *, window_s: float, polyorder: float):
     order = int(polyorder)
     window = _odd_window(window_s, dt_s, order)
     if window > n:
-        raise ValueError(f"savgol needs at least {window} frames, the motion has {n}")
+        raise IdentifyRefused(f"savgol needs at least {window} frames, the motion has {n}")
     return ps.SmoothedFiniteDifference(
         smoother_kws={"window_length": window, "polyorder": order}, save_smooth=False
     )
@@ -84,15 +86,15 @@ METHODS: Mapping[str, DerivativeMethod] = {
 def method_params(method: str, params: Mapping[str, float] | None = None) -> dict[str, float]:
     """The method's full option set: its defaults updated with ``params`` (checked)."""
     if method not in METHODS:
-        raise ValueError(f"unknown derivative method {method!r} (one of {', '.join(METHODS)})")
+        raise IdentifyRefused(f"unknown derivative method {method!r} (one of {', '.join(METHODS)})")
     spec = METHODS[method]
     given = dict(params or {})
     unknown = set(given) - set(spec.defaults)
     if unknown:
-        raise ValueError(f"derivative {method!r} has no option {', '.join(sorted(unknown))}")
+        raise IdentifyRefused(f"derivative {method!r} has no option {', '.join(sorted(unknown))}")
     out = {**spec.defaults, **{k: float(v) for k, v in given.items()}}
     if any(not np.isfinite(v) or v <= 0 for v in out.values()):
-        raise ValueError(f"derivative {method!r}: options must be positive numbers")
+        raise IdentifyRefused(f"derivative {method!r}: options must be positive numbers")
     return out
 
 
@@ -122,11 +124,11 @@ def differentiate(
     q = np.asarray(angles, dtype=float)
     t = np.asarray(time_s, dtype=float)
     if q.ndim != 2 or t.shape != (q.shape[0],):
-        raise ValueError("angles must be (n_frames, n_dof) with one time per frame")
+        raise IdentifyRefused("angles must be (n_frames, n_dof) with one time per frame")
     opts = method_params(method, params)
     spec = METHODS[method]
     if q.shape[0] < spec.min_frames:
-        raise ValueError(f"derivative {method!r} needs at least {spec.min_frames} frames")
+        raise IdentifyRefused(f"derivative {method!r} needs at least {spec.min_frames} frames")
     dt_s = float(np.median(np.diff(t)))
     diff = spec.build(dt_s, q.shape[0], **opts)
     q_dot = np.asarray(diff(q, t), dtype=float)

@@ -31,6 +31,7 @@ from pipeline.core.phases import runs
 
 from .acceptance import Acceptance, refusal
 from .derivatives import DEFAULT_METHOD, differentiate, method_params
+from .errors import IdentifyRefused
 from .library import (
     HIP_ATTACHED,
     NEIGHBOURS,
@@ -131,13 +132,13 @@ class ReducedModelIdentifier:
         self.derivative = derivative
         self.derivative_params = method_params(derivative, derivative_params)
         if phases not in ("auto", "gait", "whole"):
-            raise ValueError("phases must be auto, gait or whole")
+            raise IdentifyRefused("phases must be auto, gait or whole")
         self.phases = phases
         if dofs is not None and (not dofs or set(dofs) - set(SEGMENTS)):
-            raise ValueError(f"dofs must be among {', '.join(SEGMENTS)}")
+            raise IdentifyRefused(f"dofs must be among {', '.join(SEGMENTS)}")
         self.dofs = dofs
         if not (0 < window_s < 5 and 0 < min_movement_s < 5):
-            raise ValueError("window_s and min_movement_s must be in (0, 5) s")
+            raise IdentifyRefused("window_s and min_movement_s must be in (0, 5) s")
         self.window_s = window_s
         self.min_movement_s = min_movement_s
         self.thresholds = tuple(sorted(thresholds))
@@ -156,15 +157,15 @@ class ReducedModelIdentifier:
         q = np.asarray(motion.angles_rad, float)
         time_s = np.asarray(motion.time_s, float)
         if not np.all(np.isfinite(q)):
-            raise ValueError("the motion's angles contain NaN or infinite values")
+            raise IdentifyRefused("the motion's angles contain NaN or infinite values")
         dt = np.diff(time_s)
         dt_s = float(np.median(dt))
         if np.max(np.abs(dt - dt_s)) > 0.01 * dt_s:
-            raise ValueError("the motion's frames are not evenly spaced in time")
+            raise IdentifyRefused("the motion's frames are not evenly spaced in time")
         control = {k: np.asarray(v, float) for k, v in (control or {}).items()}
         for dof, u in control.items():
             if dof not in SEGMENTS or u.shape != time_s.shape or not np.all(np.isfinite(u)):
-                raise ValueError(f"control u_{dof}: one finite value per motion frame needed")
+                raise IdentifyRefused(f"control u_{dof}: one finite value per motion frame needed")
         q_dot, q_ddot = differentiate(
             q, time_s, method=self.derivative, params=self.derivative_params
         )
@@ -189,7 +190,7 @@ class ReducedModelIdentifier:
         self.hip_moves_ = bool(np.std(hip_ddot, axis=0).max() > HIP_STILL_MPS2)
         gait = is_gait(motion) if self.phases == "auto" else self.phases == "gait"
         if gait and (motion.phase is None or motion.contact is None):
-            raise ValueError("phases='gait' needs a motion with contacts and phases")
+            raise IdentifyRefused("phases='gait' needs a motion with contacts and phases")
         smooth = self._control_filter(motion, 1.0 / dt_s) if self.filter_control else None
         span = dict(zip(SEGMENTS, np.ptp(q, axis=0), strict=True))
         moving = {name for name, r in span.items() if r >= STILL_RANGE_RAD}
@@ -217,7 +218,7 @@ class ReducedModelIdentifier:
             else:
                 self.skipped_[dof] = "no phase long enough for the weak form"
         if not self.models_:
-            raise ValueError("no DOF could be identified (every angle is still or too short)")
+            raise IdentifyRefused("no DOF could be identified (every angle is still or too short)")
         self.fit_time_s_ = time.perf_counter() - t0
         return self
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from pipeline import SEGMENTS, Motion
 from pipeline.core.phases import swing_side
+from pipeline.core.terms import TermError
 
 #: ``|Δu| ≤ MODEL_FRACTION × R_u`` (and its rate) with a model: the re-synthesis's
 #: envelope margin (``synth.resynth.ENVELOPE_MARGIN``; a test holds them equal).
@@ -118,7 +119,7 @@ def model_ranges(motion: Motion, doc: dict) -> dict[str, tuple[float, float, lis
                 continue
             try:
                 dyns = phase_dynamics(doc, motion.skeleton, phase=ph, swing=sw)
-            except ValueError as exc:  # TermError too: the file's, not ours
+            except TermError as exc:  # the file's terms, not ours
                 raise ModelUnusable(f"not a usable model ({exc})") from None
             for dof in (f"{k}_{sw}" for k in ("thigh", "shank", "foot")):
                 dyn = dyns[dof]

@@ -25,7 +25,7 @@ from functools import lru_cache
 import numpy as np
 
 from pipeline import SEGMENTS, Skeleton
-from pipeline.core.terms import hip_at_rest, parse_term
+from pipeline.core.terms import TermError, hip_at_rest, parse_term
 from pipeline.formats.model_io import pick_phase
 
 from .anthropometry import gravity_coefficient, gravity_coefficient_distal
@@ -100,7 +100,7 @@ def _identified(dof: str, phase: str, role: str | None, entry: dict) -> DofDynam
     us = [float(level[2]) for level in levels]
     envelope = (min(us), max(us)) if us else None
     if gain == 0.0:
-        raise ValueError(f"DOF {dof} [{phase}]: the rhs has no u_{dof} term")
+        raise TermError(f"DOF {dof} [{phase}]: the rhs has no u_{dof} term")
     return DofDynamics(
         dof, phase, role, "identified", tuple(f), gain, dropped=tuple(dropped), envelope=envelope
     )

@@ -22,6 +22,11 @@ from pipeline.core.phases import gait_events, runs
 
 from .footplant import planted_hip
 
+
+class TaskRefused(ValueError):
+    """The capture cannot give the task asked (too few steps or strides in it)."""
+
+
 SCALED_DOFS = ("thigh_l", "shank_l", "thigh_r", "shank_r")
 
 
@@ -71,14 +76,14 @@ def with_steps(motion: Motion, steps: int) -> Motion:
     """The gait cut or continued to ``steps`` single-support runs, ending at the first
     frame of the next one (see the module doc).
 
-    Raises ``ValueError`` when more steps are asked than the clip holds and it has no
-    whole gait cycle to continue.
+    Raises :class:`TaskRefused` when more steps are asked than the clip holds and it has
+    no whole gait cycle to continue.
     """
     starts = ss_starts(motion)
     if steps < len(starts):
         return motion.frames(0, starts[steps] + 1)
     if len(starts) < 3:
-        raise ValueError(
+        raise TaskRefused(
             f"{steps} steps asked, the clip holds {len(starts)} and no whole gait cycle "
             "(two single-support runs of each leg) to continue"
         )
@@ -141,11 +146,11 @@ def angle_scale_for_stride(
     ``stride_scale`` times the capture's mean stride (secant iterations; a stride is
     not linear in the angles: ``sin`` and the foot's roll).
 
-    Raises ``ValueError`` when the capture holds no whole stride.
+    Raises :class:`TaskRefused` when the capture holds no whole stride.
     """
     captured = strides_m(motion)
     if not captured:
-        raise ValueError("the motion holds no whole stride (two heel strikes of one foot)")
+        raise TaskRefused("the motion holds no whole stride (two heel strikes of one foot)")
     target = stride_scale * float(np.mean(captured))
 
     def miss(s: float) -> float:

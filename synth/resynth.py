@@ -26,11 +26,12 @@ from scipy.interpolate import CubicHermiteSpline
 from pipeline import SEGMENTS, Motion
 from pipeline.core.phases import gait_events, swing_side
 from pipeline.core.resample import resampled
+from pipeline.core.terms import TermError
 
 from .editing import with_foot_phases
 from .footplant import plant_feet, planted_hip
 from .gait_models import DofDynamics, capture_envelope, model_f, phase_dynamics, phase_model
-from .gait_task import angle_scale_for_stride, task_template
+from .gait_task import TaskRefused, angle_scale_for_stride, task_template
 from .learner import CONTROLS, DofGoal, Infeasible, Movement, Solution, fixed_time
 from .primitives import primitive_movements
 
@@ -215,7 +216,7 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
                 captured, steps=options.steps, stride_scale=options.step_length_scale
             )
         template = task_template(captured, steps=options.steps, step_length_scale=scale)
-    except ValueError as exc:
+    except TaskRefused as exc:  # the capture's; any other error is ours
         raise SynthInfeasible(str(exc)) from None
     plan = _plan(captured, template, model_doc, options)
     rate, dynamics, envelopes = plan.rate, plan.dynamics, plan.envelopes
@@ -275,9 +276,12 @@ def _plan(captured: Motion, template: Motion, model_doc, options: SynthOptions) 
     knots = shared_knots(template)
     phase, side = np.asarray(template.phase), swing_side(template)
     keys = sorted({(str(p), str(s)) for p, s in zip(phase, side, strict=True)})
-    dynamics = {
-        k: phase_dynamics(model_doc, captured.skeleton, phase=k[0], swing=k[1]) for k in keys
-    }
+    try:
+        dynamics = {
+            k: phase_dynamics(model_doc, captured.skeleton, phase=k[0], swing=k[1]) for k in keys
+        }
+    except TermError as exc:  # the model file's terms, not ours
+        raise SynthInfeasible(f"model.json: {exc}") from None
     envelopes = envelopes_of(captured, dynamics, options.envelope_margin)
     models = {k: phase_model(d) for k, d in dynamics.items()}
     knots = split_knots(knots, phase, side, dynamics, q_t, v_t, template.time_s)

@@ -13,13 +13,55 @@ from pipeline.core.skeleton import SEGMENTS, SIDES
 from .stairs_geometry import MIN_BEARING_FRACTION
 
 SOLE_SAMPLES = 21
+DEPTH_STEP_M = 0.001  # sole points this far apart for the depth: the depth is
+# 1-Lipschitz along the sole, so its maximum is missed by at most half of this
+_FAR_M = 1e6  # the ground before the first tread, and the last tread, run this far
 
 
-def sole_points(pts: dict, side: str) -> np.ndarray:
-    """Points along the sole heel → toe, ``(n_frames, SOLE_SAMPLES, 2)`` m."""
-    s = np.linspace(0.0, 1.0, SOLE_SAMPLES)[None, :, None]
+def sole_points(pts: dict, side: str, *, n: int = SOLE_SAMPLES) -> np.ndarray:
+    """``n`` points along the sole heel → toe, ``(n_frames, n, 2)`` m."""
+    s = np.linspace(0.0, 1.0, n)[None, :, None]
     heel, toe = pts[f"heel_{side}"][:, None], pts[f"toe_{side}"][:, None]
     return heel + s * (toe - heel)
+
+
+def _surface_pieces(treads: list[dict]) -> list[tuple[float, float, float]]:
+    """The surface :func:`surface_height_m` gives, as flat pieces ``(x0_m, x1_m,
+    height_m)`` in +x order: the ground before the first tread, then each tread running
+    on to the next (the last to :data:`_FAR_M`)."""
+    starts = [-_FAR_M] + [float(t["x0_m"]) for t in treads] + [_FAR_M]
+    heights = [0.0] + [float(t["height_m"]) for t in treads]
+    return [(starts[i], starts[i + 1], heights[i]) for i in range(len(heights))]
+
+
+def depth_in_stairs_m(xy_m: np.ndarray, treads: list[dict]) -> np.ndarray:
+    """How far each point lies inside the stairs' solid: its distance to the nearest
+    point of the surface (tread or riser, in any direction), 0 outside.
+
+    ``xy_m`` ``(..., 2)`` m; returns ``(...)`` m. A point a few mm behind a riser is
+    that few mm deep, not its depth under the tread above.
+    """
+    x, y = xy_m[..., 0], xy_m[..., 1]
+    pieces = _surface_pieces(treads)
+    dist = np.full(x.shape, np.inf)
+    for x0, x1, h in pieces:  # the flat pieces (treads, ground)
+        dx = np.maximum(np.maximum(x0 - x, x - x1), 0.0)
+        dist = np.minimum(dist, np.hypot(dx, y - h))
+    for (_, x_riser, h0), (_, _, h1) in itertools.pairwise(pieces):  # the risers
+        dy = np.maximum(np.maximum(min(h0, h1) - y, y - max(h0, h1)), 0.0)
+        dist = np.minimum(dist, np.hypot(x - x_riser, dy))
+    return np.where(y < surface_height_m(x, treads), dist, 0.0)
+
+
+def max_depth_in_stairs_m(pts: dict, treads: list[dict]) -> float:
+    """The deepest any sole point (heel to toe, :data:`DEPTH_STEP_M` apart) goes into
+    the stairs in any frame (:func:`depth_in_stairs_m`), m."""
+    depth = 0.0
+    for side in SIDES:
+        foot_m = float(np.max(np.linalg.norm(pts[f"toe_{side}"] - pts[f"heel_{side}"], axis=1)))
+        sole = sole_points(pts, side, n=int(np.ceil(foot_m / DEPTH_STEP_M)) + 1)
+        depth = max(depth, float(np.max(depth_in_stairs_m(sole, treads))))
+    return depth
 
 
 def _nosings(treads: list[dict]) -> list[tuple[float, float]]:
@@ -95,11 +137,7 @@ def stairs_report(motion: Motion, stats: dict) -> dict:
     treads = list(motion.stairs)
     pts = motion.points()
     n = motion.n_frames
-    # deepest foot point inside the stairs (sole points and the ankles), every frame
-    depth = 0.0
-    for side in SIDES:
-        sole = sole_points(pts, side)
-        depth = max(depth, float(np.max(surface_height_m(sole[..., 0], treads) - sole[..., 1])))
+    depth = max_depth_in_stairs_m(pts, treads)  # the sole, every frame
     # each landing: the sole point that touches first and the tread it touches, then
     # the foot where it settles (flat): on the tread, at its height; on a going shorter
     # than the foot the heel stands over the nosing (up) or the toes over the edge (down)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -11,7 +12,41 @@ from pipeline.app.cli import main
 from pipeline.core.phases import surface_height_m
 from pipeline.formats.motion_io import read_motion
 from synth.stairs import StairSpec, climb_stairs
-from synth.stairs_report import sole_points, stairs_report
+from synth.stairs_report import depth_in_stairs_m, sole_points, stairs_report
+
+
+def _deepest_brute_m(motion) -> float:
+    """The deepest sole point inside the stairs, by brute force and apart from the
+    report's code: the surface's outline (ground, risers, treads) sampled every 0.2 mm,
+    the sole every 0.5 mm, each point under the surface at its distance to the nearest
+    outline sample (k-d tree); good to 0.4 mm (the report's to 0.5 mm)."""
+    from scipy.spatial import cKDTree
+
+    pts = motion.points()
+    soles = np.concatenate([sole_points(pts, s, n=600).reshape(-1, 2) for s in "lr"])
+    lo = min(soles[:, 0].min(), motion.stairs[0]["x0_m"]) - 0.1
+    hi = soles[:, 0].max() + 0.1
+    corners, y = [(lo, 0.0)], 0.0
+    for tread in motion.stairs:
+        corners += [(tread["x0_m"], y), (tread["x0_m"], tread["height_m"])]
+        y = tread["height_m"]
+    corners.append((max(hi, corners[-1][0]), y))
+    outline = np.concatenate(
+        [
+            np.linspace(a, b, int(np.hypot(*np.subtract(b, a)) / 2e-4) + 2)
+            for a, b in itertools.pairwise(corners)
+        ]
+    )
+    inside = soles[soles[:, 1] < surface_height_m(soles[:, 0], motion.stairs)]
+    return float(cKDTree(outline).query(inside)[0].max()) if inside.size else 0.0
+
+
+def test_depth_is_the_distance_inside_the_solid():
+    """A point 3 mm behind a riser is 3 mm deep, not its depth under the tread above;
+    near the foot of a riser, its distance to that corner."""
+    treads = [{"x0_m": 0.6, "x1_m": 0.85, "height_m": 0.2}]
+    xy = np.array([[0.603, 0.1], [0.601, -0.002], [0.5, -0.004], [0.59, 0.1], [0.7, 0.25]])
+    assert depth_in_stairs_m(xy, treads) == pytest.approx([0.003, np.hypot(1e-3, 2e-3), 4e-3, 0, 0])
 
 
 def _check_climb(report: dict, spec: StairSpec) -> None:
@@ -39,10 +74,9 @@ def test_issue_stairs_figures(tmp_path):
     assert [t["height_m"] for t in motion.stairs] == pytest.approx([0.17, 0.34, 0.51, 0.68])
     assert (tmp_path / "climb.png").is_file()
     # no frame puts a sole point inside the stairs (checked independently of the report)
-    pts = motion.points()
-    for side in "lr":
-        sole = sole_points(pts, side)
-        assert np.max(surface_height_m(sole[..., 0], motion.stairs) - sole[..., 1]) <= 0.002
+    deepest_m = _deepest_brute_m(motion)
+    assert deepest_m <= 0.002
+    assert report["max_penetration_m"] == pytest.approx(deepest_m, abs=1e-3)
     # every DOF moves continuously (no jumps in angle or velocity between frames); the
     # bound on the hip's acceleration guards today's 34 m/s² peak at the via postures
     fps = motion.fps
@@ -284,8 +318,7 @@ def test_descent_of_a_going_the_foot_fits(tmp_path, landing_after):
     assert report["max_penetration_m"] <= 0.002
     # independently of the report: no sole point behind a riser below its top, nor
     # under a tread, in any frame
-    pts = motion.points()
-    for side in "lr":
-        sole = sole_points(pts, side)
-        assert np.max(surface_height_m(sole[..., 0], motion.stairs) - sole[..., 1]) <= 0.002
+    deepest_m = _deepest_brute_m(motion)
+    assert deepest_m <= 0.002
+    assert report["max_penetration_m"] == pytest.approx(deepest_m, abs=1e-3)
     _check_continuity(motion)

@@ -77,10 +77,11 @@ def capture(video, out: Path, meta, options: RunOptions, progress):
 def identify(video, captured, out: Path, stage: str):
     """Stage 2: the fitted identifier and the ``model.json`` it wrote."""
     from identify import ReducedModelIdentifier, write_model
+    from identify.errors import IdentifyRefused
 
     try:
         est = ReducedModelIdentifier().fit(captured)
-    except ValueError as exc:
+    except IdentifyRefused as exc:  # the identifier's checks; any other error is ours
         raise BadInput(f"{video}: identification failed: {exc}") from None
     doc = write_model(est, out / "model.json", source={"motion": str(out / stage / "motion.csv")})
     return est, doc

@@ -52,6 +52,7 @@ def cmd_identify(args) -> int:
         refused_phases,
         write_model,
     )
+    from identify.errors import IdentifyRefused
 
     from ...formats.motion_io import read_motion
 
@@ -65,7 +66,7 @@ def cmd_identify(args) -> int:
             phases=args.phases,
             dofs=dofs,
         ).fit(motion, control)
-    except ValueError as exc:
+    except IdentifyRefused as exc:  # the identifier's checks; any other error is ours
         raise BadInput(f"{args.motion}: {exc}") from None
     source = {"motion": str(args.motion), "control": str(args.control) if args.control else None}
     doc = write_model(est, args.output, source=source, plots=not args.no_plot)
