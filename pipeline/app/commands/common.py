@@ -112,6 +112,8 @@ def scale_of(args) -> tuple[float | None, float | None, dict | None]:
             raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
         if not (px_per_m > 0 and math.isfinite(px_per_m)):
             raise BadInput(f"{args.calibration}: px_per_m must be a positive finite number")
+        if "dist_coeffs" in cal and "camera_matrix" not in cal:  # else silently unused
+            raise BadInput(f"{args.calibration}: dist_coeffs given without its camera_matrix")
         from ...track.calibrate import checked_lens
 
         return None, px_per_m, checked_lens(cal, where=str(args.calibration))

@@ -171,19 +171,23 @@ def edit_of(motion, args, *, where, model: dict | None = None):
 
 
 def cmd_edit(args) -> int:
-    from synth.primitives import primitive_movements
-
     from ...formats.motion_io import read_motion
 
+    if args.output is not None:
+        csv_output(args.output, "the edited motion")
+    elif not args.show_primitives:
+        raise BadInput("give -o OUT.csv (or --show-primitives alone)")
     motion = read_motion(args.motion)
+    # the files the options name are read before the editor is imported
+    model = edit_model_of(args) if args.output is not None else None
+    if args.segment_lengths:
+        _skeleton_file(args.segment_lengths, motion.skeleton)
     if args.show_primitives:
+        from synth.primitives import primitive_movements
+
         sys.stdout.write(_primitives_text(primitive_movements(motion)))
     if args.output is None:
-        if not args.show_primitives:
-            raise BadInput("give -o OUT.csv (or --show-primitives alone)")
         return 0
-    csv_output(args.output, "the edited motion")
-    model = edit_model_of(args)  # a bad model file is refused before any work
     result = edit_of(motion, args, where=args.motion, model=model)
     from ...formats.motion_io import report_paths
     from ..run import write_edit
@@ -205,16 +209,16 @@ def cmd_edit(args) -> int:
 
 
 def cmd_blend(args) -> int:
-    from synth.blend import BlendOptions, blend_motions, blend_report, plot_blend
-    from synth.displacement import EditInfeasible
-    from synth.edit_bounds import ModelUnusable
-
     from ...formats.motion_io import read_motion, report_paths, write_motion_outputs
 
     csv_output(args.output, "the blend")
     a, b = read_motion(args.a), read_motion(args.b)
+    model = edit_model_of(args)  # before the blender is imported
+    from synth.blend import BlendOptions, blend_motions, blend_report, plot_blend
+    from synth.displacement import EditInfeasible
+    from synth.edit_bounds import ModelUnusable
+
     options = at_the_edge(BlendOptions, side=args.side, cycles=args.cycles)
-    model = edit_model_of(args)
     try:
         result = blend_motions(a, b, options=options, model=model)
     except EditInfeasible as exc:
@@ -294,16 +298,16 @@ def cmd_stairs(args) -> int:
 
 
 def cmd_synth(args) -> int:
-    from synth.resynth import SynthInfeasible, synthesise_gait
-    from synth.synth_report import plot_synth, synth_report
-
     from ...formats.model_io import read_model
     from ...formats.motion_io import read_motion, report_paths, write_motion_outputs
 
     csv_output(args.output, "the synthesis")
-    options = synth_options_of(args)
     motion = read_motion(args.motion)
-    doc = read_model(args.model)
+    doc = read_model(args.model)  # before the synthesis is imported
+    from synth.resynth import SynthInfeasible, synthesise_gait
+    from synth.synth_report import plot_synth, synth_report
+
+    options = synth_options_of(args)
     try:
         result = synthesise_gait(motion, doc, options)
     except SynthInfeasible as exc:

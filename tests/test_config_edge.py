@@ -1,0 +1,109 @@
+"""Issue 19 item 6: every configuration file is checked where the command reads it. A
+malformed one is refused with exit 2 and one stderr line naming the file, before a
+video frame is decoded and before anything is written, in well under a second of the
+command's own work (the stage packages imported beforehand: the first import of
+``pipeline.track`` alone takes about a second on the shared machine; RESULTS records
+the fresh-process times, ``benchmarks/config_edge.py``)."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from pipeline.app.cli import main
+
+from .conftest import SAMPLES
+
+VIDEO = str(SAMPLES / "walk_scuff.mp4")
+MOTION = str(SAMPLES / "walk_scuff_motion.csv")
+
+CASES = [
+    ("t.toml", "[filter\ncutoff_hz = 6\n", ["track", VIDEO, "--height-m", "1.8", "--config"]),
+    ("t.toml", "cutoff_hz = -6.0\n", ["run", VIDEO, "--height-m", "1.8", "--config"]),
+    (
+        "c.json",
+        '{"px_per_m": 300, "camera_matrix": [[1, 0], [0, 1]]}',
+        ["run", VIDEO, "--calibration"],
+    ),
+    (
+        "c.json",
+        '{"px_per_m": 300, "dist_coeffs": [0.1, 0, 0, 0, 0]}',
+        ["track", VIDEO, "--calibration"],
+    ),
+    ("c.json", '{"px_per_m": 3', ["track", VIDEO, "--calibration"]),
+    ("model.json", "{not json", ["edit", MOTION, "--clearance", "0.02", "--model"]),
+    ("model.json", '{"dofs": {}}', ["synth", MOTION, "--model"]),
+    (
+        "model.json",
+        '{"dofs": {"thigh_l": {"phases": [{"phase": "SS"}]}}}',
+        ["blend", MOTION, MOTION, "--model"],
+    ),
+    (
+        "model.json",
+        '{"dofs": 3}',
+        ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "2", "--model"],
+    ),
+    ("seg.json", '{"segment_lengths_m": {"trunk": 0.5}}', ["edit", MOTION, "--segment-lengths"]),
+    ("s.toml", 'objective = "energy"\nT_s = "x"\n', ["solve"]),
+]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def imported():
+    """The stages the commands import, imported once (what is timed is the command)."""
+    import pipeline.track  # noqa: F401
+    import synth.blend
+    import synth.editing
+    import synth.resynth
+    import synth.stairs  # noqa: F401
+
+
+@pytest.fixture
+def decodes(monkeypatch):
+    """How often a video container's ``decode`` is called (``av.open`` wrapped)."""
+    import av
+
+    calls = []
+    real_open = av.open
+
+    class Counted:
+        def __init__(self, container) -> None:
+            self._c = container
+
+        def __getattr__(self, name):
+            return getattr(self._c, name)
+
+        def __enter__(self):
+            self._c.__enter__()
+            return self
+
+        def __exit__(self, *exc):
+            return self._c.__exit__(*exc)
+
+        def decode(self, *args, **kwargs):
+            calls.append(args)
+            return self._c.decode(*args, **kwargs)
+
+    monkeypatch.setattr(av, "open", lambda *a, **k: Counted(real_open(*a, **k)))
+    return calls
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "args"), CASES, ids=[" ".join(c[2][:1]) + " " + c[0] for c in CASES]
+)
+def test_malformed_configuration_is_refused_at_the_edge(
+    tmp_path, capsys, decodes, name, text, args
+):
+    path = tmp_path / name
+    path.write_text(text)
+    out = tmp_path / ("out.csv" if args[0] in ("edit", "synth", "blend", "stairs") else "out")
+    t0 = time.perf_counter()
+    code = main([*args, str(path), "-o", str(out)])
+    took = time.perf_counter() - t0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert str(path) in err[0], err
+    assert decodes == []  # refused before a frame is decoded
+    assert not out.exists() and list(tmp_path.iterdir()) == [path]
+    assert took < 1.0
