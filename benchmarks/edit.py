@@ -8,10 +8,19 @@ untargeted knots, the Δu used against its declared bounds (per DOF: the capture
 peaks, or with the tracked motion's own identified model its controls' ranges), the
 swings left short, the RMS angle distance to walk_clean's true motion before/after, and
 the edit time (median of 7).
+
+``python benchmarks/edit.py --issue19``: issue 19's edits on the motions users bring.
+walk_clean's true motion scuffed 15, 20, 30 and 40 mm deep (``sample_gaits.scuffing_gait``),
+each whole and cut in mid-swing at both ends, each with its own phases, with coarse
+ones (``DS``/``SS`` only) and with empty phase and contact columns, edited with
+``--clearance 0.02``: per case whether it was refused, the least clearance of the complete
+swings (whole swing, and inside SS), of the cut ones, the swings reported short, the
+largest angle change and the largest boundary-state error at untargeted knots.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
 import sys
@@ -101,7 +110,69 @@ def feet_figures(label: str, motion, options: EditOptions) -> None:
     )
 
 
+def _forms(motion):
+    """``motion`` with its own phases, coarse ones (TO and L as DS) and none at all."""
+    yield "own phases", motion
+    coarse = np.where(np.isin(motion.phase, ["TO", "L"]), "DS", motion.phase)
+    yield "DS/SS only", motion.with_(phase=coarse)
+    empty = np.full(motion.n_frames, "", dtype="<U2")
+    yield "empty", motion.with_(phase=empty, contact=np.zeros_like(motion.contact), events={})
+
+
+def _cut(motion):
+    """``motion`` from mid-swing of its second SS run to mid-swing of its second-last."""
+    from pipeline.core.phases import runs
+
+    ss = [(a, b) for label, a, b in runs(np.asarray(motion.phase)) if label == "SS"]
+    cut = motion.frames((ss[1][0] + ss[1][1]) // 2, (ss[-2][0] + ss[-2][1]) // 2)
+    return cut.with_(time_s=cut.time_s - cut.time_s[0])
+
+
+def issue19() -> None:
+    """The table of issue 19's edit figures (see the module doc)."""
+    from pipeline.sample_gaits import scuffing_gait
+    from synth.displacement import EditInfeasible
+
+    clean = read_motion(SAMPLES / "walk_clean_motion.csv")
+    print(
+        "scuff mm | clip | phases | refused | least before mm | complete swings: least "
+        "clearance mm (inside SS) | cut swings: least mm | short | angle change max deg | "
+        "boundary error rad"
+    )
+    print("--- | --- | --- | --- | --- | --- | --- | --- | --- | ---")
+    for depth_mm in (15, 20, 30, 40):
+        scuffed, _ = scuffing_gait(clean, depth_m=depth_mm / 1000)
+        for clip, motion in (("whole", scuffed), ("cut mid-swing", _cut(scuffed))):
+            for form, given in _forms(motion):
+                try:
+                    result = edit_motion(given, EditOptions(clearance_m=0.02))
+                except EditInfeasible as exc:
+                    print(f"{depth_mm} | {clip} | {form} | yes: {exc} | | | | | |")
+                    continue
+                report = edit_report(given, result)
+                end = float(given.time_s[-1])
+                cut = [s for s in report["steps"] if s["t0_s"] <= 0 or s["t1_s"] >= end - 1e-9]
+                whole = [s for s in report["steps"] if s not in cut]
+                least = min(s["min_clearance_m"]["after"] for s in whole)
+                inside = min(s["min_clearance_inside_m"]["after"] for s in whole)
+                cut_least = min((s["min_clearance_m"]["after"] for s in cut), default=None)
+                cut_text = "-" if cut_least is None else f"{1e3 * cut_least:.1f} ({len(cut)})"
+                before = min(s["min_clearance_m"]["before"] for s in report["steps"])
+                print(
+                    f"{depth_mm} | {clip} | {form} | no | {1e3 * before:.1f} | "
+                    f"{1e3 * least:.1f} ({1e3 * inside:.1f}), "
+                    f"{len(whole)} swings | {cut_text} | {len(report['not_reached'])} | "
+                    f"{report['clip']['angle_change_deg']['max']:.2f} | "
+                    f"{max(s['boundary_error_rad'] for s in report['steps']):.1e}"
+                )
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--issue19", action="store_true", help="issue 19's edit figures")
+    if parser.parse_args().issue19:
+        issue19()
+        return
     clean = read_motion(SAMPLES / "walk_clean_motion.csv")
     figures("walk_scuff true motion", read_motion(SAMPLES / "walk_scuff_motion.csv"), clean)
     feet_figures(

@@ -26,7 +26,7 @@ from pipeline.core.skeleton import MARKERS as MARKER_NAMES
 
 from .conftest import SAMPLES
 
-CASES = 400  # per reader (the lab files, C3D and maps take a half or a quarter)
+CASES = 400  # per reader (the lab files, C3D, maps, videos and edits a half or a quarter)
 SECONDS_PER_CASE = 5.0
 WEIRD = [
     "",
@@ -188,6 +188,36 @@ def test_fuzz_motion_sidecar(walk_files, tmp_path_factory, data):
     )
 
 
+@pytest.fixture(scope="module")
+def scuff_walk(tmp_path_factory):
+    """walk_scuff's first 90 frames (two swings), edited once untimed (compiles)."""
+    from pipeline.formats.motion_io import read_motion, write_motion
+
+    folder = tmp_path_factory.mktemp("scuff")
+    write_motion(folder / "w.csv", read_motion(SAMPLES / "walk_scuff_motion.csv").frames(0, 90))
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+        args = ["edit", str(folder / "w.csv"), "--clearance", "0.02"]
+        assert main([*args, "-o", str(folder / "e.csv")]) == 0
+    return (folder / "w.csv").read_text(), json.loads((folder / "w.json").read_text())
+
+
+@settings(FUZZ, max_examples=CASES // 4)
+@given(data=st.data())
+def test_fuzz_motion_through_edit(scuff_walk, tmp_path_factory, data):
+    """A mutated motion CSV or its sidecar through ``edit --clearance 0.02``."""
+    csv_text, sidecar = scuff_walk
+    folder = tmp_path_factory.mktemp("e")
+    if data.draw(st.booleans()):
+        csv_text = _mutate_lines(csv_text, data)
+    else:
+        sidecar = _mutate_json(json.loads(json.dumps(sidecar)), data)
+    (folder / "m.csv").write_text(csv_text)
+    (folder / "m.json").write_text(json.dumps(sidecar))
+    out = folder / "out.csv"
+    args = ["edit", str(folder / "m.csv"), "--clearance", "0.02", "-o", str(out)]
+    _run(args, [out, folder / "out.json"], [folder / "m.csv", folder / "m.json"])
+
+
 SPEC = """objective = "energy"
 control = "bang-slope-bang"
 T_s = 1.0
@@ -255,8 +285,10 @@ def test_fuzz_calibration(tmp_path_factory, data):
     cal.write_text(json.dumps(_mutate_json(doc, data)))
     missing = folder / "no_such_video.mp4"  # a good calibration then fails on the video
     out = folder / "t"
+    command = data.draw(st.sampled_from(["track", "run"]))
+    extra = ["--no-overlay"] if command == "track" else ["--no-compare"]
     code = _run(
-        ["track", str(missing), "-o", str(out), "--calibration", str(cal), "--no-overlay"],
+        [command, str(missing), "-o", str(out), "--calibration", str(cal), *extra],
         [out],
         [cal],
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -102,14 +103,20 @@ def write_motion_outputs(path: str | os.PathLike, motion: Motion, *, report: dic
         write_motion(path, motion)
 
 
+def _not_json(token: str):
+    """``NaN``, ``Infinity``, ``-Infinity``: Python's JSON reads them, JSON has none (and
+    what is read would be written on into the outputs)."""
+    raise ValueError(f"{token} is not a JSON number")
+
+
 def read_sidecar(path: str | os.PathLike) -> dict:
     """The JSON sidecar of a motion CSV (or a JSON path given directly)."""
     json_path = sidecar_path(path)
     try:
-        doc = json.loads(json_path.read_text(encoding="utf-8"))
+        doc = json.loads(json_path.read_text(encoding="utf-8"), parse_constant=_not_json)
     except FileNotFoundError:
         raise BadInput(f"{json_path}: sidecar of {path} not found") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # JSONDecodeError too
         raise BadInput(f"{json_path}: malformed JSON ({exc})") from None
     if not isinstance(doc, dict):
         raise BadInput(f"{json_path}: expected a JSON object")
@@ -134,6 +141,15 @@ def _without_blank_ends(table: dict, values: list[str]) -> tuple[dict, int]:
 #: the largest magnitude a motion's column may hold, by unit: a week of seconds, a
 #: hundred kilometres, ten thousand radians (1600 turns, unwrapped)
 _MAGNITUDE_LIMITS = {"s": 7 * 86400.0, "m": 1e5, "rad": 1e4}
+
+
+def _events(events, json_path) -> dict[str, list[float]]:
+    """The sidecar's ``events``: each name a list of finite times, s."""
+    out = {k: [float(x) for x in v] for k, v in dict(events).items()}
+    for name, times in out.items():
+        if not all(math.isfinite(t) for t in times):
+            raise BadInput(f"{json_path}: events.{name} holds a time that is not a finite number")
+    return out
 
 
 def read_motion(path: str | os.PathLike) -> Motion:
@@ -174,7 +190,7 @@ def read_motion(path: str | os.PathLike) -> Motion:
             contact=contact.astype(np.int8),
             phase=table["phase"],
             ground_height_m=ground,
-            events={k: [float(x) for x in v] for k, v in dict(doc.get("events", {})).items()},
+            events=_events(doc.get("events", {}), json_path),
             source=dict(doc.get("source", {})),
             stairs=tuple(doc.get("stairs", ())),
             extra={k: v for k, v in doc.items() if k not in _KNOWN_KEYS},
