@@ -271,6 +271,23 @@ def test_fuzz_model_json(tmp_path_factory, data):
             pass
 
 
+@settings(FUZZ, max_examples=CASES // 8)
+@given(data=st.data())
+def test_fuzz_model_json_through_edit(scuff_walk, tmp_path_factory, data):
+    """A mutated ``model.json`` through ``edit --clearance 0.02 --model`` (its terms
+    bound the edit's controls)."""
+    csv_text, sidecar = scuff_walk
+    doc = json.loads((SAMPLES / "swing_known_model.json").read_text())
+    folder = tmp_path_factory.mktemp("me")
+    (folder / "m.csv").write_text(csv_text)
+    (folder / "m.json").write_text(json.dumps(sidecar))
+    model = folder / "model.json"
+    model.write_text(json.dumps(_mutate_json(doc, data)))
+    out = folder / "out.csv"
+    args = ["edit", str(folder / "m.csv"), "--clearance", "0.02", "--model", str(model)]
+    _run([*args, "-o", str(out)], [out, folder / "out.json"], [model, folder / "m.csv"])
+
+
 @FUZZ
 @given(data=st.data())
 def test_fuzz_calibration(tmp_path_factory, data):

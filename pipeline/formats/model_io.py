@@ -9,6 +9,7 @@ Readers (model (3) for ``solve``/``edit``, the stairs' swing terms) all go throu
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -51,6 +52,12 @@ def check_model(doc, *, where: str = "model.json") -> None:
             rhs = p.get("rhs")
             if not isinstance(rhs, list) or not all(_is_term(t) for t in rhs):
                 raise ModelFileError(f"{at}: 'rhs' must be a list of [term, coefficient]")
+            control = p.get("control", {})
+            levels = control.get("levels", []) if isinstance(control, dict) else None
+            if not (isinstance(levels, list) and all(_is_level(v) for v in levels)):
+                raise ModelFileError(
+                    f"{at}: 'control' must be a table whose 'levels' list [t0_s, t1_s, u]"
+                )
             extent = p.get("extent")
             if extent is not None and not (
                 isinstance(extent, list)
@@ -62,14 +69,22 @@ def check_model(doc, *, where: str = "model.json") -> None:
                 )
 
 
+def _is_number(value) -> bool:
+    """A finite JSON number (not a boolean)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def _is_term(item) -> bool:
     return (
         isinstance(item, list | tuple)
         and len(item) == 2
         and isinstance(item[0], str)
-        and isinstance(item[1], int | float)
-        and not isinstance(item[1], bool)
+        and _is_number(item[1])
     )
+
+
+def _is_level(item) -> bool:
+    return isinstance(item, list | tuple) and len(item) == 3 and all(map(_is_number, item))
 
 
 def _is_mark(item) -> bool:
