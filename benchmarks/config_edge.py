@@ -76,6 +76,8 @@ def commands(kind: str, path: Path, out: Path) -> list[list[str]]:
                 "0.17",
                 "--going",
                 "0.28",
+                "--steps",
+                "2",
                 "--model",
                 str(path),
                 "-o",
@@ -90,40 +92,26 @@ def commands(kind: str, path: Path, out: Path) -> list[list[str]]:
 
 
 class _Decodes:
-    """``av.open`` counting its containers' ``decode`` calls."""
+    """``av.open`` counting its containers' ``decode`` calls (``tests/decodes.py``)."""
 
     def __init__(self) -> None:
         import av
 
-        self.av, self.open, self.count = av, av.open, 0
-        counter = self
+        from tests.decodes import counting_open
 
-        class Counted:
-            def __init__(self, container) -> None:
-                self._c = container
+        self.calls: list = []
+        av.open = counting_open(av.open, self.calls)
 
-            def __getattr__(self, name):
-                return getattr(self._c, name)
-
-            def __enter__(self):
-                self._c.__enter__()
-                return self
-
-            def __exit__(self, *exc):
-                return self._c.__exit__(*exc)
-
-            def decode(self, *args, **kwargs):
-                counter.count += 1
-                return self._c.decode(*args, **kwargs)
-
-        av.open = lambda *args, **kwargs: Counted(self.open(*args, **kwargs))
+    @property
+    def count(self) -> int:
+        return len(self.calls)
 
 
 def in_process(args: list[str], decodes: _Decodes) -> tuple[int, float, int, str]:
     """``rotosynth ARGS`` in this process: exit, seconds, decode calls, stderr."""
     from pipeline.app.cli import main
 
-    decodes.count = 0
+    decodes.calls.clear()
     t0 = time.perf_counter()
     with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()) as err:
         try:

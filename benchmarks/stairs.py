@@ -3,9 +3,10 @@
 ``python benchmarks/stairs.py --issue19`` for the issue's four walks (0.20 x 0.25 m,
 3 steps, and 0.18 x 0.22 m, 4 steps, up and down; one repeat each, no baseline).
 ``--sweep`` descends (``--down``) goings 0.22-0.40 m by 0.01 and rises 0.10-0.22 m by
-0.03 (``--steps``, ``--landing-after`` as given) and prints which pass issue 19's
-figures (every landing on its tread within 5 mm, toe and heel >= 2 cm over each nosing,
-nothing more than 2 mm inside the stairs).
+0.03 (``--sweep --up`` climbs goings 0.16-0.40 m; ``--steps``, ``--landing-after`` as
+given) and prints which pass issue 19's figures (every landing on its tread within 5
+mm, toe and heel >= 2 cm over each nosing, nothing more than 2 mm inside the stairs:
+the distance inside the solid, tread or riser).
 ``--model MODEL.json`` climbs on a subject's identified model (issue 18: its terms that
 extend, Winter's elsewhere; the listing printed); ``--infeasible`` times the refusal of
 steps out of the figure's reach (0.25 x 0.60 m) and prints its message.
@@ -49,6 +50,7 @@ def main() -> None:
     parser.add_argument("--landing-after", type=int, default=None)
     parser.add_argument("--issue19", action="store_true")
     parser.add_argument("--sweep", action="store_true")
+    parser.add_argument("--up", action="store_true", help="--sweep climbs instead")
     parser.add_argument("--model", default=None, help="a model.json (rotosynth identify)")
     parser.add_argument("--infeasible", action="store_true")
     args = parser.parse_args()
@@ -56,7 +58,7 @@ def main() -> None:
         infeasible()
         return
     if args.sweep:
-        sweep(steps=args.steps, landing_after=args.landing_after)
+        sweep(steps=args.steps, landing_after=args.landing_after, down=not args.up)
         return
     if args.issue19:
         for rise, going, steps in ((0.20, 0.25, 3), (0.18, 0.22, 4)):
@@ -94,12 +96,14 @@ def infeasible() -> None:
     print(f"  refused in {1e3 * statistics.median(times):.0f} ms (median of 5): {message}")
 
 
-def sweep(*, steps: int, landing_after: int | None) -> None:
-    """Descend each going x rise; print a row per going: each rise passed or why not."""
-    goings = [round(0.22 + 0.01 * k, 2) for k in range(19)]
+def sweep(*, steps: int, landing_after: int | None, down: bool = True) -> None:
+    """Descend (or, ``down`` False, climb from 0.16 m, 0.6 of the foot) each going x
+    rise; print a row per going: each rise passed or why not."""
+    first = 0.22 if down else 0.16
+    goings = [round(first + 0.01 * k, 2) for k in range(round((0.40 - first) / 0.01) + 1)]
     rises = [round(0.10 + 0.03 * k, 2) for k in range(5)]
     print(
-        f"rotosynth stairs --down --steps {steps}"
+        f"rotosynth stairs{' --down' if down else ''} --steps {steps}"
         + (f" --landing-after {landing_after}" if landing_after else "")
         + " (going m: rise m pass / what fails)"
     )
@@ -108,7 +112,7 @@ def sweep(*, steps: int, landing_after: int | None) -> None:
         cells = []
         for rise in rises:
             spec = stairs.StairSpec(
-                rise_m=rise, going_m=going, steps=steps, down=True, landing_after=landing_after
+                rise_m=rise, going_m=going, steps=steps, down=down, landing_after=landing_after
             )
             try:
                 report = stairs_report(*stairs.climb_stairs(spec))

@@ -14,6 +14,7 @@ import pytest
 from pipeline.app.cli import main
 
 from .conftest import SAMPLES
+from .decodes import counting_open
 
 VIDEO = str(SAMPLES / "walk_scuff.mp4")
 MOTION = str(SAMPLES / "walk_scuff_motion.csv")
@@ -65,27 +66,7 @@ def decodes(monkeypatch):
     import av
 
     calls = []
-    real_open = av.open
-
-    class Counted:
-        def __init__(self, container) -> None:
-            self._c = container
-
-        def __getattr__(self, name):
-            return getattr(self._c, name)
-
-        def __enter__(self):
-            self._c.__enter__()
-            return self
-
-        def __exit__(self, *exc):
-            return self._c.__exit__(*exc)
-
-        def decode(self, *args, **kwargs):
-            calls.append(args)
-            return self._c.decode(*args, **kwargs)
-
-    monkeypatch.setattr(av, "open", lambda *a, **k: Counted(real_open(*a, **k)))
+    monkeypatch.setattr(av, "open", counting_open(av.open, calls))
     return calls
 
 
