@@ -121,13 +121,26 @@ def in_process(args: list[str], decodes: _Decodes) -> tuple[int, float, int, str
     return code, time.perf_counter() - t0, decodes.count, err.getvalue().strip()
 
 
-def as_process(args: list[str]) -> tuple[int, float]:
-    """``python -m pipeline.app.cli ARGS``: exit and wall seconds."""
-    t0 = time.perf_counter()
+def as_process(args: list[str]) -> tuple[int, float, float]:
+    """``python -m pipeline.app.cli ARGS``: exit, wall seconds and CPU seconds (user +
+    system: what a loaded machine inflates least)."""
+    import resource
+
+    def cpu() -> float:
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+
+    t0, c0 = time.perf_counter(), cpu()
     done = subprocess.run(
         [sys.executable, "-m", "pipeline.app.cli", *args], capture_output=True, cwd=REPO
     )
-    return done.returncode, time.perf_counter() - t0
+    return done.returncode, time.perf_counter() - t0, cpu() - c0
+
+
+def _load() -> str:
+    import os
+
+    return f"{os.getloadavg()[0]:.1f}"
 
 
 def main() -> int:
@@ -163,11 +176,11 @@ def main() -> int:
                 f"| {seconds:.3f} | {line}{'' if lines == 1 else f' ({lines} lines)'}"
             )
         print()
-        print("command | its first case as a process | exit | wall s")
-        print("--- | --- | --- | ---")
+        print(f"command | its first case as a process | exit | wall s | CPU s (load {_load()})")
+        print("--- | --- | --- | --- | ---")
         for command, (kind, args) in first.items():
-            code, seconds = as_process(args)
-            print(f"{command} | {kind} | {code} | {seconds:.2f}")
+            code, seconds, cpu_s = as_process(args)
+            print(f"{command} | {kind} | {code} | {seconds:.2f} | {cpu_s:.2f}")
     worst = max(r[6] for r in rows)
     bad = [r for r in rows if r[3] != 2 or r[4] or r[5] or len(r[7].splitlines()) != 1]
     print(

@@ -107,7 +107,7 @@ def sweep(*, steps: int, landing_after: int | None, down: bool = True) -> None:
         + (f" --landing-after {landing_after}" if landing_after else "")
         + " (going m: rise m pass / what fails)"
     )
-    passed = 0
+    passed = toe_passed = 0
     for going in goings:
         cells = []
         for rise in rises:
@@ -121,9 +121,12 @@ def sweep(*, steps: int, landing_after: int | None, down: bool = True) -> None:
                 continue
             why = _misses(report)
             passed += not why
+            toe_passed += not [w for w in why if not w.startswith("heel")]
             cells.append(f"{rise:.2f} " + (", ".join(why) if why else "pass"))
         print(f"  {going:.2f}: " + "; ".join(cells))
     print(f"  {passed} of {len(goings) * len(rises)} pass")
+    if not down:  # issue 19's figure going up: the toe over each nosing
+        print(f"  {toe_passed} of {len(goings) * len(rises)} pass with the heel left out")
 
 
 def _misses(report: dict) -> list[str]:
