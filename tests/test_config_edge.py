@@ -88,3 +88,32 @@ def test_malformed_configuration_is_refused_at_the_edge(
     assert decodes == []  # refused before a frame is decoded
     assert not out.exists() and list(tmp_path.iterdir()) == [path]
     assert took < 1.0
+
+
+@pytest.mark.parametrize(
+    ("command", "module", "name"),
+    [
+        (["identify", MOTION], "identify.identifier", "differentiate"),
+        (
+            ["synth", MOTION, "--model", str(SAMPLES / "swing_known_model.json")],
+            "synth.resynth",
+            "task_template",
+        ),
+    ],
+)
+def test_an_internal_error_is_not_blamed_on_the_input(
+    tmp_path, capsys, monkeypatch, command, module, name
+):
+    """Issue 19 item 6: a ``ValueError`` inside a stage that is none of its refusals
+    exits 1, "internal error", never 2 naming the input."""
+    import importlib
+
+    def broken(*args, **kwargs):
+        raise ValueError("operands could not be broadcast together")
+
+    monkeypatch.setattr(importlib.import_module(module), name, broken)
+    out = tmp_path / ("out.csv" if command[0] == "synth" else "model.json")
+    code = main([*command, "-o", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1 and "internal error: ValueError" in err[0], err
+    assert not out.exists()
