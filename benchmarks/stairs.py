@@ -3,8 +3,8 @@
 ``python benchmarks/stairs.py --issue19`` for the issue's four walks (0.20 x 0.25 m,
 3 steps, and 0.18 x 0.22 m, 4 steps, up and down; one repeat each, no baseline).
 ``--sweep`` descends (``--down``) goings 0.22-0.40 m by 0.01 and rises 0.10-0.22 m by
-0.03 (``--sweep --up`` climbs goings 0.16-0.40 m; ``--steps``, ``--landing-after`` as
-given) and prints which pass issue 19's figures (every landing on its tread within 5
+0.03 (``--sweep --up`` climbs goings 0.16-0.40 m; ``--first-going``, ``--steps``,
+``--landing-after`` as given) and prints which pass issue 19's figures (every landing on its tread within 5
 mm, toe and heel >= 2 cm over each nosing, nothing more than 2 mm inside the stairs:
 the distance inside the solid, tread or riser).
 ``--model MODEL.json`` climbs on a subject's identified model (issue 18: its terms that
@@ -51,6 +51,7 @@ def main() -> None:
     parser.add_argument("--issue19", action="store_true")
     parser.add_argument("--sweep", action="store_true")
     parser.add_argument("--up", action="store_true", help="--sweep climbs instead")
+    parser.add_argument("--first-going", type=float, default=None, help="--sweep from, m")
     parser.add_argument("--model", default=None, help="a model.json (rotosynth identify)")
     parser.add_argument("--infeasible", action="store_true")
     args = parser.parse_args()
@@ -58,7 +59,12 @@ def main() -> None:
         infeasible()
         return
     if args.sweep:
-        sweep(steps=args.steps, landing_after=args.landing_after, down=not args.up)
+        sweep(
+            steps=args.steps,
+            landing_after=args.landing_after,
+            down=not args.up,
+            first=args.first_going,
+        )
         return
     if args.issue19:
         for rise, going, steps in ((0.20, 0.25, 3), (0.18, 0.22, 4)):
@@ -96,10 +102,13 @@ def infeasible() -> None:
     print(f"  refused in {1e3 * statistics.median(times):.0f} ms (median of 5): {message}")
 
 
-def sweep(*, steps: int, landing_after: int | None, down: bool = True) -> None:
-    """Descend (or, ``down`` False, climb from 0.16 m, 0.6 of the foot) each going x
-    rise; print a row per going: each rise passed or why not."""
-    first = 0.22 if down else 0.16
+def sweep(
+    *, steps: int, landing_after: int | None, down: bool = True, first: float | None = None
+) -> None:
+    """Descend (or, ``down`` False, climb) each going from ``first`` (0.22 m down, 0.16
+    up: 0.6 of the foot) to 0.40 m x rise; print a row per going: each rise passed or
+    why not."""
+    first = first if first is not None else (0.22 if down else 0.16)
     goings = [round(first + 0.01 * k, 2) for k in range(round((0.40 - first) / 0.01) + 1)]
     rises = [round(0.10 + 0.03 * k, 2) for k in range(5)]
     print(
