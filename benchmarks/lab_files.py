@@ -212,11 +212,11 @@ def run_row(path: Path, out: Path) -> str:
     # would need, and once on stderr
     short = [s for s in edited if not s["clearance_reached"]]
     named = sum(bool(s["bounds_needed"] and s["bounds_needed"].get("per_dof")) for s in short)
-    warned = "warning: the " in done.stderr if short else True
+    warned = ("yes" if "warning: the " in done.stderr else "NO") if short else "-"
     return (
         f"{path.name} | 0 | {reached} / {len(edited)} edited ({len(steps)} swings) | {least} "
         f"| {len(report['not_reached'])} of {len(short)} short (bounds named: {named}; "
-        f"stderr line: {'yes' if warned else 'NO'}) | {seconds:.0f}"
+        f"stderr line: {warned}) | {seconds:.0f}"
     )
 
 
