@@ -87,6 +87,7 @@ class SwingEdit:
     reached: bool = True
     needs: dict | None = None
     used: dict | None = None  # per DOF (|Δu|, |Δu̇|) of the lift made
+    max_change_rad: float | None = None  # the angle-change bound the lift was held to
 
     def shortfall(self, time_s: np.ndarray) -> str:
         """One line on a swing that does not reach its clearance: per DOF the bound the
@@ -94,15 +95,18 @@ class SwingEdit:
         return (
             f"the {self.side} swing at {time_s[self.frames[0]]:.2f} s (step {self.step}) "
             f"reaches {1000 * self.clearance_after_m:.1f} mm of the {1000 * self.wanted_m:.0f} "
-            f"mm clearance within the bounds; {needs_text(self.needs)}"
+            f"mm clearance within the bounds; "
+            f"{needs_text(self.needs, max_change_rad=self.max_change_rad)}"
         )
 
 
-def needs_text(needs: dict | None) -> str:
+def needs_text(needs: dict | None, *, max_change_rad: float | None = None) -> str:
     """What a full lift would need, per DOF over its bound: ``it would need |Δu| shank_l
-    212 (bound 99) rad/s², |Δu̇| ...``."""
+    212 (bound 99) rad/s², |Δu̇| ...``; with no lift within the angle-change bound, that
+    bound (``max_change_rad``, where given)."""
     if not needs:
-        return "no Δu bound reaches it within the angle-change bound"
+        bound = "" if max_change_rad is None else f" of {np.degrees(max_change_rad):.1f} deg"
+        return f"no Δu bound reaches it within the angle-change bound{bound} per segment"
     parts = []
     for key, sym, unit in (
         ("du_max_radps2", "|Δu|", "rad/s²"),
@@ -252,5 +256,6 @@ def _lift(swing: Swing, angles, movements, *, clearance_m, bounds) -> tuple[np.n
         reached=after >= clearance_m - 1e-6,
         needs=needs,
         used={d: (u, r) for d, u, r in solved.used} if solved is not None else None,
+        max_change_rad=bounds.max_change_rad,
     )
     return angles, edit

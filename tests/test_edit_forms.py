@@ -94,3 +94,11 @@ def test_an_internal_error_is_not_blamed_on_the_input(tmp_path, monkeypatch, cap
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1 and "internal error" in err[0]
     assert not out.exists()
+
+
+def test_a_lift_the_angle_bound_stops_names_that_bound(scuff):
+    """Issue 19 item 3: a swing no Δu bound can lift within the angle-change bound is
+    written as far as it goes and reported with that bound's value."""
+    result = edit_motion(scuff, EditOptions(clearance_m=0.02, max_change_rad=0.005))
+    short = result.shortfalls()
+    assert short and all("angle-change bound of 0.3 deg per segment" in s for s in short)
