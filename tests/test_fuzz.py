@@ -28,6 +28,8 @@ from .conftest import SAMPLES
 
 CASES = 400  # per reader (the lab files, C3D, maps, videos and edits a half or a quarter)
 SECONDS_PER_CASE = 5.0
+# an edit's own work: 0.3 s alone, over 5 s once at a load average of 11 on 2 cores
+SECONDS_PER_EDIT = 15.0
 WEIRD = [
     "",
     "nan",
@@ -121,13 +123,15 @@ def _mutate_json(doc, data):
     return doc
 
 
-def _run(args: list[str], outputs: list[Path], inputs: list[Path]) -> int:
+def _run(
+    args: list[str], outputs: list[Path], inputs: list[Path], *, seconds: float = SECONDS_PER_CASE
+) -> int:
     """Run the command; check the exit, the time, and what it left on disk."""
     before = {p: p.read_bytes() for p in inputs}
     t0 = time.perf_counter()
     with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()) as err:
         code = main(args)
-    assert time.perf_counter() - t0 < SECONDS_PER_CASE, args
+    assert time.perf_counter() - t0 < seconds, args
     assert code in (0, 2), (args, err.getvalue())
     if code == 2:
         assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
@@ -215,7 +219,8 @@ def test_fuzz_motion_through_edit(scuff_walk, tmp_path_factory, data):
     (folder / "m.json").write_text(json.dumps(sidecar))
     out = folder / "out.csv"
     args = ["edit", str(folder / "m.csv"), "--clearance", "0.02", "-o", str(out)]
-    _run(args, [out, folder / "out.json"], [folder / "m.csv", folder / "m.json"])
+    inputs = [folder / "m.csv", folder / "m.json"]
+    _run(args, [out, folder / "out.json"], inputs, seconds=SECONDS_PER_EDIT)
 
 
 SPEC = """objective = "energy"
@@ -285,7 +290,8 @@ def test_fuzz_model_json_through_edit(scuff_walk, tmp_path_factory, data):
     model.write_text(json.dumps(_mutate_json(doc, data)))
     out = folder / "out.csv"
     args = ["edit", str(folder / "m.csv"), "--clearance", "0.02", "--model", str(model)]
-    _run([*args, "-o", str(out)], [out, folder / "out.json"], [model, folder / "m.csv"])
+    inputs = [model, folder / "m.csv"]
+    _run([*args, "-o", str(out)], [out, folder / "out.json"], inputs, seconds=SECONDS_PER_EDIT)
 
 
 @FUZZ

@@ -14,6 +14,7 @@ from ..core.motion import Motion
 from ..core.skeleton import SEGMENTS, Skeleton
 from .atomic import atomic_paths
 from .csvtable import format_rows, read_table
+from .tomlio import read_json
 
 MOTION_COLUMNS = (
     "time_s",
@@ -103,21 +104,12 @@ def write_motion_outputs(path: str | os.PathLike, motion: Motion, *, report: dic
         write_motion(path, motion)
 
 
-def _not_json(token: str):
-    """``NaN``, ``Infinity``, ``-Infinity``: Python's JSON reads them, JSON has none (and
-    what is read would be written on into the outputs)."""
-    raise ValueError(f"{token} is not a JSON number")
-
-
 def read_sidecar(path: str | os.PathLike) -> dict:
     """The JSON sidecar of a motion CSV (or a JSON path given directly)."""
     json_path = sidecar_path(path)
-    try:
-        doc = json.loads(json_path.read_text(encoding="utf-8"), parse_constant=_not_json)
-    except FileNotFoundError:
-        raise BadInput(f"{json_path}: sidecar of {path} not found") from None
-    except (OSError, UnicodeDecodeError, ValueError) as exc:  # JSONDecodeError too
-        raise BadInput(f"{json_path}: malformed JSON ({exc})") from None
+    if not json_path.exists():
+        raise BadInput(f"{json_path}: sidecar of {path} not found")
+    doc = read_json(json_path, what="motion sidecar", finite=True)
     if not isinstance(doc, dict):
         raise BadInput(f"{json_path}: expected a JSON object")
     return doc

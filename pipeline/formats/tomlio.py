@@ -25,10 +25,18 @@ def read_toml(path: str | os.PathLike, *, what: str) -> dict:
         raise BadInput(f"{path}: malformed TOML {what} ({exc})") from None
 
 
-def read_json(path: str | os.PathLike, *, what: str) -> dict:
-    """The document of the JSON file at ``path``; ``BadInput`` naming ``what`` it is."""
+def _not_json(token: str):
+    """``NaN``, ``Infinity``, ``-Infinity``: Python's JSON reads them, JSON has none."""
+    raise ValueError(f"{token} is not a JSON number")
+
+
+def read_json(path: str | os.PathLike, *, what: str, finite: bool = False) -> dict:
+    """The document of the JSON file at ``path``; ``BadInput`` naming ``what`` it is.
+    ``finite``: ``NaN`` and ``Infinity`` refused too (a document whose values are
+    written on into outputs, as a motion's sidecar)."""
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
+        text = Path(path).read_text(encoding="utf-8")
+        return json.loads(text, parse_constant=_not_json) if finite else json.loads(text)
     except FileNotFoundError:
         raise BadInput(f"{path}: no such {what} file") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:
