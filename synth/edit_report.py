@@ -99,10 +99,24 @@ def edit_report(original: Motion, result: EditResult) -> dict:
         "bounds": result.bounds.describe(),
         "clip": _clip_entry(original, edited, result, steps, delta),
         "steps": steps,
-        "not_reached": result.shortfalls(),
+        "not_reached": result.shortfalls() + _under_the_floor(steps),
         "primitive_movements": {dof: len(m) for dof, m in result.movements.items()},
         "timings_s": dict(result.timings_s),
     }
+
+
+def _under_the_floor(steps: list[dict]) -> list[str]:
+    """One line per swing the edit left under the floor without lifting it (a step
+    length, rate or retargeting edit without ``--clearance``), deeper than the capture."""
+    return [
+        f"the {s['side']} swing at {s['t0_s']:.2f} s (step {s['step']}) goes "
+        f"{-1000 * s['min_clearance_m']['after']:.1f} mm under the floor after the edit "
+        f"({1000 * s['min_clearance_m']['before']:.1f} mm clear in the capture); "
+        "--clearance lifts it"
+        for s in steps
+        if not s["edited"]
+        and s["min_clearance_m"]["after"] < min(s["min_clearance_m"]["before"], 0.0) - 1e-4
+    ]
 
 
 def _step_entry(original, edited, delta, untargeted, *, step, a, b, side, swing) -> dict:

@@ -102,3 +102,19 @@ def test_a_lift_the_angle_bound_stops_names_that_bound(scuff):
     result = edit_motion(scuff, EditOptions(clearance_m=0.02, max_change_rad=0.005))
     short = result.shortfalls()
     assert short and all("angle-change bound of 0.3 deg per segment" in s for s in short)
+
+
+def test_an_edit_that_puts_a_swing_under_the_floor_says_so():
+    """Issue 19 item 3, the same rule for a step-length edit: a shorter stride that
+    leaves swings under the floor is written and each such swing reported."""
+    clean = read_motion(SAMPLES / "walk_clean_motion.csv")
+    result = edit_motion(clean, EditOptions(step_length_scale=0.5))
+    report = edit_report(clean, result)
+    under = [s for s in report["steps"] if s["min_clearance_m"]["after"] < 0]
+    assert under and len(report["not_reached"]) == len(under)
+    assert all("under the floor after the edit" in line for line in report["not_reached"])
+    # with --clearance the same swings are lifted instead
+    lifted = edit_report(
+        clean, edit_motion(clean, EditOptions(step_length_scale=0.5, clearance_m=0.02))
+    )
+    assert not any("under the floor" in line for line in lifted["not_reached"])
