@@ -26,8 +26,10 @@ from pipeline.core.skeleton import MARKERS as MARKER_NAMES
 
 from .conftest import SAMPLES
 
-CASES = 400  # per reader (the lab files, C3D and maps take a half or a quarter)
+CASES = 400  # per reader (the lab files, C3D, maps, videos and edits a half or a quarter)
 SECONDS_PER_CASE = 5.0
+# an edit's own work: 0.3 s alone, over 5 s once at a load average of 11 on 2 cores
+SECONDS_PER_EDIT = 15.0
 WEIRD = [
     "",
     "nan",
@@ -121,13 +123,15 @@ def _mutate_json(doc, data):
     return doc
 
 
-def _run(args: list[str], outputs: list[Path], inputs: list[Path]) -> int:
+def _run(
+    args: list[str], outputs: list[Path], inputs: list[Path], *, seconds: float = SECONDS_PER_CASE
+) -> int:
     """Run the command; check the exit, the time, and what it left on disk."""
     before = {p: p.read_bytes() for p in inputs}
     t0 = time.perf_counter()
     with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()) as err:
         code = main(args)
-    assert time.perf_counter() - t0 < SECONDS_PER_CASE, args
+    assert time.perf_counter() - t0 < seconds, args
     assert code in (0, 2), (args, err.getvalue())
     if code == 2:
         assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
@@ -188,6 +192,37 @@ def test_fuzz_motion_sidecar(walk_files, tmp_path_factory, data):
     )
 
 
+@pytest.fixture(scope="module")
+def scuff_walk(tmp_path_factory):
+    """walk_scuff's first 90 frames (two swings), edited once untimed (compiles)."""
+    from pipeline.formats.motion_io import read_motion, write_motion
+
+    folder = tmp_path_factory.mktemp("scuff")
+    write_motion(folder / "w.csv", read_motion(SAMPLES / "walk_scuff_motion.csv").frames(0, 90))
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+        args = ["edit", str(folder / "w.csv"), "--clearance", "0.02"]
+        assert main([*args, "-o", str(folder / "e.csv")]) == 0
+    return (folder / "w.csv").read_text(), json.loads((folder / "w.json").read_text())
+
+
+@settings(FUZZ, max_examples=CASES // 4)
+@given(data=st.data())
+def test_fuzz_motion_through_edit(scuff_walk, tmp_path_factory, data):
+    """A mutated motion CSV or its sidecar through ``edit --clearance 0.02``."""
+    csv_text, sidecar = scuff_walk
+    folder = tmp_path_factory.mktemp("e")
+    if data.draw(st.booleans()):
+        csv_text = _mutate_lines(csv_text, data)
+    else:
+        sidecar = _mutate_json(json.loads(json.dumps(sidecar)), data)
+    (folder / "m.csv").write_text(csv_text)
+    (folder / "m.json").write_text(json.dumps(sidecar))
+    out = folder / "out.csv"
+    args = ["edit", str(folder / "m.csv"), "--clearance", "0.02", "-o", str(out)]
+    inputs = [folder / "m.csv", folder / "m.json"]
+    _run(args, [out, folder / "out.json"], inputs, seconds=SECONDS_PER_EDIT)
+
+
 SPEC = """objective = "energy"
 control = "bang-slope-bang"
 T_s = 1.0
@@ -241,6 +276,24 @@ def test_fuzz_model_json(tmp_path_factory, data):
             pass
 
 
+@settings(FUZZ, max_examples=CASES // 8)
+@given(data=st.data())
+def test_fuzz_model_json_through_edit(scuff_walk, tmp_path_factory, data):
+    """A mutated ``model.json`` through ``edit --clearance 0.02 --model`` (its terms
+    bound the edit's controls)."""
+    csv_text, sidecar = scuff_walk
+    doc = json.loads((SAMPLES / "swing_known_model.json").read_text())
+    folder = tmp_path_factory.mktemp("me")
+    (folder / "m.csv").write_text(csv_text)
+    (folder / "m.json").write_text(json.dumps(sidecar))
+    model = folder / "model.json"
+    model.write_text(json.dumps(_mutate_json(doc, data)))
+    out = folder / "out.csv"
+    args = ["edit", str(folder / "m.csv"), "--clearance", "0.02", "--model", str(model)]
+    inputs = [model, folder / "m.csv"]
+    _run([*args, "-o", str(out)], [out, folder / "out.json"], inputs, seconds=SECONDS_PER_EDIT)
+
+
 @FUZZ
 @given(data=st.data())
 def test_fuzz_calibration(tmp_path_factory, data):
@@ -255,8 +308,10 @@ def test_fuzz_calibration(tmp_path_factory, data):
     cal.write_text(json.dumps(_mutate_json(doc, data)))
     missing = folder / "no_such_video.mp4"  # a good calibration then fails on the video
     out = folder / "t"
+    command = data.draw(st.sampled_from(["track", "run"]))
+    extra = ["--no-overlay"] if command == "track" else ["--no-compare"]
     code = _run(
-        ["track", str(missing), "-o", str(out), "--calibration", str(cal), "--no-overlay"],
+        [command, str(missing), "-o", str(out), "--calibration", str(cal), *extra],
         [out],
         [cal],
     )

@@ -21,6 +21,7 @@ __all__ = [
     "edit_options_for",
     "edit_options_of",
     "positive_number",
+    "skeleton_file",
     "source_times",
     "warn_shortfalls",
     "write_edit",
@@ -58,7 +59,7 @@ def edit_options_of(args, *, skeleton=None):
     )
 
 
-def _skeleton_file(path: str, current):
+def skeleton_file(path: str, current):
     """A Skeleton from a JSON/TOML file holding ``segment_lengths_m`` (and ``ankle_in_foot_m``)."""
     from ..core.skeleton import SEGMENTS, Skeleton
     from ..formats.tomlio import read_document
@@ -88,7 +89,7 @@ def edit_options_for(motion, args):
     skeleton from ``--segment-lengths`` or ``--height-m``), validated as the command does."""
     skeleton = None
     if getattr(args, "segment_lengths", None):
-        skeleton = _skeleton_file(args.segment_lengths, motion.skeleton)
+        skeleton = skeleton_file(args.segment_lengths, motion.skeleton)
     elif args.height_m:
         skeleton = motion.skeleton.scaled(args.height_m / motion.skeleton.height_m)
     return edit_options_of(args, skeleton=skeleton)

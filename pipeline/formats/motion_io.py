@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -108,7 +109,7 @@ def read_sidecar(path: str | os.PathLike) -> dict:
     json_path = sidecar_path(path)
     if not json_path.exists():
         raise BadInput(f"{json_path}: sidecar of {path} not found")
-    doc = read_json(json_path, what="motion sidecar")
+    doc = read_json(json_path, what="motion sidecar", finite=True)
     if not isinstance(doc, dict):
         raise BadInput(f"{json_path}: expected a JSON object")
     return doc
@@ -132,6 +133,15 @@ def _without_blank_ends(table: dict, values: list[str]) -> tuple[dict, int]:
 #: the largest magnitude a motion's column may hold, by unit: a week of seconds, a
 #: hundred kilometres, ten thousand radians (1600 turns, unwrapped)
 _MAGNITUDE_LIMITS = {"s": 7 * 86400.0, "m": 1e5, "rad": 1e4}
+
+
+def _events(events, json_path) -> dict[str, list[float]]:
+    """The sidecar's ``events``: each name a list of finite times, s."""
+    out = {k: [float(x) for x in v] for k, v in dict(events).items()}
+    for name, times in out.items():
+        if not all(math.isfinite(t) for t in times):
+            raise BadInput(f"{json_path}: events.{name} holds a time that is not a finite number")
+    return out
 
 
 def read_motion(path: str | os.PathLike) -> Motion:
@@ -172,7 +182,7 @@ def read_motion(path: str | os.PathLike) -> Motion:
             contact=contact.astype(np.int8),
             phase=table["phase"],
             ground_height_m=ground,
-            events={k: [float(x) for x in v] for k, v in dict(doc.get("events", {})).items()},
+            events=_events(doc.get("events", {}), json_path),
             source=dict(doc.get("source", {})),
             stairs=tuple(doc.get("stairs", ())),
             extra={k: v for k, v in doc.items() if k not in _KNOWN_KEYS},
