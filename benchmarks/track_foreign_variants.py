@@ -33,8 +33,13 @@ from pipeline.core.errors import BadInput
 from pipeline.formats.video import VideoWriter, iter_frames
 from pipeline.track import track_video
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # its neighbour, also when loaded
-from track_foreign import FOOTAGE, footage_scorer
+# its neighbour, also when loaded by a test; the path put back (a test process that kept
+# benchmarks/ first would take benchmarks/synth.py for the synth package)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+try:
+    from track_foreign import FOOTAGE, footage_scorer
+finally:
+    del sys.path[0]
 
 FORMS = ("orig", "recoded", "half", "flip", "sub2", "hue", "dark", "zoom")
 ZOOM = 1.5

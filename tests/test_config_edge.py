@@ -22,6 +22,8 @@ MOTION = str(SAMPLES / "walk_scuff_motion.csv")
 CASES = [
     ("t.toml", "[filter\ncutoff_hz = 6\n", ["track", VIDEO, "--height-m", "1.8", "--config"]),
     ("t.toml", "cutoff_hz = -6.0\n", ["run", VIDEO, "--height-m", "1.8", "--config"]),
+    ("t.toml", 'cutoff_hz = "six"\n', ["track", VIDEO, "--height-m", "1.8", "--config"]),
+    ("t.toml", "min_area_px = 2.5\n", ["run", VIDEO, "--height-m", "1.8", "--config"]),
     (
         "c.json",
         '{"px_per_m": 300, "camera_matrix": [[1, 0], [0, 1]]}',
@@ -117,3 +119,29 @@ def test_an_internal_error_is_not_blamed_on_the_input(
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1 and "internal error: ValueError" in err[0], err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["track", "run"])
+def test_a_malformed_track_config_is_refused_before_the_tracker_is_loaded(tmp_path, command):
+    """In a fresh process, ``track`` and ``run`` refuse a malformed tracking TOML before
+    importing the tracker proper (its numba kernels, OpenCV and SciPy: about a second
+    of a fresh process's start), so the refusal takes a fraction of a second; the line
+    names the file and the key."""
+    import subprocess
+    import sys
+
+    bad = tmp_path / "t.toml"
+    bad.write_text('cutoff_hz = "six"\n')
+    probe = (
+        "import sys\n"
+        "from pipeline.app.cli import main\n"
+        f"code = main({[command, VIDEO, '-o', str(tmp_path / 'out'), '--height-m', '1.8', '--config', str(bad)]!r})\n"
+        "loaded = [m for m in ('pipeline.track.run', 'pipeline.track.detect', 'numba', 'scipy.signal') if m in sys.modules]\n"
+        "print(code, loaded)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "2 []", done.stdout + done.stderr
+    assert (
+        done.stderr.strip() == f"rotosynth {command}: {bad}: cutoff_hz must be a number, got 'six'"
+    )
+    assert not (tmp_path / "out").exists()

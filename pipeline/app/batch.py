@@ -17,10 +17,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..core.errors import BadInput
+from ..exchange.labread import LAB_SUFFIXES
 from ..formats.atomic import write_text_atomic
 from ..formats.motion_io import MOTION_COLUMNS
 from ..formats.tomlio import read_json
-from .run import LAB_SUFFIXES
 
 #: Each local worker runs single-threaded (BLAS, numba, llvmpipe, x264): N workers on N
 #: cores then do not fight over them.

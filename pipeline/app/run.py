@@ -11,11 +11,9 @@ from pathlib import Path
 
 from ..core.errors import BadInput
 from ..exchange.lab_motion import LabOptions
+from ..exchange.labread import LAB_SUFFIXES
 from ..formats.atomic import write_text_atomic
 from ..render.clip import RenderOptions
-
-#: Lab files ``run`` imports instead of tracking a video.
-LAB_SUFFIXES = (".trc", ".c3d", ".bvh")
 
 #: What a finished run leaves in its folder (``track/`` or, for a lab file, ``import/``
 #: holds the capture stage's files).

@@ -12,6 +12,9 @@ from ..core.errors import BadInput
 from ..formats.trc import TrcData, read_trc
 from .marker_sets import MARKER_DIAMETER_MM, SubjectMeasures
 
+#: Lab files ``run`` imports instead of tracking a video.
+LAB_SUFFIXES = (".trc", ".c3d", ".bvh")
+
 _C3D_UNITS = {"mm": "mm", "m": "m", "cm": "cm"}
 
 

@@ -1,18 +1,30 @@
 """The capture stage: coloured disc markers in side-view video to labelled markers,
-segment angles, gait events and phases (``rotosynth track``)."""
+segment angles, gait events and phases (``rotosynth track``).
+
+The configuration is imported at once; the tracker itself (numba kernels, OpenCV,
+SciPy) when one of its names is first used, so that a command refuses a malformed
+configuration before it pays for them."""
+
+from importlib import import_module
 
 from .config import TrackConfig, read_track_config
-from .detect import ColourModel, detect_markers
-from .outputs import write_track
-from .run import TrackResult, track, track_video
 
-__all__ = [
-    "ColourModel",
-    "TrackConfig",
-    "TrackResult",
-    "detect_markers",
-    "read_track_config",
-    "track",
-    "track_video",
-    "write_track",
-]
+#: the names of the tracker proper, and the module each comes from
+_LAZY = {
+    "ColourModel": ".detect",
+    "detect_markers": ".detect",
+    "write_track": ".outputs",
+    "TrackResult": ".run",
+    "track": ".run",
+    "track_video": ".run",
+}
+
+__all__ = ["TrackConfig", "read_track_config", *_LAZY]
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(_LAZY[name], __name__), name)
+    globals()[name] = value
+    return value

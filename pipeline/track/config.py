@@ -57,25 +57,27 @@ class TrackConfig:
             make_detector(self.aruco_dictionary)  # raises for an unknown dictionary
 
 
+#: the configuration's numbers
+_NUMBERS = (
+    "hue_tol",
+    "sat_min",
+    "val_min",
+    "cutoff_hz",
+    "max_gap_s",
+    "contact_threshold_m",
+    "heel_contact_threshold_m",
+    "min_area_px",
+    "min_visible_fraction",
+)
+
+
 def read_track_config(path: str | os.PathLike | None) -> TrackConfig:
     """A :class:`TrackConfig` from TOML (``[colours] knee_l = [0, 200, 60]`` etc.;
     ``[aruco] dictionary = "DICT_4X4_50"`` with ``[aruco.ids] knee_l = 3`` etc.)."""
     if path is None:
         return TrackConfig()
     doc = read_toml(path, what="config")
-    known = {
-        "colours",
-        "hue_tol",
-        "sat_min",
-        "val_min",
-        "cutoff_hz",
-        "max_gap_s",
-        "contact_threshold_m",
-        "heel_contact_threshold_m",
-        "min_area_px",
-        "min_visible_fraction",
-        "aruco",
-    }
+    known = {"colours", "aruco", *_NUMBERS}
     unknown = set(doc) - known
     if unknown:
         raise BadInput(f"{path}: unknown key(s) {', '.join(sorted(unknown))}")
@@ -95,6 +97,11 @@ def read_track_config(path: str | os.PathLike | None) -> TrackConfig:
     if "dictionary" in aruco:
         doc["aruco_dictionary"] = aruco["dictionary"]
     doc["aruco_ids"] = dict(aruco.get("ids", {}))
+    for key, value in doc.items():
+        if key in _NUMBERS and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise BadInput(f"{path}: {key} must be a number, got {value!r}")
+    if not isinstance(doc.get("min_area_px", 0), int):
+        raise BadInput(f"{path}: min_area_px must be a whole number of pixels")
     try:
         return TrackConfig(colours=colours, **doc)
     except (TypeError, ValueError) as exc:

@@ -155,7 +155,7 @@ def cmd_batch(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from ..run import LAB_SUFFIXES, run_pipeline
+    from ...exchange.labread import LAB_SUFFIXES
 
     if Path(args.video).suffix.lower() in LAB_SUFFIXES and (args.height_m or args.calibration):
         # a lab file is in its own units already: a scale would be silently ignored
@@ -164,6 +164,8 @@ def cmd_run(args) -> int:
             "its own units (leave them out)"
         )
     options = run_options_of(args, overwrite=args.overwrite)
+    from ..run import run_pipeline
+
     report = run_pipeline(args.video, args.output, options=options, progress=progress_bar)
     print_run(report, Path(args.output), "run")
     warn_shortfalls("run", report["stages"]["edit"]["not_reached"])
@@ -172,17 +174,21 @@ def cmd_run(args) -> int:
 
 def cmd_track(args) -> int:
     from ...formats.video import expected_frames, probe_video
-    from ...track import read_track_config, track_video
-    from ..run import with_progress
+    from ...track import read_track_config
 
+    # the configuration, the scale and the video checked before the tracker is loaded
     config = read_track_config(args.config)
     height_m, px_per_m, cal = scale_of(args)
     if height_m is None and px_per_m is None:
         raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
+    frames = expected_frames(probe_video(args.video))
+    from ...track import track_video
+    from ..run import with_progress
+
     report = with_progress(
         progress_bar,
         "track",
-        expected_frames(probe_video(args.video)),
+        frames,
         track_video,
         args.video,
         args.output,

@@ -106,12 +106,15 @@ def scale_of(args) -> tuple[float | None, float | None, dict | None]:
 def run_options_of(args, *, overwrite: bool):
     """The :class:`RunOptions` of ``run`` / ``batch`` arguments (validated here, once)."""
 
+    from ...track import read_track_config
+
+    # the files a run reads checked before its stages are loaded
+    track_config = read_track_config(args.config)
+    height_m, px_per_m, cal = scale_of(args)
     from ...exchange.lab_motion import LabOptions
     from ...render.clip import RenderOptions
-    from ...track import read_track_config
     from ..run import RunOptions
 
-    height_m, px_per_m, cal = scale_of(args)
     w, h = args.size or (1280, 720)
     edit = edit_options_of(args)
     synth = None
@@ -127,7 +130,7 @@ def run_options_of(args, *, overwrite: bool):
         lens=cal,
         marker_map=args.map,
         lab=LabOptions(straight_part=args.straight_part),
-        track_config=read_track_config(args.config),
+        track_config=track_config,
         edit=edit,
         edit_bounds=args.edit_bounds,
         synth=synth,
