@@ -121,27 +121,38 @@ def test_an_internal_error_is_not_blamed_on_the_input(
     assert not out.exists()
 
 
-@pytest.mark.parametrize("command", ["track", "run"])
-def test_a_malformed_track_config_is_refused_before_the_tracker_is_loaded(tmp_path, command):
-    """In a fresh process, ``track`` and ``run`` refuse a malformed tracking TOML before
-    importing the tracker proper (its numba kernels, OpenCV and SciPy: about a second
-    of a fresh process's start), so the refusal takes a fraction of a second; the line
-    names the file and the key."""
+TOML_SIX = ("t.toml", 'cutoff_hz = "six"\n', "cutoff_hz must be a number, got 'six'")
+MAP_SHORT = ("m.toml", "[markers]\nshoulder = 'C7'\n", "[markers] lacks hip, knee_l")
+
+
+@pytest.mark.parametrize(
+    ("command", "given", "bad"),
+    [
+        ("track", [VIDEO, "--height-m", "1.8", "--config"], TOML_SIX),
+        ("run", [VIDEO, "--height-m", "1.8", "--config"], TOML_SIX),
+        ("import", [str(SAMPLES / "walk_scuff_truth.csv"), "--map"], MAP_SHORT),
+    ],
+)
+def test_a_malformed_file_is_refused_before_the_stage_is_loaded(tmp_path, command, given, bad):
+    """In a fresh process, ``track``, ``run`` and ``import`` refuse a malformed tracking
+    TOML or marker map before importing their stage (the tracker's numba kernels, OpenCV
+    and SciPy; the lab reader's SciPy: about a second of a fresh process's start), so
+    the refusal takes a fraction of a second; the line names the file and the fault."""
     import subprocess
     import sys
 
-    bad = tmp_path / "t.toml"
-    bad.write_text('cutoff_hz = "six"\n')
+    name, text, said = bad
+    (tmp_path / name).write_text(text)
+    args = [command, *given, str(tmp_path / name), "-o", str(tmp_path / "out")]
     probe = (
         "import sys\n"
         "from pipeline.app.cli import main\n"
-        f"code = main({[command, VIDEO, '-o', str(tmp_path / 'out'), '--height-m', '1.8', '--config', str(bad)]!r})\n"
-        "loaded = [m for m in ('pipeline.track.run', 'pipeline.track.detect', 'numba', 'scipy.signal') if m in sys.modules]\n"
-        "print(code, loaded)\n"
+        f"code = main({args!r})\n"
+        "heavy = ('pipeline.track.run', 'pipeline.exchange.importing', 'numba', 'scipy.signal')\n"
+        "print(code, [m for m in heavy if m in sys.modules])\n"
     )
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
     assert done.stdout.strip() == "2 []", done.stdout + done.stderr
-    assert (
-        done.stderr.strip() == f"rotosynth {command}: {bad}: cutoff_hz must be a number, got 'six'"
-    )
+    assert done.stderr.startswith(f"rotosynth {command}: {tmp_path / name}: {said}"), done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()

@@ -35,13 +35,13 @@ from .lab_motion import (
     landmark_points,
     mapped_points,
     opensim_sources,
-    read_marker_map,
     sagittal_biped,
     sagittal_plane,
     source_gaps,
     trim_unseen_ends,
 )
 from .labread import read_c3d_events, read_c3d_measures, read_marker_file
+from .marker_map import read_marker_map
 from .marker_sets import SubjectMeasures, landmark_set_of
 from .straight import straight_frames
 

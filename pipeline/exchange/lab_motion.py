@@ -28,7 +28,6 @@ straight part (:mod:`.straight`).
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,13 +36,11 @@ from ..core.errors import BadInput
 from ..core.motion import Motion, estimate_skeleton, segment_angles
 from ..core.phases import LAB_RULE
 from ..core.skeleton import MARKERS, SIDES
-from ..formats.tomlio import read_toml
 from ..formats.trc import TrcData
 from ..reference import CLUSTERS, PELVIS, SIDE_PREFIX, fill_gaps, grounded_motion
+from .marker_map import AXES
 from .marker_sets import LandmarkSet, SubjectMeasures, upright_shoulder
 from .straight import straight_frames
-
-_AXES = {"x": 0, "y": 1, "z": 2}
 
 
 @dataclass(frozen=True)
@@ -61,35 +58,6 @@ class LabOptions:
     straight_part: bool = False
     max_turn_deg: float = 20.0
     file_centres: bool = True
-
-
-def read_marker_map(path: str | os.PathLike) -> tuple[dict[str, tuple[str, ...]], str | None]:
-    """``(biped marker -> source labels, up axis or None)`` from a mapping TOML."""
-    doc = read_toml(path, what="map")
-    table = doc.get("markers")
-    if not isinstance(table, dict):
-        raise BadInput(f"{path}: needs a [markers] table")
-    missing = [m for m in MARKERS if m not in table]
-    if missing:
-        raise BadInput(f"{path}: [markers] lacks {', '.join(missing)}")
-    mapping = {}
-    for name in MARKERS:
-        labels = table[name]
-        labels = (labels,) if isinstance(labels, str) else labels
-        if (
-            not isinstance(labels, tuple | list)
-            or not labels
-            or not all(isinstance(x, str) and x for x in labels)
-        ):
-            raise BadInput(f"{path}: [markers] {name} must be a label or a list of labels")
-        mapping[name] = tuple(labels)
-    plane = doc.get("plane", {})
-    if not isinstance(plane, dict):
-        raise BadInput(f"{path}: [plane] must be a table")
-    up = plane.get("up")
-    if up is not None and up not in _AXES:
-        raise BadInput(f"{path}: [plane] up must be x, y or z, got {up!r}")
-    return mapping, up
 
 
 def is_opensim_gait_set(names) -> bool:
@@ -130,7 +98,7 @@ def sagittal_plane(points3: dict[str, np.ndarray], *, up: str | None) -> tuple[n
         up_v = np.zeros(3)
         up_v[k] = np.sign(tall[k])
     else:
-        up_v = np.eye(3)[_AXES[up]]
+        up_v = np.eye(3)[AXES[up]]
     hip = points3["hip"]
     travel = hip[np.isfinite(hip).all(1)]
     direction = travel[-1] - travel[0] if len(travel) > 1 else np.zeros(3)

@@ -244,12 +244,15 @@ def cmd_export(args) -> int:
 
 
 def cmd_import(args) -> int:
-    from ...exchange.importing import import_markers
-
     out = Path(args.output)
     present = [n for n in ("motion.csv", "markers.csv") if (out / n).exists()]
     if present and not args.overwrite:
         raise BadInput(f"{out}: already holds {', '.join(present)}; pass --overwrite")
+    if args.map is not None:
+        from ...exchange.marker_map import read_marker_map
+
+        read_marker_map(args.map)  # refused here, before the lab reader is loaded
+    from ...exchange.importing import import_markers
     from ...exchange.lab_motion import LabOptions
 
     options = LabOptions(straight_part=args.straight_part)
