@@ -228,3 +228,23 @@ def test_ground_line_of_a_tilted_camera(walk):
         a, b = ground_line(np.array(v_rows), np.array(u_rows), kinds=(0, 0, 1, 1), belt_kind=1)
         assert abs(b - slope) <= (0.004 if slope else 0.002), (walk, slope, b)
         assert 400.0 - 12.0 - 3.0 - 0.5 <= a <= 400.0 - 4.0 + 0.5
+
+
+def test_a_large_discs_satellite_is_part_of_it():
+    """In a 4K picture a large disc's rim or chroma bleed can be found as a blob of its
+    own beside it (area 60 against 764, 17 px from a 31-px disc's centre): it is part
+    of the disc, not a second candidate (it made a rival labelling in a quarter of the
+    frames). A small disc apart from it, and a like-sized one touching it, stay."""
+    from pipeline.track.detect import _distinct
+
+    disc = [3376.8, 755.2, 764.0, 1.0, 27.6]
+    rows = np.array(
+        [
+            disc,
+            [3378.8, 772.6, 60.0, 1.0, 27.0],  # its satellite
+            [3376.8, 820.0, 60.0, 1.0, 27.0],  # a small disc 65 px away
+            [3406.0, 755.2, 700.0, 1.0, 27.0],  # a like-sized disc touching it
+        ]
+    )
+    kept = _distinct(rows)
+    assert len(kept) == 3 and not any(np.allclose(r[:2], [3378.8, 772.6]) for r in kept)

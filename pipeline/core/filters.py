@@ -37,6 +37,14 @@ def zero_lag_lowpass(x: np.ndarray, *, fps: float, cutoff_hz: float, order: int 
 EVEN_STEP_SHARE = 0.01
 
 
+def even_grid(time_s: np.ndarray) -> np.ndarray:
+    """An even grid ``(m,)`` s at the median step of ``time_s`` ``(n,)`` s (the camera's
+    own rate, where a variable rate slowed it), from the first time to the last."""
+    t = np.asarray(time_s, dtype=float)
+    step = float(np.median(np.diff(t)))
+    return t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1)
+
+
 def evenly_timed(time_s: np.ndarray) -> bool:
     """Whether frames at ``time_s`` ``(n,)`` s are evenly spaced (within
     :data:`EVEN_STEP_SHARE` of their median step)."""
@@ -63,7 +71,7 @@ def zero_lag_lowpass_at(
     step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     if evenly_timed(t):
         return zero_lag_lowpass(x, fps=1.0 / step, cutoff_hz=cutoff_hz, order=order)
-    grid = t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1)
+    grid = even_grid(t)
     flat = x.reshape(len(t), -1)
     on_grid = np.column_stack([np.interp(grid, t, col) for col in flat.T])
     smooth = zero_lag_lowpass(on_grid, fps=1.0 / step, cutoff_hz=cutoff_hz, order=order)

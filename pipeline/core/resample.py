@@ -14,6 +14,7 @@ from typing import Literal
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from .filters import even_grid
 from .motion import Motion
 
 Interpolation = Literal["linear", "cubic"]
@@ -87,9 +88,7 @@ def evenly_resampled(motion: Motion) -> Motion:
     """``motion`` on an even grid at its median step, from its first frame to its last
     (:func:`resampled`): a variable frame rate's frames for the stages that need an
     even one."""
-    t = np.asarray(motion.time_s, dtype=float)
-    step = float(np.median(np.diff(t)))
-    grid = t[0] + step * np.arange(int(np.floor((t[-1] - t[0]) / step + 1e-9)) + 1)
+    grid = even_grid(motion.time_s)
     return resampled(motion, grid, time_s=grid)
 
 

@@ -25,8 +25,8 @@ BLUR_RIM_PX = 1.5  # ... so that a disc's vivid core, this much less than its me
 CORE_SAMPLES = 2  # diameter, holds this many samples of the reduced image across
 RIM_PX = 2  # pixels around a disc's core that still weigh in its centre
 BRIDGE_PX = 2  # gaps inside one smeared disc (its sub-frame copies) bridged
-SATELLITE_AREA = 0.2  # a blob under this share of a larger one's area, ...
-SATELLITE_REACH = 0.75  # ... its centre within this much of its diameter, is part of it
+SATELLITE_AREA = 0.2  # a blob under this share of a larger one's area that touches it is
+# part of it
 
 
 @dataclass(frozen=True)
@@ -196,16 +196,18 @@ def _colour_table(models: tuple[ColourModel, ...]) -> np.ndarray:
 def _distinct(rows: np.ndarray, *, within_px: float = 1.5) -> np.ndarray:
     """``rows`` less those repeating a larger blob's centre (one disc, two candidates)
     and the satellites of a larger blob: a blob under ``SATELLITE_AREA`` of its area
-    with its centre inside ``SATELLITE_REACH`` of its diameter (the rim or chroma bleed
-    of a large disc, found apart from it in a 4K picture)."""
+    that touches it (their centres no farther apart than their radii together: the rim
+    or chroma bleed of a large disc, found apart from it in a 4K picture; a disc seen
+    that little is no measurement either, ``TrackConfig.min_visible_fraction``)."""
     if len(rows) < 2:
         return rows
     rows = rows[np.argsort(-rows[:, 2])]
     dist = np.hypot(rows[:, None, 0] - rows[None, :, 0], rows[:, None, 1] - rows[None, :, 1])
-    reach = SATELLITE_REACH * 2.0 * np.sqrt(rows[:, 2] / np.pi)
+    radius = np.sqrt(rows[:, 2] / np.pi)
     small = rows[:, None, 2] < SATELLITE_AREA * rows[None, :, 2]
+    touching = dist <= radius[:, None] + radius[None, :]
     # part[i][j]: blob i repeats blob j, or is its satellite
-    part = ((dist <= within_px) | (small & (dist <= reach[None, :]))).tolist()
+    part = ((dist <= within_px) | (small & touching)).tolist()
     keep: list[int] = []
     for i in range(len(rows)):
         if not any(part[i][j] for j in keep):
