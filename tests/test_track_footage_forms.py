@@ -97,7 +97,7 @@ def test_a_film_in_a_millisecond_clock(tmp_path):
     """The sample film in WebM (VP9), whose clock counts milliseconds: 1/60 s is written
     as 16 or 17 ms. The frames are put back on 60 fps (a derivative of the rounded times
     jitters by 4 %), and the aims of issue 16 hold as in the sample film (with the
-    rounded times its worst segment was 2.1 deg off)."""
+    rounded times its worst segment was 2.0 deg off in benchmarks/track_file_forms.py)."""
     import av
 
     stem = "walk_clean"
@@ -161,7 +161,7 @@ def test_a_variable_frame_rate(tmp_path):
     """A phone that slows to 30 fps for half a second (every other frame of the 60 fps
     sample film dropped over frames 100-130, the others at their own times): the
     smoothing runs on the frames' times, not as if they were evenly spaced (filtered so,
-    the 30 fps stretch was cut at half the cut-off: 2.2 deg off there), and the motion
+    the 30 fps stretch was cut at half the cut-off), and the motion
     is identified (on an even grid; it was refused as "not evenly spaced in time")."""
     from fractions import Fraction
 
