@@ -233,8 +233,9 @@ def test_ground_line_of_a_tilted_camera(walk):
 def test_a_large_discs_satellite_is_part_of_it():
     """In a 4K picture a large disc's rim or chroma bleed can be found as a blob of its
     own beside it (area 60 against 764, 17 px from a 31-px disc's centre): it is part
-    of the disc, not a second candidate (it made a rival labelling in a quarter of the
-    frames). A small disc apart from it, and a like-sized one touching it, stay."""
+    of the disc, not a second candidate (rival labellings with it made the sample film at
+    4K warn of ambiguous labels in 17 % of frames). A small disc apart from it, and a
+    like-sized one touching it, stay."""
     from pipeline.track.detect import _distinct
 
     disc = [3376.8, 755.2, 764.0, 1.0, 27.6]
