@@ -9,7 +9,7 @@ from imgui_bundle import imgui, implot
 from pipeline.core.errors import BadInput
 from pipeline.core.skeleton import SEGMENTS
 
-from .plots import LEG_DOFS
+from .plots import LEG_DOFS, du_shown
 from .state import command_line
 
 FIXED = (
@@ -287,17 +287,19 @@ def plots_panel(app, x, y, w, h) -> None:
         columns.append(_now_line(now))
         implot.end_plot()
     imgui.same_line()
-    if implot.begin_plot("du vs bounds", size):
-        implot.setup_axes("t s", "rad/s2", FIT, 0 if p.du_max_radps2 else FIT)
-        if p.du_max_radps2:
-            lim = 1.15 * p.du_max_radps2
-            implot.setup_axis_limits(implot.ImAxis_.y1, -lim, lim, implot.Cond_.always)
-        if p.du_radps2 is not None:
-            for k, name in enumerate(LEG_DOFS):
-                implot.plot_line(name, p.time_s, np.ascontiguousarray(p.du_radps2[:, k]))
-        if p.du_max_radps2 is not None:
-            b = p.du_max_radps2
-            implot.plot_inf_lines("bound", np.array([-b, b]), implot.InfLinesFlags_.horizontal)
+    series, bound = du_shown(p, dof)
+    if implot.begin_plot(f"du vs bound: {dof}###du" if bound else "du (pick a leg DOF)###du", size):
+        implot.setup_axes("t s", "rad/s2", FIT, 0 if bound else FIT)
+        if bound:
+            implot.setup_axis_limits(
+                implot.ImAxis_.y1, -1.15 * bound, 1.15 * bound, implot.Cond_.always
+            )
+        for name, values in series:
+            implot.plot_line(name, p.time_s, values)
+        if bound:
+            implot.plot_inf_lines(
+                "bound", np.array([-bound, bound]), implot.InfLinesFlags_.horizontal
+            )
         columns.append(_now_line(now))
         implot.end_plot()
     imgui.end()

@@ -27,8 +27,9 @@ class PlotData:
     du_radps2 : (n, 6) float, rad/s², or None
         ``Δu = Δq̈`` of the leg DOFs (``LEG_DOFS``), by central differences of the
         displacement; None when the edit changes the frame count.
-    du_max_radps2 : float or None
-        The declared bound of ``|Δu|``.
+    du_bound_radps2 : dict dof -> float, rad/s², or None
+        Each leg DOF's own bound of ``|Δu|`` (``DisplacementBounds.of``: what the edit
+        applied to it); None for the capture unedited.
     """
 
     time_s: np.ndarray
@@ -36,7 +37,7 @@ class PlotData:
     after_deg: np.ndarray
     clearance_m: dict
     du_radps2: np.ndarray | None
-    du_max_radps2: float | None
+    du_bound_radps2: dict | None
 
 
 def sole_clearance_m(motion: Motion) -> dict[str, np.ndarray]:
@@ -66,5 +67,23 @@ def plot_data(captured: Motion, result=None) -> PlotData:
         after_deg=np.degrees(shown.angles_rad[: captured.n_frames]),
         clearance_m=sole_clearance_m(shown),
         du_radps2=du,
-        du_max_radps2=None if result is None else result.bounds.du_max_radps2,
+        du_bound_radps2=None
+        if result is None
+        else {d: float(result.bounds.of(d)[0]) for d in LEG_DOFS},
     )
+
+
+def du_shown(p: PlotData, dof: str) -> tuple[list[tuple[str, np.ndarray]], float | None]:
+    """What the ``Δu`` plot draws with ``dof`` shown: ``([(name, (n,) rad/s²)], bound)``.
+
+    A leg DOF: its own ``Δu`` against its own bound (the one the edit applied to it);
+    the trunk (not displaced): every leg DOF's ``Δu``, and no bound (theirs differ).
+    """
+    if p.du_radps2 is None:
+        series = []
+    elif dof in LEG_DOFS:
+        series = [(dof, np.ascontiguousarray(p.du_radps2[:, LEG_DOFS.index(dof)]))]
+    else:
+        series = [(d, np.ascontiguousarray(p.du_radps2[:, k])) for k, d in enumerate(LEG_DOFS)]
+    bound = p.du_bound_radps2.get(dof) if p.du_bound_radps2 else None
+    return series, bound

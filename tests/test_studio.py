@@ -239,3 +239,25 @@ def test_a_run_folder_bounded_by_its_model_is_re_solved_with_it(run_dir, tmp_pat
     source = open_source(run)
     assert source.settings.model == str(run / "model.json")
     assert "--model" in source.settings.edit_arguments()
+
+
+def test_du_plot_draws_the_shown_dofs_own_bound():
+    """The ``Δu`` plot's ±line is the bound the edit applied to the DOF shown (per DOF,
+    ``DisplacementBounds.of``), not the largest of them (``du_max_radps2``)."""
+    from studio import Settings
+    from studio.plots import LEG_DOFS, du_shown, plot_data
+    from studio.worker import solve_edit
+
+    path = str(SAMPLES / "walk_scuff_motion.csv")
+    captured = read_motion(path)
+    result = solve_edit(captured, Settings(clearance=0.03), where=path)
+    p = plot_data(captured, result)
+    bounds = {d: du_shown(p, d)[1] for d in LEG_DOFS}
+    assert bounds == {d: result.bounds.of(d)[0] for d in LEG_DOFS}
+    assert min(bounds.values()) < 0.8 * result.bounds.du_max_radps2  # they differ
+    series, _ = du_shown(p, "thigh_r")
+    assert [name for name, _ in series] == ["thigh_r"]
+    np.testing.assert_array_equal(series[0][1], p.du_radps2[:, LEG_DOFS.index("thigh_r")])
+    # the trunk (not displaced): every leg DOF, no single bound; unedited: no bound
+    assert du_shown(p, "trunk")[1] is None and len(du_shown(p, "trunk")[0]) == 6
+    assert du_shown(plot_data(captured), "thigh_r")[1] is None
