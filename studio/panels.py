@@ -206,7 +206,8 @@ def edit_panel(app, x, y, w, h) -> None:
     imgui.pop_clip_rect()
     imgui.pop_text_wrap_pos()
     if imgui.button("copy"):
-        imgui.set_clipboard_text(line)
+        app.notice = app.copy(line)
+    _mark(app, "copy")
     imgui.separator()
     if not hasattr(app, "save_path"):
         app.save_path = str(app.source.path.parent / "studio_edited.csv")

@@ -16,6 +16,7 @@ import numpy as np
 
 from pipeline.core.errors import BadInput
 
+from .desk import copy_to_system, serve_clipboard
 from .picture import Picture
 from .plots import plot_data
 from .source import Source, VideoFrames, shrink
@@ -175,6 +176,7 @@ class StudioApp:
             for g in [g for g in self.shown_at if g < self.solved.generation - 64]:
                 del self.shown_at[g]  # (a session's thousands of solves)
         self.wnd.swap_buffers()
+        serve_clipboard(self.wnd)
         self.frame_times_s.append(time.perf_counter() - now)
         self.frames_rendered.append(drawn)
         del self.frame_times_s[:-1000], self.frames_rendered[:-1000]
@@ -329,6 +331,13 @@ class StudioApp:
         w, h = fbo.size
         data = fbo.read(components=3, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1].copy()
+
+    def copy(self, text: str) -> str:
+        """Put ``text`` on the system clipboard and ImGui's; returns what was done."""
+        from imgui_bundle import imgui
+
+        imgui.set_clipboard_text(text)
+        return copy_to_system(self.wnd, text)
 
     def save(self, path: str | Path) -> str:
         """Write the shown edit as ``rotosynth edit -o`` does; returns what was done."""

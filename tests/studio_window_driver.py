@@ -66,7 +66,9 @@ def main(source_path: str, out: str) -> int:
         app.gui.full_next = True
         app.step()
         whole = app.screenshot()
+        clipboard = _copy_and_paste_elsewhere(app)
         result = {
+            "clipboard": clipboard,
             "first_generation": first,
             "slider": [x0, y0, x1, y1],
             "clearance": app.state.settings.clearance,
@@ -87,6 +89,56 @@ def main(source_path: str, out: str) -> int:
         app.close()
     (out_dir / "result.json").write_text(json.dumps(result, indent=1), encoding="utf-8")
     return 0
+
+
+#: Another program pasting: its own pyglet window reads the X CLIPBOARD selection.
+PASTE = (
+    "import pyglet; w = pyglet.window.Window(visible=False); "
+    "print(repr(w.get_clipboard_text())); w.close()"
+)
+
+
+def _click(app, name: str) -> None:
+    """A left click at the centre of widget ``name`` (pyglet's events, y up)."""
+    import pyglet
+
+    x0, y0, x1, y1 = app.rects[name]
+    x, y = 0.5 * (x0 + x1), app.wnd.height - 0.5 * (y0 + y1)
+    win = app.wnd._window
+    win.dispatch_event("on_mouse_motion", x, y, 0, 0)
+    app.step()
+    win.dispatch_event("on_mouse_press", x, y, pyglet.window.mouse.LEFT, 0)
+    app.step()
+    win.dispatch_event("on_mouse_release", x, y, pyglet.window.mouse.LEFT, 0)
+    app.step()
+
+
+def _copy_and_paste_elsewhere(app) -> dict:
+    """Click "copy", then read the clipboard back through pyglet: the window's own, and
+    another process's window (served by this window's event loop meanwhile)."""
+    import subprocess
+
+    from studio.state import command_line
+
+    _click(app, "copy")
+    app.step()
+    motion_path = str(app.source.motion_path) if app.source.motion_path else None
+    paste = subprocess.Popen(
+        [sys.executable, "-c", PASTE], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.monotonic() + 60
+    while paste.poll() is None and time.monotonic() < deadline:
+        app.step()  # dispatches X events: answers the other program's request
+    if paste.poll() is None:
+        paste.kill()
+    out, err = paste.communicate()
+    return {
+        "command_line": command_line(app.state, motion_path=motion_path),
+        "window": app.wnd._window.get_clipboard_text(),
+        "elsewhere": out.strip(),
+        "elsewhere_err": err[-500:],
+        "notice": app.notice,
+    }
 
 
 def _until(app, done, timeout_s: float = 60.0):

@@ -65,6 +65,13 @@ def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F81
     # the partial redraws built is what a whole redraw draws
     assert res["partial"] is True
     assert res["partial_vs_full_max_diff"] == 0
+    # "copy" put the reproducing command line on the system clipboard: pyglet reads it
+    # back in the window, and another program's pyglet window pastes it
+    clip = res["clipboard"]
+    assert clip["command_line"].startswith("rotosynth studio "), clip
+    assert clip["window"] == clip["command_line"], clip
+    assert clip["elsewhere"] == repr(clip["command_line"]), clip
+    assert clip["notice"] == "copied the command line to the clipboard"
     image = cv2.cvtColor(cv2.imread(str(tmp_path / "window.png")), cv2.COLOR_BGR2RGB)
     assert image.shape == (720, 1280, 3) and res["size"] == [720, 1280, 3]
     x0, y0, x1, y1 = (round(v) for v in res["rects"]["render"])
