@@ -3,6 +3,11 @@ pyglet) and exports run as commands of their own (:class:`Export`)."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
 
 def pyglet_window(wnd):
     """moderngl-window's pyglet window under ``wnd`` (None for another backend)."""
@@ -40,3 +45,57 @@ def serve_clipboard(wnd) -> None:
     for kind in (xlib.SelectionRequest, xlib.SelectionClear):
         while xlib.XCheckTypedWindowEvent(window._x_display, window._window, kind, byref(event)):
             window.dispatch_platform_event(event)
+
+
+def export_command(saved: Path, kind: str, *, ghost: Path | None = None) -> tuple[list, Path]:
+    """``(argv, output path)`` of ``rotosynth render`` (``kind`` mp4, with the captured
+    motion ``ghost`` when given) or ``rotosynth export`` (bvh, mot) of a saved edit."""
+    command = [sys.executable, "-m", "pipeline.app.cli"]
+    out = saved.with_suffix(f".{kind}")
+    if kind == "mp4":
+        command += ["render", str(saved), "-o", str(out), "--hud"]
+        if ghost is not None:
+            command += ["--ghost", str(ghost)]
+    else:
+        command += ["export", str(saved), "--to", kind, "-o", str(out)]
+    return command, out
+
+
+class Export:
+    """One export running as a command of its own; :meth:`poll` it each frame.
+
+    Its stderr goes to a temporary file (a pipe left unread could fill and stall it).
+    """
+
+    def __init__(self, command: list, out: Path) -> None:
+        self.command, self.out = command, out
+        self._err = tempfile.TemporaryFile()
+        self._proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=self._err)
+        self.failed = False
+
+    @property
+    def started(self) -> str:
+        return f"exporting {self.out} (rotosynth {self.command[3]})"
+
+    def poll(self) -> str | None:
+        """None while it runs; then ``"exported PATH"``, or (``failed``) the command's
+        own one-line refusal (its last ``rotosynth …:`` line on stderr)."""
+        code = self._proc.poll()
+        if code is None:
+            return None
+        self._err.seek(0)
+        lines = [x for x in self._err.read().decode(errors="replace").splitlines() if x.strip()]
+        self._err.close()
+        if code == 0:
+            return f"exported {self.out}"
+        self.failed = True
+        said = [x for x in lines if x.startswith("rotosynth ")] or lines
+        return said[-1].strip() if said else f"rotosynth {self.command[3]} ended with {code}"
+
+    def wait(self, timeout_s: float) -> str | None:
+        """Block until it ends (or ``timeout_s``); then :meth:`poll`."""
+        try:
+            self._proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            return None
+        return self.poll()

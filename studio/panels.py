@@ -216,7 +216,9 @@ def edit_panel(app, x, y, w, h) -> None:
     for i, kind in enumerate(("csv", "mp4", "bvh", "mot")):
         if i:
             imgui.same_line()
-        if imgui.button("save" if kind == "csv" else kind):
+        clicked = imgui.button("save" if kind == "csv" else kind)
+        _mark(app, f"save_{kind}")
+        if clicked:
             try:
                 app.notice = app.save(app.save_path)
                 if kind != "csv":

@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.core.errors import BadInput
 
-from .desk import copy_to_system, serve_clipboard
+from .desk import Export, copy_to_system, export_command, serve_clipboard
 from .picture import Picture
 from .plots import plot_data
 from .source import Source, VideoFrames, shrink
@@ -124,6 +124,7 @@ class StudioApp:
         self.plots = plot_data(source.motion)
         self.rects: dict[str, tuple[float, float, float, float]] = {}
         self.notice = ""
+        self.exports: list[Export] = []  # running exports, polled each frame
         self.solving_frames = 0  # frames drawn with the "solving…" indicator
         self._drawn = None  # (frame, result generation, ghost) last shown in the view
         self._video_frame = None
@@ -159,6 +160,7 @@ class StudioApp:
         now = time.perf_counter()
         dt, self._last = now - self._last, now
         self._take_result()
+        self._poll_exports()
         self._advance(dt)
         drawn = self._draw_view()
         io = imgui.get_io()
@@ -350,21 +352,22 @@ class StudioApp:
 
     def export(self, saved: str | Path, kind: str) -> str:
         """Start ``rotosynth render`` (mp4) or ``rotosynth export`` of a saved edit in
-        its own process; returns what was started."""
-        import subprocess
+        its own process (polled each frame: :meth:`_poll_exports`); returns what was
+        started."""
+        command, out = export_command(Path(saved), kind, ghost=self.source.motion_path)
+        job = Export(command, out)
+        self.exports.append(job)
+        return job.started
 
-        saved = Path(saved)
-        command = [sys.executable, "-m", "pipeline.app.cli"]
-        if kind == "mp4":
-            out = saved.with_suffix(".mp4")
-            command += ["render", str(saved), "-o", str(out), "--hud"]
-            if self.source.motion_path is not None:
-                command += ["--ghost", str(self.source.motion_path)]
-        else:
-            out = saved.with_suffix(f".{kind}")
-            command += ["export", str(saved), "--to", kind, "-o", str(out)]
-        self._export = subprocess.Popen(command, stdout=subprocess.DEVNULL)
-        return f"exporting {out} (rotosynth {command[3]})"
+    def _poll_exports(self) -> None:
+        """Say each finished export: ``exported PATH`` or the command's refusal."""
+        for job in list(self.exports):
+            said = job.poll()
+            if said is not None:
+                self.exports.remove(job)
+                self.notice = said
+                if job.failed:
+                    self.error = said
 
     def close(self) -> None:
         from imgui_bundle import imgui, implot

@@ -66,8 +66,17 @@ def main(source_path: str, out: str) -> int:
         app.gui.full_next = True
         app.step()
         whole = app.screenshot()
+        _click(app, "save_bvh")  # saves the edit, then exports it in its own process
+        exporting = app.notice
+        deadline = time.monotonic() + 120
+        while app.exports and time.monotonic() < deadline:
+            app.step()
+        exported = app.notice
         clipboard = _copy_and_paste_elsewhere(app)
         result = {
+            "exporting": exporting,
+            "exported": exported,
+            "save_path": app.save_path,
             "clipboard": clipboard,
             "first_generation": first,
             "slider": [x0, y0, x1, y1],
@@ -99,7 +108,8 @@ PASTE = (
 
 
 def _click(app, name: str) -> None:
-    """A left click at the centre of widget ``name`` (pyglet's events, y up)."""
+    """A left click at the centre of widget ``name`` (pyglet's events, y up), seen by
+    ImGui by the time this returns."""
     import pyglet
 
     x0, y0, x1, y1 = app.rects[name]
@@ -110,7 +120,8 @@ def _click(app, name: str) -> None:
     win.dispatch_event("on_mouse_press", x, y, pyglet.window.mouse.LEFT, 0)
     app.step()
     win.dispatch_event("on_mouse_release", x, y, pyglet.window.mouse.LEFT, 0)
-    app.step()
+    app.step()  # pyglet queues each event to the frame's end: the press is seen here,
+    app.step()  # the release (the click) here
 
 
 def _copy_and_paste_elsewhere(app) -> dict:

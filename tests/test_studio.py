@@ -261,3 +261,25 @@ def test_du_plot_draws_the_shown_dofs_own_bound():
     # the trunk (not displaced): every leg DOF, no single bound; unedited: no bound
     assert du_shown(p, "trunk")[1] is None and len(du_shown(p, "trunk")[0]) == 6
     assert du_shown(plot_data(captured), "thigh_r")[1] is None
+
+
+def test_an_export_says_when_it_is_done_or_the_commands_refusal(tmp_path, capsys):
+    """The window's exports run as commands of their own; polled, each says
+    ``exported PATH`` (the file written) or the command's own one-line refusal."""
+    from pathlib import Path
+
+    from studio.desk import Export, export_command
+
+    saved = tmp_path / "edited.csv"
+    shutil.copy(SAMPLES / "walk_scuff_motion.csv", saved)
+    shutil.copy(SAMPLES / "walk_scuff_motion.json", tmp_path / "edited.json")
+    job = Export(*export_command(saved, "bvh"))
+    assert job.started == f"exporting {tmp_path / 'edited.bvh'} (rotosynth export)"
+    assert job.wait(120) == f"exported {tmp_path / 'edited.bvh'}" and not job.failed
+    assert (tmp_path / "edited.bvh").read_text().startswith("HIERARCHY")
+    missing = tmp_path / "gone.csv"
+    job = Export(*export_command(missing, "mot"))
+    said = job.wait(120)
+    code, err = _cli_stderr(capsys, ["export", str(missing), "--to", "mot", "-o", "x.mot"])
+    assert job.failed and code == 2 and said == err and "no such file" in said
+    assert not Path(tmp_path / "gone.mot").exists()

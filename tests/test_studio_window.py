@@ -72,6 +72,10 @@ def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F81
     assert clip["window"] == clip["command_line"], clip
     assert clip["elsewhere"] == repr(clip["command_line"]), clip
     assert clip["notice"] == "copied the command line to the clipboard"
+    # the "bvh" button: saved, exported in its own process, polled until it said so
+    bvh = Path(res["save_path"]).with_suffix(".bvh")
+    assert res["exporting"] == f"exporting {bvh} (rotosynth export)", res["exporting"]
+    assert res["exported"] == f"exported {bvh}" and bvh.read_text().startswith("HIERARCHY")
     image = cv2.cvtColor(cv2.imread(str(tmp_path / "window.png")), cv2.COLOR_BGR2RGB)
     assert image.shape == (720, 1280, 3) and res["size"] == [720, 1280, 3]
     x0, y0, x1, y1 = (round(v) for v in res["rects"]["render"])
