@@ -187,10 +187,11 @@ def edit_panel(app, x, y, w, h) -> None:
         imgui.text_colored(AMBER, "solving...")
     elif app.solved is not None:
         imgui.text(f"solved in {app.solved.seconds:.2f} s (request {app.solved.generation})")
-    if app.error:
-        imgui.push_text_wrap_pos(0.0)
-        imgui.text_colored(RED, ascii_text(app.error))
-        imgui.pop_text_wrap_pos()
+    for line in (app.worker.fault, app.error):
+        if line:
+            imgui.push_text_wrap_pos(0.0)
+            imgui.text_colored(RED, ascii_text(line))
+            imgui.pop_text_wrap_pos()
     if app.solved is not None and app.solved.result is not None:
         for line in app.solved.result.shortfalls()[:2]:
             imgui.push_text_wrap_pos(0.0)

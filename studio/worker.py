@@ -147,6 +147,9 @@ class Worker:
         self._cache: OrderedDict[Settings, tuple[object, str | None]] = OrderedDict()
         self._closed = False
         self.dropped = 0  # results overtaken by a newer request
+        #: why the solving process was given up (None while it is fine): the window's
+        #: error line; the solves go on in this thread
+        self.fault: str | None = None
         self._thread = threading.Thread(target=self._loop, name="studio-solve", daemon=True)
         self._thread.start()
 
@@ -217,7 +220,10 @@ class Worker:
                 cached = self._cache.get(settings)
             t0 = time.perf_counter()
             if cached is None:
-                cached = self._solve(settings)
+                try:
+                    cached = self._solve(settings)
+                except Exception as exc:  # the thread must live on: said, never raised
+                    cached = None, f"internal error: {type(exc).__name__}: {exc}"
             seconds = time.perf_counter() - t0
             with self._lock:
                 self._running = None
@@ -233,10 +239,24 @@ class Worker:
                 self._lock.notify_all()
 
     def _solve(self, settings: Settings) -> tuple[object | None, str | None]:
-        # until the process has started, here (the window's first motion is not held up)
-        if self._process is None or not self._process.ready:
-            return _attempt(self.motion, settings, self.where)
+        # until the process has started, here (the window's first motion is not held up);
+        # once it has died (before or after its "ready"), here from then on, and said
         try:
+            if self._process is None or not self._process.ready:
+                return _attempt(self.motion, settings, self.where)
             return self._process.solve(settings)
         except (EOFError, OSError) as exc:
-            return None, f"internal error: the solving process ended ({exc!r})"
+            self._lose_process(exc)
+            return _attempt(self.motion, settings, self.where)
+
+    def _lose_process(self, exc: BaseException) -> None:
+        """The solving process ended: note it in ``fault`` and solve in the thread."""
+        process, self._process = self._process, None
+        self.fault = (
+            f"internal error: the solving process ended ({type(exc).__name__}); "
+            "solving in the window's process from now on"
+        )
+        try:
+            process.close()
+        except Exception:  # it is gone already; what is left of it goes with the window
+            pass

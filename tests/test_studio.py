@@ -283,3 +283,27 @@ def test_an_export_says_when_it_is_done_or_the_commands_refusal(tmp_path, capsys
     code, err = _cli_stderr(capsys, ["export", str(missing), "--to", "mot", "-o", "x.mot"])
     assert job.failed and code == 2 and said == err and "no such file" in said
     assert not Path(tmp_path / "gone.mot").exists()
+
+
+def test_a_solving_process_dead_before_ready_is_said_and_solving_goes_on():
+    """The spawned solver killed before it said "ready": the worker's thread lives on,
+    says so (``fault``, the window's error line) and solves in the thread from then on,
+    results equal to the process's (``rotosynth edit``'s)."""
+    from studio import Settings, Worker
+    from studio.worker import solve_edit
+
+    path = str(SAMPLES / "walk_scuff_motion.csv")
+    motion = read_motion(path)
+    worker = Worker(motion, where=path, process=True)
+    try:
+        worker._process._proc.kill()  # its imports take seconds: long before "ready"
+        worker._process._proc.join(10)
+        first = worker.wait(worker.submit(Settings(clearance=0.02)))
+        second = worker.wait(worker.submit(Settings(clearance=0.03)))
+        assert worker._thread.is_alive() and worker._process is None
+    finally:
+        worker.close()
+    assert worker.fault.startswith("internal error: the solving process ended (EOFError)")
+    assert first.error is None and second.error is None
+    want = solve_edit(motion, Settings(clearance=0.03), where=path)
+    assert np.array_equal(second.result.motion.angles_rad, want.motion.angles_rad)
