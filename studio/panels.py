@@ -9,7 +9,7 @@ from imgui_bundle import imgui, implot
 from pipeline.core.errors import BadInput
 from pipeline.core.skeleton import SEGMENTS
 
-from .plots import LEG_DOFS
+from .plots import LEG_DOFS, du_shown
 from .state import command_line
 
 FIXED = (
@@ -187,10 +187,11 @@ def edit_panel(app, x, y, w, h) -> None:
         imgui.text_colored(AMBER, "solving...")
     elif app.solved is not None:
         imgui.text(f"solved in {app.solved.seconds:.2f} s (request {app.solved.generation})")
-    if app.error:
-        imgui.push_text_wrap_pos(0.0)
-        imgui.text_colored(RED, ascii_text(app.error))
-        imgui.pop_text_wrap_pos()
+    for line in (app.worker.fault, app.error):
+        if line:
+            imgui.push_text_wrap_pos(0.0)
+            imgui.text_colored(RED, ascii_text(line))
+            imgui.pop_text_wrap_pos()
     if app.solved is not None and app.solved.result is not None:
         for line in app.solved.result.shortfalls()[:2]:
             imgui.push_text_wrap_pos(0.0)
@@ -206,7 +207,8 @@ def edit_panel(app, x, y, w, h) -> None:
     imgui.pop_clip_rect()
     imgui.pop_text_wrap_pos()
     if imgui.button("copy"):
-        imgui.set_clipboard_text(line)
+        app.notice = app.copy(line)
+    _mark(app, "copy")
     imgui.separator()
     if not hasattr(app, "save_path"):
         app.save_path = str(app.source.path.parent / "studio_edited.csv")
@@ -215,7 +217,9 @@ def edit_panel(app, x, y, w, h) -> None:
     for i, kind in enumerate(("csv", "mp4", "bvh", "mot")):
         if i:
             imgui.same_line()
-        if imgui.button("save" if kind == "csv" else kind):
+        clicked = imgui.button("save" if kind == "csv" else kind)
+        _mark(app, f"save_{kind}")
+        if clicked:
             try:
                 app.notice = app.save(app.save_path)
                 if kind != "csv":
@@ -287,17 +291,19 @@ def plots_panel(app, x, y, w, h) -> None:
         columns.append(_now_line(now))
         implot.end_plot()
     imgui.same_line()
-    if implot.begin_plot("du vs bounds", size):
-        implot.setup_axes("t s", "rad/s2", FIT, 0 if p.du_max_radps2 else FIT)
-        if p.du_max_radps2:
-            lim = 1.15 * p.du_max_radps2
-            implot.setup_axis_limits(implot.ImAxis_.y1, -lim, lim, implot.Cond_.always)
-        if p.du_radps2 is not None:
-            for k, name in enumerate(LEG_DOFS):
-                implot.plot_line(name, p.time_s, np.ascontiguousarray(p.du_radps2[:, k]))
-        if p.du_max_radps2 is not None:
-            b = p.du_max_radps2
-            implot.plot_inf_lines("bound", np.array([-b, b]), implot.InfLinesFlags_.horizontal)
+    series, bound = du_shown(p, dof)
+    if implot.begin_plot(f"du vs bound: {dof}###du" if bound else "du (pick a leg DOF)###du", size):
+        implot.setup_axes("t s", "rad/s2", FIT, 0 if bound else FIT)
+        if bound:
+            implot.setup_axis_limits(
+                implot.ImAxis_.y1, -1.15 * bound, 1.15 * bound, implot.Cond_.always
+            )
+        for name, values in series:
+            implot.plot_line(name, p.time_s, values)
+        if bound:
+            implot.plot_inf_lines(
+                "bound", np.array([-bound, bound]), implot.InfLinesFlags_.horizontal
+            )
         columns.append(_now_line(now))
         implot.end_plot()
     imgui.end()

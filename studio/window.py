@@ -16,6 +16,7 @@ import numpy as np
 
 from pipeline.core.errors import BadInput
 
+from .desk import Export, copy_to_system, export_command, serve_clipboard
 from .picture import Picture
 from .plots import plot_data
 from .source import Source, VideoFrames, shrink
@@ -123,6 +124,7 @@ class StudioApp:
         self.plots = plot_data(source.motion)
         self.rects: dict[str, tuple[float, float, float, float]] = {}
         self.notice = ""
+        self.exports: list[Export] = []  # running exports, polled each frame
         self.solving_frames = 0  # frames drawn with the "solving…" indicator
         self._drawn = None  # (frame, result generation, ghost) last shown in the view
         self._video_frame = None
@@ -158,6 +160,7 @@ class StudioApp:
         now = time.perf_counter()
         dt, self._last = now - self._last, now
         self._take_result()
+        self._poll_exports()
         self._advance(dt)
         drawn = self._draw_view()
         io = imgui.get_io()
@@ -175,6 +178,7 @@ class StudioApp:
             for g in [g for g in self.shown_at if g < self.solved.generation - 64]:
                 del self.shown_at[g]  # (a session's thousands of solves)
         self.wnd.swap_buffers()
+        serve_clipboard(self.wnd)
         self.frame_times_s.append(time.perf_counter() - now)
         self.frames_rendered.append(drawn)
         del self.frame_times_s[:-1000], self.frames_rendered[:-1000]
@@ -330,6 +334,13 @@ class StudioApp:
         data = fbo.read(components=3, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1].copy()
 
+    def copy(self, text: str) -> str:
+        """Put ``text`` on the system clipboard and ImGui's; returns what was done."""
+        from imgui_bundle import imgui
+
+        imgui.set_clipboard_text(text)
+        return copy_to_system(self.wnd, text)
+
     def save(self, path: str | Path) -> str:
         """Write the shown edit as ``rotosynth edit -o`` does; returns what was done."""
         from .scripted import save_edit
@@ -341,21 +352,22 @@ class StudioApp:
 
     def export(self, saved: str | Path, kind: str) -> str:
         """Start ``rotosynth render`` (mp4) or ``rotosynth export`` of a saved edit in
-        its own process; returns what was started."""
-        import subprocess
+        its own process (polled each frame: :meth:`_poll_exports`); returns what was
+        started."""
+        command, out = export_command(Path(saved), kind, ghost=self.source.motion_path)
+        job = Export(command, out)
+        self.exports.append(job)
+        return job.started
 
-        saved = Path(saved)
-        command = [sys.executable, "-m", "pipeline.app.cli"]
-        if kind == "mp4":
-            out = saved.with_suffix(".mp4")
-            command += ["render", str(saved), "-o", str(out), "--hud"]
-            if self.source.motion_path is not None:
-                command += ["--ghost", str(self.source.motion_path)]
-        else:
-            out = saved.with_suffix(f".{kind}")
-            command += ["export", str(saved), "--to", kind, "-o", str(out)]
-        self._export = subprocess.Popen(command, stdout=subprocess.DEVNULL)
-        return f"exporting {out} (rotosynth {command[3]})"
+    def _poll_exports(self) -> None:
+        """Say each finished export: ``exported PATH`` or the command's refusal."""
+        for job in list(self.exports):
+            said = job.poll()
+            if said is not None:
+                self.exports.remove(job)
+                self.notice = said
+                if job.failed:
+                    self.error = said
 
     def close(self) -> None:
         from imgui_bundle import imgui, implot

@@ -239,3 +239,71 @@ def test_a_run_folder_bounded_by_its_model_is_re_solved_with_it(run_dir, tmp_pat
     source = open_source(run)
     assert source.settings.model == str(run / "model.json")
     assert "--model" in source.settings.edit_arguments()
+
+
+def test_du_plot_draws_the_shown_dofs_own_bound():
+    """The ``Δu`` plot's ±line is the bound the edit applied to the DOF shown (per DOF,
+    ``DisplacementBounds.of``), not the largest of them (``du_max_radps2``)."""
+    from studio import Settings
+    from studio.plots import LEG_DOFS, du_shown, plot_data
+    from studio.worker import solve_edit
+
+    path = str(SAMPLES / "walk_scuff_motion.csv")
+    captured = read_motion(path)
+    result = solve_edit(captured, Settings(clearance=0.03), where=path)
+    p = plot_data(captured, result)
+    bounds = {d: du_shown(p, d)[1] for d in LEG_DOFS}
+    assert bounds == {d: result.bounds.of(d)[0] for d in LEG_DOFS}
+    assert min(bounds.values()) < 0.8 * result.bounds.du_max_radps2  # they differ
+    series, _ = du_shown(p, "thigh_r")
+    assert [name for name, _ in series] == ["thigh_r"]
+    np.testing.assert_array_equal(series[0][1], p.du_radps2[:, LEG_DOFS.index("thigh_r")])
+    # the trunk (not displaced): every leg DOF, no single bound; unedited: no bound
+    assert du_shown(p, "trunk")[1] is None and len(du_shown(p, "trunk")[0]) == 6
+    assert du_shown(plot_data(captured), "thigh_r")[1] is None
+
+
+def test_an_export_says_when_it_is_done_or_the_commands_refusal(tmp_path, capsys):
+    """The window's exports run as commands of their own; polled, each says
+    ``exported PATH`` (the file written) or the command's own one-line refusal."""
+    from pathlib import Path
+
+    from studio.desk import Export, export_command
+
+    saved = tmp_path / "edited.csv"
+    shutil.copy(SAMPLES / "walk_scuff_motion.csv", saved)
+    shutil.copy(SAMPLES / "walk_scuff_motion.json", tmp_path / "edited.json")
+    job = Export(*export_command(saved, "bvh"))
+    assert job.started == f"exporting {tmp_path / 'edited.bvh'} (rotosynth export)"
+    assert job.wait(120) == f"exported {tmp_path / 'edited.bvh'}" and not job.failed
+    assert (tmp_path / "edited.bvh").read_text().startswith("HIERARCHY")
+    missing = tmp_path / "gone.csv"
+    job = Export(*export_command(missing, "mot"))
+    said = job.wait(120)
+    code, err = _cli_stderr(capsys, ["export", str(missing), "--to", "mot", "-o", "x.mot"])
+    assert job.failed and code == 2 and said == err and "no such file" in said
+    assert not Path(tmp_path / "gone.mot").exists()
+
+
+def test_a_solving_process_dead_before_ready_is_said_and_solving_goes_on():
+    """The spawned solver killed before it said "ready": the worker's thread lives on,
+    says so (``fault``, the window's error line) and solves in the thread from then on,
+    results equal to the process's (``rotosynth edit``'s)."""
+    from studio import Settings, Worker
+    from studio.worker import solve_edit
+
+    path = str(SAMPLES / "walk_scuff_motion.csv")
+    motion = read_motion(path)
+    worker = Worker(motion, where=path, process=True)
+    try:
+        worker._process._proc.kill()  # its imports take seconds: long before "ready"
+        worker._process._proc.join(10)
+        first = worker.wait(worker.submit(Settings(clearance=0.02)))
+        second = worker.wait(worker.submit(Settings(clearance=0.03)))
+        assert worker._thread.is_alive() and worker._process is None
+    finally:
+        worker.close()
+    assert worker.fault.startswith("internal error: the solving process ended (EOFError)")
+    assert first.error is None and second.error is None
+    want = solve_edit(motion, Settings(clearance=0.03), where=path)
+    assert np.array_equal(second.result.motion.angles_rad, want.motion.angles_rad)
