@@ -88,6 +88,10 @@ class SwingEdit:
     needs: dict | None = None
     used: dict | None = None  # per DOF (|Δu|, |Δu̇|) of the lift made
     max_change_rad: float | None = None  # the angle-change bound the lift was held to
+    # where no Δu bound lifts it within that bound: the angle change the full lift needs
+    # (its largest per segment, the Δu bounds widened as ``needs`` widens them; None:
+    # none within a quarter turn either)
+    change_needed_rad: float | None = None
 
     def shortfall(self, time_s: np.ndarray) -> str:
         """One line on a swing that does not reach its clearance: per DOF the bound the
@@ -96,17 +100,26 @@ class SwingEdit:
             f"the {self.side} swing at {time_s[self.frames[0]]:.2f} s (step {self.step}) "
             f"reaches {1000 * self.clearance_after_m:.1f} mm of the {1000 * self.wanted_m:.0f} "
             f"mm clearance within the bounds; "
-            f"{needs_text(self.needs, max_change_rad=self.max_change_rad)}"
+            f"{needs_text(self.needs, max_change_rad=self.max_change_rad, change_needed_rad=self.change_needed_rad)}"
         )
 
 
-def needs_text(needs: dict | None, *, max_change_rad: float | None = None) -> str:
+def needs_text(
+    needs: dict | None,
+    *,
+    max_change_rad: float | None = None,
+    change_needed_rad: float | None = None,
+) -> str:
     """What a full lift would need, per DOF over its bound: ``it would need |Δu| shank_l
     212 (bound 99) rad/s², |Δu̇| ...``; with no lift within the angle-change bound, that
-    bound (``max_change_rad``, where given)."""
+    bound (``max_change_rad``, where given) and the change the full lift would need
+    (``change_needed_rad``, where one is found)."""
     if not needs:
         bound = "" if max_change_rad is None else f" of {np.degrees(max_change_rad):.1f} deg"
-        return f"no Δu bound reaches it within the angle-change bound{bound} per segment"
+        said = f"no Δu bound reaches it within the angle-change bound{bound} per segment"
+        if change_needed_rad is not None:
+            return f"{said}; it would need {np.degrees(change_needed_rad):.1f} deg"
+        return f"{said} (nor within a quarter turn)" if max_change_rad is not None else said
     parts = []
     for key, sym, unit in (
         ("du_max_radps2", "|Δu|", "rad/s²"),
@@ -234,10 +247,12 @@ def _lift(swing: Swing, angles, movements, *, clearance_m, bounds) -> tuple[np.n
     (then with what the full lift would need), and what was done."""
     started = time.perf_counter()
     solved: Lift | None = swing.solve(movements, clearance_m, bounds)
-    needs = None
+    needs = change = None
     if solved is None:
         solved = swing.highest(movements, clearance_m, bounds)
         needs = swing.least_needs(movements, clearance_m, bounds)
+        if needs is None:
+            change = _change_needed(swing, angles, movements, clearance_m, bounds)
     if solved is not None:
         angles = solved.apply(angles)
     after = swing.clearance_m(angles, clearance_m)
@@ -257,5 +272,21 @@ def _lift(swing: Swing, angles, movements, *, clearance_m, bounds) -> tuple[np.n
         needs=needs,
         used={d: (u, r) for d, u, r in solved.used} if solved is not None else None,
         max_change_rad=bounds.max_change_rad,
+        change_needed_rad=change,
     )
     return angles, edit
+
+
+#: the widest angle change per segment looked at for a lift the bound stopped
+QUARTER_TURN_RAD = np.pi / 2
+
+
+def _change_needed(swing: Swing, angles, movements, clearance_m, bounds) -> float | None:
+    """The largest angle change per segment of the full lift with the angle-change bound
+    lifted to a quarter turn (the Δu bounds widened as far as :meth:`least_needs`
+    looks), or None when none reaches ``clearance_m`` even so."""
+    wide = replace(bounds.scaled(MAX_NEED_SCALE), max_change_rad=QUARTER_TURN_RAD)
+    lift = swing.solve(movements, clearance_m, wide)
+    if lift is None:
+        return None
+    return float(np.abs(lift.apply(angles) - angles).max())

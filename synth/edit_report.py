@@ -160,6 +160,10 @@ def _step_entry(original, edited, delta, untargeted, *, step, a, b, side, swing)
         "edited": swing is not None,
         "clearance_reached": swing.reached if swing else True,
         "bounds_needed": swing.needs if swing and not swing.reached else None,
+        # where no Δu bound lifts it within the angle-change bound: the change it needs
+        "angle_change_needed_deg": float(np.degrees(swing.change_needed_rad))
+        if swing and swing.change_needed_rad is not None
+        else None,
         "max_abs_du_radps2": swing.du_max_radps2 if swing else 0.0,
         "max_abs_du_rate_radps3": swing.du_rate_max_radps3 if swing else 0.0,
         "du_used_per_dof": {

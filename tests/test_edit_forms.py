@@ -98,10 +98,24 @@ def test_an_internal_error_is_not_blamed_on_the_input(tmp_path, monkeypatch, cap
 
 def test_a_lift_the_angle_bound_stops_names_that_bound(scuff):
     """Issue 19 item 3: a swing no Δu bound can lift within the angle-change bound is
-    written as far as it goes and reported with that bound's value."""
+    written as far as it goes and reported with that bound's value and the change the
+    full lift would need (in the report too); lifting the bound to that change lifts it."""
+    import re
+
     result = edit_motion(scuff, EditOptions(clearance_m=0.02, max_change_rad=0.005))
     short = result.shortfalls()
     assert short and all("angle-change bound of 0.3 deg per segment" in s for s in short)
+    needed = [float(re.search(r"it would need ([0-9.]+) deg", s).group(1)) for s in short]
+    assert all(0.3 < n < 90 for n in needed)
+    steps = edit_report(scuff, result)["steps"]
+    said = [
+        s["angle_change_needed_deg"] for s in steps if s["edited"] and not s["clearance_reached"]
+    ]
+    assert np.allclose(sorted(said), sorted(needed), atol=0.05)
+    wider = edit_motion(
+        scuff, EditOptions(clearance_m=0.02, max_change_rad=np.radians(max(needed) + 0.1))
+    )
+    assert len(wider.shortfalls()) < len(short)
 
 
 def test_an_edit_that_puts_a_swing_under_the_floor_says_so():
