@@ -111,17 +111,8 @@ def weak_figures(lhs, a_f, a_c, xi_f, xi_c, names) -> dict:
     """
     pred = a_f @ xi_f + a_c @ xi_c
     r2 = 1.0 - np.sum((lhs - pred) ** 2) / max(np.sum((lhs - lhs.mean()) ** 2), 1e-300)
-    rest = a_f
-    if a_c.shape[1]:
-        rest = a_f - a_c @ np.linalg.lstsq(a_c, a_f, rcond=None)[0]
-    scale = max(float(np.sqrt(np.mean(lhs**2))), 1e-300)
-    share = np.abs(xi_f) * np.sqrt(np.mean(rest**2, axis=0)) / scale
-    top = int(np.argmax(share)) if share.size and np.any(xi_f != 0) else None
-    return {
-        "r2_weak": float(r2),
-        "contribution_max": float(share[top]) if top is not None else 0.0,
-        "contribution_term": names[top] if top is not None else None,
-    }
+    share, term = _largest_share(a_f, a_c, xi_f, names, scale=np.sqrt(np.mean(lhs**2)))
+    return {"r2_weak": float(r2), "contribution_max": share, "contribution_term": term}
 
 
 def pointwise_contribution(meas, cols_f, cols_c, xi_f, names) -> dict:
@@ -138,16 +129,24 @@ def pointwise_contribution(meas, cols_f, cols_c, xi_f, names) -> dict:
     xi_f : (n_free,) float
         The terms' coefficients; ``names`` their terms.
     """
+    scale = np.sqrt(np.mean(_beyond_control(meas, cols_c) ** 2))
+    share, term = _largest_share(cols_f, cols_c, xi_f, names, scale=scale)
+    return {"contribution_pointwise_max": share, "contribution_pointwise_term": term}
 
-    def rest(x):
-        if not cols_c.shape[1]:
-            return x
-        return x - cols_c @ np.linalg.lstsq(cols_c, x, rcond=None)[0]
 
-    scale = max(float(np.sqrt(np.mean(rest(meas) ** 2))), 1e-300)
-    share = np.abs(xi_f) * np.sqrt(np.mean(rest(cols_f) ** 2, axis=0)) / scale
-    top = int(np.argmax(share)) if share.size and np.any(xi_f != 0) else None
-    return {
-        "contribution_pointwise_max": float(share[top]) if top is not None else 0.0,
-        "contribution_pointwise_term": names[top] if top is not None else None,
-    }
+def _beyond_control(x: np.ndarray, control: np.ndarray) -> np.ndarray:
+    """``x`` (rows by columns, or one column) less its part the ``control`` columns span."""
+    if not control.shape[1]:
+        return x
+    return x - control @ np.linalg.lstsq(control, x, rcond=None)[0]
+
+
+def _largest_share(columns, control, xi_f, names, *, scale: float) -> tuple[float, str | None]:
+    """The largest ``|coef| RMS(column beyond the control)`` over ``scale``, and its term
+    (0 and None when every coefficient is zero)."""
+    rest = _beyond_control(columns, control)
+    share = np.abs(xi_f) * np.sqrt(np.mean(rest**2, axis=0)) / max(float(scale), 1e-300)
+    if not share.size or not np.any(xi_f != 0):
+        return 0.0, None
+    top = int(np.argmax(share))
+    return float(share[top]), names[top]
