@@ -25,7 +25,7 @@ format: $(STAMP)
 	$(BIN)/ruff format . && $(BIN)/ruff check --fix .
 
 samples: $(STAMP)
-	$(BIN)/python -m pipeline.samples
+	$(BIN)/python -m pipeline.film.samples
 
 picture: demo
 	$(BIN)/python docs/picture.py demo_out -o docs/before_after.png

@@ -25,7 +25,7 @@ sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != 
 
 from pipeline.app.batch import run_batch  # noqa: E402
 from pipeline.app.run import RunOptions  # noqa: E402
-from pipeline.film import FilmOptions, film_motion  # noqa: E402
+from pipeline.film.filming import FilmOptions, film_motion  # noqa: E402
 from pipeline.formats.motion_io import read_motion  # noqa: E402
 from pipeline.formats.tomlio import read_json  # noqa: E402
 

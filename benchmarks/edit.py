@@ -35,8 +35,8 @@ sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != 
 
 from pipeline.formats.motion_io import read_motion  # noqa: E402
 from pipeline.track import track_video  # noqa: E402
-from synth.edit_report import edit_report  # noqa: E402
-from synth.editing import EditOptions, edit_motion  # noqa: E402
+from synth.edit.editing import EditOptions, edit_motion  # noqa: E402
+from synth.edit.report import edit_report  # noqa: E402
 
 SAMPLES = REPO / "sample_videos"
 
@@ -130,8 +130,8 @@ def _cut(motion):
 
 def issue19() -> None:
     """The table of issue 19's edit figures (see the module doc)."""
-    from pipeline.sample_gaits import scuffing_gait
-    from synth.displacement import EditInfeasible
+    from pipeline.film.sample_gaits import scuffing_gait
+    from synth.edit.displacement import EditInfeasible
 
     clean = read_motion(SAMPLES / "walk_clean_motion.csv")
     print(

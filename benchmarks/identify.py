@@ -27,9 +27,9 @@ sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != 
 
 from identify import DERIVATIVE_METHODS, ReducedModelIdentifier, differentiate  # noqa: E402
 from pipeline.core.filters import lowpass_record, zero_lag_lowpass  # noqa: E402
-from pipeline.film import prepare_motion  # noqa: E402
+from pipeline.film.filming import prepare_motion  # noqa: E402
+from pipeline.film.samples import looped_gait, simulate_swing, with_overground  # noqa: E402
 from pipeline.formats.motion_io import read_motion  # noqa: E402
-from pipeline.samples import looped_gait, simulate_swing, with_overground  # noqa: E402
 from pipeline.track import track_video  # noqa: E402
 
 

@@ -27,9 +27,9 @@ sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != 
 
 from identify import ReducedModelIdentifier, read_control  # noqa: E402
 from identify.library import apparent_gravity_term  # noqa: E402
-from pipeline.film import FilmOptions, film_motion  # noqa: E402
+from pipeline.film.filming import FilmOptions, film_motion  # noqa: E402
+from pipeline.film.samples import SWING_MODEL  # noqa: E402
 from pipeline.formats.motion_io import read_motion  # noqa: E402
-from pipeline.samples import SWING_MODEL  # noqa: E402
 from pipeline.track import track_video  # noqa: E402
 
 SAMPLES = REPO / "sample_videos"

@@ -43,10 +43,10 @@ from pipeline.core.rk4 import rk4_step
 from pipeline.core.skeleton import SEGMENTS
 from pipeline.core.terms import parse_term
 from pipeline.formats.motion_io import read_motion
-from synth.anthropometry import gravity_terms
-from synth.costate import CostateSimulator
-from synth.integrate import KIND_EXTREMAL
-from synth.learner import (
+from synth.control.anthropometry import gravity_terms
+from synth.control.costate import CostateSimulator
+from synth.control.integrate import KIND_EXTREMAL
+from synth.control.learner import (
     DofGoal,
     Infeasible,
     Movement,
@@ -55,8 +55,8 @@ from synth.learner import (
     solve_time_optimal,
     time_optimal,
 )
-from synth.model import ReducedModel
-from synth.simulate import Simulator
+from synth.control.model import ReducedModel
+from synth.control.simulate import Simulator
 
 REPO = Path(__file__).resolve().parents[1]
 HANG = -math.pi / 2

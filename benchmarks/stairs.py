@@ -34,8 +34,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:] = [str(REPO)] + [p for p in sys.path if Path(p or ".").resolve() != REPO / "benchmarks"]
 sys.path.append(str(REPO / "benchmarks"))
 
-import synth.stairs as stairs  # noqa: E402
-from synth.stairs_report import stairs_report  # noqa: E402
+import synth.stairs.climb as stairs  # noqa: E402
+from synth.stairs.report import stairs_report  # noqa: E402
 
 COLLOCATION_INTERVALS = 50  # the project's optimal-control baseline (DESIGN.md)
 

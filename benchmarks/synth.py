@@ -28,8 +28,8 @@ sys.path.append(str(REPO / "benchmarks"))
 
 from pipeline.formats.model_io import read_model  # noqa: E402
 from pipeline.formats.motion_io import read_motion  # noqa: E402
-from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait  # noqa: E402
-from synth.synth_report import synth_report  # noqa: E402
+from synth.gait.report import synth_report  # noqa: E402
+from synth.gait.resynth import SynthInfeasible, SynthOptions, synthesise_gait  # noqa: E402
 
 TASKS = [(1.0, 1.0), (1.15, 1.0), (1.0, 1.2), (1.15, 1.2)]
 
@@ -85,7 +85,7 @@ def main() -> None:
     # the learner against collocation on the same TPBVPs
     from learner import collocation
 
-    from synth.learner import Movement
+    from synth.control.learner import Movement
 
     learner_e, ipopt_e, t_learn, t_ipopt, ok = 0.0, 0.0, 0.0, 0.0, 0
     for iv in base.intervals[: args.collocation]:

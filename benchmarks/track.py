@@ -64,7 +64,7 @@ def peak_rss_mb() -> float:
 def long_clip(path: Path, seconds: float = 60.0) -> None:
     import numpy as np
 
-    from pipeline.film import FilmOptions, film_motion
+    from pipeline.film.filming import FilmOptions, film_motion
     from pipeline.formats.motion_io import read_motion
 
     m = read_motion(REPO / "sample_videos" / "walk_clean_motion.csv")

@@ -16,7 +16,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from pipeline.film import FilmOptions, film_motion
+from pipeline.film.filming import FilmOptions, film_motion
 from pipeline.formats.motion_io import read_motion
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film

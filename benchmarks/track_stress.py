@@ -1,7 +1,7 @@
 """The tracker on randomised films: another camera, body, pace and backdrop each time.
 
 Films ``--clips`` clips (default 40), each drawn from its seed by
-``pipeline.film_variation.random_film`` (size 640x360-1280x720, 25-120 fps, shutter
+``pipeline.film.variation.random_film`` (size 640x360-1280x720, 25-120 fps, shutter
 1/2-1 frame with 3-5 sub-frame copies, noise 1-6, crf 18-30, discs of 1.8-3.4 % of the
 height, marker hues +-8 and saturation 0.6-1, white balance, vignetting, clothing,
 background objects in every marker colour, segments +-8 %, pace x0.75-1.3, both
@@ -21,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 from pipeline.core.errors import BadInput
-from pipeline.film_variation import film_random_clip
+from pipeline.film.variation import film_random_clip
 from pipeline.formats.motion_io import read_motion
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film

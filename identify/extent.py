@@ -21,7 +21,7 @@ holds at any posture and whose coefficient the capture determined:
   from has ``coef < 0`` (``-m d_i L_j / I_i`` for both forms).
 
 A term that passes all three is marked ``extends``; the reader (the synthesis) adds
-the magnitude bound of the figure's own segments (:func:`synth.stairs_model`), which
+the magnitude bound of the figure's own segments (:func:`synth.stairs.model`), which
 needs the segment lengths that the identification does not know.
 """
 

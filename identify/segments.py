@@ -71,7 +71,7 @@ def control_intervals(
     """Control intervals ``(label, a, b)``: the segments between sign changes of
     ``q_ddot`` inside each phase run, over which identification takes a constant
     control level (not the paper's primitive movements, which split at sign changes
-    of ``q_dot``: :func:`synth.primitives.primitive_movements`).
+    of ``q_dot``: :func:`synth.control.primitives.primitive_movements`).
 
     ``q_ddot`` : (n_frames,) float. With the angle ``q`` : (n_frames,) given, each cut is
     moved (by at most a frame) to the middle of the jump in ``q``'s second difference,

@@ -24,7 +24,7 @@ from .state import Settings
 
 @dataclass(frozen=True, eq=False)
 class Solved:
-    """One finished request: ``result`` (a ``synth.editing.EditResult``) or ``error``,
+    """One finished request: ``result`` (a ``synth.edit.editing.EditResult``) or ``error``,
     the one line ``rotosynth edit`` would refuse it with (after ``rotosynth edit:``).
 
     ``generation`` numbers the requests (1, 2, …); ``seconds`` the solve's wall time

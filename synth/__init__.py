@@ -2,8 +2,8 @@
 
 from pipeline.core.terms import Term, TermError, evaluate_rhs, parse_term
 
-from .anthropometry import gravity_coefficient, gravity_terms
-from .learner import (
+from .control.anthropometry import gravity_coefficient, gravity_terms
+from .control.learner import (
     CONTROLS,
     FAMILIES,
     DofGoal,
@@ -15,8 +15,8 @@ from .learner import (
     solve_time_optimal,
     time_optimal,
 )
-from .model import ReducedModel, model_from_json
-from .simulate import Simulator
+from .control.model import ReducedModel, model_from_json
+from .control.simulate import Simulator
 
 __all__ = [
     "CONTROLS",

@@ -8,8 +8,8 @@ import numpy as np
 
 from pipeline.app.cli import main
 from pipeline.formats.motion_io import read_motion, write_motion
-from synth.blend import BlendOptions, blend_motions, heel_strikes
-from synth.editing import retime
+from synth.edit.blend import BlendOptions, blend_motions, heel_strikes
+from synth.edit.editing import retime
 
 from .conftest import SAMPLES, standing_motion
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from pipeline import read_motion
-from synth.clearance_qp import SCALE_TOL, UNBOUNDED, MinNormQP, least_scale, min_norm_qp
-from synth.displacement import PulseShape, displacement_operator
-from synth.primitives import primitive_movements
+from synth.control.primitives import primitive_movements
+from synth.edit.clearance_qp import SCALE_TOL, UNBOUNDED, MinNormQP, least_scale, min_norm_qp
+from synth.edit.displacement import PulseShape, displacement_operator
 
 SCUFF = Path(__file__).resolve().parents[1] / "sample_videos" / "walk_scuff_motion.csv"
 
@@ -85,7 +85,7 @@ def test_two_sided_qp_equals_the_one_sided_rows(seed):
 
 
 def test_operators_are_kept_read_only_and_equal_to_a_fresh_build():
-    from synth.displacement import _build_operator
+    from synth.edit.displacement import _build_operator
 
     t = np.arange(200) / 60.0
     knots = np.array([5, 30, 61, 90, 150])
@@ -114,9 +114,9 @@ def test_primitive_movements_kept_per_motion_content():
 
 def test_a_limit_no_looser_than_an_infeasible_one_is_refused_without_a_solve(monkeypatch):
     from pipeline.core.phases import contact_points, runs, swing_side
-    from synth.clearance_geometry import lowest_frame
-    from synth.clearance_swing import Swing
-    from synth.edit_bounds import edit_bounds
+    from synth.edit.bounds import edit_bounds
+    from synth.edit.clearance_geometry import lowest_frame
+    from synth.edit.clearance_swing import Swing
 
     motion = read_motion(SCUFF)
     movements = primitive_movements(motion)

@@ -56,10 +56,10 @@ CASES = [
 def imported():
     """The stages the commands import, imported once (what is timed is the command)."""
     import pipeline.track  # noqa: F401
-    import synth.blend
-    import synth.editing
-    import synth.resynth
-    import synth.stairs  # noqa: F401
+    import synth.edit.blend
+    import synth.edit.editing
+    import synth.gait.resynth
+    import synth.stairs.climb  # noqa: F401
 
 
 @pytest.fixture
@@ -98,7 +98,7 @@ def test_malformed_configuration_is_refused_at_the_edge(
         (["identify", MOTION], "identify.identifier", "differentiate"),
         (
             ["synth", MOTION, "--model", str(SAMPLES / "swing_known_model.json")],
-            "synth.resynth",
+            "synth.gait.resynth",
             "task_template",
         ),
     ],

@@ -11,10 +11,10 @@ import pytest
 
 from pipeline import SEGMENTS, read_motion
 from pipeline.app.cli import main
-from synth.displacement import PulseShape, displacement_operator
-from synth.edit_report import edit_report
-from synth.editing import EditOptions, edit_motion, retime
-from synth.primitives import primitive_movements, velocity_sign_changes
+from synth.control.primitives import primitive_movements, velocity_sign_changes
+from synth.edit.displacement import PulseShape, displacement_operator
+from synth.edit.editing import EditOptions, edit_motion, retime
+from synth.edit.report import edit_report
 
 SAMPLES = Path(__file__).resolve().parents[1] / "sample_videos"
 SCUFF = SAMPLES / "walk_scuff_motion.csv"
@@ -201,7 +201,7 @@ def test_edit_cli_motion_without_steps(tmp_path, capsys):
 
 def test_retarget_shorter_keeps_feet_planted():
     """Issue figure: a character 20 % shorter, no penetration > 2 mm, no skate > 1 mm/frame."""
-    from synth.edit_report import edit_report
+    from synth.edit.report import edit_report
 
     clean = read_motion(SAMPLES / "walk_clean_motion.csv")
     result = edit_motion(clean, EditOptions(skeleton=clean.skeleton.scaled(0.8)))

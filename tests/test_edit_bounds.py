@@ -15,11 +15,11 @@ import pytest
 from pipeline.app.cli import main
 from pipeline.core.phases import swing_side
 from pipeline.core.skeleton import SEGMENTS
-from synth.clearance import clear_swings
-from synth.edit_bounds import MODEL_FRACTION, DisplacementBounds, capture_peaks, edit_bounds
-from synth.editing import EditOptions, edit_motion, with_foot_phases
-from synth.gait_models import capture_envelope, phase_dynamics
-from synth.primitives import primitive_movements
+from synth.control.gait_models import capture_envelope, phase_dynamics
+from synth.control.primitives import primitive_movements
+from synth.edit.bounds import MODEL_FRACTION, DisplacementBounds, capture_peaks, edit_bounds
+from synth.edit.clearance import clear_swings
+from synth.edit.editing import EditOptions, edit_motion, with_foot_phases
 
 from .conftest import identified_subject
 
@@ -33,7 +33,7 @@ def subject(tmp_path_factory):
 
 
 def test_the_fraction_is_the_synthesis_envelope_margin():
-    from synth.resynth import ENVELOPE_MARGIN
+    from synth.gait.resynth import ENVELOPE_MARGIN
 
     assert MODEL_FRACTION == ENVELOPE_MARGIN == EditOptions().model_fraction
 
@@ -152,11 +152,11 @@ def test_edit_cli_with_a_model(subject, tmp_path, capsys):
 def test_blend_on_the_model(subject):
     """Issue 18, item 5: with a model the transition's displacement is solved on it; a
     model with no dynamics (f = 0) gives the kinematic blend's minimum ∫Δq̈² one."""
-    from synth.blend import blend_motions
-    from synth.blend_model import model_displacement
-    from synth.displacement import PulseShape, displacement_operator
-    from synth.editing import retime
-    from synth.primitives import knots_of
+    from synth.control.primitives import knots_of
+    from synth.edit.blend import blend_motions
+    from synth.edit.blend_model import model_displacement
+    from synth.edit.displacement import PulseShape, displacement_operator
+    from synth.edit.editing import retime
 
     _, motion, _, doc = subject
     a = with_foot_phases(motion)[0]

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from pipeline.core.phases import runs
+from pipeline.film.sample_gaits import scuffing_gait
 from pipeline.formats.motion_io import read_motion
-from pipeline.sample_gaits import scuffing_gait
-from synth.edit_report import edit_report
-from synth.editing import EditOptions, edit_motion
+from synth.edit.editing import EditOptions, edit_motion
+from synth.edit.report import edit_report
 
 from .conftest import SAMPLES
 
@@ -80,13 +80,13 @@ def test_deep_scuff_lifted_within_12_degrees():
 def test_an_internal_error_is_not_blamed_on_the_input(tmp_path, monkeypatch, capsys):
     """Issue 19: a failure inside the edit that is no refusal exits 1, "internal error",
     never 2 naming the motion file."""
-    import synth.editing
+    import synth.edit.editing
     from pipeline.app.cli import main
 
     def broken(*args, **kwargs):
         raise ValueError("operands could not be broadcast together")
 
-    monkeypatch.setattr(synth.editing, "clear_swings", broken)
+    monkeypatch.setattr(synth.edit.editing, "clear_swings", broken)
     out = tmp_path / "edited.csv"
     code = main(
         ["edit", str(SAMPLES / "walk_scuff_motion.csv"), "--clearance", "0.02", "-o", str(out)]

@@ -310,7 +310,7 @@ def test_opensim_trial_import_and_round_trip(tmp_path, opensim_trc):
         swing = motion.contact[:, i] == 0
         peak = clinical[f"knee_flexion_{side}"][swing].max()
         assert 50 <= peak <= 75, (side, peak)
-    from pipeline.reference import reference_points, segment_lengths_3d
+    from pipeline.exchange.reference import reference_points, segment_lengths_3d
 
     _, _, points3, _ = reference_points(opensim_trc)
     for name, lengths in segment_lengths_3d(points3).items():

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from synth.costate import CostateSimulator
-from synth.derivative import jacobian_program
-from synth.learner import DofGoal, Movement, fixed_time, solve_energy_optimal
-from synth.model import ReducedModel
-from synth.spec import SpecError, read_spec
+from synth.control.costate import CostateSimulator
+from synth.control.derivative import jacobian_program
+from synth.control.learner import DofGoal, Movement, fixed_time, solve_energy_optimal
+from synth.control.model import ReducedModel
+from synth.control.spec import SpecError, read_spec
 
 HANG = -math.pi / 2
 
@@ -144,7 +144,7 @@ def test_jacobian_is_exact():
         hi, lo = x + e, x - e
         numeric[:, j] = -(model.f(hi[:2], hi[2:]) - model.f(lo[:2], lo[2:])) / 2e-6
     exact = np.zeros((2, 4))
-    from synth.integrate import _run
+    from synth.control.integrate import _run
 
     values = np.concatenate([x, np.zeros(2)])
     stack = np.zeros(64)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pipeline.core.skeleton import MARKER_COLOURS_RGB
-from pipeline.film import FilmOptions, disc_visibility, film_motion
+from pipeline.film.filming import FilmOptions, disc_visibility, film_motion
 from pipeline.formats.markers_io import read_markers
 from pipeline.formats.motion_io import read_motion
 from pipeline.formats.video import iter_frames
@@ -110,8 +110,8 @@ def test_film_lens_distortion_matches_its_truth(tmp_path):
     the undistorted positions give the walking-plane angles within the tracker's aim
     of 1 deg RMS (worst 0.82)."""
     from pipeline.app.cli import main
-    from pipeline.film import FilmOptions, film_motion
-    from pipeline.film_camera import distort_px
+    from pipeline.film.camera import distort_px
+    from pipeline.film.filming import FilmOptions, film_motion
     from pipeline.formats.markers_io import MEASURED, read_markers
     from pipeline.formats.motion_io import read_motion
 
@@ -155,7 +155,7 @@ def test_film_discs_off_their_points(tmp_path):
     show (its shank angle off the joints' by the offsets' turn, the tracker's angles
     within 1 deg RMS of it)."""
     from pipeline.core.motion import forward_kinematics
-    from pipeline.film import FilmOptions, film_motion
+    from pipeline.film.filming import FilmOptions, film_motion
     from pipeline.formats.markers_io import MEASURED, read_markers
     from pipeline.formats.motion_io import read_motion
     from pipeline.track import track

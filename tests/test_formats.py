@@ -143,8 +143,8 @@ def test_model_json_one_reader_one_phase_rule(tmp_path, capsys):
 
     from pipeline.app.cli import main
     from pipeline.formats.model_io import ModelFileError, pick_phase, read_model
-    from synth.model import model_from_json
-    from synth.stairs import identified_swing_terms
+    from synth.control.model import model_from_json
+    from synth.stairs.climb import identified_swing_terms
 
     def entry(phase, coef, **kw):
         return {"phase": phase, "rhs": [["u_shank_r", 1.0], ["cos(shank_r)", coef]], **kw}

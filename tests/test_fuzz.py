@@ -260,8 +260,8 @@ def test_fuzz_model_json(tmp_path_factory, data):
     """A mutated ``model.json`` through the stairs' reader (refused in well under a
     second, or read: then the climb is not run, only the model checked)."""
     from pipeline.formats.model_io import read_model
-    from synth.model import model_from_json
-    from synth.stairs import identified_swing_terms
+    from synth.control.model import model_from_json
+    from synth.stairs.climb import identified_swing_terms
 
     doc = json.loads((SAMPLES / "swing_known_model.json").read_text())
     folder = tmp_path_factory.mktemp("mj")

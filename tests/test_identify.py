@@ -19,9 +19,9 @@ from identify.weak import place_test_functions, weak_operators
 from pipeline.app.cli import main
 from pipeline.core.rk4 import rk4_step
 from pipeline.core.skeleton import GRAVITY_MPS2, SEGMENTS
+from pipeline.film.samples import SWING_MODEL
 from pipeline.formats.motion_io import read_motion, write_motion
-from pipeline.samples import SWING_MODEL
-from synth.model import model_from_json
+from synth.control.model import model_from_json
 
 from .conftest import SAMPLES, standing_motion
 

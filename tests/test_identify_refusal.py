@@ -22,9 +22,9 @@ from pipeline.core.skeleton import SEGMENTS
 from pipeline.exchange.importing import import_markers
 from pipeline.formats.model_io import read_model
 from pipeline.formats.motion_io import read_motion
-from synth.gait_models import phase_dynamics
-from synth.model import model_from_json
-from synth.stairs import identified_swing_terms
+from synth.control.gait_models import phase_dynamics
+from synth.control.model import model_from_json
+from synth.stairs.climb import identified_swing_terms
 
 from .conftest import REPO, SAMPLES, standing_motion
 

@@ -8,14 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from synth.learner import (
+from synth.control.learner import (
     DofGoal,
     Infeasible,
     Movement,
     solve_energy_optimal,
     solve_time_optimal,
 )
-from synth.model import ReducedModel, model_from_json
+from synth.control.model import ReducedModel, model_from_json
 
 from .conftest import SAMPLES
 
@@ -198,7 +198,7 @@ def test_every_unreachable_target_raises(d, u_max, shrink):
 def test_anthropometric_gravity_and_the_7dof_swing():
     from pipeline.core.skeleton import SEGMENTS
     from pipeline.formats.motion_io import read_motion
-    from synth.anthropometry import gravity_coefficient, gravity_terms
+    from synth.control.anthropometry import gravity_coefficient, gravity_terms
 
     # thigh of 0.46 m: COM 0.433 L, gyration 0.323 L about the COM (Winter)
     lc, rg = 0.433 * 0.46, 0.323 * 0.46

@@ -4,8 +4,13 @@ import numpy as np
 import pytest
 
 from pipeline.core.motion import clinical_angles_deg
+from pipeline.exchange.reference import (
+    fill_gaps,
+    reference_motion,
+    reference_points,
+    segment_lengths_3d,
+)
 from pipeline.formats.trc import TrcData
-from pipeline.reference import fill_gaps, reference_motion, reference_points, segment_lengths_3d
 
 
 def test_reads_the_opensim_trial(opensim_trc):

@@ -86,9 +86,9 @@ def test_samples_regenerate_from_the_script():
     if not SHARED_TRC.is_file():
         pytest.skip("../shared/data/opensim_subject01_walk1.trc not present")
     from pipeline.core.phases import SOLE_HEIGHT_RULE
+    from pipeline.exchange.reference import reference_motion
+    from pipeline.film.samples import WALK_SECONDS, swing_motion, walk_gaits
     from pipeline.formats.trc import read_trc
-    from pipeline.reference import reference_motion
-    from pipeline.samples import WALK_SECONDS, swing_motion, walk_gaits
 
     reference = reference_motion(read_trc(SHARED_TRC), rule=SOLE_HEIGHT_RULE)
     clean, scuff, _ = walk_gaits(reference, seconds=WALK_SECONDS)

@@ -11,8 +11,8 @@ import pytest
 from pipeline.app.cli import main
 from pipeline.core.phases import surface_height_m
 from pipeline.formats.motion_io import read_motion
-from synth.stairs import StairSpec, climb_stairs
-from synth.stairs_report import depth_in_stairs_m, sole_points, stairs_report
+from synth.stairs.climb import StairSpec, climb_stairs
+from synth.stairs.report import depth_in_stairs_m, sole_points, stairs_report
 
 
 def _deepest_brute_m(motion) -> float:
@@ -121,7 +121,7 @@ def test_climb_with_an_identified_model(tmp_path, capsys):
     fits are listed as unused, with why, and the climb stays a climb."""
     from identify.extent import mark_terms
     from pipeline.core.skeleton import Skeleton
-    from synth.anthropometry import gravity_terms
+    from synth.control.anthropometry import gravity_terms
 
     lengths = dict(Skeleton.from_height(1.75).segment_lengths_m)
 
@@ -190,7 +190,7 @@ def test_impossible_task_names_phase_dof_and_bound():
     TPBVP is solved: the message names the phase, the DOFs and the bound."""
     import time
 
-    from synth.stairs import StairsInfeasible
+    from synth.stairs.climb import StairsInfeasible
 
     t0 = time.perf_counter()
     with pytest.raises(StairsInfeasible) as info:

@@ -16,9 +16,9 @@ from pipeline.app.cli import main
 from pipeline.core.phases import runs
 from pipeline.core.skeleton import SEGMENTS
 from pipeline.formats.motion_io import read_motion
-from synth.gait_task import strides_m, with_steps
-from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait
-from synth.synth_report import synth_report
+from synth.gait.report import synth_report
+from synth.gait.resynth import SynthInfeasible, SynthOptions, synthesise_gait
+from synth.gait.task import strides_m, with_steps
 
 from .conftest import identified_subject
 

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from synth.costate import CostateSimulator
-from synth.learner import DofGoal, Movement, solve_time_optimal
-from synth.model import ReducedModel
+from synth.control.costate import CostateSimulator
+from synth.control.learner import DofGoal, Movement, solve_time_optimal
+from synth.control.model import ReducedModel
 
 HANG = -math.pi / 2
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.app.cli import main
-from pipeline.film import FilmOptions, film_motion
+from pipeline.film.filming import FilmOptions, film_motion
 from pipeline.formats.markers_io import FILLED, MEASURED, read_markers
 from pipeline.formats.motion_io import read_motion
 from pipeline.formats.video import VideoWriter, iter_frames

@@ -1,7 +1,7 @@
 """The tracker on randomised films of the virtual camera (the stress suite's first seeds).
 
 Each clip's camera, colour rendering, backdrop objects, body and pace are drawn from
-its seed (``pipeline.film_variation``); ``benchmarks/track_stress.py`` runs 40 of them
+its seed (``pipeline.film.variation``); ``benchmarks/track_stress.py`` runs 40 of them
 at the same length. Bounds: the issue's aims where they are met, the measured figure
 where not (``benchmarks/RESULTS.md``).
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from pipeline.film_variation import film_random_clip
+from pipeline.film.variation import film_random_clip
 from pipeline.formats.motion_io import read_motion
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film

@@ -44,9 +44,9 @@ class RunOptions:
     Scale of a video: ``px_per_m`` (from a calibration, with its ``lens``) or the
     subject's ``height_m``. ``marker_map``: the mapping TOML of a lab file's markers,
     ``lab`` how a lab file is read (:class:`.exchange.lab_motion.LabOptions`).
-    ``edit`` holds the edits (a ``synth.editing.EditOptions``; default: 2 cm swing
+    ``edit`` holds the edits (a ``synth.edit.editing.EditOptions``; default: 2 cm swing
     clearance); ``edit_bounds``: its ``Δu`` bounds from the identified model
-    (``"model"``, as ``edit --model``) or from the capture (``"capture"``). ``synth``: a gait task (a ``synth.resynth.SynthOptions``) synthesised on
+    (``"model"``, as ``edit --model``) or from the capture (``"capture"``). ``synth``: a gait task (a ``synth.gait.resynth.SynthOptions``) synthesised on
     the identified model into ``synth.csv`` (None: none). ``compare``: also write ``compare.mp4``. ``source_size``: draw
     ``clip.mp4`` at the source video's size (at most :data:`MAX_CLIP_SIDE_PX` on its
     longer side), pixel for pixel with the footage, instead of ``render``'s size (which

@@ -89,9 +89,9 @@ def identify(video, captured, out: Path, stage: str):
 def edit(video, captured, out: Path, options: RunOptions, *, model: dict | None):
     """Stage 3: the edit's result and report (``edited.csv`` and its files); ``model``:
     the identified ``model.json`` document that bounds ``Δu`` (None: the capture)."""
-    from synth.displacement import EditInfeasible
-    from synth.edit_bounds import ModelUnusable
-    from synth.editing import EditOptions, edit_motion
+    from synth.edit.bounds import ModelUnusable
+    from synth.edit.displacement import EditInfeasible
+    from synth.edit.editing import EditOptions, edit_motion
 
     edit_options = options.edit if options.edit is not None else EditOptions(clearance_m=0.02)
     try:
@@ -118,8 +118,8 @@ def edit_model_record(bounds: dict, with_model: bool) -> dict | None:
 def synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> dict:
     """Stage 3b: the task of ``options.synth`` on the identified model (``synth.csv`` and
     its files); returns the figures of its report."""
-    from synth.resynth import SynthInfeasible, synthesise_gait
-    from synth.synth_report import plot_synth, synth_report
+    from synth.gait.report import plot_synth, synth_report
+    from synth.gait.resynth import SynthInfeasible, synthesise_gait
 
     from ..formats.motion_io import write_motion_outputs
 

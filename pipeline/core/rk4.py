@@ -3,7 +3,7 @@
 The step's arithmetic, a stage's state ``y + c k`` and the weighted sum
 ``y + h/6 (k1 + 2 k2 + 2 k3 + k4)``, lives in two compiled (numba) kernels:
 
-* the compiled integrators (:mod:`synth.integrate`, :mod:`synth.costate`) call them from
+* the compiled integrators (:mod:`synth.control.integrate`, :mod:`synth.control.costate`) call them from
   their own compiled loops, with the model's rates written into the rows of one work
   array (:func:`rk4_stage_row`, :func:`rk4_advance_rows`);
 * :func:`rk4_step` drives them for a rate given as a Python callable: the simulated

@@ -38,8 +38,8 @@ def at_the_edge(make, **options):
 
 
 def edit_options_of(args, *, skeleton=None):
-    """The :class:`synth.editing.EditOptions` of the edit arguments."""
-    from synth.editing import EditOptions
+    """The :class:`synth.edit.editing.EditOptions` of the edit arguments."""
+    from synth.edit.editing import EditOptions
 
     return at_the_edge(
         EditOptions,
@@ -109,9 +109,9 @@ def edit_of(motion, args, *, where, model: dict | None = None):
     """``rotosynth edit``'s result on ``motion`` (``model``: the ``--model`` document,
     read from ``args`` when not given); an infeasible edit is bad input, its one line
     starting with ``where``."""
-    from synth.displacement import EditInfeasible
-    from synth.edit_bounds import ModelUnusable
-    from synth.editing import edit_motion
+    from synth.edit.bounds import ModelUnusable
+    from synth.edit.displacement import EditInfeasible
+    from synth.edit.editing import edit_motion
 
     options = edit_options_for(motion, args)
     model = model if model is not None else edit_model_of(args)
@@ -128,7 +128,7 @@ def write_edit(motion, result, out: Path) -> dict:
 
     All or nothing; returns the report.
     """
-    from synth.edit_report import edit_report, plot_edit
+    from synth.edit.report import edit_report, plot_edit
 
     from ..formats.motion_io import write_motion_outputs
 

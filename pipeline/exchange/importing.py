@@ -27,7 +27,6 @@ from ..formats.atomic import write_text_atomic
 from ..formats.markers_io import FILLED, MEASURED, MarkerTable, write_markers
 from ..formats.motion_io import write_motion
 from ..formats.trc import TrcData, write_trc
-from ..reference import reference_motion, reference_points
 from .event_check import agreement, zeni_events
 from .lab_motion import (
     LabOptions,
@@ -43,6 +42,7 @@ from .lab_motion import (
 from .labread import read_c3d_events, read_c3d_measures, read_marker_file
 from .marker_map import read_marker_map
 from .marker_sets import SubjectMeasures, landmark_set_of
+from .reference import reference_motion, reference_points
 from .straight import straight_frames
 
 

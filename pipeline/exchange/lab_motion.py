@@ -2,7 +2,7 @@
 
 Three ways from markers to the biped's ten points:
 
-* the **OpenSim gait set** (:mod:`pipeline.reference`): ``R.ASIS``, ``L.Thigh.Upper``,
+* the **OpenSim gait set** (:mod:`pipeline.exchange.reference`): ``R.ASIS``, ``L.Thigh.Upper``,
   ``R.Heel``… with functional hip, knee and ankle centres from the segment clusters;
 * the **anatomical sets** of :mod:`.marker_sets` (Vicon Plug-in Gait full and lower
   body, OpenSim's Rajagopal walking set): hip joint centres by Harrington's regression,
@@ -37,9 +37,9 @@ from ..core.motion import Motion, estimate_skeleton, segment_angles
 from ..core.phases import LAB_RULE
 from ..core.skeleton import MARKERS, SIDES
 from ..formats.trc import TrcData
-from ..reference import CLUSTERS, PELVIS, SIDE_PREFIX, fill_gaps, grounded_motion
 from .marker_map import AXES
 from .marker_sets import LandmarkSet, SubjectMeasures, upright_shoulder
+from .reference import CLUSTERS, PELVIS, SIDE_PREFIX, fill_gaps, grounded_motion
 from .straight import straight_frames
 
 

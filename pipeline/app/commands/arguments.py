@@ -71,7 +71,7 @@ def edit_arguments(p, *, clearance: float | None) -> None:
     )
 
 
-#: ``synth.learner.CONTROLS``, spelled out so that building the parser imports no stage.
+#: ``synth.control.learner.CONTROLS``, spelled out so that building the parser imports no stage.
 CONTROL_NAMES = ("bang-bang", "bang-pause-bang", "bang-slope-bang", "extremal", "auto")
 
 

@@ -49,13 +49,13 @@ def cmd_render(args) -> int:
 
 
 def cmd_film(args) -> int:
-    from ...film import FilmOptions
+    from ...film.filming import FilmOptions
     from ...formats.motion_io import read_motion
 
     motion = read_motion(args.motion)
     w, h = args.size
     if args.vary is not None:
-        from ...film_variation import random_film
+        from ...film.variation import random_film
 
         # another camera, look and subject drawn from the seed (overrides the options)
         options, look, motion = random_film(args.vary, motion)
@@ -77,7 +77,7 @@ def cmd_film(args) -> int:
 
 
 def _film(motion, args, options, look) -> int:
-    from ...film import film_motion
+    from ...film.filming import film_motion
     from ..run import with_progress
 
     n = int((motion.time_s[-1] - motion.time_s[0]) * (options.fps or motion.fps)) + 1

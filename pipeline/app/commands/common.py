@@ -13,7 +13,7 @@ from ...edge.edit import at_the_edge, edit_options_of
 
 def synth_options_of(args, *, prefix: str = ""):
     """``synth``'s task from its arguments (``run`` spells them ``--task-...``)."""
-    from synth.resynth import SynthOptions
+    from synth.gait.resynth import SynthOptions
 
     return at_the_edge(
         SynthOptions,

@@ -20,10 +20,10 @@ from .common import csv_output, synth_options_of
 def cmd_solve(args) -> int:
     import json
 
-    from synth.learner import Infeasible, solve_energy_optimal, solve_time_optimal
-    from synth.report import plot_solution, solution_document
-    from synth.shooting import ShootingError
-    from synth.spec import SpecError, read_spec
+    from synth.control.learner import Infeasible, solve_energy_optimal, solve_time_optimal
+    from synth.control.report import plot_solution, solution_document
+    from synth.control.shooting import ShootingError
+    from synth.control.spec import SpecError, read_spec
 
     from ...formats.atomic import atomic_paths
 
@@ -127,7 +127,7 @@ def cmd_edit(args) -> int:
     if args.segment_lengths:
         skeleton_file(args.segment_lengths, motion.skeleton)
     if args.show_primitives:
-        from synth.primitives import primitive_movements
+        from synth.control.primitives import primitive_movements
 
         sys.stdout.write(_primitives_text(primitive_movements(motion)))
     if args.output is None:
@@ -157,9 +157,9 @@ def cmd_blend(args) -> int:
     csv_output(args.output, "the blend")
     a, b = read_motion(args.a), read_motion(args.b)
     model = edit_model_of(args)  # before the blender is imported
-    from synth.blend import BlendOptions, blend_motions, blend_report, plot_blend
-    from synth.displacement import EditInfeasible
-    from synth.edit_bounds import ModelUnusable
+    from synth.edit.blend import BlendOptions, blend_motions, blend_report, plot_blend
+    from synth.edit.bounds import ModelUnusable
+    from synth.edit.displacement import EditInfeasible
 
     options = at_the_edge(BlendOptions, side=args.side, cycles=args.cycles)
     try:
@@ -185,8 +185,8 @@ def cmd_blend(args) -> int:
 
 
 def cmd_stairs(args) -> int:
-    from synth.stairs import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
-    from synth.stairs_report import climb_fault, plot_climb, stairs_report
+    from synth.stairs.climb import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
+    from synth.stairs.report import climb_fault, plot_climb, stairs_report
 
     from ...core.skeleton import Skeleton
     from ...formats.motion_io import report_paths, write_motion_outputs
@@ -247,8 +247,8 @@ def cmd_synth(args) -> int:
     csv_output(args.output, "the synthesis")
     motion = read_motion(args.motion)
     doc = read_model(args.model)  # before the synthesis is imported
-    from synth.resynth import SynthInfeasible, synthesise_gait
-    from synth.synth_report import plot_synth, synth_report
+    from synth.gait.report import plot_synth, synth_report
+    from synth.gait.resynth import SynthInfeasible, synthesise_gait
 
     options = synth_options_of(args)
     try:
