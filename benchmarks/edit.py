@@ -9,6 +9,11 @@ peaks, or with the tracked motion's own identified model its controls' ranges), 
 swings left short, the RMS angle distance to walk_clean's true motion before/after, and
 the edit time (median of 7).
 
+``python benchmarks/edit.py --blend``: ``blend --model`` on walk_clean's true motion
+low-passed at 6 Hz (as the tracker filters) into itself 1.2 × faster, on the model
+identified from it, beside the kinematic blend in the same run: the end-state error, the
+control change per DOF against its model bound, the angle change, penetration and skate.
+
 ``python benchmarks/edit.py --issue19``: issue 19's edits on the motions users bring.
 walk_clean's true motion scuffed 15, 20, 30 and 40 mm deep (``sample_gaits.scuffing_gait``),
 each whole and cut in mid-swing at both ends, each with its own phases, with coarse
@@ -167,11 +172,54 @@ def issue19() -> None:
                 )
 
 
+def blend_figures() -> None:
+    from identify import ReducedModelIdentifier, write_model
+    from pipeline.core.filters import zero_lag_lowpass
+    from synth.edit.blend import blend_motions, blend_report
+    from synth.edit.editing import retime, with_foot_phases
+
+    clean = read_motion(SAMPLES / "walk_clean_motion.csv")
+    smooth = clean.with_(
+        angles_rad=zero_lag_lowpass(clean.angles_rad, fps=clean.fps, cutoff_hz=6.0),
+        hip_xy_m=zero_lag_lowpass(clean.hip_xy_m, fps=clean.fps, cutoff_hz=6.0),
+    )
+    a = with_foot_phases(smooth)[0]
+    b = retime(a, rate_scale=1.2)
+    with tempfile.TemporaryDirectory() as tmp:
+        doc = write_model(
+            ReducedModelIdentifier().fit(a), Path(tmp) / "model.json", source={}, plots=False
+        )
+    for label, model in (("kinematic", None), ("on the model", doc)):
+        t0 = time.process_time()
+        result = blend_motions(a, b, model=model)
+        cpu = time.process_time() - t0
+        r = blend_report(a, b, result)
+        print(
+            f"blend {label} ({r['solved_on']}): end state {r['end_state_error']['angle_rad']:.1e} rad, "
+            f"angle change rms {r['angle_change_deg']['rms']:.2f} deg, "
+            f"penetration {1e3 * r['penetration_m']['transition']:.1f} mm, "
+            f"skate {r['stance_skate_mm_per_frame']['transition']:.2f} mm/frame, CPU {cpu:.2f} s"
+        )
+        bounds = (r["bounds"] or {}).get("per_dof", {})
+        for dof, used in (r["du_used_per_dof"] or {}).items():
+            if dof in bounds:
+                b_dof = bounds[dof]
+                print(
+                    f"  {dof}: |du| {used['du_radps2']:.1f} <= {b_dof['du_max_radps2']:.1f} rad/s^2, "
+                    f"|du/dt| {used['du_rate_radps3']:.0f} <= {b_dof['du_rate_max_radps3']:.0f} rad/s^3"
+                )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--issue19", action="store_true", help="issue 19's edit figures")
-    if parser.parse_args().issue19:
+    parser.add_argument("--blend", action="store_true", help="blend --model's figures")
+    args = parser.parse_args()
+    if args.issue19:
         issue19()
+        return
+    if args.blend:
+        blend_figures()
         return
     clean = read_motion(SAMPLES / "walk_clean_motion.csv")
     figures("walk_scuff true motion", read_motion(SAMPLES / "walk_scuff_motion.csv"), clean)
