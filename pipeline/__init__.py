@@ -6,7 +6,7 @@ light submodule (``pipeline.core.errors``, the CLI's parser) costs no numpy.
 
 from __future__ import annotations
 
-import importlib
+from .core.lazy import lazy_names
 
 _SOURCES = {
     "BadInput": "core.errors",
@@ -34,13 +34,6 @@ _SOURCES = {
 __all__ = sorted(_SOURCES)
 
 
-def __getattr__(name: str):
-    if name in _SOURCES:
-        value = getattr(importlib.import_module(f".{_SOURCES[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_SOURCES))
+__getattr__, __dir__ = lazy_names(
+    __name__, {name: f".{module}" for name, module in _SOURCES.items()}
+)

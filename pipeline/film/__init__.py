@@ -2,7 +2,7 @@
 as a real capture would (its geometry, randomised variety and truth files), and the sample
 walks made from the OpenSim trial (read by :mod:`pipeline.exchange.reference`)."""
 
-from importlib import import_module
+from ..core.lazy import lazy_names
 
 #: the public names, and the module each comes from (imported when first used)
 _LAZY = {
@@ -15,9 +15,4 @@ _LAZY = {
 __all__ = list(_LAZY)
 
 
-def __getattr__(name: str):
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(import_module(_LAZY[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)

@@ -5,8 +5,7 @@ The configuration is imported at once; the tracker itself (numba kernels, OpenCV
 SciPy) when one of its names is first used, so that a command refuses a malformed
 configuration before it pays for them."""
 
-from importlib import import_module
-
+from ..core.lazy import lazy_names
 from .config import TrackConfig, read_track_config
 
 #: the names of the tracker proper, and the module each comes from
@@ -22,9 +21,4 @@ _LAZY = {
 __all__ = ["TrackConfig", "read_track_config", *_LAZY]
 
 
-def __getattr__(name: str):
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(import_module(_LAZY[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)

@@ -3,7 +3,7 @@ key postures on it, the learned movements between them, and the report.
 
 Built on :mod:`synth.control` only."""
 
-from importlib import import_module
+from pipeline.core.lazy import lazy_names
 
 #: the public names, and the module each comes from (imported when first used)
 _LAZY = {
@@ -19,9 +19,4 @@ _LAZY = {
 __all__ = list(_LAZY)
 
 
-def __getattr__(name: str):
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(import_module(_LAZY[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)
