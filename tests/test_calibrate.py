@@ -17,8 +17,9 @@ DIST = np.array([-0.18, 0.06, 0.0, 0.0, 0.0])
 PATTERN, SQUARE = (9, 6), 0.03
 
 
-def board_video(path, n=24, seed=3):
-    """A 10 x 7 square board in ``n`` poses, drawn through the distorting camera."""
+def board_video(path, n=24, seed=3, frontal=(0.0, 0.0, 0.0)):
+    """A 10 x 7 square board in ``n`` poses, drawn through the distorting camera; the
+    first (``frontal``, a rotation vector) faces it more squarely than any other."""
     rng = np.random.default_rng(seed)
     # every square's corners (the inner corners plus the outer border), board frame
     cols, rows = PATTERN[0] + 1, PATTERN[1] + 1
@@ -26,7 +27,9 @@ def board_video(path, n=24, seed=3):
     obj = np.hstack([grid, np.zeros((len(grid), 1))])
     with VideoWriter(path, width=960, height=544, fps=10, crf=12) as writer:
         for k in range(n):
-            rvec = np.zeros(3) if k == 0 else rng.normal(0, 0.25, 3)  # one frontal view
+            rvec = np.asarray(frontal, float) if k == 0 else rng.normal(0, 0.25, 3)
+            while k and np.linalg.norm(rvec) < 0.2:  # the others more oblique
+                rvec = rng.normal(0, 0.25, 3)
             tvec = np.array(
                 [rng.uniform(-0.12, 0.02), rng.uniform(-0.1, 0.0), rng.uniform(0.7, 1.0)]
             )
@@ -73,6 +76,32 @@ def test_calibration_recovers_the_camera(tmp_path, capsys):
     assert 800 < cal["px_per_m"] < 1250
 
 
+def test_calibration_faces_the_walking_plane(tmp_path):
+    """The board held in the walking plane of a camera pitched 6° down (its most frontal
+    view): ``facing_rotation`` turns the camera to face it, within 0.5°, and the faced
+    pixels of that view are the board's squares to 0.3 % (a similarity of the plane)."""
+    from pipeline.track.calibrate import calibrate_video, faced_pixels
+
+    tilt = np.radians(6.0)
+    video = tmp_path / "board.mp4"
+    board_video(video, frontal=(tilt, 0.0, 0.0))
+    cal = calibrate_video(video, pattern=PATTERN, square_m=SQUARE)
+    normal = cv2.Rodrigues(np.array([tilt, 0.0, 0.0]))[0][:, 2]
+    faced_normal = np.asarray(cal["facing_rotation"]) @ normal
+    assert np.degrees(np.arccos(min(faced_normal[2], 1.0))) < 0.5
+    pts = board_points(PATTERN, SQUARE)
+    seen, _ = cv2.projectPoints(pts, np.array([tilt, 0, 0]), np.array([-0.1, -0.05, 0.8]), K, None)
+    grid = faced_pixels(seen.reshape(-1, 2), cal["camera_matrix"], cal["facing_rotation"])
+    grid = grid.reshape(PATTERN[1], PATTERN[0], 2)
+    steps = np.concatenate(
+        [
+            np.linalg.norm(np.diff(grid, axis=1), axis=-1).ravel(),
+            np.linalg.norm(np.diff(grid, axis=0), axis=-1).ravel(),
+        ]
+    )
+    assert steps.std() / steps.mean() < 0.003
+
+
 def test_no_board_is_one_line(tmp_path, capsys):
     video = tmp_path / "blank.mp4"
     with VideoWriter(video, width=64, height=64, fps=10) as w:
@@ -89,6 +118,13 @@ def test_no_board_is_one_line(tmp_path, capsys):
         ({"camera_matrix": {"fx": 900}}, "camera_matrix"),
         ({"camera_matrix": [[900, 0, 480], [0, 900, 270], [0, 0, 1]], "dist_coeffs": "x"}, "dist"),
         ({"camera_matrix": [[-1, 0, 480], [0, 900, 270], [0, 0, 1]]}, "camera_matrix"),
+        (
+            {
+                "camera_matrix": [[900, 0, 480], [0, 900, 270], [0, 0, 1]],
+                "facing_rotation": [[1, 0, 0], [0, 2, 0], [0, 0, 1]],
+            },
+            "facing_rotation",
+        ),
     ],
 )
 def test_malformed_lens_refused_before_decoding(tmp_path, capsys, lens, field):

@@ -148,6 +148,38 @@ def test_film_lens_distortion_matches_its_truth(tmp_path):
     assert np.sqrt(np.mean(d**2, axis=0)).max() <= 1.0
 
 
+def test_film_pitched_camera_faced_by_its_calibration(tmp_path):
+    """A camera pitched 8° down at the walk (set higher to frame it): verticals converge.
+    Tracked with the film's file as calibration (its ``facing_rotation``, as
+    ``rotosynth calibrate`` gives it from the board in the walking plane) the worst
+    segment is 0.64° RMS from the truth; without the rotation 1.24°."""
+    import json
+
+    from pipeline.app.cli import main
+    from pipeline.film.filming import FilmOptions, film_motion
+    from pipeline.formats.motion_io import read_motion
+
+    gait = read_motion(SAMPLES / "walk_clean_motion.csv").frames(0, 90)
+    video = tmp_path / "tilt.mp4"
+    film_motion(gait, video, options=FilmOptions(width=640, height=360, tilt_deg=8.0))
+    cal = json.loads((tmp_path / "tilt_film.json").read_text())
+    plain = tmp_path / "plain.json"
+    plain.write_text(json.dumps({k: v for k, v in cal.items() if k != "facing_rotation"}))
+    worst = {}
+    for name, path in (("faced", tmp_path / "tilt_film.json"), ("plain", plain)):
+        args = ["track", str(video), "-o", str(tmp_path / name), "--no-overlay"]
+        assert main([*args, "--calibration", str(path)]) == 0
+        m, t = (
+            read_motion(tmp_path / name / "motion.csv"),
+            read_motion(tmp_path / "tilt_motion.csv"),
+        )
+        same = np.clip(np.searchsorted(t.time_s, m.time_s - 1e-6), 0, t.n_frames - 1)
+        d = np.degrees(np.angle(np.exp(1j * (m.angles_rad - t.angles_rad[same]))))
+        worst[name] = float(np.sqrt(np.mean(d**2, axis=0)).max())
+    assert worst["faced"] <= 0.65
+    assert worst["plain"] >= 1.2
+
+
 def test_film_discs_off_their_points(tmp_path):
     """Discs stuck off their joints (the knee 3 cm across the thigh, the ankle 2 cm up
     the shank): the truth's pixels are the discs' (tracked within 0.5 px RMS), the

@@ -1,5 +1,6 @@
-"""The virtual camera's geometry (:mod:`pipeline.film.filming`): its roll and lens applied to a
-level pinhole's pixels and image, and the camera moved nearer the walk and raised."""
+"""The virtual camera's geometry (:mod:`pipeline.film.filming`): its tilt, roll and lens
+applied to a level pinhole's pixels and image, and the camera moved nearer the walk and
+raised."""
 
 from __future__ import annotations
 
@@ -32,6 +33,43 @@ def rolled_px(uv: np.ndarray, roll_deg: float, *, width: int, height: int) -> np
     )
 
 
+def _focal_px(width: int) -> float:
+    """The pinhole's focal length in pixels (the lens's too: ``FilmOptions.lens``)."""
+    return float(width)
+
+
+def tilted_px(uv: np.ndarray, tilt_deg: float, *, width: int, height: int) -> np.ndarray:
+    """Pixels ``(..., 2)`` of a level camera as one pitched down by ``tilt_deg`` (up where
+    negative) about its centre sees them: the homography ``K R K⁻¹`` of a pure rotation
+    (exact at every depth), so verticals converge and the scale changes with height."""
+    if tilt_deg == 0.0:
+        return uv
+    a = np.radians(tilt_deg)
+    f = _focal_px(width)
+    c = np.array([(width - 1) / 2.0, (height - 1) / 2.0])
+    x, y = (uv[..., 0] - c[0]) / f, (uv[..., 1] - c[1]) / f
+    z = np.sin(a) * y + np.cos(a)
+    return np.stack(
+        [c[0] + f * x / z, c[1] + f * (np.cos(a) * y - np.sin(a)) / z],
+        axis=-1,
+    )
+
+
+def tilt_shift_px(tilt_deg: float, *, width: int) -> float:
+    """How far below the level picture's centre a camera pitched down by ``tilt_deg`` has
+    its own centre, px: the framing moves there so the subject stays in the picture (a
+    camera set higher and pitched down at the walk, or lower and up)."""
+    return _focal_px(width) * float(np.tan(np.radians(tilt_deg)))
+
+
+def walking_plane_normal(tilt_deg: float, roll_deg: float) -> np.ndarray:
+    """The walking plane's normal ``(3,)`` in the coordinates of a camera pitched by
+    ``tilt_deg`` and then rolled by ``roll_deg`` (as :func:`tilted_px`, :func:`rolled_px`)."""
+    t, r = np.radians(tilt_deg), np.radians(roll_deg)
+    x, y, z = 0.0, -np.sin(t), np.cos(t)
+    return np.array([np.cos(r) * x - np.sin(r) * y, np.sin(r) * x + np.cos(r) * y, z])
+
+
 def distort_px(uv: np.ndarray, lens: dict) -> np.ndarray:
     """Pinhole pixels ``(..., 2)`` as the lens shows them (``cv2.projectPoints``: the
     model whose inverse ``track --calibration`` undoes)."""
@@ -47,10 +85,10 @@ def distort_px(uv: np.ndarray, lens: dict) -> np.ndarray:
 
 def camera_maps(options: FilmOptions) -> tuple[np.ndarray, np.ndarray] | None:
     """``cv2.remap`` maps that turn the level pinhole image into what the camera of
-    ``options`` shows (its roll, then its lens): for every pixel of the shown image,
-    where it lies in the level pinhole image; None for a level pinhole."""
+    ``options`` shows (its tilt, its roll, then its lens): for every pixel of the shown
+    image, where it lies in the level pinhole image; None for a level pinhole."""
     lens = options.lens()
-    if lens is None and options.roll_deg == 0.0:
+    if lens is None and options.roll_deg == 0.0 and options.tilt_deg == 0.0:
         return None
     w, h = options.width, options.height
     v, u = np.mgrid[0:h, 0:w].astype(np.float64)
@@ -60,12 +98,14 @@ def camera_maps(options: FilmOptions) -> tuple[np.ndarray, np.ndarray] | None:
         dist = np.asarray(lens["dist_coeffs"], float)
         pts = cv2.undistortPoints(pts.reshape(-1, 1, 2), K, dist, P=K).reshape(-1, 2)
     pts = rolled_px(pts, -options.roll_deg, width=w, height=h)
+    pts = tilted_px(pts, -options.tilt_deg, width=w, height=h)
     src = pts.reshape(h, w, 2).astype(np.float32)
     return src[..., 0], src[..., 1]
 
 
 def camera_px(uv: np.ndarray, options: FilmOptions) -> np.ndarray:
     """Level pinhole pixels ``(..., 2)`` as the camera of ``options`` shows them."""
+    uv = tilted_px(uv, options.tilt_deg, width=options.width, height=options.height)
     uv = rolled_px(uv, options.roll_deg, width=options.width, height=options.height)
     lens = options.lens()
     return distort_px(uv, lens) if lens else uv

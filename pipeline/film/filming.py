@@ -31,7 +31,8 @@ from ..render.clip import treads_of
 from ..render.renderer import MODE_SOFT, Backdrop, Renderer
 from ..render.scene import FigureStyle, figure_rows, head_top, marker_layer
 from ..render.view import View, framing_views
-from .camera import camera_maps, camera_px, nearer_view
+from ..track.calibrate import facing_rotation
+from .camera import camera_maps, camera_px, nearer_view, tilt_shift_px, walking_plane_normal
 from .truth import write_truth
 from .variation import FilmLook, lighting_field, textures
 
@@ -56,6 +57,9 @@ class FilmOptions:
     seed: int = 0
     lens_k1: float = 0.0  # radial distortion (OpenCV k1; focal length = image width)
     roll_deg: float = 0.0  # the camera turned about its axis (the floor tilts in the image)
+    # the camera pitched down (+) or up (-) at the walk, set higher or lower to frame it:
+    # verticals converge and the scale changes with height in the picture
+    tilt_deg: float = 0.0
     # the camera nearer than the framing of the whole walk (1: all of it in view; more:
     # the subject walks into the picture and out of it), and raised (+) or lowered (-)
     # by this fraction of the picture's height (the figure lower or higher in it)
@@ -79,6 +83,8 @@ class FilmOptions:
             raise ValueError(f"lens_k1 must lie in [-0.3, 0.3], got {self.lens_k1}")
         if not abs(self.roll_deg) <= 20:
             raise ValueError(f"roll_deg must lie in [-20, 20], got {self.roll_deg}")
+        if not abs(self.tilt_deg) <= 20:
+            raise ValueError(f"tilt_deg must lie in [-20, 20], got {self.tilt_deg}")
         if not 1.0 <= self.zoom <= 4.0 or not abs(self.camera_raise_frac) <= 0.3:
             raise ValueError("zoom must lie in [1, 4] and camera_raise_frac in [-0.3, 0.3]")
         for name, *off in self.marker_offsets_m:
@@ -90,8 +96,18 @@ class FilmOptions:
     def lens(self) -> dict | None:
         """The lens as a calibration file gives it (``camera_matrix``, ``dist_coeffs``),
         None for a pinhole without distortion."""
-        if self.lens_k1 == 0.0:
-            return None
+        return None if self.lens_k1 == 0.0 else self._pinhole()
+
+    def calibration(self) -> dict | None:
+        """What ``rotosynth calibrate`` gives for this camera (``track --calibration``): its
+        lens, and for a pitched camera the rotation that faces the walking plane; None for
+        a level pinhole without distortion (a roll is the floor's to show)."""
+        if self.tilt_deg == 0.0:
+            return self.lens()
+        normal = walking_plane_normal(self.tilt_deg, self.roll_deg)
+        return {**self._pinhole(), "facing_rotation": facing_rotation(normal).tolist()}
+
+    def _pinhole(self) -> dict:
         f, cx, cy = float(self.width), (self.width - 1) / 2.0, (self.height - 1) / 2.0
         return {
             "camera_matrix": [[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]],
@@ -171,12 +187,17 @@ def disc_visibility(
 
 @dataclass(frozen=True)
 class _FilmSet:
-    """What every frame of one film shares: the camera's ``view``, the stairs' ``treads``
-    (mirrored with the film), the ``renderer``, the ``light`` field (H, W, 1), the
-    figure's ``style``, and the background objects: the ``bare`` backdrop, the same
-    ``painted`` and their pixel ``boxes`` (none: ``boxes`` empty)."""
+    """What every frame of one film shares: the camera's ``view`` (the level pinhole's),
+    the ``canvas`` the renderer draws (the view widened by what a tilted, rolled or
+    distorting camera sees beyond it) and the ``maps`` from it into the picture (None: the
+    canvas is the picture), the stairs' ``treads`` (mirrored with the film), the
+    ``renderer``, the ``light`` field (H, W, 1), the figure's ``style``, and the
+    background objects: the ``bare`` backdrop, the same ``painted`` and their pixel
+    ``boxes`` on the canvas (none: ``boxes`` empty)."""
 
     view: View
+    canvas: View
+    maps: tuple | None
     treads: list
     renderer: Renderer
     light: np.ndarray
@@ -197,20 +218,24 @@ def _film_set(motion: Motion, world: dict, options: FilmOptions, look: FilmLook 
         framed, width=options.width, height=options.height, follow=False, margin=0.06
     )[0]
     view = nearer_view(view, options, figure_top_m=float(np.nanmax(framed["head_top"][:, 1])))
+    if options.tilt_deg:  # the framing kept where the pitched camera's centre looks
+        shift_m = tilt_shift_px(options.tilt_deg, width=options.width) / view.px_per_m
+        view = replace(view, centre_xy_m=(view.centre_xy_m[0], view.centre_xy_m[1] + shift_m))
     treads = treads_of(motion)
     if mirrored:
         treads = [(-x1, -x0, h) for x0, x1, h in treads]
+    canvas, maps = _canvas(view, camera_maps(options))
     wall, floor = textures(options.seed)
     renderer = Renderer(
-        options.width,
-        options.height,
+        canvas.width,
+        canvas.height,
         samples=4,
         backdrop=Backdrop(grid_m=0.0, wall_texture=wall, floor_texture=floor, texture_tile_m=1.6),
     )
     light = lighting_field(options.width, options.height, depth=options.lighting, seed=options.seed)
     style = replace(FILM_STYLE, marker_diameter_frac=options.marker_diameter_frac)
     if look is None:
-        return _FilmSet(view, treads, renderer, light, style)
+        return _FilmSet(view, canvas, maps, treads, renderer, light, style)
     style = replace(style, marker_colours=dict(look.marker_rgb))
     if look.clothing_rgb is not None:
         near, far, trunk = look.clothing_rgb
@@ -220,12 +245,24 @@ def _film_set(motion: Motion, world: dict, options: FilmOptions, look: FilmLook 
     bare, painted, boxes = None, None, ()
     if look.objects:
         bare = renderer.render(
-            view, np.zeros((0, 11), "f4"), ground_y_m=motion.ground_height_m, treads=treads
+            canvas, np.zeros((0, 11), "f4"), ground_y_m=motion.ground_height_m, treads=treads
         ).astype(np.float32)
         painted = look.backdrop(bare)
-        boxes = tuple(look.object_boxes(options.width, options.height))
+        boxes = tuple(look.object_boxes(canvas.width, canvas.height))
     light = light * look.response(options.width, options.height)
-    return _FilmSet(view, treads, renderer, light, style, bare, painted, boxes)
+    return _FilmSet(view, canvas, maps, treads, renderer, light, style, bare, painted, boxes)
+
+
+def _canvas(view: View, maps: tuple | None) -> tuple[View, tuple | None]:
+    """The level view widened to every pixel the camera's ``maps`` (picture -> level
+    pinhole pixels) reach, and the maps into that canvas."""
+    if maps is None:
+        return view, None
+    mx, my = maps
+    pad_x = int(np.ceil(max(0.0, -float(mx.min()), float(mx.max()) - (view.width - 1)))) + 2
+    pad_y = int(np.ceil(max(0.0, -float(my.min()), float(my.max()) - (view.height - 1)))) + 2
+    canvas = replace(view, width=view.width + 2 * pad_x, height=view.height + 2 * pad_y)
+    return canvas, (mx + np.float32(pad_x), my + np.float32(pad_y))
 
 
 def _shutter_offsets(options: FilmOptions, fps: float) -> np.ndarray:
@@ -245,7 +282,7 @@ def _exposure(motion: Motion, sub_times: np.ndarray, scene: _FilmSet, options: F
     mirrored = options.direction == "rtl"
     near_side = "l" if mirrored else "r"
     sk = motion.skeleton
-    acc = np.zeros((options.height, options.width, 3), np.float32)
+    acc = np.zeros((scene.canvas.height, scene.canvas.width, 3), np.float32)
     sub_h, sub_a = states_at(motion, sub_times)
     sub_pts = forward_kinematics(sub_a, sub_h, sk)
     sub_discs = placed_discs(sub_pts, options.marker_offsets_m)
@@ -259,7 +296,7 @@ def _exposure(motion: Motion, sub_times: np.ndarray, scene: _FilmSet, options: F
             "f4",
         )
         sub = scene.renderer.render(
-            scene.view, rows, ground_y_m=motion.ground_height_m, treads=scene.treads
+            scene.canvas, rows, ground_y_m=motion.ground_height_m, treads=scene.treads
         ).astype(np.float32)
         for y0, y1, x0, x1 in scene.boxes:
             here = sub[y0:y1, x0:x1]
@@ -294,7 +331,6 @@ def film_motion(
     scene = _film_set(motion, world, options, look)
     rng = np.random.default_rng(options.seed)
     offsets = _shutter_offsets(options, fps)
-    maps = camera_maps(options)
     uv = np.zeros((n, len(MARKERS), 2))
     visible = np.zeros((n, len(MARKERS)))
     marker_r = 0.5 * options.marker_diameter_frac * motion.skeleton.height_m
@@ -316,8 +352,10 @@ def film_motion(
                     visible[i, k] = inside[k] * disc_visibility(
                         mid[m], marker_r, marker_layer(m, near_side), mid_rows
                     )
-                if maps is not None:
-                    acc = cv2.remap(acc, *maps, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
+                if scene.maps is not None:
+                    acc = cv2.remap(
+                        acc, *scene.maps, cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE
+                    )
                 img = acc / len(offsets) * scene.light
                 img += rng.normal(0.0, options.noise_dn, img.shape).astype(np.float32)
                 writer.write(np.clip(img + 0.5, 0, 255).astype(np.uint8))

@@ -72,8 +72,8 @@ def write_truth(
         * view.px_per_m,
         "pixel_convention": "integer (u, v) are pixel centres; u right, v down",
         "mirror_note": "u_px = px_per_m * (-x_m if mirrored else x_m) + const",
-        # with a lens, the file is also a calibration (``track --calibration``)
-        **(options.lens() or {}),
+        # with a lens or a pitch, the file is also a calibration (``track --calibration``)
+        **(options.calibration() or {}),
     }
     write_text_atomic(f"{stem}_film.json", json.dumps(meta, indent=2) + "\n")
     return {"frames": len(times), "visible_fraction": float((visible >= 0.5).mean()), **meta}

@@ -221,7 +221,8 @@ def film_random_clip(seed: int, gait: Motion, video, *, seconds: float) -> dict:
         "lens_k1": round(options.lens_k1, 3),
         "roll_deg": round(options.roll_deg, 1),
         "px_per_m": info["px_per_m"],
-        "lens": options.lens(),
+        "tilt_deg": round(options.tilt_deg, 1),
+        "lens": options.calibration(),
     }
 
 

@@ -3,7 +3,11 @@
 Every few frames the board's inner corners are found (``cv2.findChessboardCorners`` and
 ``cv2.cornerSubPix``); ``cv2.calibrateCamera`` fits the camera matrix and distortion.
 The scale (``px_per_m``) is that of the board in the frame where it faces the camera
-most squarely — hold it once in the walking plane.
+most squarely — hold it there once, upright in the walking plane. That frame's board pose
+also gives ``facing_rotation``: the rotation that turns the camera to face the walking
+plane squarely (a camera pitched down at the walk, or panned), which the tracker applies
+to the undistorted pixels (``K R K⁻¹``) so that verticals stop converging and the scale
+is the same at every height in the picture.
 """
 
 from __future__ import annotations
@@ -57,7 +61,9 @@ def calibrate_video(
     # the most frontal view gives the plane's scale: px per metre on the board
     tilts = [abs(cv2.Rodrigues(r)[0][2, 2]) for r in rvecs]
     best = int(np.argmax(tilts))
+    facing = facing_rotation(cv2.Rodrigues(rvecs[best])[0][:, 2])
     undist = cv2.undistortPoints(views[best], K, dist, P=K).reshape(-1, 2)
+    undist = faced_pixels(undist, K, facing)
     cols = pattern[0]
     grid = undist.reshape(pattern[1], cols, 2)
     step = np.concatenate(
@@ -73,9 +79,54 @@ def calibrate_video(
         "rms_reprojection_px": float(rms),
         "views": len(views),
         "px_per_m": float(np.median(step) / square_m),
+        "facing_rotation": facing.tolist(),
         "pattern": list(pattern),
         "square_m": square_m,
     }
+
+
+def facing_rotation(normal: np.ndarray) -> np.ndarray:
+    """The least rotation ``(3, 3)`` that turns camera coordinates so that the plane of
+    normal ``normal`` (camera coordinates) faces the camera squarely (its normal onto the
+    optical axis), with no turn about that axis (a roll stays the floor's to show)."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n) * (1.0 if n[2] >= 0 else -1.0)
+    axis = np.cross(n, [0.0, 0.0, 1.0])
+    s, c = np.linalg.norm(axis), float(n[2])
+    if s < 1e-12:
+        return np.eye(3)
+    return cv2.Rodrigues(axis / s * np.arctan2(s, c))[0]
+
+
+def facing_homography(camera_matrix, rotation) -> np.ndarray:
+    """``(3, 3)``: undistorted pixels to those of the camera turned by ``rotation`` to face
+    the walking plane (:func:`facing_rotation`), ``K R K⁻¹``, shifted so that the picture's
+    centre (the principal point) stays where it is: the walking plane's pictures differ
+    by a similarity alone, and the tracker's pixels stay about the picture's."""
+    K = np.asarray(camera_matrix, dtype=float)
+    H = K @ np.asarray(rotation, dtype=float) @ np.linalg.inv(K)
+    centre = H @ np.array([K[0, 2], K[1, 2], 1.0])
+    shift = np.array([K[0, 2], K[1, 2]]) - centre[:2] / centre[2]
+    return np.array([[1.0, 0.0, shift[0]], [0.0, 1.0, shift[1]], [0.0, 0.0, 1.0]]) @ H
+
+
+def faced_pixels(uv: np.ndarray, camera_matrix, rotation) -> np.ndarray:
+    """Undistorted pixels ``(..., 2)`` as the camera turned to face the walking plane sees
+    them (:func:`facing_homography`)."""
+    H = facing_homography(camera_matrix, rotation)
+    flat = uv.reshape(-1, 2)
+    q = np.column_stack([flat, np.ones(len(flat))]) @ H.T
+    return (q[:, :2] / q[:, 2:3]).reshape(uv.shape)
+
+
+def faced_principal_px(camera_matrix, rotation) -> tuple[float, float]:
+    """Where the turned camera's optical axis meets its picture, in faced pixels."""
+    H = facing_homography(camera_matrix, rotation)
+    K = np.asarray(camera_matrix, dtype=float)
+    unshifted = K @ np.asarray(rotation, dtype=float) @ np.linalg.inv(K)
+    # the axis is the principal point of K R K^-1's picture; H differs from it by a shift
+    shift = H @ np.linalg.inv(unshifted) @ np.array([K[0, 2], K[1, 2], 1.0])
+    return float(shift[0] / shift[2]), float(shift[1] / shift[2])
 
 
 def write_calibration(path: str | os.PathLike, calibration: dict) -> None:
@@ -106,7 +157,21 @@ def checked_lens(calibration: dict, *, where: str) -> dict:
         dist = np.zeros(0)
     if dist.size not in DIST_LENGTHS or not np.isfinite(dist).all():
         raise BadInput(f"{where}: dist_coeffs must be 4, 5, 8, 12 or 14 finite numbers")
-    return {**calibration, "camera_matrix": k.tolist(), "dist_coeffs": dist.tolist()}
+    out = {**calibration, "camera_matrix": k.tolist(), "dist_coeffs": dist.tolist()}
+    if "facing_rotation" in calibration:
+        try:
+            r = np.asarray(calibration["facing_rotation"], dtype=float)
+        except (TypeError, ValueError):
+            r = np.zeros(0)
+        if (
+            r.shape != (3, 3)
+            or not np.isfinite(r).all()
+            or not np.allclose(r @ r.T, np.eye(3), atol=1e-6)
+            or np.linalg.det(r) < 0
+        ):
+            raise BadInput(f"{where}: facing_rotation must be a 3 x 3 rotation matrix")
+        out["facing_rotation"] = r.tolist()
+    return out
 
 
 def undistort_pixels(uv: np.ndarray, calibration: dict) -> np.ndarray:

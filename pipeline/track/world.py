@@ -13,7 +13,7 @@ from ..core.phases import ContactRule, gait_events, gait_phases
 from ..core.resample import fill_gaps as fill_series
 from ..core.skeleton import MARKERS, Skeleton
 from ..formats.markers_io import MISSING
-from .calibrate import undistort_pixels
+from .calibrate import faced_pixels, faced_principal_px, undistort_pixels
 from .config import TrackConfig
 from .parallax import bring_into_near_plane
 from .postprocess import ground_line, to_world
@@ -23,15 +23,20 @@ def geometry_px(
     uv: np.ndarray, *, lens: dict | None, parallax, far: str, video_meta: dict
 ) -> np.ndarray:
     """Marker pixels ``(n, 10, 2)`` as a pinhole camera with both legs in the near
-    plane sees them: undistorted by ``lens``, then, with ``parallax`` (camera
+    plane sees them: undistorted by ``lens`` and turned to face the walking plane by its
+    ``facing_rotation`` (where it gives one), then, with ``parallax`` (camera
     distance, leg separation, m), the ``far`` leg's markers brought into the near
     plane about the principal point (the calibration's, else the image centre)."""
     # world geometry uses undistorted pixels (markers.csv keeps the source frame's)
     calibrated = bool(lens and "camera_matrix" in lens)
     uv_geo = undistort_pixels(uv, lens) if calibrated else uv
+    if calibrated and "facing_rotation" in lens:
+        uv_geo = faced_pixels(uv_geo, lens["camera_matrix"], lens["facing_rotation"])
     if parallax is None:
         return uv_geo
-    if calibrated:
+    if calibrated and "facing_rotation" in lens:
+        principal = faced_principal_px(lens["camera_matrix"], lens["facing_rotation"])
+    elif calibrated:
         principal = (lens["camera_matrix"][0][2], lens["camera_matrix"][1][2])
     else:
         principal = ((video_meta["width"] - 1) / 2.0, (video_meta["height"] - 1) / 2.0)
