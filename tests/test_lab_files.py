@@ -10,7 +10,8 @@ from pipeline.core.cycles import events_double_support
 from pipeline.core.motion import clinical_angles_deg
 from pipeline.exchange.importing import import_markers
 from pipeline.exchange.lab_motion import LabOptions
-from pipeline.exchange.labread import read_c3d_events, read_marker_file
+from pipeline.exchange.labread import read_c3d_events, read_c3d_measures, read_marker_file
+from pipeline.exchange.marker_sets import PLUG_IN_GAIT
 from pipeline.formats.motion_io import read_motion
 
 from .conftest import REPO
@@ -21,9 +22,20 @@ LAB = REPO.parent / "shared" / "data" / "lab"
 #: differences against Vicon over both legs, degrees (README / RESULTS).
 AGAINST_VICON = {
     ("pig_lower_walk.c3d", "model"): (1.0, 1.9, 1.1),
+    ("pig_lower_walk.c3d", "chord"): (2.0, 2.3, 2.1),
     ("pig_walk_HC055A09.c3d", "model"): (0.7, 0.9, 1.4),
-    ("pig_walk_HC055A09.c3d", "chord"): (2.9, 2.1, 0.9),
+    ("pig_walk_HC055A09.c3d", "chord"): (2.1, 1.4, 1.4),
 }
+#: Per file, the wand each knee's chord takes from the markers alone: pig_lower's thigh
+#: wands stand in front of the thigh (the chord's centre would lie outside the knee),
+#: so the pelvis's axis stands in for them (README / RESULTS).
+CHORD_WANDS = {
+    "pig_lower_walk.c3d": ("the pelvis's ASIS-to-ASIS axis", "LTIB", "RTIB"),
+    "pig_walk_HC055A09.c3d": ("LTHI", "RTHI", "LTIB", "RTIB"),
+}
+#: Per file, the largest distance, mm, of Davis et al.'s hip joint centres (the file's
+#: subject parameters) from the file's own Plug-in Gait ones (``LFEP``, ``RFEP``).
+DAVIS_HIP_MM = {"pig_lower_walk.c3d": 2.3, "pig_walk_HC055A09.c3d": 0.01}
 
 
 @pytest.mark.parametrize(("name", "centres"), sorted(AGAINST_VICON))
@@ -56,6 +68,31 @@ def test_plugin_gait_against_vicon(name, centres, tmp_path):
         )
     if lower:
         np.testing.assert_allclose(motion.angle("trunk"), np.pi / 2, atol=1e-9)
+    if centres == "chord":
+        assert details["hip_joint_centre"].startswith("Davis et al. 1991")
+        took = details["chord_wands"]
+        knees = {took["knee_l"].split(" (")[0], took["knee_r"].split(" (")[0]}
+        assert knees <= set(CHORD_WANDS[name])
+        assert {took["ankle_l"], took["ankle_r"]} <= set(CHORD_WANDS[name])
+
+
+@pytest.mark.parametrize("name", sorted(DAVIS_HIP_MM))
+def test_davis_hip_centres_against_vicon(name):
+    """Davis et al.'s regression with the file's subject parameters lands on the hip
+    centres the lab's own model wrote (Harrington's, on the same markers, 17-35 mm off)."""
+    path = LAB / name
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    lab = read_marker_file(path)
+    measures = read_c3d_measures(path)
+
+    def get(label):
+        return lab.xyz[:, lab.names.index(label)] if label in lab.names else None
+
+    hips = PLUG_IN_GAIT.hips_mm(get, centres="chord", measures=measures)
+    for hip, label in zip(hips, ("LFEP", "RFEP"), strict=True):
+        off = np.linalg.norm(hip - get(label), axis=-1)
+        assert np.nanmax(off) <= DAVIS_HIP_MM[name]
 
 
 @pytest.mark.parametrize("name", ["pig_walk_HC055A09.c3d", "pig_lower_walk.c3d"])

@@ -11,14 +11,10 @@ import pytest
 
 from pipeline.core.motion import clinical_angles_deg
 from pipeline.exchange.importing import import_markers
+from pipeline.exchange.joint_centres import MARKER_DIAMETER_MM, SubjectMeasures, chord_centre_mm
 from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_c3d_measures
-from pipeline.exchange.marker_sets import (
-    MARKER_DIAMETER_MM,
-    PLUG_IN_GAIT,
-    SubjectMeasures,
-    chord_centre_mm,
-)
+from pipeline.exchange.marker_sets import PLUG_IN_GAIT
 from pipeline.formats.motion_io import read_motion
 
 from .conftest import SAMPLES
@@ -60,12 +56,28 @@ def test_chord_centre_recovers_the_joint():
     )
 
 
-def _pig_trial(walk, *, model: bool, wands: bool):
-    """Plug-in Gait markers (mm, x forward, y up, z right) of the walk: Harrington's hip
-    centres at the walk's hip, knee and ankle markers on turned axes."""
+#: The synthetic subject's leg length, inter-ASIS and ASIS-trochanter distances, mm.
+LEG, INTER_ASIS, ASIS_TROCHANTER = 880.0, 230.0, 65.0
+
+
+def _davis_offsets_mm() -> tuple[float, float, float]:
+    """Davis et al.'s hip centre from mid-ASIS (forward, up, lateral), mm, written out
+    from the paper's constants (Vicon's Plug-in Gait reference)."""
+    c, theta, beta = 0.115 * LEG - 15.3, 0.5, 0.314
+    reach = ASIS_TROCHANTER + DIAMETER / 2
+    forward = c * np.cos(theta) * np.sin(beta) - reach * np.cos(beta)
+    up = -c * np.cos(theta) * np.cos(beta) - reach * np.sin(beta)
+    return forward, up, INTER_ASIS / 2 - c * np.sin(theta)
+
+
+def _pig_trial(walk, *, model: bool, wands: bool, medial_thigh_wands: bool = False):
+    """Plug-in Gait markers (mm, x forward, y up, z right) of the walk: Davis's hip
+    centres at the walk's hip, knee and ankle markers on turned axes (the thigh wands
+    on the inside of the thigh with ``medial_thigh_wands``)."""
     pts = {k: 1000.0 * np.c_[v, np.zeros(len(v))] for k, v in walk.points().items()}
-    width, depth = 200.0, 150.0
-    ax, ay, az = -0.24 * depth - 9.9, -0.30 * width - 10.9, 0.33 * width + 7.3
+    width, depth = INTER_ASIS, 150.0
+    ax, ay, az = _davis_offsets_mm()
+    ax, ay, az = float(ax), float(ay), abs(float(az))
     origin = pts["hip"] - [ax, ay, 0.0]
     half = np.array([0.0, 0.0, width / 2])
     out = {
@@ -87,7 +99,8 @@ def _pig_trial(walk, *, model: bool, wands: bool):
         out[f"{p}ANK"] = ankle + 0.5 * (ANKLE_WIDTH + DIAMETER) * ankle_axis
         out[f"{p}HEE"], out[f"{p}TOE"] = pts[f"heel_{s}"] + lateral, pts[f"toe_{s}"] + lateral
         if wands:
-            out[f"{p}THI"] = 0.5 * (hip + knee) + 80.0 * knee_axis
+            wand_side = -1.0 if medial_thigh_wands else 1.0
+            out[f"{p}THI"] = 0.5 * (hip + knee) + wand_side * 80.0 * knee_axis
             out[f"{p}TIB"] = 0.5 * (knee + ankle) + 80.0 * ankle_axis
         if model:
             out[f"{p}FEP"], out[f"{p}FEO"], out[f"{p}TIO"] = hip, knee, ankle
@@ -132,13 +145,27 @@ WIDTHS = {
     "RANKLEWIDTH": ANKLE_WIDTH,
     "MARKERDIAMETER": DIAMETER,
 }
+SUBJECT = {
+    **WIDTHS,
+    "LLEGLENGTH": LEG,
+    "RLEGLENGTH": LEG,
+    "INTERASISDISTANCE": INTER_ASIS,
+    "LASISTROCANTERDISTANCE": ASIS_TROCHANTER,
+    "RASISTROCANTERDISTANCE": ASIS_TROCHANTER,
+}
 
 
 def test_subject_measures_read_from_the_c3d(tmp_path, walk):
     markers = _pig_trial(walk, model=False, wands=True)
     _write_c3d(tmp_path / "w.c3d", markers, walk.fps, WIDTHS)
     got = read_c3d_measures(tmp_path / "w.c3d")
-    assert got == SubjectMeasures((KNEE_WIDTH,) * 2, (ANKLE_WIDTH,) * 2, DIAMETER)
+    assert got == SubjectMeasures(
+        (KNEE_WIDTH,) * 2, (ANKLE_WIDTH,) * 2, DIAMETER, marker_diameter_given=True
+    )
+    _write_c3d(tmp_path / "s.c3d", markers, walk.fps, {**SUBJECT, "INTERASISDISTANCE": 0.0})
+    got = read_c3d_measures(tmp_path / "s.c3d")
+    assert got.leg_length_mm == (LEG, LEG) and got.asis_trochanter_mm == (ASIS_TROCHANTER,) * 2
+    assert got.inter_asis_mm is None  # Vicon's 0: not measured
     _write_c3d(tmp_path / "n.c3d", markers, walk.fps, {"LKNEEWIDTH": 90.0})
     got = read_c3d_measures(tmp_path / "n.c3d")
     assert got.knee_width_mm is None and got.marker_diameter_mm == MARKER_DIAMETER_MM
@@ -149,9 +176,11 @@ def test_subject_measures_read_from_the_c3d(tmp_path, walk):
 def test_plugin_gait_centres_chord_model_and_markers(tmp_path, walk):
     """The chord function with the subject's widths recovers the knee angle the lateral
     markers miss when the knee axis is turned; the file's own centres are taken first."""
-    _write_c3d(tmp_path / "chord.c3d", _pig_trial(walk, model=False, wands=True), walk.fps, WIDTHS)
+    _write_c3d(tmp_path / "chord.c3d", _pig_trial(walk, model=False, wands=True), walk.fps, SUBJECT)
     report, err = _knee_error_deg(tmp_path, walk, "chord.c3d")
     assert report["details"]["joint_centres"] == "chord"
+    assert "leg length the subject's" in report["details"]["hip_joint_centre"]
+    assert report["details"]["chord_wands"]["knee_l"] == "LTHI"
     assert err < 0.05
     _write_c3d(tmp_path / "bare.c3d", _pig_trial(walk, model=False, wands=True), walk.fps, {})
     report, err = _knee_error_deg(tmp_path, walk, "bare.c3d")
@@ -168,3 +197,27 @@ def test_plugin_gait_centres_chord_model_and_markers(tmp_path, walk):
         tmp_path, walk, "model.c3d", options=LabOptions(file_centres=False)
     )
     assert report["details"]["joint_centres"] == "markers" and err > 1.0
+
+
+def test_chord_with_a_thigh_wand_inside_the_thigh(tmp_path, walk):
+    """A thigh wand on the inside of the thigh puts the chord's knee centre outside the
+    knee (lateral of its marker, the joint's mirror image): the pelvis's ASIS-to-ASIS
+    axis stands in for the wand, said in the report, and the knee angle is then closer
+    to the truth than the lateral markers' (the true axis is turned AXIS_TURN_DEG from
+    the pelvis's). Without the subject's leg length and ASIS distances, Davis's
+    regression takes them from the markers and says so."""
+    trial = _pig_trial(walk, model=False, wands=True, medial_thigh_wands=True)
+    _write_c3d(tmp_path / "inside.c3d", trial, walk.fps, SUBJECT)
+    report, err = _knee_error_deg(tmp_path, walk, "inside.c3d")
+    assert report["details"]["joint_centres"] == "chord"
+    wands = report["details"]["chord_wands"]
+    assert all(wands[f"knee_{s}"].startswith("the pelvis's ASIS-to-ASIS axis") for s in "lr")
+    assert (wands["ankle_l"], wands["ankle_r"]) == ("LTIB", "RTIB")
+    _write_c3d(tmp_path / "lateral.c3d", trial, walk.fps, {})
+    _, err_markers = _knee_error_deg(tmp_path, walk, "lateral.c3d")
+    assert err < err_markers
+    _write_c3d(tmp_path / "widths.c3d", trial, walk.fps, WIDTHS)
+    report, _ = _knee_error_deg(tmp_path, walk, "widths.c3d")
+    hip = report["details"]["hip_joint_centre"]
+    assert "leg length ASIS -> knee -> ankle markers" in hip
+    assert "inter-ASIS distance the ASIS markers" in hip

@@ -29,6 +29,7 @@ from ..formats.motion_io import write_motion
 from ..formats.trc import TrcData, write_trc
 from ..reference import reference_motion, reference_points
 from .event_check import agreement, zeni_events
+from .joint_centres import SubjectMeasures
 from .lab_motion import (
     LabOptions,
     is_opensim_gait_set,
@@ -42,7 +43,7 @@ from .lab_motion import (
 )
 from .labread import read_c3d_events, read_c3d_measures, read_marker_file
 from .marker_map import read_marker_map
-from .marker_sets import SubjectMeasures, landmark_set_of
+from .marker_sets import landmark_set_of
 from .straight import straight_frames
 
 

@@ -38,8 +38,9 @@ from ..core.phases import LAB_RULE
 from ..core.skeleton import MARKERS, SIDES
 from ..formats.trc import TrcData
 from ..reference import CLUSTERS, PELVIS, SIDE_PREFIX, fill_gaps, grounded_motion
+from .joint_centres import SubjectMeasures
 from .marker_map import AXES
-from .marker_sets import LandmarkSet, SubjectMeasures, upright_shoulder
+from .marker_sets import LandmarkSet, upright_shoulder
 from .straight import straight_frames
 
 
@@ -193,17 +194,53 @@ def mapped_points(trc: TrcData, mapping: dict, *, where: str) -> tuple[dict, dic
 
 
 #: What the import report says of each way to the joint centres (:meth:`LandmarkSet.centres`).
-_HIP_CENTRE = {
-    "model": "the file's own Plug-in Gait hip centres (femur segments' proximal ends)",
-    "chord": "Harrington et al. 2007 regression on the pelvis markers",
-    "markers": "Harrington et al. 2007 regression on the pelvis markers",
-}
 _KNEE_ANKLE_CENTRES = {
     "model": "the file's own Plug-in Gait joint centres (femur and tibia segment origins)",
     "chord": "Plug-in Gait's chord function: the subject's knee and ankle widths, "
-    "marker diameter {d} mm, the thigh and tibia wands",
-    "markers": "the lateral knee and ankle markers",
+    "marker diameter {d}, the thigh and tibia wands",
+    "markers": "the lateral knee and ankle markers ({why})",
 }
+
+
+def hip_centre_text(markers: LandmarkSet, centres: str, measures: SubjectMeasures | None) -> str:
+    """What the import report says of the hip joint centres (:mod:`.marker_sets`)."""
+    if centres == "model":
+        return "the file's own Plug-in Gait hip centres (femur segments' proximal ends)"
+    if markers.hip_regression == "harrington":
+        return "Harrington et al. 2007 regression on the pelvis markers"
+    m = measures or SubjectMeasures()
+    given = {
+        "leg length": "the subject's" if m.leg_length_mm else "ASIS -> knee -> ankle markers",
+        "inter-ASIS distance": "the subject's" if m.inter_asis_mm else "the ASIS markers",
+        "ASIS-trochanter distance": "the subject's"
+        if m.asis_trochanter_mm
+        else "0.1288 leg length - 48.56",
+    }
+    return (
+        "Davis et al. 1991 (Plug-in Gait) regression on the pelvis markers: "
+        + ", ".join(f"{k} {v}" for k, v in given.items())
+        + f", marker radius half the diameter {_diameter(m)}"
+    )
+
+
+def _diameter(m: SubjectMeasures) -> str:
+    return f"{m.marker_diameter_mm:g} mm" + (
+        "" if m.marker_diameter_given else " (Vicon's default; no MarkerDiameter in the file)"
+    )
+
+
+def _why_markers(markers: LandmarkSet, names, measures: SubjectMeasures | None) -> str:
+    """Why the chord function is not used: what it needs that the file lacks."""
+    if not markers.thigh_wand:
+        return "the set has no wands for the chord function"
+    have = set(names)
+    wands = (*markers.pair("thigh_wand"), *markers.pair("tibia_wand"))
+    lacking = [lb for lb in wands if lb not in have]
+    if not (measures or SubjectMeasures()).complete:
+        lacking.append("the subject's KneeWidth / AnkleWidth")
+    if lacking:
+        return "the chord function needs " + ", ".join(lacking) + ", not in the file"
+    return "the file's own centres set aside"
 
 
 def landmark_points(
@@ -226,7 +263,7 @@ def landmark_points(
     mm = 1000.0 * trc.in_metres()
     xyz, gap = fill_gaps(mm, trc.time_s, names=trc.names, required=used, where=where)
     index = {n: i for i, n in enumerate(trc.names)}
-    points3, measured = markers.points_m(
+    points3, measured, wands = markers.points_m(
         lambda name: xyz[:, index[name]] if name in used else None,
         centres=centres,
         measures=measures,
@@ -235,11 +272,13 @@ def landmark_points(
     extra = {
         "marker_set": markers.name + (" full body" if measured else " lower body"),
         "joint_centres": centres,
-        "hip_joint_centre": _HIP_CENTRE[centres],
+        "hip_joint_centre": hip_centre_text(markers, centres, measures),
         "knee_ankle_centres": _KNEE_ANKLE_CENTRES[centres].format(
-            d=measures.marker_diameter_mm if measures else None
+            d=_diameter(measures or SubjectMeasures()),
+            why=_why_markers(markers, trc.names, measures),
         ),
         "trunk": f"from {shoulders}" if measured else "held upright (no shoulder markers)",
+        **({"chord_wands": wands} if wands else {}),
         "filled": {lb: int(gap[:, index[lb], 0].sum()) for lb in sorted(used)},
     }
     return points3, measured, extra

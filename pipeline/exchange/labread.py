@@ -10,7 +10,7 @@ import numpy as np
 
 from ..core.errors import BadInput
 from ..formats.trc import TrcData, read_trc
-from .marker_sets import MARKER_DIAMETER_MM, SubjectMeasures
+from .joint_centres import MARKER_DIAMETER_MM, SubjectMeasures
 
 #: Lab files ``run`` imports instead of tracking a video.
 LAB_SUFFIXES = (".trc", ".c3d", ".bvh")
@@ -76,9 +76,11 @@ def _point_labels(reader) -> tuple[str, ...]:
 
 
 def read_c3d_measures(path: str | os.PathLike) -> SubjectMeasures:
-    """The subject's knee and ankle widths and marker diameter, mm, from a C3D's
-    ``PROCESSING`` group (Vicon's subject parameters ``LKneeWidth`` ... ``MarkerDiameter``);
-    a width the file does not give is None, the diameter then Vicon's default."""
+    """The subject's measurements, mm, from a C3D's ``PROCESSING`` group (Vicon's
+    subject parameters ``LKneeWidth``, ``LAnkleWidth``, ``MarkerDiameter``,
+    ``LLegLength``, ``InterAsisDistance``, ``LAsisTrocanterDistance`` ...): a figure the
+    file does not give (or gives as 0, Vicon's "not measured") is None, the diameter then
+    Vicon's default."""
     import c3d
 
     try:
@@ -98,10 +100,18 @@ def read_c3d_measures(path: str | os.PathLike) -> SubjectMeasures:
         both = value.get("L" + name), value.get("R" + name)
         return None if None in both else (both[0], both[1])
 
+    def positive(pair_or_value):
+        given = pair_or_value if isinstance(pair_or_value, tuple) else (pair_or_value,)
+        return pair_or_value if None not in given and min(given) > 0 else None
+
     return SubjectMeasures(
         knee_width_mm=pair("KNEEWIDTH"),
         ankle_width_mm=pair("ANKLEWIDTH"),
-        marker_diameter_mm=value.get("MARKERDIAMETER", MARKER_DIAMETER_MM),
+        marker_diameter_mm=value.get("MARKERDIAMETER") or MARKER_DIAMETER_MM,
+        leg_length_mm=positive(pair("LEGLENGTH")),
+        inter_asis_mm=positive(value.get("INTERASISDISTANCE")),
+        asis_trochanter_mm=positive(pair("ASISTROCANTERDISTANCE")),
+        marker_diameter_given=bool(value.get("MARKERDIAMETER")),
     )
 
 

@@ -1,29 +1,27 @@
 """Built-in anatomical marker sets (Vicon Plug-in Gait, OpenSim's Rajagopal walking set)
 to the biped's points.
 
-Each set names its pelvis, leg and shoulder markers (:class:`LandmarkSet`). The hip
-joint centres come from the pelvis markers by Harrington et al.'s regression
-(J. Biomech. 40, 2007: 595-602), in the pelvis frame (origin mid-ASIS, x anterior,
-z to the right, y up), from the pelvis width PW (ASIS to ASIS) and depth PD (mid-ASIS
-to mid-PSIS, or to the sacral marker), in mm::
-
-    x = -0.24 PD - 9.9     y = -0.30 PW - 10.9     z = +-(0.33 PW + 7.3)
-
-The biped's hip is the midpoint of the two. The knee and ankle are, best first
-(:meth:`LandmarkSet.centres`):
+Each set names its pelvis, leg and shoulder markers (:class:`LandmarkSet`) and the
+regression its hip joint centres come from (:mod:`.joint_centres`: Davis et al.'s for
+Plug-in Gait, Harrington et al.'s for OpenSim's set). The biped's hip is the midpoint
+of the two. The knee and ankle are, best first (:meth:`LandmarkSet.centres`):
 
 * ``model``: the joint centres the lab's own Plug-in Gait model wrote into the file
   (its femur and tibia segment origins ``{S}FEO``, ``{S}TIO`` and the femur's proximal
   end ``{S}FEP``, which is then the hip): they carry the lab's static calibration (KAD,
   thigh offsets), which the walking trial's markers alone do not;
-* ``chord``: Plug-in Gait's chord function (Davis et al., Hum. Mov. Sci. 10, 1991;
-  Vicon's Plug-in Gait reference): the knee centre lies in the plane of the hip centre,
-  the lateral knee marker and the thigh wand, ``(knee width + marker diameter) / 2``
-  from the marker, the marker -> centre line perpendicular to the thigh; the ankle
-  likewise from the knee centre, the ankle marker, the tibia wand and the ankle width.
-  The widths and the marker diameter are the subject's (a C3D's ``PROCESSING`` group,
-  :class:`SubjectMeasures`);
-* ``markers``: the lateral knee and ankle markers themselves.
+* ``chord``: Plug-in Gait's chord function (Davis et al. 1991; Vicon's Plug-in Gait
+  reference): the knee centre lies in the plane of the hip centre, the lateral knee
+  marker and the thigh wand, ``knee width / 2 + marker radius`` from the marker, the
+  marker -> centre line perpendicular to the thigh; the ankle likewise from the knee
+  centre, the ankle marker, the tibia wand and the ankle width. The widths and the
+  marker diameter are the subject's (a C3D's ``PROCESSING`` group,
+  :class:`SubjectMeasures`; without a ``MarkerDiameter``, Vicon's default 14 mm).
+  Where a wand is not on the segment's lateral side (the chord's centre would lie
+  outside the limb), the pelvis's ASIS-to-ASIS axis stands in for it
+  (:func:`.joint_centres.medial_chord_mm`, said in the import report);
+* ``markers``: the lateral knee and ankle markers themselves (a file without the knee
+  and ankle widths or the wands, which the chord function needs).
 
 Heel and toe are the heel and toe markers. The shoulder is the mean of the two shoulder
 markers; a lower-body set has none, and its trunk is held upright at Winter's
@@ -37,32 +35,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.skeleton import LENGTH_FRACTIONS, SIDES
+from .joint_centres import (
+    SubjectMeasures,
+    davis_hip_centres_mm,
+    davis_inputs_mm,
+    hip_joint_centres_mm,
+    medial_chord_mm,
+    unit_rows,
+)
 
 _PARTS = ("knee", "ankle", "heel", "toe")
 _MODEL = ("model_hip", "model_knee", "model_ankle")
-#: Vicon's default marker diameter, mm (Plug-in Gait's ``MarkerDiameter`` subject
-#: parameter when the file does not give it).
-MARKER_DIAMETER_MM = 14.0
-
-
-@dataclass(frozen=True)
-class SubjectMeasures:
-    """The subject's measurements Plug-in Gait places the knee and ankle centres with
-    (a C3D's ``PROCESSING`` group), mm; None where the file does not give them.
-
-    knee_width_mm, ankle_width_mm : (left, right)
-    marker_diameter_mm : the markers' diameter (Vicon's default without one)
-    """
-
-    knee_width_mm: tuple[float, float] | None = None
-    ankle_width_mm: tuple[float, float] | None = None
-    marker_diameter_mm: float = MARKER_DIAMETER_MM
-
-    @property
-    def complete(self) -> bool:
-        """Whether both widths of both sides are given (and positive)."""
-        widths = (*(self.knee_width_mm or ()), *(self.ankle_width_mm or ()))
-        return len(widths) == 4 and all(w > 0 for w in widths)
 
 
 @dataclass(frozen=True)
@@ -83,6 +66,8 @@ class LandmarkSet:
     model_hip: str = ""
     model_knee: str = ""
     model_ankle: str = ""
+    #: the hip joint centres' regression: ``davis`` or ``harrington`` (module docstring)
+    hip_regression: str = "harrington"
 
     def label(self, part: str, side: str) -> str:
         """The label of ``part`` (a field name) on ``side`` (``l`` / ``r``)."""
@@ -146,43 +131,41 @@ class LandmarkSet:
 
     def points_m(
         self, get, *, centres: str = "markers", measures: SubjectMeasures | None = None
-    ) -> tuple[dict[str, np.ndarray], bool]:
+    ) -> tuple[dict[str, np.ndarray], bool, dict[str, str]]:
         """The biped's points in the lab's 3-D frame, m, from marker trajectories in mm.
 
         ``get``: marker label -> (n_frames, 3) mm (gaps filled), None for a marker not
         used; ``centres``: how the joint centres are found (:meth:`centres`), the
         chord function with the subject's ``measures``. Returns the points
-        (``shoulder``, ``hip`` and per side ``knee``, ``ankle``, ``heel``, ``toe``) and
+        (``shoulder``, ``hip`` and per side ``knee``, ``ankle``, ``heel``, ``toe``),
         whether the shoulder was measured (False: a lower-body set, the shoulder to be
-        placed by :func:`upright_shoulder`).
+        placed by :func:`upright_shoulder`) and, with the chord function, per knee and
+        ankle the wand it took (:func:`medial_chord_mm`).
         """
-        if centres == "model":
-            hips = tuple(get(lb) for lb in self.pair("model_hip"))
-        else:
-            lpsi, rpsi = (get(lb) for lb in self.pair("psis"))
-            psis = (
-                0.5 * (lpsi + rpsi) if lpsi is not None and rpsi is not None else get(self.sacrum)
-            )
-            hips = hip_joint_centres_mm(*(get(lb) for lb in self.pair("asis")), psis)
-        out = {"hip": 0.5 * (hips[0] + hips[1])}
+        hips = self.hips_mm(get, centres=centres, measures=measures)
+        out, wands = {"hip": 0.5 * (hips[0] + hips[1])}, {}
         for k, s in enumerate(SIDES):
             for part in ("heel", "toe"):
                 out[f"{part}_{s}"] = get(self.label(part, s))
             if centres == "model":
                 knee, ankle = get(self.label("model_knee", s)), get(self.label("model_ankle", s))
             elif centres == "chord":
+                right = unit_rows(get(self.label("asis", "r")) - get(self.label("asis", "l")))
+                outward = right if s == "r" else -right
                 radius = 0.5 * measures.marker_diameter_mm
-                knee = chord_centre_mm(
+                knee, wands[f"knee_{s}"] = medial_chord_mm(
                     hips[k],
                     get(self.label("knee", s)),
-                    get(self.label("thigh_wand", s)),
+                    (self.label("thigh_wand", s), get(self.label("thigh_wand", s))),
                     offset_mm=0.5 * measures.knee_width_mm[k] + radius,
+                    outward=outward,
                 )
-                ankle = chord_centre_mm(
+                ankle, wands[f"ankle_{s}"] = medial_chord_mm(
                     knee,
                     get(self.label("ankle", s)),
-                    get(self.label("tibia_wand", s)),
+                    (self.label("tibia_wand", s), get(self.label("tibia_wand", s))),
                     offset_mm=0.5 * measures.ankle_width_mm[k] + radius,
+                    outward=outward,
                 )
             else:
                 knee, ankle = get(self.label("knee", s)), get(self.label("ankle", s))
@@ -190,7 +173,22 @@ class LandmarkSet:
         shoulders = [get(lb) for lb in self.pair("shoulder")]
         measured = all(x is not None for x in shoulders)
         out["shoulder"] = 0.5 * (shoulders[0] + shoulders[1]) if measured else out["hip"].copy()
-        return {k: v / 1000.0 for k, v in out.items()}, measured
+        return {k: v / 1000.0 for k, v in out.items()}, measured, wands
+
+    def hips_mm(
+        self, get, *, centres: str, measures: SubjectMeasures | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right hip joint centres, ``(n_frames, 3)`` mm: the file's model's
+        (``centres == "model"``), else by the set's regression (module docstring)."""
+        if centres == "model":
+            return tuple(get(lb) for lb in self.pair("model_hip"))
+        lpsi, rpsi = (get(lb) for lb in self.pair("psis"))
+        psis = 0.5 * (lpsi + rpsi) if lpsi is not None and rpsi is not None else get(self.sacrum)
+        lasi, rasi = (get(lb) for lb in self.pair("asis"))
+        if self.hip_regression == "harrington":
+            return hip_joint_centres_mm(lasi, rasi, psis)
+        legs = [[get(self.label(p, s)) for p in ("asis", "knee", "ankle")] for s in SIDES]
+        return davis_hip_centres_mm(lasi, rasi, psis, **davis_inputs_mm(measures, lasi, rasi, legs))
 
 
 PLUG_IN_GAIT = LandmarkSet(
@@ -208,6 +206,7 @@ PLUG_IN_GAIT = LandmarkSet(
     model_hip="{S}FEP",
     model_knee="{S}FEO",
     model_ankle="{S}TIO",
+    hip_regression="davis",
 )
 #: OpenSim's Rajagopal-2015 walking markers (the Moco ``example3DWalking`` set).
 OPENSIM_RAJAGOPAL = LandmarkSet(
@@ -227,50 +226,6 @@ LANDMARK_SETS = (PLUG_IN_GAIT, OPENSIM_RAJAGOPAL)
 def landmark_set_of(names) -> LandmarkSet | None:
     """The built-in set whose markers ``names`` hold, or None."""
     return next((s for s in LANDMARK_SETS if s.matches(names)), None)
-
-
-def hip_joint_centres_mm(
-    lasi: np.ndarray, rasi: np.ndarray, psis_mid: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Left and right hip joint centres, ``(n_frames, 3)`` mm each (Harrington 2007).
-
-    ``lasi``, ``rasi``, ``psis_mid``: (n_frames, 3) mm in the lab frame.
-    """
-    origin = 0.5 * (lasi + rasi)
-    z = rasi - lasi
-    width = np.linalg.norm(z, axis=-1, keepdims=True)
-    z = z / width
-    back = origin - psis_mid
-    x = back - np.sum(back * z, -1, keepdims=True) * z
-    depth = np.linalg.norm(back, axis=-1, keepdims=True)
-    x = x / np.linalg.norm(x, axis=-1, keepdims=True)
-    y = np.cross(z, x)
-    ax, ay, az = -0.24 * depth - 9.9, -0.30 * width - 10.9, 0.33 * width + 7.3
-    right = origin + ax * x + ay * y + az * z
-    left = origin + ax * x + ay * y - az * z
-    return left, right
-
-
-def chord_centre_mm(
-    proximal: np.ndarray, marker: np.ndarray, wand: np.ndarray, *, offset_mm: float
-) -> np.ndarray:
-    """A joint centre by Plug-in Gait's chord function, ``(n_frames, 3)`` mm.
-
-    The centre lies in the plane of ``proximal`` (the joint centre above), ``marker``
-    (the lateral joint marker) and ``wand`` (the segment's wand marker), ``offset_mm``
-    from the marker, the marker -> centre line perpendicular to the centre -> proximal
-    line, on the side of the proximal -> marker line away from the wand (medial).
-    All inputs ``(n_frames, 3)`` mm in the lab frame.
-    """
-    reach = proximal - marker
-    length = np.linalg.norm(reach, axis=-1, keepdims=True)
-    along = reach / length
-    side = wand - marker
-    side = side - np.sum(side * along, -1, keepdims=True) * along
-    medial = -side / np.linalg.norm(side, axis=-1, keepdims=True)
-    # the angle at the marker between the proximal centre and the joint centre
-    cos = np.clip(offset_mm / length, -1.0, 1.0)
-    return marker + offset_mm * (cos * along + np.sqrt(1.0 - cos**2) * medial)
 
 
 def upright_shoulder(points: dict[str, np.ndarray]) -> np.ndarray:
