@@ -45,16 +45,19 @@ class Acceptance:
     min_r2_weak : float
         Smallest R² of the phase's weak-form rows, the measure the fit minimises. Below 0
         the model explains the test-function averages of ``q̈`` worse than their mean.
-        The pointwise R² of ``q̈`` is reported but not judged: the pointwise ``q̈`` is
-        the derivative filter's twice-differentiated estimate, and the control's
-        piecewise-constant levels, which the weak form fits on the angle itself, do not
-        match it frame by frame (walk_clean's right thigh in stance: its levels alone
-        give a pointwise R² of -1.26, the whole model -2.13, while the re-simulated angle
-        has R² 0.92; with the hip's accelerations in its one term zeroed, -3.03). What a
-        negative pointwise R² shows beyond that, terms that swing far past the measured
-        ``q̈``, the frame-by-frame contribution judges; the re-simulated angle's R²
-        judges the in-sample fit of what was measured.
-        Nor is the held-out weak R²
+    min_r2_pointwise : float
+        Smallest in-sample R² of ``q̈`` frame by frame (``r2``, the figure the report
+        prints as "R2"): the model's ``q̈`` (its terms and its control levels) on the
+        phase's frames against the measured one, about its mean. Below 0 the model
+        explains the accelerations it was fitted to worse than their mean (issue 22
+        item 7). The pointwise ``q̈`` is the derivative filter's twice-differentiated
+        estimate and the control's levels are constant over each movement, so a model
+        can fail this and still re-simulate its angle well (walk_clean's right thigh in
+        stance: its levels alone give -1.26, the model -2.13, its re-simulated angle
+        R² 0.92); such a phase is refitted sparser and else written unidentified, and
+        the later stages take their defaults there (``benchmarks/lab_files.py`` and
+        RESULTS measure what it refuses).
+        Not judged: the held-out weak R²
         (``r2_heldout``): with one unknown control level per movement, a fold that holds
         most of a movement's rows leaves its level to a few edge rows, and the figure
         measures that extrapolation (-5e5 on walk_clean's left swing thigh, whose model
@@ -65,6 +68,7 @@ class Acceptance:
     min_resim_r2: float = 0.0
     max_contribution: float = 10.0
     min_r2_weak: float = 0.0
+    min_r2_pointwise: float = 0.0
 
 
 def refusal(fit: Mapping, acceptance: Acceptance) -> str | None:
@@ -97,6 +101,12 @@ def refusal(fit: Mapping, acceptance: Acceptance) -> str | None:
     r2_w = fit.get("r2_weak", float("nan"))
     if not r2_w >= acceptance.min_r2_weak:
         return f"weak-form R2 {r2_w:.2f} < {acceptance.min_r2_weak:g}"
+    r2_p = fit.get("r2", float("nan"))
+    if not r2_p >= acceptance.min_r2_pointwise:
+        return (
+            f"in-sample R2 of the accelerations {r2_p:.2f} < {acceptance.min_r2_pointwise:g} "
+            "(frame by frame, the model's q_ddot against the measured)"
+        )
     return None
 
 

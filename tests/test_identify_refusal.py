@@ -116,6 +116,7 @@ PASSING_FIT = {
     "contribution_pointwise_max": 3.0,
     "contribution_pointwise_term": "cos(trunk)",
     "r2_weak": 0.9,
+    "r2": 0.8,
 }
 
 
@@ -129,6 +130,8 @@ PASSING_FIT = {
         ({"contribution_pointwise_max": 10.5}, "frame by frame (bound 10x)"),
         ({"r2_weak": -0.01}, "weak-form R2 -0.01 < 0"),
         ({"r2_weak": float("nan")}, "weak-form R2 nan"),
+        ({"r2": -0.01}, "in-sample R2 of the accelerations -0.01 < 0"),
+        ({"r2": float("nan")}, "in-sample R2 of the accelerations nan"),
     ],
 )
 def test_each_bound_refuses_a_fit_just_past_it(change, said):
@@ -144,9 +147,12 @@ def test_a_real_lab_trial_keeps_only_models_within_the_bounds(tmp_path):
     behind, at the ladder's top, are written unidentified (measured: the left thigh's
     swing in L re-simulates 2.55° RMS against a spread of 0.88°, the right shank's
     swing in L diverges, the right thigh's swing in SS 7.90° against 5.97°, a 20°
-    range, and its swing in L 0.91° against 0.53°), and model (3) takes Winter's
-    defaults there and the models elsewhere. The right thigh's SS swing is the bound's
-    case: its error is 0.40 of its range, which the earlier bound (1x the range) kept."""
+    range, and its swing in L 0.91° against 0.53°; the right shank in L stance and in TO
+    swing explain their accelerations worse than their mean, in-sample R² -0.08 and
+    -7.58, although they re-simulate their angles with R² 0.99 and 0.92), and model (3)
+    takes Winter's defaults there and the models elsewhere. The right thigh's SS swing
+    is the re-simulation bound's case: its error is 0.40 of its range, which the earlier
+    bound (1x the range) kept."""
     path = LAB / "opensim_moco_markers_walk.trc"
     if not path.is_file():
         pytest.skip("../shared/data/lab not present")
@@ -164,12 +170,18 @@ def test_a_real_lab_trial_keeps_only_models_within_the_bounds(tmp_path):
             assert m.fit["contribution_max"] <= bounds.max_contribution
             assert m.fit["contribution_pointwise_max"] <= bounds.max_contribution
             assert m.fit["r2_weak"] >= bounds.min_r2_weak
+            assert m.fit["r2"] >= bounds.min_r2_pointwise
     assert set(refused) == {
         ("thigh_l", "L", "swing"),
         ("shank_r", "L", "swing"),
+        ("shank_r", "L", "stance"),
+        ("shank_r", "TO", "swing"),
         ("thigh_r", "SS", "swing"),
         ("thigh_r", "L", "swing"),
     }
+    for key in (("shank_r", "L", "stance"), ("shank_r", "TO", "swing")):
+        assert "in-sample R2 of the accelerations" in refused[key].reason
+        assert refused[key].fit["resim_r2"] > 0.9  # the bound's cost: measured 0.99, 0.92
     assert "re-simulated angle R2" in refused["thigh_l", "L", "swing"].reason
     assert "diverged" in refused["shank_r", "L", "swing"].reason
     swing = refused["thigh_r", "SS", "swing"]
@@ -189,16 +201,20 @@ def test_terms_that_swing_past_the_measured_acceleration_are_refitted(tmp_path):
     (0.08) its model is ``-864 cos(shank_l) - 807 cos(thigh_l) - 3.8 cos(shank_l -
     thigh_l) thigh_l_ddot``, whose first term alone swings 17× the measured ``q̈``
     frame by frame (3.2× on the weak rows, pointwise R² -34.5); it is refused and the
-    phase keeps its sparser model of the next threshold, within the bound."""
+    phase refitted sparser. Its model of the next threshold (0.16) is within that bound
+    and re-simulates its angle with R² 0.97, but explains the accelerations it is fitted
+    to worse than their mean (in-sample R² -2.81), so the phase is written
+    unidentified."""
     path = LAB / "opensim_moco_markers_walk.trc"
     if not path.is_file():
         pytest.skip("../shared/data/lab not present")
     import_markers(path, tmp_path)
     est = ReducedModelIdentifier(dofs=("shank_l",)).fit(read_motion(tmp_path / "motion.csv"))
     stance = {(m.phase, m.role): m for m in est.models_["shank_l"]}["L", "stance"]
-    assert stance.identified
-    ((threshold, why),) = stance.fit["refused"]
-    assert "frame by frame" in why and threshold < stance.fit["threshold"]
+    assert not stance.identified
+    (first, why), (second, then), *_ = stance.fit["refused"]
+    assert "frame by frame" in why and "contributes" in why and first < second
+    assert then.startswith("in-sample R2 of the accelerations -2.81 < 0")
     assert stance.fit["contribution_pointwise_max"] <= est.acceptance.max_contribution
     assert stance.fit["resim_r2"] > 0.9  # measured: 0.97
 
