@@ -10,10 +10,13 @@ detector (``events_check``) with both; with the contact rule's slip shares moved
 their defaults, the same largest difference; ``rotosynth identify``'s defaults on its
 motion: the phase models kept, those kept after a refit at a higher threshold, those
 written unidentified (issue 22 item 7, :class:`identify.Acceptance`), the largest
-re-simulation-to-range ratio and the lowest pointwise R² of q̈ among those kept;
-for the Plug-in Gait C3D files, per leg the knee flexion peak and RMS against the
-file's own ``*KneeAngles`` and the thigh's sagittal range against ``*HipAngles`` less
-``*PelvisAngles`` (the biped has no pelvis), degrees. With ``--run``, ``rotosynth run``
+re-simulation-to-range ratio and the lowest in-sample R² of q̈ among those kept;
+for a C3D with Vicon's ground reaction forces, each foot's stance on the force plates
+and the double support the stance shares imply; for the Plug-in Gait C3D files, per
+leg the knee flexion peak and RMS against the file's own ``*KneeAngles`` and the
+thigh's sagittal range against ``*HipAngles`` less ``*PelvisAngles`` (the biped has no
+pelvis), degrees, with the file's own joint centres and with the centres built from
+the markers alone (``LabOptions(file_centres=False)``). With ``--run``, ``rotosynth run``
 with its defaults on every file that imports: its exit and each swing's clearance.
 
     .venv/bin/python benchmarks/lab_files.py [--run]
@@ -126,21 +129,44 @@ def _import_figures(report: dict) -> str:
     )
 
 
+#: The acceptance bound a refusal's reason names (:func:`identify.acceptance.refusal`).
+_BOUNDS = {
+    "re-simulation diverged": "diverged",
+    "re-simulated angle R2": "re-simulated R² < 0",
+    "in-sample R2 of the accelerations": "in-sample R² of q̈ < 0",
+    "term ": "term past 10× q̈",
+    "weak-form R2": "weak-form R² < 0",
+}
+
+
+def _refusals(models) -> str:
+    """The unidentified phases by the bound they fail at the ladder's top, each with its
+    re-simulated angle's R² there (``div``: diverged)."""
+    by: dict[str, list[str]] = {}
+    for m in models:
+        if m.identified:
+            continue
+        bound = next(v for k, v in _BOUNDS.items() if m.reason.startswith(k))
+        r2 = m.fit.get("resim_r2")
+        r2_txt = "div" if m.fit.get("resim_diverged") or r2 is None else f"{r2:.2f}"
+        by.setdefault(bound, []).append(
+            f"{m.dof} {m.phase}{':' + m.role if m.role else ''} {r2_txt}"
+        )
+    return "; ".join(f"{len(v)} {k} ({', '.join(v)})" for k, v in by.items())
+
+
 def identify_row(path: Path, out: Path) -> str:
-    """``file | phase models | kept after a refit | unidentified (why) | largest
-    re-simulation / range kept | lowest re-simulated angle R² kept | largest pointwise
-    contribution kept | lowest pointwise R² kept | s``: ``identify`` with its defaults on
-    the imported motion."""
+    """``file | phase models | kept after a refit | unidentified, by the bound they
+    fail (each with its re-simulated angle R²) | largest re-simulation / range kept |
+    lowest re-simulated angle R² kept | largest pointwise contribution kept | lowest
+    in-sample R² of q̈ kept | s``: ``identify`` with its defaults on the imported
+    motion."""
     t0 = time.perf_counter()
     est = ReducedModelIdentifier().fit(read_motion(out / "motion.csv"))
     models = [m for ms in est.models_.values() for m in ms]
     kept = [m for m in models if m.identified]
     refit = sum(bool(m.fit["refused"]) for m in kept)
-    refused = "; ".join(
-        f"{m.dof} {m.phase}{':' + m.role if m.role else ''} ({m.reason})"
-        for m in models
-        if not m.identified
-    )
+    refused = _refusals(models)
     worst = max(m.fit["resim_to_range"] for m in kept)
     least_sim = min(m.fit.get("resim_r2", np.inf) for m in kept)
     largest = max(m.fit["contribution_pointwise_max"] for m in kept)
@@ -186,6 +212,35 @@ def gait_row(path: Path, report: dict, out: Path) -> str:
         f"{cadence:.0f} | "
         + " | ".join("-" if x is None else f"{100 * x:.1f} %" for x in shares)
         + f" | {'yes' if all(0.15 <= x <= 0.25 for x in held) else 'no'}"
+    )
+
+
+def force_row(path: Path, report: dict) -> str | None:
+    """``file | each foot's force-plate stance, s | both feet loaded, s | each foot's
+    stride, s | stance shares | double support they imply``: a C3D's own ground
+    reaction forces (``LGroundReactionForce`` / ``RGroundReactionForce``, Vicon's model
+    outputs; loaded where non-zero) against the strides of the events the phases take
+    (None for a file without them). The stance shares ``s_l``, ``s_r`` of a steady walk
+    give its double support, ``s_l + s_r - 1`` of the cycle, independent of any marker
+    rule."""
+    lab = read_marker_file(path)
+    if "LGroundReactionForce" not in lab.names:
+        return None
+    stance, both = {}, None
+    for s, p in (("l", "L"), ("r", "R")):
+        force = lab.xyz[:, lab.names.index(f"{p}GroundReactionForce")]
+        loaded = np.isfinite(force).all(1) & (np.linalg.norm(force, axis=1) > 0)
+        both = loaded if both is None else both & loaded
+        edges = np.flatnonzero(np.diff(np.r_[0, loaded.astype(int), 0]))
+        # the longest loaded span: one whole stance on a plate
+        stance[s] = max((b - a) / lab.rate_hz for a, b in zip(edges[::2], edges[1::2], strict=True))
+    events = report["events"]
+    stride = {s: float(np.mean(np.diff(events[f"heel_strike_{s}"]))) for s in ("l", "r")}
+    share = {s: stance[s] / stride[s] for s in stance}
+    return (
+        f"{path.name} | {stance['l']:.2f} / {stance['r']:.2f} | {both.sum() / lab.rate_hz:.2f} | "
+        f"{stride['l']:.2f} / {stride['r']:.2f} | {100 * share['l']:.1f} / "
+        f"{100 * share['r']:.1f} % | {100 * (share['l'] + share['r'] - 1):.1f} %"
     )
 
 
@@ -301,7 +356,7 @@ def main() -> int:
         return 2
     if args.run_only:
         return run_table()
-    comparisons, runs, sweep, identified, gaits = [], [], [], [], []
+    comparisons, runs, sweep, identified, gaits, forces = [], [], [], [], [], []
     print(
         "file | exit | what import said | turn, deg | double support | the feet's alone | "
         "the file's alone | events vs file, ms | Zeni vs ours, ms | Zeni vs file, ms"
@@ -323,6 +378,7 @@ def main() -> int:
             if code == 0 and report["events_source"].get("per_event"):
                 sweep += share_sweep(path, report, out)
             if code == 0 and path.suffix.lower() == ".c3d":
+                forces.append(force_row(path, report))
                 with contextlib.suppress(ValueError):
                     comparisons += vicon_comparison(path, out)
     print()
@@ -334,14 +390,21 @@ def main() -> int:
     print("--- | --- | --- | --- | --- | --- | --- | --- | --- | ---")
     print("\n".join(gaits))
     print()
+    print(
+        "file | force-plate stance l / r, s | both feet loaded, s | stride l / r, s | "
+        "stance share l / r | double support they imply"
+    )
+    print("--- | --- | --- | --- | --- | ---")
+    print("\n".join(row for row in forces if row))
+    print()
     print("file | heel slip share | toe slip share | feet vs file events, ms | unmatched")
     print("--- | --- | --- | --- | ---")
     print("\n".join(sweep))
     print()
     print(
-        "file | phase models | kept after a refit | unidentified | largest resim / range "
-        "kept | lowest resim angle R² kept | largest pointwise contribution kept | "
-        "lowest pointwise R² kept | s"
+        "file | phase models | kept after a refit | unidentified: the bound failed (their "
+        "re-simulated angle R²) | largest resim / range kept | lowest resim angle R² kept | "
+        "largest pointwise contribution kept | lowest in-sample R² of q̈ kept | s"
     )
     print("--- | --- | --- | --- | --- | --- | --- | --- | ---")
     print("\n".join(identified))

@@ -181,3 +181,25 @@ def test_double_support_per_walk(name, tmp_path):
     phases, zeni = DOUBLE_SUPPORT[name]
     assert report["double_support_fraction"] == pytest.approx(phases, abs=0.001)
     assert events_double_support(report["events_check"]["events"]) == pytest.approx(zeni, abs=0.001)
+
+
+def test_force_plates_give_pig_lowers_double_support(tmp_path):
+    """pig_lower's own ground reaction forces (Vicon's, one whole stance per foot on
+    the plates) against the strides of the phases' events (its EVENT group's, on the
+    frames): stance 61.3 % (left) and 65.7 % (right) of the stride, a double support of
+    27.0 % of the cycle, outside issue 22's 15-25 % by the trial's own forces, not by a
+    marker rule (RESULTS)."""
+    path = LAB / "pig_lower_walk.c3d"
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    lab, events = read_marker_file(path), import_markers(path, tmp_path)["events"]
+    share = {}
+    for s, p in (("l", "L"), ("r", "R")):
+        force = lab.xyz[:, lab.names.index(f"{p}GroundReactionForce")]
+        loaded = np.flatnonzero(np.isfinite(force).all(1) & (np.linalg.norm(force, axis=1) > 0))
+        assert np.all(np.diff(loaded) == 1)  # one stance on the plates
+        stance_s = (loaded[-1] + 1 - loaded[0]) / lab.rate_hz
+        share[s] = stance_s / float(np.mean(np.diff(events[f"heel_strike_{s}"])))
+    assert share["l"] == pytest.approx(0.613, abs=0.001)
+    assert share["r"] == pytest.approx(0.657, abs=0.001)
+    assert share["l"] + share["r"] - 1 == pytest.approx(0.270, abs=0.001)
