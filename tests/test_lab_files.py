@@ -3,12 +3,15 @@ Plug-in Gait trials against the file's own model outputs and force plates."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from pipeline.core.cycles import events_double_support
 from pipeline.core.motion import clinical_angles_deg
 from pipeline.exchange.importing import import_markers
+from pipeline.exchange.joint_centres import chord_centre_mm
 from pipeline.exchange.lab_motion import LabOptions
 from pipeline.exchange.labread import read_c3d_events, read_c3d_measures, read_marker_file
 from pipeline.exchange.marker_sets import PLUG_IN_GAIT
@@ -36,6 +39,12 @@ CHORD_WANDS = {
 #: Per file, the largest distance, mm, of Davis et al.'s hip joint centres (the file's
 #: subject parameters) from the file's own Plug-in Gait ones (``LFEP``, ``RFEP``).
 DAVIS_HIP_MM = {"pig_lower_walk.c3d": 2.3, "pig_walk_HC055A09.c3d": 0.01}
+#: ... and the least median distance of Harrington et al.'s on the same markers, mm.
+HARRINGTON_MM = {"pig_lower_walk.c3d": 34.0, "pig_walk_HC055A09.c3d": 17.0}
+#: Per file: the largest median distance, mm, of the knee centres built from the
+#: markers from the file's own, and the least of the plain chord with the thigh wand
+#: (pig_lower: the pelvis's axis stands in for the wands; HC055A09: it is that chord).
+CHORD_KNEE_MM = {"pig_lower_walk.c3d": (6.0, 100.0), "pig_walk_HC055A09.c3d": (4.0, 0.0)}
 
 
 @pytest.mark.parametrize(("name", "centres"), sorted(AGAINST_VICON))
@@ -90,9 +99,39 @@ def test_davis_hip_centres_against_vicon(name):
         return lab.xyz[:, lab.names.index(label)] if label in lab.names else None
 
     hips = PLUG_IN_GAIT.hips_mm(get, centres="chord", measures=measures)
-    for hip, label in zip(hips, ("LFEP", "RFEP"), strict=True):
+    harrington = replace(PLUG_IN_GAIT, hip_regression="harrington").hips_mm(
+        get, centres="chord", measures=measures
+    )
+    for hip, other, label in zip(hips, harrington, ("LFEP", "RFEP"), strict=True):
         off = np.linalg.norm(hip - get(label), axis=-1)
         assert np.nanmax(off) <= DAVIS_HIP_MM[name]
+        assert np.nanmedian(np.linalg.norm(other - get(label), axis=-1)) > HARRINGTON_MM[name]
+
+
+@pytest.mark.parametrize("name", sorted(CHORD_KNEE_MM))
+def test_chord_knee_centres_against_vicon(name):
+    """The knee centres the import builds from the markers (Davis's hips, the chord
+    function) against the file's own (``LFEO``, ``RFEO``), median over the trial, mm;
+    on pig_lower the chord with its thigh wands would put them outside the knee."""
+    path = LAB / name
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    lab = read_marker_file(path)
+    measures = read_c3d_measures(path)
+
+    def get(label):
+        return lab.xyz[:, lab.names.index(label)] if label in lab.names else None
+
+    points, _, _ = PLUG_IN_GAIT.points_m(get, centres="chord", measures=measures)
+    hips = PLUG_IN_GAIT.hips_mm(get, centres="chord", measures=measures)
+    most, wand_off = CHORD_KNEE_MM[name]
+    for k, (s, p) in enumerate((("l", "L"), ("r", "R"))):
+        truth = get(f"{p}FEO")
+        off = np.nanmedian(np.linalg.norm(1000.0 * points[f"knee_{s}"] - truth, axis=-1))
+        assert off <= most
+        width = 0.5 * measures.knee_width_mm[k] + 0.5 * measures.marker_diameter_mm
+        plain = chord_centre_mm(hips[k], get(f"{p}KNE"), get(f"{p}THI"), offset_mm=width)
+        assert np.nanmedian(np.linalg.norm(plain - truth, axis=-1)) > wand_off
 
 
 @pytest.mark.parametrize("name", ["pig_walk_HC055A09.c3d", "pig_lower_walk.c3d"])
