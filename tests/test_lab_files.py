@@ -85,19 +85,26 @@ def test_plugin_gait_against_vicon(name, centres, tmp_path):
         assert {took["ankle_l"], took["ankle_r"]} <= set(CHORD_WANDS[name])
 
 
-@pytest.mark.parametrize("name", sorted(DAVIS_HIP_MM))
-def test_davis_hip_centres_against_vicon(name):
-    """Davis et al.'s regression with the file's subject parameters lands on the hip
-    centres the lab's own model wrote (Harrington's, on the same markers, 17-35 mm off)."""
+def _markers_of(name: str):
+    """A lab file's marker getter (label -> (n_frames, 3) mm, None if absent) and its
+    subject's measures; skips the test when the file is absent."""
     path = LAB / name
     if not path.is_file():
         pytest.skip("../shared/data/lab not present")
     lab = read_marker_file(path)
-    measures = read_c3d_measures(path)
 
     def get(label):
         return lab.xyz[:, lab.names.index(label)] if label in lab.names else None
 
+    return get, read_c3d_measures(path)
+
+
+@pytest.mark.parametrize("name", sorted(DAVIS_HIP_MM))
+def test_davis_hip_centres_against_vicon(name):
+    """Davis et al.'s regression with the file's subject parameters lands on the hip
+    centres the lab's own model wrote (Harrington's, on the same markers, over 17-34 mm
+    off)."""
+    get, measures = _markers_of(name)
     hips = PLUG_IN_GAIT.hips_mm(get, centres="chord", measures=measures)
     harrington = replace(PLUG_IN_GAIT, hip_regression="harrington").hips_mm(
         get, centres="chord", measures=measures
@@ -113,15 +120,7 @@ def test_chord_knee_centres_against_vicon(name):
     """The knee centres the import builds from the markers (Davis's hips, the chord
     function) against the file's own (``LFEO``, ``RFEO``), median over the trial, mm;
     on pig_lower the chord with its thigh wands would put them outside the knee."""
-    path = LAB / name
-    if not path.is_file():
-        pytest.skip("../shared/data/lab not present")
-    lab = read_marker_file(path)
-    measures = read_c3d_measures(path)
-
-    def get(label):
-        return lab.xyz[:, lab.names.index(label)] if label in lab.names else None
-
+    get, measures = _markers_of(name)
     points, _, _ = PLUG_IN_GAIT.points_m(get, centres="chord", measures=measures)
     hips = PLUG_IN_GAIT.hips_mm(get, centres="chord", measures=measures)
     most, wand_off = CHORD_KNEE_MM[name]
