@@ -3,14 +3,18 @@ Plug-in Gait trials against the file's own model outputs and force plates."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from pipeline.core.cycles import events_double_support
 from pipeline.core.motion import clinical_angles_deg
 from pipeline.exchange.importing import import_markers
+from pipeline.exchange.joint_centres import chord_centre_mm
 from pipeline.exchange.lab_motion import LabOptions
-from pipeline.exchange.labread import read_c3d_events, read_marker_file
+from pipeline.exchange.labread import read_c3d_events, read_c3d_measures, read_marker_file
+from pipeline.exchange.marker_sets import PLUG_IN_GAIT
 from pipeline.formats.motion_io import read_motion
 
 from .conftest import REPO
@@ -21,9 +25,26 @@ LAB = REPO.parent / "shared" / "data" / "lab"
 #: differences against Vicon over both legs, degrees (README / RESULTS).
 AGAINST_VICON = {
     ("pig_lower_walk.c3d", "model"): (1.0, 1.9, 1.1),
+    ("pig_lower_walk.c3d", "chord"): (2.0, 2.3, 2.1),
     ("pig_walk_HC055A09.c3d", "model"): (0.7, 0.9, 1.4),
-    ("pig_walk_HC055A09.c3d", "chord"): (2.9, 2.1, 0.9),
+    ("pig_walk_HC055A09.c3d", "chord"): (2.1, 1.4, 1.4),
 }
+#: Per file, the wand each knee's chord takes from the markers alone: pig_lower's thigh
+#: wands stand in front of the thigh (the chord's centre would lie outside the knee),
+#: so the pelvis's axis stands in for them (README / RESULTS).
+CHORD_WANDS = {
+    "pig_lower_walk.c3d": ("the pelvis's ASIS-to-ASIS axis", "LTIB", "RTIB"),
+    "pig_walk_HC055A09.c3d": ("LTHI", "RTHI", "LTIB", "RTIB"),
+}
+#: Per file, the largest distance, mm, of Davis et al.'s hip joint centres (the file's
+#: subject parameters) from the file's own Plug-in Gait ones (``LFEP``, ``RFEP``).
+DAVIS_HIP_MM = {"pig_lower_walk.c3d": 2.3, "pig_walk_HC055A09.c3d": 0.01}
+#: ... and the least median distance of Harrington et al.'s on the same markers, mm.
+HARRINGTON_MM = {"pig_lower_walk.c3d": 34.0, "pig_walk_HC055A09.c3d": 17.0}
+#: Per file: the largest median distance, mm, of the knee centres built from the
+#: markers from the file's own, and the least of the plain chord with the thigh wand
+#: (pig_lower: the pelvis's axis stands in for the wands; HC055A09: it is that chord).
+CHORD_KNEE_MM = {"pig_lower_walk.c3d": (6.0, 100.0), "pig_walk_HC055A09.c3d": (4.0, 0.0)}
 
 
 @pytest.mark.parametrize(("name", "centres"), sorted(AGAINST_VICON))
@@ -56,6 +77,60 @@ def test_plugin_gait_against_vicon(name, centres, tmp_path):
         )
     if lower:
         np.testing.assert_allclose(motion.angle("trunk"), np.pi / 2, atol=1e-9)
+    if centres == "chord":
+        assert details["hip_joint_centre"].startswith("Davis et al. 1991")
+        took = details["chord_wands"]
+        knees = {took["knee_l"].split(" (")[0], took["knee_r"].split(" (")[0]}
+        assert knees <= set(CHORD_WANDS[name])
+        assert {took["ankle_l"], took["ankle_r"]} <= set(CHORD_WANDS[name])
+
+
+def _markers_of(name: str):
+    """A lab file's marker getter (label -> (n_frames, 3) mm, None if absent) and its
+    subject's measures; skips the test when the file is absent."""
+    path = LAB / name
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    lab = read_marker_file(path)
+
+    def get(label):
+        return lab.xyz[:, lab.names.index(label)] if label in lab.names else None
+
+    return get, read_c3d_measures(path)
+
+
+@pytest.mark.parametrize("name", sorted(DAVIS_HIP_MM))
+def test_davis_hip_centres_against_vicon(name):
+    """Davis et al.'s regression with the file's subject parameters lands on the hip
+    centres the lab's own model wrote (Harrington's, on the same markers, over 17-34 mm
+    off)."""
+    get, measures = _markers_of(name)
+    hips = PLUG_IN_GAIT.hips_mm(get, centres="chord", measures=measures)
+    harrington = replace(PLUG_IN_GAIT, hip_regression="harrington").hips_mm(
+        get, centres="chord", measures=measures
+    )
+    for hip, other, label in zip(hips, harrington, ("LFEP", "RFEP"), strict=True):
+        off = np.linalg.norm(hip - get(label), axis=-1)
+        assert np.nanmax(off) <= DAVIS_HIP_MM[name]
+        assert np.nanmedian(np.linalg.norm(other - get(label), axis=-1)) > HARRINGTON_MM[name]
+
+
+@pytest.mark.parametrize("name", sorted(CHORD_KNEE_MM))
+def test_chord_knee_centres_against_vicon(name):
+    """The knee centres the import builds from the markers (Davis's hips, the chord
+    function) against the file's own (``LFEO``, ``RFEO``), median over the trial, mm;
+    on pig_lower the chord with its thigh wands would put them outside the knee."""
+    get, measures = _markers_of(name)
+    points, _, _ = PLUG_IN_GAIT.points_m(get, centres="chord", measures=measures)
+    hips = PLUG_IN_GAIT.hips_mm(get, centres="chord", measures=measures)
+    most, wand_off = CHORD_KNEE_MM[name]
+    for k, (s, p) in enumerate((("l", "L"), ("r", "R"))):
+        truth = get(f"{p}FEO")
+        off = np.nanmedian(np.linalg.norm(1000.0 * points[f"knee_{s}"] - truth, axis=-1))
+        assert off <= most
+        width = 0.5 * measures.knee_width_mm[k] + 0.5 * measures.marker_diameter_mm
+        plain = chord_centre_mm(hips[k], get(f"{p}KNE"), get(f"{p}THI"), offset_mm=width)
+        assert np.nanmedian(np.linalg.norm(plain - truth, axis=-1)) > wand_off
 
 
 @pytest.mark.parametrize("name", ["pig_walk_HC055A09.c3d", "pig_lower_walk.c3d"])
@@ -144,3 +219,25 @@ def test_double_support_per_walk(name, tmp_path):
     phases, zeni = DOUBLE_SUPPORT[name]
     assert report["double_support_fraction"] == pytest.approx(phases, abs=0.001)
     assert events_double_support(report["events_check"]["events"]) == pytest.approx(zeni, abs=0.001)
+
+
+def test_force_plates_give_pig_lowers_double_support(tmp_path):
+    """pig_lower's own ground reaction forces (Vicon's, one whole stance per foot on
+    the plates) against the strides of the phases' events (its EVENT group's, on the
+    frames): stance 61.3 % (left) and 65.7 % (right) of the stride, a double support of
+    27.0 % of the cycle, outside issue 22's 15-25 % by the trial's own forces, not by a
+    marker rule (RESULTS)."""
+    path = LAB / "pig_lower_walk.c3d"
+    if not path.is_file():
+        pytest.skip("../shared/data/lab not present")
+    lab, events = read_marker_file(path), import_markers(path, tmp_path)["events"]
+    share = {}
+    for s, p in (("l", "L"), ("r", "R")):
+        force = lab.xyz[:, lab.names.index(f"{p}GroundReactionForce")]
+        loaded = np.flatnonzero(np.isfinite(force).all(1) & (np.linalg.norm(force, axis=1) > 0))
+        assert np.all(np.diff(loaded) == 1)  # one stance on the plates
+        stance_s = (loaded[-1] + 1 - loaded[0]) / lab.rate_hz
+        share[s] = stance_s / float(np.mean(np.diff(events[f"heel_strike_{s}"])))
+    assert share["l"] == pytest.approx(0.613, abs=0.001)
+    assert share["r"] == pytest.approx(0.657, abs=0.001)
+    assert share["l"] + share["r"] - 1 == pytest.approx(0.270, abs=0.001)
