@@ -99,3 +99,48 @@ class Export:
         except subprocess.TimeoutExpired:
             return None
         return self.poll()
+
+
+class Desk:
+    """The studio window's outputs (a mixin of :class:`studio.window.StudioApp`): the
+    clipboard, the save of the shown result and its exports."""
+
+    def copy(self, text: str) -> str:
+        """Put ``text`` on the system clipboard and ImGui's; returns what was done."""
+        from imgui_bundle import imgui
+
+        imgui.set_clipboard_text(text)
+        return copy_to_system(self.wnd, text)
+
+    def save(self, path: str | Path) -> str:
+        """Write the shown result as its command's ``-o`` does (``rotosynth edit``,
+        ``synth`` or ``stairs``); returns what was done."""
+        from pipeline.core.errors import BadInput
+
+        from .scripted import save_result
+
+        if self.solved is None or self.solved.result is None:
+            raise BadInput("nothing solved to save yet")
+        save_result(self.source, self.solved.result, path)
+        return f"saved {path} (+ .json, _report.json, .png)"
+
+    def export(self, saved: str | Path, kind: str) -> str:
+        """Start ``rotosynth render`` (mp4) or ``rotosynth export`` of a saved result in
+        its own process (polled each frame: :meth:`_poll_exports`); returns what was
+        started. An edit's render has the capture as its ghost; a task's has none."""
+        task = getattr(self.solved.result, "task", "edit") if self.solved else "edit"
+        ghost = self.source.motion_path if task == "edit" else None
+        command, out = export_command(Path(saved), kind, ghost=ghost)
+        job = Export(command, out)
+        self.exports.append(job)
+        return job.started
+
+    def _poll_exports(self) -> None:
+        """Say each finished export: ``exported PATH`` or the command's refusal."""
+        for job in list(self.exports):
+            said = job.poll()
+            if said is not None:
+                self.exports.remove(job)
+                self.notice = said
+                if job.failed:
+                    self.error = said

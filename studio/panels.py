@@ -10,7 +10,8 @@ from pipeline.core.errors import BadInput
 from pipeline.core.skeleton import SEGMENTS
 
 from .plots import LEG_DOFS, du_shown
-from .state import command_line
+from .state import TASKS, command_line
+from .tasks import captured_steps
 
 FIXED = (
     imgui.WindowFlags_.no_move
@@ -123,7 +124,7 @@ def timeline_panel(app, x, y, w, h) -> None:
     if changed:
         app.set(f"speed={speed:.3f}")
     imgui.set_next_item_width(-1)
-    t = app.source.motion.time_s[s.frame] - app.source.motion.time_s[0]
+    t = app.plots.after_time_s[min(s.frame, len(app.plots.after_time_s) - 1)]
     _own_clip()
     changed, frame = imgui.slider_int("##frame", s.frame, 0, s.n_frames - 1, f"frame %d  {t:.2f} s")
     imgui.pop_clip_rect()
@@ -150,21 +151,27 @@ def _optional_slider(app, key, label, value, lo, hi, fmt, *, default):
         app.set(f"{key}={new:.6g}")
 
 
-def edit_panel(app, x, y, w, h) -> None:
-    st = app.state.settings
-    _window("edit", x, y, w, h)
-    imgui.text("edit (rotosynth edit's options)")
+def _slider(app, key, label, value, lo, hi, fmt="%.3f") -> None:
+    imgui.set_next_item_width(-110)
+    if isinstance(value, int):
+        changed, new = imgui.slider_int(label, value, lo, hi)
+    else:
+        changed, new = imgui.slider_float(label, value, lo, hi, fmt)
+    _mark(app, key, label)
+    if changed:
+        app.set(f"{key}={new:.6g}" if isinstance(new, float) else f"{key}={new}")
+
+
+def _scales(app, st) -> None:
+    _slider(app, "step_length_scale", "step length x", st.step_length_scale, 0.5, 1.6)
+    _slider(app, "rate_scale", "rate x", st.rate_scale, 0.5, 2.0)
+
+
+def _edit_settings(app, st) -> None:
     _optional_slider(app, "clearance", "clearance m", st.clearance, 0.0, 0.06, "%.3f", default=0.02)
-    for key, label, lo, hi in (
-        ("step_length_scale", "step length x", 0.5, 1.6),
-        ("rate_scale", "rate x", 0.5, 2.0),
-    ):
-        imgui.set_next_item_width(-110)
-        changed, new = imgui.slider_float(label, getattr(st, key), lo, hi, "%.3f")
-        _mark(app, key, label)
-        if changed:
-            app.set(f"{key}={new:.6g}")
-    bounds = app.solved.result.bounds if app.solved and app.solved.result else None
+    _scales(app, st)
+    result = app.solved.result if app.solved else None
+    bounds = getattr(result, "bounds", None)
     _optional_slider(
         app, "du_max", "|du| rad/s2", st.du_max, 20.0, 2000.0, "%.0f",
         default=round(bounds.du_max_radps2) if bounds else 200,
@@ -173,14 +180,74 @@ def edit_panel(app, x, y, w, h) -> None:
         app, "du_rate_max", "|du'| rad/s3", st.du_rate_max, 2e3, 2e5, "%.0f",
         default=round(bounds.du_rate_max_radps3) if bounds else 20000,
     )  # fmt: skip
-    height = app.source.motion.skeleton.height_m
-    _optional_slider(
-        app, "height_m", "height m", st.height_m, 1.0, 2.2, "%.2f", default=round(height, 2)
-    )
+    _height(app, st)
     for key, label in (("plant_feet", "plant feet"), ("strict", "strict (refuse shortfalls)")):
         changed, on = imgui.checkbox(label, getattr(st, key))
         if changed:
             app.set(f"{key}={on}")
+
+
+def _height(app, st) -> None:
+    height = app.source.motion.skeleton.height_m
+    _optional_slider(
+        app, "height_m", "height m", st.height_m, 1.0, 2.2, "%.2f", default=round(height, 2)
+    )
+
+
+def _steps(app, st) -> None:
+    """``synth --steps``: off (as captured) or a number."""
+    changed, on = imgui.checkbox("##steps_on", st.steps is not None)
+    if changed:
+        app.set(f"steps={captured_steps(app.source.motion) if on else 'none'}")
+    imgui.same_line()
+    if st.steps is None:
+        imgui.text_disabled("steps: as captured")
+    else:
+        _slider(app, "steps", "steps", st.steps, 1, 24)
+
+
+def _stairs_settings(app, st) -> None:
+    _slider(app, "rise_m", "rise m", st.rise_m, 0.05, 0.25)
+    _slider(app, "going_m", "going m", st.going_m, 0.15, 0.6)
+    _slider(app, "stair_steps", "steps", st.stair_steps, 1, 16)
+    changed, on = imgui.checkbox("down", st.down)
+    if changed:
+        app.set(f"down={on}")
+    _height(app, st)
+
+
+def _task_choice(app, st) -> None:
+    """The task: the edit, or (with a model) ``synth`` / ``stairs``."""
+    model = st.model or app.source.model_path
+    tasks = list(TASKS) if model or st.task != "edit" else ["edit"]
+    imgui.set_next_item_width(-110)
+    changed, k = imgui.combo("task", tasks.index(st.task), tasks)
+    _mark(app, "task", "task")
+    if changed:
+        app.set(f"task={tasks[k]}")
+    if not model:
+        imgui.text_disabled("synth, stairs: with a model (run folder's model.json)")
+    label = {"edit": "rotosynth edit", "synth": "rotosynth synth", "stairs": "rotosynth stairs"}
+    imgui.text(f"{label[st.task]}'s options")
+
+
+def edit_panel(app, x, y, w, h) -> None:
+    st = app.state.settings
+    _window("edit", x, y, w, h)
+    _task_choice(app, st)
+    if st.task == "synth":
+        _scales(app, st)
+        _steps(app, st)
+    elif st.task == "stairs":
+        _stairs_settings(app, st)
+    else:
+        _edit_settings(app, st)
+    _solve_status(app)
+    _outputs(app)
+    imgui.end()
+
+
+def _solve_status(app) -> None:
     imgui.separator()
     if app.worker.busy:
         app.solving_frames += 1
@@ -197,10 +264,14 @@ def edit_panel(app, x, y, w, h) -> None:
             imgui.push_text_wrap_pos(0.0)
             imgui.text_colored(AMBER, ascii_text(line))
             imgui.pop_text_wrap_pos()
+
+
+def _outputs(app) -> None:
     imgui.separator()
     imgui.text("command line")
     motion_path = str(app.source.motion_path) if app.source.motion_path else None
-    line = command_line(app.state, motion_path=motion_path)
+    model_path = str(app.source.model_path) if app.source.model_path else None
+    line = command_line(app.state, motion_path=motion_path, model_path=model_path)
     imgui.push_text_wrap_pos(0.0)
     _own_clip()  # it names the frame shown
     imgui.text_wrapped(line)
@@ -228,7 +299,6 @@ def edit_panel(app, x, y, w, h) -> None:
                 app.error = str(exc)
     if app.notice:
         imgui.text_wrapped(app.notice)
-    imgui.end()
 
 
 def _finite_runs(values: np.ndarray) -> list[tuple[int, int]]:
@@ -268,14 +338,15 @@ def plots_panel(app, x, y, w, h) -> None:
     _, app.plot_dof = imgui.combo("angle", app.plot_dof, list(DOF_NAMES))
     avail = imgui.get_content_region_avail()
     size = imgui.ImVec2((avail.x - 16) / 3, avail.y)
-    now = float(p.time_s[min(app.state.frame, len(p.time_s) - 1)])
+    now = float(p.after_time_s[min(app.state.frame, len(p.after_time_s) - 1)])
     columns = []
     dof = DOF_NAMES[app.plot_dof]
     j = SEGMENTS.index(dof)
     if implot.begin_plot("angles", size):
         implot.setup_axes("t s", "deg", FIT, FIT)
-        implot.plot_line("before", p.time_s, np.ascontiguousarray(p.before_deg[:, j]))
-        implot.plot_line("after", p.time_s, np.ascontiguousarray(p.after_deg[:, j]))
+        if p.before_deg is not None:
+            implot.plot_line("before", p.time_s, np.ascontiguousarray(p.before_deg[:, j]))
+        implot.plot_line("after", p.after_time_s, np.ascontiguousarray(p.after_deg[:, j]))
         columns.append(_now_line(now))
         implot.end_plot()
     imgui.same_line()
@@ -283,8 +354,9 @@ def plots_panel(app, x, y, w, h) -> None:
         implot.setup_axes("t s", "m", FIT, FIT)
         for side, c in p.clearance_m.items():
             for a, b in _finite_runs(c):  # one line per swing, same item (colour)
-                implot.plot_line(f"sole {side}", p.time_s[a:b], np.ascontiguousarray(c[a:b]))
-        if app.state.settings.clearance is not None:
+                t = p.after_time_s[a:b]
+                implot.plot_line(f"sole {side}", t, np.ascontiguousarray(c[a:b]))
+        if app.state.settings.task == "edit" and app.state.settings.clearance is not None:
             implot.plot_inf_lines(
                 "target", np.array([app.state.settings.clearance]), implot.InfLinesFlags_.horizontal
             )

@@ -39,9 +39,15 @@ class Picture:
         self.scene: ClipScene | None = None
         self.show(source.motion)
 
-    def show(self, edited: Motion) -> None:
-        """Draw ``edited`` from now on (the captured motion, or an edit's result)."""
+    def show(self, edited: Motion, *, task: str = "edit") -> None:
+        """Draw ``edited`` from now on: the captured motion, or an edit's result (frame
+        for frame with the capture); a synthesis task's motion on its own frames (a
+        ``synth`` with the capture as its ghost at the same times, ``stairs`` alone)."""
         captured = self.source.motion
+        if task != "edit":
+            ghost = captured if task == "synth" else None
+            self.scene = ClipScene(edited, options=self.options, ghost=ghost, time_s=edited.time_s)
+            return
         self.scene = ClipScene(
             edited,
             options=self.options,
@@ -49,6 +55,15 @@ class Picture:
             time_s=source_times(edited, captured),
             ghost_time_s=captured.time_s,
         )
+
+    def show_result(self, result) -> None:
+        """Draw a solved result (an ``EditResult`` or a :class:`studio.tasks.TaskResult`)."""
+        self.show(result.motion, task=getattr(result, "task", "edit"))
+
+    @property
+    def n_frames(self) -> int:
+        """Frames of the motion shown (the capture's for an edit, a task's own)."""
+        return len(self.scene)
 
     def draw(self, k: int, *, ghost: bool = True) -> None:
         """Frame ``k`` into the renderer (read it with :meth:`image` or copy it out)."""

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.core.motion import Motion
+from pipeline.core.phases import surface_height_m
 from pipeline.core.skeleton import SEGMENTS, SIDES
 
 LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
@@ -15,15 +16,22 @@ LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
 
 @dataclass(frozen=True, eq=False)
 class PlotData:
-    """One edit's plots, frame for frame with the captured motion (before re-timing).
+    """One edit's plots, frame for frame with the captured motion (before re-timing), or
+    a synthesis task's, on its own frames (``m`` of them).
 
     Attributes
     ----------
     time_s : (n,) float, s
-    before_deg, after_deg : (n, 7) float, deg
-        Segment angles (``SEGMENTS`` order) captured and edited.
-    clearance_m : dict side -> (n,) float, m
-        The lower of heel and toe above the ground, NaN while that foot bears.
+        The captured frames' times, from 0.
+    before_deg : (n, 7) float, deg, or None
+        Captured segment angles (``SEGMENTS`` order); None for a climb (not comparable).
+    after_time_s : (m,) float, s
+        The shown motion's times, from 0 (``time_s`` for an edit).
+    after_deg : (m, 7) float, deg
+        Its segment angles.
+    clearance_m : dict side -> (m,) float, m
+        The lower of heel and toe above the ground or the tread under it, NaN while that
+        foot bears.
     du_radps2 : (n, 6) float, rad/s², or None
         ``Δu = Δq̈`` of the leg DOFs (``LEG_DOFS``), by central differences of the
         displacement; None when the edit changes the frame count.
@@ -33,7 +41,8 @@ class PlotData:
     """
 
     time_s: np.ndarray
-    before_deg: np.ndarray
+    before_deg: np.ndarray | None
+    after_time_s: np.ndarray
     after_deg: np.ndarray
     clearance_m: dict
     du_radps2: np.ndarray | None
@@ -41,19 +50,43 @@ class PlotData:
 
 
 def sole_clearance_m(motion: Motion) -> dict[str, np.ndarray]:
-    """Per side the lower of heel and toe above the ground, NaN where the foot is in
-    contact: ``(n_frames,)`` m each."""
+    """Per side the lower of heel and toe above the ground (or the tread under each),
+    NaN where the foot is in contact: ``(n_frames,)`` m each."""
     pts = motion.points()
     contact = np.asarray(motion.contact).astype(bool)
     out = {}
     for k, side in enumerate(SIDES):
-        low = np.minimum(pts[f"heel_{side}"][:, 1], pts[f"toe_{side}"][:, 1])
-        out[side] = np.where(contact[:, k], np.nan, low - motion.ground_height_m)
+        heel, toe = pts[f"heel_{side}"], pts[f"toe_{side}"]
+        low = np.minimum(
+            *(
+                p[:, 1] - surface_height_m(p[:, 0], motion.stairs, ground_m=motion.ground_height_m)
+                for p in (heel, toe)
+            )
+        )
+        out[side] = np.where(contact[:, k], np.nan, low)
     return out
 
 
+def task_plot_data(captured: Motion, result) -> PlotData:
+    """The plots of a synthesis task's result (a :class:`studio.tasks.TaskResult`): a
+    gait's angles beside the capture's, a climb's alone; no ``Δu`` (no displacement)."""
+    shown = result.motion
+    return PlotData(
+        time_s=captured.time_s - captured.time_s[0],
+        before_deg=np.degrees(captured.angles_rad) if result.task == "synth" else None,
+        after_time_s=shown.time_s - shown.time_s[0],
+        after_deg=np.degrees(shown.angles_rad),
+        clearance_m=sole_clearance_m(shown),
+        du_radps2=None,
+        du_bound_radps2=None,
+    )
+
+
 def plot_data(captured: Motion, result=None) -> PlotData:
-    """The plots of ``result`` (an ``EditResult``; None: the capture unedited)."""
+    """The plots of ``result`` (an ``EditResult``, a task's result; None: the capture
+    unedited)."""
+    if getattr(result, "task", "edit") != "edit":
+        return task_plot_data(captured, result)
     shown = captured if result is None else result.displaced
     du = None
     if shown.n_frames == captured.n_frames:
@@ -64,8 +97,9 @@ def plot_data(captured: Motion, result=None) -> PlotData:
     return PlotData(
         time_s=captured.time_s - captured.time_s[0],
         before_deg=np.degrees(captured.angles_rad),
+        after_time_s=(captured.time_s - captured.time_s[0])[: shown.n_frames],
         after_deg=np.degrees(shown.angles_rad[: captured.n_frames]),
-        clearance_m=sole_clearance_m(shown),
+        clearance_m={k: v[: captured.n_frames] for k, v in sole_clearance_m(shown).items()},
         du_radps2=du,
         du_bound_radps2=None
         if result is None

@@ -4,25 +4,27 @@ the worker, then a screenshot and / or the edited motion written, and exit."""
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from pipeline.core.errors import BadInput
 
 from .picture import Picture, compose, render_size
 from .source import Source, VideoFrames
-from .state import StudioState
-from .worker import Worker
+from .state import StudioState, apply
 
 
 def solve_state(source: Source, state: StudioState, *, timeout_s: float = 300.0):
-    """The worker's result for ``state``'s settings (an ``EditResult``).
+    """The worker's result for ``state``'s settings (an ``EditResult``, or a task's
+    :class:`studio.tasks.TaskResult`).
 
     Raises
     ------
     BadInput
-        The edit's refusal, the line ``rotosynth edit`` gives.
+        The refusal, the line the task's command (``rotosynth edit``, ``synth``,
+        ``stairs``) gives.
     """
-    worker = Worker(source.motion, where=str(source.motion_path or source.path))
+    worker = source.solver()
     try:
         solved = worker.wait(worker.submit(state.settings), timeout_s=timeout_s)
     finally:
@@ -40,7 +42,7 @@ def screenshot(source: Source, state: StudioState, result, *, size=(1280, 720)):
     frames = VideoFrames(source.video, budget_bytes=1 << 40) if source.video is not None else None
     picture = Picture(source, size=render_size(source, frames, size))
     try:
-        picture.show(result.motion)
+        picture.show_result(result)
         return compose(source, frames, picture, state.frame, ghost=state.ghost, hud=state.hud)
     finally:
         picture.release()
@@ -61,12 +63,17 @@ def write_png(path: str | Path, image) -> None:
         tmp.write_bytes(data.tobytes())
 
 
-def save_edit(source: Source, result, path: str | Path) -> dict:
-    """The edited motion and its report and plot, as ``rotosynth edit -o`` writes them."""
+def save_result(source: Source, result, path: str | Path) -> dict:
+    """The edited (or synthesised) motion and its report and plot, as ``rotosynth edit``
+    (``synth``, ``stairs``) ``-o`` writes them."""
     from pipeline.edge.edit import write_edit
+
+    from .tasks import save_task
 
     if not str(path).lower().endswith(".csv"):
         raise BadInput(f"{path}: the edited motion is written as a .csv (with its .json)")
+    if getattr(result, "task", "edit") != "edit":
+        return save_task(result, path)
     return write_edit(source.motion, result, Path(path))
 
 
@@ -77,18 +84,33 @@ def run_scripted(
     screenshot_path: str | None,
     save_path: str | None,
     size=(1280, 720),
+    frame: int | None = None,
 ) -> int:
-    """Solve ``state``, write what was asked for, say where; exit status 0."""
+    """Solve ``state``, write what was asked for, say where; exit status 0.
+
+    ``frame``: the frame shown (``--frame``), of the solved motion (a synthesis task's
+    has a length of its own).
+    """
     from pipeline.edge.edit import warn_shortfalls
 
     for path, suffix in ((screenshot_path, ".png"), (save_path, ".csv")):
         if path is not None and Path(path).suffix.lower() != suffix:
             raise BadInput(f"{path}: expected a {suffix} file")
     result = solve_state(source, state)
+    task = getattr(result, "task", "edit")
+    if frame is not None:
+        n = result.motion.n_frames if task != "edit" else state.n_frames
+        state = apply(replace(state, n_frames=n), f"frame={frame}")
     if save_path is not None:
-        report = save_edit(source, result, save_path)
-        warn_shortfalls("studio", report["not_reached"])
-        print(f"{save_path}: {result.motion.n_frames} frames, {len(result.swings)} swing(s) edited")
+        report = save_result(source, result, save_path)
+        if task != "edit":
+            print(f"{save_path}: {result.motion.n_frames} frames ({task})")
+        else:
+            warn_shortfalls("studio", report["not_reached"])
+            print(
+                f"{save_path}: {result.motion.n_frames} frames, "
+                f"{len(result.swings)} swing(s) edited"
+            )
     if screenshot_path is not None:
         image = screenshot(source, state, result, size=size)
         write_png(screenshot_path, image)

@@ -29,7 +29,8 @@ class Source:
     was read from (what ``rotosynth edit`` would take; None for a video tracked in
     memory); ``video`` the source footage and ``markers`` its tracked markers (in the
     video's pixels), each None when there is none; ``settings`` the edit a run folder
-    was made with (defaults otherwise).
+    was made with (defaults otherwise); ``model_path`` a run folder's ``model.json``
+    (what the synthesis tasks solve on without ``--set model=``), None without one.
     """
 
     path: Path
@@ -39,10 +40,19 @@ class Source:
     video: Path | None = None
     markers: MarkerTable | None = None
     settings: Settings = field(default_factory=Settings)
+    model_path: Path | None = None
 
     @property
     def n_frames(self) -> int:
         return self.motion.n_frames
+
+    def solver(self, **options):
+        """A :class:`studio.worker.Worker` solving this source's edits and tasks."""
+        from .worker import Worker
+
+        model = str(self.model_path) if self.model_path else None
+        where = str(self.motion_path or self.path)
+        return Worker(self.motion, where=where, model_path=model, **options)
 
 
 def _run_video(folder: Path) -> Path | None:
@@ -107,6 +117,7 @@ def _open_run(folder: Path) -> Source:
         video=video,
         markers=markers,
         settings=_run_settings(motion_csv),
+        model_path=folder / "model.json" if (folder / "model.json").is_file() else None,
     )
 
 

@@ -1,10 +1,11 @@
 """The studio's state: what is shown and which edit is asked for, as frozen values.
 
 Every change, a slider's or a ``--set`` option's, goes through :func:`apply` with a
-``"key=value"`` text; the edit settings are validated exactly as ``rotosynth edit``
-validates its options (the same argument types, then the same
-:func:`pipeline.edge.edit.edit_options_of`), so a value the command refuses is
-refused here with the command's own message.
+``"key=value"`` text; the settings are validated exactly as the command of the task
+shown (``task``: ``rotosynth edit``, ``synth`` or ``stairs``) validates its options (the
+same argument types, then the same checks of :mod:`pipeline.edge.edit` /
+:mod:`pipeline.edge.tasks`), so a value the command refuses is refused here with the
+command's own message.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 
 from pipeline.core.errors import BadInput
 from pipeline.edge.edit import edit_options_of, positive_number
+from pipeline.edge.values import steps, whole_number
 
 
 def _optional(convert):
@@ -60,6 +62,31 @@ EDIT_KEYS = {
     "model_fraction": ("--model-fraction", _optional(positive_number)),
 }
 
+#: What is solved: the edit (``rotosynth edit``) or a synthesis task on the model.
+TASKS = ("edit", "synth", "stairs")
+
+
+def _task(text: str) -> str:
+    if text.strip().lower() not in TASKS:
+        raise argparse.ArgumentTypeError(f"expected one of {', '.join(TASKS)}, got {text!r}")
+    return text.strip().lower()
+
+
+#: The synthesis tasks' settings: ``key -> (their command's option, its argument type)``.
+#: ``synth`` takes ``step_length_scale`` and ``rate_scale`` of :data:`EDIT_KEYS` and
+#: ``steps``; ``stairs`` its staircase (``stair_steps`` is its ``--steps``) and, from
+#: :data:`EDIT_KEYS`, ``height_m`` (the figure's height; default the subject's, to the
+#: cm) and ``model``.
+TASK_KEYS = {
+    "task": ("task", _task),
+    "steps": ("--steps", _optional(steps)),
+    "rise_m": ("--rise", positive_number),
+    "going_m": ("--going", positive_number),
+    "stair_steps": ("--steps", whole_number),
+    "down": ("--down", _flag),
+    "landing_after": ("--landing-after", _optional(whole_number)),
+}
+
 #: What is shown: ``key -> argument type``.
 VIEW_KEYS = {
     "frame": int,
@@ -91,6 +118,14 @@ class Settings:
     strict: bool = False
     model: str | None = None
     model_fraction: float | None = None
+    #: the synthesis tasks (:data:`TASK_KEYS`); a staircase of a dwelling's proportions
+    task: str = "edit"
+    steps: int | None = None
+    rise_m: float = 0.17
+    going_m: float = 0.28
+    stair_steps: int = 4
+    down: bool = False
+    landing_after: int | None = None
 
     def namespace(self) -> argparse.Namespace:
         """As ``rotosynth edit``'s parsed arguments (no ``--segment-lengths``)."""
@@ -99,7 +134,7 @@ class Settings:
     def edit_arguments(self) -> list[str]:
         """The ``rotosynth edit`` options that ask for this edit."""
         out = []
-        for f in fields(self):
+        for f in (f for f in fields(self) if f.name in EDIT_KEYS):
             value, flag = getattr(self, f.name), EDIT_KEYS[f.name][0]
             if isinstance(value, bool):
                 out += [flag] if value else []
@@ -149,12 +184,35 @@ def _split(assignment: str) -> tuple[str, str]:
     return key, value.strip()
 
 
+def check(settings: Settings) -> None:
+    """Refuse ``settings`` as the command of its task refuses its options (BadInput)."""
+    from pipeline.edge.tasks import stairs_spec_of, synth_options_for
+
+    if settings.task == "synth":
+        synth_options_for(
+            step_length_scale=settings.step_length_scale,
+            rate_scale=settings.rate_scale,
+            steps=settings.steps,
+        )
+    elif settings.task == "stairs":
+        stairs_spec_of(
+            rise_m=settings.rise_m,
+            going_m=settings.going_m,
+            steps=settings.stair_steps,
+            down=settings.down,
+            landing_after=settings.landing_after,
+        )
+    else:
+        edit_options_of(settings.namespace())
+
+
 def apply(state: StudioState, assignment: str) -> StudioState:
     """``state`` with one ``"key=value"`` applied (a slider's change or a ``--set``).
 
     Keys: the edit settings of :data:`EDIT_KEYS` (``clearance=0.03``,
-    ``rate_scale=1.1``, ``du_max=none``, ``plant_feet=true``, …) and the view's of
-    :data:`VIEW_KEYS` (``frame=120``, ``ghost=false``, ``speed=0.5``, …).
+    ``rate_scale=1.1``, ``du_max=none``, ``plant_feet=true``, …), the tasks' of
+    :data:`TASK_KEYS` (``task=synth``, ``steps=6``, ``task=stairs``, ``rise_m=0.17``, …)
+    and the view's of :data:`VIEW_KEYS` (``frame=120``, ``ghost=false``, ``speed=0.5``, …).
 
     Raises
     ------
@@ -162,14 +220,14 @@ def apply(state: StudioState, assignment: str) -> StudioState:
         An unknown key, or a value ``rotosynth edit`` (or the view) refuses: its one line.
     """
     key, text = _split(assignment)
-    if key in EDIT_KEYS:
-        flag, convert = EDIT_KEYS[key]
+    if key in EDIT_KEYS or key in TASK_KEYS:
+        flag, convert = (EDIT_KEYS | TASK_KEYS)[key]
         try:
             value = convert(text)
         except argparse.ArgumentTypeError as exc:
             raise BadInput(f"argument {flag}: {exc}") from None
         settings = replace(state.settings, **{key: value})
-        edit_options_of(settings.namespace())  # the command's own checks (BadInput)
+        check(settings)  # the command's own checks (BadInput)
         return replace(state, settings=settings)
     if key in VIEW_KEYS:
         try:
@@ -179,7 +237,7 @@ def apply(state: StudioState, assignment: str) -> StudioState:
         if key == "frame" and not 0 <= value < state.n_frames:
             raise BadInput(f"frame must be 0 to {state.n_frames - 1}, got {value}")
         return replace(state, **{key: value})
-    known = ", ".join([*EDIT_KEYS, *VIEW_KEYS])
+    known = ", ".join([*EDIT_KEYS, *TASK_KEYS, *VIEW_KEYS])
     raise BadInput(f"--set {key}: unknown setting (one of {known})")
 
 
@@ -190,15 +248,24 @@ def apply_all(state: StudioState, assignments) -> StudioState:
     return state
 
 
-def command_line(state: StudioState, *, motion_path: str | None = None) -> str:
-    """The ``rotosynth studio`` command that reproduces ``state`` (with the ``rotosynth
-    edit`` one after ``;`` when the captured motion is a file, ``motion_path``)."""
+def command_line(
+    state: StudioState, *, motion_path: str | None = None, model_path: str | None = None
+) -> str:
+    """The ``rotosynth studio`` command that reproduces ``state``, and after ``;`` the
+    command of its task: ``rotosynth edit`` when the captured motion is a file,
+    ``motion_path``; ``synth`` / ``stairs`` on the model (``model_path``: the source's,
+    when ``settings.model`` is not given)."""
     parts = ["rotosynth", "studio", state.source]
     for item in state.settings.assignments():
         parts += ["--set", item]
     if state.frame:
         parts += ["--frame", str(state.frame)]
     line = shlex.join(parts)
+    if state.settings.task != "edit":
+        from .tasks import task_command
+
+        task = task_command(state.settings, motion_path=motion_path, model_path=model_path)
+        return line + (" ; " + shlex.join(task) if task else "")
     if motion_path is not None:
         edit = ["rotosynth", "edit", motion_path, *state.settings.edit_arguments()]
         line += " ; " + shlex.join([*edit, "-o", "edited.csv"])

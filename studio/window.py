@@ -10,19 +10,18 @@ from __future__ import annotations
 import os
 import sys
 import time
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 
 from pipeline.core.errors import BadInput
 
-from .desk import Export, copy_to_system, export_command, serve_clipboard
+from .desk import Desk, Export, serve_clipboard
 from .picture import Picture
 from .plots import plot_data
 from .source import Source, VideoFrames, shrink
 from .state import StudioState, apply
 from .viewcache import ViewCache
-from .worker import Worker
 
 #: Largest width the footage is kept at in the window (its frames are all kept).
 FOOTAGE_MAX_WIDTH = 640
@@ -62,7 +61,7 @@ def create_window(size=(1280, 720), *, title: str = "rotosynth studio"):
         ) from None
 
 
-class StudioApp:
+class StudioApp(Desk):
     """One window's studio: state, worker, view textures and panels.
 
     ``rects`` holds, after each frame, the screen rectangle ``(x0, y0, x1, y1)`` (px,
@@ -115,9 +114,7 @@ class StudioApp:
         self.view_cache = self.footage_cache = None
         self._make_textures()
         self._written: set[int] = set()  # textures rewritten since the panels were drawn
-        self.worker = Worker(
-            source.motion, where=str(source.motion_path or source.path), process=process
-        )
+        self.worker = source.solver(process=process)
         self.requested = self.worker.submit(state.settings)
         self.solved = None
         self.error: str | None = None
@@ -206,9 +203,11 @@ class StudioApp:
             self.error = solved.error
             return
         self.error = None
-        self.picture.show(solved.result.motion)
+        self.picture.show_result(solved.result)
         self.view_cache.clear()  # frames of the motion shown before
         self.plots = plot_data(self.source.motion, solved.result)
+        n = self.picture.n_frames  # the timeline follows a task's motion of its own length
+        self.state = replace(self.state, n_frames=n, frame=min(self.state.frame, n - 1))
 
     def _advance(self, dt: float) -> None:
         state = self.state
@@ -323,7 +322,7 @@ class StudioApp:
             self.source, size=self.view_size, ctx=self.wnd.ctx, samples=VIEW_MSAA
         )
         if self.solved is not None and self.solved.result is not None:
-            self.picture.show(self.solved.result.motion)
+            self.picture.show_result(self.solved.result)
         self._make_textures()
 
     # --- output ------------------------------------------------------------------------
@@ -333,41 +332,6 @@ class StudioApp:
         w, h = fbo.size
         data = fbo.read(components=3, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1].copy()
-
-    def copy(self, text: str) -> str:
-        """Put ``text`` on the system clipboard and ImGui's; returns what was done."""
-        from imgui_bundle import imgui
-
-        imgui.set_clipboard_text(text)
-        return copy_to_system(self.wnd, text)
-
-    def save(self, path: str | Path) -> str:
-        """Write the shown edit as ``rotosynth edit -o`` does; returns what was done."""
-        from .scripted import save_edit
-
-        if self.solved is None or self.solved.result is None:
-            raise BadInput("nothing solved to save yet")
-        save_edit(self.source, self.solved.result, path)
-        return f"saved {path} (+ .json, _report.json, .png)"
-
-    def export(self, saved: str | Path, kind: str) -> str:
-        """Start ``rotosynth render`` (mp4) or ``rotosynth export`` of a saved edit in
-        its own process (polled each frame: :meth:`_poll_exports`); returns what was
-        started."""
-        command, out = export_command(Path(saved), kind, ghost=self.source.motion_path)
-        job = Export(command, out)
-        self.exports.append(job)
-        return job.started
-
-    def _poll_exports(self) -> None:
-        """Say each finished export: ``exported PATH`` or the command's refusal."""
-        for job in list(self.exports):
-            said = job.poll()
-            if said is not None:
-                self.exports.remove(job)
-                self.notice = said
-                if job.failed:
-                    self.error = said
 
     def close(self) -> None:
         from imgui_bundle import imgui, implot

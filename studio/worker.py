@@ -24,8 +24,9 @@ from .state import Settings
 
 @dataclass(frozen=True, eq=False)
 class Solved:
-    """One finished request: ``result`` (a ``synth.edit.editing.EditResult``) or ``error``,
-    the one line ``rotosynth edit`` would refuse it with (after ``rotosynth edit:``).
+    """One finished request: ``result`` (a ``synth.edit.editing.EditResult``, or for a
+    synthesis task a :class:`studio.tasks.TaskResult`) or ``error``, the one line its
+    command would refuse it with (after ``rotosynth edit:``, ``synth:``, ``stairs:``).
 
     ``generation`` numbers the requests (1, 2, …); ``seconds`` the solve's wall time
     (0 for a result kept from an earlier request with the same settings).
@@ -38,12 +39,12 @@ class Solved:
     seconds: float
 
 
-def solve_edit(motion: Motion, settings: Settings, *, where: str):
-    """What ``rotosynth edit`` computes for ``settings`` on ``motion`` (an
-    ``EditResult``); a refusal raises :class:`BadInput` with the command's line."""
-    from pipeline.edge.edit import edit_of
+def solve_edit(motion: Motion, settings: Settings, *, where: str, model_path: str | None = None):
+    """What the command of ``settings.task`` computes on ``motion``
+    (:func:`studio.tasks.solve_task`); a refusal raises :class:`BadInput` with its line."""
+    from .tasks import solve_task
 
-    return edit_of(motion, settings.namespace(), where=where)
+    return solve_task(motion, settings, where=where, model_path=model_path)
 
 
 def _mapping_proxy(items: dict) -> types.MappingProxyType:
@@ -61,35 +62,40 @@ def dumps(obj) -> bytes:
     return buf.getvalue()
 
 
-def _attempt(motion: Motion, settings: Settings, where: str) -> tuple[object | None, str | None]:
+def _attempt(
+    motion: Motion, settings: Settings, where: str, model_path: str | None = None
+) -> tuple[object | None, str | None]:
     """``(result, None)``, or ``(None, the refusal)``."""
     try:
-        return solve_edit(motion, settings, where=where), None
+        return solve_edit(motion, settings, where=where, model_path=model_path), None
     except BadInput as exc:
         return None, str(exc)
     except Exception as exc:  # an internal fault: said as such, never as the user's
         return None, f"internal error: {type(exc).__name__}: {exc}"
 
 
-def _serve(conn, motion: bytes, where: str) -> None:
+def _serve(conn, motion: bytes, where: str, model_path: str | None = None) -> None:
     """The solving process: one pickled :class:`Settings` in, ``(result, error)`` out,
     until an empty message."""
     motion = pickle.loads(motion)
     conn.send_bytes(b"ready")
     while message := conn.recv_bytes():
-        conn.send_bytes(dumps(_attempt(motion, pickle.loads(message), where)))
+        conn.send_bytes(dumps(_attempt(motion, pickle.loads(message), where, model_path)))
 
 
 class _Process:
     """A spawned process that solves edits of one motion (see :func:`_serve`)."""
 
-    def __init__(self, motion: Motion, where: str) -> None:
+    def __init__(self, motion: Motion, where: str, model_path: str | None = None) -> None:
         import multiprocessing
 
         context = multiprocessing.get_context("spawn")  # never fork a GL/X process
         self._conn, child = context.Pipe()
         self._proc = context.Process(
-            target=_serve, args=(child, dumps(motion), where), name="studio-solve", daemon=True
+            target=_serve,
+            args=(child, dumps(motion), where, model_path),
+            name="studio-solve",
+            daemon=True,
         )
         self._proc.start()
         child.close()
@@ -133,11 +139,21 @@ class Worker:
     process : bool
         Solve in a process of its own (started here; until it has, in the thread)
         rather than in the thread.
+    model_path : str, optional
+        The source's ``model.json`` the synthesis tasks use without ``settings.model``.
     """
 
-    def __init__(self, motion: Motion, *, where: str, keep: int = 8, process: bool = False) -> None:
-        self.motion, self.where, self.keep = motion, where, keep
-        self._process = _Process(motion, where) if process else None
+    def __init__(
+        self,
+        motion: Motion,
+        *,
+        where: str,
+        keep: int = 8,
+        process: bool = False,
+        model_path: str | None = None,
+    ) -> None:
+        self.motion, self.where, self.keep, self.model_path = motion, where, keep, model_path
+        self._process = _Process(motion, where, model_path) if process else None
         self._lock = threading.Condition()
         self._pending: tuple[int, Settings] | None = None
         self._generation = 0
@@ -243,11 +259,11 @@ class Worker:
         # once it has died (before or after its "ready"), here from then on, and said
         try:
             if self._process is None or not self._process.ready:
-                return _attempt(self.motion, settings, self.where)
+                return _attempt(self.motion, settings, self.where, self.model_path)
             return self._process.solve(settings)
         except (EOFError, OSError) as exc:
             self._lose_process(exc)
-            return _attempt(self.motion, settings, self.where)
+            return _attempt(self.motion, settings, self.where, self.model_path)
 
     def _lose_process(self, exc: BaseException) -> None:
         """The solving process ended: note it in ``fault`` and solve in the thread."""

@@ -15,3 +15,22 @@ def positive_number(text: str) -> float:
     if not (value > 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
     return value
+
+
+def steps(text: str) -> int:
+    """A gait's number of steps (``synth --steps``): a whole number, 1 to 200."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 1 <= value <= 200:
+        raise argparse.ArgumentTypeError(f"steps must be 1 to 200, got {value}")
+    return value
+
+
+def whole_number(text: str) -> int:
+    """An ``int`` as argparse's ``type=int`` reads it (its message, as ``stairs --steps``)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None

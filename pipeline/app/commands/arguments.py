@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ...edge.values import positive_number
+from ...edge.values import positive_number, steps
 
 
 def size(text: str) -> tuple[int, int]:
@@ -73,16 +73,6 @@ def edit_arguments(p, *, clearance: float | None) -> None:
 
 #: ``synth.control.learner.CONTROLS``, spelled out so that building the parser imports no stage.
 CONTROL_NAMES = ("bang-bang", "bang-pause-bang", "bang-slope-bang", "extremal", "auto")
-
-
-def steps(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if not 1 <= value <= 200:
-        raise argparse.ArgumentTypeError(f"steps must be 1 to 200, got {value}")
-    return value
 
 
 def task_arguments(p, *, prefix: str = "") -> None:

@@ -8,15 +8,14 @@ import sys
 from pathlib import Path
 
 from ...core.errors import BadInput
-from ...edge.edit import at_the_edge, edit_options_of
+from ...edge.edit import edit_options_of
 
 
 def synth_options_of(args, *, prefix: str = ""):
     """``synth``'s task from its arguments (``run`` spells them ``--task-...``)."""
-    from synth.gait.resynth import SynthOptions
+    from ...edge.tasks import synth_options_for
 
-    return at_the_edge(
-        SynthOptions,
+    return synth_options_for(
         step_length_scale=getattr(args, f"{prefix}step_length_scale"),
         rate_scale=getattr(args, f"{prefix}rate_scale"),
         steps=getattr(args, f"{prefix}steps"),

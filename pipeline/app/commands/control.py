@@ -185,42 +185,22 @@ def cmd_blend(args) -> int:
 
 
 def cmd_stairs(args) -> int:
-    from synth.stairs.climb import StairsInfeasible, StairSpec, climb_stairs, identified_swing_terms
-    from synth.stairs.report import climb_fault, plot_climb, stairs_report
-
-    from ...core.skeleton import Skeleton
-    from ...formats.motion_io import report_paths, write_motion_outputs
+    from ...edge.tasks import climb_of, stairs_model_of, stairs_spec_of, write_climb
+    from ...formats.motion_io import report_paths
 
     csv_output(args.output, "the climb")
-    spec = at_the_edge(
-        StairSpec,
+    spec = stairs_spec_of(
         rise_m=args.rise,
         going_m=args.going,
         steps=args.steps,
         down=args.down,
         landing_after=args.landing_after,
     )
-    identified = doc = None
-    if args.model:
-        from ...formats.model_io import read_model
-
-        doc = read_model(args.model)
-        try:
-            identified = identified_swing_terms(doc)
-        except ValueError as exc:
-            raise BadInput(f"{args.model}: not a usable model.json ({exc})") from None
-    try:
-        motion, stats = climb_stairs(spec, skeleton=Skeleton.from_height(args.height_m), model=doc)
-    except StairsInfeasible as exc:
-        raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {exc}") from None
-    report = stairs_report(motion, stats)
-    # a climb that goes through the stairs is no climb: said, nothing written
-    fault = climb_fault(report, down=args.down, identified=bool(identified))
-    if fault is not None:
-        raise BadInput(f"stairs {args.rise:g} x {args.going:g} m: {fault}")
+    doc, identified = stairs_model_of(args.model)
+    motion, report, stats = climb_of(spec, height_m=args.height_m, model=doc, identified=identified)
     nosing_m = report["min_nosing_clearance_m"]
     out = Path(args.output)
-    write_motion_outputs(out, motion, report=report, plot=lambda png: plot_climb(motion, png))
+    write_climb(motion, report, out)
     report_path, _ = report_paths(out)
     print(
         f"{out}: {spec.steps} steps {'down' if spec.down else 'up'} "
@@ -241,26 +221,17 @@ def cmd_stairs(args) -> int:
 
 
 def cmd_synth(args) -> int:
+    from ...edge.tasks import synth_of, write_synth
     from ...formats.model_io import read_model
-    from ...formats.motion_io import read_motion, report_paths, write_motion_outputs
+    from ...formats.motion_io import read_motion, report_paths
 
     csv_output(args.output, "the synthesis")
     motion = read_motion(args.motion)
     doc = read_model(args.model)  # before the synthesis is imported
-    from synth.gait.report import plot_synth, synth_report
-    from synth.gait.resynth import SynthInfeasible, synthesise_gait
-
     options = synth_options_of(args)
-    try:
-        result = synthesise_gait(motion, doc, options)
-    except SynthInfeasible as exc:
-        raise BadInput(f"{args.motion} on {args.model}: {exc}") from None
-    report = synth_report(result)
-    report["model"] = str(args.model)
+    result = synth_of(motion, doc, options, where=f"{args.motion} on {args.model}")
     out = Path(args.output)
-    write_motion_outputs(
-        out, result.motion, report=report, plot=lambda png: plot_synth(result, png)
-    )
+    report = write_synth(result, out, model=args.model)
     f = report["figures"]
     rms = f.get("angle_rms_vs_capture_deg") or f["angle_rms_vs_task_deg"]
     clear = f["swing_clearance_m"]["min"]

@@ -23,12 +23,17 @@ def cmd_studio(args) -> int:
     source = open_source(args.source, height_m=height_m, px_per_m=px_per_m, lens=lens)
     state = StudioState(source=str(args.source), n_frames=source.n_frames, settings=source.settings)
     state = apply_all(state, args.set)
+    if scripted:  # the frame of the solved motion (a synthesis task's is its own)
+        return run_scripted(
+            source,
+            state,
+            screenshot_path=args.screenshot,
+            save_path=args.save,
+            size=args.size,
+            frame=args.frame,
+        )
     if args.frame is not None:
         state = apply(state, f"frame={args.frame}")
-    if scripted:
-        return run_scripted(
-            source, state, screenshot_path=args.screenshot, save_path=args.save, size=args.size
-        )
     from studio.window import run_window
 
     return run_window(source, state)
