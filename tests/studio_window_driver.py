@@ -2,7 +2,10 @@
 Xvfb): open, move the clearance slider by mouse events, wait for the solve, screenshot,
 close. Writes ``OUT/result.json`` and ``OUT/window.png``.
 
-Usage: python tests/studio_window_driver.py SOURCE OUT
+Usage: python tests/studio_window_driver.py SOURCE OUT [stairs]
+
+With ``stairs`` (a run folder with its model): the task set to stairs, the rise slider
+dragged, the climb solved, shown and saved (:func:`stairs`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,6 @@ from pathlib import Path
 def main(source_path: str, out: str) -> int:
     import cv2
     import numpy as np
-    import pyglet
 
     from studio import StudioState, apply, open_source
     from studio.window import StudioApp, create_window
@@ -30,23 +32,7 @@ def main(source_path: str, out: str) -> int:
     try:
         first = _until(app, lambda: app.solved is not None)
         x0, y0, x1, y1 = app.rects["clearance"]
-        # press at 25 % of the slider, drag to 75 %, release: pyglet's events (y up),
-        # through moderngl-window's handlers into ImGui's input
-        y = 0.5 * (y0 + y1)
-        h = wnd.height
-        win = wnd._window
-        xa, xb = x0 + 0.25 * (x1 - x0), x0 + 0.6 * (x1 - x0)
-        win.dispatch_event("on_mouse_motion", xa, h - y, 0, 0)
-        app.step()
-        win.dispatch_event("on_mouse_press", xa, h - y, pyglet.window.mouse.LEFT, 0)
-        app.step()
-        for k in range(1, 6):
-            x = xa + (xb - xa) * k / 5
-            win.dispatch_event(
-                "on_mouse_drag", x, h - y, (xb - xa) / 5, 0, pyglet.window.mouse.LEFT, 0
-            )
-            app.step()
-        win.dispatch_event("on_mouse_release", xb, h - y, pyglet.window.mouse.LEFT, 0)
+        _drag(app, "clearance", 0.25, 0.6)
         t_release = time.perf_counter()
         app.step()
         requested = app.requested
@@ -107,6 +93,71 @@ PASTE = (
 )
 
 
+def _drag(app, name: str, a: float, b: float) -> None:
+    """Press on slider ``name`` at fraction ``a`` of it, drag to ``b``, release:
+    pyglet's events (y up), through moderngl-window's handlers into ImGui's input."""
+    import pyglet
+
+    x0, y0, x1, y1 = app.rects[name]
+    y = app.wnd.height - 0.5 * (y0 + y1)
+    win = app.wnd._window
+    xa, xb = x0 + a * (x1 - x0), x0 + b * (x1 - x0)
+    win.dispatch_event("on_mouse_motion", xa, y, 0, 0)
+    app.step()
+    win.dispatch_event("on_mouse_press", xa, y, pyglet.window.mouse.LEFT, 0)
+    app.step()
+    for k in range(1, 6):
+        x = xa + (xb - xa) * k / 5
+        win.dispatch_event("on_mouse_drag", x, y, (xb - xa) / 5, 0, pyglet.window.mouse.LEFT, 0)
+        app.step()
+    win.dispatch_event("on_mouse_release", xb, y, pyglet.window.mouse.LEFT, 0)
+
+
+def stairs(source_path: str, out: str) -> int:
+    """With a model: the task set to stairs (as its combo sets it), the rise slider
+    dragged, the climb solved and shown, saved by the "save" button."""
+    import cv2
+
+    from studio import StudioState, open_source
+    from studio.window import StudioApp, create_window
+
+    out_dir = Path(out)
+    source = open_source(source_path)
+    wnd = create_window((1280, 720))
+    app = StudioApp(wnd, source, StudioState(source=source_path, n_frames=source.n_frames))
+    try:
+        _until(app, lambda: app.solved is not None)
+        app.step()
+        offered = "task" in app.rects
+        app.set("task=stairs")  # what choosing "stairs" in the task combo does
+        app.step()
+        _drag(app, "rise_m", 0.25, 0.75)
+        app.step()
+        requested = app.requested
+        _until(app, lambda: app.solved.generation >= requested and not app.worker.busy)
+        for _ in range(3):
+            app.step()
+        cv2.imwrite(str(out_dir / "window.png"), cv2.cvtColor(app.screenshot(), cv2.COLOR_RGB2BGR))
+        app.save_path = str(out_dir / "climb.csv")
+        _click(app, "save_csv")
+        result = {
+            "offered": offered,
+            "rise_m": app.state.settings.rise_m,
+            "task": getattr(app.solved.result, "task", None),
+            "error": app.error,
+            "n_frames": app.state.n_frames,
+            "motion_frames": app.solved.result.motion.n_frames,
+            "plot_frames": len(app.plots.after_time_s),
+            "has_before": app.plots.before_deg is not None,
+            "notice": app.notice,
+            "rects": app.rects,
+        }
+    finally:
+        app.close()
+    (out_dir / "result.json").write_text(json.dumps(result, indent=1), encoding="utf-8")
+    return 0
+
+
 def _click(app, name: str) -> None:
     """A left click at the centre of widget ``name`` (pyglet's events, y up), seen by
     ImGui by the time this returns."""
@@ -162,4 +213,6 @@ def _until(app, done, timeout_s: float = 60.0):
 
 
 if __name__ == "__main__":
+    if sys.argv[3:] == ["stairs"]:
+        sys.exit(stairs(*sys.argv[1:3]))
     sys.exit(main(*sys.argv[1:]))

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from tests.test_studio import run_dir  # noqa: F401  (the fixture)
+from tests.test_studio_tasks import model_run  # noqa: F401  (the fixture)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -88,3 +89,37 @@ def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F81
     video = image[y0:y1, x0:x1].astype(int)
     yellow = np.abs(video - (255, 230, 0)).max(axis=-1) <= 40
     assert yellow.sum() >= 4  # the tracked overlay's yellow hip / shoulder dots
+
+
+def test_window_stairs_task_follows_the_climb_and_saves_it(xvfb, model_run, tmp_path):  # noqa: F811
+    """With a run's model: the task offered, the rise slider dragged through the UI's
+    events, the climb solved in the worker, the timeline and plots on the climb's own
+    frames, and "save" writes what ``rotosynth stairs`` writes for that rise."""
+    from pipeline.app.cli import main
+    from pipeline.formats.motion_io import read_motion
+
+    env = {**os.environ, "DISPLAY": xvfb, "PYTHONPATH": str(REPO)}
+    env.pop("WAYLAND_DISPLAY", None)
+    driver = str(REPO / "tests" / "studio_window_driver.py")
+    proc = subprocess.run(
+        [sys.executable, driver, str(model_run), str(tmp_path), "stairs"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    res = json.loads((tmp_path / "result.json").read_text())
+    assert res["offered"] and res["task"] == "stairs" and res["error"] is None
+    # dragged from 25 % to 75 % of the 0.05..0.25 m slider: ImGui's value at the release
+    assert abs(res["rise_m"] - 0.2) <= 0.01 and res["rise_m"] != 0.17, res["rise_m"]
+    assert res["n_frames"] == res["motion_frames"] == res["plot_frames"]
+    assert res["has_before"] is False  # a climb has no captured angles to compare
+    saved = tmp_path / "climb.csv"
+    assert res["notice"] == f"saved {saved} (+ .json, _report.json, .png)"
+    ref = tmp_path / "ref.csv"
+    rise = f"{res['rise_m']:g}"
+    argv = ["stairs", "--rise", rise, "--going", "0.28", "--steps", "4"]
+    assert main([*argv, "--model", str(model_run / "model.json"), "-o", str(ref)]) == 0
+    assert read_motion(ref).n_frames == res["motion_frames"]
+    assert saved.read_bytes() == ref.read_bytes()
