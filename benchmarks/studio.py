@@ -15,6 +15,12 @@ and prints:
   drawn with the new motion, while playing: clearance (from 0.02 m), step length and
   rate alone, and each with the clearance edit on (median of 7 distinct values each,
   none served from the worker's cache);
+* re-solve latency of the synthesis tasks, in a second window on a run folder of the
+  same clip whose motion is low-passed at 6 Hz (as the tracker smooths; the unsmoothed
+  truth is beyond its own model's control envelopes) with the model identified on it
+  (defaults, as ``rotosynth run``) as its ``model.json``: ``task=synth`` with step-length
+  scales and ``task=stairs`` with rises, from the change to the new motion on screen (7
+  values each, the clip not playing);
 * resident memory over ``N`` (default 500) clearance re-solves, every one a new value;
 * the load average (1 min) before and after each part: other work on the machine
   slows every figure here.
@@ -62,6 +68,56 @@ def _run_dir(root: Path) -> Path:
     shutil.copy(SAMPLES / "walk_scuff_motion.json", run / "track" / "motion.json")
     (run / "run_report.json").write_text(json.dumps({"input": str(SAMPLES / "walk_scuff.mp4")}))
     return run
+
+
+def _model_run(root: Path) -> Path:
+    """A run folder whose motion is walk_scuff's low-passed at 6 Hz, with the model
+    identified on it (defaults) as its ``model.json``."""
+    from identify import ReducedModelIdentifier, write_model
+    from pipeline.core.filters import zero_lag_lowpass
+    from pipeline.formats.motion_io import read_motion, write_motion
+
+    run = _run_dir(root / "model")
+    raw = read_motion(run / "track" / "motion.csv")
+    motion = raw.with_(
+        angles_rad=zero_lag_lowpass(raw.angles_rad, fps=raw.fps, cutoff_hz=6.0),
+        hip_xy_m=zero_lag_lowpass(raw.hip_xy_m, fps=raw.fps, cutoff_hz=6.0),
+    )
+    write_motion(run / "track" / "motion.csv", motion)
+    write_model(ReducedModelIdentifier().fit(motion), run / "model.json", source={}, plots=False)
+    return run
+
+
+def task_latencies(root: Path) -> None:
+    """The synthesis tasks' re-solve latencies, in a window of their own."""
+    from studio import StudioState, open_source
+    from studio.window import StudioApp, create_window
+
+    source = open_source(_model_run(root))
+    wnd = create_window((1280, 720))
+    app = StudioApp(wnd, source, StudioState(source="run", n_frames=source.n_frames))
+    try:
+        _until_shown(app, app.requested)
+        _task_latencies(app)
+    finally:
+        app.close()
+
+
+def _task_latencies(app) -> None:
+    for task, key, values in (
+        # (1.2 is beyond this model's envelopes: refused, so not timed)
+        ("synth", "step_length_scale", [1.05, 1.1, 1.15, 0.95, 0.9, 0.85, 1.12]),
+        ("stairs", "rise_m", [0.15, 0.16, 0.18, 0.19, 0.2, 0.14, 0.13]),
+    ):
+        app.set(f"task={task}")
+        _until_shown(app, app.requested)
+        lat, solves = latency_s(app, key, values)
+        print(
+            f"re-solve latency task={task} {key}: median {statistics.median(lat):.3f} s, "
+            f"max {max(lat):.3f} s (the solve itself: median {statistics.median(solves):.3f} "
+            f"s; {app.state.n_frames} frames shown); {_load()}"
+        )
+        app.set(f"{key}={1.0 if key != 'rise_m' else 0.17}")
 
 
 def _rss_mb() -> float:
@@ -187,6 +243,7 @@ def main() -> int:
                 )
             finally:
                 app.close()
+            task_latencies(Path(tmp))
     finally:
         xvfb.terminate()
         xvfb.wait(timeout=10)

@@ -364,7 +364,10 @@ def plots_panel(app, x, y, w, h) -> None:
         implot.end_plot()
     imgui.same_line()
     series, bound = du_shown(p, dof)
-    if implot.begin_plot(f"du vs bound: {dof}###du" if bound else "du (pick a leg DOF)###du", size):
+    title = f"du vs bound: {dof}" if bound else "du (pick a leg DOF)"
+    if app.state.settings.task != "edit":
+        title = "du: none (a synthesised motion)"
+    if implot.begin_plot(f"{title}###du", size):
         implot.setup_axes("t s", "rad/s2", FIT, 0 if bound else FIT)
         if bound:
             implot.setup_axis_limits(

@@ -131,6 +131,26 @@ class Settings:
         """As ``rotosynth edit``'s parsed arguments (no ``--segment-lengths``)."""
         return argparse.Namespace(**asdict(self), segment_lengths=None)
 
+    def synth_options(self):
+        """``synth``'s task (``SynthOptions``), checked as the command checks it."""
+        from pipeline.edge.tasks import synth_options_for
+
+        return synth_options_for(
+            step_length_scale=self.step_length_scale, rate_scale=self.rate_scale, steps=self.steps
+        )
+
+    def stairs_spec(self):
+        """``stairs``' staircase (``StairSpec``), checked as the command checks it."""
+        from pipeline.edge.tasks import stairs_spec_of
+
+        return stairs_spec_of(
+            rise_m=self.rise_m,
+            going_m=self.going_m,
+            steps=self.stair_steps,
+            down=self.down,
+            landing_after=self.landing_after,
+        )
+
     def edit_arguments(self) -> list[str]:
         """The ``rotosynth edit`` options that ask for this edit."""
         out = []
@@ -186,22 +206,10 @@ def _split(assignment: str) -> tuple[str, str]:
 
 def check(settings: Settings) -> None:
     """Refuse ``settings`` as the command of its task refuses its options (BadInput)."""
-    from pipeline.edge.tasks import stairs_spec_of, synth_options_for
-
     if settings.task == "synth":
-        synth_options_for(
-            step_length_scale=settings.step_length_scale,
-            rate_scale=settings.rate_scale,
-            steps=settings.steps,
-        )
+        settings.synth_options()
     elif settings.task == "stairs":
-        stairs_spec_of(
-            rise_m=settings.rise_m,
-            going_m=settings.going_m,
-            steps=settings.stair_steps,
-            down=settings.down,
-            landing_after=settings.landing_after,
-        )
+        settings.stairs_spec()
     else:
         edit_options_of(settings.namespace())
 

@@ -68,7 +68,7 @@ def stairs_height_m(settings: Settings) -> float:
 
 
 def _synth(motion: Motion, settings: Settings, *, where: str, model: str | None) -> TaskResult:
-    from pipeline.edge.tasks import synth_of, synth_options_for
+    from pipeline.edge.tasks import synth_of
     from pipeline.formats.model_io import read_model
     from synth.gait.report import synth_report
 
@@ -78,27 +78,16 @@ def _synth(motion: Motion, settings: Settings, *, where: str, model: str | None)
             "--set model=MODEL.json"
         )
     doc = read_model(model)
-    options = synth_options_for(
-        step_length_scale=settings.step_length_scale,
-        rate_scale=settings.rate_scale,
-        steps=settings.steps,
-    )
-    result = synth_of(motion, doc, options, where=f"{where} on {model}")
+    result = synth_of(motion, doc, settings.synth_options(), where=f"{where} on {model}")
     report = synth_report(result)
     report["model"] = str(model)
     return TaskResult("synth", result.motion, report, result, model)
 
 
 def _stairs(settings: Settings, *, model: str | None) -> TaskResult:
-    from pipeline.edge.tasks import climb_of, stairs_model_of, stairs_spec_of
+    from pipeline.edge.tasks import climb_of, stairs_model_of
 
-    spec = stairs_spec_of(
-        rise_m=settings.rise_m,
-        going_m=settings.going_m,
-        steps=settings.stair_steps,
-        down=settings.down,
-        landing_after=settings.landing_after,
-    )
+    spec = settings.stairs_spec()
     doc, identified = stairs_model_of(model)
     motion, report, _ = climb_of(
         spec, height_m=stairs_height_m(settings), model=doc, identified=identified

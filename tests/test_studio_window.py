@@ -43,18 +43,24 @@ def xvfb():
     proc.wait(timeout=10)
 
 
-def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F811
-    env = {**os.environ, "DISPLAY": xvfb, "PYTHONPATH": str(REPO)}
+def _drive(display: str, source, out, *mode: str) -> dict:
+    """``tests/studio_window_driver.py SOURCE OUT [mode]`` on ``display``: its result."""
+    env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)}
     env.pop("WAYLAND_DISPLAY", None)
+    driver = str(REPO / "tests" / "studio_window_driver.py")
     proc = subprocess.run(
-        [sys.executable, str(REPO / "tests" / "studio_window_driver.py"), str(run_dir), tmp_path],
+        [sys.executable, driver, str(source), str(out), *mode],
         env=env,
         capture_output=True,
         text=True,
         timeout=180,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
-    res = json.loads((tmp_path / "result.json").read_text())
+    return json.loads((out / "result.json").read_text())
+
+
+def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F811
+    res = _drive(xvfb, run_dir, tmp_path)
     # dragged from 25 % to 60 % of the 0..0.06 m slider: ImGui's value at the release
     assert abs(res["clearance"] - 0.036) <= 0.002, res["clearance"]
     assert res["clearance"] != 0.02  # the state started at 0.02: the drag changed it
@@ -98,18 +104,7 @@ def test_window_stairs_task_follows_the_climb_and_saves_it(xvfb, model_run, tmp_
     from pipeline.app.cli import main
     from pipeline.formats.motion_io import read_motion
 
-    env = {**os.environ, "DISPLAY": xvfb, "PYTHONPATH": str(REPO)}
-    env.pop("WAYLAND_DISPLAY", None)
-    driver = str(REPO / "tests" / "studio_window_driver.py")
-    proc = subprocess.run(
-        [sys.executable, driver, str(model_run), str(tmp_path), "stairs"],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=180,
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    res = json.loads((tmp_path / "result.json").read_text())
+    res = _drive(xvfb, model_run, tmp_path, "stairs")
     assert res["offered"] and res["task"] == "stairs" and res["error"] is None
     # dragged from 25 % to 75 % of the 0.05..0.25 m slider: ImGui's value at the release
     assert abs(res["rise_m"] - 0.2) <= 0.01 and res["rise_m"] != 0.17, res["rise_m"]

@@ -275,7 +275,9 @@ def add_studio(sub) -> None:
         default=[],
         metavar="KEY=VALUE",
         help="a setting as its slider sets it (clearance=0.03, rate_scale=1.1, "
-        "step_length_scale, du_max, du_rate_max, height_m, plant_feet, ghost, hud, ...)",
+        "step_length_scale, du_max, du_rate_max, height_m, plant_feet, ghost, hud, ...; "
+        "with a model task=synth (steps) or task=stairs (rise_m, going_m, stair_steps, "
+        "down, landing_after))",
     )
     p.add_argument("--frame", type=int, default=None, help="frame shown (source frames, from 0)")
     p.add_argument("--screenshot", default=None, metavar="PNG", help="headless: write the view")
