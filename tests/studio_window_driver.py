@@ -140,7 +140,13 @@ def stairs(source_path: str, out: str) -> int:
         cv2.imwrite(str(out_dir / "window.png"), cv2.cvtColor(app.screenshot(), cv2.COLOR_RGB2BGR))
         app.save_path = str(out_dir / "climb.csv")
         _click(app, "save_csv")
+        saved = app.notice
+        _click(app, "save_bvh")  # saved again, then exported in its own process
+        deadline = time.monotonic() + 120
+        while app.exports and time.monotonic() < deadline:
+            app.step()
         result = {
+            "exported": app.notice,
             "offered": offered,
             "rise_m": app.state.settings.rise_m,
             "task": getattr(app.solved.result, "task", None),
@@ -149,7 +155,7 @@ def stairs(source_path: str, out: str) -> int:
             "motion_frames": app.solved.result.motion.n_frames,
             "plot_frames": len(app.plots.after_time_s),
             "has_before": app.plots.before_deg is not None,
-            "notice": app.notice,
+            "notice": saved,
             "rects": app.rects,
         }
     finally:

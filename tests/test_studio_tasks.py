@@ -84,6 +84,20 @@ def test_scripted_synth_saves_what_rotosynth_synth_writes(model_run, tmp_path, c
     assert report["model"] == str(model_run / "model.json")
     assert report["frames_out"] == a.n_frames
     assert (tmp_path / "studio.png").is_file()
+    # the window's plots of it: its angles beside the capture's, its soles' clearance
+    from studio import Settings, open_source
+    from studio.plots import plot_data, sole_clearance_m
+    from studio.tasks import solve_task
+
+    source = open_source(model_run)
+    settings = Settings(task="synth", step_length_scale=1.1, steps=3)
+    result = solve_task(source.motion, settings, where="m", model_path=str(source.model_path))
+    plots = plot_data(source.motion, result)
+    assert plots.before_deg.shape == (captured.n_frames, 7)
+    assert plots.after_time_s.shape == (a.n_frames,) and plots.du_radps2 is None
+    assert np.abs(plots.after_deg - np.degrees(a.angles_rad)).max() <= 1e-6
+    for side, c in sole_clearance_m(a).items():
+        assert np.allclose(plots.clearance_m[side], c, atol=1e-6, equal_nan=True)
     # the timeline follows the synthesised motion: its last frame, and none past it
     n = a.n_frames
     assert main([*argv, "--screenshot", str(tmp_path / "last.png"), "--frame", str(n - 1)]) == 0

@@ -118,3 +118,8 @@ def test_window_stairs_task_follows_the_climb_and_saves_it(xvfb, model_run, tmp_
     assert main([*argv, "--model", str(model_run / "model.json"), "-o", str(ref)]) == 0
     assert read_motion(ref).n_frames == res["motion_frames"]
     assert saved.read_bytes() == ref.read_bytes()
+    # the "bvh" button exported the climb: all its frames
+    bvh = saved.with_suffix(".bvh")
+    assert res["exported"] == f"exported {bvh}", res["exported"]
+    text = bvh.read_text()
+    assert text.startswith("HIERARCHY") and f"Frames: {res['motion_frames']}" in text
