@@ -221,10 +221,15 @@ def _task_choice(app, st) -> None:
     model = st.model or app.source.model_path
     tasks = list(TASKS) if model or st.task != "edit" else ["edit"]
     imgui.set_next_item_width(-110)
-    changed, k = imgui.combo("task", tasks.index(st.task), tasks)
+    opened = imgui.begin_combo("task", st.task)
     _mark(app, "task", "task")
-    if changed:
-        app.set(f"task={tasks[k]}")
+    if opened:  # each choice's rectangle kept (``task_<name>``), for scripts to aim at
+        for name in tasks:
+            clicked, _ = imgui.selectable(name, name == st.task)
+            _mark(app, f"task_{name}")
+            if clicked and name != st.task:
+                app.set(f"task={name}")
+        imgui.end_combo()
     if not model:
         imgui.text_disabled("synth, stairs: with a model (run folder's model.json)")
     label = {"edit": "rotosynth edit", "synth": "rotosynth synth", "stairs": "rotosynth stairs"}

@@ -4,8 +4,8 @@ close. Writes ``OUT/result.json`` and ``OUT/window.png``.
 
 Usage: python tests/studio_window_driver.py SOURCE OUT [stairs]
 
-With ``stairs`` (a run folder with its model): the task set to stairs, the rise slider
-dragged, the climb solved, shown and saved (:func:`stairs`).
+With ``stairs`` (a run folder with its model): "stairs" chosen in the task combo, the
+rise slider dragged, the climb solved, shown, saved and exported (:func:`stairs`).
 """
 
 from __future__ import annotations
@@ -114,8 +114,8 @@ def _drag(app, name: str, a: float, b: float) -> None:
 
 
 def stairs(source_path: str, out: str) -> int:
-    """With a model: the task set to stairs (as its combo sets it), the rise slider
-    dragged, the climb solved and shown, saved by the "save" button."""
+    """With a model: "stairs" chosen in the task combo, the rise slider dragged, the
+    climb solved and shown, saved by the "save" button and exported by "bvh"."""
     import cv2
 
     from studio import StudioState, open_source
@@ -129,7 +129,9 @@ def stairs(source_path: str, out: str) -> int:
         _until(app, lambda: app.solved is not None)
         app.step()
         offered = "task" in app.rects
-        app.set("task=stairs")  # what choosing "stairs" in the task combo does
+        _click(app, "task")  # the task combo opened, "stairs" chosen in it
+        app.step()
+        _click(app, "task_stairs")
         app.step()
         _drag(app, "rise_m", 0.25, 0.75)
         app.step()

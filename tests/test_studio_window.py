@@ -98,8 +98,8 @@ def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F81
 
 
 def test_window_stairs_task_follows_the_climb_and_saves_it(xvfb, model_run, tmp_path):  # noqa: F811
-    """With a run's model: the task offered, the rise slider dragged through the UI's
-    events, the climb solved in the worker, the timeline and plots on the climb's own
+    """With a run's model: the task offered and "stairs" chosen in its combo, the rise
+    slider dragged, both through the UI's events, the climb solved in the worker, the timeline and plots on the climb's own
     frames, and "save" writes what ``rotosynth stairs`` writes for that rise."""
     from pipeline.app.cli import main
     from pipeline.formats.motion_io import read_motion
