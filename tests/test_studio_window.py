@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from tests.test_studio import run_dir  # noqa: F401  (the fixture)
+from tests.test_studio_tasks import model_run  # noqa: F401  (the fixture)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -42,18 +43,24 @@ def xvfb():
     proc.wait(timeout=10)
 
 
-def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F811
-    env = {**os.environ, "DISPLAY": xvfb, "PYTHONPATH": str(REPO)}
+def _drive(display: str, source, out, *mode: str) -> dict:
+    """``tests/studio_window_driver.py SOURCE OUT [mode]`` on ``display``: its result."""
+    env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)}
     env.pop("WAYLAND_DISPLAY", None)
+    driver = str(REPO / "tests" / "studio_window_driver.py")
     proc = subprocess.run(
-        [sys.executable, str(REPO / "tests" / "studio_window_driver.py"), str(run_dir), tmp_path],
+        [sys.executable, driver, str(source), str(out), *mode],
         env=env,
         capture_output=True,
         text=True,
         timeout=180,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
-    res = json.loads((tmp_path / "result.json").read_text())
+    return json.loads((out / "result.json").read_text())
+
+
+def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F811
+    res = _drive(xvfb, run_dir, tmp_path)
     # dragged from 25 % to 60 % of the 0..0.06 m slider: ImGui's value at the release
     assert abs(res["clearance"] - 0.036) <= 0.002, res["clearance"]
     assert res["clearance"] != 0.02  # the state started at 0.02: the drag changed it
@@ -88,3 +95,31 @@ def test_window_slider_resolves_and_shows(xvfb, run_dir, tmp_path):  # noqa: F81
     video = image[y0:y1, x0:x1].astype(int)
     yellow = np.abs(video - (255, 230, 0)).max(axis=-1) <= 40
     assert yellow.sum() >= 4  # the tracked overlay's yellow hip / shoulder dots
+
+
+def test_window_stairs_task_follows_the_climb_and_saves_it(xvfb, model_run, tmp_path):  # noqa: F811
+    """With a run's model: the task offered and "stairs" chosen in its combo, the rise
+    slider dragged, both through the UI's events, the climb solved in the worker, the timeline and plots on the climb's own
+    frames, and "save" writes what ``rotosynth stairs`` writes for that rise."""
+    from pipeline.app.cli import main
+    from pipeline.formats.motion_io import read_motion
+
+    res = _drive(xvfb, model_run, tmp_path, "stairs")
+    assert res["offered"] and res["task"] == "stairs" and res["error"] is None
+    # dragged from 25 % to 75 % of the 0.05..0.25 m slider: ImGui's value at the release
+    assert abs(res["rise_m"] - 0.2) <= 0.01 and res["rise_m"] != 0.17, res["rise_m"]
+    assert res["n_frames"] == res["motion_frames"] == res["plot_frames"]
+    assert res["has_before"] is False  # a climb has no captured angles to compare
+    saved = tmp_path / "climb.csv"
+    assert res["notice"] == f"saved {saved} (+ .json, _report.json, .png)"
+    ref = tmp_path / "ref.csv"
+    rise = f"{res['rise_m']:g}"
+    argv = ["stairs", "--rise", rise, "--going", "0.28", "--steps", "4"]
+    assert main([*argv, "--model", str(model_run / "model.json"), "-o", str(ref)]) == 0
+    assert read_motion(ref).n_frames == res["motion_frames"]
+    assert saved.read_bytes() == ref.read_bytes()
+    # the "bvh" button exported the climb: all its frames
+    bvh = saved.with_suffix(".bvh")
+    assert res["exported"] == f"exported {bvh}", res["exported"]
+    text = bvh.read_text()
+    assert text.startswith("HIERARCHY") and f"Frames: {res['motion_frames']}" in text
