@@ -25,6 +25,7 @@ captured during one solve) solved by trapezoidal collocation with CasADi + IPOPT
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import statistics
 import sys
 import time
@@ -205,6 +206,9 @@ def figures(spec, *, repeats: int, baseline: bool, model: dict | None = None) ->
         f"{stats['phases_solved']} phase TPBVPs, learner energy {stats['energy']:.0f}"
     )
     if not baseline:
+        return
+    if importlib.util.find_spec("casadi") is None:
+        print("  CasADi/IPOPT collocation: not run (casadi not installed: pip install .[bench])")
         return
     # the baseline: the same TPBVPs by collocation
     captured = []

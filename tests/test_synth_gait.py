@@ -45,10 +45,10 @@ def _check_ss_sources(ss: list[dict], doc: dict) -> None:
 
 
 def test_resynthesis_reproduces_the_capture(subject):
-    """S = R = 1: every angle within 2 deg RMS of the capture, the events the feet give
-    within 1 frame, the solved controls inside their envelopes."""
+    """S = R = 1 without the clearance lift: every angle within 2 deg RMS of the capture,
+    the events the feet give within 1 frame, the solved controls inside their envelopes."""
     _, motion, _, doc = subject
-    result = synthesise_gait(motion, doc, SynthOptions())
+    result = synthesise_gait(motion, doc, SynthOptions(clearance_m=None))
     report = synth_report(result)
     f = report["figures"]
     assert result.motion.n_frames == motion.n_frames
@@ -67,6 +67,32 @@ def test_resynthesis_reproduces_the_capture(subject):
     assert max(iv.solution.final_state_error for iv in result.intervals) < 1e-6
 
 
+def test_the_synthesis_lifts_its_swings(subject):
+    """The default task lifts the swing soles as the clearance edit does (its 2 cm, within
+    its model bounds): at S = R = 1 every mid-swing clearance >= 15 mm (the capture's
+    far-leg swings clear 7.3 mm), the angles still within 2 deg RMS of the capture, the
+    events within 1 frame, the controls inside their envelopes; a swing short of the 2 cm
+    names the bound it would need."""
+    from pipeline.app.commands.arguments import SYNTH_CLEARANCE_M
+    from synth.gait.task import CLEARANCE_M
+
+    assert SYNTH_CLEARANCE_M == CLEARANCE_M == SynthOptions().clearance_m == 0.02
+    _, motion, _, doc = subject
+    before = synth_report(synthesise_gait(motion, doc, SynthOptions(clearance_m=None)))
+    result = synthesise_gait(motion, doc, SynthOptions())
+    f = synth_report(result)["figures"]
+    assert min(before["figures"]["swing_clearance_m"]["per_swing"]) < 0.015
+    assert min(f["swing_clearance_m"]["per_swing"]) >= 0.015
+    assert max(f["angle_rms_vs_capture_deg"].values()) <= 2.0
+    assert f["event_shift_frames"] is not None and f["event_shift_frames"] <= 1
+    assert f["controls_within_envelope"] and f["penetration_m"] <= 0.002
+    lifts = f["clearance_edit"]["swings"]
+    assert lifts and f["clearance_edit"]["wanted_m"] == 0.02
+    for lift in lifts:
+        assert lift["after_m"] > lift["before_m"]
+        assert lift["reached"] or "would need" in lift["shortfall"], lift
+
+
 def test_longer_strides(subject):
     """Step length x 1.15 over 3 steps: strides within 2 % of 1.15 x the captured mean,
     no penetration over 2 mm, stance skate <= 1 mm/frame mean and 3 mm at worst."""
@@ -79,6 +105,7 @@ def test_longer_strides(subject):
     assert f["penetration_m"] <= 0.002
     assert f["stance_skate_mm_per_frame"]["mean"] <= 1.0
     assert f["stance_skate_mm_per_frame"]["max"] <= 3.0
+    assert min(f["swing_clearance_m"]["per_swing"]) >= 0.015
 
 
 def test_more_steps_continue_the_cycle(subject):
@@ -115,6 +142,7 @@ def test_faster_than_the_envelope_is_refused_by_name(subject, tmp_path, capsys):
     assert main([*args, "--steps", "3", "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "envelope bound" in err[0] and "swing) movement at" in err[0]
+    assert "(any control; the energy optimum" in err[0]
     assert not out.exists()
 
 
@@ -155,4 +183,19 @@ def test_run_with_a_task_records_its_model(subject, tmp_path):
     _check_ss_sources(
         [m for m in synth["models"] if m["phase"] == "SS"],
         json.loads((out / "model.json").read_text()),
+    )
+
+
+def test_least_bound_of_a_rest_to_rest_move():
+    """The least |u| bound of any control: a double integrator's rest-to-rest move of D in
+    T needs the bang-bang's 4 D / T^2 (divided by the gain); one control less cannot do it."""
+    from synth.gait.need import LP_SAMPLES, least_bound_radps2
+
+    zero = np.zeros(LP_SAMPLES)
+    for D, T, gain in ((0.3, 0.2, 1.0), (-0.1, 0.05, 2.5)):
+        want = 4 * abs(D) / T**2 / gain
+        assert least_bound_radps2(0.0, D, 0.0, 0.0, T, gain, zero) == pytest.approx(want, rel=1e-6)
+    # a constant f = c held at rest needs u = c / g throughout
+    assert least_bound_radps2(0.2, 0.2, 0.0, 0.0, 0.1, 2.0, np.full(LP_SAMPLES, 9.0)) == (
+        pytest.approx(4.5, rel=1e-6)
     )

@@ -80,6 +80,26 @@ def envelope_check(result: SynthResult) -> list[dict]:
     return rows
 
 
+def clearance_edit(result: SynthResult) -> dict:
+    """The task's swing lifts: per lifted swing the template's clearance before and
+    after, and for one short of the wanted clearance the bound it would need."""
+    t = result.template.time_s
+    return {
+        "wanted_m": result.options.clearance_m,
+        "swings": [
+            {
+                "side": s.side,
+                "step": s.step,
+                "before_m": s.clearance_before_m,
+                "after_m": s.clearance_after_m,
+                "reached": s.reached,
+                "shortfall": None if s.reached else s.shortfall(t),
+            }
+            for s in result.swings
+        ],
+    }
+
+
 def synth_report(result: SynthResult) -> dict:
     """The ``synth_report.json`` document."""
     motion, captured, opts = result.motion, result.captured, result.options
@@ -123,6 +143,7 @@ def synth_report(result: SynthResult) -> dict:
     }
     clear = swing_clearances_m(motion)
     figures["swing_clearance_m"] = {"min": min(clear) if clear else None, "per_swing": clear}
+    figures["clearance_edit"] = clearance_edit(result)
     checks = envelope_check(result)
     figures["controls_within_envelope"] = all(c["within"] for c in checks)
     energy = sum(iv.solution.energy for iv in result.intervals)
@@ -134,6 +155,7 @@ def synth_report(result: SynthResult) -> dict:
             "steps": opts.steps,
             "control": opts.control,
             "envelope_margin": opts.envelope_margin,
+            "clearance_m": opts.clearance_m,
         },
         "frames_out": n,
         "duration_s": float(motion.time_s[-1] - motion.time_s[0]),

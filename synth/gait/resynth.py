@@ -11,13 +11,16 @@ moved to the task (:mod:`synth.gait.task`) and solved by the learner under the e
 criterion (``sum int u^2 dt``). The controls are bounded by each DOF's control envelope
 widened by ``envelope_margin``. The hip then follows from the foot plant
 (:func:`synth.edit.footplant.planted_hip`) and the stance legs hold the planted feet
-(:func:`synth.edit.footplant.plant_feet`).
+(:func:`synth.edit.footplant.plant_feet`). With ``clearance_m`` the task's swing soles are
+first lifted as the clearance edit lifts them (:func:`synth.gait.task.cleared_template`),
+so the movements are solved between the lifted knot states.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
@@ -29,24 +32,24 @@ from pipeline.core.terms import TermError
 
 from ..control.gait_models import (
     DofDynamics,
-    capture_envelope,
     model_f,
     phase_dynamics,
     phase_model,
 )
 from ..control.learner import CONTROLS, DofGoal, Infeasible, Movement, Solution, fixed_time
+from ..edit.bounds import ModelUnusable
 from ..edit.editing import with_foot_phases
 from ..edit.footplant import plant_feet, planted_hip
 from .knots import shared_knots, split_knots
-from .task import TaskRefused, angle_scale_for_stride, task_template
+from .need import ENVELOPE_MARGIN, derivatives, envelopes_of, least_bounds
+from .task import (
+    CLEARANCE_M,
+    TaskRefused,
+    angle_scale_for_stride,
+    cleared_template,
+    task_template,
+)
 
-#: The envelope's widening on each side, as a share of its range: the identified levels
-#: are the means of piecewise-constant controls over whole primitive movements, and a
-#: continuous control of the same impulse over a movement spans about its level +- half
-#: the step between neighbouring levels.
-ENVELOPE_MARGIN = 0.5
-#: Least half-width of an envelope, rad/s^2 (a DOF whose levels are all equal).
-MIN_ENVELOPE_RADPS2 = 1.0
 SAMPLES_PER_MOVEMENT = 41
 #: Integrator steps per second of movement (at least ``MIN_STEPS`` per movement).
 STEPS_PER_S = 400.0
@@ -61,15 +64,20 @@ class SynthInfeasible(ValueError):
 class SynthOptions:
     """The task. ``steps``: single-support runs in the result (None: as captured);
     ``control``: the learner's family (``auto``: bang-slope-bang or the extremal, the
-    lesser energy); ``envelope_margin``: see :data:`ENVELOPE_MARGIN`."""
+    lesser energy); ``envelope_margin``: see :data:`ENVELOPE_MARGIN`; ``clearance_m``:
+    the swing soles' clearance the task lifts them to (None: as captured; see
+    :data:`synth.gait.task.CLEARANCE_M`)."""
 
     step_length_scale: float = 1.0
     rate_scale: float = 1.0
     steps: int | None = None
     control: str = "bang-slope-bang"
     envelope_margin: float = ENVELOPE_MARGIN
+    clearance_m: float | None = CLEARANCE_M
 
     def __post_init__(self) -> None:
+        if self.clearance_m is not None and not 0.0 <= self.clearance_m < 0.5:
+            raise ValueError(f"clearance must be 0 to 0.5 m, got {self.clearance_m}")
         if not 0.5 <= self.step_length_scale <= 1.6:
             raise ValueError(f"step-length scale must be 0.5 to 1.6, got {self.step_length_scale}")
         if not 0.25 <= self.rate_scale <= 4.0:
@@ -105,38 +113,7 @@ class SynthResult:
     options: SynthOptions
     controls: np.ndarray  # (n_frames, 7) the solved u on the output frames, rad/s^2
     timings_s: dict = field(default_factory=dict)
-
-
-def _derivatives(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
-    v = np.gradient(motion.angles_rad, motion.time_s, axis=0)
-    return v, np.gradient(v, motion.time_s, axis=0)
-
-
-def envelopes_of(captured: Motion, dynamics: dict, margin: float) -> dict:
-    """Per ``(phase, swing, dof)``: ``(lo, hi, from)`` of the control envelope, widened by
-    ``margin`` x its range on each side (at least :data:`MIN_ENVELOPE_RADPS2`).
-
-    The envelope is the control the model used needs to follow the capture over that
-    phase's frames (:func:`synth.control.gait_models.capture_envelope`), which the identified
-    piecewise-constant levels (their means over each primitive movement) lie inside;
-    a phase the capture does not show takes the DOF's whole clip.
-    """
-    v, a = _derivatives(captured)
-    phase = np.asarray(captured.phase)
-    side = swing_side(captured)
-    out = {}
-    for (ph, sw), dyns in dynamics.items():
-        frames = np.flatnonzero((phase == ph) & (side == sw))
-        src = "capture"
-        if not frames.size:
-            frames, src = np.arange(captured.n_frames), "capture (whole clip)"
-        for dof, dyn in dyns.items():
-            lo, hi = capture_envelope(dyn, captured.angles_rad, v, a, frames)
-            if dyn.envelope is not None:  # the levels lie inside (they are its means)
-                lo, hi = min(lo, dyn.envelope[0]), max(hi, dyn.envelope[1])
-            pad = max(margin * (hi - lo), MIN_ENVELOPE_RADPS2)
-            out[(ph, sw, dof)] = (lo - pad, hi + pad, src)
-    return out
+    swings: list = field(default_factory=list)  # the clearance edit's SwingEdits
 
 
 def _sample(sol: Solution, t_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -166,7 +143,12 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
                 captured, steps=options.steps, stride_scale=options.step_length_scale
             )
         template = task_template(captured, steps=options.steps, step_length_scale=scale)
-    except TaskRefused as exc:  # the capture's; any other error is ours
+        swings = []
+        if options.clearance_m is not None:
+            template, swings = cleared_template(
+                template, captured, model_doc, clearance_m=options.clearance_m
+            )
+    except (TaskRefused, ModelUnusable) as exc:  # the capture's, the file's; others are ours
         raise SynthInfeasible(str(exc)) from None
     plan = _plan(captured, template, model_doc, options)
     rate, dynamics, envelopes = plan.rate, plan.dynamics, plan.envelopes
@@ -184,6 +166,7 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
                 "rate_scale": rate,
                 "steps": options.steps,
                 "control": options.control,
+                "clearance_m": options.clearance_m,
             },
         }
     )
@@ -194,7 +177,16 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         "total_s": time.perf_counter() - started,
     }
     return SynthResult(
-        motion, captured, template, intervals, dynamics, envelopes, options, controls, timings
+        motion,
+        captured,
+        template,
+        intervals,
+        dynamics,
+        envelopes,
+        options,
+        controls,
+        timings,
+        swings,
     )
 
 
@@ -222,7 +214,7 @@ def _plan(captured: Motion, template: Motion, model_doc, options: SynthOptions) 
     """The knots, models and envelopes of the task ``template`` of ``captured``."""
     rate = options.rate_scale
     q_t = template.angles_rad
-    v_t, a_t = _derivatives(template)
+    v_t, a_t = derivatives(template)
     knots = shared_knots(template)
     phase, side = np.asarray(template.phase), swing_side(template)
     keys = sorted({(str(p), str(s)) for p, s in zip(phase, side, strict=True)})
@@ -286,7 +278,10 @@ def _solve_movements(plan: _Plan, fps: float, control: str):
                 for j, dyn in enumerate(dynamics[key][d] for d in SEGMENTS)
             ]
         )
-        sol = _solve(plan.models[key], goals, float(tb - ta), control, where=where, start_u=start)
+        need = partial(least_bounds, plan, key, goals, a, float(tb - ta))
+        sol = _solve(
+            plan.models[key], goals, float(tb - ta), control, where=where, start_u=start, need=need
+        )
         if sol is None:  # the shooting found no solution, whatever the bounds: halve it
             if b - a < 2:
                 raise SynthInfeasible(f"{where}: the learner does not converge on this model")
@@ -300,10 +295,13 @@ def _solve_movements(plan: _Plan, fps: float, control: str):
     return t_out, angles, controls, intervals
 
 
-def _solve(model, goals, T: float, control: str, *, where: str, start_u=None) -> Solution | None:
+def _solve(
+    model, goals, T: float, control: str, *, where: str, start_u=None, need=None
+) -> Solution | None:
     """The movement's energy-optimal controls within the envelope bounds; None when the
     shooting does not converge even with the bounds lifted (x 100); ``SynthInfeasible``
-    naming the DOFs and the bounds they would need when only the bounds stop it."""
+    naming the DOFs and the bounds they would need when only the bounds stop it: the
+    least bound of any control (``need()``, per DOF) beside the energy optimum's peak."""
     n_steps = max(MIN_STEPS, int(np.ceil(STEPS_PER_S * T)))
     try:
         return fixed_time(
@@ -318,13 +316,25 @@ def _solve(model, goals, T: float, control: str, *, where: str, start_u=None) ->
         return None
     _, _, _, u = sol.sample(SAMPLES_PER_MOVEMENT)
     peak = np.abs(u).max(axis=0)
-    over = [
-        f"{dof} needs |u| {p:.0f} rad/s^2 > its envelope bound {g.u_max:.0f}"
-        for dof, p, g in zip(model.dofs, peak, goals, strict=True)
-        if p > g.u_max
-    ]
-    if not over:  # within the bounds once solved: the bounded start failed, not the bound
+    if not np.any(peak > [g.u_max for g in goals]):  # the bounded start failed, not the bound
         return sol
+    least = need() if need is not None else [float("nan")] * len(goals)
+    over = [
+        f"{dof} needs |u| {n:.0f} rad/s^2 > its envelope bound {g.u_max:.0f} (any control; "
+        f"the energy optimum {p:.0f})"
+        for dof, p, n, g in zip(model.dofs, peak, least, goals, strict=True)
+        if n > g.u_max
+    ]
+    within = [
+        f"{dof} |u| {p:.0f} > {g.u_max:.0f}, though {n:.0f} would do"
+        for dof, p, n, g in zip(model.dofs, peak, least, goals, strict=True)
+        if p > g.u_max >= n
+    ]
+    if not over:  # a control within every bound exists: the learner did not find it
+        raise SynthInfeasible(
+            f"{where}: the learner finds no control within the envelopes ({'; '.join(within)}; "
+            f"{first})"
+        )
     raise SynthInfeasible(f"{where}: {'; '.join(over)} ({first})")
 
 
@@ -340,6 +350,7 @@ def _planted(template: Motion, angles: np.ndarray, time_s: np.ndarray, rate: flo
 
 
 __all__ = [
+    "ENVELOPE_MARGIN",
     "DofDynamics",
     "Interval",
     "SynthInfeasible",

@@ -11,6 +11,12 @@ to a new step length, rate and number of steps (the kinematic plan that
   and their velocities times S (``q + pi/2 -> S (q + pi/2)``, as ``edit
   --step-length-scale`` scales its knots); feet and trunk keep theirs.
 * **Rate** (``rate_scale`` R): movement times divided by R, velocities times R.
+* **Clearance** (``clearance_m``): the swing soles lifted as the clearance edit lifts
+  them (:func:`synth.edit.clearance.clear_swings`: the swing leg's SS knot states
+  displaced, minimum angle change, within the edit's ``Δu`` bounds: with a model
+  ``F × R_u`` of each DOF's identified swing control, else the capture's own peaks), on
+  the task's frames with the hip planted; the movements are then solved between the
+  lifted knot states.
 """
 
 from __future__ import annotations
@@ -20,7 +26,14 @@ import numpy as np
 from pipeline import SEGMENTS, SIDES, Motion
 from pipeline.core.phases import gait_events, runs
 
+from ..control.primitives import primitive_movements
+from ..edit.bounds import MODEL_FRACTION, edit_bounds
+from ..edit.clearance import SwingEdit, clear_swings
 from ..edit.footplant import planted_hip
+
+#: The clearance a synthesis lifts its swing soles to by default, m: the clearance edit's
+#: own default (``rotosynth run --clearance``).
+CLEARANCE_M = 0.02
 
 
 class TaskRefused(ValueError):
@@ -116,6 +129,27 @@ def task_template(motion: Motion, *, steps: int | None, step_length_scale: float
             angles_rad=scaled_step_length(out.angles_rad, step_length_scale), hip_xy_m=hip
         )
     return out
+
+
+def cleared_template(
+    template: Motion,
+    captured: Motion,
+    model_doc: dict | None,
+    *,
+    clearance_m: float,
+    fraction: float = MODEL_FRACTION,
+) -> tuple[Motion, list[SwingEdit]]:
+    """``template`` with every swing sole lifted to ``clearance_m`` where the bounds allow
+    (module doc), and the swings' edits (a swing short of it says the bound it needs).
+
+    The ``Δu`` bounds are the captured motion's (:func:`synth.edit.bounds.edit_bounds`
+    with ``model_doc`` and ``fraction``), the hip the task's own foot plant."""
+    planted = template.with_(hip_xy_m=planted_hip(template))
+    bounds = edit_bounds(captured, model=model_doc, fraction=fraction)
+    angles, swings = clear_swings(
+        planted, primitive_movements(planted), clearance_m=clearance_m, bounds=bounds
+    )
+    return template.with_(angles_rad=angles), swings
 
 
 def heel_strike_x_m(motion: Motion, contact: np.ndarray) -> dict[str, list[float]]:

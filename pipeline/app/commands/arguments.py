@@ -85,6 +85,21 @@ def steps(text: str) -> int:
     return value
 
 
+#: ``synth.gait.task.CLEARANCE_M``: the clearance edit's default (``run --clearance``),
+#: spelled out likewise (``tests/test_synth_gait.py`` holds them equal).
+SYNTH_CLEARANCE_M = 0.02
+
+
+def clearance(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 <= value < 0.5:
+        raise argparse.ArgumentTypeError(f"clearance must be 0 to 0.5 m, got {text!r}")
+    return value
+
+
 def task_arguments(p, *, prefix: str = "") -> None:
     """``synth``'s task (``run`` spells them ``--task-...``)."""
     p.add_argument(
@@ -101,6 +116,13 @@ def task_arguments(p, *, prefix: str = "") -> None:
         choices=CONTROL_NAMES,
         default="bang-slope-bang",
         help="the learner's test controls (default bang-slope-bang)",
+    )
+    p.add_argument(
+        f"--{prefix}clearance",
+        type=clearance,
+        default=SYNTH_CLEARANCE_M,
+        help="swing soles lifted to this clearance, m, as the clearance edit lifts them, "
+        f"within its Δu bounds ({SYNTH_CLEARANCE_M:g}; 0: only a sole below the ground)",
     )
     p.add_argument(
         "--envelope-margin",

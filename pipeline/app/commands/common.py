@@ -22,6 +22,7 @@ def synth_options_of(args, *, prefix: str = ""):
         steps=getattr(args, f"{prefix}steps"),
         control=args.control,
         envelope_margin=args.envelope_margin,
+        clearance_m=getattr(args, f"{prefix}clearance"),
     )
 
 

@@ -264,6 +264,11 @@ def cmd_synth(args) -> int:
     f = report["figures"]
     rms = f.get("angle_rms_vs_capture_deg") or f["angle_rms_vs_task_deg"]
     clear = f["swing_clearance_m"]["min"]
+    lifts = f["clearance_edit"]["swings"]
+    short = [s["shortfall"] for s in lifts if not s["reached"]]
+    if short:
+        more = f" (and {len(short) - 1} more swing(s))" if len(short) > 1 else ""
+        print(f"rotosynth synth: warning: {short[0]}{more}", file=sys.stderr)
     strides = f["stride_m"]["strides"]
     stride = sum(strides) / len(strides) if strides else float("nan")
     print(
@@ -274,6 +279,7 @@ def cmd_synth(args) -> int:
         f"(target {f['stride_m']['target']:.3f}); angle RMS max {max(rms.values()):.2f} deg "
         f"({'capture' if 'angle_rms_vs_capture_deg' in f else 'task'}); swing clearance "
         + ("-" if clear is None else f"{1e3 * clear:.1f} mm")
+        + f" ({len(lifts)} swing(s) lifted, {len(short)} short)"
         + f"; controls within the envelope: {'yes' if f['controls_within_envelope'] else 'no'}; "
         f"report {report_paths(out)[0].name}"
     )
