@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..core.errors import BadInput
 from .edit import at_the_edge
+from .values import SYNTH_CLEARANCE_M
 
 __all__ = [
     "climb_of",
@@ -24,10 +25,17 @@ __all__ = [
 
 
 def synth_options_for(
-    *, step_length_scale, rate_scale, steps, control="bang-slope-bang", envelope_margin=0.5
+    *,
+    step_length_scale,
+    rate_scale,
+    steps,
+    control="bang-slope-bang",
+    envelope_margin=0.5,
+    clearance_m=SYNTH_CLEARANCE_M,
 ):
     """``synth``'s task (a :class:`synth.gait.resynth.SynthOptions`), checked as the
-    command checks it (its ``ValueError``: :class:`BadInput`)."""
+    command checks it (its ``ValueError``: :class:`BadInput`); ``clearance_m``: the swing
+    soles' lift, the command's default unless given."""
     from synth.gait.resynth import SynthOptions
 
     return at_the_edge(
@@ -37,6 +45,7 @@ def synth_options_for(
         steps=steps,
         control=control,
         envelope_margin=envelope_margin,
+        clearance_m=clearance_m,
     )
 
 

@@ -34,3 +34,19 @@ def whole_number(text: str) -> int:
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+
+
+#: ``synth.gait.task.CLEARANCE_M``: the clearance edit's default (``run --clearance``),
+#: spelled out likewise (``tests/test_synth_gait.py`` holds them equal).
+SYNTH_CLEARANCE_M = 0.02
+
+
+def clearance(text: str) -> float:
+    """A swing sole's lift (``synth --clearance``), m: 0 to 0.5."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 <= value < 0.5:
+        raise argparse.ArgumentTypeError(f"clearance must be 0 to 0.5 m, got {text!r}")
+    return value

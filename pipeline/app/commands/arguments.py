@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ...edge.values import positive_number, steps
+from ...edge.values import SYNTH_CLEARANCE_M, clearance, positive_number, steps
 
 
 def size(text: str) -> tuple[int, int]:
@@ -73,21 +73,6 @@ def edit_arguments(p, *, clearance: float | None) -> None:
 
 #: ``synth.control.learner.CONTROLS``, spelled out so that building the parser imports no stage.
 CONTROL_NAMES = ("bang-bang", "bang-pause-bang", "bang-slope-bang", "extremal", "auto")
-
-
-#: ``synth.gait.task.CLEARANCE_M``: the clearance edit's default (``run --clearance``),
-#: spelled out likewise (``tests/test_synth_gait.py`` holds them equal).
-SYNTH_CLEARANCE_M = 0.02
-
-
-def clearance(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0.0 <= value < 0.5:
-        raise argparse.ArgumentTypeError(f"clearance must be 0 to 0.5 m, got {text!r}")
-    return value
 
 
 def task_arguments(p, *, prefix: str = "") -> None:
