@@ -117,21 +117,11 @@ def edit_model_record(bounds: dict, with_model: bool) -> dict | None:
 
 def synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> dict:
     """Stage 3b: the task of ``options.synth`` on the identified model (``synth.csv`` and
-    its files); returns the figures of its report."""
-    from synth.gait.report import plot_synth, synth_report
-    from synth.gait.resynth import SynthInfeasible, synthesise_gait
+    its files, as ``rotosynth synth`` writes them); returns the figures of its report."""
+    from ..edge.tasks import synth_of, write_synth
 
-    from ..formats.motion_io import write_motion_outputs
-
-    try:
-        result = synthesise_gait(captured, model_doc, options.synth)
-    except SynthInfeasible as exc:
-        raise BadInput(f"{video}: synth: {exc}") from None
-    report = synth_report(result)
-    report["model"] = "model.json"
-    write_motion_outputs(
-        out / "synth.csv", result.motion, report=report, plot=lambda png: plot_synth(result, png)
-    )
+    result = synth_of(captured, model_doc, options.synth, where=f"{video}: synth")
+    report = write_synth(result, out / "synth.csv", model="model.json")
     return {k: report[k] for k in ("task", "figures", "models_from", "timings_s")}
 
 
