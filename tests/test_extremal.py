@@ -191,3 +191,19 @@ def test_auto_without_term_language_keeps_the_ramp():
     assert sol.extra["candidates"]["extremal"] is None
     with pytest.raises(ValueError, match="term language"):
         solve_energy_optimal(mv, 1.0, family="extremal")
+
+
+@pytest.mark.parametrize("name", ["issue-17 pendulum", "2-DOF chain", "3-DOF chain"])
+@pytest.mark.parametrize("family", ["auto", "bang-slope-bang"])
+def test_exact_and_differenced_newton_agree(name, family):
+    """The check of the sensitivities: the same energies and final states as Newton on
+    differenced Jacobians (<= 1e-8), in fewer simulations."""
+    mv, T = problem(name)
+    exact = solve_energy_optimal(mv, T, family=family)
+    differenced = solve_energy_optimal(mv, T, family=family, sensitivities=False)
+    assert exact.family == differenced.family
+    assert exact.energy == pytest.approx(differenced.energy, rel=1e-8)
+    assert exact.final_state_error <= 1e-8 and differenced.final_state_error <= 1e-8
+    states = [s.sample(5)[1:3] for s in (exact, differenced)]
+    assert np.allclose(np.concatenate(states[0]), np.concatenate(states[1]), atol=1e-8)
+    assert exact.evaluations < differenced.evaluations

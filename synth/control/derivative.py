@@ -163,35 +163,75 @@ def jacobian_program(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
     Programs are kept per ``(f_terms, dofs)``: a movement's groups are compiled once
     across solves.
     """
-    key = (tuple(tuple((str(t), float(c)) for t, c in dof) for dof in f_terms), tuple(dofs))
-    return _compiled(*key)
+    return _compiled(*_key(f_terms, dofs))
 
 
-@functools.lru_cache(maxsize=256)
-def _compiled(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
-    n = len(dofs)
+def hessian_program(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
+    """The non-zero second derivatives ``d^2 a_i / dx_j dx_l`` of ``a = -f``: entry ``h``
+    of ``program`` differentiates entry ``pairs[h, 0]`` of :func:`jacobian_program`'s by
+    ``x_l``, ``l = pairs[h, 1]`` (the forward sensitivities of the costates need them)."""
+    return _hessian(*_key(f_terms, dofs))
+
+
+def model_derivatives(model, order: int) -> JacobianProgram:
+    """:func:`jacobian_program` (``order`` 1) or :func:`hessian_program` (2) of a compiled
+    model, kept on the model (immutable) so that a solve does not rebuild their key."""
+    key = ("derivatives", order)
+    if key not in model._subsets:
+        make = jacobian_program if order == 1 else hessian_program
+        model._subsets[key] = make(model.f_terms, model.dofs)
+    return model._subsets[key]
+
+
+def _key(f_terms: tuple, dofs: tuple[str, ...]) -> tuple:
+    return tuple(tuple((str(t), float(c)) for t, c in dof) for dof in f_terms), tuple(dofs)
+
+
+def _derivatives(entries: list, dofs: tuple[str, ...]) -> tuple[list, list]:
+    """The non-zero ``d entry / d x_j`` of sums ``[(tree, coef), ...]``: their sums and
+    ``(entry, j)``."""
+    out, pairs = [], []
+    for e, parts in enumerate(entries):
+        for j in range(2 * len(dofs)):
+            diff = [(differentiate(tree, j, dofs), c) for tree, c in parts]
+            diff = [(d, c) for d, c in diff if not _is_const(d, 0.0) and c != 0.0]
+            if diff:
+                out.append(diff)
+                pairs.append((e, j))
+    return out, pairs
+
+
+def _program(entries: list, pairs: list, dofs: tuple[str, ...]) -> JacobianProgram:
     ops: list[int] = []
     args: list[float] = []
     starts = [0]
-    pairs = []
-    for i, terms in enumerate(f_terms):
-        trees = [(parse_term(t)._tree, float(c)) for t, c in terms]
-        for j in range(2 * n):
-            parts = [(differentiate(tree, j, dofs), -c) for tree, c in trees]
-            parts = [(d, c) for d, c in parts if not _is_const(d, 0.0) and c != 0.0]
-            if not parts:
-                continue
-            ops.append(OP_CONST)
-            args.append(0.0)
-            for d, c in parts:
-                _emit(d, dofs, ops, args)
-                ops += [OP_CONST, OP_MUL, OP_ADD]
-                args += [c, 0.0, 0.0]
-            starts.append(len(ops))
-            pairs.append((i, j))
+    for parts in entries:
+        ops.append(OP_CONST)
+        args.append(0.0)
+        for d, c in parts:
+            _emit(d, dofs, ops, args)
+            ops += [OP_CONST, OP_MUL, OP_ADD]
+            args += [c, 0.0, 0.0]
+        starts.append(len(ops))
     program = Program(
         np.asarray(ops, np.int64), np.asarray(args, np.float64), np.asarray(starts, np.int64)
     )
     if len(ops) and _stack_depth(program.ops) > STACK_DEPTH - 2:
         raise ValueError("a term's derivative is too deeply nested for the integrator")
     return JacobianProgram(fuse(program), np.asarray(pairs, np.int64).reshape(-1, 2))
+
+
+@functools.lru_cache(maxsize=256)
+def _first(f_terms: tuple, dofs: tuple[str, ...]) -> tuple[list, list]:
+    base = [[(parse_term(t)._tree, -float(c)) for t, c in terms] for terms in f_terms]
+    return _derivatives(base, dofs)
+
+
+@functools.lru_cache(maxsize=256)
+def _compiled(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
+    return _program(*_first(f_terms, dofs), dofs)
+
+
+@functools.lru_cache(maxsize=256)
+def _hessian(f_terms: tuple, dofs: tuple[str, ...]) -> JacobianProgram:
+    return _program(*_derivatives(_first(f_terms, dofs)[0], dofs), dofs)

@@ -50,12 +50,15 @@ def _ramp_guess(mv: Movement, T: float) -> np.ndarray:
     return rows
 
 
-def _learn(sim: CostateSimulator, mv: Movement, T: float, lam0: np.ndarray):
-    """Initial costates meeting the goals (Newton with Broyden updates, one compiled
-    call; in Python where a Jacobian is singular), and the final states there."""
+def _learn(sim: CostateSimulator, mv: Movement, T: float, lam0: np.ndarray, *, sensitivities: bool):
+    """Initial costates meeting the goals (Newton on the exact Jacobian of forward
+    sensitivities, or with differences and Broyden updates; one compiled call; in Python
+    where a Jacobian is singular), and the final states there."""
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
-    found = newton_kernel.learn(newton_kernel.FAMILY_COSTATE, sim, T, target, lam0)
+    found = newton_kernel.learn(
+        newton_kernel.FAMILY_COSTATE, sim, T, target, lam0, exact=sensitivities
+    )
     if found is not None:
         return found
     seen: list[tuple[np.ndarray, np.ndarray]] = []  # the last batches, to reuse a final
@@ -73,10 +76,13 @@ def _learn(sim: CostateSimulator, mv: Movement, T: float, lam0: np.ndarray):
     return lam, sim.final(lam[None], T)[0]
 
 
-def extremal_group(mv: Movement, T: float, *, start: np.ndarray | None = None) -> Solution:
+def extremal_group(
+    mv: Movement, T: float, *, start: np.ndarray | None = None, sensitivities: bool = True
+) -> Solution:
     """The extremal movement of one coupling group at time ``T``.
 
-    ``start``: bang-slope-bang rows ``(n_dof, 5)`` whose ramps give the first guess.
+    ``start``: bang-slope-bang rows ``(n_dof, 5)`` whose ramps give the first guess;
+    ``sensitivities`` False: Newton on differenced Jacobians (the check of the exact).
     Raises :class:`Infeasible` when no start converges.
     """
     if any(g.du_max is not None for g in mv.goals):
@@ -91,7 +97,7 @@ def extremal_group(mv: Movement, T: float, *, start: np.ndarray | None = None) -
     found = None
     for lam0 in starts:
         try:
-            found = _learn(sim, mv, T, lam0)
+            found = _learn(sim, mv, T, lam0, sensitivities=sensitivities)
             break
         except ShootingError:
             continue
@@ -102,9 +108,15 @@ def extremal_group(mv: Movement, T: float, *, start: np.ndarray | None = None) -
             for factor in CONTINUATION:
                 scaled = mv.model.with_f_scaled(float(factor))
                 s_sim = CostateSimulator(scaled, q0, v0, u_max, n_steps=mv.n_steps)
-                lam, _ = _learn(s_sim, Movement(scaled, mv.goals, mv.n_steps), T, lam)
+                lam, _ = _learn(
+                    s_sim,
+                    Movement(scaled, mv.goals, mv.n_steps),
+                    T,
+                    lam,
+                    sensitivities=sensitivities,
+                )
                 sim.evaluations += s_sim.evaluations
-            found = _learn(sim, mv, T, lam)
+            found = _learn(sim, mv, T, lam, sensitivities=sensitivities)
         except ShootingError as exc:
             raise Infeasible(
                 mv.model.dofs[0] if n == 1 else "all",
@@ -149,22 +161,25 @@ def extremal_solution(
     )
 
 
-def learned_extremal(mv: Movement, T: float) -> Solution:
+def learned_extremal(mv: Movement, T: float, *, sensitivities: bool = True) -> Solution:
     """The extremal of one coupling group, started from its bang-slope-bang solution
     (from the double integrator's ramp when bang-slope-bang does not converge)."""
     t0 = time.perf_counter()
     try:
-        bsb = fixed_time_group(mv, T, family="bang-slope-bang", broyden=True)
+        bsb = fixed_time_group(
+            mv, T, family="bang-slope-bang", broyden=True, sensitivities=sensitivities
+        )
     except Infeasible:
         bsb = None
-    sol = extremal_group(mv, T, start=None if bsb is None else bsb.controls)
+    start = None if bsb is None else bsb.controls
+    sol = extremal_group(mv, T, start=start, sensitivities=sensitivities)
     spent = sol.evaluations + (0 if bsb is None else bsb.evaluations)
     return Solution(
         **{**sol.__dict__, "solve_time_s": time.perf_counter() - t0, "evaluations": spent}
     )
 
 
-def auto_group(mv: Movement, T: float, *, cost: str = "u2") -> Solution:
+def auto_group(mv: Movement, T: float, *, cost: str = "u2", sensitivities: bool = True) -> Solution:
     """The least-cost family of one coupling group at time ``T`` among those that converge.
 
     ``u2``: bang-slope-bang, then the extremal started from it (the extremal alone when
@@ -183,9 +198,13 @@ def auto_group(mv: Movement, T: float, *, cost: str = "u2") -> Solution:
                 if any(g.du_max is not None for g in mv.goals):
                     continue
                 bsb = found.get("bang-slope-bang")
-                found[family] = extremal_group(mv, T, start=bsb.controls if bsb else None)
+                found[family] = extremal_group(
+                    mv, T, start=bsb.controls if bsb else None, sensitivities=sensitivities
+                )
             else:
-                found[family] = fixed_time_group(mv, T, family=family, cost=cost, broyden=True)
+                found[family] = fixed_time_group(
+                    mv, T, family=family, cost=cost, broyden=True, sensitivities=sensitivities
+                )
         except Infeasible as exc:
             found[family] = None
             errors.append(str(exc))

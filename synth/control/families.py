@@ -20,8 +20,10 @@ def _guess(g: DofGoal, T: float, family: str, pause_ratio: float) -> tuple[float
     dv = g.vf - g.v0
     d_lin = g.qf - g.q0 - g.v0 * T
     if family == "bang-slope-bang":
-        # the linear u = a + b t meeting both boundary conditions (u(0), u(T))
-        a, b = np.linalg.solve([[T, T**2 / 2], [T**2 / 2, T**3 / 6]], [dv, d_lin])
+        # the linear u = a + b t meeting both boundary conditions (u(0), u(T)):
+        # [[T, T^2/2], [T^2/2, T^3/6]] [a, b] = [dv, d_lin] solved in closed form
+        a = 6.0 * d_lin / T**2 - 2.0 * dv / T
+        b = 6.0 * dv / T**2 - 12.0 * d_lin / T**3
         return float(a), float(a + b * T)
     tau = max((1.0 - pause_ratio) * T / 2.0, 1e-6 * T)
     d = g.qf - g.q0 - 0.5 * (g.v0 + g.vf) * T
@@ -29,6 +31,17 @@ def _guess(g: DofGoal, T: float, family: str, pause_ratio: float) -> tuple[float
     # first switch: the symmetric accelerating time, shifted for the net impulse dv
     t1 = tau + (dv / (2.0 * a) if abs(a) > 1e-12 else 0.0)
     return a, float(np.clip(t1, 0.0, T * (1 - pause_ratio)))
+
+
+def _compensated(mv: Movement, ramps: np.ndarray) -> np.ndarray:
+    """The double integrator's ramp values ``(2 n,)`` (each DOF's ``u(0), u(T)``) plus
+    ``f / g`` at the boundary states: the drift held against at both ends, a start
+    nearer the solution when ``f`` dominates (the suite's Newton: 238 -> 162
+    simulations in all, the same solutions)."""
+    f0 = mv.model.f(mv.column("q0"), mv.column("v0"))
+    f1 = mv.model.f(mv.column("qf"), mv.column("vf"))
+    held = np.stack([f0, f1], axis=1) / mv.model.gains[:, None]
+    return ramps + held.ravel()
 
 
 def _rows(
@@ -62,6 +75,7 @@ def _solve_at(
     p0: np.ndarray,
     *,
     broyden: bool = False,
+    sensitivities: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     n = mv.model.n_dof
     target = np.concatenate([mv.column("qf"), mv.column("vf")])
@@ -77,6 +91,7 @@ def _solve_at(
             u_max=mv.column("u_max"),
             pause_s=pause_ratio * T if family == "bang-pause-bang" else 0.0,
             broyden=broyden,
+            exact=sensitivities,
         )
         if found is not None:
             return found
@@ -106,14 +121,17 @@ def fixed_time_group(
     pause_ratio: float | None = None,
     broyden: bool = False,
     start_u: np.ndarray | None = None,
+    sensitivities: bool = True,
 ) -> Solution:
     """Energy-efficient controls of ``family`` reaching every goal at time ``T``.
 
     ``bang-pause-bang`` chooses the (shared) pause ratio minimising ``cost`` by a
     golden-section search unless ``pause_ratio`` is given; the others have no free
     shape parameter. ``broyden``: Newton with Broyden updates after accepted steps
-    (fewer simulations; the same solution to the tolerance). Raises :class:`Infeasible`
-    when a bound cannot be met.
+    (fewer simulations; the same solution to the tolerance). ``sensitivities``:
+    bang-slope-bang's Newton on the exact Jacobian from one simulation with forward
+    sensitivities per iterate (:mod:`synth.control.sensitivity`); False: differenced.
+    Raises :class:`Infeasible` when a bound cannot be met.
     """
     if family not in FAMILIES:
         raise ValueError(f"control must be one of {', '.join(FAMILIES)}")
@@ -131,7 +149,9 @@ def fixed_time_group(
     )
 
     def solve(ratio: float, p0: np.ndarray | None = None):
-        return _solve_family(mv, sim, T, family, ratio, p0, planned, broyden=broyden)
+        return _solve_family(
+            mv, sim, T, family, ratio, p0, planned, broyden=broyden, sensitivities=sensitivities
+        )
 
     try:
         if family == "bang-pause-bang" and pause_ratio is None:
@@ -174,14 +194,18 @@ def _solve_family(
     planned: list[np.ndarray],
     *,
     broyden: bool,
+    sensitivities: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Parameters ``(2 n,)`` and final state of ``family`` at ``T``: Newton from ``p0``, the
     planned starts and the double integrator's guess, then continuation from ``f = 0``,
     then a coarse grid's best point."""
     guess = np.concatenate([_guess(g, T, family, ratio) for g in mv.goals])
-    for start in ([p0] if p0 is not None else []) + planned + [guess]:
+    first = [_compensated(mv, guess)] if family == "bang-slope-bang" else []
+    for start in ([p0] if p0 is not None else []) + planned + first + [guess]:
         try:
-            return _solve_at(mv, sim, T, family, ratio, start, broyden=broyden)
+            return _solve_at(
+                mv, sim, T, family, ratio, start, broyden=broyden, sensitivities=sensitivities
+            )
         except ShootingError:
             continue
     # continuation: from the double integrator (f = 0) to the full model
@@ -190,14 +214,16 @@ def _solve_family(
         for factor in np.linspace(0.125, 0.875, 7):
             scaled = Movement(mv.model.with_f_scaled(float(factor)), mv.goals, mv.n_steps)
             s_sim = Simulator(scaled.model, mv.column("q0"), mv.column("v0"), n_steps=mv.n_steps)
-            p, _ = _solve_at(scaled, s_sim, T, family, ratio, p, broyden=broyden)
+            p, _ = _solve_at(
+                scaled, s_sim, T, family, ratio, p, broyden=broyden, sensitivities=sensitivities
+            )
             sim.evaluations += s_sim.evaluations
-        return _solve_at(mv, sim, T, family, ratio, p, broyden=broyden)
+        return _solve_at(mv, sim, T, family, ratio, p, broyden=broyden, sensitivities=sensitivities)
     except ShootingError:
         pass
     # last resort: a coarse grid of each DOF's two parameters picks the basin
     start = _grid_start(mv, sim, T, family, ratio, guess)
-    return _solve_at(mv, sim, T, family, ratio, start, broyden=broyden)
+    return _solve_at(mv, sim, T, family, ratio, start, broyden=broyden, sensitivities=sensitivities)
 
 
 def _grid_start(

@@ -61,6 +61,7 @@ def fixed_time(
     cost: str = "u2",
     pause_ratio: float | None = None,
     start_u: np.ndarray | None = None,
+    sensitivities: bool = True,
 ) -> Solution:
     """Energy-efficient controls of ``family`` (one of :data:`CONTROLS`) reaching every
     goal at time ``T``.
@@ -72,9 +73,11 @@ def fixed_time(
     DOFs that no ``f`` term links are learned separately (the cost is a sum, so the
     parts' optima make the whole's); see :func:`fixed_time_group` and, for
     ``extremal`` and ``auto``, :mod:`synth.control.extremal`. With ``auto`` each group keeps
-    its own least-cost family (``extra["families"]`` per DOF).
+    its own least-cost family (``extra["families"]`` per DOF). ``sensitivities``: Newton
+    on exact Jacobians from forward sensitivities (bang-slope-bang, extremal); False:
+    differenced Jacobians (the check).
     """
-    solve_group = _group_solver(family, cost, pause_ratio)
+    solve_group = _group_solver(family, cost, pause_ratio, sensitivities)
     groups = mv.model.coupling_groups()
     if len(groups) == 1:
         return solve_group(mv, T, start_u)
@@ -115,32 +118,46 @@ def fixed_time(
     )
 
 
-def _group_solver(family: str, cost: str, pause_ratio: float | None):
+def _group_solver(family: str, cost: str, pause_ratio: float | None, sensitivities: bool):
     """``(movement, T) -> Solution`` for one coupling group learned with ``family``."""
     if family not in CONTROLS:
         raise ValueError(f"control must be one of {', '.join(CONTROLS)}")
     if family in ("extremal", "auto"):
         if family == "auto":
-            return lambda mv, T, start=None: auto_group(mv, T, cost=cost)
+            return lambda mv, T, start=None: auto_group(
+                mv, T, cost=cost, sensitivities=sensitivities
+            )
         if cost != "u2":
             raise ValueError("extremal controls minimise int u^2 dt (cost 'u2')")
-        return lambda mv, T, start=None: learned_extremal(mv, T)
+        return lambda mv, T, start=None: learned_extremal(mv, T, sensitivities=sensitivities)
 
     def solve(mv: Movement, T: float, start=None) -> Solution:
         return fixed_time_group(
-            mv, T, family=family, cost=cost, pause_ratio=pause_ratio, start_u=start
+            mv,
+            T,
+            family=family,
+            cost=cost,
+            pause_ratio=pause_ratio,
+            start_u=start,
+            sensitivities=sensitivities,
         )
 
     return solve
 
 
 def solve_energy_optimal(
-    mv: Movement, T: float, *, family: str = "bang-slope-bang", cost: str = "u2"
+    mv: Movement,
+    T: float,
+    *,
+    family: str = "bang-slope-bang",
+    cost: str = "u2",
+    sensitivities: bool = True,
 ) -> Solution:
-    """Energy-efficient movement at the prescribed time ``T``; checks ``T >= T_min`` first."""
+    """Energy-efficient movement at the prescribed time ``T``; checks ``T >= T_min`` first
+    (``sensitivities``: as :func:`fixed_time`)."""
     t0 = time.perf_counter()
     try:
-        sol = fixed_time(mv, T, family=family, cost=cost)
+        sol = fixed_time(mv, T, family=family, cost=cost, sensitivities=sensitivities)
     except Infeasible:
         T_min, _, times = time_optimal(mv)
         if T < T_min:

@@ -40,7 +40,7 @@ class ReducedModel:
     gains: np.ndarray = field(default_factory=lambda: np.ones(0))
     f_callable: Callable | None = None
     program: Program | None = None
-    #: the subsets and coupling groups made so far (a model is immutable)
+    #: the subsets, coupling groups and derivative programs made so far (a model is immutable)
     _subsets: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -130,8 +130,12 @@ class ReducedModel:
             return np.asarray(self.f_callable(np.asarray(q), np.asarray(q_dot)), dtype=float)
         values = {d: q[i] for i, d in enumerate(self.dofs)}
         values.update({f"{d}_dot": q_dot[i] for i, d in enumerate(self.dofs)})
+        if "terms" not in self._subsets:  # parsed once (a model is immutable)
+            self._subsets["terms"] = [
+                [(parse_term(t), float(c)) for t, c in dof] for dof in self.f_terms
+            ]
         return np.array(
-            [sum(float(c) * float(parse_term(t)(values)) for t, c in dof) for dof in self.f_terms]
+            [sum(c * float(t(values)) for t, c in dof) for dof in self._subsets["terms"]]
         )
 
     @classmethod

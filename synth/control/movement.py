@@ -54,13 +54,16 @@ class Movement:
     model: ReducedModel
     goals: tuple[DofGoal, ...]
     n_steps: int = 200
+    _columns: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if len(self.goals) != self.model.n_dof:
             raise ValueError("one goal per DOF of the model")
 
     def column(self, name: str) -> np.ndarray:
-        return np.array([getattr(g, name) for g in self.goals], dtype=float)
+        if name not in self._columns:  # the goals are immutable: each column made once
+            self._columns[name] = np.array([getattr(g, name) for g in self.goals], dtype=float)
+        return self._columns[name].copy()
 
 
 @dataclass(frozen=True, eq=False)

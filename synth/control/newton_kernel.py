@@ -18,7 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import costate, integrate
+from . import costate, integrate, sensitivity
+from .derivative import model_derivatives
 from .integrate import KIND_PULSE, KIND_SLOPE
 from .shooting import ShootingError
 
@@ -32,27 +33,45 @@ MESSAGES = {
 
 
 @njit(cache=True)
+def _rows_into(ctrl, family, p, u_max, T, pause):
+    """Control rows ``(n, 5)`` of a ramp or pulse family's parameters ``p : (2 n,)``."""
+    for i in range(ctrl.shape[0]):
+        if family == FAMILY_RAMP:
+            ctrl[i, 0] = KIND_SLOPE
+            ctrl[i, 1] = u_max[i]
+            ctrl[i, 2] = (p[2 * i + 1] - p[2 * i]) / T
+            ctrl[i, 3] = p[2 * i]
+        else:
+            ctrl[i, 0] = KIND_PULSE
+            ctrl[i, 1] = p[2 * i]
+            ctrl[i, 3] = p[2 * i + 1]
+            ctrl[i, 4] = pause
+
+
+@njit(cache=True)
+def _final_jac(shoot, p):
+    """The final state of parameters ``p : (k,)`` and the exact Jacobian of its first ``k``
+    entries, from one simulation with sensitivities (:mod:`synth.control.sensitivity`)."""
+    family, system, q0, v0, u_max, T, n_steps, pause, hess = shoot
+    if family == FAMILY_COSTATE:
+        return costate.final_jac(system, hess, u_max, q0, v0, p, T, n_steps)
+    ctrl = np.zeros((q0.shape[0], 5))
+    _rows_into(ctrl, family, p, u_max, T, pause)
+    return sensitivity.ramp_final(system, q0, v0, ctrl, T, n_steps)
+
+
+@njit(cache=True)
 def _finals(shoot, batch):
     """Final states of a batch of parameters ``(m, 2 n)``: ``(m, 4 n)`` ramps (the ramp's
     values at 0 and ``T`` per DOF) or pulses (magnitude, first switch; the pause
     ``pause`` s), ``(m, 6 n)`` costates (``[lam_q, lam_v]``)."""
-    family, system, q0, v0, u_max, T, n_steps, pause = shoot
+    family, system, q0, v0, u_max, T, n_steps, pause, _ = shoot
     ops, args, starts, dops, dargs, dstarts, pairs, gain = system
     m, n = batch.shape[0], q0.shape[0]
     if family != FAMILY_COSTATE:
         ctrls = np.zeros((m, n, 5))
         for c in range(m):
-            for i in range(n):
-                if family == FAMILY_RAMP:
-                    ctrls[c, i, 0] = KIND_SLOPE
-                    ctrls[c, i, 1] = u_max[i]
-                    ctrls[c, i, 2] = (batch[c, 2 * i + 1] - batch[c, 2 * i]) / T
-                    ctrls[c, i, 3] = batch[c, 2 * i]
-                else:
-                    ctrls[c, i, 0] = KIND_PULSE
-                    ctrls[c, i, 1] = batch[c, 2 * i]
-                    ctrls[c, i, 3] = batch[c, 2 * i + 1]
-                    ctrls[c, i, 4] = pause
+            _rows_into(ctrls[c], family, batch[c], u_max, T, pause)
         t_end = np.full(m, T)
         return integrate.final_states(ops, args, starts, gain, q0, v0, ctrls, t_end, n_steps)
     return costate.final_states(
@@ -154,53 +173,69 @@ def _halvings(shoot, p, delta, target):
 
 
 @njit(cache=True)
-def newton(shoot, target, p0, tol, max_iter, rel_step, budget, broyden):
+def newton(shoot, target, p0, tol, max_iter, rel_step, budget, broyden, exact):
     """Newton with Broyden updates for ``final(p)[:2n] = target``; ``shoot``: the
     arguments of :func:`_finals` but the batch.
 
     Returns ``(status, p, final(p), simulations)``: status :data:`OK` or the failure
     (:data:`MESSAGES`); :data:`OVER_BUDGET` when a batch would start after more than
-    ``budget`` simulations. ``broyden`` False: a differenced Jacobian at every step."""
+    ``budget`` simulations. ``broyden`` False: a fresh Jacobian at every step. ``exact``:
+    each fresh Jacobian exact, from one simulation with forward sensitivities
+    (:func:`_final_jac`, which also gives the state there) instead of ``k`` differenced
+    ones; without Broyden updates every accepted step is that simulation."""
     k = p0.shape[0]
     p = p0.copy()
-    final = _finals(shoot, p.reshape(1, k))[0].copy()
+    jac = np.zeros((k, k))
+    if exact:
+        final, jac = _final_jac(shoot, p)
+    else:
+        final = _finals(shoot, p.reshape(1, k))[0].copy()
     sims = 1
     r = final[:k] - target
-    jac = np.zeros((k, k))
-    fresh_needed = True
+    need, fresh = not exact, exact  # a Jacobian to make; the one held is fresh at p
     for _ in range(max_iter):
         current = _max_abs(r)
         if np.isnan(current):
             return DIVERGED, p, final, sims
         if current <= tol:
             return OK, p, final, sims
-        fresh = fresh_needed
-        if fresh:
+        if need:
             if sims > budget:
                 return OVER_BUDGET, p, final, sims
-            _jacobian(shoot, p, r, target, rel_step, jac)
-            sims += k
-            fresh_needed = False
+            if exact:
+                final, jac = _final_jac(shoot, p)
+                sims += 1
+            else:
+                _jacobian(shoot, p, r, target, rel_step, jac)
+                sims += k
+            need, fresh = False, True
         ok, delta = _direction(jac, r)
         if not ok:
             return SINGULAR, p, final, sims
         trial = p + delta
         if sims > budget:
             return OVER_BUDGET, p, final, sims
-        out = _finals(shoot, trial.reshape(1, k))
+        jac_trial = jac
+        if exact and not broyden:
+            out_t, jac_trial = _final_jac(shoot, trial)
+        else:
+            out_t = _finals(shoot, trial.reshape(1, k))[0].copy()
         sims += 1
-        r_trial = out[0, :k] - target
+        r_trial = out_t[:k] - target
         norm = _max_abs(r_trial)
         if not np.isnan(norm) and norm < current:
             if broyden:
                 _broyden(jac, delta, r_trial - r)
+                fresh = False
+            elif exact:
+                jac = jac_trial
             else:
-                fresh_needed = True
-            p, r, final = trial, r_trial, out[0].copy()
+                need = True
+            p, r, final = trial, r_trial, out_t
             continue
-        fresh_needed = True
+        need = True
         if not fresh:
-            continue  # an updated Jacobian failed: difference it at the same point
+            continue  # an updated Jacobian failed: a fresh one at the same point
         if sims > budget:
             return OVER_BUDGET, p, final, sims
         best, best_norm, p_best, out_best = _halvings(shoot, p, delta, target)
@@ -211,6 +246,20 @@ def newton(shoot, target, p0, tol, max_iter, rel_step, budget, broyden):
     if _max_abs(r) <= tol * 1e3:
         return OK, p, final, sims
     return NOT_CONVERGED, p, final, sims
+
+
+def _code(program):
+    return program.ops, program.args, program.starts
+
+
+def _derivatives(model, order):
+    """The exact first or second derivatives of a compiled model's ``a = -f``
+    (:func:`synth.control.derivative.model_derivatives`); None where a term has no
+    derivative in the language."""
+    try:
+        return model_derivatives(model, order)
+    except ValueError:
+        return None
 
 
 _NO_JACOBIAN = (
@@ -236,6 +285,7 @@ def learn(
     over_budget: str = "",
     pause_s: float = 0.0,
     broyden: bool = True,
+    exact: bool = False,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Parameters meeting ``target`` and the final state there, the simulations added to
     ``sim.evaluations``; None when a Jacobian is singular (the caller's Python Newton,
@@ -247,24 +297,40 @@ def learn(
     step, as :func:`synth.control.shooting.newton` without Broyden updates. Raises
     :class:`ShootingError` as :func:`synth.control.shooting.newton` does, and with the message
     ``over_budget`` when a batch would start after more than ``budget`` simulations.
+    ``exact``: ramps and costates, each fresh Jacobian exact from one simulation with
+    forward sensitivities (:func:`newton`) where ``f`` has the derivatives in the term
+    language (differences otherwise).
     """
+    hess = _NO_JACOBIAN
     if family == FAMILY_COSTATE:
         system, u_max = tuple(sim._args[:8]), sim._args[8]
+        second = _derivatives(sim.model, 2) if exact else None
+        exact = second is not None
+        hess = hess if second is None else (*_code(second.program), second.pairs)
     else:
         ops, args, starts, gain = sim._args
-        system = (ops, args, starts, *_NO_JACOBIAN, gain)
+        jac = _derivatives(sim.model, 1) if exact and family == FAMILY_RAMP else None
+        exact = jac is not None
+        d = _NO_JACOBIAN if jac is None else (*_code(jac.program), jac.pairs)
+        system = (ops, args, starts, *d, gain)
         u_max = np.zeros(len(sim.q0)) if u_max is None else u_max
     u_max = np.ascontiguousarray(u_max, np.float64)
-    shoot = (int(family), system, sim.q0, sim.v0, u_max, float(T), sim.n_steps, float(pause_s))
+    shoot = (
+        int(family),
+        system,
+        sim.q0,
+        sim.v0,
+        u_max,
+        float(T),
+        sim.n_steps,
+        float(pause_s),
+        hess,
+    )
+    target = np.ascontiguousarray(target, np.float64)
+    p0 = np.ascontiguousarray(p0, np.float64)
+    budget = np.iinfo(np.int64).max if budget is None else int(budget)
     status, p, final, sims = newton(
-        shoot,
-        np.ascontiguousarray(target, np.float64),
-        np.ascontiguousarray(p0, np.float64),
-        float(tol),
-        int(max_iter),
-        float(rel_step),
-        np.iinfo(np.int64).max if budget is None else int(budget),
-        bool(broyden),
+        shoot, target, p0, float(tol), int(max_iter), float(rel_step), budget, bool(broyden), exact
     )
     sim.evaluations += int(sims)
     if status == SINGULAR:
