@@ -16,7 +16,12 @@ energy); "bsb" is bang-slope-bang alone (the default family), timed in the same 
 baseline is trapezoidal collocation (states and controls at ``N + 1``
 nodes, the cost by the trapezoid rule) solved by IPOPT: "ipopt ms" times the solve on
 the pre-built NLP from straight-line states, "warm ms" from the learner's solution,
-"build ms" building the NLP and solving it once. Energies: the learner's is the RK4
+"build ms" building the NLP and solving it once; "cpu ms" and "warm cpu" are the
+learner's and the warm IPOPT's median process CPU times (the wall times on a shared
+machine count other processes' time slices too); "sims" the learner's simulations
+(one with sensitivities counts as one). Each learned movement is solved once more with
+differenced Jacobians (``sensitivities=False``), the check of the exact ones: the
+largest energy and final-state differences are printed under the table. Energies: the learner's is the RK4
 integral of its own control; "E fine" re-integrates the learned control with 8 x the
 steps. Errors: the learner's final state under its integrator and under the 8 x finer
 one; the collocation's control (piecewise linear) re-simulated by RK4, 16 steps per
@@ -27,6 +32,7 @@ straight lines and from the learner's movement.
 
     .venv/bin/python benchmarks/learner.py [--seed 17] [--pendulums 12] [--chains 3]
         [--intervals 200] [--fine-intervals 800] [--repeats 5] [--only-time | --only-energy]
+        [--compile]   # the first solve's compile in a fresh process with an empty numba cache
 """
 
 from __future__ import annotations
@@ -333,28 +339,44 @@ def refined(sol: Solution) -> tuple[float, float]:
 # -- the run -----------------------------------------------------------------------------
 
 
-def _median_time(fn, repeats: int):
-    times, out = [], None
+def _median_time(fn, repeats: int, *, cpu: list | None = None):
+    """The median wall time of ``repeats`` calls and the last result; the median
+    process CPU time appended to ``cpu`` when given (on a shared machine the wall time
+    also counts other processes' time slices)."""
+    times, cpus, out = [], [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    if cpu is not None:
+        cpu.append(statistics.median(cpus))
     return statistics.median(times), out
+
+
+def _check_gap(sol: Solution, check: Solution) -> tuple[float, float]:
+    """``(relative energy difference, largest final-state difference)`` of two solves."""
+    ends = [np.concatenate([s.sample(2)[1][-1], s.sample(2)[2][-1]]) for s in (sol, check)]
+    return abs(sol.energy / check.energy - 1.0), float(np.max(np.abs(ends[0] - ends[1])))
 
 
 def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
     rows = []
     print(
         f"{'problem':44s} {'family':15s} {'learn ms':>8s} {'ipopt ms':>8s} {'warm ms':>8s} "
-        f"{'build ms':>8s} {'speed-up':>8s} {'bsb ms':>7s} {'E bsb':>10s} {'E learner':>10s} "
-        f"{'E fine':>10s} "
+        f"{'build ms':>8s} {'÷ warm':>8s} {'cpu ms':>7s} {'warm cpu':>8s} {'sims':>5s} "
+        f"{'bsb ms':>7s} {'E bsb':>10s} {'E learner':>10s} {'E fine':>10s} "
         f"{'E colloc':>10s} {'ratio':>7s} {'err':>8s} {'err fine':>8s} {'err coll':>8s}"
     )
     for name, mv, T in problems:
         solve_energy_optimal(mv, T, family="auto")  # compile / warm up
+        cpu: list[float] = []
         ml, sol = _median_time(
-            lambda mv=mv, T=T: solve_energy_optimal(mv, T, family="auto"), repeats
+            lambda mv=mv, T=T: solve_energy_optimal(mv, T, family="auto"), repeats, cpu=cpu
         )
+        # the check of the sensitivities: Newton on differenced Jacobians
+        check = solve_energy_optimal(mv, T, family="auto", sensitivities=False)
+        d_energy, d_final = _check_gap(sol, check)
         e_fine, err_fine = refined(sol)
         mb, bsb = _median_time(lambda mv=mv, T=T: solve_energy_optimal(mv, T), repeats)
         t0 = time.perf_counter()
@@ -363,7 +385,7 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
         build = time.perf_counter() - t0
         mc, (e_c, _, u_nodes, _, ok) = _median_time(colloc, repeats)
         x_warm = guess_from(sol, intervals)
-        mw, (e_w, _, u_w, _, ok_w) = _median_time(lambda x=x_warm, c=colloc: c(x), repeats)
+        mw, (e_w, _, u_w, _, ok_w) = _median_time(lambda x=x_warm, c=colloc: c(x), repeats, cpu=cpu)
         if ok_w and (not ok or e_w < e_c):
             e_c, u_nodes, ok = e_w, u_w, True
         err_c = resimulate_collocation(mv, T, u_nodes)
@@ -384,11 +406,18 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
             err_fine=err_fine,
             err_colloc=err_c,
             ok=ok,
+            cpu_ms=1e3 * cpu[0],
+            warm_cpu_ms=1e3 * cpu[1],
+            sims=sol.evaluations,
+            sims_check=check.evaluations,
+            d_energy=d_energy,
+            d_final=d_final,
         )
         rows.append(row)
         print(
             f"{name:44s} {sol.family:15s} {row['learn_ms']:8.2f} {row['ipopt_ms']:8.1f} "
-            f"{row['warm_ms']:8.1f} {row['build_ms']:8.0f} {mc / ml:7.1f}x {1e3 * mb:7.2f} "
+            f"{row['warm_ms']:8.1f} {row['build_ms']:8.0f} {mw / ml:7.1f}x {row['cpu_ms']:7.2f} "
+            f"{row['warm_cpu_ms']:8.1f} {sol.evaluations:5d} {1e3 * mb:7.2f} "
             f"{bsb.energy:10.5g} {sol.energy:10.5g} "
             f"{e_fine:10.5g} {e_c:10.5g} {row['ratio']:7.4f} {sol.final_state_error:8.1e} "
             f"{err_fine:8.1e} {err_c:8.1e}{'' if ok else '  (IPOPT failed)'}",
@@ -401,6 +430,12 @@ def energy_table(problems, *, intervals: int, repeats: int) -> list[dict]:
         f"({worst['problem']}); largest final-state error "
         f"{max(r['err'] for r in rows):.1e} (own RK4), {max(r['err_fine'] for r in rows):.1e} "
         f"({FINE}x steps)"
+    )
+    print(
+        "sensitivities vs differenced Jacobians (the check): largest energy difference "
+        f"{max(r['d_energy'] for r in rows):.1e} (relative), final states "
+        f"{max(r['d_final'] for r in rows):.1e}; simulations {sum(r['sims'] for r in rows)} "
+        f"vs {sum(r['sims_check'] for r in rows)} in all"
     )
     return rows
 
@@ -450,6 +485,42 @@ def time_table(problems, *, intervals: int, fine_intervals: int, repeats: int) -
     )
 
 
+COLD = """
+import time
+c0 = time.process_time()
+from synth.control.learner import DofGoal, Movement, solve_energy_optimal
+from synth.control.model import ReducedModel
+c1 = time.process_time()
+mv = Movement(ReducedModel.from_terms({"x": "15*cos(x)"}), (DofGoal(-1.5707963, -0.9707963, u_max=40.0),))
+solve_energy_optimal(mv, 1.0, family="auto")
+print(f"{c1 - c0:.2f} {time.process_time() - c1:.2f}")
+"""
+
+
+def cold_compile() -> None:
+    """The first ``auto`` solve of issue 17's pendulum in a fresh process with an empty
+    numba cache (``NUMBA_CACHE_DIR`` a new folder): the compile a fresh clone pays once."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(REPO)}
+        for label in ("cold (empty cache)", "warm (cached)"):
+            t0 = time.perf_counter()
+            out = subprocess.run(
+                [sys.executable, "-P", "-c", COLD], env=env, capture_output=True, text=True
+            )
+            if out.returncode:
+                raise SystemExit(out.stderr.strip().splitlines()[-1])
+            imp, first = out.stdout.split()
+            print(
+                f"{label}: import {imp} s CPU, first auto solve {first} s CPU, "
+                f"process {time.perf_counter() - t0:.1f} s wall"
+            )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=17)
@@ -464,7 +535,13 @@ def main() -> None:
     parser.add_argument(
         "--only-energy", action="store_true", help="the energy table alone (no time-optimal)"
     )
+    parser.add_argument(
+        "--compile", action="store_true", help="the cold compile in a fresh process alone"
+    )
     args = parser.parse_args()
+    if args.compile:
+        cold_compile()
+        return
     problems = suite(args.seed, pendulums=args.pendulums, chains=args.chains)
     print(
         f"learner (auto: bang-slope-bang | extremal, RK4 200 steps) vs CasADi/IPOPT "

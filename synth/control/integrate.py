@@ -122,6 +122,20 @@ def _control(row, t):
     return _control_at(row[0], row[1], row[2], row[3], row[4], t)
 
 
+@njit(cache=True, inline="always")
+def _stage_inputs(x, src, ctrl, n, t, h, st):
+    """The term variables ``[q, q_dot, u]`` of RK4 stage ``st`` of the step ``[t, t + h]``
+    into ``x``; returns the stage's time, kept inside the step (the control's one-sided
+    limit at a switch)."""
+    eps = 1e-9 * h
+    tc = min(max(t if st == 0 else (t + h if st == 3 else t + 0.5 * h), t + eps), t + h - eps)
+    for i in range(n):
+        x[i] = src[i]
+        x[n + i] = src[n + i]
+        x[2 * n + i] = _control_at(ctrl[i, 0], ctrl[i, 1], ctrl[i, 2], ctrl[i, 3], ctrl[i, 4], tc)
+    return tc
+
+
 @njit(cache=True)
 def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp):
     """One RK4 step of length ``h`` from ``(t, y)`` (``y`` overwritten); ``k : (4, 4 n)``
@@ -130,17 +144,9 @@ def _rk4(ops, args, starts, gain, n, y, t, h, ctrl, x, stack, k, tmp):
 
     The rates are written out once, in a loop over the four stages: four inlined copies
     of nested rate helpers (one per stage) made a step about twice as slow."""
-    eps = 1e-9 * h
-    lo, hi = t + eps, t + h - eps
     for st in range(4):
         src = y if st == 0 else tmp
-        tc = min(max(t if st == 0 else (t + h if st == 3 else t + 0.5 * h), lo), hi)
-        for i in range(n):
-            x[i] = src[i]
-            x[n + i] = src[n + i]
-            x[2 * n + i] = _control_at(
-                ctrl[i, 0], ctrl[i, 1], ctrl[i, 2], ctrl[i, 3], ctrl[i, 4], tc
-            )
+        _stage_inputs(x, src, ctrl, n, t, h, st)
         for i in range(n):
             u, v = x[2 * n + i], src[n + i]
             k[st, i] = v

@@ -24,7 +24,7 @@ from numba import njit
 
 from pipeline.core.rk4 import rk4_advance_rows, rk4_stage_row
 
-from .integrate import _breaks, _control_at, _run, _scratch
+from .integrate import _breaks, _run, _scratch, _stage_inputs
 
 
 @njit(cache=True)
@@ -35,17 +35,9 @@ def _ramp_step(system, n, y, t, h, ctrl, t_end, x, stack, k, tmp, vals):
     copy of it slows the step)."""
     ops, args, starts, dops, dargs, dstarts, pairs, gain = system
     kp, base = 2 * n, 4 * n
-    eps = 1e-9 * h
-    lo, hi = t + eps, t + h - eps
     for st in range(4):
         src = y if st == 0 else tmp
-        tc = min(max(t if st == 0 else (t + h if st == 3 else t + 0.5 * h), lo), hi)
-        for i in range(n):
-            x[i] = src[i]
-            x[n + i] = src[n + i]
-            x[2 * n + i] = _control_at(
-                ctrl[i, 0], ctrl[i, 1], ctrl[i, 2], ctrl[i, 3], ctrl[i, 4], tc
-            )
+        tc = _stage_inputs(x, src, ctrl, n, t, h, st)
         for e in range(vals.shape[0]):
             if e < n:
                 o, a, s0, s1 = ops, args, starts[e], starts[e + 1]
