@@ -3,11 +3,12 @@ families whose shooting map is a compiled simulation: bang-slope-bang ramps and
 bang-bang / bang-pause-bang pulses (:mod:`synth.control.integrate`), extremal costates
 (:mod:`synth.control.costate`).
 
-The iteration is the same as the Python one, step for step: a forward-difference
-Jacobian at the start and after a failed step, Broyden's rank-one update after an
-accepted full step, eight halvings in one batch when a fresh Jacobian's step fails.
-Only the per-iteration Python and numpy overhead is gone (about a third of a 1-DOF
-solve). The linear algebra is written out (numba's LAPACK bindings take seconds to
+The iteration is the same as the Python one, step for step: a fresh Jacobian at the
+start and after a failed step, Broyden's rank-one update after an accepted full step,
+eight halvings in one batch when a fresh Jacobian's step fails. A fresh Jacobian is
+differenced (``k`` simulations), or, for ramps and costates with ``exact``, taken from
+one simulation with forward sensitivities (:mod:`synth.control.sensitivity`,
+:func:`synth.control.costate.final_jac`), the same iteration on the exact Jacobian. The linear algebra is written out (numba's LAPACK bindings take seconds to
 compile), so the iterates may differ from numpy's in the last bits; the solutions agree
 to the tolerance. A singular Jacobian (whose step numpy takes by least squares) hands
 the solve back to the caller's Python Newton.
