@@ -40,12 +40,12 @@ MEASURED = {
         "event_err_max_frames": 3.0,
     },
     "foreign_rtl30": {
-        "visible_reported_fraction": 0.9105,
-        "marker_rms_px": 1.7175,
-        "marker_p99_px": 8.705,
+        "visible_reported_fraction": 0.9165,
+        "marker_rms_px": 1.4225,
+        "marker_p99_px": 6.925,
         "swap_frames": 4,
-        "filled_rms_px": 8.445,
-        "angle_rms_deg_max": 4.405,
+        "filled_rms_px": 8.205,
+        "angle_rms_deg_max": 3.685,
     },
 }
 

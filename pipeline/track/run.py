@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,6 +25,7 @@ from .outputs import track_report, write_track
 from .parallax import far_side
 from .postprocess import drop_jumps, fill_gaps
 from .rigid_fill import drop_off_shape, fill_from_skeleton
+from .streaks import remeasure_streaks
 from .stream import detect_video
 from .world import MIN_IN_VIEW_FRAMES, geometry_px, in_view_span, tracked_motion, world_frame
 
@@ -88,6 +89,11 @@ def label_video(
         fps=fps,
         known=known,
     )
+    # a fast leg marker's streak, measured at its middle (its frames decoded again)
+    legs = [[MARKERS.index(m) for m in names] for names in groups.values()]
+    legs = [g for g in legs if not {MARKERS.index("hip"), MARKERS.index("shoulder")} & set(g)]
+    streak_rows, n_streaks = remeasure_streaks(video, labels.rows, legs)
+    labels = replace(labels, rows=streak_rows)
     t_label = time.perf_counter() - t1
     uv = _off_border(labels.rows, width=meta["width"], height=meta["height"])
     seen = np.isfinite(uv[..., 0])
@@ -104,6 +110,7 @@ def label_video(
             "labels": labels,
             "times": (retimed, fps),
             "exposure": exposure,
+            "streaks": n_streaks,
         },
     )
 
