@@ -41,7 +41,7 @@ MEASURED = {
     },
     "foreign_rtl30": {
         "visible_reported_fraction": 0.9165,
-        "marker_rms_px": 1.4225,
+        "marker_rms_px": 1.4095,
         "marker_p99_px": 6.925,
         "swap_frames": 4,
         "filled_rms_px": 8.205,

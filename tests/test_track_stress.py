@@ -35,7 +35,7 @@ NOT_MET = {  # as benchmarks/RESULTS.md prints them, plus (less) half their last
     1005: {"measured": 0.9755, "rms": 0.6545, "p99": 2.1335, "filled": 3.1615, "angle": 1.0395},
     # 30 fps: labelled again while the joints' ranges narrow (18.4 deg and identity
     # errors in 3 frames with two passes)
-    1016: {"measured": 0.8965, "rms": 1.8215, "p99": 8.7675, "filled": 5.6315, "angle": 3.5855},
+    1016: {"measured": 0.8965, "rms": 1.6915, "p99": 8.5165, "filled": 4.9725, "angle": 3.0725},
 }
 
 
