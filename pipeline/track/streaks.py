@@ -14,9 +14,12 @@ as long as the clip's shutter makes a disc moving that fast: one disc and the
 shutter's share of the frame's motion, that share the median of the clip's lone
 streaks that a shutter can make (at most a whole frame; at least
 :data:`MIN_STREAKS` of them, else nothing is changed). A shorter streak lost its faint
-end under the level; a longer one holds another disc's streak too. A streak that holds
-one other marker of the colour and is at most two streaks long is two discs'
-streaks overlapping: each disc's centre lies half a streak in from its own end.
+end under the level; a longer one holds another disc's streak too. Where the
+shutter moves a disc less than its diameter, its copies overlap and detection bridges
+them into one core, whose centre is the streak's already: nothing is changed. A
+streak that holds one other marker of the colour and is at most two streaks long is
+two discs' streaks overlapping: each disc's centre lies half a streak in from its
+own end.
 """
 
 from __future__ import annotations
@@ -170,11 +173,16 @@ def _streak_centres(found: list, step: np.ndarray, disc_px: float) -> dict:
         return {}
     length = disc_px + float(np.median(share[physical])) * speed  # one disc's streak
     off = (extent - length) / disc_px
+    # copies less than a disc apart over the shutter overlap, and detection bridges
+    # them into one core: its centre is the streak's already
+    apart = length - disc_px >= disc_px
     single = alone & (off >= -SHORT_DISCS) & (off <= LONG_DISCS) & (share <= 1.0)
     # two discs' streaks: one's length and at least half a disc more, at most two's
     pair = (off >= SHORT_DISCS) & (off <= length / disc_px + LONG_DISCS)
     centres = {}
     for i, (t, j, at, got, others) in enumerate(found):
+        if not apart[i]:
+            continue
         if single[i]:
             centres[(t, j)] = got[:2]
         elif len(others) == 1 and pair[i]:
