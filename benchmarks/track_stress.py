@@ -2,10 +2,11 @@
 
 Films ``--clips`` clips (default 40), each drawn from its seed by
 ``pipeline.film.variation.random_film`` (size 640x360-1280x720, 25-120 fps, shutter
-1/2-1 frame with 3-5 sub-frame copies, noise 1-6, crf 18-30, discs of 1.8-3.4 % of the
-height, marker hues +-8 and saturation 0.6-1, white balance, vignetting, clothing,
+1/2-1 frame with 3-5 sub-frame copies, noise 1-6, crf 18-32, discs of 1.8-3.4 % of the
+height, marker hues +-10 and saturation 0.55-1, white balance, vignetting, clothing,
 background objects in every marker colour, segments +-8 %, pace x0.75-1.3, both
-directions, treadmill or overground, lens k1 +-0.1, camera roll +-4 deg, discs off their
+directions, treadmill or overground, lens k1 +-0.1, camera roll +-4 deg and pitch +-6 deg (its
+calibration faces the walking plane, as `rotosynth calibrate` gives it), discs off their
 points by +-2 cm along / +-1.5 cm across their segments, the ankle's height +-25 %) from
 the first 1.6 s (``--seconds``) of the sample gaits, tracks
 each with the film's scale and prints per clip the figures of

@@ -2,7 +2,7 @@
 
 :func:`random_film` draws, from one seed, a film's settings (:class:`FilmOptions`:
 size, frame rate, shutter and its sub-frame copies, noise, compression, disc size,
-direction, treadmill or overground, lens distortion, camera roll, distance (the
+direction, treadmill or overground, lens distortion, camera roll and pitch, distance (the
 subject walking into the picture and out of it) and height, each disc's offset from
 its point) and its :class:`FilmLook` (each marker colour's
 rendering: hue offset, saturation, white balance; vignetting; clothing colours;
@@ -32,6 +32,10 @@ ACROSS_MAX_M = 0.015  # ... and across it
 ANKLE_HEIGHT_SPREAD = 0.25  # the ankle's height above the sole, +- this fraction
 ZOOM_MAX = 1.8  # the camera nearer than the whole walk's framing: the subject walks in, out
 RAISE_MAX_FRAC = 0.15  # the camera higher or lower: the figure lower or higher in the picture
+TILT_MAX_DEG = 6.0  # the camera pitched down or up at the walk (set higher or lower)
+CRF_RANGE = (18, 32)  # H.264 compression, both ends drawn
+HUE_MAX = 10.0  # a marker colour's hue as the camera renders it, +- OpenCV units
+SATURATION_RANGE = (0.55, 1.0)  # ... and its saturation's scale
 
 
 @dataclass(frozen=True)
@@ -141,18 +145,13 @@ def random_film(seed: int, motion: Motion):
         shutter=float(rng.uniform(0.5, 1.0)),
         marker_diameter_frac=float(rng.uniform(0.018, 0.034)),
         lighting=float(rng.uniform(0.1, 0.5)),
-        crf=int(rng.integers(18, 31)),
+        crf=int(rng.integers(CRF_RANGE[0], CRF_RANGE[1] + 1)),
         seed=int(seed),
     )
     groups: dict = {}
     for name, rgb in MARKER_COLOURS_RGB.items():
         groups.setdefault(tuple(rgb), []).append(name)
-    marker_rgb = {}
-    for rgb, names in groups.items():
-        shown = rendered_colour(
-            rgb, hue_offset=rng.uniform(-8.0, 8.0), saturation=rng.uniform(0.6, 1.0)
-        )
-        marker_rgb.update({n: shown for n in names})
+    marker_rgb = _marker_rendering(rng, groups)
     clothing = tuple(
         tuple(float(c) for c in rng.uniform(0.08, 0.45) * (1 + rng.uniform(-0.25, 0.25, 3)))
         for _ in range(3)
@@ -191,13 +190,29 @@ def random_film(seed: int, motion: Motion):
     # the hip rises or sinks with the ankle, so the feet keep to the floor
     lift = np.array([0.0, skeleton.leg_length_m - subject.skeleton.leg_length_m])
     subject = subject.with_(skeleton=skeleton, hip_xy_m=subject.hip_xy_m + lift)
-    # last, the camera's distance and height
+    # then the camera's distance and height
     options = replace(
         options,
         zoom=float(rng.uniform(1.0, ZOOM_MAX)),
         camera_raise_frac=float(rng.uniform(-RAISE_MAX_FRAC, RAISE_MAX_FRAC)),
     )
+    # last, the camera's pitch (a seed's other draws stay as they were)
+    options = replace(options, tilt_deg=float(rng.uniform(-TILT_MAX_DEG, TILT_MAX_DEG)))
     return options, look, subject
+
+
+def _marker_rendering(rng: np.random.Generator, groups: dict) -> dict:
+    """Marker name -> RGB as this camera renders each marker colour (one hue offset and
+    saturation scale per colour, drawn from ``rng``)."""
+    shown = {}
+    for rgb, names in groups.items():
+        colour = rendered_colour(
+            rgb,
+            hue_offset=rng.uniform(-HUE_MAX, HUE_MAX),
+            saturation=rng.uniform(*SATURATION_RANGE),
+        )
+        shown.update({n: colour for n in names})
+    return shown
 
 
 def film_random_clip(seed: int, gait: Motion, video, *, seconds: float) -> dict:
