@@ -41,7 +41,7 @@ from synth.editing import EditOptions, edit_motion  # noqa: E402
 SAMPLES = REPO / "sample_videos"
 
 
-def figures(label: str, motion, clean, *, model: dict | None = None) -> None:
+def figures(label: str, motion, clean, *, model=None) -> None:
     options = EditOptions(clearance_m=0.02)
     times, cpu = [], []
     for _ in range(7):
@@ -188,11 +188,15 @@ def main() -> None:
         figures("walk_scuff tracked", tracked, clean)
         # bounded by the model identified from the tracked motion (as `rotosynth run` does)
         from identify import ReducedModelIdentifier, write_model
+        from pipeline.formats.model_io import parse_model
 
         doc = write_model(
             ReducedModelIdentifier().fit(tracked), Path(tmp) / "model.json", source={}, plots=False
         )
-        figures("walk_scuff tracked, --model (its own identified model)", tracked, clean, model=doc)
+        model = parse_model(doc, where=str(Path(tmp) / "model.json"))
+        figures(
+            "walk_scuff tracked, --model (its own identified model)", tracked, clean, model=model
+        )
 
 
 if __name__ == "__main__":

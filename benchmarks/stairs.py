@@ -159,7 +159,7 @@ def _print_model(terms: dict) -> None:
             print(f"  {key}: {t['dof']} {t.get('term', '')}{coef} ({t['why']})")
 
 
-def figures(spec, *, repeats: int, baseline: bool, model: dict | None = None) -> None:
+def figures(spec, *, repeats: int, baseline: bool, model=None) -> None:
     """Print ``spec``'s figures (and, ``baseline``, the collocation of its TPBVPs)."""
     stairs.climb_stairs(spec, model=model)  # warm: numba's compiled integrator loaded once
     times = []

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from pipeline.core.errors import BadInput
 from pipeline.film_variation import film_random_clip
+from pipeline.formats.calibration_io import lens_of
 from pipeline.formats.motion_io import read_motion
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film
@@ -37,6 +38,7 @@ def stress_clip(seed: int, folder: Path, *, seconds: float) -> tuple[dict, dict]
     about = film_random_clip(seed, gait, video, seconds=seconds)
     # the film's scale and lens, as a calibration of that camera gives them
     lens, px_per_m = about.pop("lens"), about.pop("px_per_m")
+    lens = lens_of(lens, where=str(video)) if lens else None
     track_video(video, folder / f"out{seed}", px_per_m=px_per_m, lens=lens, overlay=False)
     return about, score_against_film(video, folder / f"out{seed}")
 

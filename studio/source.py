@@ -9,6 +9,7 @@ import numpy as np
 
 from pipeline.core.errors import BadInput
 from pipeline.core.motion import Motion
+from pipeline.formats.calibration_io import Lens
 from pipeline.formats.markers_io import MarkerTable, read_markers
 from pipeline.formats.motion_io import read_motion, read_sidecar
 from pipeline.formats.tomlio import read_json
@@ -115,7 +116,7 @@ def open_source(
     *,
     height_m: float | None = None,
     px_per_m: float | None = None,
-    lens: dict | None = None,
+    lens: Lens | None = None,
 ) -> Source:
     """Open ``path``: a run folder (``rotosynth run``'s output), a video or a motion CSV.
 

@@ -21,6 +21,7 @@ from pipeline.core.motion import Motion
 from pipeline.core.phases import gait_events, runs, swing_side
 from pipeline.core.resample import resampled
 from pipeline.core.skeleton import SEGMENTS, SIDES
+from pipeline.formats.model_io import ModelFile
 
 from .blend_model import model_displacement
 from .clearance import clear_swings
@@ -125,7 +126,7 @@ def _entry_frame(b: Motion, j0: int, q_end: np.ndarray, v_end: np.ndarray) -> in
     return int(window[np.argmin(cost)])
 
 
-def _displacement(base: Motion, x_ends: np.ndarray, options: BlendOptions, model: dict | None):
+def _displacement(base: Motion, x_ends: np.ndarray, options: BlendOptions, model: ModelFile | None):
     """Per DOF the displacement operator on the base's primitive movements and its
     coefficients: zero at the start, ``x_ends`` (7, 2: angle and velocity change, rad and
     rad/s) at the end, minimum ∫Δu² in between (on ``model``: min Σ ∫ (g Δu)² with Δf).
@@ -220,7 +221,7 @@ def _joined(a: Motion, b: Motion, transition: Motion, t_base, *, i0: int, j0: in
 
 
 def blend_motions(
-    a: Motion, b: Motion, *, options: BlendOptions | None = None, model: dict | None = None
+    a: Motion, b: Motion, *, options: BlendOptions | None = None, model: ModelFile | None = None
 ) -> BlendResult:
     """The transition from ``a`` into ``b``; see the module doc. ``model``: the subject's
     identified ``model.json`` document (A's subject): the displacement is then solved on

@@ -20,6 +20,7 @@ from scipy.interpolate import CubicSpline
 from pipeline import SEGMENTS, Motion
 from pipeline.core.phases import swing_side
 from pipeline.core.terms import parse_term
+from pipeline.formats.model_io import ModelFile
 
 from .displacement import displacement_operator
 from .gait_models import phase_dynamics
@@ -36,7 +37,7 @@ class _ModelF:
     """``f`` of every DOF on every sample under its sample's phase model (``phase``,
     ``side``: ``(n,)`` labels)."""
 
-    def __init__(self, phase: np.ndarray, side: np.ndarray, skeleton, doc: dict) -> None:
+    def __init__(self, phase: np.ndarray, side: np.ndarray, skeleton, doc: ModelFile) -> None:
         self.groups = []  # (samples, {dof: [(Term, coef), ...]})
         for ph, sw in sorted({(str(p), str(s)) for p, s in zip(phase, side, strict=True)}):
             rows = np.flatnonzero((phase == ph) & (side == sw))
@@ -72,7 +73,9 @@ class _ModelF:
         return jq, jv
 
 
-def model_displacement(base: Motion, knots: list, fixed: list[np.ndarray], doc: dict, *, shape):
+def model_displacement(
+    base: Motion, knots: list, fixed: list[np.ndarray], doc: ModelFile, *, shape
+):
     """The knot states of every DOF's displacement on the model.
 
     Parameters

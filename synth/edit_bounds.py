@@ -28,6 +28,7 @@ import numpy as np
 from pipeline import SEGMENTS, Motion
 from pipeline.core.phases import swing_side
 from pipeline.core.terms import TermError
+from pipeline.formats.model_io import ModelFile
 
 #: ``|Δu| ≤ MODEL_FRACTION × R_u`` (and its rate) with a model: the re-synthesis's
 #: envelope margin (``synth.resynth.ENVELOPE_MARGIN``; a test holds them equal).
@@ -103,7 +104,7 @@ def capture_peaks(motion: Motion) -> dict[str, tuple[float, float]]:
     return out
 
 
-def model_ranges(motion: Motion, doc: dict) -> dict[str, tuple[float, float, list[str]]]:
+def model_ranges(motion: Motion, doc: ModelFile) -> dict[str, tuple[float, float, list[str]]]:
     """Per leg DOF with an identified swing-phase model: ``(R_u rad/s², R_u̇ rad/s³,
     phases)``, the ranges of ``g u = q̈ + f`` and of its rate over the frames of those
     phases (unioned with the identified levels times the gain); see the module doc."""
@@ -143,14 +144,14 @@ def model_ranges(motion: Motion, doc: dict) -> dict[str, tuple[float, float, lis
 def edit_bounds(
     motion: Motion,
     *,
-    model: dict | None = None,
+    model: ModelFile | None = None,
     fraction: float = MODEL_FRACTION,
     du_max_radps2: float | None = None,
     du_rate_max_radps3: float | None = None,
     max_change_rad: float = 0.2,
 ) -> DisplacementBounds:
     """The per-DOF bounds of an edit of ``motion`` (module doc): from ``model`` (a checked
-    ``model.json`` document) where it identifies the DOF's swing, else the capture's own
+    ``model.json``) where it identifies the DOF's swing, else the capture's own
     peaks; a given ``du_max_radps2`` / ``du_rate_max_radps3`` replaces that bound for
     every DOF."""
     peaks = capture_peaks(motion)

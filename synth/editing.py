@@ -15,6 +15,7 @@ import numpy as np
 from pipeline import SEGMENTS, SIDES, Motion, Skeleton
 from pipeline.core.phases import ContactRule, gait_events, gait_phases
 from pipeline.core.resample import resampled
+from pipeline.formats.model_io import ModelFile
 
 from .clearance import SwingEdit, clear_swings
 from .displacement import EditInfeasible, PulseShape, displacement_operator
@@ -79,7 +80,7 @@ class EditResult:
 
 
 def captured_bounds(
-    motion: Motion, options: EditOptions, *, model: dict | None = None
+    motion: Motion, options: EditOptions, *, model: ModelFile | None = None
 ) -> DisplacementBounds:
     """The declared ``Δu`` bounds per leg DOF: given, or from ``model`` (a checked
     ``model.json`` document) where it identifies the DOF's swing, else the capture's own
@@ -155,7 +156,9 @@ def with_foot_phases(motion: Motion) -> tuple[Motion, str | None]:
     )
 
 
-def edit_motion(motion: Motion, options: EditOptions, *, model: dict | None = None) -> EditResult:
+def edit_motion(
+    motion: Motion, options: EditOptions, *, model: ModelFile | None = None
+) -> EditResult:
     """Apply the edits of ``options`` to a captured gait; ``model``: the subject's
     identified ``model.json`` document, which bounds ``Δu`` (:func:`captured_bounds`).
 

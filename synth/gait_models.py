@@ -26,7 +26,7 @@ import numpy as np
 
 from pipeline import SEGMENTS, Skeleton
 from pipeline.core.terms import TermError, hip_at_rest, parse_term
-from pipeline.formats.model_io import pick_phase
+from pipeline.formats.model_io import ModelFile, PhaseEntry, pick_phase
 
 from .anthropometry import gravity_coefficient, gravity_coefficient_distal
 from .model import ReducedModel
@@ -84,10 +84,10 @@ def default_terms(dof: str, role: str | None, skeleton: Skeleton) -> tuple:
     return ((f"cos({dof})", gravity_coefficient_distal(kind, length)),)
 
 
-def _identified(dof: str, phase: str, role: str | None, entry: dict) -> DofDynamics:
+def _identified(dof: str, phase: str, role: str | None, entry: PhaseEntry) -> DofDynamics:
     gain, f, dropped = 0.0, [], []
     names = set(SEGMENTS) | {f"{d}_dot" for d in SEGMENTS}
-    for text, coef in entry["rhs"]:
+    for text, coef in entry.rhs:
         if text.strip() == f"u_{dof}":
             gain += float(coef)
             continue
@@ -96,8 +96,7 @@ def _identified(dof: str, phase: str, role: str | None, entry: dict) -> DofDynam
             dropped.append(text)
             continue
         f.append((rest.text, -float(coef)))  # q_ddot = g u - f
-    levels = entry.get("control", {}).get("levels") or []
-    us = [float(level[2]) for level in levels]
+    us = [level[2] for level in entry.control_levels]
     envelope = (min(us), max(us)) if us else None
     if gain == 0.0:
         raise TermError(f"DOF {dof} [{phase}]: the rhs has no u_{dof} term")
@@ -107,35 +106,34 @@ def _identified(dof: str, phase: str, role: str | None, entry: dict) -> DofDynam
 
 
 def phase_dynamics(
-    doc: dict | None, skeleton: Skeleton, *, phase: str, swing: str
+    model: ModelFile | None, skeleton: Skeleton, *, phase: str, swing: str
 ) -> dict[str, DofDynamics]:
     """Every DOF's model (3) in ``phase`` with ``swing`` the swing side (``""`` in DS).
 
-    ``doc``: a checked ``model.json`` document (:func:`pipeline.formats.model_io.read_model`), or
+    ``model``: a checked ``model.json`` (:func:`pipeline.formats.model_io.read_model`), or
     None for Winter's gravity throughout.
     """
     out = {}
-    table = (doc or {}).get("dofs", {})
     for dof in SEGMENTS:
         role = role_of(dof, swing)
         entry = None
         reason = "no model.json given"
-        if dof in table:
-            phases = table[dof]["phases"]
+        phases = model.phases(dof) if model is not None else None
+        if phases is not None:
             entry = pick_phase(phases, phase=phase, role=role)
-            if entry is not None and role is not None and entry.get("role") not in (role, None):
+            if entry is not None and role is not None and entry.role not in (role, None):
                 entry = None  # pick_phase's fall-back to the other role: not this leg's
-            refused = [p for p in phases if p["phase"] == phase and not p.get("identified", 1)]
-            skipped = (doc or {}).get("skipped", {})
+            refused = [p for p in phases if p.phase == phase and not p.identified]
             key = f"{dof}/{phase}" + (f":{role}" if role else "")
+            skipped = model.skip_reason(key)
             reason = (
-                f"refused by the identification ({refused[0].get('reason', '')})"
+                f"refused by the identification ({refused[0].reason})"
                 if refused
-                else f"not identified ({skipped[key]})"
-                if key in skipped
+                else f"not identified ({skipped})"
+                if skipped is not None
                 else "not identified"
             )
-        elif doc is not None:
+        elif model is not None:
             reason = "the DOF is not in model.json (it does not move)"
         if entry is not None:
             out[dof] = _identified(dof, phase, role, entry)

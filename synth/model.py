@@ -169,13 +169,13 @@ def model_from_json(
     identified model of the phase, it takes the default of model (3), ``f = 0`` with
     gain 1, and a warning says so. Raises ``ValueError`` for a malformed file.
     """
-    doc = read_model(path)
+    model = read_model(path)
     try:
-        table = doc["dofs"]
+        table = dict(model.dofs)
         names = tuple(dofs or table)
         f, gains, defaulted = {}, {}, []
         for dof in names:
-            phases = table[dof]["phases"]
+            phases = table[dof]
             if not has_phase(phases, phase):
                 raise ValueError(f"DOF {dof} has no phase {phase!r}")
             entry = pick_phase(phases, phase=phase)
@@ -185,7 +185,7 @@ def model_from_json(
                 continue
             rest = []
             gains[dof] = 0.0
-            for term, coef in entry["rhs"]:
+            for term, coef in entry.rhs:
                 if term.strip() == f"u_{dof}":
                     gains[dof] += float(coef)
                 else:

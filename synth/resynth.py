@@ -197,8 +197,9 @@ def _sample(sol: Solution, t_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return angles, controls
 
 
-def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOptions) -> SynthResult:
-    """The gait task of ``options`` synthesised on ``model_doc``'s identified model.
+def synthesise_gait(captured: Motion, model, options: SynthOptions) -> SynthResult:
+    """The gait task of ``options`` synthesised on ``model``'s identified model (a
+    ``pipeline.formats.model_io.ModelFile``; None: Winter's gravity throughout).
 
     Raises
     ------
@@ -218,7 +219,7 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         template = task_template(captured, steps=options.steps, step_length_scale=scale)
     except TaskRefused as exc:  # the capture's; any other error is ours
         raise SynthInfeasible(str(exc)) from None
-    plan = _plan(captured, template, model_doc, options)
+    plan = _plan(captured, template, model, options)
     rate, dynamics, envelopes = plan.rate, plan.dynamics, plan.envelopes
     t_plan = time.perf_counter()
     t0 = template.time_s[0]

@@ -48,6 +48,7 @@ import numpy as np
 from pipeline.core.motion import Motion, leg_ik
 from pipeline.core.phases import gait_events
 from pipeline.core.skeleton import SEGMENTS, Skeleton
+from pipeline.formats.model_io import ModelFile
 
 from .learner import DofGoal, Infeasible, Movement, solve_energy_optimal
 from .stairs_geometry import MIN_BEARING_FRACTION, StairSpec
@@ -310,7 +311,7 @@ class StairClimb(StairPostures):
 
 
 def climb_stairs(
-    spec: StairSpec, *, skeleton: Skeleton | None = None, model: dict | None = None
+    spec: StairSpec, *, skeleton: Skeleton | None = None, model: ModelFile | None = None
 ) -> tuple[Motion, dict]:
     """Synthesise walking up (or, ``spec.down``, down) ``spec``'s stairs; returns the
     motion and solve statistics (``model_terms``: which terms came from where).

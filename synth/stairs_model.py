@@ -21,16 +21,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from pipeline.core.skeleton import ANTHROPOMETRY, Skeleton
+from pipeline.formats.model_io import ModelFile, TermMark
 
 from .anthropometry import GRAVITY_MPS2, gravity_coefficient, gravity_coefficient_distal
 from .model import ReducedModel
 
 PARENT = {"shank": "thigh", "foot": "shank"}  # the segment each hangs from
-ACCELERATION = {
-    "kind": "coupling",
-    "extends": False,
-    "why": "an acceleration coupling: model (3) is in (q, q_dot); the learned control carries it",
-}
+ACCELERATION = TermMark(
+    kind="coupling",
+    extends=False,
+    why="an acceleration coupling: model (3) is in (q, q_dot); the learned control carries it",
+)
 
 
 @dataclass(frozen=True)
@@ -55,8 +56,8 @@ class TermChoice:
         }
 
 
-def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
-    """From an identification ``model.json`` document, per DOF the ``f`` terms of its first
+def identified_swing_terms(doc: ModelFile) -> dict[str, list[tuple[str, float]]]:
+    """From an identification ``model.json`` (:class:`ModelFile`), per DOF the ``f`` terms of its first
     SS model that model (3) can use: no accelerations (``_ddot``), no controls. SS models
     the identification refused (``"identified": false``) are skipped.
 
@@ -70,21 +71,20 @@ def identified_swing_terms(doc: dict) -> dict[str, list[tuple[str, float]]]:
     return out
 
 
-def _swing_entries(doc: dict) -> dict:
+def _swing_entries(doc: ModelFile) -> dict:
     """Per DOF its SS swing entry and its ``(f term, f coef, extent mark or None)``
     (:data:`ACCELERATION` the mark of a term with an acceleration)."""
     from pipeline.core.terms import hip_at_rest, parse_term
-    from pipeline.formats.model_io import check_model, pick_phase, term_extent
+    from pipeline.formats.model_io import pick_phase
 
-    check_model(doc)
     out = {}
-    for dof, table in doc["dofs"].items():
-        ss = pick_phase(table["phases"], phase="SS", role="swing")
+    for dof, phases in doc.dofs:
+        ss = pick_phase(phases, phase="SS", role="swing")
         if ss is None:
             continue
-        marks = term_extent(ss) or [None] * len(ss["rhs"])
+        marks = ss.extent or [None] * len(ss.rhs)
         usable = []
-        for (text, coef), mark in zip(ss["rhs"], marks, strict=True):
+        for (text, coef), mark in zip(ss.rhs, marks, strict=True):
             term = parse_term(hip_at_rest(text))  # model (3) has no hip
             if any(v.startswith("u_") for v in term.variables):
                 continue
@@ -106,7 +106,7 @@ def _bound(dof: str, term: str, kind: str, skeleton: Skeleton) -> float:
     return (1.0 if f"{GRAVITY_MPS2:g}" in term else GRAVITY_MPS2) / (2.0 * rho)
 
 
-def subject_terms(doc: dict, skeleton: Skeleton) -> dict[str, tuple[TermChoice, ...]]:
+def subject_terms(doc: ModelFile, skeleton: Skeleton) -> dict[str, tuple[TermChoice, ...]]:
     """Per free segment of ``doc``'s model (or of the skeleton), the ``f`` terms the
     stairs use and every subject term left out, each with why (module doc)."""
     entries = _swing_entries(doc)
@@ -119,16 +119,16 @@ def subject_terms(doc: dict, skeleton: Skeleton) -> dict[str, tuple[TermChoice, 
                 why = "model.json has no extent marks (written before them): re-identify"
                 choices.append(TermChoice(dof, text, coef, "unused", why))
                 continue
-            if not mark["extends"]:
-                choices.append(TermChoice(dof, text, coef, "unused", mark["why"]))
+            if not mark.extends:
+                choices.append(TermChoice(dof, text, coef, "unused", mark.why))
                 continue
-            bound = _bound(dof, text, mark["kind"], skeleton)
+            bound = _bound(dof, text, mark.kind, skeleton)
             if abs(coef) > bound:
                 why = f"|coef| {abs(coef):.3g} beyond a rigid {dof}'s {bound:.3g} 1/s^2"
                 choices.append(TermChoice(dof, text, coef, "unused", why))
                 continue
-            gravity = gravity or mark["kind"] == "gravity"
-            choices.append(TermChoice(dof, text, coef, "subject", mark["why"]))
+            gravity = gravity or mark.kind == "gravity"
+            choices.append(TermChoice(dof, text, coef, "subject", mark.why))
         if not gravity:
             why = (
                 "no identified SS swing model"

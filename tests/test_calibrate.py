@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from pipeline.app.cli import main
+from pipeline.formats.calibration_io import read_calibration
 from pipeline.formats.video import VideoWriter
 from pipeline.track.calibrate import board_points, undistort_pixels
 
@@ -67,7 +68,7 @@ def test_calibration_recovers_the_camera(tmp_path, capsys):
     pts = board_points(PATTERN, SQUARE)
     dist_px, _ = cv2.projectPoints(pts, np.zeros(3), np.array([-0.1, -0.05, 0.8]), K, DIST)
     pin_px, _ = cv2.projectPoints(pts, np.zeros(3), np.array([-0.1, -0.05, 0.8]), K, None)
-    und = undistort_pixels(dist_px.reshape(-1, 2), cal)
+    und = undistort_pixels(dist_px.reshape(-1, 2), read_calibration(out).lens)
     assert np.max(np.abs(und - pin_px.reshape(-1, 2))) < 1.0
     # the frontal view's scale: f / z px per metre (z ~ 0.7 .. 1.0 m)
     assert 800 < cal["px_per_m"] < 1250

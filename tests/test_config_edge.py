@@ -156,3 +156,82 @@ def test_a_malformed_file_is_refused_before_the_stage_is_loaded(tmp_path, comman
     assert done.stderr.startswith(f"rotosynth {command}: {tmp_path / name}: {said}"), done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_model_json_is_parsed_once_into_frozen_dataclasses():
+    """``model.json`` is read into a frozen :class:`ModelFile` whose fields hold what the
+    file says (terms and coefficients, control levels in their units), so a stage is
+    handed parsed values, never the document."""
+    import dataclasses
+    import json
+
+    from pipeline.formats.model_io import ModelFile, PhaseEntry, pick_phase, read_model
+
+    path = SAMPLES / "swing_known_model.json"
+    doc = json.loads(path.read_text())
+    model = read_model(path)
+    assert isinstance(model, ModelFile) and model.where == str(path)
+    assert model.names() == tuple(doc["dofs"])
+    for dof, table in doc["dofs"].items():
+        entry = pick_phase(model.phases(dof), phase="SS")
+        assert isinstance(entry, PhaseEntry)
+        raw = table["phases"][0]
+        assert entry.rhs == tuple((t, float(c)) for t, c in raw["rhs"])
+        assert entry.control_levels == tuple(tuple(v) for v in raw["control"]["levels"])
+    assert model.phases("no_such_dof") is None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        model.where = "x"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        entry.rhs = ()
+
+
+@pytest.mark.parametrize(
+    ("entry", "field"),
+    [
+        ({"phase": "SS", "identified": "no", "rhs": []}, "identified"),
+        ({"phase": "SS", "role": 3, "rhs": []}, "role"),
+        ({"phase": "SS", "identified": False, "reason": 7}, "reason"),
+    ],
+)
+def test_a_model_json_field_of_the_wrong_type_is_refused(tmp_path, capsys, entry, field):
+    """Fields the stages read are checked where the file is read: an ``identified`` that
+    is no boolean (it was taken as true), a ``role`` that is no name, a ``reason`` that
+    is no text: exit 2, one line naming the file and the field, nothing written."""
+    import json
+
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps({"dofs": {"shank_r": {"phases": [entry]}}}))
+    out = tmp_path / "out.csv"
+    code = main(["edit", MOTION, "--clearance", "0.02", "--model", str(path), "-o", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and str(path) in err[0] and field in err[0], err
+    assert not out.exists()
+
+
+def test_calibration_is_parsed_once_into_frozen_dataclasses(tmp_path):
+    """A calibration is read into a frozen :class:`Calibration` (scale px/m, a
+    :class:`Lens` with its matrix in px), and ``run`` hands the tracker that lens."""
+    import dataclasses
+    import json
+
+    from pipeline.app.cli import build_parser
+    from pipeline.app.commands.common import run_options_of
+    from pipeline.formats.calibration_io import Calibration, Lens, read_calibration
+
+    path = tmp_path / "c.json"
+    k = [[900, 0, 479.5], [0, 901, 269.5], [0, 0, 1]]
+    path.write_text(json.dumps({"px_per_m": 143, "camera_matrix": k, "dist_coeffs": [0.01] * 4}))
+    cal = read_calibration(path)
+    assert cal == Calibration(
+        px_per_m=143.0,
+        lens=Lens(tuple(tuple(float(v) for v in row) for row in k), (0.01,) * 4),
+    )
+    assert cal.lens.principal_px == (479.5, 269.5)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cal.px_per_m = 1.0
+    args = build_parser().parse_args(["run", VIDEO, "-o", str(tmp_path / "r")])
+    args.calibration = str(path)
+    options = run_options_of(args, overwrite=False)
+    assert options.lens == cal.lens and options.px_per_m == 143.0
+    path.write_text(json.dumps({"px_per_m": 143}))
+    assert read_calibration(path) == Calibration(px_per_m=143.0, lens=None)

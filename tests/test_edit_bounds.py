@@ -28,8 +28,11 @@ LEGS = [d for d in SEGMENTS if d != "trunk"]
 
 @pytest.fixture(scope="module")
 def subject(tmp_path_factory):
-    """``(motion path, motion, model.json path, model document)`` of walk_scuff."""
-    return identified_subject(tmp_path_factory.mktemp("subject"), "walk_scuff")
+    """``(motion path, motion, model.json path, its ModelFile)`` of walk_scuff."""
+    from pipeline.formats.model_io import parse_model
+
+    path, motion, model_path, doc = identified_subject(tmp_path_factory.mktemp("s"), "walk_scuff")
+    return path, motion, model_path, parse_model(doc, where=str(model_path))
 
 
 def test_the_fraction_is_the_synthesis_envelope_margin():
@@ -152,6 +155,7 @@ def test_edit_cli_with_a_model(subject, tmp_path, capsys):
 def test_blend_on_the_model(subject):
     """Issue 18, item 5: with a model the transition's displacement is solved on it; a
     model with no dynamics (f = 0) gives the kinematic blend's minimum ∫Δq̈² one."""
+    from pipeline.formats.model_io import parse_model
     from synth.blend import blend_motions
     from synth.blend_model import model_displacement
     from synth.displacement import PulseShape, displacement_operator
@@ -162,12 +166,18 @@ def test_blend_on_the_model(subject):
     a = with_foot_phases(motion)[0]
     part = a.frames(0, 70)
     moves = primitive_movements(part)
-    zero = {
-        "dofs": {
-            d: {"phases": [{"phase": p, "rhs": [[f"u_{d}", 1.0]]} for p in ("DS", "TO", "SS", "L")]}
-            for d in SEGMENTS
+    zero = parse_model(
+        {
+            "dofs": {
+                d: {
+                    "phases": [
+                        {"phase": p, "rhs": [[f"u_{d}", 1.0]]} for p in ("DS", "TO", "SS", "L")
+                    ]
+                }
+                for d in SEGMENTS
+            }
         }
-    }
+    )
     knots, fixed = [], []
     for dof in SEGMENTS:
         knots.append(np.unique(np.r_[0, knots_of(moves[dof]), part.n_frames - 1]))

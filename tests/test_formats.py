@@ -155,12 +155,13 @@ def test_model_json_one_reader_one_phase_rule(tmp_path, capsys):
         entry("SS", -3.0, role="swing"),
         entry("DS", -4.0),
     ]
-    assert pick_phase(phases, phase="SS", role="swing")["rhs"][1][1] == -3.0
-    assert pick_phase(phases, phase="SS")["rhs"][1][1] == -2.0
-    assert pick_phase(phases)["rhs"][1][1] == -2.0
-    assert pick_phase(phases[:1], phase="SS") is None
     good = tmp_path / "model.json"
     good.write_text(json.dumps({"dofs": {"shank_r": {"phases": phases}}}))
+    read = read_model(good).phases("shank_r")
+    assert pick_phase(read, phase="SS", role="swing").rhs[1][1] == -3.0
+    assert pick_phase(read, phase="SS").rhs[1][1] == -2.0
+    assert pick_phase(read).rhs[1][1] == -2.0
+    assert pick_phase(read[:1], phase="SS") is None
     assert model_from_json(good, phase="SS").f_terms == ((("cos(shank_r)", 2.0),),)
     assert identified_swing_terms(read_model(good)) == {"shank_r": [("cos(shank_r)", 3.0)]}
     for doc, field in [

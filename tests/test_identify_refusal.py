@@ -20,7 +20,7 @@ from identify import (
 from identify.acceptance import refusal
 from pipeline.core.skeleton import SEGMENTS
 from pipeline.exchange.importing import import_markers
-from pipeline.formats.model_io import read_model
+from pipeline.formats.model_io import parse_model, read_model
 from pipeline.formats.motion_io import read_motion
 from synth.gait_models import phase_dynamics
 from synth.model import model_from_json
@@ -223,6 +223,6 @@ def test_identified_swing_terms_skip_a_refused_ss_phase():
     ok = {"phase": "SS", "role": "swing", "rhs": [["cos(shank_r)", -16.0], ["u_shank_r", 1]]}
     bad = {"phase": "SS", "role": "swing", "identified": False, "rhs": [], "reason": "x"}
     doc = {"dofs": {"shank_r": {"phases": [ok]}, "thigh_r": {"phases": [bad]}}}
-    assert identified_swing_terms(doc) == {"shank_r": [("cos(shank_r)", 16.0)]}
+    assert identified_swing_terms(parse_model(doc)) == {"shank_r": [("cos(shank_r)", 16.0)]}
     with pytest.raises(ValueError, match="identified SS"):
-        identified_swing_terms({"dofs": {"thigh_r": {"phases": [bad]}}})
+        identified_swing_terms(parse_model({"dofs": {"thigh_r": {"phases": [bad]}}}))

@@ -15,6 +15,7 @@ from identify import refused_phases
 from pipeline.app.cli import main
 from pipeline.core.phases import runs
 from pipeline.core.skeleton import SEGMENTS
+from pipeline.formats.model_io import parse_model
 from pipeline.formats.motion_io import read_motion
 from synth.gait_task import strides_m, with_steps
 from synth.resynth import SynthInfeasible, SynthOptions, synthesise_gait
@@ -48,7 +49,7 @@ def test_resynthesis_reproduces_the_capture(subject):
     """S = R = 1: every angle within 2 deg RMS of the capture, the events the feet give
     within 1 frame, the solved controls inside their envelopes."""
     _, motion, _, doc = subject
-    result = synthesise_gait(motion, doc, SynthOptions())
+    result = synthesise_gait(motion, parse_model(doc), SynthOptions())
     report = synth_report(result)
     f = report["figures"]
     assert result.motion.n_frames == motion.n_frames
@@ -71,7 +72,9 @@ def test_longer_strides(subject):
     """Step length x 1.15 over 3 steps: strides within 2 % of 1.15 x the captured mean,
     no penetration over 2 mm, stance skate <= 1 mm/frame mean and 3 mm at worst."""
     _, motion, _, doc = subject
-    result = synthesise_gait(motion, doc, SynthOptions(step_length_scale=1.15, steps=3))
+    result = synthesise_gait(
+        motion, parse_model(doc), SynthOptions(step_length_scale=1.15, steps=3)
+    )
     f = synth_report(result)["figures"]
     target = 1.15 * np.mean(strides_m(motion))
     got = strides_m(result.motion)
@@ -95,7 +98,7 @@ def test_more_steps_continue_the_cycle(subject):
         )
         == steps
     )
-    result = synthesise_gait(motion, doc, SynthOptions(steps=steps))
+    result = synthesise_gait(motion, parse_model(doc), SynthOptions(steps=steps))
     ss = [(a, b) for label, a, b in runs(result.motion.phase) if label == "SS" and b - a > 1]
     assert len(ss) == steps
     jump = np.abs(np.diff(result.motion.angles_rad, axis=0)).max(axis=0)
@@ -109,7 +112,7 @@ def test_faster_than_the_envelope_is_refused_by_name(subject, tmp_path, capsys):
     2, one line naming the phase, the DOF and the bound it would need; nothing written."""
     motion_path, motion, model_path, doc = subject
     with pytest.raises(SynthInfeasible, match=r"needs \|u\| \d+ rad/s\^2 > its envelope bound"):
-        synthesise_gait(motion, doc, SynthOptions(rate_scale=1.2, steps=3))
+        synthesise_gait(motion, parse_model(doc), SynthOptions(rate_scale=1.2, steps=3))
     out = tmp_path / "fast.csv"
     args = ["synth", str(motion_path), "--model", str(model_path), "--rate-scale", "1.2"]
     assert main([*args, "--steps", "3", "-o", str(out)]) == 2

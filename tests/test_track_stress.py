@@ -11,6 +11,7 @@ from __future__ import annotations
 import pytest
 
 from pipeline.film_variation import film_random_clip
+from pipeline.formats.calibration_io import lens_of
 from pipeline.formats.motion_io import read_motion
 from pipeline.track import track_video
 from pipeline.track.truth import score_against_film
@@ -44,9 +45,8 @@ def test_random_film_against_truth(seed, tmp_path):
     gait = read_motion(SAMPLES / f"{GAITS[seed % 2]}_motion.csv")
     video = tmp_path / f"stress{seed}.mp4"
     about = film_random_clip(seed, gait, video, seconds=1.2)
-    track_video(
-        video, tmp_path / "out", px_per_m=about["px_per_m"], lens=about["lens"], overlay=False
-    )
+    lens = lens_of(about["lens"], where="film") if about["lens"] else None
+    track_video(video, tmp_path / "out", px_per_m=about["px_per_m"], lens=lens, overlay=False)
     s = score_against_film(video, tmp_path / "out")
     bounds = {**AIMS, **NOT_MET[seed]}
     assert s["measured"] >= bounds.pop("measured", 0.97), (s["measured"], about)

@@ -13,6 +13,7 @@ from ..core.errors import BadInput
 from ..exchange.lab_motion import LabOptions
 from ..exchange.labread import LAB_SUFFIXES
 from ..formats.atomic import write_text_atomic
+from ..formats.calibration_io import Lens
 from ..render.clip import RenderOptions
 
 #: What a finished run leaves in its folder (``track/`` or, for a lab file, ``import/``
@@ -55,7 +56,7 @@ class RunOptions:
 
     height_m: float | None = None
     px_per_m: float | None = None
-    lens: dict | None = None
+    lens: Lens | None = None
     marker_map: str | None = None
     lab: LabOptions = field(default_factory=LabOptions)
     track_config: object | None = None
@@ -157,16 +158,16 @@ def run_pipeline(
     stage = "import" if meta is None else "track"
     captured, capture_report = timed(stage, stages.capture, video, out, meta, options, progress)
     # 2. per-DOF reduced models
-    est, model_doc = timed("identify", stages.identify, video, captured, out, stage)
+    est, model, identify_summary = timed("identify", stages.identify, video, captured, out, stage)
     # 3. the edits (default: 2 cm swing clearance), Δu bounded by the model or the capture
-    model_for_edit = model_doc if options.edit_bounds == "model" else None
+    model_for_edit = model if options.edit_bounds == "model" else None
     edited, edit_report = timed(
         "edit", stages.edit, video, captured, out, options, model=model_for_edit
     )
     # 3b. a new gait task on the identified model (--task-* options)
     synth_info = None
     if options.synth is not None:
-        synth_info = timed("synth", stages.synth, video, captured, model_doc, out, options)
+        synth_info = timed("synth", stages.synth, video, captured, model, out, options)
     # 4. the corrected biped with the captured motion as a ghost, and 5. the source
     # overlay | that render, frame for frame
     clip_info, compare_info = timed(
@@ -180,7 +181,7 @@ def run_pipeline(
         est=est,
         stages={
             stage: capture_report,
-            "identify": stages.identify_summary(model_doc, est),
+            "identify": identify_summary,
             "edit": {
                 k: edit_report[k] for k in ("edits", "bounds", "clip", "not_reached", "timings_s")
             },

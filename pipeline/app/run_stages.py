@@ -11,6 +11,7 @@ import numpy as np
 
 from ..core.errors import BadInput
 from ..edge.edit import source_times, write_edit
+from ..formats.model_io import ModelFile
 from ..render.clip import RenderOptions
 from .run import RunOptions, clip_size, with_progress
 
@@ -73,22 +74,26 @@ def capture(video, out: Path, meta, options: RunOptions, progress):
     return tracked.motion, report
 
 
-def identify(video, captured, out: Path, stage: str):
-    """Stage 2: the fitted identifier and the ``model.json`` it wrote."""
+def identify(video, captured, out: Path, stage: str) -> tuple:
+    """Stage 2: the fitted identifier, the ``model.json`` it wrote (a
+    :class:`~pipeline.formats.model_io.ModelFile`, as the later stages take it) and its
+    summary (:func:`identify_summary`)."""
     from identify import ReducedModelIdentifier, write_model
     from identify.errors import IdentifyRefused
+
+    from ..formats.model_io import parse_model
 
     try:
         est = ReducedModelIdentifier().fit(captured)
     except IdentifyRefused as exc:  # the identifier's checks; any other error is ours
         raise BadInput(f"{video}: identification failed: {exc}") from None
     doc = write_model(est, out / "model.json", source={"motion": str(out / stage / "motion.csv")})
-    return est, doc
+    return est, parse_model(doc, where=str(out / "model.json")), identify_summary(doc, est)
 
 
-def edit(video, captured, out: Path, options: RunOptions, *, model: dict | None):
+def edit(video, captured, out: Path, options: RunOptions, *, model: ModelFile | None):
     """Stage 3: the edit's result and report (``edited.csv`` and its files); ``model``:
-    the identified ``model.json`` document that bounds ``Δu`` (None: the capture)."""
+    the identified ``model.json`` that bounds ``Δu`` (None: the capture)."""
     from synth.displacement import EditInfeasible
     from synth.edit_bounds import ModelUnusable
     from synth.editing import EditOptions, edit_motion
@@ -115,7 +120,7 @@ def edit_model_record(bounds: dict, with_model: bool) -> dict | None:
     }
 
 
-def synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> dict:
+def synth(video, captured, model: ModelFile, out: Path, options: RunOptions) -> dict:
     """Stage 3b: the task of ``options.synth`` on the identified model (``synth.csv`` and
     its files); returns the figures of its report."""
     from synth.resynth import SynthInfeasible, synthesise_gait
@@ -124,7 +129,7 @@ def synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> d
     from ..formats.motion_io import write_motion_outputs
 
     try:
-        result = synthesise_gait(captured, model_doc, options.synth)
+        result = synthesise_gait(captured, model, options.synth)
     except SynthInfeasible as exc:
         raise BadInput(f"{video}: synth: {exc}") from None
     report = synth_report(result)

@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..core.errors import BadInput
 from .values import positive_number
+
+if TYPE_CHECKING:
+    from ..formats.model_io import ModelFile
 
 __all__ = [
     "at_the_edge",
@@ -95,8 +99,8 @@ def edit_options_for(motion, args):
     return edit_options_of(args, skeleton=skeleton)
 
 
-def edit_model_of(args) -> dict | None:
-    """The checked ``model.json`` document of ``--model`` (None without one)."""
+def edit_model_of(args) -> ModelFile | None:
+    """The checked ``model.json`` of ``--model`` (None without one), parsed here, once."""
     path = getattr(args, "model", None)
     if not path:
         return None
@@ -105,8 +109,8 @@ def edit_model_of(args) -> dict | None:
     return read_model(path)
 
 
-def edit_of(motion, args, *, where, model: dict | None = None):
-    """``rotosynth edit``'s result on ``motion`` (``model``: the ``--model`` document,
+def edit_of(motion, args, *, where, model: ModelFile | None = None):
+    """``rotosynth edit``'s result on ``motion`` (``model``: the ``--model`` file,
     read from ``args`` when not given); an infeasible edit is bad input, its one line
     starting with ``where``."""
     from synth.displacement import EditInfeasible

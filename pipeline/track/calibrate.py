@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core.errors import BadInput
 from ..formats.atomic import write_text_atomic
+from ..formats.calibration_io import Lens
 from ..formats.video import iter_frames, probe_video
 
 
@@ -82,37 +83,10 @@ def write_calibration(path: str | os.PathLike, calibration: dict) -> None:
     write_text_atomic(path, json.dumps(calibration, indent=2) + "\n")
 
 
-#: Lengths of a distortion-coefficient vector OpenCV takes.
-DIST_LENGTHS = (4, 5, 8, 12, 14)
-
-
-def checked_lens(calibration: dict, *, where: str) -> dict:
-    """A calibration's lens (``camera_matrix``, ``dist_coeffs``) checked at the edge: a
-    3 x 3 finite matrix with positive focal lengths and 4, 5, 8, 12 or 14 finite
-    coefficients (none given: no distortion); ``BadInput`` naming the field otherwise.
-    Returns the calibration with the two as plain lists; one without a camera matrix
-    is returned as it is."""
-    if "camera_matrix" not in calibration:
-        return calibration
-    try:
-        k = np.asarray(calibration["camera_matrix"], dtype=float)
-    except (TypeError, ValueError):
-        k = np.zeros(0)
-    if k.shape != (3, 3) or not np.isfinite(k).all() or not (k[0, 0] > 0 and k[1, 1] > 0):
-        raise BadInput(f"{where}: camera_matrix must be 3 x 3 finite numbers with positive fx, fy")
-    try:
-        dist = np.asarray(calibration.get("dist_coeffs", [0.0] * 5), dtype=float).ravel()
-    except (TypeError, ValueError):
-        dist = np.zeros(0)
-    if dist.size not in DIST_LENGTHS or not np.isfinite(dist).all():
-        raise BadInput(f"{where}: dist_coeffs must be 4, 5, 8, 12 or 14 finite numbers")
-    return {**calibration, "camera_matrix": k.tolist(), "dist_coeffs": dist.tolist()}
-
-
-def undistort_pixels(uv: np.ndarray, calibration: dict) -> np.ndarray:
-    """Marker pixels ``(..., 2)`` with the lens distortion removed (same camera matrix)."""
-    K = np.asarray(calibration["camera_matrix"], dtype=float)
-    dist = np.asarray(calibration["dist_coeffs"], dtype=float)
+def undistort_pixels(uv: np.ndarray, lens: Lens) -> np.ndarray:
+    """Marker pixels ``(..., 2)`` with the distortion of ``lens`` removed (same camera
+    matrix)."""
+    K, dist = lens.matrices()
     flat = uv.reshape(-1, 2)
     ok = np.all(np.isfinite(flat), axis=1)
     out = np.full_like(flat, np.nan)

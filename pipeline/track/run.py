@@ -16,6 +16,7 @@ import numpy as np
 from ..core.errors import BadInput
 from ..core.motion import Motion
 from ..core.skeleton import MARKERS
+from ..formats.calibration_io import Lens
 from ..formats.markers_io import FILLED, MEASURED, MISSING, MarkerTable
 from ..formats.video import probe_video
 from .config import TrackConfig
@@ -223,7 +224,7 @@ def track(
     config: TrackConfig | None = None,
     height_m: float | None = None,
     px_per_m: float | None = None,
-    lens: dict | None = None,
+    lens: Lens | None = None,
     parallax: tuple[float, float] | None = None,
     near_side: str | None = None,
     progress=None,
@@ -234,6 +235,8 @@ def track(
     the near markers' plane and how much farther the far leg's markers stand; the far
     leg's markers are then brought into the near plane (:mod:`.parallax`) before the
     angles. ``near_side``: the leg nearer the camera (default: the one hidden less).
+    ``lens``: a calibration's lens (:func:`pipeline.formats.calibration_io.read_calibration`),
+    whose distortion is taken out of the pixels before the world; None: none.
     """
     t_start = time.perf_counter()
     config = config or TrackConfig()

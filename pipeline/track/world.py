@@ -12,6 +12,7 @@ from ..core.motion import Motion, estimate_skeleton, segment_angles
 from ..core.phases import ContactRule, gait_events, gait_phases
 from ..core.resample import fill_gaps as fill_series
 from ..core.skeleton import MARKERS, Skeleton
+from ..formats.calibration_io import Lens
 from ..formats.markers_io import MISSING
 from .calibrate import undistort_pixels
 from .config import TrackConfig
@@ -20,19 +21,18 @@ from .postprocess import ground_line, to_world
 
 
 def geometry_px(
-    uv: np.ndarray, *, lens: dict | None, parallax, far: str, video_meta: dict
+    uv: np.ndarray, *, lens: Lens | None, parallax, far: str, video_meta: dict
 ) -> np.ndarray:
     """Marker pixels ``(n, 10, 2)`` as a pinhole camera with both legs in the near
     plane sees them: undistorted by ``lens``, then, with ``parallax`` (camera
     distance, leg separation, m), the ``far`` leg's markers brought into the near
     plane about the principal point (the calibration's, else the image centre)."""
     # world geometry uses undistorted pixels (markers.csv keeps the source frame's)
-    calibrated = bool(lens and "camera_matrix" in lens)
-    uv_geo = undistort_pixels(uv, lens) if calibrated else uv
+    uv_geo = undistort_pixels(uv, lens) if lens is not None else uv
     if parallax is None:
         return uv_geo
-    if calibrated:
-        principal = (lens["camera_matrix"][0][2], lens["camera_matrix"][1][2])
+    if lens is not None:
+        principal = lens.principal_px
     else:
         principal = ((video_meta["width"] - 1) / 2.0, (video_meta["height"] - 1) / 2.0)
     return bring_into_near_plane(

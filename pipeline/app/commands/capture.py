@@ -178,7 +178,7 @@ def cmd_track(args) -> int:
 
     # the configuration, the scale and the video checked before the tracker is loaded
     config = read_track_config(args.config)
-    height_m, px_per_m, cal = scale_of(args)
+    height_m, px_per_m, lens = scale_of(args)
     if height_m is None and px_per_m is None:
         raise BadInput("give the subject's height (--height-m H) or --calibration FILE")
     frames = expected_frames(probe_video(args.video))
@@ -195,7 +195,7 @@ def cmd_track(args) -> int:
         config=config,
         height_m=height_m,
         px_per_m=px_per_m,
-        lens=cal,
+        lens=lens,
         overlay=not args.no_overlay,
         parallax=parallax_of(args),
         near_side=args.near_side,

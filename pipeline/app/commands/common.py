@@ -3,12 +3,15 @@ options read from their arguments, the run's printed summary."""
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ...core.errors import BadInput
 from ...edge.edit import at_the_edge, edit_options_of
+
+if TYPE_CHECKING:
+    from ...formats.calibration_io import Lens
 
 
 def synth_options_of(args, *, prefix: str = ""):
@@ -81,25 +84,14 @@ def parallax_of(args) -> tuple[float, float] | None:
     return None if d is None else (d, sep)
 
 
-def scale_of(args) -> tuple[float | None, float | None, dict | None]:
-    """``(height_m, px_per_m, calibration)`` from ``--height-m`` / ``--calibration``."""
-    from ...formats.tomlio import read_json
+def scale_of(args) -> tuple[float | None, float | None, Lens | None]:
+    """``(height_m, px_per_m, lens)`` from ``--height-m`` / ``--calibration`` (the
+    calibration read and checked here, once: :func:`~pipeline.formats.calibration_io.read_calibration`)."""
+    from ...formats.calibration_io import read_calibration
 
     if args.calibration:
-        cal = read_json(args.calibration, what="calibration")
-        if not isinstance(cal, dict):
-            raise BadInput(f"{args.calibration}: expected a JSON object")
-        try:
-            px_per_m = float(cal["px_per_m"])
-        except (ValueError, KeyError, TypeError) as exc:
-            raise BadInput(f"{args.calibration}: needs a positive px_per_m ({exc})") from None
-        if not (px_per_m > 0 and math.isfinite(px_per_m)):
-            raise BadInput(f"{args.calibration}: px_per_m must be a positive finite number")
-        if "dist_coeffs" in cal and "camera_matrix" not in cal:  # else silently unused
-            raise BadInput(f"{args.calibration}: dist_coeffs given without its camera_matrix")
-        from ...track.calibrate import checked_lens
-
-        return None, px_per_m, checked_lens(cal, where=str(args.calibration))
+        cal = read_calibration(args.calibration)
+        return None, cal.px_per_m, cal.lens
     return args.height_m, None, None
 
 
@@ -110,7 +102,7 @@ def run_options_of(args, *, overwrite: bool):
 
     # the files a run reads checked before its stages are loaded
     track_config = read_track_config(args.config)
-    height_m, px_per_m, cal = scale_of(args)
+    height_m, px_per_m, lens = scale_of(args)
     from ...exchange.lab_motion import LabOptions
     from ...render.clip import RenderOptions
     from ..run import RunOptions
@@ -127,7 +119,7 @@ def run_options_of(args, *, overwrite: bool):
     return RunOptions(
         height_m=height_m,
         px_per_m=px_per_m,
-        lens=cal,
+        lens=lens,
         marker_map=args.map,
         lab=LabOptions(straight_part=args.straight_part),
         track_config=track_config,
