@@ -48,6 +48,12 @@ MALFORMED = [
     ("model.json", "model.json", "{not json", "not JSON"),
     ("model.json", "model.json", '{"dofs": {}}', "no DOFs"),
     ("model.json", "model.json", '{"dofs": {"thigh_l": {"phases": [{"phase": "SS"}]}}}', "no rhs"),
+    (
+        "model.json",
+        "model.json",
+        '{"dofs": {"shank_r": {"phases": [{"phase": "SS", "identified": "no", "rhs": []}]}}}',
+        "identified text",
+    ),
     ("segment lengths", "seg.json", '{"segment_lengths_m": {"trunk": "x"}}', "a length text"),
     ("segment lengths", "seg.json", '{"lengths": 1}', "no table"),
 ]

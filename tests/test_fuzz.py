@@ -3,15 +3,24 @@
 Each case mutates a valid input file (lines dropped, doubled or cut; a field replaced
 by garbage, a non-finite or an out-of-range number; a key renamed; bytes truncated,
 overwritten, zeroed, dropped or repeated in a C3D or an H.264 video)
-and runs the command in-process. Every case must end in exit 0 or 2, never 1 (an
-internal error) and never a hang; on exit 2 the output is not written and the inputs
-are unchanged. The number of cases per reader is in ``CASES``.
+and runs the command in-process: motions through ``export``, ``edit``, ``render``,
+``identify``, ``blend`` and ``synth``; ``model.json`` through ``edit``, ``synth`` and
+``stairs``; videos (damaged, and odd ones: empty, text, a picture, one frame, black, a
+still scene, a header alone) through ``track`` and ``run``; solve specs, calibrations,
+TRC/BVH/C3D files and marker maps through theirs. Every case must end in exit 0 or 2
+(one stderr line), never 1 (an internal error) and never a hang; on exit 2 nothing is
+written (``run``: no finished run, no half-written file) and the inputs are unchanged.
+
+``CASES`` is the number of cases per reader (a share of it for the slower commands):
+a few here, so the suite stays fast; ``benchmarks/fuzz.py`` runs the full sweep
+(``ROTOSYNTH_FUZZ_CASES=400``, over 2 000 cases).
 """
 
 from __future__ import annotations
 
 import io
 import json
+import os
 import re
 import time
 from contextlib import redirect_stderr, redirect_stdout
@@ -26,10 +35,20 @@ from pipeline.core.skeleton import MARKERS as MARKER_NAMES
 
 from .conftest import SAMPLES
 
-CASES = 400  # per reader (the lab files, C3D, maps, videos and edits a half or a quarter)
+#: per reader (the lab files, C3D, maps, videos and edits a half or less; see _cases)
+CASES = int(os.environ.get("ROTOSYNTH_FUZZ_CASES", "8"))
 SECONDS_PER_CASE = 5.0
 # an edit's own work: 0.3 s alone, over 5 s once at a load average of 11 on 2 cores
 SECONDS_PER_EDIT = 15.0
+# a whole stage (identify, blend, synth, stairs, run): 1-12 s alone on 2 cores
+SECONDS_PER_STAGE = 60.0
+
+
+def _cases(share: float) -> int:
+    """``share`` of :data:`CASES`, at least 2."""
+    return max(2, round(CASES * share))
+
+
 WEIRD = [
     "",
     "nan",
@@ -124,23 +143,41 @@ def _mutate_json(doc, data):
 
 
 def _run(
-    args: list[str], outputs: list[Path], inputs: list[Path], *, seconds: float = SECONDS_PER_CASE
+    args: list[str],
+    outputs: list[Path],
+    inputs: list[Path],
+    *,
+    seconds: float = SECONDS_PER_CASE,
+    folder: Path | None = None,
 ) -> int:
-    """Run the command; check the exit, the time, and what it left on disk."""
+    """Run the command; check the exit, the time, and what it left on disk (``folder``:
+    where it writes, which must hold no new file after a refusal and no temporary
+    ``.name.*`` file after either outcome)."""
     before = {p: p.read_bytes() for p in inputs}
+    listed = set(folder.rglob("*")) if folder is not None else set()
     t0 = time.perf_counter()
     with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()) as err:
         code = main(args)
-    assert time.perf_counter() - t0 < seconds, args
+    took = time.perf_counter() - t0
+    if os.environ.get("ROTOSYNTH_FUZZ_LOG"):  # benchmarks/fuzz.py's record of every case
+        test = os.environ.get("PYTEST_CURRENT_TEST", "?").split("::")[-1].split(" ")[0]
+        with open(os.environ["ROTOSYNTH_FUZZ_LOG"], "a", encoding="utf-8") as log:
+            log.write(
+                json.dumps({"test": test, "command": args[0], "exit": code, "s": took}) + "\n"
+            )
+    assert took < seconds, args
     assert code in (0, 2), (args, err.getvalue())
     if code == 2:
         assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
         assert not any(p.exists() for p in outputs), args
+        assert folder is None or set(folder.rglob("*")) == listed, args
     else:  # what was written holds numbers only
         for p in outputs:
             if p.is_file() and p.suffix in (".bvh", ".trc", ".json", ".csv", ".mot"):
                 text = p.read_text(errors="replace").lower()
                 assert not re.search(r"\b(nan|inf|infinity)\b", text), p
+    if folder is not None:
+        assert not [p for p in folder.rglob(".*") if p not in listed], args
     assert {p: p.read_bytes() for p in inputs} == before
     return code
 
@@ -205,7 +242,7 @@ def scuff_walk(tmp_path_factory):
     return (folder / "w.csv").read_text(), json.loads((folder / "w.json").read_text())
 
 
-@settings(FUZZ, max_examples=CASES // 4)
+@settings(FUZZ, max_examples=_cases(1 / 4))
 @given(data=st.data())
 def test_fuzz_motion_through_edit(scuff_walk, tmp_path_factory, data):
     """A mutated motion CSV or its sidecar through ``edit --clearance 0.02``."""
@@ -276,7 +313,7 @@ def test_fuzz_model_json(tmp_path_factory, data):
             pass
 
 
-@settings(FUZZ, max_examples=CASES // 8)
+@settings(FUZZ, max_examples=_cases(1 / 8))
 @given(data=st.data())
 def test_fuzz_model_json_through_edit(scuff_walk, tmp_path_factory, data):
     """A mutated ``model.json`` through ``edit --clearance 0.02 --model`` (its terms
@@ -334,7 +371,7 @@ def lab_files(tmp_path_factory):
     return {to: folder / f"w.{to}" for to in ("trc", "bvh")}
 
 
-@settings(FUZZ, max_examples=CASES // 2)
+@settings(FUZZ, max_examples=_cases(1 / 2))
 @given(data=st.data(), kind=st.sampled_from(["trc", "bvh"]))
 def test_fuzz_lab_file_import(lab_files, tmp_path_factory, data, kind):
     """A mutated TRC or BVH (headers and rows alike) through ``import``."""
@@ -368,7 +405,7 @@ def c3d_file(tmp_path_factory):
 
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")  # a warning would reach stderr
-@settings(FUZZ, max_examples=CASES // 2)
+@settings(FUZZ, max_examples=_cases(1 / 2))
 @given(data=st.data())
 def test_fuzz_c3d_import(c3d_file, tmp_path_factory, data):
     """A C3D with bytes overwritten, dropped or cut (header, parameters, points)."""
@@ -394,7 +431,7 @@ def test_fuzz_c3d_import(c3d_file, tmp_path_factory, data):
 
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")
-@settings(FUZZ, max_examples=CASES // 4)
+@settings(FUZZ, max_examples=_cases(1 / 4))
 @given(data=st.data())
 def test_fuzz_marker_map(lab_files, tmp_path_factory, data):
     """A mutated marker map (labels, keys, sections, values) for the TRC's import."""
@@ -430,12 +467,135 @@ def short_video(tmp_path_factory):
     return path
 
 
-@settings(FUZZ, max_examples=CASES // 4)
+@settings(FUZZ, max_examples=_cases(1 / 4))
 @given(data=st.data())
 def test_fuzz_video_track(short_video, tmp_path_factory, data):
     """A video cut short, with bytes overwritten, zeroed, dropped or repeated (its
     container and its coded frames alike), through ``track``."""
-    raw = bytearray(short_video.read_bytes())
+    folder = tmp_path_factory.mktemp("v")
+    path = folder / "f.mp4"
+    path.write_bytes(_damaged(bytearray(short_video.read_bytes()), data))
+    out = folder / "t"
+    _run(["track", str(path), "-o", str(out), "--height-m", "1.75", "--no-overlay"], [out], [path])
+
+
+def _mutated_motion(csv_text: str, sidecar: dict, folder: Path, data, name: str = "m") -> list:
+    """``folder/name.csv`` and its sidecar, one of the two mutated; both paths."""
+    if data.draw(st.booleans()):
+        csv_text = _mutate_lines(csv_text, data)
+    else:
+        sidecar = _mutate_json(json.loads(json.dumps(sidecar)), data)
+    (folder / f"{name}.csv").write_text(csv_text)
+    (folder / f"{name}.json").write_text(json.dumps(sidecar))
+    return [folder / f"{name}.csv", folder / f"{name}.json"]
+
+
+@settings(FUZZ, max_examples=_cases(1 / 4))
+@given(data=st.data())
+def test_fuzz_motion_through_render(walk_files, tmp_path_factory, data):
+    """A mutated motion (20 frames) through ``render``."""
+    csv_text, sidecar = walk_files
+    folder = tmp_path_factory.mktemp("r")
+    inputs = _mutated_motion(csv_text, sidecar, folder, data)
+    out = folder / "out" / "clip.mp4"
+    (folder / "out").mkdir()
+    args = ["render", str(inputs[0]), "--size", "320x180", "--msaa", "0", "-o", str(out)]
+    _run(args, [out], inputs, seconds=SECONDS_PER_STAGE, folder=folder / "out")
+
+
+@pytest.fixture(scope="module")
+def walk_model(scuff_walk, tmp_path_factory):
+    """The 90-frame walk's identified ``model.json`` document; ``identify``, ``blend``,
+    ``synth`` and ``stairs`` run once on it untimed (their first runs compile)."""
+    csv_text, sidecar = scuff_walk
+    folder = tmp_path_factory.mktemp("model")
+    (folder / "w.csv").write_text(csv_text)
+    (folder / "w.json").write_text(json.dumps(sidecar))
+    model = folder / "model.json"
+    with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+        assert main(["identify", str(folder / "w.csv"), "--no-plot", "-o", str(model)]) == 0
+        main(["synth", str(folder / "w.csv"), "--model", str(model), "-o", str(folder / "s.csv")])
+        stairs = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "2"]
+        assert main([*stairs, "--model", str(model), "-o", str(folder / "c.csv")]) == 0
+        w = str(folder / "w.csv")
+        assert main(["blend", w, w, "--model", str(model), "-o", str(folder / "b.csv")]) == 0
+    return json.loads(model.read_text())
+
+
+@settings(FUZZ, max_examples=_cases(1 / 16))
+@given(data=st.data())
+def test_fuzz_motion_through_identify(scuff_walk, walk_model, tmp_path_factory, data):
+    """A mutated motion (90 frames) through ``identify``."""
+    folder = tmp_path_factory.mktemp("i")
+    inputs = _mutated_motion(*scuff_walk, folder, data)
+    (folder / "out").mkdir()
+    out = folder / "out" / "model.json"
+    args = ["identify", str(inputs[0]), "-o", str(out)]
+    _run(args, [out], inputs, seconds=SECONDS_PER_STAGE, folder=folder / "out")
+
+
+@settings(FUZZ, max_examples=_cases(1 / 8))
+@given(data=st.data(), modelled=st.booleans())
+def test_fuzz_motion_through_blend(scuff_walk, walk_model, tmp_path_factory, data, modelled):
+    """A mutated motion as ``blend``'s A (into the valid walk), with or without its model."""
+    csv_text, sidecar = scuff_walk
+    folder = tmp_path_factory.mktemp("b")
+    inputs = _mutated_motion(csv_text, sidecar, folder, data)
+    (folder / "w.csv").write_text(csv_text)
+    (folder / "w.json").write_text(json.dumps(sidecar))
+    (folder / "model.json").write_text(json.dumps(walk_model))
+    (folder / "out").mkdir()
+    out = folder / "out" / "b.csv"
+    args = ["blend", str(inputs[0]), str(folder / "w.csv"), "-o", str(out)]
+    args += ["--model", str(folder / "model.json")] if modelled else []
+    _run(args, [out], inputs, seconds=SECONDS_PER_STAGE, folder=folder / "out")
+
+
+@settings(FUZZ, max_examples=_cases(1 / 8))
+@given(data=st.data())
+def test_fuzz_motion_through_synth(scuff_walk, walk_model, tmp_path_factory, data):
+    """A mutated motion through ``synth`` on its (valid) identified model."""
+    folder = tmp_path_factory.mktemp("s")
+    inputs = _mutated_motion(*scuff_walk, folder, data)
+    (folder / "model.json").write_text(json.dumps(walk_model))
+    (folder / "out").mkdir()
+    out = folder / "out" / "s.csv"
+    args = ["synth", str(inputs[0]), "--model", str(folder / "model.json"), "-o", str(out)]
+    _run(
+        args,
+        [out],
+        [*inputs, folder / "model.json"],
+        seconds=SECONDS_PER_STAGE,
+        folder=folder / "out",
+    )
+
+
+@settings(FUZZ, max_examples=_cases(1 / 8))
+@given(data=st.data(), command=st.sampled_from(["synth", "stairs"]))
+def test_fuzz_model_json_through_synth_and_stairs(
+    scuff_walk, walk_model, tmp_path_factory, data, command
+):
+    """A mutated identified ``model.json`` through ``synth`` (on the valid walk) or
+    ``stairs --model`` (a 2-step climb)."""
+    csv_text, sidecar = scuff_walk
+    folder = tmp_path_factory.mktemp("ms")
+    (folder / "w.csv").write_text(csv_text)
+    (folder / "w.json").write_text(json.dumps(sidecar))
+    model = folder / "model.json"
+    model.write_text(json.dumps(_mutate_json(json.loads(json.dumps(walk_model)), data)))
+    (folder / "out").mkdir()
+    out = folder / "out" / "o.csv"
+    if command == "synth":
+        args = ["synth", str(folder / "w.csv"), "--model", str(model), "-o", str(out)]
+    else:
+        args = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "2"]
+        args += ["--model", str(model), "-o", str(out)]
+    inputs = [model, folder / "w.csv", folder / "w.json"]
+    _run(args, [out], inputs, seconds=SECONDS_PER_STAGE, folder=folder / "out")
+
+
+def _damaged(raw: bytearray, data) -> bytes:
+    """A video's bytes cut short, overwritten, zeroed, dropped or repeated."""
     for _ in range(data.draw(st.integers(1, 3))):
         kind = data.draw(st.sampled_from(["cut", "overwrite", "zero", "drop", "repeat"]))
         at = data.draw(st.integers(0, len(raw) - 1))
@@ -453,8 +613,66 @@ def test_fuzz_video_track(short_video, tmp_path_factory, data):
             raw[at : at + len(chunk)] = chunk
         if not raw:
             break
-    folder = tmp_path_factory.mktemp("v")
+    return bytes(raw)
+
+
+def _run_video(video: Path, folder: Path) -> int:
+    """``run`` on ``video`` into ``folder/R``: exit 0 or 2 (one line), the video untouched,
+    a finished run's report only on exit 0, no temporary file left either way (the
+    stages before a refusal keep their files: each is whole, written atomically)."""
+    out = folder / "R"
+    args = ["run", str(video), "-o", str(out), "--height-m", "1.75", "--no-compare"]
+    code = _run(args, [out / "run_report.json"], [video], seconds=SECONDS_PER_STAGE)
+    assert not [p for p in folder.rglob(".*")], args
+    return code
+
+
+@settings(FUZZ, max_examples=_cases(1 / 8))
+@given(data=st.data())
+def test_fuzz_video_run(short_video, tmp_path_factory, data):
+    """A damaged video (as :func:`test_fuzz_video_track`'s) through the whole ``run``."""
+    folder = tmp_path_factory.mktemp("vr")
     path = folder / "f.mp4"
-    path.write_bytes(bytes(raw))
-    out = folder / "t"
-    _run(["track", str(path), "-o", str(out), "--height-m", "1.75", "--no-overlay"], [out], [path])
+    path.write_bytes(_damaged(bytearray(short_video.read_bytes()), data))
+    _run_video(path, folder)
+
+
+def _odd_video(kind: str, like: Path, path: Path) -> None:
+    """A video file of an odd ``kind``, written at ``path`` (``like``: a valid one)."""
+    import cv2
+    import numpy as np
+
+    from pipeline.formats.video import VideoWriter, iter_frames
+
+    if kind in ("empty", "text", "picture", "header"):
+        raw = {
+            "empty": b"",
+            "text": b"not a video\n",
+            "picture": cv2.imencode(".png", np.full((90, 160, 3), 128, np.uint8))[1].tobytes(),
+            "header": like.read_bytes()[:4096],
+        }[kind]
+        path.write_bytes(raw)
+        return
+    first = next(iter(iter_frames(like)))[1]
+    frames = {"one_frame": [first], "black": [first * 0] * 30, "still": [first] * 40}[kind]
+    with VideoWriter(path, width=first.shape[1], height=first.shape[0], fps=60.0) as writer:
+        for frame in frames:
+            writer.write(frame)
+
+
+ODD = ["empty", "text", "picture", "header", "one_frame", "black", "still"]
+
+
+@pytest.mark.parametrize("command", ["track", "run"])
+@pytest.mark.parametrize("kind", ODD)
+def test_odd_video(short_video, tmp_path, kind, command):
+    """An odd video (empty, text, a PNG, the first 4 KB, one frame, black frames, a
+    still scene) through ``track`` and ``run``: refused in one line, or done."""
+    path = tmp_path / "odd.mp4"
+    _odd_video(kind, short_video, path)
+    if command == "run":
+        assert _run_video(path, tmp_path) in (0, 2)
+        return
+    out = tmp_path / "t"
+    args = ["track", str(path), "-o", str(out), "--height-m", "1.75", "--no-overlay"]
+    _run(args, [out], [path], seconds=SECONDS_PER_STAGE)
