@@ -503,6 +503,11 @@ def test_fuzz_motion_through_render(walk_files, tmp_path_factory, data):
     _run(args, [out], inputs, seconds=SECONDS_PER_STAGE, folder=folder / "out")
 
 
+#: the 90-frame walk's synthesis stays within envelopes widened by 3 x their range (at the
+#: default 0.5 its first TO movement is refused), so the cases reach the whole synthesis
+SYNTH_MARGIN = ["--envelope-margin", "3"]
+
+
 @pytest.fixture(scope="module")
 def walk_model(scuff_walk, tmp_path_factory):
     """The 90-frame walk's identified ``model.json`` document; ``identify``, ``blend``,
@@ -514,7 +519,8 @@ def walk_model(scuff_walk, tmp_path_factory):
     model = folder / "model.json"
     with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
         assert main(["identify", str(folder / "w.csv"), "--no-plot", "-o", str(model)]) == 0
-        main(["synth", str(folder / "w.csv"), "--model", str(model), "-o", str(folder / "s.csv")])
+        synth = ["synth", str(folder / "w.csv"), "--model", str(model), *SYNTH_MARGIN]
+        assert main([*synth, "-o", str(folder / "s.csv")]) == 0
         stairs = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "2"]
         assert main([*stairs, "--model", str(model), "-o", str(folder / "c.csv")]) == 0
         w = str(folder / "w.csv")
@@ -560,7 +566,8 @@ def test_fuzz_motion_through_synth(scuff_walk, walk_model, tmp_path_factory, dat
     (folder / "model.json").write_text(json.dumps(walk_model))
     (folder / "out").mkdir()
     out = folder / "out" / "s.csv"
-    args = ["synth", str(inputs[0]), "--model", str(folder / "model.json"), "-o", str(out)]
+    args = ["synth", str(inputs[0]), "--model", str(folder / "model.json"), *SYNTH_MARGIN]
+    args += ["-o", str(out)]
     _run(
         args,
         [out],
@@ -586,7 +593,8 @@ def test_fuzz_model_json_through_synth_and_stairs(
     (folder / "out").mkdir()
     out = folder / "out" / "o.csv"
     if command == "synth":
-        args = ["synth", str(folder / "w.csv"), "--model", str(model), "-o", str(out)]
+        args = ["synth", str(folder / "w.csv"), "--model", str(model), *SYNTH_MARGIN]
+        args += ["-o", str(out)]
     else:
         args = ["stairs", "--rise", "0.17", "--going", "0.28", "--steps", "2"]
         args += ["--model", str(model), "-o", str(out)]
