@@ -142,6 +142,15 @@ def _mutate_json(doc, data):
     return doc
 
 
+def _record(command: str, code: int, seconds: float) -> None:
+    """One case's outcome, for ``benchmarks/fuzz.py`` (``ROTOSYNTH_FUZZ_LOG``: its file)."""
+    if os.environ.get("ROTOSYNTH_FUZZ_LOG"):
+        test = os.environ.get("PYTEST_CURRENT_TEST", "?").split("::")[-1].split(" ")[0]
+        line = {"test": test, "command": command, "exit": code, "s": seconds}
+        with open(os.environ["ROTOSYNTH_FUZZ_LOG"], "a", encoding="utf-8") as log:
+            log.write(json.dumps(line) + "\n")
+
+
 def _run(
     args: list[str],
     outputs: list[Path],
@@ -159,12 +168,7 @@ def _run(
     with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()) as err:
         code = main(args)
     took = time.perf_counter() - t0
-    if os.environ.get("ROTOSYNTH_FUZZ_LOG"):  # benchmarks/fuzz.py's record of every case
-        test = os.environ.get("PYTEST_CURRENT_TEST", "?").split("::")[-1].split(" ")[0]
-        with open(os.environ["ROTOSYNTH_FUZZ_LOG"], "a", encoding="utf-8") as log:
-            log.write(
-                json.dumps({"test": test, "command": args[0], "exit": code, "s": took}) + "\n"
-            )
+    _record(args[0], code, took)
     assert took < seconds, args
     assert code in (0, 2), (args, err.getvalue())
     if code == 2:
@@ -306,11 +310,13 @@ def test_fuzz_model_json(tmp_path_factory, data):
     path.write_text(json.dumps(_mutate_json(doc, data)))
     # every reader either reads it or refuses it as input (BadInput / ValueError,
     # which the commands turn into exit 2): nothing else escapes
+    t0, code = time.perf_counter(), 0
     for read in (read_model, model_from_json, lambda p: identified_swing_terms(read_model(p))):
         try:
             read(path)
         except ValueError:
-            pass
+            code = 2
+    _record("model.json readers", code, time.perf_counter() - t0)
 
 
 @settings(FUZZ, max_examples=_cases(1 / 8))
