@@ -11,6 +11,7 @@ import numpy as np
 
 from ..core.errors import BadInput
 from ..edge.edit import source_times, write_edit
+from ..formats.model_io import ModelFile
 from ..render.clip import RenderOptions
 from .run import RunOptions, clip_size, with_progress
 
@@ -73,22 +74,26 @@ def capture(video, out: Path, meta, options: RunOptions, progress):
     return tracked.motion, report
 
 
-def identify(video, captured, out: Path, stage: str):
-    """Stage 2: the fitted identifier and the ``model.json`` it wrote."""
+def identify(video, captured, out: Path, stage: str) -> tuple:
+    """Stage 2: the fitted identifier, the ``model.json`` it wrote (a
+    :class:`~pipeline.formats.model_io.ModelFile`, as the later stages take it) and its
+    summary (:func:`identify_summary`)."""
     from identify import ReducedModelIdentifier, write_model
     from identify.errors import IdentifyRefused
+
+    from ..formats.model_io import parse_model
 
     try:
         est = ReducedModelIdentifier().fit(captured)
     except IdentifyRefused as exc:  # the identifier's checks; any other error is ours
         raise BadInput(f"{video}: identification failed: {exc}") from None
     doc = write_model(est, out / "model.json", source={"motion": str(out / stage / "motion.csv")})
-    return est, doc
+    return est, parse_model(doc, where=str(out / "model.json")), identify_summary(doc, est)
 
 
-def edit(video, captured, out: Path, options: RunOptions, *, model: dict | None):
+def edit(video, captured, out: Path, options: RunOptions, *, model: ModelFile | None):
     """Stage 3: the edit's result and report (``edited.csv`` and its files); ``model``:
-    the identified ``model.json`` document that bounds ``Δu`` (None: the capture)."""
+    the identified ``model.json`` that bounds ``Δu`` (None: the capture)."""
     from synth.edit.bounds import ModelUnusable
     from synth.edit.displacement import EditInfeasible
     from synth.edit.editing import EditOptions, edit_motion
@@ -115,12 +120,12 @@ def edit_model_record(bounds: dict, with_model: bool) -> dict | None:
     }
 
 
-def synth(video, captured, model_doc: dict, out: Path, options: RunOptions) -> dict:
+def synth(video, captured, model: ModelFile, out: Path, options: RunOptions) -> dict:
     """Stage 3b: the task of ``options.synth`` on the identified model (``synth.csv`` and
     its files, as ``rotosynth synth`` writes them); returns the figures of its report."""
     from ..edge.tasks import synth_of, write_synth
 
-    result = synth_of(captured, model_doc, options.synth, where=f"{video}: synth")
+    result = synth_of(captured, model, options.synth, where=f"{video}: synth")
     report = write_synth(result, out / "synth.csv", model="model.json")
     return {k: report[k] for k in ("task", "figures", "models_from", "timings_s")}
 

@@ -124,8 +124,9 @@ def _sample(sol: Solution, t_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return angles, controls
 
 
-def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOptions) -> SynthResult:
-    """The gait task of ``options`` synthesised on ``model_doc``'s identified model.
+def synthesise_gait(captured: Motion, model, options: SynthOptions) -> SynthResult:
+    """The gait task of ``options`` synthesised on ``model``'s identified model (a
+    ``pipeline.formats.model_io.ModelFile``; None: Winter's gravity throughout).
 
     Raises
     ------
@@ -146,11 +147,11 @@ def synthesise_gait(captured: Motion, model_doc: dict | None, options: SynthOpti
         swings = []
         if options.clearance_m is not None:
             template, swings = cleared_template(
-                template, captured, model_doc, clearance_m=options.clearance_m
+                template, captured, model, clearance_m=options.clearance_m
             )
     except (TaskRefused, ModelUnusable) as exc:  # the capture's, the file's; others are ours
         raise SynthInfeasible(str(exc)) from None
-    plan = _plan(captured, template, model_doc, options)
+    plan = _plan(captured, template, model, options)
     rate, dynamics, envelopes = plan.rate, plan.dynamics, plan.envelopes
     t_plan = time.perf_counter()
     t0 = template.time_s[0]

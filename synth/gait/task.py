@@ -134,7 +134,7 @@ def task_template(motion: Motion, *, steps: int | None, step_length_scale: float
 def cleared_template(
     template: Motion,
     captured: Motion,
-    model_doc: dict | None,
+    model,
     *,
     clearance_m: float,
     fraction: float = MODEL_FRACTION,
@@ -143,9 +143,9 @@ def cleared_template(
     (module doc), and the swings' edits (a swing short of it says the bound it needs).
 
     The ``Δu`` bounds are the captured motion's (:func:`synth.edit.bounds.edit_bounds`
-    with ``model_doc`` and ``fraction``), the hip the task's own foot plant."""
+    with ``model`` (a ``ModelFile``) and ``fraction``), the hip the task's own foot plant."""
     planted = template.with_(hip_xy_m=planted_hip(template))
-    bounds = edit_bounds(captured, model=model_doc, fraction=fraction)
+    bounds = edit_bounds(captured, model=model, fraction=fraction)
     angles, swings = clear_swings(
         planted, primitive_movements(planted), clearance_m=clearance_m, bounds=bounds
     )
