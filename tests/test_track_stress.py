@@ -28,15 +28,22 @@ AIMS = {
 }
 GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed parity
 NOT_MET = {  # as benchmarks/RESULTS.md prints them, plus (less) half their last digit
-    1000: {"angle": 1.0995, "event_frames": 2.0065},
-    1001: {"rms": 0.5875, "filled": 3.3385},
-    1002: {"angle": 1.0455},
-    # 25 fps on a treadmill, the camera rolled 3.4 deg: the floor's tilt from the
-    # direction the belt carries the toes (3.8 deg off when searched from level)
-    1005: {"measured": 0.9755, "rms": 0.6545, "p99": 2.1335, "filled": 3.1615, "angle": 1.0395},
-    # 30 fps: labelled again while the joints' ranges narrow (18.4 deg and identity
-    # errors in 3 frames with two passes)
-    1016: {"measured": 0.8965, "rms": 1.6915, "p99": 8.5165, "filled": 4.9725, "angle": 3.0725},
+    # a treadmill, the camera rolled 3.1 deg and pitched 1.2 deg up: the floor's tilt from
+    # the direction the belt carries the toes
+    1000: {"angle": 1.4915, "event_frames": 2.0065},
+    1001: {"rms": 0.6125},
+    1002: {"p99": 1.5465, "angle": 1.0125},
+    # 25 fps on a treadmill, the camera rolled 3.4 deg and pitched 5.3 deg up
+    1005: {"rms": 0.6505, "p99": 2.3715, "filled": 3.0435, "angle": 1.6165},
+    # 30 fps, marker colours at saturation x 0.55-1: the swinging feet's faint streaks
+    1016: {
+        "measured": 0.9025,
+        "rms": 6.6545,
+        "p99": 14.6315,
+        "identity_frames": 5,
+        "filled": 33.9435,
+        "angle": 11.1555,
+    },
 }
 
 
