@@ -26,6 +26,18 @@ from .footplant import plant_feet, replant
 LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
 
 
+def check_gait_changes(clearance_m, step_length_scale: float, rate_scale: float) -> None:
+    """The ranges an edit's and a synthesis's gait changes share (``ValueError`` naming
+    the value): a clearance of 0 to 0.5 m (None: none), a step-length scale of 0.5 to 1.6,
+    a rate scale of 0.25 to 4."""
+    if clearance_m is not None and not 0.0 <= clearance_m < 0.5:
+        raise ValueError(f"clearance must be 0 to 0.5 m, got {clearance_m}")
+    if not 0.5 <= step_length_scale <= 1.6:
+        raise ValueError(f"step-length scale must be 0.5 to 1.6, got {step_length_scale}")
+    if not 0.25 <= rate_scale <= 4.0:
+        raise ValueError(f"rate scale must be 0.25 to 4, got {rate_scale}")
+
+
 @dataclass(frozen=True)
 class EditOptions:
     """What to change; ``None`` / 1.0 leave a quantity as captured.
@@ -51,12 +63,7 @@ class EditOptions:
     strict: bool = False
 
     def __post_init__(self) -> None:
-        if self.clearance_m is not None and not 0.0 <= self.clearance_m < 0.5:
-            raise ValueError(f"clearance must be 0 to 0.5 m, got {self.clearance_m}")
-        if not 0.5 <= self.step_length_scale <= 1.6:
-            raise ValueError(f"step-length scale must be 0.5 to 1.6, got {self.step_length_scale}")
-        if not 0.25 <= self.rate_scale <= 4.0:
-            raise ValueError(f"rate scale must be 0.25 to 4, got {self.rate_scale}")
+        check_gait_changes(self.clearance_m, self.step_length_scale, self.rate_scale)
         if not 0.0 < self.model_fraction <= 10.0:
             raise ValueError(
                 f"model fraction must be over 0, at most 10, got {self.model_fraction}"

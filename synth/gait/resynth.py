@@ -38,7 +38,7 @@ from ..control.gait_models import (
 )
 from ..control.learner import CONTROLS, DofGoal, Infeasible, Movement, Solution, fixed_time
 from ..edit.bounds import ModelUnusable
-from ..edit.editing import with_foot_phases
+from ..edit.editing import check_gait_changes, with_foot_phases
 from ..edit.footplant import plant_feet, planted_hip
 from .knots import shared_knots, split_knots
 from .need import ENVELOPE_MARGIN, derivatives, envelopes_of, least_bounds
@@ -76,12 +76,7 @@ class SynthOptions:
     clearance_m: float | None = CLEARANCE_M
 
     def __post_init__(self) -> None:
-        if self.clearance_m is not None and not 0.0 <= self.clearance_m < 0.5:
-            raise ValueError(f"clearance must be 0 to 0.5 m, got {self.clearance_m}")
-        if not 0.5 <= self.step_length_scale <= 1.6:
-            raise ValueError(f"step-length scale must be 0.5 to 1.6, got {self.step_length_scale}")
-        if not 0.25 <= self.rate_scale <= 4.0:
-            raise ValueError(f"rate scale must be 0.25 to 4, got {self.rate_scale}")
+        check_gait_changes(self.clearance_m, self.step_length_scale, self.rate_scale)
         if self.steps is not None and not 1 <= self.steps <= 200:
             raise ValueError(f"steps must be 1 to 200, got {self.steps}")
         if self.control not in CONTROLS:
