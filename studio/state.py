@@ -75,8 +75,8 @@ def _task(text: str) -> str:
 #: The synthesis tasks' settings: ``key -> (their command's option, its argument type)``.
 #: ``synth`` takes ``step_length_scale`` and ``rate_scale`` of :data:`EDIT_KEYS` and
 #: ``steps``; ``stairs`` its staircase (``stair_steps`` is its ``--steps``) and, from
-#: :data:`EDIT_KEYS`, ``height_m`` (the figure's height; default the subject's, to the
-#: cm) and ``model``.
+#: :data:`EDIT_KEYS`, ``height_m`` (the figure's height; default ``stairs``' own, 1.75 m)
+#: and ``model``.
 TASK_KEYS = {
     "task": ("task", _task),
     "steps": ("--steps", _optional(steps)),

@@ -103,6 +103,21 @@ def test_calibration_faces_the_walking_plane(tmp_path):
     assert steps.std() / steps.mean() < 0.003
 
 
+def test_facing_rotation_typed_to_four_decimals_is_taken():
+    """A rotation of 8° typed to four decimals is a rotation to 1e-3: taken, made
+    orthonormal."""
+    from pipeline.formats.calibration_io import lens_of
+
+    c, s = 0.9903, 0.1392
+    table = {
+        "camera_matrix": [[900, 0, 480], [0, 900, 270], [0, 0, 1]],
+        "facing_rotation": [[1, 0, 0], [0, c, s], [0, -s, c]],
+    }
+    r = np.asarray(lens_of(table, where="cal.json").facing_rotation)
+    assert np.allclose(r @ r.T, np.eye(3), atol=1e-12)
+    assert np.abs(r - np.asarray(table["facing_rotation"])).max() < 1e-3
+
+
 def test_no_board_is_one_line(tmp_path, capsys):
     video = tmp_path / "blank.mp4"
     with VideoWriter(video, width=64, height=64, fps=10) as w:
@@ -126,6 +141,7 @@ def test_no_board_is_one_line(tmp_path, capsys):
             },
             "facing_rotation",
         ),
+        ({"facing_rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}, "facing_rotation"),
     ],
 )
 def test_malformed_lens_refused_before_decoding(tmp_path, capsys, lens, field):

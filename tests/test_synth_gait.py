@@ -145,7 +145,7 @@ def test_faster_than_the_envelope_is_refused_by_name(subject, tmp_path, capsys):
     assert main([*args, "--steps", "3", "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "envelope bound" in err[0] and "swing) movement at" in err[0]
-    assert "(any control; the energy optimum" in err[0]
+    assert "(any control; the energy optimum" in err[0] and "along the task's path" in err[0]
     assert not out.exists()
 
 

@@ -49,9 +49,9 @@ def synth_options_for(
     )
 
 
-def synth_of(motion, doc: dict, options, *, where: str):
-    """``rotosynth synth``'s result on ``motion`` and the model document ``doc`` (a
-    ``SynthResult``); a task the model cannot do is bad input, its line starting with
+def synth_of(motion, doc, options, *, where: str):
+    """``rotosynth synth``'s result (a ``SynthResult``) on ``motion`` and the model ``doc``
+    (a ``ModelFile``); a task the model cannot do is bad input, its line starting with
     ``where`` (``"MOTION on MODEL"``)."""
     from synth.gait.resynth import SynthInfeasible, synthesise_gait
 
@@ -91,7 +91,7 @@ def stairs_spec_of(*, rise_m, going_m, steps, down=False, landing_after=None):
     )
 
 
-def stairs_model_of(path) -> tuple[dict | None, bool]:
+def stairs_model_of(path) -> tuple:
     """``(document, whether it holds identified swing terms)`` of ``stairs --model``
     (``(None, False)`` without one); a model with none usable is bad input."""
     if not path:
@@ -107,7 +107,7 @@ def stairs_model_of(path) -> tuple[dict | None, bool]:
         raise BadInput(f"{path}: not a usable model.json ({exc})") from None
 
 
-def climb_of(spec, *, height_m: float, model: dict | None, identified: bool):
+def climb_of(spec, *, height_m: float, model, identified: bool):
     """``rotosynth stairs``' climb: ``(motion, report, stats)``. A climb the figure cannot
     do, or one through the stairs, is bad input (``stairs RISE x GOING m: …``)."""
     from synth.stairs.climb import StairsInfeasible, climb_stairs

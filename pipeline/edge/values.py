@@ -42,11 +42,13 @@ SYNTH_CLEARANCE_M = 0.02
 
 
 def clearance(text: str) -> float:
-    """A swing sole's lift (``synth --clearance``), m: 0 to 0.5."""
+    """A swing sole's lift (``synth --clearance``), m: at least 0, under 0.5."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not 0.0 <= value < 0.5:
-        raise argparse.ArgumentTypeError(f"clearance must be 0 to 0.5 m, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"clearance must be at least 0 and under 0.5 m, got {text!r}"
+        )
     return value

@@ -247,10 +247,21 @@ def _film_set(motion: Motion, world: dict, options: FilmOptions, look: FilmLook 
         bare = renderer.render(
             canvas, np.zeros((0, 11), "f4"), ground_y_m=motion.ground_height_m, treads=treads
         ).astype(np.float32)
-        painted = look.backdrop(bare)
-        boxes = tuple(look.object_boxes(canvas.width, canvas.height))
+        footprint = _footprint(canvas, maps)
+        painted = look.backdrop(bare, footprint)
+        boxes = tuple(look.object_boxes(canvas.width, canvas.height, footprint))
     light = light * look.response(options.width, options.height)
     return _FilmSet(view, canvas, maps, treads, renderer, light, style, bare, painted, boxes)
+
+
+def _footprint(canvas: View, maps: tuple | None) -> tuple[int, int, int, int]:
+    """The picture's part of the canvas, ``(x0, y0, w, h)`` px: where the background
+    objects, placed in fractions of the picture, are painted."""
+    if maps is None:
+        return 0, 0, canvas.width, canvas.height
+    mx, my = maps
+    x0, y0 = int(np.floor(mx.min())), int(np.floor(my.min()))
+    return x0, y0, int(np.ceil(mx.max())) - x0, int(np.ceil(my.max())) - y0
 
 
 def _canvas(view: View, maps: tuple | None) -> tuple[View, tuple | None]:

@@ -25,7 +25,7 @@ def write_truth(
     ``times`` (n,) s the frames', ``hip`` (n, 2) m and ``ang`` (n, 7) rad the motion at
     them, ``world`` its marker discs' centres (name -> (n, 2) m), ``uv`` (n, 17, 2) px
     their mean over each exposure in the video, ``visible`` (n, 17) each disc's visible
-    share, ``view`` the camera, ``options`` the :class:`.film.FilmOptions`; returns the
+    share, ``view`` the camera, ``options`` the :class:`.filming.FilmOptions`; returns the
     ``_film.json`` document with the frame count and the visible share."""
     stem = Path(video_path).with_suffix("")
     xy = np.stack([world[m] for m in MARKERS], 1)

@@ -63,17 +63,20 @@ class FilmLook:
         fall = 1.0 - self.vignetting * r2 / 2.0
         return fall[..., None] * np.asarray(self.white_balance, np.float32)
 
-    def _placed(self, width: int, height: int):
-        """Each object's ``(kind, rgb, centre, half axes)`` in pixels."""
+    def _placed(self, width: int, height: int, frame=None):
+        """Each object's ``(kind, rgb, centre, half axes)`` in pixels of an image
+        ``width`` x ``height`` whose picture is its part ``frame`` ``(x0, y0, w, h)``
+        (None: the whole image): the objects' places are fractions of the picture."""
+        x0, y0, fw, fh = frame if frame is not None else (0, 0, width, height)
         for kind, rgb, u, v, bw, bh in self.objects:
-            centre = (int(u * width), int(v * height))
-            axes = (max(2, int(bw * width / 2)), max(2, int(bh * height / 2)))
+            centre = (int(x0 + u * fw), int(y0 + v * fh))
+            axes = (max(2, int(bw * fw / 2)), max(2, int(bh * fh / 2)))
             yield kind, rgb, centre, axes
 
-    def object_boxes(self, width: int, height: int) -> list[tuple[int, int, int, int]]:
+    def object_boxes(self, width: int, height: int, frame=None) -> list[tuple[int, int, int, int]]:
         """Each background object's pixel box ``(y0, y1, x0, x1)`` (with a margin)."""
         boxes = []
-        for _, _, (cu, cv), (ax, ay) in self._placed(width, height):
+        for _, _, (cu, cv), (ax, ay) in self._placed(width, height, frame):
             boxes.append(
                 (
                     max(cv - ay - 2, 0),
@@ -84,11 +87,12 @@ class FilmLook:
             )
         return boxes
 
-    def backdrop(self, img: np.ndarray) -> np.ndarray:
-        """``img`` with the background objects painted in (before the figure)."""
+    def backdrop(self, img: np.ndarray, frame=None) -> np.ndarray:
+        """``img`` with the background objects painted in (before the figure); ``frame``:
+        as :meth:`object_boxes`."""
         h, w = img.shape[:2]
         out = img.copy()
-        for kind, rgb, centre, axes in self._placed(w, h):
+        for kind, rgb, centre, axes in self._placed(w, h, frame):
             c = tuple(float(x) for x in rgb)
             if kind == "ellipse":
                 cv2.ellipse(out, centre, axes, 0, 0, 360, c, -1, cv2.LINE_AA)

@@ -68,8 +68,9 @@ def read_calibration(path: str | os.PathLike) -> Calibration:
         raise BadInput(f"{where}: needs a positive px_per_m ({exc})") from None
     if not (px_per_m > 0 and math.isfinite(px_per_m)):
         raise BadInput(f"{where}: px_per_m must be a positive finite number")
-    if "dist_coeffs" in cal and "camera_matrix" not in cal:  # else silently unused
-        raise BadInput(f"{where}: dist_coeffs given without its camera_matrix")
+    for key in ("dist_coeffs", "facing_rotation"):  # else silently unused
+        if key in cal and "camera_matrix" not in cal:
+            raise BadInput(f"{where}: {key} given without its camera_matrix")
     lens = lens_of(cal, where=where) if "camera_matrix" in cal else None
     return Calibration(px_per_m=px_per_m, lens=lens)
 
@@ -102,7 +103,8 @@ def _rows(a: np.ndarray) -> tuple:
 
 
 def _facing(table: dict, *, where: str) -> tuple | None:
-    """A table's ``facing_rotation`` checked: a 3 x 3 rotation matrix (None: not given)."""
+    """A table's ``facing_rotation`` checked: a 3 x 3 rotation matrix to 1e-3 (as one typed
+    to four decimals is), made exactly orthonormal (None: not given)."""
     if "facing_rotation" not in table:
         return None
     try:
@@ -112,8 +114,9 @@ def _facing(table: dict, *, where: str) -> tuple | None:
     if (
         r.shape != (3, 3)
         or not np.isfinite(r).all()
-        or not np.allclose(r @ r.T, np.eye(3), atol=1e-6)
+        or not np.allclose(r @ r.T, np.eye(3), atol=1e-3)
         or np.linalg.det(r) < 0
     ):
         raise BadInput(f"{where}: facing_rotation must be a 3 x 3 rotation matrix")
-    return _rows(r)
+    u, _, vt = np.linalg.svd(r)
+    return _rows(u @ vt)

@@ -28,10 +28,10 @@ LEG_DOFS = tuple(s for s in SEGMENTS if s != "trunk")
 
 def check_gait_changes(clearance_m, step_length_scale: float, rate_scale: float) -> None:
     """The ranges an edit's and a synthesis's gait changes share (``ValueError`` naming
-    the value): a clearance of 0 to 0.5 m (None: none), a step-length scale of 0.5 to 1.6,
+    the value): a clearance of at least 0 and under 0.5 m (None: none), a step-length scale of 0.5 to 1.6,
     a rate scale of 0.25 to 4."""
     if clearance_m is not None and not 0.0 <= clearance_m < 0.5:
-        raise ValueError(f"clearance must be 0 to 0.5 m, got {clearance_m}")
+        raise ValueError(f"clearance must be at least 0 and under 0.5 m, got {clearance_m}")
     if not 0.5 <= step_length_scale <= 1.6:
         raise ValueError(f"step-length scale must be 0.5 to 1.6, got {step_length_scale}")
     if not 0.25 <= rate_scale <= 4.0:

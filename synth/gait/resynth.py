@@ -317,14 +317,15 @@ def _solve(
     least = need() if need is not None else [float("nan")] * len(goals)
     over = [
         f"{dof} needs |u| {n:.0f} rad/s^2 > its envelope bound {g.u_max:.0f} (any control; "
-        f"the energy optimum {p:.0f})"
+        f"the energy optimum {p:.0f}; f taken along the task's path)"
         for dof, p, n, g in zip(model.dofs, peak, least, goals, strict=True)
         if n > g.u_max
     ]
     within = [
-        f"{dof} |u| {p:.0f} > {g.u_max:.0f}, though {n:.0f} would do"
+        f"{dof} |u| {p:.0f} > {g.u_max:.0f}"
+        + (f", though {n:.0f} would do" if np.isfinite(n) else " (the least bound not found)")
         for dof, p, n, g in zip(model.dofs, peak, least, goals, strict=True)
-        if p > g.u_max >= n
+        if p > g.u_max and not n > g.u_max
     ]
     if not over:  # a control within every bound exists: the learner did not find it
         raise SynthInfeasible(
