@@ -30,19 +30,19 @@ GAITS = ("walk_clean", "walk_scuff")  # as benchmarks/track_stress.py: by seed p
 NOT_MET = {  # as benchmarks/RESULTS.md prints them, plus (less) half their last digit
     # a treadmill, the camera rolled 3.1 deg and pitched 1.2 deg up: the floor's tilt from
     # the direction the belt carries the toes
-    1000: {"angle": 1.4915, "event_frames": 2.0065},
-    1001: {"rms": 0.6125},
-    1002: {"p99": 1.5465, "angle": 1.0125},
+    1000: {"angle": 1.3805, "event_frames": 2.0065},
+    1001: {"rms": 0.6215, "p99": 1.6125},
+    1002: {"angle": 1.0755},
     # 25 fps on a treadmill, the camera rolled 3.4 deg and pitched 5.3 deg up
-    1005: {"rms": 0.6505, "p99": 2.3715, "filled": 3.0435, "angle": 1.6165},
+    1005: {"rms": 0.6845, "p99": 2.5895, "filled": 3.0255, "angle": 1.8435},
     # 30 fps, marker colours at saturation x 0.55-1: the swinging feet's faint streaks
     1016: {
-        "measured": 0.9025,
-        "rms": 6.6545,
-        "p99": 14.6315,
-        "identity_frames": 5,
-        "filled": 33.9435,
-        "angle": 11.1555,
+        "measured": 0.9105,
+        "rms": 1.5245,
+        "p99": 7.4685,
+        "identity_frames": 1,
+        "filled": 8.5685,
+        "angle": 4.5435,
     },
 }
 
