@@ -33,7 +33,7 @@ def rolled_px(uv: np.ndarray, roll_deg: float, *, width: int, height: int) -> np
     )
 
 
-def _focal_px(width: int) -> float:
+def focal_px(width: int) -> float:
     """The pinhole's focal length in pixels (the lens's too: ``FilmOptions.lens``)."""
     return float(width)
 
@@ -45,7 +45,7 @@ def tilted_px(uv: np.ndarray, tilt_deg: float, *, width: int, height: int) -> np
     if tilt_deg == 0.0:
         return uv
     a = np.radians(tilt_deg)
-    f = _focal_px(width)
+    f = focal_px(width)
     c = np.array([(width - 1) / 2.0, (height - 1) / 2.0])
     x, y = (uv[..., 0] - c[0]) / f, (uv[..., 1] - c[1]) / f
     z = np.sin(a) * y + np.cos(a)
@@ -59,7 +59,7 @@ def tilt_shift_px(tilt_deg: float, *, width: int) -> float:
     """How far below the level picture's centre a camera pitched down by ``tilt_deg`` has
     its own centre, px: the framing moves there so the subject stays in the picture (a
     camera set higher and pitched down at the walk, or lower and up)."""
-    return _focal_px(width) * float(np.tan(np.radians(tilt_deg)))
+    return focal_px(width) * float(np.tan(np.radians(tilt_deg)))
 
 
 def walking_plane_normal(tilt_deg: float, roll_deg: float) -> np.ndarray:

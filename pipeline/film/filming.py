@@ -32,7 +32,14 @@ from ..render.renderer import MODE_SOFT, Backdrop, Renderer
 from ..render.scene import FigureStyle, figure_rows, head_top, marker_layer
 from ..render.view import View, framing_views
 from ..track.calibrate import facing_rotation
-from .camera import camera_maps, camera_px, nearer_view, tilt_shift_px, walking_plane_normal
+from .camera import (
+    camera_maps,
+    camera_px,
+    focal_px,
+    nearer_view,
+    tilt_shift_px,
+    walking_plane_normal,
+)
 from .truth import write_truth
 from .variation import FilmLook, lighting_field, textures
 
@@ -108,7 +115,7 @@ class FilmOptions:
         return {**self._pinhole(), "facing_rotation": facing_rotation(normal).tolist()}
 
     def _pinhole(self) -> dict:
-        f, cx, cy = float(self.width), (self.width - 1) / 2.0, (self.height - 1) / 2.0
+        f, cx, cy = focal_px(self.width), (self.width - 1) / 2.0, (self.height - 1) / 2.0
         return {
             "camera_matrix": [[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]],
             "dist_coeffs": [self.lens_k1, 0.0, 0.0, 0.0, 0.0],

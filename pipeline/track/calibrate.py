@@ -99,16 +99,22 @@ def facing_rotation(normal: np.ndarray) -> np.ndarray:
     return cv2.Rodrigues(axis / s * np.arctan2(s, c))[0]
 
 
+def _facing(camera_matrix, rotation) -> tuple[np.ndarray, np.ndarray]:
+    """``K R K⁻¹`` and the shift ``(2,)`` px that brings the principal point's image back
+    to the principal point."""
+    K = np.asarray(camera_matrix, dtype=float)
+    turned = K @ np.asarray(rotation, dtype=float) @ np.linalg.inv(K)
+    centre = turned @ np.array([K[0, 2], K[1, 2], 1.0])
+    return turned, np.array([K[0, 2], K[1, 2]]) - centre[:2] / centre[2]
+
+
 def facing_homography(camera_matrix, rotation) -> np.ndarray:
     """``(3, 3)``: undistorted pixels to those of the camera turned by ``rotation`` to face
     the walking plane (:func:`facing_rotation`), ``K R K⁻¹``, shifted so that the picture's
     centre (the principal point) stays where it is: the walking plane's pictures differ
     by a similarity alone, and the tracker's pixels stay about the picture's."""
-    K = np.asarray(camera_matrix, dtype=float)
-    H = K @ np.asarray(rotation, dtype=float) @ np.linalg.inv(K)
-    centre = H @ np.array([K[0, 2], K[1, 2], 1.0])
-    shift = np.array([K[0, 2], K[1, 2]]) - centre[:2] / centre[2]
-    return np.array([[1.0, 0.0, shift[0]], [0.0, 1.0, shift[1]], [0.0, 0.0, 1.0]]) @ H
+    turned, shift = _facing(camera_matrix, rotation)
+    return np.array([[1.0, 0.0, shift[0]], [0.0, 1.0, shift[1]], [0.0, 0.0, 1.0]]) @ turned
 
 
 def faced_pixels(uv: np.ndarray, camera_matrix, rotation) -> np.ndarray:
@@ -121,13 +127,11 @@ def faced_pixels(uv: np.ndarray, camera_matrix, rotation) -> np.ndarray:
 
 
 def faced_principal_px(camera_matrix, rotation) -> tuple[float, float]:
-    """Where the turned camera's optical axis meets its picture, in faced pixels."""
-    H = facing_homography(camera_matrix, rotation)
+    """Where the turned camera's optical axis meets its picture, in faced pixels: its
+    principal point (``K``'s, in ``K R K⁻¹``'s picture) moved by the facing shift."""
+    _, shift = _facing(camera_matrix, rotation)
     K = np.asarray(camera_matrix, dtype=float)
-    unshifted = K @ np.asarray(rotation, dtype=float) @ np.linalg.inv(K)
-    # the axis is the principal point of K R K^-1's picture; H differs from it by a shift
-    shift = H @ np.linalg.inv(unshifted) @ np.array([K[0, 2], K[1, 2], 1.0])
-    return float(shift[0] / shift[2]), float(shift[1] / shift[2])
+    return float(K[0, 2] + shift[0]), float(K[1, 2] + shift[1])
 
 
 def write_calibration(path: str | os.PathLike, calibration: dict) -> None:
